@@ -1,0 +1,40 @@
+# langcompo: `make demo` and `make test` set everything up on a fresh machine.
+VENV   ?= .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed
+export XDG_RUNTIME_DIR ?= /tmp/langcompo-xdg
+export HF_HUB_OFFLINE := 1
+export TRANSFORMERS_OFFLINE := 1
+export MS_SKIP_ASSET_DOWNLOAD_PROMPT := 1
+PYTEST_ARGS ?=
+
+.PHONY: setup test test-slow demo bench doctor clean
+
+$(STAMP): pyproject.toml scripts/setup_system.sh
+	bash scripts/setup_system.sh
+	test -x $(PY) || python3 -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q torch==2.13.0
+	$(PY) -m pip install -q -e '.[dev]'
+	touch $@
+
+setup: $(STAMP)
+	@mkdir -p -m 700 $(XDG_RUNTIME_DIR)
+
+test: setup
+	$(PY) -m pytest -m "not slow" -q $(PYTEST_ARGS)
+
+test-slow: setup
+	$(PY) -m pytest -m slow -q $(PYTEST_ARGS)
+
+demo: setup
+	$(VENV)/bin/langcompo demo
+
+bench: setup
+	$(PY) -m bench
+
+doctor: setup
+	$(VENV)/bin/langcompo doctor
+
+clean:
+	rm -rf $(VENV) .pytest_cache runs

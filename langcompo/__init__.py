@@ -1,0 +1,9 @@
+"""langcompo: compositional motion generation from a few demonstrations.
+
+Implements Tekden & Bekiroglu, "Compositional Motion Generation from Demonstration with
+Object-Centric Neural Fields": a spatial mixture-of-experts of neural fields (``scene/``), latent
+relabeling and search (``scene/search.py``), a temporal mixture-of-experts motion model
+(``motion/``), text-grounded segmentation (``segment/``) and ManiSkill tasks (``sim/``).
+"""
+
+__version__ = "0.1.0"

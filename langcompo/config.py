@@ -1,0 +1,56 @@
+"""Dataclass configs: defaults, validation, and a versioned JSON form.
+
+Every stage has a ``@dataclass`` config deriving :class:`Config`. ``validate`` runs after
+``__init__`` and raises ``ValueError`` naming the field; ``to_dict``/``from_dict`` give the JSON form
+stored as ``config.json`` beside each checkpoint. Unknown keys in a file are an error rather than
+being silently dropped, so a checkpoint from another version is noticed.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import typing
+from typing import Any, ClassVar, TypeVar
+
+T = TypeVar("T", bound="Config")
+
+
+@dataclasses.dataclass
+class Config:
+    """Base of all configs. Subclasses override :meth:`validate` and may bump ``VERSION``."""
+
+    VERSION: ClassVar[int] = 1
+
+    def __post_init__(self) -> None:
+        self.validate()
+
+    def validate(self) -> None:
+        """Raise ``ValueError`` if a field is out of range. Default: no constraints."""
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-JSON form, nested configs included."""
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls: type[T], data: dict[str, Any]) -> T:
+        """Build from :meth:`to_dict` output; nested configs and tuples are rebuilt too."""
+        hints = typing.get_type_hints(cls)
+        names = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(data) - names)
+        if unknown:
+            raise ValueError(f"{cls.__name__}: unknown config keys {unknown}")
+        kwargs: dict[str, Any] = {}
+        for key, value in data.items():
+            hint = hints[key]
+            if isinstance(hint, type) and issubclass(hint, Config) and isinstance(value, dict):
+                value = hint.from_dict(value)
+            elif isinstance(value, list) and typing.get_origin(hint) is tuple:
+                value = tuple(value)
+            kwargs[key] = value
+        return cls(**kwargs)
+
+
+def check(condition: bool, message: str) -> None:
+    """Raise ``ValueError(message)`` unless ``condition`` holds (for ``validate`` bodies)."""
+    if not condition:
+        raise ValueError(message)

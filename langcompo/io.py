@@ -1,0 +1,116 @@
+"""Atomic file writes and the checkpoint folder format shared by every trained artefact.
+
+A checkpoint is a folder::
+
+    config.json         {"kind": ..., "version": ..., "config": {...}, "meta": {...}}
+    weights.safetensors the module's state dict (fp32 tensors)
+    metrics.json        optional, whatever the trainer measured
+
+Writes go to a temporary sibling and are renamed into place, so an interrupted job never leaves a
+half-written file under the final name.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+import torch
+from safetensors.torch import load_file, save_file
+
+from langcompo.errors import CheckpointError
+
+
+@contextmanager
+def atomic_path(path: str | Path) -> Iterator[Path]:
+    """Yield a temporary path beside ``path``; rename it onto ``path`` only if the block succeeds."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    tmp_path = Path(tmp)
+    try:
+        yield tmp_path
+        os.replace(tmp_path, path)
+    finally:
+        if tmp_path.exists():
+            tmp_path.unlink()
+
+
+@contextmanager
+def atomic_dir(path: str | Path) -> Iterator[Path]:
+    """Yield a temporary folder beside ``path``; it replaces ``path`` only if the block succeeds."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", dir=path.parent))
+    try:
+        yield tmp
+        if path.exists():
+            old = path.with_name(f".{path.name}.old")
+            shutil.rmtree(old, ignore_errors=True)
+            os.replace(path, old)
+            os.replace(tmp, path)
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            os.replace(tmp, path)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def write_json(path: str | Path, data: Any) -> None:
+    """Write ``data`` as indented JSON, atomically."""
+    with atomic_path(path) as tmp:
+        tmp.write_text(json.dumps(data, indent=2, sort_keys=False) + "\n")
+
+
+def read_json(path: str | Path) -> Any:
+    return json.loads(Path(path).read_text())
+
+
+def save_checkpoint(
+    folder: str | Path,
+    kind: str,
+    version: int,
+    config: dict[str, Any],
+    state: dict[str, torch.Tensor],
+    meta: dict[str, Any] | None = None,
+) -> None:
+    """Write a checkpoint folder atomically (see module docstring for the layout)."""
+    folder = Path(folder)
+    with atomic_dir(folder) as tmp:
+        save_file({k: v.detach().contiguous().cpu() for k, v in state.items()}, str(tmp / "weights.safetensors"))
+        (tmp / "config.json").write_text(
+            json.dumps({"kind": kind, "version": version, "config": config, "meta": meta or {}}, indent=2) + "\n"
+        )
+
+
+def load_checkpoint(folder: str | Path, kind: str, version: int) -> tuple[dict[str, Any], dict[str, torch.Tensor], dict]:
+    """Read a checkpoint folder, checking it holds a ``kind`` checkpoint of ``version``.
+
+    Returns ``(config, state, meta)``. Raises :class:`CheckpointError` naming what is wrong.
+    """
+    folder = Path(folder)
+    config_file, weights_file = folder / "config.json", folder / "weights.safetensors"
+    if not folder.is_dir():
+        raise CheckpointError(f"no checkpoint at {folder}")
+    if not config_file.is_file() or not weights_file.is_file():
+        raise CheckpointError(f"incomplete checkpoint at {folder}: needs config.json and weights.safetensors")
+    try:
+        header = json.loads(config_file.read_text())
+    except json.JSONDecodeError as exc:
+        raise CheckpointError(f"unreadable {config_file}: {exc}") from exc
+    if header.get("kind") != kind:
+        raise CheckpointError(f"{folder} holds a {header.get('kind')!r} checkpoint, expected {kind!r}")
+    if header.get("version") != version:
+        raise CheckpointError(f"{folder} is {kind} version {header.get('version')}, this langcompo reads {version}")
+    try:
+        state = load_file(str(weights_file))
+    except Exception as exc:  # noqa: BLE001 - safetensors raises several types for corrupt files
+        raise CheckpointError(f"corrupted weights in {weights_file}: {exc}") from exc
+    return header["config"], state, header.get("meta", {})

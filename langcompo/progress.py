@@ -1,0 +1,56 @@
+"""One progress helper for every long loop: a rich progress bar, quiet when not on a terminal."""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Iterable, Iterator
+from contextlib import contextmanager
+from typing import TypeVar
+
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+T = TypeVar("T")
+
+console = Console(stderr=True)
+
+
+def _enabled() -> bool:
+    return sys.stderr.isatty()
+
+
+@contextmanager
+def progress_bar(description: str, total: int) -> Iterator[callable]:
+    """Yield ``advance(n=1, **fields)``; draws a bar on a terminal, nothing otherwise.
+
+    ``fields`` are shown after the bar (e.g. ``loss=0.01``), so training loops report their metric.
+    """
+    if not _enabled():
+        yield lambda n=1, **fields: None
+        return
+    columns = [
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        TimeRemainingColumn(),
+        TextColumn("{task.fields[info]}"),
+    ]
+    with Progress(*columns, console=console, transient=False) as progress:
+        task = progress.add_task(description, total=total, info="")
+
+        def advance(n: int = 1, **fields: float | str) -> None:
+            info = "  ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in fields.items())
+            progress.update(task, advance=n, info=info)
+
+        yield advance
+
+
+def track(items: Iterable[T], description: str, total: int | None = None) -> Iterator[T]:
+    """Iterate ``items`` with a progress bar (``total`` defaults to ``len(items)``)."""
+    items = list(items) if total is None and not hasattr(items, "__len__") else items
+    n = total if total is not None else len(items)  # type: ignore[arg-type]
+    with progress_bar(description, n) as advance:
+        for item in items:
+            yield item
+            advance()

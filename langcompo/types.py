@@ -1,0 +1,92 @@
+"""The objects that cross stage boundaries: plain dataclasses of numpy arrays.
+
+torch stays inside a stage; these are what ``sim/``, ``segment/``, ``scene/``, ``motion/`` and
+``pipeline.py`` hand each other. Shapes: K demonstrations, N object slots (in task-spec order),
+H x W images, T time steps, L relabeled candidates, d_z latent size, D = 7 trajectory dims.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+GRIPPER_OPEN = 1.0
+GRIPPER_CLOSED = -1.0
+
+
+@dataclass
+class Demo:
+    """One time-aligned demonstration.
+
+    image: uint8 [H, W, 3], the scene camera before the robot moves (robot hidden).
+    segmentation: int32 [H, W], ManiSkill per-actor ids; ``slot_ids`` gives each slot's id.
+    coarse_masks: bool [N, H, W], one or two rectangles per object slot (as the paper annotates).
+    tcp_pos: float [T, 3], world frame, metres. tcp_quat: float [T, 4] (w, x, y, z).
+    gripper: float [T], +1 open, -1 closed. phases: int [P], the step where each phase starts.
+    """
+
+    image: np.ndarray
+    segmentation: np.ndarray
+    coarse_masks: np.ndarray
+    tcp_pos: np.ndarray
+    tcp_quat: np.ndarray
+    gripper: np.ndarray
+    phases: np.ndarray
+    seed: int
+    instances: list[str]
+    slot_ids: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int32))
+    object_pos: np.ndarray = field(default_factory=lambda: np.zeros((0, 3), np.float32))
+
+    @property
+    def T(self) -> int:  # noqa: N802 - the paper's symbol
+        return int(self.tcp_pos.shape[0])
+
+    def true_masks(self) -> np.ndarray:
+        """bool [N, H, W]: exact per-slot masks from the ground-truth segmentation."""
+        return self.segmentation[None] == self.slot_ids[:, None, None]
+
+
+@dataclass
+class SceneInputs:
+    """What the scene model learns from and searches with; it never sees where they came from.
+
+    images: float32 [K, H, W, 3] in [0, 1] (RGB or colorized). masks: bool [K, N, H, W].
+    """
+
+    images: np.ndarray
+    masks: np.ndarray
+
+    def __post_init__(self) -> None:
+        if self.images.ndim != 4 or self.images.shape[-1] != 3:
+            raise ValueError(f"images must be [K, H, W, 3], got {self.images.shape}")
+        if self.masks.ndim != 4 or self.masks.shape[0] != self.images.shape[0] or self.masks.shape[2:] != self.images.shape[1:3]:
+            raise ValueError(f"masks must be [K, N, H, W] matching images {self.images.shape}, got {self.masks.shape}")
+
+    @property
+    def num_objects(self) -> int:
+        return int(self.masks.shape[1])
+
+
+@dataclass
+class Latents:
+    """Relabeled latents: float32 [K, L, N, d_z] candidates with reconstruction errors [K, L]."""
+
+    z: np.ndarray
+    errors: np.ndarray
+
+
+@dataclass
+class Trajectory:
+    """A generated trajectory distribution.
+
+    t: float [T] in [0, 1]; mu, sigma: float [T, D] with D = 3 position + 3 tangent-space axis-angle
+    + 1 gripper; gating: float [T, N], the temporal MoE weights w_i(t); quat0: float [4], the
+    reference quaternion (w, x, y, z) whose tangent space holds the orientation.
+    """
+
+    t: np.ndarray
+    mu: np.ndarray
+    sigma: np.ndarray
+    gating: np.ndarray
+    quat0: np.ndarray
