@@ -1,0 +1,300 @@
+"""ManiSkill environments for the langcompo tasks, each described by a spec under ``tasks/``.
+
+``LangcompoBallInBox-v1``, ``LangcompoCupOnPaper-v1`` and ``LangcompoPickToBowl-v1`` are built
+here from the spec's slots and the instance file; the scene is rebuilt on every reset
+(``reconfiguration_freq=1``) from a :class:`~langcompo.sim.layout.Layout` passed as
+``options={"layout": ...}`` or drawn from the episode seed. ``LangcompoPickCube-v1`` and
+``LangcompoStackCube-v1`` are ManiSkill's own tasks and success criteria, subclassed only to add
+the scene camera (and, for PickCube, to show the goal marker in it, without which no image-based
+method can know the goal).
+
+Every env has a fixed ``scene_camera``; :func:`capture_scene` renders it with the robot hidden
+(the paper's images show the scene before the robot moves, without the robot).
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import numpy as np
+import sapien
+import torch
+from mani_skill.envs.sapien_env import BaseEnv
+from mani_skill.envs.tasks.tabletop.pick_cube import PickCubeEnv
+from mani_skill.envs.tasks.tabletop.stack_cube import StackCubeEnv
+from mani_skill.sensors.camera import CameraConfig
+from mani_skill.utils import sapien_utils
+from mani_skill.utils.registration import register_env
+from mani_skill.utils.scene_builder.table import TableSceneBuilder
+from mani_skill.utils.structs.pose import Pose
+
+from langcompo.sim.layout import Layout, Placement, sample_layouts
+from langcompo.sim.objects import ObjectInstance, build_instance, load_instances
+from langcompo.sim.spec import CameraSpec, TaskSpec, load_task
+
+SCENE_CAMERA = "scene_camera"
+ROBOT_BASE = (-0.615, 0.0, 0.0)
+
+
+def _scene_camera(camera: CameraSpec) -> CameraConfig:
+    pose = sapien_utils.look_at(eye=list(camera.eye), target=list(camera.target))
+    return CameraConfig(SCENE_CAMERA, pose, camera.width, camera.height, np.deg2rad(camera.fov), 0.01, 10.0)
+
+
+def _human_camera() -> CameraConfig:
+    pose = sapien_utils.look_at(eye=[0.55, 0.55, 0.55], target=[-0.1, 0.0, 0.1])
+    return CameraConfig("render_camera", pose, 384, 384, 1.0, 0.01, 10.0)
+
+
+class SceneCameraMixin:
+    """Adds the spec's fixed scene camera; ``camera=CameraSpec(...)`` overrides it."""
+
+    TASK: ClassVar[str]
+    task_spec: TaskSpec
+    camera_spec: CameraSpec
+
+    def _init_spec(self, camera: CameraSpec | None) -> None:
+        self.task_spec = load_task(self.TASK)
+        self.camera_spec = camera or self.task_spec.camera
+
+    @property
+    def _default_sensor_configs(self) -> list[CameraConfig]:
+        return [_scene_camera(self.camera_spec)]
+
+    @property
+    def _default_human_render_camera_configs(self) -> CameraConfig:
+        return _human_camera()
+
+
+class LangcompoTabletopEnv(SceneCameraMixin, BaseEnv):
+    """A table, a Panda, and the spec's object slots (plus distractors) built from instances.
+
+    Keyword arguments beyond BaseEnv's: ``split`` (which instances a layout drawn from the seed
+    uses), ``instances_file`` (a user's instance YAML), ``camera`` (a :class:`CameraSpec`).
+    """
+
+    SUPPORTED_ROBOTS = ["panda"]
+    SUCCESS_SPEED = 0.05  # m/s: an object still moving faster is not at rest
+
+    def __init__(
+        self,
+        *args: Any,
+        split: str = "train",
+        instances_file: str | None = None,
+        camera: CameraSpec | None = None,
+        robot_init_qpos_noise: float = 0.0,
+        **kwargs: Any,
+    ) -> None:
+        self._init_spec(camera)
+        self.split = split
+        self.instance_set = load_instances(instances_file or self.task_spec.instances_path())
+        self.robot_init_qpos_noise = robot_init_qpos_noise
+        self.layout: Layout | None = None
+        kwargs.setdefault("reconfiguration_freq", 1)
+        super().__init__(*args, robot_uids="panda", **kwargs)
+
+    # -- scene ---------------------------------------------------------------------------------
+    def _load_agent(self, options: dict) -> None:
+        super()._load_agent(options, sapien.Pose(p=list(ROBOT_BASE)))
+
+    def _load_scene(self, options: dict) -> None:
+        self.table_scene = TableSceneBuilder(self, robot_init_qpos_noise=self.robot_init_qpos_noise)
+        self.table_scene.build()
+        layout = options.get("layout")
+        if isinstance(layout, str):
+            layout = Layout.from_json(layout)
+        if layout is None:
+            seed = int(self._episode_seed[0]) if self._episode_seed is not None else 0
+            layout = sample_layouts(self.task_spec, self.instance_set, 1, self.split, seed)[0]
+        self.layout = layout
+        self.slot_instances: list[ObjectInstance] = [self.instance_set[p.instance] for p in layout.slots]
+        self.distractor_instances = [self.instance_set[p.instance] for p in layout.distractors]
+        self.slot_actors = [
+            build_instance(self.scene, inst, slot.name, self._rest_xyz(inst, p))
+            for slot, inst, p in zip(self.task_spec.slots, self.slot_instances, layout.slots)
+        ]
+        self.distractor_actors = [
+            build_instance(self.scene, inst, f"distractor_{k}", self._rest_xyz(inst, p))
+            for k, (inst, p) in enumerate(zip(self.distractor_instances, layout.distractors))
+        ]
+        for inst, actor in zip([*self.slot_instances, *self.distractor_instances], [*self.slot_actors, *self.distractor_actors]):
+            if inst.category == "ball":  # a ball still rolling counts as failure: damp it
+                for body in actor._bodies:
+                    body.angular_damping = 2.0
+                    body.linear_damping = 0.5
+
+    @staticmethod
+    def _rest_xyz(inst: ObjectInstance, p: Placement) -> tuple[float, float, float]:
+        """Actor origin resting on the table: centred shapes sit at half their height."""
+        z = {"ball": inst.params.get("radius", 0), "cube": inst.params.get("half_size", 0), "cylinder": inst.params.get("half_height", 0)}
+        return (p.x, p.y, float(z.get(inst.category, 0.0)) + 1e-4)
+
+    def _initialize_episode(self, env_idx: torch.Tensor, options: dict) -> None:
+        with torch.device(self.device):
+            self.table_scene.initialize(env_idx)
+            for actor, inst, p in zip(
+                [*self.slot_actors, *self.distractor_actors],
+                [*self.slot_instances, *self.distractor_instances],
+                [*self.layout.slots, *self.layout.distractors],
+            ):
+                actor.set_pose(Pose.create_from_pq(torch.tensor([self._rest_xyz(inst, p)], dtype=torch.float32)))
+
+    # -- success -------------------------------------------------------------------------------
+    def _picked(self) -> tuple[Any, ObjectInstance]:
+        k = next(i for i, s in enumerate(self.task_spec.slots) if s.role == "pick")
+        return self.slot_actors[k], self.slot_instances[k]
+
+    def _target(self) -> tuple[Any, ObjectInstance]:
+        k = next(i for i, s in enumerate(self.task_spec.slots) if s.role == "place")
+        return self.slot_actors[k], self.slot_instances[k]
+
+    def evaluate(self) -> dict[str, torch.Tensor]:
+        obj, obj_inst = self._picked()
+        tgt, tgt_inst = self._target()
+        rel = obj.pose.p - tgt.pose.p  # [1, 3], in the target's frame (targets are not rotated)
+        p = tgt_inst.params
+        if tgt_inst.category == "box":
+            inside = (rel[:, 0].abs() < p["half_x"] - p["wall"]) & (rel[:, 1].abs() < p["half_y"] - p["wall"])
+            placed = inside & (rel[:, 2] < p["height"] + 0.01)
+        elif tgt_inst.category == "bowl":
+            placed = (torch.linalg.norm(rel[:, :2], dim=1) < p["radius"]) & (rel[:, 2] < p["height"] + 0.02)
+        elif tgt_inst.category == "paper":
+            on = (rel[:, 0].abs() < p["half_x"]) & (rel[:, 1].abs() < p["half_y"]) & (rel[:, 2] < 0.01)
+            up = obj.pose.to_transformation_matrix()[:, 2, 2] > 0.9  # the cup's z axis points up
+            placed = on & up
+        else:
+            raise NotImplementedError(f"no success test for target category {tgt_inst.category}")
+        grasped = self.agent.is_grasping(obj)
+        at_rest = torch.linalg.norm(obj.linear_velocity, dim=1) < self.SUCCESS_SPEED
+        return {"success": placed & ~grasped & at_rest, "is_placed": placed, "is_grasped": grasped, "at_rest": at_rest}
+
+    def _get_obs_extra(self, info: dict) -> dict:
+        return dict(tcp_pose=self.agent.tcp.pose.raw_pose)
+
+    def compute_dense_reward(self, obs: Any, action: torch.Tensor, info: dict) -> torch.Tensor:
+        return info["success"].float()
+
+    def compute_normalized_dense_reward(self, obs: Any, action: torch.Tensor, info: dict) -> torch.Tensor:
+        return info["success"].float()
+
+    def object_positions(self) -> np.ndarray:
+        """float [N, 3]: the slot objects' world positions, in spec order."""
+        return np.stack([a.pose.p[0].cpu().numpy() for a in self.slot_actors]).astype(np.float32)
+
+
+@register_env("LangcompoBallInBox-v1", max_episode_steps=200)
+class BallInBoxEnv(LangcompoTabletopEnv):
+    """Pick a ball and place it in a container (the paper's task 2)."""
+
+    TASK = "ball_in_box"
+
+
+@register_env("LangcompoCupOnPaper-v1", max_episode_steps=200)
+class CupOnPaperEnv(LangcompoTabletopEnv):
+    """Pick a cup and place it upright on a sheet of paper (the paper's task 3)."""
+
+    TASK = "cup_on_paper"
+
+
+@register_env("LangcompoPickToBowl-v1", max_episode_steps=200)
+class PickToBowlEnv(LangcompoTabletopEnv):
+    """Pick the prompted tabletop object and drop it into the bowl (the paper's task 1)."""
+
+    TASK = "pick_to_bowl"
+
+
+class StockTaskMixin(SceneCameraMixin):
+    """ManiSkill's own task with the scene camera and an optional layout of its objects."""
+
+    def _init_stock(self, camera: CameraSpec | None) -> None:
+        self._init_spec(camera)
+        self.layout = None
+
+    def _apply_layout(self, options: dict, actors: list[Any]) -> None:
+        """Move the task's objects to the xy of ``options['layout']`` (heights and yaw unchanged)."""
+        layout = options.get("layout")
+        if layout is None:
+            return
+        if isinstance(layout, str):
+            layout = Layout.from_json(layout)
+        self.layout = layout
+        for actor, place in zip(actors, layout.slots):
+            pose = actor.pose.raw_pose.clone()
+            pose[:, 0], pose[:, 1] = place.x, place.y
+            actor.set_pose(Pose.create_from_pq(pose[:, :3], pose[:, 3:]))
+
+
+@register_env("LangcompoPickCube-v1", max_episode_steps=50)
+class LangcompoPickCubeEnv(StockTaskMixin, PickCubeEnv):
+    """ManiSkill's PickCube-v1 with the scene camera; the goal marker is visible in it."""
+
+    TASK = "pick_cube"
+
+    def __init__(self, *args: Any, camera: CameraSpec | None = None, **kwargs: Any) -> None:
+        self._init_stock(camera)
+        super().__init__(*args, **kwargs)
+
+    def _load_scene(self, options: dict) -> None:
+        super()._load_scene(options)
+        self._hidden_objects.remove(self.goal_site)
+        self.slot_actors = [self.cube, self.goal_site]
+
+    def _initialize_episode(self, env_idx: torch.Tensor, options: dict) -> None:
+        super()._initialize_episode(env_idx, options)
+        self._apply_layout(options, [self.cube])
+
+    def object_positions(self) -> np.ndarray:
+        return np.stack([a.pose.p[0].cpu().numpy() for a in self.slot_actors]).astype(np.float32)
+
+
+@register_env("LangcompoStackCube-v1", max_episode_steps=50)
+class LangcompoStackCubeEnv(StockTaskMixin, StackCubeEnv):
+    """ManiSkill's StackCube-v1 with the scene camera."""
+
+    TASK = "stack_cube"
+
+    def __init__(self, *args: Any, camera: CameraSpec | None = None, **kwargs: Any) -> None:
+        self._init_stock(camera)
+        super().__init__(*args, **kwargs)
+
+    def _load_scene(self, options: dict) -> None:
+        super()._load_scene(options)
+        self.slot_actors = [self.cubeA, self.cubeB]
+
+    def _initialize_episode(self, env_idx: torch.Tensor, options: dict) -> None:
+        super()._initialize_episode(env_idx, options)
+        self._apply_layout(options, [self.cubeA, self.cubeB])
+
+    def object_positions(self) -> np.ndarray:
+        return np.stack([a.pose.p[0].cpu().numpy() for a in self.slot_actors]).astype(np.float32)
+
+
+def capture_scene(env: BaseEnv) -> tuple[np.ndarray, np.ndarray]:
+    """Render the scene camera with the robot hidden: (rgb uint8 [H, W, 3], segmentation int32 [H, W]).
+
+    The robot's render bodies are made invisible for this one capture; physics is untouched.
+    """
+    base = env.unwrapped
+    hidden = []
+    for link in base.agent.robot.get_links():
+        for obj in link._objs:
+            body = obj.entity.find_component_by_type(sapien.render.RenderBodyComponent)
+            if body is not None and body.visibility > 0:
+                hidden.append((body, body.visibility))
+                body.visibility = 0.0
+    try:
+        base.scene.update_render(update_sensors=True, update_human_render_cameras=False)
+        camera = base.scene.sensors[SCENE_CAMERA]
+        camera.capture()
+        obs = camera.get_obs(rgb=True, depth=False, segmentation=True, position=False)
+    finally:
+        for body, visibility in hidden:
+            body.visibility = visibility
+    rgb = obs["rgb"][0].cpu().numpy().astype(np.uint8)
+    seg = obs["segmentation"][0, ..., 0].cpu().numpy().astype(np.int32)
+    return rgb, seg
+
+
+def slot_segmentation_ids(env: BaseEnv) -> np.ndarray:
+    """int32 [N]: each slot actor's id in the segmentation image."""
+    return np.array([int(a.per_scene_id[0]) for a in env.unwrapped.slot_actors], dtype=np.int32)

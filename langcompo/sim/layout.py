@@ -1,0 +1,116 @@
+"""Scene layouts: which instance sits in which slot, and where.
+
+A :class:`Layout` fully determines a scene, so demonstrations and evaluations are reproducible
+from it (and it is stored with each demonstration). :func:`sample_layouts` draws the layouts of a
+dataset. For the training split it covers the boundary values of every slot's position range first
+(its four corners), then a jittered grid over the range, as the paper requires: convex combinations
+of training latents cannot reach configurations outside their hull. The unseen split draws
+uniformly from the whole range.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from langcompo.errors import TaskError
+from langcompo.sim.objects import InstanceSet, ObjectInstance
+from langcompo.sim.spec import TaskSpec
+
+
+@dataclass(frozen=True)
+class Placement:
+    instance: str
+    x: float
+    y: float
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Slot placements in spec order, then distractor placements."""
+
+    slots: tuple[Placement, ...]
+    distractors: tuple[Placement, ...] = ()
+
+    def to_json(self) -> str:
+        return json.dumps(asdict(self))
+
+    @classmethod
+    def from_json(cls, text: str) -> "Layout":
+        data = json.loads(text)
+        return cls(tuple(Placement(**p) for p in data["slots"]), tuple(Placement(**p) for p in data["distractors"]))
+
+
+def _unit_design(n: int, rng: np.random.Generator, boundary_first: bool) -> np.ndarray:
+    """``n`` points in [0, 1]^2: corners then a jittered grid (train), or uniform (unseen)."""
+    if not boundary_first:
+        return rng.uniform(0.0, 1.0, size=(n, 2))
+    corners = np.array([[0.0, 0.0], [1.0, 1.0], [0.0, 1.0], [1.0, 0.0]])
+    points = [corners[: min(n, 4)]]
+    rest = n - len(points[0])
+    if rest > 0:
+        g = math.ceil(math.sqrt(rest))
+        cells = np.array([(i, j) for i in range(g) for j in range(g)], dtype=float)
+        cells = cells[rng.permutation(len(cells))[:rest]]
+        points.append((cells + rng.uniform(0.15, 0.85, size=cells.shape)) / g)
+    return np.concatenate(points)
+
+
+def sample_layouts(spec: TaskSpec, instances: InstanceSet, n: int, split: str, seed: int, max_tries: int = 200) -> list[Layout]:
+    """Draw ``n`` layouts of ``spec`` from ``split`` instances, deterministically for ``seed``."""
+    rng = np.random.default_rng(seed)
+    pools: list[list[ObjectInstance]] = []
+    for slot in spec.slots:
+        pool = instances.select(slot.categories, split)
+        if not pool:
+            raise TaskError(f"task {spec.name}: no {split} instances of {'/'.join(slot.categories)} in {instances.source}")
+        pools.append(pool)
+    # Per slot an independent design; a different corner order per slot pairs the corners differently.
+    designs = []
+    for s in range(len(spec.slots)):
+        d = _unit_design(n, rng, boundary_first=(split == "train"))
+        if split == "train":
+            d[: min(n, 4)] = np.roll(d[: min(n, 4)], s, axis=0)
+        designs.append(d)
+    layouts = []
+    for k in range(n):
+        placements = []
+        for s, slot in enumerate(spec.slots):
+            u = designs[s][k]
+            inst = pools[s][k % len(pools[s])] if split == "train" else pools[s][rng.integers(len(pools[s]))]
+            placements.append(
+                Placement(inst.id, float(slot.x[0] + u[0] * (slot.x[1] - slot.x[0])), float(slot.y[0] + u[1] * (slot.y[1] - slot.y[0])))
+            )
+        distractors = _sample_distractors(spec, instances, split, placements, rng, max_tries)
+        layouts.append(Layout(tuple(placements), tuple(distractors)))
+    return layouts
+
+
+def _sample_distractors(
+    spec: TaskSpec, instances: InstanceSet, split: str, placed: list[Placement], rng: np.random.Generator, max_tries: int
+) -> list[Placement]:
+    """Distractors of other categories than the picked one, placed clear of every other object."""
+    if spec.distractors == 0:
+        return []
+    picked = {instances[p.instance].category for p, s in zip(placed, spec.slots) if s.role == "pick"}
+    pool = [i for i in instances.select(spec.distractor_categories, split) if i.category not in picked]
+    if not pool:
+        raise TaskError(f"task {spec.name}: no {split} distractor instances in {instances.source}")
+    pick_slot = next(s for s in spec.slots if s.role == "pick")
+    x_range = (pick_slot.x[0] - 0.03, pick_slot.x[1] + 0.04)
+    y_range = (pick_slot.y[0] - 0.05, pick_slot.y[1] + 0.06)
+    out: list[Placement] = []
+    for _ in range(spec.distractors):
+        inst = pool[rng.integers(len(pool))]
+        for _ in range(max_tries):
+            x, y = rng.uniform(*x_range), rng.uniform(*y_range)
+            clear = all(
+                math.hypot(x - p.x, y - p.y) > inst.footprint + instances[p.instance].footprint + 0.035 for p in [*placed, *out]
+            )
+            if clear:
+                out.append(Placement(inst.id, float(x), float(y)))
+                break
+    return out

@@ -1,0 +1,117 @@
+"""Task specs: one YAML file per task under ``tasks/`` describes everything a task varies.
+
+A spec names the ManiSkill environment, the object slots (category, default prompt, role and
+position range), the scene camera, the phase lengths that make demonstrations time-aligned (their
+sum is the trajectory length T), the number of distractors, and the instance file whose ``train``
+and ``unseen`` splits the task draws from.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import yaml
+
+from langcompo.errors import TaskError
+
+TASKS_DIR = Path(__file__).resolve().parents[2] / "tasks"
+
+
+@dataclass(frozen=True)
+class SlotSpec:
+    """An object slot. ``x``/``y`` are the world-frame ranges (metres) its centre is drawn from."""
+
+    name: str
+    categories: tuple[str, ...]
+    prompt: str
+    role: str  # "pick" (grasped and moved) or "place" (the target)
+    x: tuple[float, float]
+    y: tuple[float, float]
+
+
+@dataclass(frozen=True)
+class CameraSpec:
+    """The fixed scene camera; ``fov`` in degrees. Default: a 128x128 front view."""
+
+    width: int = 128
+    height: int = 128
+    eye: tuple[float, float, float] = (0.28, 0.0, 0.50)
+    target: tuple[float, float, float] = (-0.03, 0.0, 0.0)
+    fov: float = 48.0
+
+
+@dataclass(frozen=True)
+class TaskSpec:
+    name: str
+    env_id: str
+    description: str
+    demonstrator: str  # "scripted" (top-down grasp and place) or "mplib" (ManiSkill's solutions)
+    slots: tuple[SlotSpec, ...]
+    phases: dict[str, int]
+    camera: CameraSpec = field(default_factory=CameraSpec)
+    distractors: int = 0
+    distractor_categories: tuple[str, ...] = ()
+    settle_steps: int = 20
+    instances: str = "instances.yaml"
+
+    @property
+    def T(self) -> int:  # noqa: N802 - the paper's symbol
+        """Trajectory length: the sum of the phase lengths."""
+        return int(sum(self.phases.values()))
+
+    @property
+    def slot_names(self) -> list[str]:
+        return [s.name for s in self.slots]
+
+    @property
+    def prompts(self) -> list[str]:
+        return [s.prompt for s in self.slots]
+
+    @property
+    def digest(self) -> str:
+        """A short hash of the spec, stored in datasets and models to detect a changed task."""
+        return hashlib.sha256(json.dumps(asdict(self), sort_keys=True).encode()).hexdigest()[:16]
+
+    def instances_path(self) -> Path:
+        return (TASKS_DIR / self.instances).resolve()
+
+
+def available_tasks() -> list[str]:
+    return sorted(p.stem for p in TASKS_DIR.glob("*.yaml") if p.stem != "instances")
+
+
+def load_task(name: str) -> TaskSpec:
+    """Load ``tasks/<name>.yaml``; an unknown name or an invalid file raises :class:`TaskError`."""
+    path = TASKS_DIR / f"{name}.yaml"
+    if not path.is_file() or name == "instances":
+        raise TaskError(f"unknown task {name!r} (available: {', '.join(available_tasks())})")
+    try:
+        data = yaml.safe_load(path.read_text())
+        slots = tuple(
+            SlotSpec(
+                name=s["name"],
+                categories=tuple(s["categories"]),
+                prompt=s["prompt"],
+                role=s["role"],
+                x=tuple(s["x"]),  # type: ignore[arg-type]
+                y=tuple(s["y"]),  # type: ignore[arg-type]
+            )
+            for s in data.pop("slots")
+        )
+        camera = CameraSpec(**{k: tuple(v) if isinstance(v, list) else v for k, v in data.pop("camera", {}).items()})
+        if "distractor_categories" in data:
+            data["distractor_categories"] = tuple(data["distractor_categories"])
+        spec = TaskSpec(slots=slots, camera=camera, **data)
+    except (KeyError, TypeError, yaml.YAMLError) as exc:
+        raise TaskError(f"invalid task spec {path}: {exc}") from exc
+    for slot in spec.slots:
+        if slot.role not in ("pick", "place"):
+            raise TaskError(f"task {name}: slot {slot.name!r} has role {slot.role!r}, expected pick or place")
+        if slot.x[0] > slot.x[1] or slot.y[0] > slot.y[1]:
+            raise TaskError(f"task {name}: slot {slot.name!r} has an empty position range")
+    if spec.demonstrator not in ("scripted", "mplib"):
+        raise TaskError(f"task {name}: demonstrator must be scripted or mplib")
+    return spec

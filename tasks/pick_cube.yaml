@@ -1,0 +1,12 @@
+# ManiSkill's PickCube-v1 (its own success: the cube within 2.5 cm of the goal, robot static),
+# with the scene camera. The goal marker is a slot so the image shows where to go.
+name: pick_cube
+env_id: LangcompoPickCube-v1
+description: ManiSkill PickCube-v1 - pick the red cube and move it to the green goal marker.
+demonstrator: mplib
+slots:
+  - {name: cube, categories: [cube], prompt: cube, role: pick, x: [-0.1, 0.1], y: [-0.1, 0.1]}
+  - {name: goal, categories: [ball], prompt: green sphere, role: place, x: [-0.1, 0.1], y: [-0.1, 0.1]}
+phases: {reach: 20, grasp: 12, close: 6, move: 30}
+settle_steps: 10
+camera: {width: 128, height: 128}
