@@ -1,0 +1,136 @@
+"""Configs of the scene model: architecture, the three training stages, and latent search.
+
+Defaults were chosen by measurement on the synthetic 2-D scenes on a 2-core CPU (see
+``bench/scene.py`` and the scene section of BENCHMARKS.md) and the prototype notes
+(``shared/notes/scene-model-prototype.md``): width 64 x 3 layers suffices, 1500 background steps
+lift the PSNR ceiling, and the search needs full-image, blurred-then-sharpened scoring.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from langcompo.config import Config, check
+
+
+@dataclass
+class SceneModelConfig(Config):
+    """Architecture of the spatial MoE, Eq. (1)-(2).
+
+    ``coord_dim`` 2 / ``out_channels`` 3 is an RGB image model; 3 / 1 an occupancy model.
+    ``image_size`` (H, W) is the working resolution images and masks are resized to (area
+    interpolation / any-pixel) for training and search; renders may use any size.
+    """
+
+    coord_dim: int = 2
+    out_channels: int = 3
+    latent_dim: int = 8
+    object_width: int = 64
+    object_depth: int = 3
+    object_frequencies: int = 6
+    background_width: int = 64
+    background_depth: int = 3
+    background_frequencies: int = 7
+    deform_width: int = 64
+    deform_depth: int = 2
+    deform_frequencies: int = 2
+    background_logit: float = 0.0
+    latent_init_std: float = 0.1
+    image_size: tuple[int, int] = (64, 64)
+
+    def validate(self) -> None:
+        check(self.coord_dim >= 1, "coord_dim must be >= 1")
+        check(self.out_channels >= 1, "out_channels must be >= 1")
+        check(self.latent_dim >= 1, "latent_dim must be >= 1")
+        for name in ("object", "background", "deform"):
+            check(getattr(self, f"{name}_width") >= 1, f"{name}_width must be >= 1")
+            check(getattr(self, f"{name}_depth") >= 1, f"{name}_depth must be >= 1")
+            check(getattr(self, f"{name}_frequencies") >= 0, f"{name}_frequencies must be >= 0")
+        check(self.latent_init_std > 0, "latent_init_std must be > 0")
+        check(len(self.image_size) == 2 and min(self.image_size) >= 4, "image_size must be (H, W), both >= 4")
+
+
+@dataclass
+class StageConfig(Config):
+    """One training stage: Adam with cosine decay from ``lr`` over ``steps``, ``batch_size`` points."""
+
+    steps: int = 1000
+    lr: float = 2e-3
+    batch_size: int = 4096
+
+    def validate(self) -> None:
+        check(self.steps >= 0, "steps must be >= 0")
+        check(self.lr > 0, "lr must be > 0")
+        check(self.batch_size >= 1, "batch_size must be >= 1")
+
+
+@dataclass
+class SceneTrainConfig(Config):
+    """The paper's three stages (Sec. IV-B) and their sampling and regularisation.
+
+    background: F_bg on pixels outside every mask. objects: each (F_i, l_i, Delta_i) against the
+    background with box-importance sampling, a zoom curriculum and an offset warm-up. joint: the
+    full composition, Eq. (1), all parts trained (the background at ``joint_background_lr_scale``).
+    """
+
+    background: StageConfig = field(default_factory=lambda: StageConfig(steps=1500, lr=2e-3, batch_size=4096))
+    objects: StageConfig = field(default_factory=lambda: StageConfig(steps=900, lr=2e-3, batch_size=2048))
+    joint: StageConfig = field(default_factory=lambda: StageConfig(steps=500, lr=1e-3, batch_size=4096))
+    object_fraction: float = 0.5
+    zoom_start: float = 1.25
+    zoom_end: float = 3.0
+    zoom_fraction: float = 0.6
+    offset_warmup: float = 0.4
+    offset_weight: float = 1.0
+    lipschitz_weight: float = 1e-9
+    joint_background_lr_scale: float = 0.1
+    checkpoint_every: int = 300
+
+    def validate(self) -> None:
+        check(0.0 <= self.object_fraction <= 1.0, "object_fraction must be in [0, 1]")
+        check(0.0 < self.zoom_start <= self.zoom_end, "need 0 < zoom_start <= zoom_end")
+        check(0.0 <= self.zoom_fraction <= 1.0, "zoom_fraction must be in [0, 1]")
+        check(0.0 <= self.offset_warmup <= 1.0, "offset_warmup must be in [0, 1]")
+        check(self.offset_weight >= 0 and self.lipschitz_weight >= 0, "loss weights must be >= 0")
+        check(self.joint_background_lr_scale >= 0, "joint_background_lr_scale must be >= 0")
+        check(self.checkpoint_every >= 1, "checkpoint_every must be >= 1")
+
+
+@dataclass
+class SearchConfig(Config):
+    """Algorithm 1 and the corner-set growth of Sec. IV-C.
+
+    num_samples P Dirichlet(``concentration``) weight vectors are scored on a ``score_stride``-
+    subsampled, ``blur_sigma``-blurred full image; the best ``preselect`` L' are refined for
+    ``refine_steps`` projected-Adam steps on their convex weights while the blur anneals to 0; the
+    final errors (MSE on the sharp full image) keep candidates with E < ``threshold`` * E_min, at
+    most ``max_candidates`` L. A training instance counts as reconstructed by a corner set when the
+    search's PSNR is within ``corner_tolerance_db`` of its trained latent's; sets start at
+    ``min_corners`` (two only span a line; the prototype needed three or more for 2-D positions).
+    """
+
+    num_samples: int = 128
+    preselect: int = 4
+    max_candidates: int = 4
+    threshold: float = 1.5
+    refine_steps: int = 20
+    refine_lr: float = 0.05
+    concentration: float = 0.5
+    blur_sigma: float = 3.0
+    score_stride: int = 2
+    refine_stride: int = 2
+    corner_tolerance_db: float = 1.0
+    min_corners: int = 3
+    max_corners: int = 12
+
+    def validate(self) -> None:
+        check(self.num_samples >= 1, "num_samples must be >= 1")
+        check(1 <= self.preselect <= self.num_samples, "need 1 <= preselect <= num_samples")
+        check(1 <= self.max_candidates, "max_candidates must be >= 1")
+        check(self.threshold >= 1.0, "threshold (lambda) must be >= 1")
+        check(self.refine_steps >= 0 and self.refine_lr > 0, "refine_steps >= 0 and refine_lr > 0")
+        check(self.concentration > 0, "concentration must be > 0")
+        check(self.blur_sigma >= 0, "blur_sigma must be >= 0")
+        check(self.score_stride >= 1 and self.refine_stride >= 1, "strides must be >= 1")
+        check(self.corner_tolerance_db >= 0, "corner_tolerance_db must be >= 0")
+        check(2 <= self.min_corners <= self.max_corners, "need 2 <= min_corners <= max_corners")

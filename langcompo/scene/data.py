@@ -1,0 +1,87 @@
+"""SceneInputs at the working resolution: resizing, and the coarse boxes the training samples from.
+
+Inputs may come at any size (128 x 128 from the simulator, 64 x 64 from the synthetic scenes);
+images are resized with area interpolation and masks with "any pixel" (a working pixel is inside
+a mask if any input pixel under it is), so a coarse mask never loses a thin object.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+import torch
+
+from langcompo.errors import LangcompoError
+from langcompo.types import SceneInputs
+
+
+def resize_image(image: np.ndarray, size: tuple[int, int]) -> np.ndarray:
+    """float [H, W, C] -> float32 [h, w, C], area interpolation (exact when sizes match)."""
+    h, w = size
+    image = np.asarray(image, dtype=np.float32)
+    if image.shape[:2] == (h, w):
+        return image.copy()
+    out = cv2.resize(image, (w, h), interpolation=cv2.INTER_AREA)
+    return out.reshape(h, w, -1)
+
+
+def resize_masks(masks: np.ndarray, size: tuple[int, int]) -> np.ndarray:
+    """bool [N, H, W] -> bool [N, h, w]: downsampling keeps a pixel if any input pixel under it is set."""
+    h, w = size
+    masks = np.asarray(masks, dtype=bool)
+    if masks.shape[1:] == (h, w):
+        return masks.copy()
+    stack = masks.transpose(1, 2, 0).astype(np.float32)  # [H, W, N]
+    interp = cv2.INTER_AREA if h <= masks.shape[1] and w <= masks.shape[2] else cv2.INTER_NEAREST
+    out = cv2.resize(stack, (w, h), interpolation=interp).reshape(h, w, -1)
+    return (out > 1e-6).transpose(2, 0, 1)
+
+
+def mask_boxes(masks: np.ndarray) -> np.ndarray:
+    """bool [..., H, W] -> float32 [..., 4] bounding boxes (x0, y0, x1, y1) in [-1, 1] pixel-edge coordinates."""
+    h, w = masks.shape[-2:]
+    flat = masks.reshape(-1, h, w)
+    boxes = np.zeros((flat.shape[0], 4), np.float32)
+    for n, m in enumerate(flat):
+        rows, cols = np.flatnonzero(m.any(axis=1)), np.flatnonzero(m.any(axis=0))
+        if rows.size == 0:
+            raise LangcompoError("an object mask is empty: every slot must be marked in every training image")
+        boxes[n] = [cols[0] * 2 / w - 1, rows[0] * 2 / h - 1, (cols[-1] + 1) * 2 / w - 1, (rows[-1] + 1) * 2 / h - 1]
+    return boxes.reshape(*masks.shape[:-2], 4)
+
+
+@dataclass
+class PreparedScenes:
+    """Training tensors at the working resolution.
+
+    images [K, C, H, W]; masks bool [K, N, H, W]; centres, half [K, N, 2]: coarse box centre and
+    half-extent (x, y) in [-1, 1] coordinates.
+    """
+
+    images: torch.Tensor
+    masks: torch.Tensor
+    centres: torch.Tensor
+    half: torch.Tensor
+
+    @property
+    def num_demos(self) -> int:
+        return int(self.images.shape[0])
+
+    @property
+    def num_objects(self) -> int:
+        return int(self.masks.shape[1])
+
+
+def prepare(inputs: SceneInputs, size: tuple[int, int]) -> PreparedScenes:
+    """Resize ``inputs`` to ``size`` (H, W) and derive the coarse boxes."""
+    images = np.stack([resize_image(im, size) for im in inputs.images])  # [K, H, W, C]
+    masks = np.stack([resize_masks(m, size) for m in inputs.masks])  # [K, N, H, W]
+    boxes = torch.from_numpy(mask_boxes(masks))  # [K, N, 4]
+    return PreparedScenes(
+        images=torch.from_numpy(images).permute(0, 3, 1, 2).contiguous(),
+        masks=torch.from_numpy(masks),
+        centres=(boxes[..., :2] + boxes[..., 2:]) / 2,
+        half=(boxes[..., 2:] - boxes[..., :2]) / 2,
+    )

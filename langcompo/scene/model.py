@@ -1,0 +1,134 @@
+"""The spatial mixture-of-experts scene model, Eq. (1)-(2) of Sec. IV-A.
+
+    I^(x | {z_i}) = sum_i M_i(x_i) F_i(x_i) + M_bg F_bg(x),   x_i = x - Delta_i(x | z_i)
+    M_i(x_i) = exp(l_i(x_i)) / (exp(l_bg) + sum_j exp(l_j(x_j)))
+
+Each object expert is one coordinate MLP giving the appearance F_i and the logit l_i of the
+deformed coordinate, plus a FiLM-conditioned deformation field Delta_i (fields.py). The background
+logit l_bg is a constant buffer, not trained. Per-demonstration latents z_i^(k) are an
+auto-decoder table learned with the networks.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from torch import nn
+
+from langcompo.io import load_checkpoint, save_checkpoint, write_json
+from langcompo.scene.config import SceneModelConfig
+from langcompo.scene.fields import CoordinateMLP, FiLMDeformation
+
+CHECKPOINT_KIND = "scene_model"
+
+
+def pixel_grid(height: int, width: int) -> torch.Tensor:
+    """Pixel-centre coordinates [H * W, 2] as (x, y) in [-1, 1], x right, y down, row-major."""
+    ys = (torch.arange(height, dtype=torch.float32) * 2 + 1) / height - 1
+    xs = (torch.arange(width, dtype=torch.float32) * 2 + 1) / width - 1
+    gy, gx = torch.meshgrid(ys, xs, indexing="ij")
+    return torch.stack([gx, gy], dim=-1).reshape(-1, 2)
+
+
+class ObjectExpert(nn.Module):
+    """Expert i: Delta_i(x | z_i) and (F_i, l_i)(x_i) on the deformed coordinate."""
+
+    def __init__(self, config: SceneModelConfig, generator: torch.Generator | None) -> None:
+        super().__init__()
+        c = config
+        self.deformation = FiLMDeformation(
+            c.coord_dim, c.latent_dim, c.deform_width, c.deform_depth, c.deform_frequencies, generator
+        )
+        self.field = CoordinateMLP(
+            c.coord_dim, c.out_channels + 1, c.object_width, c.object_depth, c.object_frequencies, generator
+        )
+
+    def forward(self, x: torch.Tensor, z: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """x [..., P, D], z [..., d_z] -> colour [..., P, C] in (0, 1), logit [..., P], offset [..., P, D]."""
+        offset = self.deformation(x, z)  # [..., P, D]
+        out = self.field(x - offset)  # [..., P, C + 1]
+        return torch.sigmoid(out[..., :-1]), out[..., -1], offset
+
+
+class SceneModel(nn.Module):
+    """N object experts, a background field and a [K, N, d_z] latent table (auto-decoder)."""
+
+    def __init__(
+        self, config: SceneModelConfig, num_objects: int, num_demos: int, generator: torch.Generator | None = None
+    ) -> None:
+        super().__init__()
+        self.config, self.num_objects, self.num_demos = config, num_objects, num_demos
+        self.experts = nn.ModuleList(ObjectExpert(config, generator) for _ in range(num_objects))
+        self.background = CoordinateMLP(
+            config.coord_dim,
+            config.out_channels,
+            config.background_width,
+            config.background_depth,
+            config.background_frequencies,
+            generator,
+        )
+        z0 = torch.randn(num_demos, num_objects, config.latent_dim, generator=generator) * config.latent_init_std
+        self.latents = nn.Parameter(z0)  # [K, N, d_z]
+        self.register_buffer("background_logit", torch.tensor(float(config.background_logit)))
+        # Mean coarse-mask area per slot in the training images: the search handles larger first.
+        self.register_buffer("object_area", torch.zeros(num_objects))
+
+    def background_colour(self, x: torch.Tensor) -> torch.Tensor:
+        """F_bg(x): [..., P, D] -> [..., P, C]."""
+        return torch.sigmoid(self.background(x))
+
+    def compose(
+        self, x: torch.Tensor, z: torch.Tensor, objects: list[int] | None = None
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """Eq. (1): x [B, P, D], z [B, N, d_z] -> image [B, P, C], masks [B, P, n] of ``objects``.
+
+        ``objects`` (default all) selects which experts take part; the others are left out of the
+        softmax, as in the sequential search where later objects are not yet placed.
+        """
+        objects = list(range(self.num_objects)) if objects is None else objects
+        colours, logits = [], []
+        for i in objects:
+            colour, logit, _ = self.experts[i](x, z[:, i])
+            colours.append(colour)
+            logits.append(logit)
+        colours.append(self.background_colour(x))
+        logits.append(self.background_logit.expand_as(x[..., 0]))
+        weights = torch.softmax(torch.stack(logits, dim=-1), dim=-1)  # [B, P, n + 1], Eq. (2)
+        image = (weights[..., None] * torch.stack(colours, dim=-2)).sum(dim=-2)  # [B, P, C]
+        return image, weights[..., :-1]
+
+    @torch.no_grad()
+    def render(self, z: torch.Tensor, size: tuple[int, int]) -> tuple[torch.Tensor, torch.Tensor]:
+        """z [N, d_z] -> image [H, W, C], masks [N, H, W] at any ``size`` (the field is continuous)."""
+        h, w = size
+        image, masks = self.compose(pixel_grid(h, w)[None], z[None])
+        return image[0].reshape(h, w, -1), masks[0].T.reshape(-1, h, w)
+
+    def save(self, folder: str | Path, metrics: dict[str, Any] | None = None) -> None:
+        """Write ``config.json`` + ``weights.safetensors`` (+ ``metrics.json``) to ``folder``."""
+        meta = {"num_objects": self.num_objects, "num_demos": self.num_demos}
+        save_checkpoint(folder, CHECKPOINT_KIND, SceneModelConfig.VERSION, self.config.to_dict(), self.state_dict(), meta)
+        if metrics is not None:
+            write_json(Path(folder) / "metrics.json", metrics)
+
+    @classmethod
+    def load(cls, folder: str | Path) -> SceneModel:
+        """Read a folder written by :meth:`save`; raises ``CheckpointError`` naming what is wrong."""
+        config_dict, state, meta = load_checkpoint(folder, CHECKPOINT_KIND, SceneModelConfig.VERSION)
+        model = cls(SceneModelConfig.from_dict(config_dict), int(meta["num_objects"]), int(meta["num_demos"]))
+        model.load_state_dict(state)
+        return model.eval()
+
+
+def build_scene_model(config: SceneModelConfig, num_objects: int, num_demos: int, seed: int) -> SceneModel:
+    """A freshly initialised model, deterministic for ``seed``."""
+    return SceneModel(config, num_objects, num_demos, torch.Generator().manual_seed(seed))
+
+
+def render(model: SceneModel, z: np.ndarray, size: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+    """Render latents z [N, d_z] -> (image float32 [H, W, C] in [0, 1], masks float32 [N, H, W])."""
+    image, masks = model.render(torch.as_tensor(z, dtype=torch.float32), size)
+    return image.numpy(), masks.numpy()

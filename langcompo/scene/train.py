@@ -1,0 +1,290 @@
+"""Training the spatial MoE in the paper's three stages (Sec. IV-B), resumable and deterministic.
+
+1. Background: F_bg on the pixels outside every coarse mask, of all images.
+2. Object-centric: each expert i composed with the (frozen) background, M_i = sigmoid(l_i - l_bg).
+   Half of the points are importance-sampled in a window around mask i (position-aware zoom
+   curriculum: the window grows from ``zoom_start`` to ``zoom_end`` box half-extents, so small
+   objects first get many sub-pixel samples); points inside *other* objects' masks take the
+   background model's colour as target, so no expert learns another object. During the first
+   ``offset_warmup`` of the stage, the offsets inside mask i are pulled towards the box centre
+   minus the mean centre: without it the template smears over all positions (prototype note 1).
+3. Joint: the full composition, Eq. (1), all parts trained together.
+Every deformation network carries the Lipschitz regulariser prod_l softplus(c_l).
+
+Points are continuous coordinates with bilinear image targets (masks: nearest). All sampling
+draws from one ``torch.Generator`` seeded by ``seed``; its state is checkpointed with the model
+and Adam state, so a resumed run continues exactly where the interrupted one stopped.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import shutil
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+from langcompo.errors import CheckpointError
+from langcompo.io import load_checkpoint, read_json, save_checkpoint, write_json
+from langcompo.progress import progress_bar
+from langcompo.scene.config import SceneModelConfig, SceneTrainConfig, StageConfig
+from langcompo.scene.data import PreparedScenes, prepare
+from langcompo.scene.model import SceneModel, build_scene_model, pixel_grid
+from langcompo.types import SceneInputs
+
+STATE_KIND = "scene_train_state"
+STATE_VERSION = 1
+STAGES = ("background", "objects", "joint")
+
+
+def inputs_digest(inputs: SceneInputs) -> str:
+    """A short hash of the training inputs, so a resume never continues on different data."""
+    h = hashlib.sha1()
+    h.update(np.ascontiguousarray(inputs.images, dtype=np.float32).tobytes())
+    h.update(np.ascontiguousarray(inputs.masks, dtype=bool).tobytes())
+    return h.hexdigest()[:16]
+
+
+def sample_bilinear(images: torch.Tensor, k: torch.Tensor, pts: torch.Tensor) -> torch.Tensor:
+    """Bilinear lookup: images [K, C, H, W], image index k [B], points [B, 2] in [-1, 1] -> [B, C]."""
+    _, c, h, w = images.shape
+    px = ((pts[:, 0] + 1) * w / 2 - 0.5).clamp(0, w - 1)  # [B]
+    py = ((pts[:, 1] + 1) * h / 2 - 0.5).clamp(0, h - 1)
+    x0, y0 = px.floor().long().clamp(max=w - 2), py.floor().long().clamp(max=h - 2)
+    fx, fy = (px - x0)[:, None], (py - y0)[:, None]  # [B, 1]
+    flat = images.permute(0, 2, 3, 1).reshape(-1, c)  # [K H W, C]
+    base = k * (h * w)
+
+    def at(yy: torch.Tensor, xx: torch.Tensor) -> torch.Tensor:
+        return flat[base + yy * w + xx]
+
+    top = at(y0, x0) * (1 - fx) + at(y0, x0 + 1) * fx
+    bottom = at(y0 + 1, x0) * (1 - fx) + at(y0 + 1, x0 + 1) * fx
+    return top * (1 - fy) + bottom * fy
+
+
+def sample_nearest(masks: torch.Tensor, k: torch.Tensor, pts: torch.Tensor) -> torch.Tensor:
+    """Nearest lookup: masks bool [K, N, H, W], k [B], points [B, 2] -> bool [B, N]."""
+    _, n, h, w = masks.shape
+    col = ((pts[:, 0] + 1) * w / 2).long().clamp(0, w - 1)
+    row = ((pts[:, 1] + 1) * h / 2).long().clamp(0, h - 1)
+    return masks[k, :, row, col]
+
+
+def _cosine(base_lr: float, step: int, total: int) -> float:
+    return base_lr * 0.5 * (1 + math.cos(math.pi * step / max(total, 1)))
+
+
+class _Trainer:
+    """Holds the model, the data and the sampling state of one training run."""
+
+    def __init__(self, model: SceneModel, data: PreparedScenes, config: SceneTrainConfig, generator: torch.Generator):
+        self.model, self.data, self.config, self.gen = model, data, config, generator
+        k, _, h, w = data.images.shape
+        self.grid = pixel_grid(h, w)  # [H W, 2]
+        outside = ~data.masks.any(dim=1).reshape(k, -1)  # [K, H W]
+        self.background_pixels = outside.reshape(-1).nonzero().squeeze(1)  # flat (k, p) indices
+        self.mean_centre = data.centres.mean(dim=0)  # [N, 2], the canonical position of each template
+
+    # -- optimisers, one per stage -------------------------------------------------------------
+    def optimizer(self, stage: str) -> torch.optim.Adam:
+        m, c = self.model, self.config
+        experts = [p for e in m.experts for p in e.parameters()]
+        if stage == "background":
+            groups = [{"params": list(m.background.parameters()), "lr": c.background.lr, "base_lr": c.background.lr}]
+        elif stage == "objects":
+            groups = [{"params": [*experts, m.latents], "lr": c.objects.lr, "base_lr": c.objects.lr}]
+        else:
+            bg_lr = c.joint.lr * c.joint_background_lr_scale
+            groups = [
+                {"params": [*experts, m.latents], "lr": c.joint.lr, "base_lr": c.joint.lr},
+                {"params": list(m.background.parameters()), "lr": bg_lr, "base_lr": bg_lr},
+            ]
+        return torch.optim.Adam(groups)
+
+    # -- point sampling ------------------------------------------------------------------------
+    def _uniform(self, count: int) -> tuple[torch.Tensor, torch.Tensor]:
+        k = torch.randint(self.data.num_demos, (count,), generator=self.gen)
+        pts = torch.rand(count, 2, generator=self.gen) * 2 - 1
+        return k, pts
+
+    def _around(self, count: int, objects: torch.Tensor, zoom: float) -> tuple[torch.Tensor, torch.Tensor]:
+        """Points in a window of ``zoom`` box half-extents around object ``objects[b]`` of image k[b]."""
+        k = torch.randint(self.data.num_demos, (count,), generator=self.gen)
+        u = torch.rand(count, 2, generator=self.gen) * 2 - 1
+        centre, half = self.data.centres[k, objects], self.data.half[k, objects]  # [B, 2]
+        return k, (centre + u * half * zoom).clamp(-1, 1)
+
+    def _mixed(self, count: int, objects: torch.Tensor, zoom: float) -> tuple[torch.Tensor, torch.Tensor]:
+        n_obj = int(round(count * self.config.object_fraction))
+        k_a, p_a = self._around(n_obj, objects[:n_obj], zoom)
+        k_u, p_u = self._uniform(count - n_obj)
+        return torch.cat([k_a, k_u]), torch.cat([p_a, p_u])
+
+    # -- the three losses ----------------------------------------------------------------------
+    def background_loss(self, stage: StageConfig, step: int) -> torch.Tensor:
+        h_w = self.grid.shape[0]
+        pick = torch.randint(self.background_pixels.numel(), (stage.batch_size,), generator=self.gen)
+        flat = self.background_pixels[pick]
+        k, p = flat // h_w, flat % h_w
+        pts = self.grid[p]  # [B, 2]
+        target = self.data.images[k, :, p // self.data.images.shape[-1], p % self.data.images.shape[-1]]  # [B, C]
+        return F.mse_loss(self.model.background_colour(pts), target)
+
+    def object_loss(self, stage: StageConfig, step: int) -> torch.Tensor:
+        c, m = self.config, self.model
+        ramp = min(1.0, step / max(c.zoom_fraction * stage.steps, 1.0))
+        zoom = c.zoom_start + (c.zoom_end - c.zoom_start) * ramp
+        warmup = step < c.offset_warmup * stage.steps
+        total = torch.zeros(())
+        for i, expert in enumerate(m.experts):
+            k, pts = self._mixed(stage.batch_size, torch.full((stage.batch_size,), i), zoom)
+            inside = sample_nearest(self.data.masks, k, pts)  # [B, N]
+            own = inside[:, i]
+            other = inside.clone()
+            other[:, i] = False
+            with torch.no_grad():
+                background = m.background_colour(pts)  # [B, C]
+            target = torch.where((other.any(dim=1) & ~own)[:, None], background, sample_bilinear(self.data.images, k, pts))
+            colour, logit, offset = expert(pts[:, None], m.latents[k, i])  # [B, 1, C], [B, 1], [B, 1, D]
+            mask = torch.sigmoid(logit - m.background_logit)[..., None]  # [B, 1, 1]
+            pred = (mask * colour + (1 - mask) * background[:, None])[:, 0]  # [B, C]
+            total = total + F.mse_loss(pred, target) + c.lipschitz_weight * expert.deformation.lipschitz_bound()
+            if warmup and own.any():
+                goal = self.data.centres[k[own], i] - self.mean_centre[i]  # [B_own, 2]
+                total = total + c.offset_weight * F.mse_loss(offset[own, 0], goal)
+        return total
+
+    def joint_loss(self, stage: StageConfig, step: int) -> torch.Tensor:
+        c, m = self.config, self.model
+        objects = torch.randint(m.num_objects, (stage.batch_size,), generator=self.gen)
+        k, pts = self._mixed(stage.batch_size, objects, c.zoom_end)
+        image, _ = m.compose(pts[:, None], m.latents[k])  # [B, 1, C]
+        loss = F.mse_loss(image[:, 0], sample_bilinear(self.data.images, k, pts))
+        return loss + c.lipschitz_weight * sum(e.deformation.lipschitz_bound() for e in m.experts)
+
+
+@torch.no_grad()
+def training_psnr(model: SceneModel, data: PreparedScenes) -> np.ndarray:
+    """PSNR [K] of each training image rendered from its own latents, at the working resolution."""
+    k, _, h, w = data.images.shape
+    image, _ = model.compose(pixel_grid(h, w).expand(k, -1, -1), model.latents)  # [K, H W, C]
+    target = data.images.permute(0, 2, 3, 1).reshape(k, h * w, -1)
+    mse = ((image - target) ** 2).mean(dim=(1, 2)).clamp_min(1e-10)
+    return (-10 * torch.log10(mse)).numpy()
+
+
+def _save_state(folder: Path, run: dict[str, Any], model: SceneModel, opt, gen: torch.Generator, stage: int, step: int):
+    """Checkpoint before (stage, step); the Adam state is kept only mid-stage (a new stage starts afresh)."""
+    state = {f"model.{k}": v for k, v in model.state_dict().items()}
+    for pid, entries in (opt.state_dict()["state"].items() if step > 0 else ()):
+        for name, value in entries.items():
+            state[f"optim.{pid}.{name}"] = torch.as_tensor(value, dtype=torch.float32).reshape(-1) if name == "step" else value
+    state["generator"] = gen.get_state()
+    meta = {"stage": stage, "step": step}
+    save_checkpoint(folder, STATE_KIND, STATE_VERSION, run, state, meta)
+
+
+def _load_state(folder: Path, run: dict[str, Any], model: SceneModel, gen: torch.Generator, trainer: _Trainer):
+    """Restore model, generator, and the optimiser of the interrupted stage; returns (stage, step, opt)."""
+    config, state, meta = load_checkpoint(folder, STATE_KIND, STATE_VERSION)
+    if config != run:
+        raise CheckpointError(
+            f"{folder} was written for other inputs or configs than this run; pass resume=False or another out_dir"
+        )
+    model.load_state_dict({k[6:]: v for k, v in state.items() if k.startswith("model.")})
+    gen.set_state(state["generator"])
+    stage, step = int(meta["stage"]), int(meta["step"])
+    opt = trainer.optimizer(STAGES[stage])
+    opt_state: dict[int, dict[str, torch.Tensor]] = {}
+    for key, value in state.items():
+        if key.startswith("optim."):
+            _, pid, name = key.split(".")
+            opt_state.setdefault(int(pid), {})[name] = value.reshape(()) if name == "step" else value
+    if opt_state:
+        saved = opt.state_dict()
+        saved["state"] = opt_state
+        opt.load_state_dict(saved)
+    return stage, step, opt
+
+
+def train_scene_model(
+    inputs: SceneInputs,
+    model_config: SceneModelConfig | None = None,
+    train_config: SceneTrainConfig | None = None,
+    out_dir: str | Path | None = None,
+    seed: int = 0,
+    resume: bool = True,
+) -> SceneModel:
+    """Train the spatial MoE on ``inputs`` through the three stages; deterministic for ``seed``.
+
+    With ``out_dir``, training state is checkpointed every ``checkpoint_every`` steps to
+    ``out_dir/train_state`` and the finished model is saved to ``out_dir`` (config.json,
+    weights.safetensors, metrics.json with per-stage seconds and the training PSNR). With
+    ``resume``, a finished model in ``out_dir`` is loaded and returned, and an interrupted run
+    continues from its last checkpoint; either must have been made from the same inputs, configs
+    and seed, else ``CheckpointError``.
+    """
+    model_config = model_config or SceneModelConfig()
+    train_config = train_config or SceneTrainConfig()
+    run = {
+        "model": model_config.to_dict(),
+        "train": train_config.to_dict(),
+        "seed": seed,
+        "inputs": inputs_digest(inputs),
+    }
+    out = Path(out_dir) if out_dir is not None else None
+    if out is not None and resume and (out / "training.json").is_file():
+        if read_json(out / "training.json") != run:
+            raise CheckpointError(f"{out} holds a model trained on other inputs or configs; pass resume=False")
+        return SceneModel.load(out)
+
+    data = prepare(inputs, model_config.image_size)
+    model = build_scene_model(model_config, data.num_objects, data.num_demos, seed)
+    model.object_area.copy_(data.masks.float().mean(dim=(0, 2, 3)))
+    gen = torch.Generator().manual_seed(seed)
+    trainer = _Trainer(model, data, train_config, gen)
+    state_dir = out / "train_state" if out is not None else None
+
+    start_stage, start_step, opt = 0, 0, None
+    if state_dir is not None and resume and state_dir.is_dir():
+        start_stage, start_step, opt = _load_state(state_dir, run, model, gen, trainer)
+
+    losses = (trainer.background_loss, trainer.object_loss, trainer.joint_loss)
+    seconds: dict[str, float] = {}
+    model.train()
+    for stage_index in range(start_stage, len(STAGES)):
+        name, stage = STAGES[stage_index], getattr(train_config, STAGES[stage_index])
+        first = start_step if stage_index == start_stage else 0
+        if opt is None or stage_index != start_stage:
+            opt = trainer.optimizer(name)
+        began = time.perf_counter()
+        with progress_bar(f"scene: {name}", stage.steps) as advance:
+            advance(first)
+            for step in range(first, stage.steps):
+                for group in opt.param_groups:
+                    group["lr"] = _cosine(group["base_lr"], step, stage.steps)
+                loss = losses[stage_index](stage, step)
+                opt.zero_grad(set_to_none=True)
+                loss.backward()
+                opt.step()
+                advance(loss=float(loss.detach()))
+                done = step + 1
+                if state_dir is not None and (done % train_config.checkpoint_every == 0 or done == stage.steps):
+                    next_stage, next_step = (stage_index, done) if done < stage.steps else (stage_index + 1, 0)
+                    if next_stage < len(STAGES):
+                        _save_state(state_dir, run, model, opt, gen, next_stage, next_step)
+        seconds[name] = time.perf_counter() - began
+        opt = None
+    model.eval()
+    if out is not None:
+        psnr = training_psnr(model, data)
+        model.save(out, {"seconds": seconds, "train_psnr_mean": float(psnr.mean()), "train_psnr": psnr.tolist()})
+        write_json(out / "training.json", run)
+        shutil.rmtree(state_dir, ignore_errors=True)
+    return model
