@@ -1,0 +1,105 @@
+"""The prompt vocabulary: phrasings per category (train vs held out) and colour words.
+
+The paper (Sec. V, real-world Tasks 2-3) prompts a language segmenter with category nouns ("ball",
+"box", "cup", "rectangle paper") and with instance descriptions ("tennis ball", "blue ball", "glass
+cup", "mug"). The embedded segmenter learns that mapping from a vocabulary: a prompt is an optional
+colour word followed by a phrasing of a category. ``prompts/vocabulary.yaml`` holds it; held-out
+phrasings are never trained on and measure generalisation over wordings.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from langcompo.errors import LangcompoError
+
+DEFAULT_VOCABULARY = Path(__file__).resolve().parents[2] / "prompts" / "vocabulary.yaml"
+
+
+@dataclass(frozen=True)
+class PromptSpec:
+    """What a prompt refers to: every object of ``category``, restricted to ``colour`` if given."""
+
+    text: str
+    category: str
+    colour: str | None = None
+
+    def matches(self, category: str, colour: str) -> bool:
+        return category == self.category and (self.colour is None or colour == self.colour)
+
+
+@dataclass(frozen=True)
+class Vocabulary:
+    """Categories with their train and held-out phrasings, and colour words with nominal RGB."""
+
+    train: dict[str, tuple[str, ...]]
+    held_out: dict[str, tuple[str, ...]]
+    colours: dict[str, tuple[int, int, int]]
+
+    @property
+    def categories(self) -> tuple[str, ...]:
+        return tuple(self.train)
+
+    def default_prompt(self, category: str) -> str:
+        """The category's first train phrasing, e.g. ``"ball"``."""
+        return self.train[category][0]
+
+    def sample(
+        self, category: str, rng: np.random.Generator, split: str = "train", colour: str | None = None
+    ) -> PromptSpec:
+        """A random phrasing of ``category`` from ``split``, prefixed by ``colour`` when given."""
+        phrasings = self.train[category] if split == "train" else self.held_out[category]
+        phrase = phrasings[int(rng.integers(len(phrasings)))]
+        text = f"{colour} {phrase}" if colour else phrase
+        return PromptSpec(text=text, category=category, colour=colour)
+
+    def parse(self, prompt: str) -> PromptSpec | None:
+        """Resolve a prompt written in this vocabulary (any split); ``None`` if it is not one.
+
+        Used to score held-out phrasings and by callers that map prompts to ground-truth actors.
+        """
+        words = prompt.strip().lower().split()
+        colour = words[0] if words and words[0] in self.colours else None
+        phrase = " ".join(words[1:] if colour else words)
+        for category in self.categories:
+            if phrase in self.train[category] or phrase in self.held_out[category]:
+                return PromptSpec(text=prompt, category=category, colour=colour)
+        return None
+
+    def all_prompts(self, split: str = "train", with_colours: bool = True) -> list[str]:
+        """Every prompt of ``split``: bare phrasings, then colour-prefixed ones if asked."""
+        table = self.train if split == "train" else self.held_out
+        bare = [p for phrases in table.values() for p in phrases]
+        coloured = [f"{c} {p}" for p in bare for c in self.colours] if with_colours else []
+        return bare + coloured
+
+
+def load_vocabulary(path: str | Path = DEFAULT_VOCABULARY) -> Vocabulary:
+    """Read and validate a vocabulary YAML (layout: see ``prompts/vocabulary.yaml``)."""
+    path = Path(path)
+    if not path.is_file():
+        raise LangcompoError(f"no prompt vocabulary at {path}")
+    data = yaml.safe_load(path.read_text())
+    try:
+        cats = data["categories"]
+        train = {c: tuple(str(p).lower() for p in v["train"]) for c, v in cats.items()}
+        held = {c: tuple(str(p).lower() for p in v.get("held_out", [])) for c, v in cats.items()}
+        colours = {str(k): tuple(int(x) for x in rgb) for k, rgb in data["colours"].items()}
+    except (KeyError, TypeError, AttributeError) as exc:
+        raise LangcompoError(f"malformed vocabulary {path}: {exc!r}") from exc
+    seen: dict[str, str] = {}
+    for table in (train, held):
+        for category, phrases in table.items():
+            for phrase in phrases:
+                if seen.setdefault(phrase, category) != category:
+                    raise LangcompoError(f"vocabulary {path}: phrasing {phrase!r} is in two categories")
+    overlap = {p for c in train for p in set(train[c]) & set(held[c])}
+    if overlap:
+        raise LangcompoError(f"vocabulary {path}: phrasings both train and held out: {sorted(overlap)}")
+    if any(len(v) == 0 for v in train.values()):
+        raise LangcompoError(f"vocabulary {path}: every category needs at least one train phrasing")
+    return Vocabulary(train=train, held_out=held, colours=colours)

@@ -1,0 +1,40 @@
+# Prompt vocabulary for text-grounded segmentation (issue 5).
+#
+# Per category: `train` phrasings (the first one is the category's default prompt) are what the
+# embedded segmenter is trained on; `held_out` phrasings are never trained on and measure how well
+# the frozen sentence encoder carries the network to new wordings. A prompt is an optional colour
+# word followed by a phrasing ("red ball"); a bare phrasing means every object of the category.
+# `colours` maps each colour word to a nominal RGB (0-255), used by the synthetic generator and as
+# the colour name of ground-truth objects.
+version: 1
+categories:
+  ball:
+    train: [ball, tennis ball, sphere, round ball]
+    held_out: [baseball, rubber ball]
+  box:
+    train: [box, container, carton, crate]
+    held_out: [bin, storage box]
+  cup:
+    train: [cup, mug, glass, coffee cup]
+    held_out: [glass cup, tea cup]
+  paper:
+    train: [paper, sheet of paper, card, rectangle paper]
+    held_out: [piece of paper, paper sheet]
+  bowl:
+    train: [bowl, dish, soup bowl]
+    held_out: [salad bowl, basin]
+  cube:
+    train: [cube, block, toy block]
+    held_out: [wooden block, small cube]
+  cylinder:
+    train: [cylinder, can, tin can]
+    held_out: [soda can, tube]
+colours:
+  red: [200, 40, 40]
+  green: [40, 160, 60]
+  blue: [40, 70, 200]
+  yellow: [225, 200, 40]
+  orange: [235, 130, 30]
+  purple: [130, 50, 160]
+  white: [235, 235, 230]
+  black: [35, 35, 40]

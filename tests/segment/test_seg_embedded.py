@@ -1,0 +1,195 @@
+"""The embedded backend: FiLM U-Net shape, decision rule, checkpoints, training and resume."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from langcompo.errors import CheckpointError
+from langcompo.segment import build_segmenter, segment_to_dir
+from langcompo.segment.embedded import (
+    EmbeddedConfig,
+    EmbeddedSegmenter,
+    build_model,
+    load_embedded,
+    save_embedded,
+)
+from langcompo.segment.synthetic import SyntheticConfig, SyntheticScenes
+from langcompo.segment.text_encoder import shared_encoder
+from langcompo.segment.train import (
+    TrainConfig,
+    draw_prompts,
+    evaluate_segmenter,
+    segmentation_loss,
+    train_embedded,
+)
+from langcompo.segment.vocabulary import load_vocabulary
+
+torch.set_num_threads(1)
+
+
+def test_defaults_are_pinned():
+    cfg = EmbeddedConfig()
+    assert (cfg.input_size, cfg.widths, cfg.film_hidden, cfg.threshold, cfg.min_area) == (
+        128, (16, 32, 64, 96), 128, 0.5, 0.0015)
+    t = TrainConfig()
+    assert (t.steps, t.batch_images, t.prompts_per_image, t.lr, t.threads, t.bf16) == (3000, 8, 4, 2e-3, 1, True)
+    with pytest.raises(ValueError, match="input_size"):
+        EmbeddedConfig(input_size=100)
+    with pytest.raises(ValueError, match="negative_fraction"):
+        TrainConfig(negative_fraction=1.0)
+    assert TrainConfig.from_dict(TrainConfig().to_dict()) == TrainConfig()
+
+
+def test_weights_fit_the_10_mb_budget():
+    params = sum(p.numel() for p in build_model(EmbeddedConfig()).parameters())
+    assert params * 4 < 10 * 2**20
+
+
+def test_decoder_batches_prompts_over_shared_image_features(tiny_config):
+    model = build_model(tiny_config, seed=0)
+    torch.nn.init.normal_(model.film[-1].weight, std=0.1, generator=torch.Generator().manual_seed(1))
+    images = torch.rand(2, 3, 64, 64, generator=torch.Generator().manual_seed(2))
+    emb = torch.nn.functional.normalize(torch.randn(3, 384, generator=torch.Generator().manual_seed(3)), dim=1)
+    with torch.no_grad():
+        feats = model.encode(images)
+        joint = model.decode(feats, torch.tensor([0, 1, 1]), emb)
+        alone = model.decode(model.encode(images[1:]), torch.tensor([0]), emb[2:])
+    assert joint.shape == (3, 64, 64)
+    torch.testing.assert_close(joint[2:], alone, atol=1e-5, rtol=1e-5)
+    assert not torch.allclose(joint[1], joint[2])  # the prompt changes the mask
+
+
+def test_zero_film_init_and_seeded_determinism(tiny_config):
+    a, b, c = build_model(tiny_config, 5), build_model(tiny_config, 5), build_model(tiny_config, 6)
+    for (name, pa), pb in zip(a.state_dict().items(), b.state_dict().values()):
+        torch.testing.assert_close(pa, pb, msg=name)
+    assert not torch.equal(a.down[0].conv1.weight, c.down[0].conv1.weight)
+    seg = EmbeddedSegmenter(a, tiny_config)
+    image = SyntheticScenes(seed=0)(0).image
+    p = seg.probabilities(image, ["ball", "paper"])
+    np.testing.assert_allclose(p[0], p[1], atol=1e-6)  # gamma = beta = 0 before training
+
+
+def test_found_rule_and_output_size(tiny_config):
+    model = build_model(tiny_config, 0)
+    seg = EmbeddedSegmenter(model, tiny_config)
+    image = np.zeros((96, 80, 3), np.uint8)
+    with torch.no_grad():
+        model.head.bias.fill_(-20.0)
+    result = seg.segment(image, ["ball", "cup"])
+    assert result.masks.shape == (2, 96, 80) and not result.found.any() and not result.masks.any()
+    with torch.no_grad():
+        model.head.bias.fill_(20.0)
+    result = seg.segment(image, ["ball"])
+    assert result.found.all() and result.masks.all() and result.scores[0] > 0.99
+
+
+def test_checkpoint_round_trip_and_mismatch(tiny_config, tmp_path):
+    model = build_model(tiny_config, 3)
+    torch.nn.init.normal_(model.film[-1].weight, std=0.1, generator=torch.Generator().manual_seed(1))
+    save_embedded(tmp_path / "seg", model, tiny_config)
+    loaded = load_embedded(tmp_path / "seg")
+    image = SyntheticScenes(seed=0)(1).image
+    np.testing.assert_allclose(loaded.probabilities(image, ["cup"]),
+                               EmbeddedSegmenter(model, tiny_config).probabilities(image, ["cup"]), atol=1e-6)
+    assert isinstance(build_segmenter("embedded", weights=tmp_path / "seg"), EmbeddedSegmenter)
+    header = json.loads((tmp_path / "seg" / "config.json").read_text())
+    header["meta"]["encoder_sha256"] = "feed"
+    (tmp_path / "seg" / "config.json").write_text(json.dumps(header))
+    with pytest.raises(CheckpointError, match="sentence encoder"):
+        load_embedded(tmp_path / "seg")
+    header["kind"] = "scene"
+    (tmp_path / "seg" / "config.json").write_text(json.dumps(header))
+    with pytest.raises(CheckpointError, match="expected 'segmenter-embedded'"):
+        load_embedded(tmp_path / "seg")
+
+
+def test_prompts_include_absent_negatives_with_empty_targets():
+    vocab = load_vocabulary()
+    sample = SyntheticScenes(SyntheticConfig(min_objects=2, max_objects=3), seed=0)(0)
+    pairs = draw_prompts(sample, vocab, 200, np.random.default_rng(0), negative_fraction=0.3, colour_prob=0.5)
+    held = set(vocab.all_prompts("held_out"))
+    negatives = 0
+    for spec, target in pairs:
+        assert spec.text not in held
+        present = any(spec.matches(c, k) for c, k in zip(sample.categories, sample.colours))
+        assert target.any() == present
+        negatives += not present
+    assert 30 < negatives < 100
+
+
+def test_loss_prefers_the_target_and_handles_negatives():
+    target = torch.zeros(2, 8, 8)
+    target[0, 2:5, 2:5] = 1.0
+    good, bad = (target * 2 - 1) * 8, -(target * 2 - 1) * 8
+    assert segmentation_loss(good, target, 1.0) < 0.05 < segmentation_loss(bad, target, 1.0)
+    neg = torch.zeros(1, 8, 8)
+    torch.testing.assert_close(segmentation_loss(torch.zeros(1, 8, 8), neg, 1.0), torch.tensor(np.log(2.0)).float())
+
+
+class _Interrupt(Exception):
+    pass
+
+
+def test_resumed_training_equals_uninterrupted(tiny_config, tmp_path):
+    cfg = TrainConfig(model=tiny_config, steps=4, batch_images=2, prompts_per_image=2, checkpoint_every=2,
+                      warmup_steps=1, bf16=False)
+    scenes = SyntheticScenes(SyntheticConfig(size=64), seed=0)
+    straight = train_embedded(scenes, cfg, tmp_path / "a", seed=1)
+
+    def flaky(i: int):
+        if i >= 2 * cfg.batch_images:  # dies during step 3, after the step-2 resume state
+            raise _Interrupt
+        return scenes(i)
+
+    with pytest.raises(_Interrupt):
+        train_embedded(flaky, cfg, tmp_path / "b", seed=1)
+    assert (tmp_path / ".b.resume" / "config.json").is_file()
+    resumed = train_embedded(scenes, cfg, tmp_path / "b", seed=1)
+    for (name, pa), pb in zip(straight.model.state_dict().items(), resumed.model.state_dict().values()):
+        torch.testing.assert_close(pa, pb, msg=name)
+    assert not (tmp_path / ".b.resume").exists()
+    history = json.loads((tmp_path / "b" / "metrics.json").read_text())["history"]
+    assert [h["step"] for h in history] == [2, 4]
+
+
+def test_short_training_uses_the_prompt(tiny_config, tmp_path):
+    """A small but real run: 150 steps take unseen-instance mIoU well above the untrained network.
+
+    Prompt selectivity and absent-object rejection need longer training: see bench/segment.py.
+    """
+    cfg = TrainConfig(model=tiny_config, steps=150, batch_images=4, prompts_per_image=3, lr=3e-3,
+                      warmup_steps=10, checkpoint_every=1000, bf16=False)
+    data = SyntheticConfig(size=64, min_objects=1, max_objects=3, max_clutter=0, scale=(0.1, 0.14))
+    seg = train_embedded(SyntheticScenes(data, seed=0), cfg, tmp_path / "s", seed=0)
+    unseen = SyntheticScenes(SyntheticConfig(size=64, split="unseen", min_objects=1, max_objects=3, max_clutter=0,
+                                             scale=(0.1, 0.14)), seed=5)
+    trained = evaluate_segmenter(seg, unseen, num_scenes=30, seed=0)
+    untrained = evaluate_segmenter(EmbeddedSegmenter(build_model(tiny_config, 0), tiny_config, shared_encoder()),
+                                   unseen, num_scenes=30, seed=0)
+    assert trained["miou_default"] > untrained["miou_default"] + 0.15
+    assert trained["miou_default"] > 0.3 and trained["miou_held_out"] > 0.3
+
+
+def test_segment_to_dir_writes_everything_and_names_a_missing_prompt(tiny_config, tmp_path):
+    model = build_model(tiny_config, 0)
+    with torch.no_grad():
+        model.head.bias.fill_(20.0)
+    save_embedded(tmp_path / "w", model, tiny_config)
+    image = SyntheticScenes(seed=0)(0).image
+    result, paths = segment_to_dir(image, ["ball", "box"], tmp_path / "out", weights=tmp_path / "w")
+    assert result.found.all() and paths["mask_1"].name == "mask_1_box.png"
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == [
+        "colorized.png", "mask_0_ball.png", "mask_1_box.png", "overlay.png"]
+    with torch.no_grad():
+        model.head.bias.fill_(-20.0)
+    save_embedded(tmp_path / "w", model, tiny_config)
+    from langcompo.segment import PromptNotFoundError
+
+    with pytest.raises(PromptNotFoundError, match="'ball'"):
+        segment_to_dir(image, ["ball"], tmp_path / "out2", weights=tmp_path / "w")
+    assert not (tmp_path / "out2").exists()

@@ -1,0 +1,56 @@
+"""The prompt vocabulary: the issue's phrasings, disjoint held-out set, parsing."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from langcompo.errors import LangcompoError
+from langcompo.segment.vocabulary import load_vocabulary
+
+
+@pytest.fixture(scope="module")
+def vocab():
+    return load_vocabulary()
+
+
+def test_categories_and_issue_phrasings(vocab):
+    assert set(vocab.categories) == {"ball", "box", "cup", "paper", "bowl", "cube", "cylinder"}
+    assert {"ball", "tennis ball", "sphere"} <= set(vocab.train["ball"])
+    assert {"cup", "mug", "glass"} <= set(vocab.train["cup"])
+    assert {"box", "container", "carton"} <= set(vocab.train["box"])
+    assert {"paper", "sheet of paper", "card"} <= set(vocab.train["paper"])
+    assert {"cube", "block"} <= set(vocab.train["cube"]) and {"cylinder", "can"} <= set(vocab.train["cylinder"])
+    assert vocab.default_prompt("ball") == "ball" and vocab.default_prompt("paper") == "paper"
+    assert "red" in vocab.colours and "blue" in vocab.colours
+
+
+def test_held_out_phrasings_are_never_train_phrasings(vocab):
+    train = set(vocab.all_prompts("train", with_colours=False))
+    held = set(vocab.all_prompts("held_out", with_colours=False))
+    assert held and not (train & held)
+    assert all(vocab.held_out[c] for c in vocab.categories)
+
+
+def test_parse_resolves_colour_and_category(vocab):
+    spec = vocab.parse("Red  Tennis Ball")
+    assert (spec.category, spec.colour) == ("ball", "red")
+    assert vocab.parse("baseball").category == "ball" and vocab.parse("baseball").colour is None
+    assert vocab.parse("giraffe") is None
+    assert spec.matches("ball", "red") and not spec.matches("ball", "blue") and not spec.matches("cup", "red")
+
+
+def test_sample_draws_from_the_split_only(vocab):
+    rng = np.random.default_rng(0)
+    texts = {vocab.sample("cup", rng, "held_out").text for _ in range(50)}
+    assert texts == set(vocab.held_out["cup"])
+    assert vocab.sample("cup", rng, "train", colour="blue").text.startswith("blue ")
+
+
+def test_a_phrasing_in_two_categories_is_rejected(tmp_path):
+    bad = tmp_path / "v.yaml"
+    bad.write_text("categories:\n  a: {train: [thing]}\n  b: {train: [thing]}\ncolours: {red: [1, 2, 3]}\n")
+    with pytest.raises(LangcompoError, match="two categories"):
+        load_vocabulary(bad)
+    with pytest.raises(LangcompoError, match="no prompt vocabulary"):
+        load_vocabulary(tmp_path / "missing.yaml")
