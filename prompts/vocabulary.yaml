@@ -3,7 +3,8 @@
 # Per category: `train` phrasings (the first one is the category's default prompt) are what the
 # embedded segmenter is trained on; `held_out` phrasings are never trained on and measure how well
 # the frozen sentence encoder carries the network to new wordings. A prompt is an optional colour
-# word followed by a phrasing ("red ball"); a bare phrasing means every object of the category.
+# word (or words: "light blue") followed by a phrasing ("red ball"); a bare phrasing means every
+# object of the category. Colour names match the sim's instance `color_name`s (tasks/instances.yaml).
 # `colours` maps each colour word to a nominal RGB (0-255), used by the synthetic generator and as
 # the colour name of ground-truth objects.
 version: 1
@@ -13,13 +14,13 @@ categories:
     held_out: [baseball, rubber ball]
   box:
     train: [box, container, carton, crate]
-    held_out: [bin, storage box]
+    held_out: [bin, storage box, tray]
   cup:
     train: [cup, mug, glass, coffee cup]
     held_out: [glass cup, tea cup]
   paper:
     train: [paper, sheet of paper, card, rectangle paper]
-    held_out: [piece of paper, paper sheet]
+    held_out: [piece of paper, paper sheet, playing card]
   bowl:
     train: [bowl, dish, soup bowl]
     held_out: [salad bowl, basin]
@@ -38,3 +39,7 @@ colours:
   purple: [130, 50, 160]
   white: [235, 235, 230]
   black: [35, 35, 40]
+  brown: [158, 115, 72]
+  grey: [140, 140, 148]
+  cream: [242, 235, 204]
+  light blue: [165, 215, 230]

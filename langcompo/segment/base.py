@@ -58,6 +58,8 @@ class SegmentationSample:
     image: uint8 [H, W, 3]; masks: bool [M, H, W], one per object (M may be 0);
     categories, colours: M names each, in the vocabulary's words (``prompts/vocabulary.yaml``);
     instances: M instance names (to keep unseen instances out of training).
+    Every vocabulary object in the image must be listed, distractors included: an unlisted object
+    counts as background, which teaches the segmenter to miss it when its category is prompted.
     """
 
     image: np.ndarray

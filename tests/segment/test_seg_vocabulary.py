@@ -22,7 +22,7 @@ def test_categories_and_issue_phrasings(vocab):
     assert {"paper", "sheet of paper", "card"} <= set(vocab.train["paper"])
     assert {"cube", "block"} <= set(vocab.train["cube"]) and {"cylinder", "can"} <= set(vocab.train["cylinder"])
     assert vocab.default_prompt("ball") == "ball" and vocab.default_prompt("paper") == "paper"
-    assert "red" in vocab.colours and "blue" in vocab.colours
+    assert {"red", "blue", "brown", "grey", "cream", "light blue"} <= set(vocab.colours)
 
 
 def test_held_out_phrasings_are_never_train_phrasings(vocab):
@@ -37,6 +37,9 @@ def test_parse_resolves_colour_and_category(vocab):
     assert (spec.category, spec.colour) == ("ball", "red")
     assert vocab.parse("baseball").category == "ball" and vocab.parse("baseball").colour is None
     assert vocab.parse("giraffe") is None
+    light = vocab.parse("light blue glass cup")
+    assert (light.category, light.colour) == ("cup", "light blue")
+    assert vocab.parse("playing card").category == "paper"
     assert spec.matches("ball", "red") and not spec.matches("ball", "blue") and not spec.matches("cup", "red")
 
 
@@ -54,3 +57,17 @@ def test_a_phrasing_in_two_categories_is_rejected(tmp_path):
         load_vocabulary(bad)
     with pytest.raises(LangcompoError, match="no prompt vocabulary"):
         load_vocabulary(tmp_path / "missing.yaml")
+
+
+def test_covers_the_sim_instances(vocab):
+    """Every category and colour name of tasks/instances.yaml can be prompted."""
+    import yaml
+
+    from langcompo.segment.vocabulary import DEFAULT_VOCABULARY
+
+    path = DEFAULT_VOCABULARY.parents[1] / "tasks" / "instances.yaml"
+    if not path.is_file():
+        pytest.skip("no tasks/instances.yaml")
+    entries = [e for e in yaml.safe_load(path.read_text())["instances"] if e["category"] != "mesh"]
+    assert {e["category"] for e in entries} <= set(vocab.categories)
+    assert {e["color_name"] for e in entries} <= set(vocab.colours)
