@@ -5,7 +5,8 @@
 Trains the embedded segmenter on the procedural generator's *train* instances (seed 0), evaluates
 on scenes of *unseen* instances (default prompts, held-out phrasings, colour prompts, absent
 objects), and times ``segment`` at 128x128 on one thread. Prints the numbers and writes them to
-``bench/results/segment.json``; the trained folder goes to ``runs/bench_segment`` (not shipped).
+``bench/results/segment.json``; the trained folder goes to ``runs/bench_segment`` (not shipped;
+rerunning reuses it). Training time is wall-clock under whatever else runs on the machine.
 """
 
 from __future__ import annotations
@@ -19,8 +20,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from langcompo.io import write_json
-from langcompo.segment.embedded import load_embedded
+from langcompo.io import read_json, write_json
 from langcompo.segment.synthetic import SyntheticConfig, SyntheticScenes
 from langcompo.segment.text_encoder import shared_encoder
 from langcompo.segment.train import TrainConfig, evaluate_segmenter, train_embedded
@@ -48,10 +48,9 @@ def main() -> None:
     torch.set_num_threads(1)
 
     cfg = TrainConfig(steps=args.steps)
-    t0 = time.perf_counter()
-    train_embedded(SyntheticScenes(SyntheticConfig(split="train"), seed=0), cfg, args.out, seed=0)
-    train_s = time.perf_counter() - t0
-    segmenter = load_embedded(args.out)
+    # A finished run of this config in --out is reused; its metrics.json keeps the training time.
+    segmenter = train_embedded(SyntheticScenes(SyntheticConfig(split="train"), seed=0), cfg, args.out, seed=0)
+    trained = read_json(Path(args.out) / "metrics.json")
 
     unseen = SyntheticScenes(SyntheticConfig(split="unseen"), seed=1)
     seen = SyntheticScenes(SyntheticConfig(split="train"), seed=1)
@@ -73,8 +72,9 @@ def main() -> None:
         "date": time.strftime("%Y-%m-%d"),
         "command": f".venv/bin/python -m bench.segment --steps {args.steps} --scenes {args.scenes}",
         "train_config": cfg.to_dict(),
-        "train_seconds": train_s,
-        "seconds_per_step": train_s / args.steps,
+        "seconds_per_step": trained["seconds_per_step"],
+        "train_minutes": trained["seconds_per_step"] * args.steps / 60,
+        "loss_history": trained["history"],
         "unseen_instances": metrics_unseen,
         "train_instances": metrics_seen,
         "latency_128px": latency,

@@ -26,15 +26,18 @@ import torch
 from torch.nn import functional as F
 
 from langcompo.config import Config, check
+from langcompo.errors import CheckpointError
 from langcompo.io import load_checkpoint, save_checkpoint, write_json
 from langcompo.progress import progress_bar
 from langcompo.segment.base import SegmentationSample, Segmenter
 from langcompo.segment.embedded import (
+    CHECKPOINT_KIND,
     EmbeddedConfig,
     EmbeddedSegmenter,
     FilmUNet,
     build_model,
     image_tensor,
+    load_embedded,
     save_embedded,
 )
 from langcompo.segment.text_encoder import SentenceEncoder, shared_encoder
@@ -167,7 +170,7 @@ def _save_resume(path: Path, model: FilmUNet, opt: torch.optim.Optimizer, cfg: T
 def _load_resume(path: Path, model: FilmUNet, opt: torch.optim.Optimizer, cfg: TrainConfig,
                  seed: int) -> tuple[int, list[dict]]:
     config, state, meta = load_checkpoint(path, RESUME_KIND, TrainConfig.VERSION)
-    if config != cfg.to_dict() or meta.get("seed") != seed:
+    if not _same_config(config, cfg) or meta.get("seed") != seed:
         return 0, []  # another run's state: start afresh rather than mix runs
     model.load_state_dict({k[6:]: v for k, v in state.items() if k.startswith("model.")})
     for name, param in model.named_parameters():
@@ -176,6 +179,23 @@ def _load_resume(path: Path, model: FilmUNet, opt: torch.optim.Optimizer, cfg: T
         if entry:
             opt.state[param] = entry
     return int(meta["step"]), list(meta.get("history", []))
+
+
+def _finished(out_dir: Path, cfg: TrainConfig, seed: int) -> bool:
+    """Whether ``out_dir`` holds the finished checkpoint of this exact run."""
+    try:
+        _, _, meta = load_checkpoint(out_dir, CHECKPOINT_KIND, EmbeddedConfig.VERSION)
+    except CheckpointError:
+        return False
+    return _same_config(meta.get("train_config"), cfg) and meta.get("seed") == seed
+
+
+def _same_config(data: dict | None, cfg: TrainConfig) -> bool:
+    """Whether a stored (JSON) train config equals ``cfg`` (JSON turns tuples into lists)."""
+    try:
+        return data is not None and TrainConfig.from_dict(data) == cfg
+    except (TypeError, ValueError):
+        return False
 
 
 def train_embedded(
@@ -191,7 +211,8 @@ def train_embedded(
     """Train the embedded segmenter and write its checkpoint folder to ``out_dir``.
 
     Saves a resumable state every ``checkpoint_every`` steps beside ``out_dir`` (hidden folder
-    ``.<name>.resume``); with ``resume`` an interrupted run continues from it. ``metrics.json`` in
+    ``.<name>.resume``); with ``resume`` an interrupted run continues from it, and a finished run
+    of the same config and seed in ``out_dir`` is loaded instead of retrained. ``metrics.json`` in
     ``out_dir`` holds the loss history, seconds per step and, if ``evaluate_on`` is given,
     :func:`evaluate_segmenter` on it. Deterministic for ``seed``.
     """
@@ -199,6 +220,8 @@ def train_embedded(
     out_dir = Path(out_dir)
     vocab = vocabulary or load_vocabulary()
     encoder = encoder or shared_encoder()
+    if resume and _finished(out_dir, cfg, seed):
+        return load_embedded(out_dir, encoder)
     threads = torch.get_num_threads()
     torch.set_num_threads(cfg.threads)
     try:
@@ -266,6 +289,8 @@ def evaluate_segmenter(
     """
     vocab = vocabulary or load_vocabulary()
     rng = np.random.default_rng([seed, 7])
+    if isinstance(samples, Sequence):
+        num_scenes = min(num_scenes, len(samples))
     scores: dict[str, list[float]] = {"default": [], "held_out": [], "colour": [], "absent": []}
     for i in range(num_scenes):
         sample = samples[i % len(samples)] if isinstance(samples, Sequence) else samples(i)
@@ -280,8 +305,8 @@ def evaluate_segmenter(
             k = int(rng.integers(len(sample.categories)))
             specs.append(("colour", PromptSpec(f"{sample.colours[k]} {vocab.default_prompt(sample.categories[k])}",
                                                sample.categories[k], sample.colours[k])))
-        for category in absent[:3]:
-            specs.append(("absent", PromptSpec(vocab.default_prompt(category), category)))
+        for j in rng.permutation(len(absent))[:3]:
+            specs.append(("absent", PromptSpec(vocab.default_prompt(absent[j]), absent[j])))
         result = segmenter.segment(sample.image, [s.text for _, s in specs])
         for (kind, spec), mask, found in zip(specs, result.masks, result.found):
             if kind == "absent":

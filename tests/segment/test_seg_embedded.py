@@ -149,12 +149,25 @@ def test_resumed_training_equals_uninterrupted(tiny_config, tmp_path):
     with pytest.raises(_Interrupt):
         train_embedded(flaky, cfg, tmp_path / "b", seed=1)
     assert (tmp_path / ".b.resume" / "config.json").is_file()
-    resumed = train_embedded(scenes, cfg, tmp_path / "b", seed=1)
+    asked: list[int] = []
+
+    def recording(i: int):
+        asked.append(i)
+        return scenes(i)
+
+    resumed = train_embedded(recording, cfg, tmp_path / "b", seed=1)
+    assert min(asked) == 2 * cfg.batch_images  # continued at step 3, did not start over
     for (name, pa), pb in zip(straight.model.state_dict().items(), resumed.model.state_dict().values()):
         torch.testing.assert_close(pa, pb, msg=name)
     assert not (tmp_path / ".b.resume").exists()
     history = json.loads((tmp_path / "b" / "metrics.json").read_text())["history"]
     assert [h["step"] for h in history] == [2, 4]
+    asked.clear()
+    again = train_embedded(recording, cfg, tmp_path / "b", seed=1)  # finished: loaded, not retrained
+    assert asked == []
+    torch.testing.assert_close(again.model.head.weight, resumed.model.head.weight)
+    train_embedded(recording, TrainConfig(**{**cfg.__dict__, "steps": 5}), tmp_path / "b", seed=1)
+    assert min(asked) == 0  # another config trains afresh
 
 
 def test_short_training_uses_the_prompt(tiny_config, tmp_path):
