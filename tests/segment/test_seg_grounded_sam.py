@@ -96,3 +96,17 @@ def test_absent_weights_say_how_to_provide_them(tmp_path, monkeypatch):
 def test_a_folder_without_config_is_rejected(tmp_path):
     with pytest.raises(LangcompoError, match="config.json"):
         resolve_model_dir(str(tmp_path))
+
+
+def test_segment_command_writes_outputs_with_grounded_sam(tiny_grounded_sam, tmp_path):
+    from langcompo.segment import segment_to_dir
+    from langcompo.segment.colorize import write_png
+
+    detector, sam = tiny_grounded_sam
+    write_png(tmp_path / "scene.png", IMAGE)
+    result, paths = segment_to_dir(tmp_path / "scene.png", ["ball", "box"], tmp_path / "out", backend="grounded-sam",
+                                   allow_missing=True, detector=str(detector), sam=str(sam), box_threshold=0.0,
+                                   text_threshold=0.0)
+    assert result.masks.shape == (2, 96, 120)
+    assert {p.name for p in paths.values()} == {"colorized.png", "overlay.png", "mask_0_ball.png", "mask_1_box.png"}
+    assert all(p.is_file() for p in paths.values())

@@ -61,3 +61,18 @@ def test_result_validates_shapes():
         SegmentationResult(np.zeros((2, 4, 4), bool), np.zeros(3, np.float32), np.zeros(2, bool))
     with pytest.raises(ValueError):
         SegmentationResult(np.zeros((2, 4, 4), np.uint8), np.zeros(2, np.float32), np.zeros(2, bool))
+
+
+def test_segment_command_with_the_oracle(tmp_path):
+    from langcompo.segment import segment_to_dir
+    from langcompo.segment.colorize import read_mask_png
+
+    image, seg, ids = _scene()
+    _, paths = segment_to_dir(image, ["ball", "box"], tmp_path, backend="oracle", segmentation=seg,
+                                   resolve=lambda p: ids[p])
+    np.testing.assert_array_equal(read_mask_png(paths["mask_0"]), seg == 7)
+    with pytest.raises(PromptNotFoundError, match="'cup'"):
+        segment_to_dir(image, ["ball", "cup"], tmp_path / "x", backend="oracle", segmentation=seg,
+                       resolve=lambda p: ids[p])
+    with pytest.raises(LangcompoError, match="at least one"):
+        segment_to_dir(image, [], tmp_path / "y", backend="oracle", segmentation=seg, resolve=lambda p: ids[p])
