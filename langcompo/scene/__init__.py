@@ -1,0 +1,36 @@
+"""The spatial mixture-of-experts scene model (Sec. IV-A to IV-C, Algorithm 1).
+
+Public API::
+
+    model = train_scene_model(inputs, SceneModelConfig(), SceneTrainConfig(), out_dir, seed)
+    corners = find_corner_sets(model, inputs, SearchConfig())     # per object [C_i, d_z]
+    latents = relabel(model, inputs, corners, SearchConfig())     # Latents [K, L, N, d_z]
+    result = search(model, image, corners, SearchConfig(), masks_hint)  # SearchResult
+    image, masks = render(model, z, (H, W))
+    write_scene_figure(path, image, result.reconstruction, result.masks)
+"""
+
+from langcompo.scene.config import SceneModelConfig, SceneTrainConfig, SearchConfig, StageConfig
+from langcompo.scene.figure import write_scene_figure
+from langcompo.scene.model import SceneModel, build_scene_model, render
+from langcompo.scene.search import SearchResult, find_corner_sets, latent_search, psnr, relabel, search
+from langcompo.scene.train import train_scene_model, training_psnr
+
+__all__ = [
+    "SceneModel",
+    "SceneModelConfig",
+    "SceneTrainConfig",
+    "SearchConfig",
+    "SearchResult",
+    "StageConfig",
+    "build_scene_model",
+    "find_corner_sets",
+    "latent_search",
+    "psnr",
+    "relabel",
+    "render",
+    "search",
+    "train_scene_model",
+    "training_psnr",
+    "write_scene_figure",
+]

@@ -102,19 +102,24 @@ class SearchConfig(Config):
 
     num_samples P Dirichlet(``concentration``) weight vectors are scored on a ``score_stride``-
     subsampled, ``blur_sigma``-blurred full image; the best ``preselect`` L' are refined for
-    ``refine_steps`` projected-Adam steps on their convex weights while the blur anneals to 0; the
+    ``refine_steps`` Adam steps on their latents while the blur anneals to 0; the
     final errors (MSE on the sharp full image) keep candidates with E < ``threshold`` * E_min, at
     most ``max_candidates`` L. A training instance counts as reconstructed by a corner set when the
     search's PSNR is within ``corner_tolerance_db`` of its trained latent's; sets start at
     ``min_corners`` (two only span a line; the prototype needed three or more for 2-D positions).
+
+    Defaults measured on 10 held-out synthetic scenes (bench/scene.py, 1 thread, 2-core CPU shared
+    with other jobs): P=64, L'=2, 20 steps at lr 0.02 gave PSNR 35.9 dB, mask IoU 0.94 (disc) /
+    0.90 (square) in 0.40 s per object; P=128, L'=4 doubled the time for no gain; 10 steps lost
+    2.4 dB; lr 0.04 lost 2.7 dB; refining the convex weights instead of the latents: IoU 0.71.
     """
 
-    num_samples: int = 128
-    preselect: int = 4
-    max_candidates: int = 4
+    num_samples: int = 64
+    preselect: int = 2
+    max_candidates: int = 2
     threshold: float = 1.5
     refine_steps: int = 20
-    refine_lr: float = 0.05
+    refine_lr: float = 0.02
     concentration: float = 0.5
     blur_sigma: float = 3.0
     score_stride: int = 2

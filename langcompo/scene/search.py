@@ -10,9 +10,10 @@ Design choices, measured on the synthetic scenes (prototype notes 3, 4, 6 and be
   during refinement): the basin of a sharp edge is only ~3 px wide.
 - Scoring and refinement run on a ``stride``-subsampled pixel grid against the area-downsampled
   image (the blur makes that lossless enough); the final errors use the full working grid.
-- Refinement moves the convex weights alpha (projected onto the simplex after each Adam step),
-  not the latent itself, so every returned latent stays inside the corner hull and its weights
-  are reported: they are the canonical coordinates the motion model is conditioned on.
+- Refinement moves the latents themselves (Algorithm 1, line 6): refining only the convex weights
+  kept the square's held-out mask IoU at ~0.7 (the hull of a few corners does not hold every
+  size and position exactly), refining the latents reached ~0.9. The reported convex weights are
+  those of the nearest point of the corner hull to each refined latent.
 - Objects are searched in sequence, larger first; each one found joins the composition (its
   logits and colours are cached) before the next is searched.
 E is the mean squared error per pixel and channel; lambda thresholds E, not its square root.
@@ -82,6 +83,20 @@ def project_simplex(v: torch.Tensor) -> torch.Tensor:
     return (v - theta).clamp_min(0)
 
 
+def convex_weights(z: torch.Tensor, corners: torch.Tensor, steps: int = 200) -> torch.Tensor:
+    """Convex weights [B, C] whose combination of ``corners`` [C, d_z] is nearest to each z [B, d_z].
+
+    Projected gradient descent on ||alpha C - z||^2 with step 1 / ||C C^T||_2 (a convex problem).
+    """
+    gram = corners @ corners.T  # [C, C]
+    step = 1.0 / float(torch.linalg.matrix_norm(gram, ord=2).clamp_min(1e-8))
+    alpha = torch.full((z.shape[0], corners.shape[0]), 1.0 / corners.shape[0])
+    zc = z @ corners.T  # [B, C]
+    for _ in range(steps):
+        alpha = project_simplex(alpha - step * (alpha @ gram - zc))
+    return alpha
+
+
 class _Grid:
     """One pixel grid (full or strided) with the target image and the cached composition context."""
 
@@ -139,27 +154,25 @@ def latent_search(
         e = score.errors(model, i, alphas @ cs, config.blur_sigma / config.score_stride)
     # Line 5: top-L' preselection.
     top = torch.argsort(e)[: config.preselect]
-    # Line 6: gradient refinement of the convex weights while the blur anneals to 0.
-    weights = alphas[top].clone().requires_grad_(True)  # [L', C]
+    # Line 6: gradient refinement of the latents while the blur anneals to 0.
+    z = (alphas[top] @ cs).requires_grad_(True)  # [L', d_z]
     if config.refine_steps > 0:
         refine = score if config.refine_stride == config.score_stride else _Grid(model, target, config.refine_stride, placed)
-        opt = torch.optim.Adam([weights], lr=config.refine_lr)
+        opt = torch.optim.Adam([z], lr=config.refine_lr)
         for step in range(config.refine_steps):
             sigma = config.blur_sigma * (1 - step / config.refine_steps) / config.refine_stride
-            loss = refine.errors(model, i, weights @ cs, sigma).sum()
+            loss = refine.errors(model, i, z, sigma).sum()
             opt.zero_grad(set_to_none=True)
             loss.backward()
             opt.step()
-            with torch.no_grad():
-                weights.copy_(project_simplex(weights))
     # Lines 7-8: sharp full-resolution errors, keep E < lambda * E_min, at most L.
-    weights = weights.detach()
+    z = z.detach()
     with torch.no_grad():
-        final = _Grid(model, target, 1, placed).errors(model, i, weights @ cs, 0.0)
+        final = _Grid(model, target, 1, placed).errors(model, i, z, 0.0)
     order = torch.argsort(final)
     keep = order[final[order] < config.threshold * final[order[0]]][: config.max_candidates]
     keep = order[:1] if keep.numel() == 0 else keep
-    return (weights[keep] @ cs).numpy(), weights[keep].numpy(), final[keep].numpy()
+    return z[keep].numpy(), convex_weights(z[keep], cs).numpy(), final[keep].numpy()
 
 
 def _search_prepared(

@@ -19,6 +19,7 @@ and Adam state, so a resumed run continues exactly where the interrupted one sto
 from __future__ import annotations
 
 import hashlib
+import json
 import math
 import shutil
 import time
@@ -232,12 +233,9 @@ def train_scene_model(
     """
     model_config = model_config or SceneModelConfig()
     train_config = train_config or SceneTrainConfig()
-    run = {
-        "model": model_config.to_dict(),
-        "train": train_config.to_dict(),
-        "seed": seed,
-        "inputs": inputs_digest(inputs),
-    }
+    run = json.loads(json.dumps(  # the JSON form, so it compares equal to what a file holds
+        {"model": model_config.to_dict(), "train": train_config.to_dict(), "seed": seed, "inputs": inputs_digest(inputs)}
+    ))
     out = Path(out_dir) if out_dir is not None else None
     if out is not None and resume and (out / "training.json").is_file():
         if read_json(out / "training.json") != run:

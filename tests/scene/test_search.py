@@ -1,0 +1,93 @@
+"""Algorithm 1, corner sets, relabeling and sequential inference on a small trained model.
+
+Must-shows (at test scale: 12 training scenes, short training): training PSNR, held-out mask
+IoU >= 0.8 and PSNR near the relabeled training PSNR, monotone convex weights along a sweep.
+"""
+
+import numpy as np
+import torch
+
+from langcompo.scene import SearchConfig, psnr, relabel, search, training_psnr, write_scene_figure
+from langcompo.scene.data import prepare
+from langcompo.scene.search import convex_weights, gaussian_blur, project_simplex
+from langcompo.scene.synthetic import scenes_at
+
+
+def test_simplex_projection_and_convex_weights():
+    v = torch.tensor([[0.2, 0.9, -0.4], [5.0, 5.0, 5.0]])
+    p = project_simplex(v)
+    assert torch.allclose(p.sum(dim=1), torch.ones(2)) and torch.all(p >= 0)
+    assert torch.allclose(p[1], torch.full((3,), 1 / 3))
+    corners = torch.tensor([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
+    alpha = torch.tensor([[0.2, 0.5, 0.3]])
+    np.testing.assert_allclose(convex_weights(alpha @ corners, corners).numpy(), alpha.numpy(), atol=1e-3)
+
+
+def test_blur_keeps_mean_and_sigma_zero_is_identity():
+    x = torch.rand(1, 3, 16, 16)
+    assert torch.equal(gaussian_blur(x, 0.0), x)
+    y = gaussian_blur(x, 2.0)
+    assert y.shape == x.shape and y.std() < x.std()
+    assert abs(float(y.mean() - x.mean())) < 0.02
+
+
+def test_training_reconstruction(trained, scenes):
+    assert training_psnr(trained, prepare(scenes[1].inputs, (64, 64))).mean() > 30.0
+
+
+def test_corner_sets_span_the_training_latents(trained, corners):
+    assert len(corners) == 2
+    for i, c in enumerate(corners):
+        assert 3 <= len(c) <= 12 and c.shape[1] == 8
+        z = trained.latents[:, i].detach().numpy()
+        assert all(np.any(np.all(z == row, axis=1)) for row in c)  # corners are trained embeddings
+
+
+def test_relabel_gives_k_by_l_candidates(trained, scenes, corners):
+    train = scenes[1]
+    latents = relabel(trained, train.inputs, corners, SearchConfig(), seed=0)
+    assert latents.z.shape == (12, 2, 2, 8) and latents.errors.shape == (12, 2)
+    assert np.all(latents.errors[:, 0] <= latents.errors[:, 1])
+    assert psnr(latents.errors[:, 0]).mean() > 30.0
+
+
+def test_held_out_search_masks_and_psnr(trained, scenes, corners):
+    _, train, test = scenes
+    relabeled = psnr(relabel(trained, train.inputs, corners, SearchConfig(), seed=0).errors[:, 0]).mean()
+    ious, psnrs = [], []
+    for k in range(len(test.inputs.images)):
+        result = search(trained, test.inputs.images[k], corners, SearchConfig(), test.inputs.masks[k], seed=0)
+        area = test.inputs.masks[k].sum(axis=(1, 2))
+        assert result.order == list(np.argsort(-area, kind="stable"))  # larger boxes are searched first
+        assert result.latents.shape[1:] == (2, 8) and result.masks.shape == (2, 64, 64)
+        assert np.all(np.diff(result.errors) >= 0)
+        pred, true = result.masks > 0.5, test.true_masks[k]
+        ious.append((pred & true).sum(axis=(1, 2)) / (pred | true).sum(axis=(1, 2)))
+        psnrs.append(psnr(result.errors[0]))
+    assert np.all(np.mean(ious, axis=0) >= 0.8), np.mean(ious, axis=0)
+    assert np.mean(psnrs) >= relabeled - 2.0, (np.mean(psnrs), relabeled)
+
+
+def test_convex_weights_move_monotonically_along_a_sweep(trained, scenes, corners):
+    """The disc slides along x; the weights' implied position sum_j alpha_j x(c_j) must follow it."""
+    _, train, _ = scenes
+    z = trained.latents[:, 0].detach().numpy()
+    corner_x = np.array([train.positions[np.flatnonzero(np.all(z == c, axis=1))[0], 0, 0] for c in corners[0]])
+    xs = np.linspace(18, 46, 6)
+    sweep = scenes_at(scenes[0], np.stack([xs, np.full(6, 16.0)], 1), np.tile([[32.0, 43.0]], (6, 1)), np.full(6, 12.0))
+    implied = []
+    for k in range(6):
+        result = search(trained, sweep.inputs.images[k], corners, SearchConfig(), seed=0)
+        implied.append(float(result.weights[0][0] @ corner_x))
+    assert np.all(np.diff(implied) > 0), implied
+    assert np.corrcoef(implied, xs)[0, 1] > 0.95
+
+
+def test_scene_figure_is_written(trained, scenes, corners, tmp_path):
+    test = scenes[2]
+    result = search(trained, test.inputs.images[0], corners, SearchConfig(), seed=0)
+    path = write_scene_figure(tmp_path / "fig.png", test.inputs.images[0], result.reconstruction, result.masks)
+    from matplotlib.image import imread
+
+    png = imread(path)
+    assert png.shape[1] > 3 * png.shape[0]  # input, reconstruction, two mask panels side by side
