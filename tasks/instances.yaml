@@ -4,7 +4,9 @@
 # Shape parameters per category:
 #   ball: radius | box: half_x, half_y, height, wall | cup: radius, height, wall, handle
 #   paper: half_x, half_y | bowl: radius, height, wall | cube: half_size
-#   cylinder: radius, half_height | mesh: file (relative to this file), scale
+#   cylinder: radius, half_height
+# Any instance may give `mesh: FILE` (OBJ/GLB/STL, relative to this file) and `scale` instead;
+# the shape parameters are then derived from the mesh bounds unless given.
 instances:
   # --- ball
   - {id: tennis_ball, category: ball, split: train, color: [0.78, 0.86, 0.20], color_name: yellow, radius: 0.020}

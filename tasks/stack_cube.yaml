@@ -1,5 +1,6 @@
 # ManiSkill's StackCube-v1 (its own success: red cube A on green cube B, released, static),
-# with the scene camera.
+# with the scene camera. Phases follow ManiSkill's motion-planning solution, each planned move
+# resampled to a fixed number of steps.
 name: stack_cube
 env_id: LangcompoStackCube-v1
 description: ManiSkill StackCube-v1 - stack the red cube on the green cube.
@@ -7,6 +8,6 @@ demonstrator: mplib
 slots:
   - {name: cube_a, categories: [cube], prompt: red cube, role: pick, x: [-0.1, 0.1], y: [-0.2, 0.2]}
   - {name: cube_b, categories: [cube], prompt: green cube, role: place, x: [-0.1, 0.1], y: [-0.2, 0.2]}
-phases: {reach: 20, grasp: 12, close: 6, lift: 12, align: 20, lower: 10, open: 6}
+phases: {reach: 20, grasp: 12, close: 6, lift: 12, align: 24, open: 6}
 settle_steps: 10
 camera: {width: 128, height: 128}

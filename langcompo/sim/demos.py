@@ -90,3 +90,110 @@ def _continuous(quat: np.ndarray) -> np.ndarray:
         if np.dot(out[t], out[t - 1]) < 0:
             out[t] = -out[t]
     return out
+
+
+def _resample(pos: np.ndarray, quat: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Resample a recorded move (pos [S, 3], quat [S, 4] wxyz) to ``n`` steps, ends kept."""
+    from scipy.spatial.transform import Rotation, Slerp
+
+    s = len(pos)
+    if s == 1:
+        return np.repeat(pos, n, 0), np.repeat(quat, n, 0)
+    src = np.linspace(0.0, 1.0, s)
+    dst = np.linspace(0.0, 1.0, n + 1)[1:]  # the move's first pose is the previous move's last
+    out_p = np.stack([np.interp(dst, src, pos[:, d]) for d in range(3)], axis=1)
+    rot = Rotation.from_quat(quat[:, [1, 2, 3, 0]])  # scipy is (x, y, z, w)
+    out_q = Slerp(src, rot)(dst).as_quat()[:, [3, 0, 1, 2]]
+    return out_p, out_q
+
+
+def record_mplib(plan_env, spec: TaskSpec, layout: Layout, seed: int) -> Attempt:
+    """Run ManiSkill's motion-planning solution for a stock task and time-align it.
+
+    ``plan_env`` uses ``pd_joint_pos`` (what the planner drives). Every planned move and gripper
+    action is recorded as TCP poses, then each move is resampled to the spec's phase length, so
+    index t means the same phase in every demonstration. A solution that silently skipped a move
+    (its plan failed) has a different phase structure and is dropped.
+    """
+    import gymnasium as gym
+    from mani_skill.examples.motionplanning.panda import motionplanner as mp
+    from mani_skill.examples.motionplanning.panda.solutions import solvePickCube, solveStackCube
+
+    solve = {"pick_cube": solvePickCube, "stack_cube": solveStackCube}[spec.name]
+
+    class _LayoutReset(gym.Wrapper):
+        def reset(self, *, seed=None, options=None):  # the solutions reset the env themselves
+            return self.env.reset(seed=seed, options={"layout": layout})
+
+    env = _LayoutReset(plan_env)
+    env.reset(seed=seed)
+    image, seg, masks, ids = observe(env, spec)
+    obj_pos = env.unwrapped.object_positions()
+    moves: list[tuple[str, list[np.ndarray], list[np.ndarray], float]] = []
+    solver = mp.PandaArmMotionPlanningSolver
+    originals = {name: getattr(solver, name) for name in ("follow_path", "open_gripper", "close_gripper")}
+    own = {name for name in originals if name in vars(solver)}
+
+    def recorder(name: str):
+        def wrapped(self, *args, **kwargs):
+            poses: tuple[list, list] = ([], [])
+            moves.append((name, poses[0], poses[1], 0.0))
+            step = self.env.step
+
+            def recording_step(action):
+                out = step(action)
+                p, q = tcp_pose(self.env)
+                poses[0].append(p)
+                poses[1].append(q)
+                return out
+
+            self.env.step = recording_step
+            try:
+                result = originals[name](self, *args, **kwargs)
+            finally:
+                del self.env.step
+            moves[-1] = (name, poses[0], poses[1], float(self.gripper_state))
+            return result
+
+        return wrapped
+
+    try:
+        for name in originals:
+            setattr(solver, name, recorder(name))
+        solve(env, seed=seed, debug=False, vis=False)
+    finally:
+        for name, fn in originals.items():
+            if name in own:
+                setattr(solver, name, fn)
+            else:
+                delattr(solver, name)
+    kinds = ["grip" if m[0] != "follow_path" else "move" for m in moves]
+    expected = ["grip" if n in ("close", "open") else "move" for n in spec.phases]
+    if kinds != expected:
+        return Attempt(None, "phase structure differs")
+    if not bool(env.unwrapped.evaluate()["success"][0]):
+        return Attempt(None, "failed")
+    pos, quat, grip, phases = [], [], [], []
+    for (name, ps, qs, g), (phase, n) in zip(moves, spec.phases.items()):
+        phases.append(len(pos))
+        if not ps:
+            return Attempt(None, "phase structure differs")
+        rp, rq = _resample(np.asarray(ps), np.asarray(qs), n)
+        pos.extend(rp)
+        quat.extend(rq)
+        grip.extend([g] * n)
+    return Attempt(
+        Demo(
+            image=image,
+            segmentation=seg,
+            coarse_masks=masks,
+            tcp_pos=np.asarray(pos, np.float32),
+            tcp_quat=_continuous(np.asarray(quat, np.float32)),
+            gripper=np.asarray(grip, np.float32),
+            phases=np.asarray(phases, np.int32),
+            seed=seed,
+            instances=[p.instance for p in layout.slots],
+            slot_ids=ids,
+            object_pos=obj_pos,
+        )
+    )

@@ -126,6 +126,8 @@ class LangcompoTabletopEnv(SceneCameraMixin, BaseEnv):
     @staticmethod
     def _rest_xyz(inst: ObjectInstance, p: Placement) -> tuple[float, float, float]:
         """Actor origin resting on the table: centred shapes sit at half their height."""
+        if inst.is_mesh:  # mesh instances have their origin at the bottom centre
+            return (p.x, p.y, 1e-4)
         z = {"ball": inst.params.get("radius", 0), "cube": inst.params.get("half_size", 0), "cylinder": inst.params.get("half_height", 0)}
         return (p.x, p.y, float(z.get(inst.category, 0.0)) + 1e-4)
 
@@ -241,7 +243,7 @@ class LangcompoPickCubeEnv(StockTaskMixin, PickCubeEnv):
 
     def _initialize_episode(self, env_idx: torch.Tensor, options: dict) -> None:
         super()._initialize_episode(env_idx, options)
-        self._apply_layout(options, [self.cube])
+        self._apply_layout(options, [self.cube, self.goal_site])
 
     def object_positions(self) -> np.ndarray:
         return np.stack([a.pose.p[0].cpu().numpy() for a in self.slot_actors]).astype(np.float32)

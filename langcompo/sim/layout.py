@@ -77,13 +77,17 @@ def sample_layouts(spec: TaskSpec, instances: InstanceSet, n: int, split: str, s
         designs.append(d)
     layouts = []
     for k in range(n):
-        placements = []
+        placements: list[Placement] = []
         for s, slot in enumerate(spec.slots):
             u = designs[s][k]
             inst = pools[s][k % len(pools[s])] if split == "train" else pools[s][rng.integers(len(pools[s]))]
-            placements.append(
-                Placement(inst.id, float(slot.x[0] + u[0] * (slot.x[1] - slot.x[0])), float(slot.y[0] + u[1] * (slot.y[1] - slot.y[0])))
-            )
+            for _ in range(max_tries):  # slots whose ranges overlap (stock tasks) must not collide
+                x = float(slot.x[0] + u[0] * (slot.x[1] - slot.x[0]))
+                y = float(slot.y[0] + u[1] * (slot.y[1] - slot.y[0]))
+                if all(math.hypot(x - p.x, y - p.y) > inst.footprint + instances[p.instance].footprint + 0.02 for p in placements):
+                    break
+                u = rng.uniform(0.0, 1.0, size=2)
+            placements.append(Placement(inst.id, x, y))
         distractors = _sample_distractors(spec, instances, split, placements, rng, max_tries)
         layouts.append(Layout(tuple(placements), tuple(distractors)))
     return layouts

@@ -3,7 +3,9 @@
 PhysX needs convex collision shapes; one hull around a cup would fill its opening. coacd splits the
 mesh into convex parts, written as one multi-geometry file that ``add_multiple_convex_collisions_from_file``
 reads part by part. The result is cached under ``~/.cache/langcompo/convex`` keyed by the mesh's
-content hash, so a mesh is decomposed once (about 5 s).
+content hash, so a mesh is decomposed once. coacd's default search (resolution 2000, 150 MCTS
+iterations) took about 150 s for a 16-sided thin-walled cup on this 2-core CPU; the lighter settings
+below took 27 s for the same cup (27 parts) and still keep its opening.
 """
 
 from __future__ import annotations
@@ -31,7 +33,7 @@ def load_mesh(path: str | Path):
     return mesh
 
 
-def convex_parts(path: str | Path, threshold: float = 0.05, cache_dir: Path | None = None) -> Path:
+def convex_parts(path: str | Path, threshold: float = 0.08, cache_dir: Path | None = None) -> Path:
     """Return a cached GLB of the convex parts of the mesh at ``path`` (coacd, concavity ``threshold``)."""
     import coacd
     import numpy as np
@@ -47,7 +49,15 @@ def convex_parts(path: str | Path, threshold: float = 0.05, cache_dir: Path | No
         return out
     mesh = load_mesh(path)
     coacd.set_log_level("error")
-    parts = coacd.run_coacd(coacd.Mesh(np.asarray(mesh.vertices), np.asarray(mesh.faces)), threshold=threshold)
+    parts = coacd.run_coacd(
+        coacd.Mesh(np.asarray(mesh.vertices), np.asarray(mesh.faces)),
+        threshold=threshold,
+        resolution=500,
+        preprocess_resolution=30,
+        mcts_iterations=40,
+        mcts_nodes=10,
+        seed=0,
+    )
     scene = trimesh.Scene()
     for k, (verts, faces) in enumerate(parts):
         scene.add_geometry(trimesh.Trimesh(verts, faces), geom_name=f"part_{k}")

@@ -8,8 +8,9 @@ category-level evaluation).
 
 Every category is built from primitives (boxes, spheres, cylinders) with matching collision and
 visual shapes; hollow objects (box, cup, bowl) are rings of convex box segments, which is exactly a
-convex-part collision. A ``mesh`` instance brings its own OBJ/GLB/STL file with a scale; its
-collision is a coacd convex decomposition cached beside the file.
+convex-part collision. Any instance may instead bring its own OBJ/GLB/STL file (``mesh: FILE``
+with ``scale``); its collision is a coacd convex decomposition, cached, and the shape parameters
+its category needs are derived from the mesh's bounding box unless given.
 """
 
 from __future__ import annotations
@@ -25,10 +26,10 @@ import yaml
 
 from langcompo.errors import TaskError
 
-CATEGORIES = ("ball", "box", "cup", "paper", "bowl", "cube", "cylinder", "mesh")
+CATEGORIES = ("ball", "box", "cup", "paper", "bowl", "cube", "cylinder")
 SPLITS = ("train", "unseen")
 
-# Required shape parameters per category (metres); ``mesh`` takes ``file`` and ``scale``.
+# Required shape parameters per category (metres); mesh instances derive them from their bounds.
 SHAPE_PARAMS: dict[str, tuple[str, ...]] = {
     "ball": ("radius",),
     "box": ("half_x", "half_y", "height", "wall"),
@@ -37,11 +38,10 @@ SHAPE_PARAMS: dict[str, tuple[str, ...]] = {
     "bowl": ("radius", "height", "wall"),
     "cube": ("half_size",),
     "cylinder": ("radius", "half_height"),
-    "mesh": ("file", "scale"),
 }
 
 # Which categories are picked up (dynamic) and which are fixed targets (kinematic).
-DYNAMIC = {"ball", "cup", "cube", "cylinder", "mesh"}
+DYNAMIC = {"ball", "cup", "cube", "cylinder"}
 
 
 @dataclass(frozen=True)
@@ -76,7 +76,11 @@ class ObjectInstance:
             return float(math.hypot(p["half_x"], p["half_y"]))
         if self.category == "cube":
             return float(p["half_size"]) * math.sqrt(2)
-        return float(p.get("radius", 0.04))
+        raise AssertionError(self.category)
+
+    @property
+    def is_mesh(self) -> bool:
+        return "mesh" in self.params
 
     @property
     def grasp_height(self) -> float:
@@ -105,7 +109,7 @@ class ObjectInstance:
                 "box": p.get("height", 0),
                 "bowl": p.get("height", 0),
                 "paper": 0.002,
-            }.get(self.category, 0.05)
+            }[self.category]
         )
 
 
@@ -151,6 +155,8 @@ def load_instances(path: str | Path | None = None) -> InstanceSet:
         iid = str(entry.pop("id"))
         if iid in instances:
             raise TaskError(f"instance file {path}: duplicate id {iid!r}")
+        if "mesh" in entry:
+            entry = _mesh_params(iid, path.parent, entry)
         try:
             color = tuple(float(c) for c in entry.pop("color"))
             inst = ObjectInstance(
@@ -163,13 +169,31 @@ def load_instances(path: str | Path | None = None) -> InstanceSet:
             )
         except KeyError as exc:
             raise TaskError(f"instance {iid!r} in {path}: missing field {exc.args[0]!r}") from None
-        if inst.category == "mesh":
-            mesh_file = (path.parent / str(inst.params["file"])).resolve()
-            if not mesh_file.is_file():
-                raise TaskError(f"instance {iid!r}: mesh file {mesh_file} not found")
-            inst.params["file"] = str(mesh_file)
         instances[iid] = inst
     return InstanceSet(instances, str(path), hashlib.sha256(text.encode()).hexdigest()[:16])
+
+
+def _mesh_params(iid: str, base: Path, entry: dict[str, Any]) -> dict[str, Any]:
+    """Resolve a mesh instance's file and fill its category's shape parameters from its bounds."""
+    from langcompo.sim.meshes import load_mesh
+
+    mesh_file = (base / str(entry["mesh"])).resolve()
+    if not mesh_file.is_file():
+        raise TaskError(f"instance {iid!r}: mesh file {mesh_file} not found")
+    scale = float(entry.get("scale", 1.0))
+    lo, hi = load_mesh(mesh_file).bounds * scale
+    ex, ey, ez = (hi - lo).tolist()
+    derived = {
+        "ball": {"radius": max(ex, ey, ez) / 2},
+        "box": {"half_x": ex / 2, "half_y": ey / 2, "height": ez, "wall": 0.006},
+        "cup": {"radius": min(ex, ey) / 2, "height": ez, "wall": 0.004, "handle": abs(ex - ey) > 0.01},
+        "paper": {"half_x": ex / 2, "half_y": ey / 2},
+        "bowl": {"radius": max(ex, ey) / 2, "height": ez, "wall": 0.005},
+        "cube": {"half_size": max(ex, ey, ez) / 2},
+        "cylinder": {"radius": max(ex, ey) / 2, "half_height": ez / 2},
+    }.get(str(entry.get("category")), {})
+    offset = [-(lo[0] + hi[0]) / 2, -(lo[1] + hi[1]) / 2, -lo[2]]  # bottom centre to the origin
+    return {**derived, **entry, "mesh": str(mesh_file), "scale": scale, "mesh_offset": offset}
 
 
 # --------------------------------------------------------------------------------------------
@@ -226,7 +250,15 @@ def build_instance(scene: Any, inst: ObjectInstance, name: str, initial_xyz: tup
         builder.add_box_visual(pose=pose, half_size=half, material=material)
         n_shapes += 1
 
-    if inst.category == "ball":
+    if inst.is_mesh:
+        from langcompo.sim.meshes import convex_parts
+
+        scale = [float(p["scale"])] * 3
+        at = sapien.Pose(p=list(p["mesh_offset"]))
+        builder.add_visual_from_file(p["mesh"], pose=at, scale=scale, material=material)
+        builder.add_multiple_convex_collisions_from_file(str(convex_parts(p["mesh"])), pose=at, scale=scale, material=physical)
+        n_shapes = 1
+    elif inst.category == "ball":
         builder.add_sphere_collision(radius=p["radius"], material=physical, density=300)
         builder.add_sphere_visual(radius=p["radius"], material=material)
         n_shapes = 1
@@ -266,13 +298,6 @@ def build_instance(scene: Any, inst: ObjectInstance, name: str, initial_xyz: tup
             box(sapien.Pose(p=[r + w + 0.012, 0, h * 0.5]), [hw, 0.006, h * 0.3])
             box(sapien.Pose(p=[r + w + 0.006, 0, h * 0.8]), [0.006, 0.006, hw])
             box(sapien.Pose(p=[r + w + 0.006, 0, h * 0.2]), [0.006, 0.006, hw])
-    elif inst.category == "mesh":
-        from langcompo.sim.meshes import convex_parts
-
-        scale = [float(p["scale"])] * 3
-        builder.add_visual_from_file(p["file"], scale=scale, material=material)
-        builder.add_multiple_convex_collisions_from_file(str(convex_parts(p["file"])), scale=scale, material=physical)
-        n_shapes = 1
     builder.initial_pose = sapien.Pose(p=list(initial_xyz))
     actor = builder.build(name=name) if inst.category in DYNAMIC else builder.build_kinematic(name=name)
     built = len(actor._bodies[0].collision_shapes)

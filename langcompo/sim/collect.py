@@ -1,0 +1,143 @@
+"""``collect`` and ``replay``: recording a dataset of demonstrations and running it back.
+
+Collection draws layouts (boundary-covering for ``train``, uniform for ``unseen``), records each
+with the task's demonstrator, drops and counts failures, and appends to ``<out>.partial`` so an
+interrupted run resumes where it stopped. Extra layouts are drawn beyond ``n`` to replace dropped
+demonstrations.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from langcompo.errors import LangcompoError
+from langcompo.progress import progress_bar
+from langcompo.sim.dataset import Dataset, append_demo, finish, load_dataset, open_for_writing
+from langcompo.sim.demos import record_mplib, record_scripted
+from langcompo.sim.executor import ExecutorConfig, execute
+from langcompo.sim.layout import Layout, sample_layouts
+from langcompo.sim.objects import load_instances
+from langcompo.sim.runtime import make_env
+from langcompo.sim.spec import TaskSpec, load_task
+
+SPARE_FACTOR = 2  # layouts drawn per requested demonstration, to replace dropped ones
+
+
+@dataclass
+class CollectReport:
+    path: Path
+    demos: int
+    dropped: dict[str, int]
+    resumed_from: int
+
+
+def collect(
+    task: str,
+    n: int,
+    split: str,
+    seed: int,
+    out: Path,
+    overwrite: bool = False,
+    instances_file: Path | None = None,
+) -> CollectReport:
+    """Record ``n`` demonstrations of ``task`` into the HDF5 file ``out`` (resumable)."""
+    if n < 1:
+        raise LangcompoError("--demos must be at least 1")
+    if split not in ("train", "unseen"):
+        raise LangcompoError(f"--split must be train or unseen, got {split!r}")
+    spec = load_task(task)
+    instances = load_instances(instances_file or spec.instances_path())
+    header = {
+        "task": spec.name,
+        "spec_digest": spec.digest,
+        "instances_digest": instances.digest,
+        "split": split,
+        "seed": seed,
+        "requested": n,
+        "slot_names": spec.slot_names,
+        "prompts": spec.prompts,
+        "camera": {"width": spec.camera.width, "height": spec.camera.height, "eye": list(spec.camera.eye), "target": list(spec.camera.target), "fov": spec.camera.fov},
+    }
+    f, done = open_for_writing(Path(out), header, overwrite)
+    layouts = sample_layouts(spec, instances, n * SPARE_FACTOR, split, seed)
+    dropped: Counter[str] = Counter()
+    try:
+        env, plan_env = _envs(spec, split, instances_file)
+        # Resuming: the first `done` successes are in the file; skip the layouts they used.
+        used = {str(f["demos"][k].attrs["layout"]) for k in f["demos"]}
+        with progress_bar(f"collect {task} ({split})", n) as advance:
+            advance(done)
+            written = done
+            for k, layout in enumerate(layouts):
+                if written >= n:
+                    break
+                if layout.to_json() in used:
+                    continue
+                episode_seed = seed * 100_000 + k
+                attempt = (
+                    record_scripted(env, spec, layout, episode_seed, ExecutorConfig(settle_steps=spec.settle_steps))
+                    if spec.demonstrator == "scripted"
+                    else record_mplib(plan_env, spec, layout, episode_seed)
+                )
+                if attempt.demo is None:
+                    dropped[attempt.reason] += 1
+                    continue
+                append_demo(f, written, attempt.demo, layout.to_json())
+                written += 1
+                advance(1, dropped=sum(dropped.values()))
+        if written < n:
+            raise LangcompoError(f"only {written} of {n} demonstrations succeeded ({dict(dropped)}); the partial file is kept")
+        finish(f, Path(out), dict(dropped))
+    finally:
+        if f.id.valid:
+            f.close()
+        for e in (locals().get("env"), locals().get("plan_env")):
+            if e is not None:
+                e.close()
+    return CollectReport(Path(out), n, dict(dropped), done)
+
+
+def _envs(spec: TaskSpec, split: str, instances_file: Path | None):
+    kwargs = {} if spec.demonstrator == "mplib" else {"split": split, **({"instances_file": str(instances_file)} if instances_file else {})}
+    env = make_env(spec.env_id, "pd_ee_pose", **kwargs)
+    plan_env = make_env(spec.env_id, "pd_joint_pos", **kwargs) if spec.demonstrator == "mplib" else None
+    return env, plan_env
+
+
+def reset_to(env, dataset: Dataset, k: int) -> None:
+    """Reset ``env`` to demonstration ``k``'s scene (its layout and episode seed)."""
+    env.reset(seed=dataset.demos[k].seed, options={"layout": Layout.from_json(dataset.layouts[k]), "reconfigure": True})
+
+
+@dataclass
+class ReplayReport:
+    successes: list[bool]
+
+    @property
+    def rate(self) -> float:
+        return float(np.mean(self.successes)) if self.successes else 0.0
+
+
+def replay(dataset_path: Path, limit: int | None = None, instances_file: Path | None = None, config: ExecutorConfig | None = None) -> ReplayReport:
+    """Run recorded TCP trajectories through the common executor; report ManiSkill's success."""
+    dataset = load_dataset(dataset_path)
+    spec = load_task(dataset.task)
+    config = config or ExecutorConfig(settle_steps=spec.settle_steps)
+    env, _ = _envs(spec, dataset.split, instances_file)
+    results = []
+    count = len(dataset) if limit is None else min(limit, len(dataset))
+    try:
+        with progress_bar(f"replay {dataset.task}", count) as advance:
+            for k in range(count):
+                reset_to(env, dataset, k)
+                d = dataset.demos[k]
+                res = execute(env, d.tcp_pos, d.tcp_quat, d.gripper, config)
+                results.append(res.success)
+                advance(1, success=float(np.mean(results)))
+    finally:
+        env.close()
+    return ReplayReport(results)

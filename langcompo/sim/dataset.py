@@ -1,0 +1,178 @@
+"""Demonstration datasets: one HDF5 file per dataset, validated on load.
+
+Layout (``FORMAT = "langcompo-demos"``, ``VERSION = 1``)::
+
+    /                     attrs: format, version, task, spec_digest, instances_digest, split,
+                                 seed, requested, dropped (JSON {reason: count}), camera (JSON),
+                                 slot_names (JSON), prompts (JSON), complete (bool)
+    /demos/demo_00000     attrs: seed, layout (JSON), instances (JSON list)
+        image             uint8   [H, W, 3]   scene camera before the robot moves, robot hidden
+        segmentation      int32   [H, W]      ManiSkill per-actor ids
+        slot_ids          int32   [N]         each slot's id in ``segmentation``
+        coarse_masks      bool    [N, H, W]   one or two rectangles per slot
+        object_pos        float32 [N, 3]      slot objects' world positions (metres)
+        tcp_pos           float32 [T, 3]      TCP position per step, world frame (metres)
+        tcp_quat          float32 [T, 4]      TCP orientation (w, x, y, z), sign-continuous
+        gripper           float32 [T]         +1 open, -1 closed
+        phases            int32   [P]         first step of each phase (spec order)
+
+A file being collected has ``complete = False`` and lives under ``<path>.partial`` until the last
+demonstration is written, so an interrupted collection resumes and a finished file is never
+half-written.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from langcompo.errors import DatasetError
+from langcompo.types import Demo
+
+FORMAT = "langcompo-demos"
+VERSION = 1
+_ARRAYS = ("image", "segmentation", "slot_ids", "coarse_masks", "object_pos", "tcp_pos", "tcp_quat", "gripper", "phases")
+
+
+@dataclass
+class Dataset:
+    """A task's demonstrations with the provenance needed to check they fit a model or command."""
+
+    task: str
+    spec_digest: str
+    split: str
+    demos: list[Demo]
+    layouts: list[str] = field(default_factory=list)
+    meta: dict = field(default_factory=dict)
+
+    def __len__(self) -> int:
+        return len(self.demos)
+
+    def stack(self, name: str) -> np.ndarray:
+        """Stack one per-demo array over demonstrations, e.g. ``stack('tcp_pos')`` -> [K, T, 3]."""
+        return np.stack([getattr(d, name) for d in self.demos])
+
+
+def partial_path(path: Path) -> Path:
+    return path.with_name(path.name + ".partial")
+
+
+def open_for_writing(path: Path, header: dict, overwrite: bool) -> tuple[h5py.File, int]:
+    """Open ``<path>.partial`` to append demos; returns the file and the number already in it.
+
+    A partial file with the same header is resumed; a finished ``path`` is kept unless ``overwrite``.
+    """
+    if path.exists() and not overwrite:
+        raise DatasetError(f"{path} exists; pass --overwrite to replace it")
+    part = partial_path(path)
+    if part.exists():
+        try:
+            f = h5py.File(part, "a")
+        except OSError:
+            part.unlink()
+        else:
+            same = all(_attr(f, k) == v for k, v in header.items())
+            if same and "demos" in f:
+                return f, len(f["demos"])
+            f.close()
+            part.unlink()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    f = h5py.File(part, "w")
+    f.attrs["format"] = FORMAT
+    f.attrs["version"] = VERSION
+    f.attrs["complete"] = False
+    for k, v in header.items():
+        f.attrs[k] = json.dumps(v) if isinstance(v, (dict, list)) else v
+    f.create_group("demos")
+    return f, 0
+
+
+def _attr(f: h5py.File, key: str):
+    value = f.attrs.get(key)
+    if isinstance(value, bytes):
+        value = value.decode()
+    if isinstance(value, str) and value[:1] in "[{":
+        return json.loads(value)
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+def append_demo(f: h5py.File, index: int, demo: Demo, layout_json: str) -> None:
+    """Write demo ``index`` and flush, so a crash after it keeps it."""
+    g = f["demos"].create_group(f"demo_{index:05d}")
+    g.attrs["seed"] = demo.seed
+    g.attrs["layout"] = layout_json
+    g.attrs["instances"] = json.dumps(demo.instances)
+    for name in _ARRAYS:
+        g.create_dataset(name, data=getattr(demo, name), compression="gzip" if name in ("image", "segmentation", "coarse_masks") else None)
+    f.flush()
+
+
+def finish(f: h5py.File, path: Path, dropped: dict[str, int]) -> None:
+    """Mark the partial file complete and move it onto ``path``."""
+    f.attrs["dropped"] = json.dumps(dropped)
+    f.attrs["complete"] = True
+    f.close()
+    partial_path(path).replace(path)
+
+
+def load_dataset(path: str | Path, task: str | None = None, spec_digest: str | None = None) -> Dataset:
+    """Load and validate a dataset; with ``task`` (and ``spec_digest``), check it belongs to it."""
+    path = Path(path)
+    if not path.is_file():
+        hint = " (collection unfinished: rerun collect to resume)" if partial_path(path).exists() else ""
+        raise DatasetError(f"no dataset at {path}{hint}")
+    try:
+        f = h5py.File(path, "r")
+    except OSError as exc:
+        raise DatasetError(f"{path} is not a readable HDF5 dataset: {exc}") from exc
+    with f:
+        if _attr(f, "format") != FORMAT:
+            raise DatasetError(f"{path} is not a langcompo demonstration dataset")
+        if _attr(f, "version") != VERSION:
+            raise DatasetError(f"{path} is dataset version {_attr(f, 'version')}, this langcompo reads {VERSION}")
+        if not _attr(f, "complete"):
+            raise DatasetError(f"{path} is incomplete")
+        file_task = _attr(f, "task")
+        if task is not None and file_task != task:
+            raise DatasetError(f"{path} holds {file_task} demonstrations, not {task}")
+        if spec_digest is not None and _attr(f, "spec_digest") != spec_digest:
+            raise DatasetError(f"{path} was collected with another version of the {file_task} task spec")
+        demos, layouts = [], []
+        try:
+            for name in sorted(f["demos"]):
+                g = f["demos"][name]
+                arrays = {k: g[k][()] for k in _ARRAYS}
+                demos.append(Demo(seed=int(g.attrs["seed"]), instances=json.loads(g.attrs["instances"]), **arrays))
+                layouts.append(str(g.attrs["layout"]))
+        except (KeyError, OSError, ValueError) as exc:
+            raise DatasetError(f"{path} is corrupted: {exc}") from exc
+        meta = {k: _attr(f, k) for k in f.attrs}
+    _validate(path, demos)
+    return Dataset(file_task, str(meta.get("spec_digest")), str(meta.get("split")), demos, layouts, meta)
+
+
+def _validate(path: Path, demos: list[Demo]) -> None:
+    if not demos:
+        raise DatasetError(f"{path} holds no demonstrations")
+    ref = demos[0]
+    for k, d in enumerate(demos):
+        n, (h, w) = len(d.slot_ids), d.image.shape[:2]
+        ok = (
+            d.image.shape == ref.image.shape
+            and d.image.dtype == np.uint8
+            and d.segmentation.shape == (h, w)
+            and d.coarse_masks.shape == (n, h, w)
+            and d.tcp_pos.shape == ref.tcp_pos.shape
+            and d.tcp_quat.shape == (d.T, 4)
+            and d.gripper.shape == (d.T,)
+            and np.all(np.isfinite(d.tcp_pos))
+            and np.allclose(np.linalg.norm(d.tcp_quat, axis=1), 1.0, atol=1e-3)
+        )
+        if not ok:
+            raise DatasetError(f"{path}: demonstration {k} has inconsistent shapes or values")

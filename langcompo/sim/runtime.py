@@ -1,0 +1,62 @@
+"""Making environments, and saying clearly what is wrong when rendering cannot work.
+
+SAPIEN renders through Vulkan. On a CPU-only machine that means Mesa's lavapipe >= 24.3 (it needs
+``VK_KHR_external_semaphore_fd``); Debian 12 ships 22.3, so ``scripts/setup_system.sh`` installs
+25.x from bookworm-backports. :func:`make_env` turns SAPIEN's "failed to find a rendering device"
+into a one-line error with that fix.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import tempfile
+from pathlib import Path
+
+from langcompo.errors import LangcompoError
+
+RENDER_FIX = (
+    "no usable Vulkan device: install Mesa lavapipe >= 24.3 "
+    "(run `bash scripts/setup_system.sh`, which takes mesa-vulkan-drivers from bookworm-backports) "
+    "or an NVIDIA driver, and set XDG_RUNTIME_DIR"
+)
+
+
+def prepare_environment() -> None:
+    """Set the variables SAPIEN and the hub libraries need, without overriding the user's."""
+    if not os.environ.get("XDG_RUNTIME_DIR"):
+        runtime = Path(tempfile.gettempdir()) / f"langcompo-xdg-{os.getuid()}"
+        runtime.mkdir(mode=0o700, exist_ok=True)
+        os.environ["XDG_RUNTIME_DIR"] = str(runtime)
+    os.environ.setdefault("MS_SKIP_ASSET_DOWNLOAD_PROMPT", "1")
+    os.environ.setdefault("HF_HUB_OFFLINE", "1")
+
+
+def make_env(env_id: str, control_mode: str = "pd_ee_pose", **kwargs):
+    """``gym.make`` a ManiSkill env in state observation mode (the scene camera is captured on demand)."""
+    prepare_environment()
+    import logging
+
+    import gymnasium as gym
+    from mani_skill.utils.logging_utils import logger
+
+    import langcompo.sim.envs  # noqa: F401 - registers the environments
+
+    # "Requested render device sapien_cuda ... falling back to cpu" is expected on CPU machines.
+    logger.setLevel(logging.ERROR)
+
+    try:
+        return gym.make(env_id, obs_mode="state", control_mode=control_mode, render_mode="rgb_array", **kwargs)
+    except RuntimeError as exc:
+        if "render" in str(exc).lower() or "vulkan" in str(exc).lower() or "device" in str(exc).lower():
+            raise LangcompoError(f"{RENDER_FIX} ({exc})") from exc
+        raise
+
+
+def lavapipe_version() -> str | None:
+    """The installed Debian ``mesa-vulkan-drivers`` version, if any."""
+    try:
+        out = subprocess.run(["dpkg-query", "-W", "-f=${Version}", "mesa-vulkan-drivers"], capture_output=True, text=True, timeout=10)
+    except (OSError, subprocess.TimeoutExpired):
+        return None
+    return out.stdout.strip() or None

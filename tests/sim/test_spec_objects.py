@@ -1,0 +1,69 @@
+"""Task specs, instance files and the train/unseen split."""
+
+from pathlib import Path
+
+import pytest
+
+from langcompo.errors import TaskError
+from langcompo.sim.objects import CATEGORIES, load_instances
+from langcompo.sim.spec import available_tasks, load_task
+
+OUR_TASKS = ["ball_in_box", "cup_on_paper", "pick_to_bowl"]
+
+
+def test_all_tasks_load_with_consistent_lengths():
+    names = available_tasks()
+    assert set(OUR_TASKS + ["pick_cube", "stack_cube"]) <= set(names)
+    for name in names:
+        spec = load_task(name)
+        assert spec.T == sum(spec.phases.values()) > 0
+        assert len(spec.slots) >= 2 and spec.camera.width == 128
+        assert spec.digest == load_task(name).digest
+
+
+def test_unknown_task_names_the_available_ones():
+    with pytest.raises(TaskError, match="unknown task 'nope'.*ball_in_box"):
+        load_task("nope")
+
+
+@pytest.mark.parametrize("task", OUR_TASKS)
+def test_each_slot_has_disjoint_train_and_unseen_instances(task):
+    spec = load_task(task)
+    instances = load_instances(spec.instances_path())
+    for slot in spec.slots:
+        train = instances.select(slot.categories, "train")
+        unseen = instances.select(slot.categories, "unseen")
+        assert train and unseen, slot.name
+        train_shapes = {(i.category, tuple(sorted(i.params.items()))) for i in train}
+        unseen_shapes = {(i.category, tuple(sorted(i.params.items()))) for i in unseen}
+        assert not train_shapes & unseen_shapes, "an unseen instance has a training instance's shape"
+        assert not {i.id for i in train} & {i.id for i in unseen}
+
+
+def test_every_primitive_category_has_instances():
+    instances = load_instances()
+    present = {i.category for i in instances.instances.values()}
+    assert set(CATEGORIES) - {"mesh"} <= present
+
+
+def test_user_instance_file_and_its_errors(tmp_path: Path):
+    good = tmp_path / "mine.yaml"
+    good.write_text(
+        "instances:\n"
+        "  - {id: big_ball, category: ball, split: train, color: [1, 0, 0], color_name: red, radius: 0.03}\n"
+    )
+    assert load_instances(good)["big_ball"].params["radius"] == 0.03
+    bad_cat = tmp_path / "bad.yaml"
+    bad_cat.write_text("instances:\n  - {id: x, category: teapot, split: train, color: [1, 0, 0], color_name: red}\n")
+    with pytest.raises(TaskError, match="unknown category 'teapot'"):
+        load_instances(bad_cat)
+    missing = tmp_path / "missing.yaml"
+    missing.write_text("instances:\n  - {id: x, category: ball, split: train, color: [1, 0, 0], color_name: red}\n")
+    with pytest.raises(TaskError, match="missing shape parameters"):
+        load_instances(missing)
+    with pytest.raises(TaskError, match="cannot read"):
+        load_instances(tmp_path / "absent.yaml")
+    mesh = tmp_path / "mesh.yaml"
+    mesh.write_text("instances:\n  - {id: m, category: mesh, split: train, color: [1, 0, 0], color_name: red, file: no.obj, scale: 1}\n")
+    with pytest.raises(TaskError, match="mesh file .* not found"):
+        load_instances(mesh)
