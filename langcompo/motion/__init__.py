@@ -1,0 +1,21 @@
+"""Temporal mixture-of-experts motion model (Sec. IV-D, IV-E): latents -> trajectory distribution."""
+
+from langcompo.motion.configuration import MotionConfig, MotionTrainConfig
+from langcompo.motion.figures import write_gating_figure
+from langcompo.motion.modeling import MotionModel, TemporalMoE
+from langcompo.motion.training import train_motion_model
+from langcompo.motion.trajectory import Segment, med_cm, phase_gating, segments, trajectory_poses
+
+__all__ = [
+    "MotionConfig",
+    "MotionModel",
+    "MotionTrainConfig",
+    "Segment",
+    "TemporalMoE",
+    "med_cm",
+    "phase_gating",
+    "segments",
+    "train_motion_model",
+    "trajectory_poses",
+    "write_gating_figure",
+]

@@ -1,0 +1,109 @@
+"""Configurations of the temporal mixture-of-experts motion model (Sec. IV-D, IV-E) and its training.
+
+``MotionConfig`` fixes the architecture (stored with every checkpoint); ``MotionTrainConfig`` holds
+it together with the optimisation settings, so one object describes a whole training run. Sizes are
+chosen so 20 demonstrations x 8 candidates train in well under two minutes on a 2-core CPU
+(see ``bench/motion.py``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from langcompo.config import Config, check
+
+
+@dataclass
+class MotionConfig(Config):
+    """Architecture of the temporal MoE.
+
+    hidden: width H of the generator f(t | c(t)) and of the FiLM parameters gamma, beta in R^H.
+    num_layers: FiLM-modulated hidden layers of the generator (Sec. IV-E, one {gamma, beta} each).
+    num_frequencies: Fourier features sin/cos(pi k t), k = 1..F, fed to the generator with t itself.
+    cond_hidden: hidden width of the per-object MLPs z_i -> {gamma_i, beta_i} and z_i -> s_i(t).
+    num_score_basis: Gaussian basis functions over t; the relevance score s_i(t) of Eq. (4) is a
+        coefficient vector dotted with this basis (a movement-primitive-like form).
+    latent_scores: where the coefficients of s_i(t) come from. False (default): learned per object,
+        the same in every scene, as Eq. (4) writes s_i(t); the demonstrations are time-aligned, so
+        which object matters when is a property of the task. True: a per-object MLP of z_i (Fig. 4),
+        so the gating may shift with the scene. On the synthetic task (20 demos x 8 candidates,
+        held-out MED) scene-dependent scores generalised worse, 1.35 cm against 0.78 cm: with 17
+        training scenes they let the gating itself memorise scenes and leak the irrelevant object.
+    gating: True for the temporal MoE; False for the paper's "w/o gating" ablation, where one MLP
+        over the concatenated latents gives FiLM parameters that are constant over time.
+    sigma_floor: added to softplus(.) so sigma(t) > 0 (Eq. (6)), in normalised units.
+    std_floor: lower bound on the per-dimension z-score scales (trajectory and latents), so a
+        dimension that never varies (e.g. a fixed orientation axis) is not blown up.
+    """
+
+    VERSION = 1
+
+    hidden: int = 128
+    num_layers: int = 3
+    num_frequencies: int = 12
+    cond_hidden: int = 64
+    num_score_basis: int = 16
+    gating: bool = True
+    latent_scores: bool = False
+    sigma_floor: float = 1e-3
+    std_floor: float = 1e-3
+
+    def validate(self) -> None:
+        check(self.hidden >= 1, f"hidden must be >= 1, got {self.hidden}")
+        check(self.num_layers >= 1, f"num_layers must be >= 1, got {self.num_layers}")
+        check(self.num_frequencies >= 0, f"num_frequencies must be >= 0, got {self.num_frequencies}")
+        check(self.cond_hidden >= 1, f"cond_hidden must be >= 1, got {self.cond_hidden}")
+        check(self.num_score_basis >= 1, f"num_score_basis must be >= 1, got {self.num_score_basis}")
+        check(self.sigma_floor > 0, f"sigma_floor must be > 0, got {self.sigma_floor}")
+        check(self.std_floor > 0, f"std_floor must be > 0, got {self.std_floor}")
+
+
+@dataclass
+class MotionTrainConfig(Config):
+    """One training run of the motion model on the K x L relabeled latents (Sec. IV-C, IV-D).
+
+    max_steps: Adam steps (cosine-decayed from ``lr`` to ``lr * final_lr_ratio``).
+    batch_size: (demonstration, candidate) pairs per step; each pair is one trajectory of T steps.
+    latent_dropout: probability of masking each object's latent before pooling during warm-up
+        (Sec. IV-D); at least one object is always kept.
+    gating_entropy: weight of the mean entropy of w(t) added to the NLL (not in the paper). Without
+        it the gating settles at ~0.8 / 0.2 and the minor weight lets the irrelevant object's latent
+        fit scene-specific detail that does not generalise (swapping the box latent moved the
+        pre-grasp trajectory by ~5 cm on the synthetic task); 0.1 sharpens w(t) and lowered the
+        held-out MED from 0.97 to 0.78 cm. Too large (1.0) collapses the gating onto one object.
+    dropout_warmup: fraction of ``max_steps`` during which latent dropout is applied.
+    val_fraction: fraction of demonstrations (not candidates) held out for early stopping.
+    eval_every: steps between validation NLL evaluations; patience: evaluations without improvement
+        (after warm-up) before stopping early.
+    num_threads: torch CPU threads used while training (restored afterwards).
+    """
+
+    VERSION = 1
+
+    model: MotionConfig = field(default_factory=MotionConfig)
+    max_steps: int = 2000
+    batch_size: int = 32
+    lr: float = 3e-3
+    gating_entropy: float = 0.1
+    final_lr_ratio: float = 0.05
+    grad_clip: float = 1.0
+    latent_dropout: float = 0.3
+    dropout_warmup: float = 0.3
+    val_fraction: float = 0.15
+    eval_every: int = 50
+    patience: int = 10
+    num_threads: int = 1
+
+    def validate(self) -> None:
+        check(self.max_steps >= 1, f"max_steps must be >= 1, got {self.max_steps}")
+        check(self.batch_size >= 1, f"batch_size must be >= 1, got {self.batch_size}")
+        check(self.lr > 0, f"lr must be > 0, got {self.lr}")
+        check(self.gating_entropy >= 0, f"gating_entropy must be >= 0, got {self.gating_entropy}")
+        check(0 < self.final_lr_ratio <= 1, f"final_lr_ratio must be in (0, 1], got {self.final_lr_ratio}")
+        check(self.grad_clip > 0, f"grad_clip must be > 0, got {self.grad_clip}")
+        check(0 <= self.latent_dropout < 1, f"latent_dropout must be in [0, 1), got {self.latent_dropout}")
+        check(0 <= self.dropout_warmup <= 1, f"dropout_warmup must be in [0, 1], got {self.dropout_warmup}")
+        check(0 <= self.val_fraction < 1, f"val_fraction must be in [0, 1), got {self.val_fraction}")
+        check(self.eval_every >= 1, f"eval_every must be >= 1, got {self.eval_every}")
+        check(self.patience >= 1, f"patience must be >= 1, got {self.patience}")
+        check(self.num_threads >= 1, f"num_threads must be >= 1, got {self.num_threads}")

@@ -1,0 +1,166 @@
+"""Training the temporal MoE on the K x L relabeled latents (Sec. IV-C, IV-D).
+
+Every candidate latent set z^(k, l) is paired with demonstration k's trajectory, so the K
+demonstrations give K x L training sequences. A few demonstrations (all their candidates) are held
+out; their NLL picks the best weights and stops training early (Sec. V-B). Latent dropout masks
+whole objects before pooling during the warm-up (Sec. IV-D). The loss is the Gaussian NLL of
+Eq. (7) plus a small entropy penalty on the gating weights (see ``MotionTrainConfig``).
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from langcompo.motion.configuration import MotionTrainConfig
+from langcompo.motion.modeling import MotionModel, TemporalMoE, gaussian_nll
+from langcompo.motion.rotations import quat_normalize
+from langcompo.motion.trajectory import encode_states, med_cm
+from langcompo.progress import progress_bar
+from langcompo.types import Latents
+
+
+def split_demos(num_demos: int, val_fraction: float, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """Random (train, val) demonstration indices; at least one of each when K >= 2 and val_fraction > 0."""
+    order = rng.permutation(num_demos)
+    n_val = 0 if val_fraction == 0 or num_demos < 2 else max(1, round(val_fraction * num_demos))
+    return np.sort(order[n_val:]), np.sort(order[:n_val])
+
+
+def _check_inputs(z: np.ndarray, tcp_pos: np.ndarray, tcp_quat: np.ndarray, gripper: np.ndarray) -> None:
+    if z.ndim != 4:
+        raise ValueError(f"latents.z must be [K, L, N, d_z], got {z.shape}")
+    K, T = tcp_pos.shape[:2]
+    expected = {"tcp_pos": (K, T, 3), "tcp_quat": (K, T, 4), "gripper": (K, T)}
+    for name, arr in (("tcp_pos", tcp_pos), ("tcp_quat", tcp_quat), ("gripper", gripper)):
+        if arr.shape != expected[name]:
+            raise ValueError(f"{name} must be {list(expected[name])} (time-aligned), got {list(arr.shape)}")
+    if z.shape[0] != K:
+        raise ValueError(f"latents hold {z.shape[0]} demonstrations, trajectories {K}")
+
+
+def gating_entropy(w: torch.Tensor) -> torch.Tensor:
+    """Mean entropy -sum_i w_i(t) log w_i(t) of the gating weights w [B, T, N]."""
+    return -(w * torch.log(w.clamp_min(1e-12))).sum(-1).mean()
+
+
+def _sequence_nll(module: TemporalMoE, z: torch.Tensor, x: torch.Tensor) -> float:
+    """NLL of normalised states x [B, T, D] under normalised latents z [B, N, d_z], no dropout."""
+    with torch.no_grad():
+        mu, sigma, _ = module(z)
+        return float(gaussian_nll(x, mu, sigma))
+
+
+def train_motion_model(
+    latents: Latents,
+    tcp_pos: np.ndarray,
+    tcp_quat: np.ndarray,
+    gripper: np.ndarray,
+    config: MotionTrainConfig | None = None,
+    out_dir: str | Path | None = None,
+    seed: int = 0,
+) -> MotionModel:
+    """Fit the temporal MoE to demonstrations; optionally save the checkpoint folder to ``out_dir``.
+
+    latents.z [K, L, N, d_z] relabeled candidates; tcp_pos [K, T, 3]; tcp_quat [K, T, 4] (w, x, y, z);
+    gripper [K, T] (+1 open, -1 closed). The orientation reference q_0 is the first demonstration's
+    first quaternion (the demonstrations share a home pose). Deterministic for a ``seed``.
+    """
+    config = config or MotionTrainConfig()
+    z_all = np.asarray(latents.z, dtype=np.float32)
+    tcp_pos, tcp_quat, gripper = (np.asarray(a, dtype=np.float64) for a in (tcp_pos, tcp_quat, gripper))
+    _check_inputs(z_all, tcp_pos, tcp_quat, gripper)
+    K, L, N, d_z = z_all.shape
+    T = tcp_pos.shape[1]
+
+    rng = np.random.default_rng(seed)
+    gen = torch.Generator().manual_seed(int(rng.integers(2**31)))
+    train_idx, val_idx = split_demos(K, config.val_fraction, rng)
+
+    quat0 = quat_normalize(tcp_quat[0, 0])
+    states = encode_states(tcp_pos, tcp_quat, gripper, quat0).astype(np.float32)  # [K, T, D]
+    module = TemporalMoE(config.model, N, d_z, T)
+    module.reset_parameters(gen)
+    module.set_statistics(states[train_idx].reshape(-1, states.shape[-1]), z_all[train_idx].reshape(-1, N, d_z), quat0)
+
+    def pairs(idx: np.ndarray) -> tuple[torch.Tensor, torch.Tensor]:
+        """All (demonstration, candidate) pairs of ``idx``: z [P, N, d_z], x [P, T, D], normalised."""
+        z = torch.from_numpy(z_all[idx].reshape(-1, N, d_z))
+        x = torch.from_numpy(np.repeat(states[idx], L, axis=0))
+        return module.normalize_latents(z), module.normalize_state(x)
+
+    z_train, x_train = pairs(train_idx)
+    z_val, x_val = pairs(val_idx) if len(val_idx) else (None, None)
+
+    optimizer = torch.optim.Adam(module.parameters(), lr=config.lr)
+    schedule = torch.optim.lr_scheduler.LambdaLR(
+        optimizer,
+        lambda s: config.final_lr_ratio + (1 - config.final_lr_ratio) * 0.5 * (1 + math.cos(math.pi * s / config.max_steps)),
+    )
+    warmup_steps = int(config.dropout_warmup * config.max_steps)
+    batch = min(config.batch_size, len(z_train))
+    best = {"val_nll": math.inf, "step": 0, "state": copy.deepcopy(module.state_dict())}
+    stale, step, history, info = 0, 0, [], {}
+    threads = torch.get_num_threads()
+    torch.set_num_threads(config.num_threads)
+    start = time.perf_counter()
+    try:
+        module.train()
+        with progress_bar("motion", config.max_steps) as advance:
+            for step in range(1, config.max_steps + 1):
+                pick = torch.randperm(len(z_train), generator=gen)[:batch]
+                keep = None
+                if step <= warmup_steps and config.latent_dropout > 0 and N > 1:
+                    keep = torch.rand(batch, N, generator=gen) >= config.latent_dropout  # [B, N]
+                    rescue = torch.randint(N, (batch,), generator=gen)  # keep >= 1 object per sample
+                    keep[torch.arange(batch), rescue] |= ~keep.any(dim=1)
+                mu, sigma, w = module(z_train[pick], keep)
+                loss = gaussian_nll(x_train[pick], mu, sigma)
+                if config.gating_entropy > 0 and config.model.gating:
+                    loss = loss + config.gating_entropy * gating_entropy(w)
+                optimizer.zero_grad(set_to_none=True)
+                loss.backward()
+                torch.nn.utils.clip_grad_norm_(module.parameters(), config.grad_clip)
+                optimizer.step()
+                schedule.step()
+                if step % config.eval_every == 0 or step == config.max_steps:
+                    val_nll = _sequence_nll(module, z_val, x_val) if z_val is not None else float(loss.detach())
+                    history.append({"step": step, "train_nll": float(loss.detach()), "val_nll": val_nll})
+                    if step > warmup_steps:  # dropout changes the objective; compare only after it
+                        if val_nll < best["val_nll"]:
+                            best = {"val_nll": val_nll, "step": step, "state": copy.deepcopy(module.state_dict())}
+                            stale = 0
+                        else:
+                            stale += 1
+                    info = {"nll": float(loss.detach()), "val": val_nll}
+                advance(1, **info)
+                if stale >= config.patience:
+                    break
+    finally:
+        torch.set_num_threads(threads)
+    seconds = time.perf_counter() - start
+    if best["step"] > 0:
+        module.load_state_dict(best["state"])
+    module.eval()
+    metrics = {
+        "train_seconds": seconds,
+        "steps": step,
+        "best_step": best["step"],
+        "train_nll": _sequence_nll(module, z_train, x_train),
+        "val_nll": best["val_nll"] if z_val is not None else None,
+        "num_train_demos": int(len(train_idx)),
+        "val_demos": val_idx.tolist(),
+        "history": history,
+    }
+    model = MotionModel(module, metrics)
+    if len(val_idx):
+        pred = model.generate_batch(z_all[val_idx, 0])[0]  # best candidate of each held-out demo
+        model.metrics["val_med_cm"] = float(np.mean([med_cm(p[:, :3], tcp_pos[k]) for p, k in zip(pred, val_idx)]))
+    if out_dir is not None:
+        model.save(out_dir)
+    return model
