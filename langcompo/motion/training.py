@@ -96,6 +96,7 @@ def train_motion_model(
 
     z_train, x_train = pairs(train_idx)
     z_val, x_val = pairs(val_idx) if len(val_idx) else (None, None)
+    initial_nll = _sequence_nll(module, z_train, x_train)
 
     optimizer = torch.optim.Adam(module.parameters(), lr=config.lr)
     schedule = torch.optim.lr_scheduler.LambdaLR(
@@ -151,6 +152,7 @@ def train_motion_model(
         "train_seconds": seconds,
         "steps": step,
         "best_step": best["step"],
+        "initial_train_nll": initial_nll,
         "train_nll": _sequence_nll(module, z_train, x_train),
         "val_nll": best["val_nll"] if z_val is not None else None,
         "num_train_demos": int(len(train_idx)),

@@ -1,0 +1,138 @@
+"""The temporal MoE module (Eq. (4)-(9)), training mechanics, and the checkpoint round trip."""
+
+import json
+
+import numpy as np
+import pytest
+import torch
+from torch.nn import functional as F
+
+from langcompo.errors import CheckpointError
+from langcompo.motion import MotionConfig, MotionModel, MotionTrainConfig, TemporalMoE, train_motion_model
+from langcompo.motion.synthetic import SyntheticTask
+
+SMALL = MotionConfig(hidden=32, num_layers=2, num_frequencies=4, cond_hidden=16, num_score_basis=6)
+
+
+@pytest.fixture(scope="module")
+def data():
+    return SyntheticTask.create(0).sample(6, 2, np.random.default_rng(0))
+
+
+def make_module(config: MotionConfig = SMALL, seed: int = 0) -> TemporalMoE:
+    module = TemporalMoE(config, num_objects=2, latent_dim=8, num_steps=20)
+    module.reset_parameters(torch.Generator().manual_seed(seed))
+    with torch.no_grad():  # non-trivial FiLM outputs and gating, so the checks below can fail
+        for p in module.parameters():
+            p.add_(0.3 * torch.randn(p.shape, generator=torch.Generator().manual_seed(seed + 1)))
+    return module
+
+
+def test_forward_shapes_and_gating_is_a_distribution():
+    module = make_module()
+    mu, sigma, w = module(torch.randn(5, 2, 8))
+    assert mu.shape == sigma.shape == (5, 20, 7) and w.shape == (5, 20, 2)
+    assert torch.allclose(w.sum(-1), torch.ones(5, 20))
+    assert (sigma >= SMALL.sigma_floor).all()
+    assert w.std(dim=1).max() > 1e-3  # varies over time
+
+
+def test_generator_applies_film_to_weights_and_bias_as_eq_8():
+    module = make_module()
+    z = torch.randn(3, 2, 8)
+    gamma, beta, w = module.conditioning(z)
+    h = module.features.expand(3, 20, -1)
+    for l, layer in enumerate(module.layers):
+        w_mod = gamma[:, :, l, :, None] * layer.weight  # [B, T, H, in]: gamma * w
+        b_mod = gamma[:, :, l] * layer.bias + beta[:, :, l]  # gamma * b + beta
+        h = F.silu(torch.einsum("btoi,bti->bto", w_mod, h) + b_mod)
+    mu_ref = module.head(h)[..., :7]
+    assert torch.allclose(module(z)[0], mu_ref, atol=1e-5)
+    # Eq. (9): the pooled gamma is the w-weighted sum of the per-object gammas
+    film = module.film_net(z).reshape(3, 2, 2, SMALL.num_layers, SMALL.hidden)
+    assert torch.allclose(gamma, 1 + torch.einsum("btn,bnlh->btlh", w, film[:, :, 0]), atol=1e-5)
+
+
+def test_masked_object_gets_no_weight_and_no_influence():
+    module = make_module(MotionConfig(**{**SMALL.to_dict(), "latent_scores": True}))
+    z = torch.randn(4, 2, 8)
+    z_other = z.clone()
+    z_other[:, 1] = torch.randn(4, 8)
+    keep = torch.tensor([[True, False]] * 4)
+    mu, _, w = module(z, keep)
+    assert torch.all(w[..., 1] == 0)
+    assert torch.allclose(mu, module(z_other, keep)[0])
+    assert not torch.allclose(mu, module(z_other)[0])  # without the mask object 1 does matter
+
+
+def test_scene_independent_scores_give_the_same_gating_in_every_scene():
+    module = make_module()
+    _, _, w = module(torch.randn(4, 2, 8))
+    assert torch.allclose(w, w[:1].expand_as(w))
+
+
+def test_without_gating_film_is_constant_over_time():
+    module = make_module(MotionConfig(**{**SMALL.to_dict(), "gating": False}))
+    gamma, beta, w = module.conditioning(torch.randn(3, 2, 8))
+    assert torch.allclose(gamma, gamma[:, :1].expand_as(gamma))
+    assert torch.allclose(beta, beta[:, :1].expand_as(beta))
+    assert torch.allclose(w, torch.full_like(w, 0.5))
+    assert not hasattr(module, "score_net") and not hasattr(module, "score_coeffs")
+
+
+def test_training_lowers_the_nll_and_uses_a_validation_split(data):
+    cfg = MotionTrainConfig(model=SMALL, max_steps=300, eval_every=50)
+    model = train_motion_model(data.latents, data.tcp_pos, data.tcp_quat, data.gripper, cfg, seed=0)
+    m = model.metrics
+    assert m["train_nll"] < m["initial_train_nll"] - 1.0
+    assert len(m["val_demos"]) == 1 and m["num_train_demos"] == 5
+    assert m["val_nll"] == min(h["val_nll"] for h in m["history"] if h["step"] > 0.3 * 300)
+
+
+def test_training_is_deterministic_for_a_seed(data):
+    cfg = MotionTrainConfig(model=SMALL, max_steps=20, eval_every=10)
+    args = (data.latents, data.tcp_pos, data.tcp_quat, data.gripper, cfg)
+    z = data.latents.z[0, 0]
+    a, b, c = (train_motion_model(*args, seed=s).generate(z).mu for s in (3, 3, 4))
+    assert np.array_equal(a, b)
+    assert not np.allclose(a, c)
+
+
+def test_training_rejects_misaligned_trajectories(data):
+    with pytest.raises(ValueError, match="time-aligned"):
+        train_motion_model(data.latents, data.tcp_pos, data.tcp_quat[:, :-1], data.gripper,
+                           MotionTrainConfig(model=SMALL, max_steps=1))
+
+
+def test_save_load_round_trip_gives_identical_outputs(tmp_path, data):
+    cfg = MotionTrainConfig(model=SMALL, max_steps=20, eval_every=10)
+    model = train_motion_model(data.latents, data.tcp_pos, data.tcp_quat, data.gripper, cfg, tmp_path / "m", seed=1)
+    loaded = MotionModel.load(tmp_path / "m")
+    z = data.latents.z[2, 1]
+    a, b = model.generate(z), loaded.generate(z)
+    for name in ("t", "mu", "sigma", "gating", "quat0"):
+        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+    assert loaded.config == SMALL and loaded.metrics["steps"] == model.metrics["steps"]
+    assert json.loads((tmp_path / "m" / "config.json").read_text())["kind"] == "motion"
+
+
+def test_load_reports_wrong_or_broken_checkpoints(tmp_path, data):
+    with pytest.raises(CheckpointError, match="no checkpoint"):
+        MotionModel.load(tmp_path / "missing")
+    model = MotionModel(make_module())
+    model.save(tmp_path / "m")
+    header = json.loads((tmp_path / "m" / "config.json").read_text())
+    (tmp_path / "m" / "config.json").write_text(json.dumps({**header, "kind": "scene"}))
+    with pytest.raises(CheckpointError, match="expected 'motion'"):
+        MotionModel.load(tmp_path / "m")
+    (tmp_path / "m" / "config.json").write_text(json.dumps({**header, "meta": {**header["meta"], "latent_dim": 5}}))
+    with pytest.raises(CheckpointError, match="does not match"):
+        MotionModel.load(tmp_path / "m")
+
+
+def test_generate_checks_latent_shape():
+    model = MotionModel(make_module())
+    with pytest.raises(ValueError, match="latents must be"):
+        model.generate(np.zeros((3, 8)))
+    traj = model.generate(np.zeros((2, 8)))
+    assert traj.mu.shape == (20, 7) and traj.gating.shape == (20, 2) and traj.t[-1] == 1.0
