@@ -48,7 +48,12 @@ def mask_boxes(masks: np.ndarray) -> np.ndarray:
         rows, cols = np.flatnonzero(m.any(axis=1)), np.flatnonzero(m.any(axis=0))
         if rows.size == 0:
             raise LangcompoError("an object mask is empty: every slot must be marked in every training image")
-        boxes[n] = [cols[0] * 2 / w - 1, rows[0] * 2 / h - 1, (cols[-1] + 1) * 2 / w - 1, (rows[-1] + 1) * 2 / h - 1]
+        boxes[n] = [
+            cols[0] * 2 / w - 1,
+            rows[0] * 2 / h - 1,
+            (cols[-1] + 1) * 2 / w - 1,
+            (rows[-1] + 1) * 2 / h - 1,
+        ]
     return boxes.reshape(*masks.shape[:-2], 4)
 
 

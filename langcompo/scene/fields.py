@@ -16,6 +16,7 @@ fields. Parameters are initialised from an explicit ``torch.Generator`` (no glob
 from __future__ import annotations
 
 import math
+from itertools import pairwise
 
 import torch
 import torch.nn.functional as F
@@ -32,7 +33,9 @@ class FourierEncoding(nn.Module):
     def __init__(self, coord_dim: int, num_frequencies: int) -> None:
         super().__init__()
         self.coord_dim = coord_dim
-        self.register_buffer("freqs", math.pi * 0.5 * 2.0 ** torch.arange(num_frequencies, dtype=torch.float32))
+        self.register_buffer(
+            "freqs", math.pi * 0.5 * 2.0 ** torch.arange(num_frequencies, dtype=torch.float32)
+        )
         self.out_dim = coord_dim * (1 + 2 * num_frequencies)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:  # x [..., D] -> [..., D (1 + 2F)]
@@ -52,7 +55,9 @@ class LipschitzLinear(nn.Module):
     :meth:`bound` (softplus(c)) enters the regulariser ``prod_l bound_l``.
     """
 
-    def __init__(self, in_dim: int, out_dim: int, generator: torch.Generator | None, zero_init: bool = False) -> None:
+    def __init__(
+        self, in_dim: int, out_dim: int, generator: torch.Generator | None, zero_init: bool = False
+    ) -> None:
         super().__init__()
         self.weight = nn.Parameter(torch.empty(out_dim, in_dim))
         self.bias = nn.Parameter(torch.zeros(out_dim))
@@ -61,7 +66,9 @@ class LipschitzLinear(nn.Module):
         else:
             _uniform_(self.weight, math.sqrt(6.0 / in_dim) / 2.0, generator)
         # A zero-initialised layer gets the bound a random one would have, so it can grow freely.
-        init_bound = self.weight.detach().abs().sum(dim=1).max() if not zero_init else torch.tensor(in_dim * 0.25)
+        init_bound = (
+            self.weight.detach().abs().sum(dim=1).max() if not zero_init else torch.tensor(in_dim * 0.25)
+        )
         row_sum = init_bound.clamp_min(1e-3)
         self.c = nn.Parameter(torch.log(torch.expm1(row_sum)).reshape(1))  # softplus^-1
 
@@ -92,7 +99,7 @@ class CoordinateMLP(nn.Module):
         super().__init__()
         self.encoding = FourierEncoding(coord_dim, num_frequencies)
         dims = [self.encoding.out_dim] + [width] * depth
-        self.hidden = nn.ModuleList(nn.Linear(a, b) for a, b in zip(dims[:-1], dims[1:]))
+        self.hidden = nn.ModuleList(nn.Linear(a, b) for a, b in pairwise(dims))
         self.head = nn.Linear(width, out_dim)
         for layer in [*self.hidden, self.head]:
             _uniform_(layer.weight, math.sqrt(6.0 / layer.in_features) / 2.0, generator)
@@ -128,10 +135,13 @@ class FiLMDeformation(nn.Module):
         self.width, self.depth = width, depth
         self.encoding = FourierEncoding(coord_dim, num_frequencies)
         dims = [self.encoding.out_dim] + [width] * depth
-        self.hidden = nn.ModuleList(LipschitzLinear(a, b, generator) for a, b in zip(dims[:-1], dims[1:]))
+        self.hidden = nn.ModuleList(LipschitzLinear(a, b, generator) for a, b in pairwise(dims))
         self.head = LipschitzLinear(width, coord_dim, generator, zero_init=True)
         self.film = nn.ModuleList(
-            [LipschitzLinear(latent_dim, width, generator), LipschitzLinear(width, 2 * width * depth, generator)]
+            [
+                LipschitzLinear(latent_dim, width, generator),
+                LipschitzLinear(width, 2 * width * depth, generator),
+            ]
         )
 
     def modulation(self, z: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:

@@ -57,7 +57,11 @@ class SceneModel(nn.Module):
     """N object experts, a background field and a [K, N, d_z] latent table (auto-decoder)."""
 
     def __init__(
-        self, config: SceneModelConfig, num_objects: int, num_demos: int, generator: torch.Generator | None = None
+        self,
+        config: SceneModelConfig,
+        num_objects: int,
+        num_demos: int,
+        generator: torch.Generator | None = None,
     ) -> None:
         super().__init__()
         self.config, self.num_objects, self.num_demos = config, num_objects, num_demos
@@ -70,7 +74,10 @@ class SceneModel(nn.Module):
             config.background_frequencies,
             generator,
         )
-        z0 = torch.randn(num_demos, num_objects, config.latent_dim, generator=generator) * config.latent_init_std
+        z0 = (
+            torch.randn(num_demos, num_objects, config.latent_dim, generator=generator)
+            * config.latent_init_std
+        )
         self.latents = nn.Parameter(z0)  # [K, N, d_z]
         self.register_buffer("background_logit", torch.tensor(float(config.background_logit)))
         # Mean coarse-mask area per slot in the training images: the search handles larger first.
@@ -110,7 +117,9 @@ class SceneModel(nn.Module):
     def save(self, folder: str | Path, metrics: dict[str, Any] | None = None) -> None:
         """Write ``config.json`` + ``weights.safetensors`` (+ ``metrics.json``) to ``folder``."""
         meta = {"num_objects": self.num_objects, "num_demos": self.num_demos}
-        save_checkpoint(folder, CHECKPOINT_KIND, SceneModelConfig.VERSION, self.config.to_dict(), self.state_dict(), meta)
+        save_checkpoint(
+            folder, CHECKPOINT_KIND, SceneModelConfig.VERSION, self.config.to_dict(), self.state_dict(), meta
+        )
         if metrics is not None:
             write_json(Path(folder) / "metrics.json", metrics)
 

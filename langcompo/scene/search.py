@@ -101,7 +101,7 @@ class _Grid:
     """One pixel grid (full or strided) with the target image and the cached composition context."""
 
     def __init__(self, model: SceneModel, target: torch.Tensor, stride: int, placed: dict[int, torch.Tensor]):
-        c, h, w = target.shape
+        _, h, w = target.shape
         self.h, self.w = h // stride, w // stride
         self.x = pixel_grid(self.h, self.w)  # [G, D]
         self.target = target[None] if stride == 1 else F.adaptive_avg_pool2d(target[None], (self.h, self.w))
@@ -147,7 +147,9 @@ def latent_search(
     placed = placed or {}
     cs = torch.as_tensor(corners, dtype=torch.float32)  # [C, d_z]
     # Lines 1-4: P Dirichlet weight vectors, scored on the blurred, strided full image.
-    alphas = torch.as_tensor(rng.dirichlet(np.full(len(cs), config.concentration), config.num_samples), dtype=torch.float32)
+    alphas = torch.as_tensor(
+        rng.dirichlet(np.full(len(cs), config.concentration), config.num_samples), dtype=torch.float32
+    )
     alphas = torch.cat([torch.eye(len(cs)), alphas])  # the corners themselves are candidates too
     score = _Grid(model, target, config.score_stride, placed)
     with torch.no_grad():
@@ -157,7 +159,11 @@ def latent_search(
     # Line 6: gradient refinement of the latents while the blur anneals to 0.
     z = (alphas[top] @ cs).requires_grad_(True)  # [L', d_z]
     if config.refine_steps > 0:
-        refine = score if config.refine_stride == config.score_stride else _Grid(model, target, config.refine_stride, placed)
+        refine = (
+            score
+            if config.refine_stride == config.score_stride
+            else _Grid(model, target, config.refine_stride, placed)
+        )
         opt = torch.optim.Adam([z], lr=config.refine_lr)
         for step in range(config.refine_steps):
             sigma = config.blur_sigma * (1 - step / config.refine_steps) / config.refine_stride
@@ -176,7 +182,12 @@ def latent_search(
 
 
 def _search_prepared(
-    model: SceneModel, target: torch.Tensor, corners: list[np.ndarray], config: SearchConfig, order: list[int], rng
+    model: SceneModel,
+    target: torch.Tensor,
+    corners: list[np.ndarray],
+    config: SearchConfig,
+    order: list[int],
+    rng,
 ):
     """Sequential search on a working-resolution target [C, H, W]; see :func:`search`."""
     placed: dict[int, torch.Tensor] = {}
@@ -203,7 +214,11 @@ def _search_prepared(
 
 def _order(model: SceneModel, masks_hint: np.ndarray | None) -> list[int]:
     """Slots larger first: by the hint's mask areas if given, else by the mean training mask area."""
-    area = masks_hint.reshape(masks_hint.shape[0], -1).mean(axis=1) if masks_hint is not None else model.object_area.numpy()
+    area = (
+        masks_hint.reshape(masks_hint.shape[0], -1).mean(axis=1)
+        if masks_hint is not None
+        else model.object_area.numpy()
+    )
     return [int(i) for i in np.argsort(-np.asarray(area), kind="stable")]
 
 
@@ -225,12 +240,16 @@ def search(
     target = torch.from_numpy(resize_image(image, size)).permute(2, 0, 1).contiguous()  # [C, h, w]
     hint = resize_masks(masks_hint, size) if masks_hint is not None else None
     order = _order(model, hint)
-    z, errors, weights, seconds = _search_prepared(model, target, corners, config, order, np.random.default_rng(seed))
+    z, errors, weights, seconds = _search_prepared(
+        model, target, corners, config, order, np.random.default_rng(seed)
+    )
     recon, masks = model.render(torch.as_tensor(z[0]), image.shape[:2])
     return SearchResult(z, errors, weights, recon.numpy(), masks.numpy(), seconds, order)
 
 
-def _hull_samples(corners: np.ndarray, count: int, concentration: float, rng: np.random.Generator) -> np.ndarray:
+def _hull_samples(
+    corners: np.ndarray, count: int, concentration: float, rng: np.random.Generator
+) -> np.ndarray:
     """The corners and ``count`` Dirichlet convex combinations of them: [C + count, d_z]."""
     alphas = rng.dirichlet(np.full(len(corners), concentration), count)
     return np.concatenate([corners, alphas @ corners])
@@ -253,7 +272,9 @@ def find_corner_sets(
     k, c, h, w = data.images.shape
     with torch.no_grad():
         image, _ = model.compose(pixel_grid(h, w).expand(k, -1, -1), latents)
-        trained = psnr(((image - data.images.reshape(k, c, -1).transpose(1, 2)) ** 2).mean(dim=(1, 2)).numpy())
+        trained = psnr(
+            ((image - data.images.reshape(k, c, -1).transpose(1, 2)) ** 2).mean(dim=(1, 2)).numpy()
+        )
     result = []
     for i in range(model.num_objects):
         z = latents[:, i].numpy()  # [K, d_z]
@@ -280,7 +301,11 @@ def find_corner_sets(
 
 
 def relabel(
-    model: SceneModel, inputs: SceneInputs, corners: list[np.ndarray], config: SearchConfig | None = None, seed: int = 0
+    model: SceneModel,
+    inputs: SceneInputs,
+    corners: list[np.ndarray],
+    config: SearchConfig | None = None,
+    seed: int = 0,
 ) -> Latents:
     """Latent relabeling (Sec. IV-C): the search on every training image, K x L candidates.
 

@@ -76,7 +76,9 @@ def _coverage(size: int, ss: int, inside) -> np.ndarray:
     return inside(xs, ys).astype(np.float32).reshape(size, ss, size, ss).mean(axis=(1, 3))
 
 
-def render_scene(config: SyntheticSceneConfig, disc: tuple[float, float], square: tuple[float, float], side: float):
+def render_scene(
+    config: SyntheticSceneConfig, disc: tuple[float, float], square: tuple[float, float], side: float
+):
     """One image float32 [H, W, 3], true masks bool [2, H, W], coarse masks bool [2, H, W]."""
     s, r = config.size, config.disc_radius
     cov_disc = _coverage(s, config.supersample, lambda x, y: (x - disc[0]) ** 2 + (y - disc[1]) ** 2 <= r * r)
@@ -137,7 +139,9 @@ def make_scenes(config: SyntheticSceneConfig, count: int, split: str, seed: int)
         disc = disc[rng.permutation(count)]
         square = _grid_2d(c.square_x, c.square_y, count, c.jitter, rng)
         # Stratified sides: every training set spans the side range, extremes included.
-        sides = c.square_side[0] + (c.square_side[1] - c.square_side[0]) * rng.permutation(np.linspace(0, 1, count))
+        sides = c.square_side[0] + (c.square_side[1] - c.square_side[0]) * rng.permutation(
+            np.linspace(0, 1, count)
+        )
     else:
         disc = np.stack([rng.uniform(*c.disc_x, count), rng.uniform(*c.disc_y, count)], axis=1)
         square = np.stack([rng.uniform(*c.square_x, count), rng.uniform(*c.square_y, count)], axis=1)
@@ -145,7 +149,9 @@ def make_scenes(config: SyntheticSceneConfig, count: int, split: str, seed: int)
     return scenes_at(config, disc, square, sides)
 
 
-def scenes_at(config: SyntheticSceneConfig, disc: np.ndarray, square: np.ndarray, sides: np.ndarray) -> SyntheticScenes:
+def scenes_at(
+    config: SyntheticSceneConfig, disc: np.ndarray, square: np.ndarray, sides: np.ndarray
+) -> SyntheticScenes:
     """Scenes with the given disc centres [K, 2], square centres [K, 2] and sides [K] (pixels)."""
     rendered = [render_scene(config, tuple(d), tuple(s), float(a)) for d, s, a in zip(disc, square, sides)]
     images, true, coarse = (np.stack(x) for x in zip(*rendered))

@@ -71,7 +71,7 @@ def sample_bilinear(images: torch.Tensor, k: torch.Tensor, pts: torch.Tensor) ->
 
 def sample_nearest(masks: torch.Tensor, k: torch.Tensor, pts: torch.Tensor) -> torch.Tensor:
     """Nearest lookup: masks bool [K, N, H, W], k [B], points [B, 2] -> bool [B, N]."""
-    _, n, h, w = masks.shape
+    h, w = masks.shape[-2:]
     col = ((pts[:, 0] + 1) * w / 2).long().clamp(0, w - 1)
     row = ((pts[:, 1] + 1) * h / 2).long().clamp(0, h - 1)
     return masks[k, :, row, col]
@@ -84,7 +84,9 @@ def _cosine(base_lr: float, step: int, total: int) -> float:
 class _Trainer:
     """Holds the model, the data and the sampling state of one training run."""
 
-    def __init__(self, model: SceneModel, data: PreparedScenes, config: SceneTrainConfig, generator: torch.Generator):
+    def __init__(
+        self, model: SceneModel, data: PreparedScenes, config: SceneTrainConfig, generator: torch.Generator
+    ):
         self.model, self.data, self.config, self.gen = model, data, config, generator
         k, _, h, w = data.images.shape
         self.grid = pixel_grid(h, w)  # [H W, 2]
@@ -97,7 +99,9 @@ class _Trainer:
         m, c = self.model, self.config
         experts = [p for e in m.experts for p in e.parameters()]
         if stage == "background":
-            groups = [{"params": list(m.background.parameters()), "lr": c.background.lr, "base_lr": c.background.lr}]
+            groups = [
+                {"params": list(m.background.parameters()), "lr": c.background.lr, "base_lr": c.background.lr}
+            ]
         elif stage == "objects":
             groups = [{"params": [*experts, m.latents], "lr": c.objects.lr, "base_lr": c.objects.lr}]
         else:
@@ -122,7 +126,7 @@ class _Trainer:
         return k, (centre + u * half * zoom).clamp(-1, 1)
 
     def _mixed(self, count: int, objects: torch.Tensor, zoom: float) -> tuple[torch.Tensor, torch.Tensor]:
-        n_obj = int(round(count * self.config.object_fraction))
+        n_obj = round(count * self.config.object_fraction)
         k_a, p_a = self._around(n_obj, objects[:n_obj], zoom)
         k_u, p_u = self._uniform(count - n_obj)
         return torch.cat([k_a, k_u]), torch.cat([p_a, p_u])
@@ -134,7 +138,9 @@ class _Trainer:
         flat = self.background_pixels[pick]
         k, p = flat // h_w, flat % h_w
         pts = self.grid[p]  # [B, 2]
-        target = self.data.images[k, :, p // self.data.images.shape[-1], p % self.data.images.shape[-1]]  # [B, C]
+        target = self.data.images[
+            k, :, p // self.data.images.shape[-1], p % self.data.images.shape[-1]
+        ]  # [B, C]
         return F.mse_loss(self.model.background_colour(pts), target)
 
     def object_loss(self, stage: StageConfig, step: int) -> torch.Tensor:
@@ -151,11 +157,15 @@ class _Trainer:
             other[:, i] = False
             with torch.no_grad():
                 background = m.background_colour(pts)  # [B, C]
-            target = torch.where((other.any(dim=1) & ~own)[:, None], background, sample_bilinear(self.data.images, k, pts))
+            target = torch.where(
+                (other.any(dim=1) & ~own)[:, None], background, sample_bilinear(self.data.images, k, pts)
+            )
             colour, logit, offset = expert(pts[:, None], m.latents[k, i])  # [B, 1, C], [B, 1], [B, 1, D]
             mask = torch.sigmoid(logit - m.background_logit)[..., None]  # [B, 1, 1]
             pred = (mask * colour + (1 - mask) * background[:, None])[:, 0]  # [B, C]
-            total = total + F.mse_loss(pred, target) + c.lipschitz_weight * expert.deformation.lipschitz_bound()
+            total = (
+                total + F.mse_loss(pred, target) + c.lipschitz_weight * expert.deformation.lipschitz_bound()
+            )
             if warmup and own.any():
                 goal = self.data.centres[k[own], i] - self.mean_centre[i]  # [B_own, 2]
                 total = total + c.offset_weight * F.mse_loss(offset[own, 0], goal)
@@ -180,18 +190,24 @@ def training_psnr(model: SceneModel, data: PreparedScenes) -> np.ndarray:
     return (-10 * torch.log10(mse)).numpy()
 
 
-def _save_state(folder: Path, run: dict[str, Any], model: SceneModel, opt, gen: torch.Generator, stage: int, step: int):
+def _save_state(
+    folder: Path, run: dict[str, Any], model: SceneModel, opt, gen: torch.Generator, stage: int, step: int
+):
     """Checkpoint before (stage, step); the Adam state is kept only mid-stage (a new stage starts afresh)."""
     state = {f"model.{k}": v for k, v in model.state_dict().items()}
-    for pid, entries in (opt.state_dict()["state"].items() if step > 0 else ()):
+    for pid, entries in opt.state_dict()["state"].items() if step > 0 else ():
         for name, value in entries.items():
-            state[f"optim.{pid}.{name}"] = torch.as_tensor(value, dtype=torch.float32).reshape(-1) if name == "step" else value
+            state[f"optim.{pid}.{name}"] = (
+                torch.as_tensor(value, dtype=torch.float32).reshape(-1) if name == "step" else value
+            )
     state["generator"] = gen.get_state()
     meta = {"stage": stage, "step": step}
     save_checkpoint(folder, STATE_KIND, STATE_VERSION, run, state, meta)
 
 
-def _load_state(folder: Path, run: dict[str, Any], model: SceneModel, gen: torch.Generator, trainer: _Trainer):
+def _load_state(
+    folder: Path, run: dict[str, Any], model: SceneModel, gen: torch.Generator, trainer: _Trainer
+):
     """Restore model, generator, and the optimiser of the interrupted stage; returns (stage, step, opt)."""
     config, state, meta = load_checkpoint(folder, STATE_KIND, STATE_VERSION)
     if config != run:
@@ -233,13 +249,22 @@ def train_scene_model(
     """
     model_config = model_config or SceneModelConfig()
     train_config = train_config or SceneTrainConfig()
-    run = json.loads(json.dumps(  # the JSON form, so it compares equal to what a file holds
-        {"model": model_config.to_dict(), "train": train_config.to_dict(), "seed": seed, "inputs": inputs_digest(inputs)}
-    ))
+    run = json.loads(
+        json.dumps(  # the JSON form, so it compares equal to what a file holds
+            {
+                "model": model_config.to_dict(),
+                "train": train_config.to_dict(),
+                "seed": seed,
+                "inputs": inputs_digest(inputs),
+            }
+        )
+    )
     out = Path(out_dir) if out_dir is not None else None
     if out is not None and resume and (out / "training.json").is_file():
         if read_json(out / "training.json") != run:
-            raise CheckpointError(f"{out} holds a model trained on other inputs or configs; pass resume=False")
+            raise CheckpointError(
+                f"{out} holds a model trained on other inputs or configs; pass resume=False"
+            )
         return SceneModel.load(out)
 
     data = prepare(inputs, model_config.image_size)
@@ -273,8 +298,12 @@ def train_scene_model(
                 opt.step()
                 advance(loss=float(loss.detach()))
                 done = step + 1
-                if state_dir is not None and (done % train_config.checkpoint_every == 0 or done == stage.steps):
-                    next_stage, next_step = (stage_index, done) if done < stage.steps else (stage_index + 1, 0)
+                if state_dir is not None and (
+                    done % train_config.checkpoint_every == 0 or done == stage.steps
+                ):
+                    next_stage, next_step = (
+                        (stage_index, done) if done < stage.steps else (stage_index + 1, 0)
+                    )
                     if next_stage < len(STAGES):
                         _save_state(state_dir, run, model, opt, gen, next_stage, next_step)
         seconds[name] = time.perf_counter() - began
@@ -282,7 +311,9 @@ def train_scene_model(
     model.eval()
     if out is not None:
         psnr = training_psnr(model, data)
-        model.save(out, {"seconds": seconds, "train_psnr_mean": float(psnr.mean()), "train_psnr": psnr.tolist()})
+        model.save(
+            out, {"seconds": seconds, "train_psnr_mean": float(psnr.mean()), "train_psnr": psnr.tolist()}
+        )
         write_json(out / "training.json", run)
         shutil.rmtree(state_dir, ignore_errors=True)
     return model

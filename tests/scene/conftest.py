@@ -6,8 +6,14 @@ import numpy as np
 import pytest
 import torch
 
-from langcompo.scene import SceneModelConfig, SceneTrainConfig, SearchConfig, StageConfig, find_corner_sets
-from langcompo.scene import train_scene_model
+from langcompo.scene import (
+    SceneModelConfig,
+    SceneTrainConfig,
+    SearchConfig,
+    StageConfig,
+    find_corner_sets,
+    train_scene_model,
+)
 from langcompo.scene.synthetic import SyntheticSceneConfig, make_scenes
 
 SMALL_TRAIN = SceneTrainConfig(

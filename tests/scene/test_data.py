@@ -32,9 +32,20 @@ def test_mask_boxes_and_empty_mask():
 
 
 def test_prepare_resizes_sim_sized_inputs():
-    scenes = make_scenes(SyntheticSceneConfig(size=128, disc_radius=12, disc_x=(24, 104), disc_y=(32, 32),
-                                              square_x=(28, 100), square_y=(72, 100), square_side=(18, 30)),
-                         3, "train", seed=0)
+    scenes = make_scenes(
+        SyntheticSceneConfig(
+            size=128,
+            disc_radius=12,
+            disc_x=(24, 104),
+            disc_y=(32, 32),
+            square_x=(28, 100),
+            square_y=(72, 100),
+            square_side=(18, 30),
+        ),
+        3,
+        "train",
+        seed=0,
+    )
     data = prepare(scenes.inputs, (64, 64))
     assert data.images.shape == (3, 3, 64, 64) and data.masks.shape == (3, 2, 64, 64)
     assert np.all(data.half.numpy() > 0)

@@ -72,9 +72,13 @@ def test_convex_weights_move_monotonically_along_a_sweep(trained, scenes, corner
     """The disc slides along x; the weights' implied position sum_j alpha_j x(c_j) must follow it."""
     _, train, _ = scenes
     z = trained.latents[:, 0].detach().numpy()
-    corner_x = np.array([train.positions[np.flatnonzero(np.all(z == c, axis=1))[0], 0, 0] for c in corners[0]])
+    corner_x = np.array(
+        [train.positions[np.flatnonzero(np.all(z == c, axis=1))[0], 0, 0] for c in corners[0]]
+    )
     xs = np.linspace(18, 46, 6)
-    sweep = scenes_at(scenes[0], np.stack([xs, np.full(6, 16.0)], 1), np.tile([[32.0, 43.0]], (6, 1)), np.full(6, 12.0))
+    sweep = scenes_at(
+        scenes[0], np.stack([xs, np.full(6, 16.0)], 1), np.tile([[32.0, 43.0]], (6, 1)), np.full(6, 12.0)
+    )
     implied = []
     for k in range(6):
         result = search(trained, sweep.inputs.images[k], corners, SearchConfig(), seed=0)
@@ -86,7 +90,9 @@ def test_convex_weights_move_monotonically_along_a_sweep(trained, scenes, corner
 def test_scene_figure_is_written(trained, scenes, corners, tmp_path):
     test = scenes[2]
     result = search(trained, test.inputs.images[0], corners, SearchConfig(), seed=0)
-    path = write_scene_figure(tmp_path / "fig.png", test.inputs.images[0], result.reconstruction, result.masks)
+    path = write_scene_figure(
+        tmp_path / "fig.png", test.inputs.images[0], result.reconstruction, result.masks
+    )
     from matplotlib.image import imread
 
     png = imread(path)

@@ -81,9 +81,13 @@ def test_load_reports_a_wrong_folder(tmp_path):
 def test_samplers_hit_pixel_centres():
     images = torch.arange(2 * 3 * 4 * 5, dtype=torch.float32).reshape(2, 3, 4, 5)
     k = torch.tensor([1, 0])
-    pts = torch.tensor([[(2 * 2 + 1) / 5 - 1, (2 * 1 + 1) / 4 - 1], [-1 + 1 / 5, -1 + 1 / 4]])  # pixel (r1,c2), (0,0)
+    pts = torch.tensor(
+        [[(2 * 2 + 1) / 5 - 1, (2 * 1 + 1) / 4 - 1], [-1 + 1 / 5, -1 + 1 / 4]]
+    )  # pixel (r1,c2), (0,0)
     out = sample_bilinear(images, k, pts)
-    np.testing.assert_allclose(out.numpy(), [images[1, :, 1, 2].numpy(), images[0, :, 0, 0].numpy()], atol=1e-5)
+    np.testing.assert_allclose(
+        out.numpy(), [images[1, :, 1, 2].numpy(), images[0, :, 0, 0].numpy()], atol=1e-5
+    )
     masks = torch.zeros(2, 1, 4, 5, dtype=torch.bool)
     masks[1, 0, 1, 2] = True
     assert sample_nearest(masks, k, pts)[:, 0].tolist() == [True, False]
