@@ -96,6 +96,125 @@ def demo(
         raise typer.Exit(1)
 
 
+@app.command()
+def train(
+    task: str = typer.Argument(..., help="Task name."),
+    data: Path = typer.Option(..., "--data", help="Training dataset from `langcompo collect`."),
+    out_dir: Path = typer.Option(..., "--out", help="Run folder (resumed if it holds an unfinished run with the same settings)."),
+    perception: str = typer.Option("segmenter", help="segmenter (prompts -> colorized images) or rgb (images + coarse masks)."),
+    segmenter: str = typer.Option("embedded", help="Backend that segments the demonstration images: embedded, grounded-sam, oracle."),
+    seed: int = typer.Option(0, help="Training seed."),
+    config: Optional[Path] = typer.Option(None, help="A JSON PipelineConfig overriding the defaults."),
+) -> None:
+    """Segment the demonstrations, train the scene model, relabel the latents, train the motion model."""
+    import json
+
+    from langcompo.pipeline import PipelineConfig
+    from langcompo.pipeline import train as run_train
+
+    base = json.loads(config.read_text()) if config else {}
+    cfg = PipelineConfig.from_dict({**base, "perception": perception, "segmenter": segmenter, "seed": seed})
+    run = run_train(task, data, out_dir, cfg)
+    out.print(f"trained {task} on {run.header['demos']} demonstrations into {out_dir}")
+
+
+@app.command()
+def generate(
+    image: Path = typer.Argument(..., help="Scene image (PNG/JPEG), the task camera's view."),
+    prompt: list[str] = typer.Option(None, "--prompt", "-p", help="One prompt per object slot, in the task's slot order."),
+    model: Path = typer.Option(..., "--model", help="A run folder from `langcompo train`."),
+    segmenter: Optional[str] = typer.Option(None, help="embedded, grounded-sam (oracle needs a live scene: use execute)."),
+    out_dir: Path = typer.Option(..., "--out", help="Folder for the trajectory, images and panel."),
+    as_json: bool = typer.Option(False, "--json", help="Print the trajectory JSON on stdout."),
+) -> None:
+    """A prompt and an image in, a trajectory out (JSON + npz, colorized image, masks, panel)."""
+    from langcompo.pipeline import Run, load_image, write_generation
+    from langcompo.segment import build_segmenter
+
+    run = Run.load(model)
+    rgb, warning = load_image(image, tuple(run.header["image_size"]))
+    if warning:
+        err.print(f"warning: {warning}", markup=False)
+    name = segmenter or run.config.segmenter
+    if name == "oracle":
+        raise LangcompoError("the oracle segmenter needs the simulator's ground truth: use `langcompo execute --segmenter oracle`")
+    seg = build_segmenter(name) if run.config.perception == "segmenter" else None
+    if run.config.perception == "rgb":
+        raise LangcompoError(f"{model} was trained on rgb images with dataset masks; generate from images needs a segmenter-trained run")
+    prompts = prompt or run.spec.prompts
+    result = run.generate(rgb, prompts, seg)
+    paths = write_generation(out_dir, result, run.spec, rgb, prompts)
+    if as_json:
+        print(paths["trajectory.json"].read_text())
+    else:
+        t = result.timings
+        out.print(f"wrote {out_dir}/ (trajectory.json, trajectory.npz, panel.png); search {t['per_object_s']:.2f} s per object")
+
+
+@app.command()
+def execute(
+    model: Path = typer.Option(..., "--model", help="A run folder from `langcompo train`."),
+    seed: int = typer.Option(0, help="Scene seed."),
+    split: str = typer.Option("unseen", help="Instances to build the scene from: train or unseen."),
+    prompt: list[str] = typer.Option(None, "--prompt", "-p", help="Prompts (default: the task's)."),
+    segmenter: Optional[str] = typer.Option(None, help="embedded, grounded-sam or oracle."),
+    video: Optional[Path] = typer.Option(None, help="Write an mp4 of the rollout."),
+    out_dir: Optional[Path] = typer.Option(None, "--out", help="Also write the generation's files here."),
+    instances: Optional[Path] = InstancesOpt,
+) -> None:
+    """Generate for a simulated scene and run it in ManiSkill; report success."""
+    from langcompo.pipeline import Run, make_task_env, reset_episode, run_episode, write_generation
+
+    run = Run.load(model)
+    env = make_task_env(run.spec, split, instances)
+    try:
+        reset_episode(env, run.spec, seed, split, instances)
+        ep = run_episode(run, env, prompt, segmenter or run.config.segmenter, record_video=video is not None, seed=seed)
+    finally:
+        env.close()
+    if video is not None:
+        _write_video(video, ep.frames)
+    if out_dir is not None:
+        write_generation(out_dir, ep.result, run.spec, ep.image, prompt or run.spec.prompts)
+    out.print(f"{run.task} seed {seed} ({split}): {'[green]success[/]' if ep.success else '[red]failure[/]'} in {ep.seconds:.1f} s")
+    if not ep.success:
+        raise typer.Exit(1)
+
+
+def _write_video(path: Path, frames: list) -> None:
+    import imageio.v2 as imageio
+
+    from langcompo.io import atomic_path
+
+    with atomic_path(path) as tmp:
+        imageio.mimwrite(tmp, frames, fps=30, format="FFMPEG", codec="libx264", macro_block_size=1)
+
+
+@app.command("segment")
+def segment_cmd(
+    image: Path = typer.Argument(..., help="RGB image."),
+    prompt: list[str] = typer.Option(..., "--prompt", "-p", help="One prompt per object."),
+    out_dir: Path = typer.Option(..., "--out", help="Folder for colorized.png, mask_*.png and overlay.png."),
+    segmenter: str = typer.Option("embedded", help="embedded or grounded-sam."),
+    keep_background: bool = typer.Option(False, help="Colorize on the original image instead of a plain background."),
+    weights: Optional[Path] = typer.Option(None, help="Embedded segmenter checkpoint folder (default: the shipped one)."),
+    model_path: Optional[Path] = typer.Option(None, "--model-path", help="grounded-sam: folder holding grounding-dino and sam model folders."),
+) -> None:
+    """Segment an image with text prompts; write the colorized image, the masks and an overlay."""
+    from langcompo.segment.command import segment_to_dir
+
+    options = {}
+    if weights is not None:
+        options["weights"] = weights
+    if model_path is not None:
+        options["detector"] = str(model_path / "grounding-dino")
+        options["sam"] = str(model_path / "sam")
+    result, paths = segment_to_dir(image, list(prompt), out_dir, segmenter, keep_background, **options)
+    for p, score in zip(prompt, result.scores):
+        out.print(f"{p!r}: found (score {score:.2f})")
+    out.print(f"wrote {out_dir}/")
+
+
 def main() -> None:
     """Console-script entry point: user errors become one line and exit code 2."""
     from langcompo.sim.runtime import prepare_environment

@@ -1,0 +1,410 @@
+"""The only place the stages meet: ``train(task, dataset) -> Run`` and ``Run.generate(image, prompts)``.
+
+Training (one run folder, resumable stage by stage)::
+
+    Dataset --perceive--> SceneInputs --train_scene_model--> SceneModel
+            --find_corner_sets/relabel--> Latents [K, L, N, d_z] --train_motion_model--> MotionModel
+
+Generation::
+
+    image + prompts --segment--> masks --colorize--> search(corners) --> z [N, d_z]
+                    --MotionModel.generate--> Trajectory --> executor
+
+Perception is either ``segmenter`` (the language-conditioned setting of the paper's tasks 2-3:
+prompts -> masks -> colorized image, which makes unseen instances of a category look like the
+demonstrated ones) or ``rgb`` (raw images with the dataset's coarse rectangle masks, the paper's
+simulation setting).
+
+Run folder layout::
+
+    run.json               {"kind": "langcompo-run", "version", "task", "spec_digest", "config", ...}
+    scene/                 the scene model checkpoint (config.json, weights.safetensors, metrics.json)
+    relabel.safetensors    corner_<i> [C_i, d_z] per slot, z [K, L, N, d_z], errors [K, L]
+    motion/                the motion model checkpoint
+    metrics.json           what training measured; figures/ PNGs
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from safetensors.numpy import load_file, save_file
+
+from langcompo.config import Config, check
+from langcompo.errors import CheckpointError, LangcompoError
+from langcompo.io import atomic_path, read_json, write_json
+from langcompo.motion import MotionModel, MotionTrainConfig, train_motion_model, trajectory_poses, write_gating_figure
+from langcompo.scene import SceneModel, SceneModelConfig, SceneTrainConfig, SearchConfig, find_corner_sets, relabel, search, train_scene_model, write_scene_figure
+from langcompo.segment.colorize import colorize, slot_colors
+from langcompo.sim.dataset import Dataset, load_dataset
+from langcompo.sim.masks import coarse_mask
+from langcompo.sim.spec import TaskSpec, load_task
+from langcompo.types import Latents, SceneInputs, Trajectory
+
+RUN_KIND = "langcompo-run"
+RUN_VERSION = 1
+PERCEPTIONS = ("segmenter", "rgb")
+
+
+@dataclass
+class PipelineConfig(Config):
+    """Everything a training run is made of; stored in ``run.json``."""
+
+    VERSION = 1
+
+    perception: str = "segmenter"
+    segmenter: str = "embedded"  # backend that segments the demonstration images
+    scene_model: SceneModelConfig = field(default_factory=SceneModelConfig)
+    scene_train: SceneTrainConfig = field(default_factory=SceneTrainConfig)
+    search: SearchConfig = field(default_factory=SearchConfig)
+    motion: MotionTrainConfig = field(default_factory=MotionTrainConfig)
+    seed: int = 0
+
+    def validate(self) -> None:
+        check(self.perception in PERCEPTIONS, f"perception must be one of {PERCEPTIONS}")
+
+
+@dataclass
+class Perceived:
+    """What the scene model sees of one image: colorized (or RGB) float image and slot masks."""
+
+    image: np.ndarray  # float32 [H, W, 3] in [0, 1]
+    masks: np.ndarray  # bool [N, H, W], the masks the segmenter found (or coarse ones)
+    colorized: np.ndarray  # uint8 [H, W, 3]
+
+
+def perceive(image: np.ndarray, prompts: list[str], perception: str, segmenter=None, coarse: np.ndarray | None = None) -> Perceived:
+    """Turn an RGB image into the scene model's input (language-conditioned or RGB)."""
+    if perception == "rgb":
+        if coarse is None:
+            raise LangcompoError("the rgb perception needs coarse masks (from a dataset)")
+        return Perceived(image.astype(np.float32) / 255.0, coarse, image)
+    result = segmenter.segment(image, prompts).require_found(prompts)
+    col = colorize(image, result.masks, slot_colors(len(prompts)))
+    return Perceived(col.astype(np.float32) / 255.0, result.masks, col)
+
+
+def _oracle_for(demo) -> object:
+    """An oracle segmenter over a demonstration's ground truth: prompt i -> slot i's actor id."""
+    from langcompo.segment import build_segmenter
+
+    return lambda prompts: build_segmenter(
+        "oracle", segmentation=demo.segmentation, resolve=lambda p, _ids=dict(zip(prompts, demo.slot_ids.tolist())): [_ids[p]]
+    )
+
+
+def scene_inputs(dataset: Dataset, spec: TaskSpec, config: PipelineConfig, prompts: list[list[str]] | None = None) -> tuple[SceneInputs, list[Perceived]]:
+    """The scene model's training inputs from a dataset's demonstration images."""
+    from langcompo.segment import build_segmenter
+
+    per_demo = prompts or [spec.prompts] * len(dataset)
+    seg = build_segmenter(config.segmenter) if config.perception == "segmenter" and config.segmenter != "oracle" else None
+    perceived = []
+    for demo, ps in zip(dataset.demos, per_demo):
+        s = _oracle_for(demo)(ps) if config.segmenter == "oracle" and config.perception == "segmenter" else seg
+        perceived.append(perceive(demo.image, ps, config.perception, s, demo.coarse_masks))
+    masks = np.stack([np.stack([coarse_mask(m) for m in p.masks]) for p in perceived])
+    return SceneInputs(np.stack([p.image for p in perceived]), masks), perceived
+
+
+@dataclass
+class Result:
+    """One generation: the trajectory and everything that led to it."""
+
+    trajectory: Trajectory
+    perceived: Perceived
+    reconstruction: np.ndarray  # float [H, W, 3]
+    model_masks: np.ndarray  # float [N, H, W], the scene model's M_i
+    latents: np.ndarray  # [L, N, d_z], best first
+    search_errors: np.ndarray  # [L]
+    timings: dict[str, float]
+
+    def poses(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return trajectory_poses(self.trajectory)
+
+
+class Run:
+    """A trained run folder: the scene model, corner sets, relabeled latents and motion model."""
+
+    def __init__(self, folder: Path, header: dict, scene: SceneModel, corners: list[np.ndarray], latents: Latents, motion: MotionModel):
+        self.folder = folder
+        self.header = header
+        self.config = PipelineConfig.from_dict(header["config"])
+        self.spec = load_task(header["task"])
+        self.scene = scene
+        self.corners = corners
+        self.latents = latents
+        self.motion = motion
+
+    @property
+    def task(self) -> str:
+        return self.header["task"]
+
+    @classmethod
+    def load(cls, folder: str | Path, task: str | None = None) -> "Run":
+        folder = Path(folder)
+        if not (folder / "run.json").is_file():
+            raise CheckpointError(f"no trained model at {folder} (run.json missing): train one with `langcompo train`")
+        header = read_json(folder / "run.json")
+        if header.get("kind") != RUN_KIND or header.get("version") != RUN_VERSION:
+            raise CheckpointError(f"{folder} is not a langcompo run of version {RUN_VERSION}")
+        if task is not None and header["task"] != task:
+            raise CheckpointError(f"{folder} is a model of task {header['task']}, not {task}")
+        spec = load_task(header["task"])
+        if header.get("spec_digest") != spec.digest:
+            raise CheckpointError(f"{folder} was trained on another version of the {spec.name} task spec")
+        if not header.get("complete"):
+            raise CheckpointError(f"{folder} is unfinished: rerun `langcompo train` with the same arguments to resume")
+        corners, latents = _load_relabel(folder / "relabel.safetensors", len(spec.slots))
+        return cls(folder, header, SceneModel.load(folder / "scene"), corners, latents, MotionModel.load(folder / "motion"))
+
+    def generate(self, image: np.ndarray, prompts: list[str] | None = None, segmenter=None, coarse: np.ndarray | None = None, seed: int = 0) -> Result:
+        """Trajectory for a new image (uint8 [H, W, 3] at the task camera's size) and prompts."""
+        prompts = prompts or self.spec.prompts
+        if len(prompts) != len(self.spec.slots):
+            raise LangcompoError(f"task {self.task} has {len(self.spec.slots)} slots ({', '.join(self.spec.slot_names)}); got {len(prompts)} prompts")
+        if self.config.perception == "segmenter" and segmenter is None:
+            from langcompo.segment import build_segmenter
+
+            segmenter = build_segmenter(self.config.segmenter)
+        t0 = time.perf_counter()
+        perceived = perceive(image, prompts, self.config.perception, segmenter, coarse)
+        t1 = time.perf_counter()
+        found = search(self.scene, perceived.image, self.corners, self.config.search, masks_hint=perceived.masks, seed=seed)
+        t2 = time.perf_counter()
+        trajectory = self.motion.generate(found.latents[0])
+        t3 = time.perf_counter()
+        return Result(
+            trajectory, perceived, found.reconstruction, found.masks, found.latents, found.errors,
+            {"segment_s": t1 - t0, "search_s": t2 - t1, "generate_s": t3 - t2, "per_object_s": (t2 - t1) / len(prompts)},
+        )
+
+
+def _save_relabel(path: Path, corners: list[np.ndarray], latents: Latents) -> None:
+    tensors = {f"corner_{i}": np.ascontiguousarray(c, np.float32) for i, c in enumerate(corners)}
+    tensors["z"] = np.ascontiguousarray(latents.z, np.float32)
+    tensors["errors"] = np.ascontiguousarray(latents.errors, np.float32)
+    with atomic_path(path) as tmp:
+        save_file(tensors, str(tmp))
+
+
+def _load_relabel(path: Path, n: int) -> tuple[list[np.ndarray], Latents]:
+    if not path.is_file():
+        raise CheckpointError(f"missing {path}")
+    t = load_file(str(path))
+    if any(f"corner_{i}" not in t for i in range(n)):
+        raise CheckpointError(f"{path} does not hold corner sets for {n} slots")
+    return [t[f"corner_{i}"] for i in range(n)], Latents(t["z"], t["errors"])
+
+
+def train(task: str, dataset_path: str | Path, out: str | Path, config: PipelineConfig | None = None, resume: bool = True) -> Run:
+    """Train the whole pipeline on a dataset into the run folder ``out``; resumable stage by stage."""
+    config = config or PipelineConfig()
+    spec = load_task(task)
+    dataset = load_dataset(dataset_path, task=task, spec_digest=spec.digest)
+    out = Path(out)
+    header = {"kind": RUN_KIND, "version": RUN_VERSION, "task": task, "spec_digest": spec.digest, "config": config.to_dict(),
+              "dataset": str(dataset_path), "demos": len(dataset), "slot_names": spec.slot_names, "prompts": spec.prompts,
+              "image_size": list(dataset.demos[0].image.shape[:2]), "phases": dataset.demos[0].phases.tolist(), "complete": False}
+    if (out / "run.json").is_file():
+        old = read_json(out / "run.json")
+        keys = ("task", "spec_digest", "config", "dataset", "demos")
+        same = all(old.get(k) == json.loads(json.dumps(header[k])) for k in keys)  # JSON turns tuples to lists
+        if not same or not resume:
+            raise LangcompoError(f"{out} already holds a run with other settings; choose another --out or delete it")
+        if old.get("complete"):
+            return Run.load(out)  # finished with the same settings: nothing to do
+    out.mkdir(parents=True, exist_ok=True)
+    write_json(out / "run.json", header)
+    metrics: dict = read_json(out / "metrics.json") if (out / "metrics.json").is_file() else {}
+    inputs, perceived = scene_inputs(dataset, spec, config)
+    t = time.perf_counter()
+    scene = train_scene_model(inputs, config.scene_model, config.scene_train, out / "scene", seed=config.seed, resume=resume)
+    metrics.setdefault("scene_s", time.perf_counter() - t)
+    relabel_path = out / "relabel.safetensors"
+    if relabel_path.is_file():
+        corners, latents = _load_relabel(relabel_path, len(spec.slots))
+    else:
+        t = time.perf_counter()
+        corners = find_corner_sets(scene, inputs, config.search, seed=config.seed)
+        latents = relabel(scene, inputs, corners, config.search, seed=config.seed)
+        _save_relabel(relabel_path, corners, latents)
+        metrics["relabel_s"] = time.perf_counter() - t
+        metrics["corners"] = [int(len(c)) for c in corners]
+    if (out / "motion" / "config.json").is_file():
+        motion = MotionModel.load(out / "motion")
+    else:
+        t = time.perf_counter()
+        motion = train_motion_model(latents, dataset.stack("tcp_pos"), dataset.stack("tcp_quat"), dataset.stack("gripper"), config.motion, out / "motion", seed=config.seed)
+        metrics["motion_s"] = time.perf_counter() - t
+    # Figures: the first demonstration's reconstruction and gating over time.
+    figures = out / "figures"
+    figures.mkdir(exist_ok=True)
+    demo0 = dataset.demos[0]
+    traj0 = motion.generate(latents.z[0, 0])
+    write_gating_figure(figures / "gating.png", traj0, spec.slot_names, demo0.phases)
+    from langcompo.scene import render
+
+    recon, masks = render(scene, latents.z[0, 0], demo0.image.shape[:2])
+    write_scene_figure(figures / "scene.png", perceived[0].image, recon, masks)
+    write_json(out / "metrics.json", metrics)
+    header["complete"] = True
+    write_json(out / "run.json", header)
+    return Run.load(out)
+
+
+# ------------------------------------------------------------------------------------------------
+# Execution in ManiSkill
+# ------------------------------------------------------------------------------------------------
+
+
+def oracle_resolver(env) -> object:
+    """prompt -> actor ids of the env's visible objects that the prompt names.
+
+    An instance's own name ("tennis ball" for ``tennis_ball``) names just it; otherwise the prompt
+    is parsed with the segmentation vocabulary into a category and an optional colour.
+    """
+    from langcompo.segment.vocabulary import load_vocabulary
+
+    base = env.unwrapped
+    vocab = load_vocabulary()
+    objects = list(zip(base.slot_instances, base.slot_actors)) + list(zip(base.distractor_instances, base.distractor_actors))
+
+    def resolve(prompt: str) -> list[int]:
+        text = " ".join(prompt.lower().split())
+        exact = [int(a.per_scene_id[0]) for inst, a in objects if inst.id.replace("_", " ") == text]
+        if exact:
+            return exact
+        parsed = vocab.parse(prompt)
+        if parsed is None:
+            return []
+        return [int(a.per_scene_id[0]) for inst, a in objects if parsed.matches(inst.category, inst.color_name)]
+
+    return resolve
+
+
+@dataclass
+class Episode:
+    """One generated-and-executed episode."""
+
+    success: bool
+    info: dict
+    result: Result
+    image: np.ndarray
+    frames: list[np.ndarray]
+    seconds: float
+
+
+def make_task_env(spec: TaskSpec, split: str, instances_file: str | Path | None = None):
+    from langcompo.sim.runtime import make_env
+
+    kwargs = {} if spec.demonstrator == "mplib" else {"split": split, **({"instances_file": str(instances_file)} if instances_file else {})}
+    return make_env(spec.env_id, "pd_ee_pose", **kwargs)
+
+
+def reset_episode(env, spec: TaskSpec, seed: int, split: str, instances_file: str | Path | None = None):
+    """Reset ``env`` to the layout the seed draws from ``split``; returns the layout."""
+    from langcompo.sim.layout import sample_layouts
+    from langcompo.sim.objects import load_instances
+
+    layout = sample_layouts(spec, load_instances(instances_file or spec.instances_path()), 1, split, seed)[0]
+    env.reset(seed=seed, options={"layout": layout, "reconfigure": True})
+    return layout
+
+
+def run_episode(run: Run, env, prompts: list[str] | None, segmenter_name: str, segmenter=None, record_video: bool = False, seed: int = 0) -> Episode:
+    """Observe the env's current scene, generate a trajectory and execute it."""
+    from langcompo.segment import build_segmenter
+    from langcompo.sim.demos import observe
+    from langcompo.sim.executor import ExecutorConfig, execute
+
+    t0 = time.perf_counter()
+    image, seg, coarse, _ = observe(env, run.spec)
+    if run.config.perception == "segmenter":
+        if segmenter_name == "oracle":
+            segmenter = build_segmenter("oracle", segmentation=seg, resolve=oracle_resolver(env))
+        elif segmenter is None:
+            segmenter = build_segmenter(segmenter_name)
+    result = run.generate(image, prompts, segmenter, coarse=coarse, seed=seed)
+    pos, quat, grip = result.poses()
+    done = execute(env, pos, quat, grip, ExecutorConfig(settle_steps=run.spec.settle_steps), record_video=record_video)
+    return Episode(done.success, done.info, result, image, done.frames, time.perf_counter() - t0)
+
+
+def write_generation(out_dir: str | Path, result: Result, spec: TaskSpec, image: np.ndarray, prompts: list[str]) -> dict[str, Path]:
+    """Write a generation's files into ``out_dir`` atomically (all or nothing).
+
+    trajectory.json / trajectory.npz: t, position [T, 3], orientation quaternion [T, 4] (w, x, y, z)
+    and tangent axis-angle [T, 3], gripper [T], sigma [T, 7], gating [T, N] and the sub-trajectories
+    cut at gripper edges; colorized.png, mask_<i>.png, reconstruction.png, latents.npz and panel.png.
+    """
+    import cv2
+
+    from langcompo.io import atomic_dir
+    from langcompo.motion import segments
+    from langcompo.sim.camera import project
+    from langcompo.viz import write_panel
+
+    traj = result.trajectory
+    pos, quat, grip = result.poses()
+    pieces = segments(traj)
+    payload = {
+        "task": spec.name,
+        "prompts": prompts,
+        "slots": spec.slot_names,
+        "t": traj.t.tolist(),
+        "position": pos.tolist(),
+        "orientation_quat_wxyz": quat.tolist(),
+        "orientation_tangent": traj.mu[:, 3:6].tolist(),
+        "reference_quat_wxyz": traj.quat0.tolist(),
+        "gripper": grip.tolist(),
+        "sigma": traj.sigma.tolist(),
+        "gating": traj.gating.tolist(),
+        "segments": [{"start": s.start, "stop": s.stop, "gripper": s.gripper, "gripper_after": s.gripper_after} for s in pieces],
+        "timings": result.timings,
+    }
+    out_dir = Path(out_dir)
+    with atomic_dir(out_dir) as tmp:
+        (tmp / "trajectory.json").write_text(json.dumps(payload, indent=1) + "\n")
+        np.savez(tmp / "trajectory.npz", t=traj.t, position=pos, orientation=quat, tangent=traj.mu[:, 3:6], gripper=grip,
+                 mu=traj.mu, sigma=traj.sigma, gating=traj.gating, segment_bounds=np.array([[s.start, s.stop] for s in pieces]))
+        np.savez(tmp / "latents.npz", latents=result.latents, errors=result.search_errors)
+        cv2.imwrite(str(tmp / "colorized.png"), cv2.cvtColor(result.perceived.colorized, cv2.COLOR_RGB2BGR))
+        cv2.imwrite(str(tmp / "reconstruction.png"), cv2.cvtColor((np.clip(result.reconstruction, 0, 1) * 255).astype(np.uint8), cv2.COLOR_RGB2BGR))
+        for i, m in enumerate(result.perceived.masks):
+            cv2.imwrite(str(tmp / f"mask_{i}_{spec.slot_names[i]}.png"), m.astype(np.uint8) * 255)
+        uv = project(pos, spec.camera) * (image.shape[1] / spec.camera.width)
+        write_panel(tmp / "panel.png", image, result.perceived.colorized, np.clip(result.reconstruction, 0, 1), result.model_masks,
+                    traj, uv, spec.slot_names, title=f"{spec.name}: " + ", ".join(prompts))
+    return {name: out_dir / name for name in ("trajectory.json", "trajectory.npz", "panel.png", "colorized.png", "reconstruction.png", "latents.npz")}
+
+
+def load_image(path: str | Path, size: tuple[int, int]) -> tuple[np.ndarray, str | None]:
+    """uint8 RGB [H, W, 3] from an image file, resized to ``size`` (H, W) if needed.
+
+    Returns the image and a warning when it was resized. An unreadable file or an image that is not
+    RGB (grayscale, two channels) is a one-line :class:`LangcompoError`; an alpha channel is dropped.
+    """
+    import cv2
+
+    path = Path(path)
+    if not path.is_file():
+        raise LangcompoError(f"no image at {path}")
+    data = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+    if data is None:
+        raise LangcompoError(f"cannot read an image from {path}")
+    if data.ndim != 3 or data.shape[2] not in (3, 4):
+        channels = 1 if data.ndim == 2 else data.shape[2]
+        raise LangcompoError(f"{path} is not an RGB image ({channels} channel{'s' if channels != 1 else ''})")
+    if data.dtype != np.uint8:
+        data = (data.astype(np.float64) / np.iinfo(data.dtype).max * 255).round().astype(np.uint8)
+    rgb = np.ascontiguousarray(data[..., 2::-1])
+    warning = None
+    if rgb.shape[:2] != tuple(size):
+        warning = f"{path} is {rgb.shape[1]}x{rgb.shape[0]}, the model's camera is {size[1]}x{size[0]}: resized"
+        rgb = cv2.resize(rgb, (size[1], size[0]), interpolation=cv2.INTER_AREA)
+    return rgb, warning

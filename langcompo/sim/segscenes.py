@@ -1,0 +1,202 @@
+"""ManiSkill renders for training and evaluating the embedded segmenter.
+
+Training scenes hold many *procedural* instances: per category random sizes and proportions (for
+cups also handle and wall), and colours drawn around the vocabulary's named colours, 2-5 objects a
+scene on the task table, seen by the tasks' scene camera. A procedural instance that comes within
+15% of an unseen instance's shape with the same colour name is redrawn, so the unseen instances of
+``tasks/instances.yaml`` are never trained on. Evaluation scenes are the tasks' own layouts of
+unseen instances. Labels come from ManiSkill's per-actor segmentation.
+
+A reconfigure of :class:`SegmentationScenesEnv` builds a pool of procedural instances (about
+0.3-2 s on this CPU); each scene then places a few of them in view, parks the rest out of view and
+renders (about 50 ms), so the pool is rebuilt only every ``POOL_EVERY`` scenes.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+from typing import Any
+
+import numpy as np
+import sapien
+import torch
+from mani_skill.envs.sapien_env import BaseEnv
+from mani_skill.utils.registration import register_env
+from mani_skill.utils.scene_builder.table import TableSceneBuilder
+from mani_skill.utils.structs.pose import Pose
+
+from langcompo.sim.envs import ROBOT_BASE, SceneCameraMixin, capture_scene
+from langcompo.sim.objects import ObjectInstance, build_instance, load_instances
+from langcompo.sim.spec import CameraSpec
+
+# Shape parameter ranges of procedural instances (metres), wide enough to cover the unseen sets.
+RANGES: dict[str, dict[str, tuple[float, float]]] = {
+    "ball": {"radius": (0.014, 0.028)},
+    "box": {"half_x": (0.045, 0.075), "half_y": (0.045, 0.075), "height": (0.028, 0.06)},
+    "cup": {"radius": (0.02, 0.03), "height": (0.065, 0.095)},
+    "paper": {"half_x": (0.035, 0.065), "half_y": (0.05, 0.08)},
+    "bowl": {"radius": (0.038, 0.052), "height": (0.035, 0.055)},
+    "cube": {"half_size": (0.015, 0.024)},
+    "cylinder": {"radius": (0.016, 0.024), "half_height": (0.022, 0.038)},
+}
+PICKABLE_Z = {"ball": "radius", "cube": "half_size", "cylinder": "half_height"}
+POOL_SIZE = 14  # two instances per category
+POOL_EVERY = 8  # scenes drawn from one pool before it is rebuilt
+PARKED = (2.0, 2.0)  # out of the camera's view
+
+
+def procedural_instance(category: str, colours: dict[str, tuple[int, int, int]], rng: np.random.Generator, index: int) -> ObjectInstance:
+    """A random instance of ``category`` with a colour jittered around a named vocabulary colour."""
+    params: dict[str, Any] = {k: float(rng.uniform(*r)) for k, r in RANGES[category].items()}
+    if category == "box":
+        params["wall"] = 0.006
+    if category == "cup":
+        params.update(wall=float(rng.uniform(0.003, 0.005)), handle=bool(rng.random() < 0.5))
+    if category == "bowl":
+        params["wall"] = 0.005
+    name = list(colours)[rng.integers(len(colours))]
+    rgb = np.clip(np.asarray(colours[name], float) / 255.0 + rng.uniform(-0.08, 0.08, 3), 0.0, 1.0)
+    return ObjectInstance(f"proc_{category}_{index}", category, "train", tuple(rgb.tolist()), name, params)  # type: ignore[arg-type]
+
+
+def _too_close(a: ObjectInstance, unseen: list[ObjectInstance]) -> bool:
+    for u in unseen:
+        if u.category == a.category and u.color_name == a.color_name:
+            if all(abs(float(a.params[k]) - float(u.params[k])) <= 0.15 * abs(float(u.params[k])) for k in RANGES[a.category]):
+                return True
+    return False
+
+
+@register_env("LangcompoSegmentationScenes-v1", max_episode_steps=1)
+class SegmentationScenesEnv(SceneCameraMixin, BaseEnv):
+    """A table with the objects of ``options['objects']`` ([(instance, x, y)]), rebuilt every reset."""
+
+    TASK = "ball_in_box"  # only its camera is used
+    SUPPORTED_ROBOTS = ["panda"]
+
+    def __init__(self, *args: Any, camera: CameraSpec | None = None, **kwargs: Any) -> None:
+        self._init_spec(camera)
+        self.objects: list[tuple[ObjectInstance, float, float]] = []
+        kwargs.setdefault("reconfiguration_freq", 1)
+        super().__init__(*args, robot_uids="panda", **kwargs)
+
+    def _load_agent(self, options: dict) -> None:
+        super()._load_agent(options, sapien.Pose(p=list(ROBOT_BASE)))
+
+    def _load_scene(self, options: dict) -> None:
+        self.table_scene = TableSceneBuilder(self, robot_init_qpos_noise=0.0)
+        self.table_scene.build()
+        self.objects = list(options.get("objects", []))
+        self.slot_actors = [
+            build_instance(self.scene, inst, f"obj_{k}", (x, y, self._z(inst))) for k, (inst, x, y) in enumerate(self.objects)
+        ]
+
+    @staticmethod
+    def _z(inst: ObjectInstance) -> float:
+        key = PICKABLE_Z.get(inst.category)
+        return float(inst.params[key]) + 1e-4 if key else 1e-4
+
+    def _initialize_episode(self, env_idx: torch.Tensor, options: dict) -> None:
+        self.table_scene.initialize(env_idx)
+        for actor, (inst, x, y) in zip(self.slot_actors, self.objects):
+            yaw = float(options.get("yaw", 0.0))
+            actor.set_pose(Pose.create_from_pq(torch.tensor([[x, y, self._z(inst)]]), torch.tensor([[math.cos(yaw / 2), 0, 0, math.sin(yaw / 2)]])))
+
+    def evaluate(self) -> dict:
+        return {}
+
+    def _get_obs_extra(self, info: dict) -> dict:
+        return {}
+
+    def compute_dense_reward(self, obs: Any, action: Any, info: dict) -> torch.Tensor:
+        return torch.zeros(1)
+
+    def compute_normalized_dense_reward(self, obs: Any, action: Any, info: dict) -> torch.Tensor:
+        return torch.zeros(1)
+
+
+def _place(instances: list[ObjectInstance], rng: np.random.Generator, x_range=(-0.15, 0.10), y_range=(-0.21, 0.21)) -> list[tuple[ObjectInstance, float, float]]:
+    placed: list[tuple[ObjectInstance, float, float]] = []
+    for inst in instances:
+        for _ in range(100):
+            x, y = float(rng.uniform(*x_range)), float(rng.uniform(*y_range))
+            if all(math.hypot(x - px, y - py) > inst.footprint + o.footprint + 0.01 for o, px, py in placed):
+                placed.append((inst, x, y))
+                break
+    return placed
+
+
+def render_scene(env, objects: list[tuple[ObjectInstance, float, float]], seed: int):
+    """Build and render one scene; returns a ``SegmentationSample``."""
+    env.reset(seed=seed, options={"objects": objects, "reconfigure": True})
+    return _capture_labelled(env, list(range(len(objects))))
+
+
+def _capture_labelled(env, visible: list[int]):
+    """Render the scene camera and label the pool objects listed in ``visible``."""
+    from langcompo.segment.base import SegmentationSample
+
+    rgb, seg = capture_scene(env)
+    base = env.unwrapped
+    ids = [int(base.slot_actors[k].per_scene_id[0]) for k in visible]
+    masks = np.stack([seg == i for i in ids]) if ids else np.zeros((0, *seg.shape), bool)
+    keep = [j for j in range(len(ids)) if masks[j].any()]  # fully occluded objects are not labelled
+    objs = [base.objects[visible[j]][0] for j in keep]
+    return SegmentationSample(
+        image=rgb,
+        masks=masks[keep],
+        categories=[o.category for o in objs],
+        colours=[o.color_name for o in objs],
+        instances=[o.id for o in objs],
+    )
+
+
+def training_scenes(n: int, seed: int, colours: dict[str, tuple[int, int, int]], instances_file: str | None = None) -> Iterator[Any]:
+    """Yield ``n`` labelled renders of random procedural scenes (2-5 objects each)."""
+    from langcompo.sim.runtime import make_env
+
+    rng = np.random.default_rng(seed)
+    unseen = [i for i in load_instances(instances_file).instances.values() if i.split == "unseen"]
+    categories = list(RANGES)
+    env = make_env("LangcompoSegmentationScenes-v1")
+    try:
+        for k in range(n):
+            if k % POOL_EVERY == 0:
+                pool = []
+                for j in range(POOL_SIZE):
+                    while True:
+                        inst = procedural_instance(categories[j % len(categories)], colours, rng, k * POOL_SIZE + j)
+                        if not _too_close(inst, unseen):
+                            break
+                    pool.append((inst, *PARKED))
+                env.reset(seed=seed * 1_000_003 + k, options={"objects": pool, "reconfigure": True})
+            chosen = sorted(rng.choice(POOL_SIZE, size=int(rng.integers(2, 6)), replace=False).tolist(), key=lambda j: -pool[j][0].footprint)
+            placed = _place([pool[j][0] for j in chosen], rng)  # large and flat objects first
+            visible = chosen[: len(placed)]
+            base = env.unwrapped
+            for j, actor in enumerate(base.slot_actors):
+                inst = pool[j][0]
+                x, y = PARKED if j not in visible else placed[visible.index(j)][1:]
+                park = 0.0 if j in visible else 0.3 * j  # parked objects are spread out of view
+                actor.set_pose(Pose.create_from_pq(torch.tensor([[x + park, y, base._z(inst)]])))
+            yield _capture_labelled(env, visible)
+    finally:
+        env.close()
+
+
+def task_scenes(task: str, n: int, split: str, seed: int, instances_file: str | None = None) -> Iterator[Any]:
+    """Yield labelled renders of a task's own layouts (slots and distractors) from ``split``."""
+    from langcompo.sim.layout import sample_layouts
+    from langcompo.sim.runtime import make_env
+    from langcompo.sim.spec import load_task
+
+    spec = load_task(task)
+    inst = load_instances(instances_file or spec.instances_path())
+    env = make_env("LangcompoSegmentationScenes-v1")
+    try:
+        for k, layout in enumerate(sample_layouts(spec, inst, n, split, seed)):
+            objects = [(inst[p.instance], p.x, p.y) for p in [*layout.slots, *layout.distractors]]
+            yield render_scene(env, objects, seed * 1_000_003 + k)
+    finally:
+        env.close()
