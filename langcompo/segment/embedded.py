@@ -1,13 +1,20 @@
 """The ``embedded`` backend: a small text-conditioned U-Net, fully offline.
 
 A prompt is embedded by the frozen sentence encoder (:mod:`text_encoder`); the embedding produces
-FiLM parameters (Perez et al., the same mechanism as the paper's Sec. IV-E, Eq. (7)-(8): per layer
-a scale ``gamma`` and shift ``beta``) that modulate every decoder block of a U-Net over the image.
-The encoder half sees only the image, so it runs once per image and the decoder runs once per
-prompt: P prompts cost one encoder pass plus a decoder batch of P.
+FiLM parameters (Perez et al.; the same mechanism as the paper's Sec. IV-E, Eq. (7)-(8): per layer
+a scale ``gamma`` and shift ``beta``) that modulate the U-Net's output head.
 
-The output is one logit map per prompt; a prompt is *found* when at least ``min_area`` of the
-image is above ``threshold`` (an absent object gives an empty mask, which the caller reports).
+Where the FiLM goes is a cost decision. The U-Net (encoder and decoder) sees only the image and
+produces per-pixel features once per image; the prompt modulates a per-pixel head on those
+features (FiLM, 1x1 conv, FiLM, 1x1 conv), as LSeg-style language segmenters do. P prompts cost
+one U-Net pass plus P cheap heads, so training can afford many prompts (positives and negatives)
+per image, and every prompt's gradient shapes the shared features. An earlier variant modulated
+every decoder block; its decoder then ran once per prompt at 10x the cost and learned the
+category distinctions far more slowly per CPU-second on the same data (bench/segment.py).
+
+The head gives a mask logit per pixel and a presence logit per prompt (pooled head features). A
+prompt is *found* when its presence probability passes ``presence_threshold`` and at least
+``min_area`` of the image is above ``threshold``; an absent object gives an empty mask.
 """
 
 from __future__ import annotations
@@ -36,20 +43,23 @@ class EmbeddedConfig(Config):
 
     input_size: int = 128  # images are resized to this square before the network
     widths: tuple[int, ...] = (16, 32, 64, 96)  # channels per U-Net level (the last is the bottleneck)
+    head_channels: int = 32  # per-pixel feature width the prompt head works on
     film_hidden: int = 128  # hidden width of the prompt -> FiLM MLP
     threshold: float = 0.5  # probability above which a pixel is in the mask
+    presence_threshold: float = 0.5  # presence probability above which a prompt counts as found
     min_area: float = 0.0015  # fraction of the image a mask needs to count as found
 
     def validate(self) -> None:
         check(self.input_size % (2 ** (len(self.widths) - 1)) == 0, "input_size must divide by 2^(levels-1)")
         check(len(self.widths) >= 2 and all(w % 8 == 0 for w in self.widths), "widths: >= 2 levels, each /8")
-        check(self.film_hidden > 0, "film_hidden must be > 0")
+        check(self.film_hidden > 0 and self.head_channels % 8 == 0, "film_hidden > 0, head_channels /8")
         check(0.0 < self.threshold < 1.0, "threshold must be in (0, 1)")
+        check(0.0 < self.presence_threshold < 1.0, "presence_threshold must be in (0, 1)")
         check(0.0 <= self.min_area < 0.5, "min_area must be in [0, 0.5)")
 
 
 class ConvBlock(nn.Module):
-    """Two 3x3 conv + GroupNorm + SiLU; an optional FiLM (gamma, beta) after the second norm."""
+    """Two 3x3 conv + GroupNorm + SiLU."""
 
     def __init__(self, c_in: int, c_out: int):
         super().__init__()
@@ -58,41 +68,41 @@ class ConvBlock(nn.Module):
         self.conv2 = nn.Conv2d(c_out, c_out, 3, padding=1)
         self.norm2 = nn.GroupNorm(8, c_out)
 
-    def forward(self, x: torch.Tensor, film: tuple[torch.Tensor, torch.Tensor] | None = None) -> torch.Tensor:
-        h = F.silu(self.norm1(self.conv1(x)))
-        h = self.norm2(self.conv2(h))
-        if film is not None:
-            gamma, beta = film  # [B, C] each
-            h = h * (1.0 + gamma[:, :, None, None]) + beta[:, :, None, None]
-        return F.silu(h)
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return F.silu(self.norm2(self.conv2(F.silu(self.norm1(self.conv1(x))))))
+
+
+def film(h: torch.Tensor, gamma: torch.Tensor, beta: torch.Tensor) -> torch.Tensor:
+    """Feature-wise linear modulation, ``h * (1 + gamma) + beta`` per channel; h [P, C, S, S], gamma [P, C]."""
+    return h * (1.0 + gamma[:, :, None, None]) + beta[:, :, None, None]
 
 
 class FilmUNet(nn.Module):
-    """U-Net whose decoder is FiLM-modulated by a prompt embedding.
+    """Image U-Net shared by all prompts, and a FiLM-modulated per-pixel prompt head.
 
-    ``encode(images [B, 3, S, S])`` gives the skip features; ``decode(features, index [P],
-    embeddings [P, 384])`` gives logits [P, S, S] for prompt p on image ``index[p]``.
+    ``encode(images [B, 3, S, S])`` gives per-pixel features [B, C, S, S] (C = head_channels);
+    ``decode(features, index [P], embeddings [P, 384])`` gives mask logits [P, S, S] and presence
+    logits [P] for prompt p on image ``index[p]``.
     """
 
     def __init__(self, config: EmbeddedConfig):
         super().__init__()
-        w = config.widths
+        w, c = config.widths, config.head_channels
         self.down = nn.ModuleList([ConvBlock(3 if i == 0 else w[i - 1], w[i]) for i in range(len(w))])
-        self.up = nn.ModuleList([ConvBlock(w[i + 1] + w[i], w[i]) for i in reversed(range(len(w) - 1))])
-        # FiLM for the bottleneck and each decoder block: gamma and beta per channel.
-        self.film_sizes = [w[-1]] + [w[i] for i in reversed(range(len(w) - 1))]
-        self.film = nn.Sequential(
-            nn.Linear(EMBED_DIM, config.film_hidden),
-            nn.SiLU(),
-            nn.Linear(config.film_hidden, 2 * sum(self.film_sizes)),
-        )
         self.bottleneck = ConvBlock(w[-1], w[-1])
-        self.head = nn.Conv2d(w[0], 1, 1)
+        self.up = nn.ModuleList([ConvBlock(w[i + 1] + w[i], w[i]) for i in reversed(range(len(w) - 1))])
+        self.project = nn.Conv2d(w[0], c, 1)
+        self.film = nn.Sequential(nn.Linear(EMBED_DIM, config.film_hidden), nn.SiLU(),
+                                  nn.Linear(config.film_hidden, 4 * c))  # (gamma, beta) for 2 head layers
+        self.hidden = nn.Conv2d(c, c, 1)
+        self.hidden_norm = nn.GroupNorm(8, c)
+        self.mask_out = nn.Conv2d(c, 1, 1)
+        self.presence_out = nn.Linear(2 * c, 1)
 
     def reset_parameters(self, generator: torch.Generator) -> None:
         """Seeded init (no global RNG): Kaiming-uniform weights, zero biases, zero final FiLM layer.
 
-        A zero last FiLM layer starts every prompt at gamma = beta = 0, the unmodulated network.
+        A zero last FiLM layer starts every prompt at gamma = beta = 0, the unmodulated head.
         """
         for module in self.modules():
             if isinstance(module, (nn.Conv2d, nn.Linear)):
@@ -100,27 +110,27 @@ class FilmUNet(nn.Module):
                 nn.init.zeros_(module.bias)
         nn.init.zeros_(self.film[-1].weight)
 
-    def encode(self, images: torch.Tensor) -> list[torch.Tensor]:
-        """images [B, 3, S, S] in [0, 1] -> skip features, finest first: [B, w_i, S/2^i, S/2^i]."""
-        feats, h = [], images * 2.0 - 1.0
+    def encode(self, images: torch.Tensor) -> torch.Tensor:
+        """images [B, 3, S, S] in [0, 1] -> per-pixel features [B, C, S, S]."""
+        skips, h = [], images * 2.0 - 1.0
         for i, block in enumerate(self.down):
             h = block(h if i == 0 else F.max_pool2d(h, 2))
-            feats.append(h)
-        return feats
-
-    def decode(self, feats: list[torch.Tensor], index: torch.Tensor, embeddings: torch.Tensor) -> torch.Tensor:
-        """Logits [P, S, S] for each (image index[p], prompt embedding[p]); embeddings [P, 384]."""
-        params = self.film(embeddings)  # [P, 2 * sum(C)]
-        films, offset = [], 0
-        for c in self.film_sizes:
-            films.append((params[:, offset:offset + c], params[:, offset + c:offset + 2 * c]))
-            offset += 2 * c
-        h = self.bottleneck(feats[-1].index_select(0, index), films[0])  # [P, w_-1, s, s]
+            skips.append(h)  # [B, w_i, S/2^i, S/2^i]
+        h = self.bottleneck(skips[-1])
         for k, block in enumerate(self.up):
-            skip = feats[-2 - k].index_select(0, index)  # [P, w_i, 2s, 2s]
             h = F.interpolate(h, scale_factor=2.0, mode="nearest")
-            h = block(torch.cat([h, skip], dim=1), films[k + 1])
-        return self.head(h)[:, 0]  # [P, S, S]
+            h = block(torch.cat([h, skips[-2 - k]], dim=1))
+        return self.project(h)  # [B, C, S, S]
+
+    def decode(
+        self, features: torch.Tensor, index: torch.Tensor, embeddings: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """(mask logits [P, S, S], presence logits [P]) for image index[p] and prompt embeddings[p]."""
+        g1, b1, g2, b2 = self.film(embeddings).chunk(4, dim=1)  # [P, C] each
+        h = F.silu(film(features.index_select(0, index), g1, b1))  # [P, C, S, S]
+        h = F.silu(film(self.hidden_norm(self.hidden(h)), g2, b2))
+        pooled = torch.cat([h.mean(dim=(2, 3)), h.amax(dim=(2, 3))], dim=1)  # [P, 2C]
+        return self.mask_out(h)[:, 0], self.presence_out(pooled)[:, 0]
 
 
 def image_tensor(images: np.ndarray, size: int) -> torch.Tensor:
@@ -139,26 +149,26 @@ class EmbeddedSegmenter:
         self.encoder = encoder or shared_encoder()
 
     @torch.no_grad()
-    def probabilities(self, image: np.ndarray, prompts: list[str]) -> np.ndarray:
-        """float32 [P, S, S]: per-prompt foreground probability at the network's input size."""
+    def probabilities(self, image: np.ndarray, prompts: list[str]) -> tuple[np.ndarray, np.ndarray]:
+        """(mask probabilities float32 [P, S, S] at the network's input size, presence [P])."""
         check_image(image)
-        feats = self.model.encode(image_tensor(image[None], self.config.input_size))
+        features = self.model.encode(image_tensor(image[None], self.config.input_size))  # [1, C, S, S]
         emb = torch.from_numpy(self.encoder.encode(prompts))  # [P, 384]
-        index = torch.zeros(len(prompts), dtype=torch.long)
-        return torch.sigmoid(self.model.decode(feats, index, emb)).numpy()
+        logits, presence = self.model.decode(features, torch.zeros(len(prompts), dtype=torch.long), emb)
+        return torch.sigmoid(logits).numpy(), torch.sigmoid(presence).numpy()
 
     def segment(self, image: np.ndarray, prompts: list[str]) -> SegmentationResult:
         h, w = image.shape[:2]
         cfg = self.config
         if not prompts:
             return SegmentationResult(np.zeros((0, h, w), bool), np.zeros(0, np.float32), np.zeros(0, bool))
-        probs = self.probabilities(image, prompts)  # [P, S, S]
-        on = probs > cfg.threshold
-        found = on.mean(axis=(1, 2)) >= max(cfg.min_area, 1e-12)
-        scores = np.array([p[m].mean() if f else 0.0 for p, m, f in zip(probs, on, found)], np.float32)
+        probs, presence = self.probabilities(image, prompts)  # [P, S, S], [P]
+        area = (probs > cfg.threshold).mean(axis=(1, 2))
+        found = (presence > cfg.presence_threshold) & (area >= max(cfg.min_area, 1e-12))
         if (h, w) != probs.shape[1:]:
             probs = np.stack([cv2.resize(p, (w, h), interpolation=cv2.INTER_LINEAR) for p in probs])
         masks = (probs > cfg.threshold) & found[:, None, None]
+        scores = np.where(found, presence, 0.0).astype(np.float32)
         return SegmentationResult(masks=masks, scores=scores, found=found)
 
 

@@ -6,7 +6,7 @@ Each step draws ``batch_images`` scenes and, per scene, ``prompts_per_image`` pr
 vocabulary's *train* phrasings: prompts for objects in the scene (sometimes colour-qualified, which
 restricts the target to that colour) and negatives, prompts for a category or colour absent from
 the scene, whose target is empty. Loss: binary cross-entropy on every prompt plus soft Dice on the
-positive ones.
+positive ones, plus BCE on each prompt's presence logit (is the prompted object in the image).
 
 Step ``t`` draws its scenes and prompts from ``np.random.default_rng([seed, t])``, so a run
 resumed from its saved state (model, optimiser, step) continues exactly as it would have.
@@ -106,15 +106,21 @@ def draw_prompts(
     return out
 
 
-def segmentation_loss(logits: torch.Tensor, target: torch.Tensor, dice_weight: float) -> torch.Tensor:
-    """BCE over all prompts + soft Dice over prompts with a non-empty target. logits/target [P, S, S]."""
-    bce = F.binary_cross_entropy_with_logits(logits, target)
+def segmentation_loss(
+    logits: torch.Tensor, presence: torch.Tensor, target: torch.Tensor, dice_weight: float
+) -> torch.Tensor:
+    """Pixel BCE over all prompts + soft Dice over prompts with a non-empty target + presence BCE.
+
+    logits, target: [P, S, S]; presence: [P] logits of "the prompted object is in the image".
+    """
     positive = target.flatten(1).sum(1) > 0  # [P]
-    if not positive.any():
-        return bce
-    prob, tgt = torch.sigmoid(logits[positive]).flatten(1), target[positive].flatten(1)
-    dice = 1.0 - (2.0 * (prob * tgt).sum(1) + 1.0) / (prob.sum(1) + tgt.sum(1) + 1.0)
-    return bce + dice_weight * dice.mean()
+    loss = F.binary_cross_entropy_with_logits(logits, target)
+    loss = loss + F.binary_cross_entropy_with_logits(presence, positive.float())
+    if positive.any():
+        prob, tgt = torch.sigmoid(logits[positive]).flatten(1), target[positive].flatten(1)
+        dice = 1.0 - (2.0 * (prob * tgt).sum(1) + 1.0) / (prob.sum(1) + tgt.sum(1) + 1.0)
+        loss = loss + dice_weight * dice.mean()
+    return loss
 
 
 def _batch(
@@ -240,8 +246,8 @@ def train_embedded(
                 for group in opt.param_groups:
                     group["lr"] = cfg.lr * _lr_factor(step, cfg)
                 with torch.autocast("cpu", dtype=torch.bfloat16, enabled=cfg.bf16):
-                    logits = model.decode(model.encode(images), index, emb)  # [B*Q, S, S]
-                loss = segmentation_loss(logits.float(), target, cfg.dice_weight)
+                    logits, presence = model.decode(model.encode(images), index, emb)  # [B*Q, S, S], [B*Q]
+                loss = segmentation_loss(logits.float(), presence.float(), target, cfg.dice_weight)
                 opt.zero_grad(set_to_none=True)
                 loss.backward()
                 opt.step()

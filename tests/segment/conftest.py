@@ -72,4 +72,4 @@ def tiny_grounded_sam(tmp_path_factory) -> tuple[Path, Path]:
 
 @pytest.fixture
 def tiny_config() -> EmbeddedConfig:
-    return EmbeddedConfig(input_size=64, widths=(8, 16, 32), film_hidden=32)
+    return EmbeddedConfig(input_size=64, widths=(8, 16, 32), head_channels=16, film_hidden=32)

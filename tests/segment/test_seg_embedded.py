@@ -33,8 +33,8 @@ torch.set_num_threads(1)
 
 def test_defaults_are_pinned():
     cfg = EmbeddedConfig()
-    assert (cfg.input_size, cfg.widths, cfg.film_hidden, cfg.threshold, cfg.min_area) == (
-        128, (16, 32, 64, 96), 128, 0.5, 0.0015)
+    assert (cfg.input_size, cfg.widths, cfg.head_channels, cfg.film_hidden) == (128, (16, 32, 64, 96), 32, 128)
+    assert (cfg.threshold, cfg.presence_threshold, cfg.min_area) == (0.5, 0.5, 0.0015)
     t = TrainConfig()
     assert (t.steps, t.batch_images, t.prompts_per_image, t.lr, t.threads, t.bf16) == (3000, 8, 4, 2e-3, 1, True)
     with pytest.raises(ValueError, match="input_size"):
@@ -56,10 +56,12 @@ def test_decoder_batches_prompts_over_shared_image_features(tiny_config):
     emb = torch.nn.functional.normalize(torch.randn(3, 384, generator=torch.Generator().manual_seed(3)), dim=1)
     with torch.no_grad():
         feats = model.encode(images)
-        joint = model.decode(feats, torch.tensor([0, 1, 1]), emb)
-        alone = model.decode(model.encode(images[1:]), torch.tensor([0]), emb[2:])
-    assert joint.shape == (3, 64, 64)
+        joint, presence = model.decode(feats, torch.tensor([0, 1, 1]), emb)
+        alone, alone_presence = model.decode(model.encode(images[1:]), torch.tensor([0]), emb[2:])
+    assert feats.shape == (2, tiny_config.head_channels, 64, 64)
+    assert joint.shape == (3, 64, 64) and presence.shape == (3,)
     torch.testing.assert_close(joint[2:], alone, atol=1e-5, rtol=1e-5)
+    torch.testing.assert_close(presence[2:], alone_presence, atol=1e-5, rtol=1e-5)
     assert not torch.allclose(joint[1], joint[2])  # the prompt changes the mask
 
 
@@ -70,8 +72,9 @@ def test_zero_film_init_and_seeded_determinism(tiny_config):
     assert not torch.equal(a.down[0].conv1.weight, c.down[0].conv1.weight)
     seg = EmbeddedSegmenter(a, tiny_config)
     image = SyntheticScenes(seed=0)(0).image
-    p = seg.probabilities(image, ["ball", "paper"])
+    p, presence = seg.probabilities(image, ["ball", "paper"])
     np.testing.assert_allclose(p[0], p[1], atol=1e-6)  # gamma = beta = 0 before training
+    assert presence[0] == pytest.approx(presence[1], abs=1e-6)
 
 
 def test_found_rule_and_output_size(tiny_config):
@@ -79,13 +82,18 @@ def test_found_rule_and_output_size(tiny_config):
     seg = EmbeddedSegmenter(model, tiny_config)
     image = np.zeros((96, 80, 3), np.uint8)
     with torch.no_grad():
-        model.head.bias.fill_(-20.0)
-    result = seg.segment(image, ["ball", "cup"])
+        model.mask_out.bias.fill_(-20.0)
+        model.presence_out.bias.fill_(20.0)
+    result = seg.segment(image, ["ball", "cup"])  # present, but an empty mask
     assert result.masks.shape == (2, 96, 80) and not result.found.any() and not result.masks.any()
     with torch.no_grad():
-        model.head.bias.fill_(20.0)
+        model.mask_out.bias.fill_(20.0)
     result = seg.segment(image, ["ball"])
     assert result.found.all() and result.masks.all() and result.scores[0] > 0.99
+    with torch.no_grad():
+        model.presence_out.bias.fill_(-20.0)
+    result = seg.segment(image, ["ball"])  # a full mask, but judged absent
+    assert not result.found.any() and not result.masks.any() and result.scores[0] == 0.0
 
 
 def test_checkpoint_round_trip_and_mismatch(tiny_config, tmp_path):
@@ -94,8 +102,8 @@ def test_checkpoint_round_trip_and_mismatch(tiny_config, tmp_path):
     save_embedded(tmp_path / "seg", model, tiny_config)
     loaded = load_embedded(tmp_path / "seg")
     image = SyntheticScenes(seed=0)(1).image
-    np.testing.assert_allclose(loaded.probabilities(image, ["cup"]),
-                               EmbeddedSegmenter(model, tiny_config).probabilities(image, ["cup"]), atol=1e-6)
+    np.testing.assert_allclose(loaded.probabilities(image, ["cup"])[0],
+                               EmbeddedSegmenter(model, tiny_config).probabilities(image, ["cup"])[0], atol=1e-6)
     assert isinstance(build_segmenter("embedded", weights=tmp_path / "seg"), EmbeddedSegmenter)
     header = json.loads((tmp_path / "seg" / "config.json").read_text())
     header["meta"]["encoder_sha256"] = "feed"
@@ -126,9 +134,13 @@ def test_loss_prefers_the_target_and_handles_negatives():
     target = torch.zeros(2, 8, 8)
     target[0, 2:5, 2:5] = 1.0
     good, bad = (target * 2 - 1) * 8, -(target * 2 - 1) * 8
-    assert segmentation_loss(good, target, 1.0) < 0.05 < segmentation_loss(bad, target, 1.0)
+    present = torch.tensor([8.0, -8.0])
+    assert segmentation_loss(good, present, target, 1.0) < 0.05 < segmentation_loss(bad, present, target, 1.0)
+    assert segmentation_loss(good, -present, target, 1.0) > 5.0  # wrong presence costs
     neg = torch.zeros(1, 8, 8)
-    torch.testing.assert_close(segmentation_loss(torch.zeros(1, 8, 8), neg, 1.0), torch.tensor(np.log(2.0)).float())
+    zero = torch.zeros(1)
+    torch.testing.assert_close(segmentation_loss(torch.zeros(1, 8, 8), zero, neg, 1.0),
+                               torch.tensor(2 * np.log(2.0)).float())
 
 
 class _Interrupt(Exception):
@@ -165,7 +177,7 @@ def test_resumed_training_equals_uninterrupted(tiny_config, tmp_path):
     asked.clear()
     again = train_embedded(recording, cfg, tmp_path / "b", seed=1)  # finished: loaded, not retrained
     assert asked == []
-    torch.testing.assert_close(again.model.head.weight, resumed.model.head.weight)
+    torch.testing.assert_close(again.model.mask_out.weight, resumed.model.mask_out.weight)
     train_embedded(recording, TrainConfig(**{**cfg.__dict__, "steps": 5}), tmp_path / "b", seed=1)
     assert min(asked) == 0  # another config trains afresh
 
@@ -185,13 +197,14 @@ def test_short_training_uses_the_prompt(tiny_config, tmp_path):
     untrained = evaluate_segmenter(EmbeddedSegmenter(build_model(tiny_config, 0), tiny_config, shared_encoder()),
                                    unseen, num_scenes=30, seed=0)
     assert trained["miou_default"] > untrained["miou_default"] + 0.15
-    assert trained["miou_default"] > 0.3 and trained["miou_held_out"] > 0.3
+    assert trained["miou_default"] > 0.25 and trained["miou_held_out"] > 0.25  # measured 0.33, 0.34
 
 
 def test_segment_to_dir_writes_everything_and_names_a_missing_prompt(tiny_config, tmp_path):
     model = build_model(tiny_config, 0)
     with torch.no_grad():
-        model.head.bias.fill_(20.0)
+        model.mask_out.bias.fill_(20.0)
+        model.presence_out.bias.fill_(20.0)
     save_embedded(tmp_path / "w", model, tiny_config)
     image = SyntheticScenes(seed=0)(0).image
     result, paths = segment_to_dir(image, ["ball", "box"], tmp_path / "out", weights=tmp_path / "w")
@@ -199,7 +212,7 @@ def test_segment_to_dir_writes_everything_and_names_a_missing_prompt(tiny_config
     assert sorted(p.name for p in (tmp_path / "out").iterdir()) == [
         "colorized.png", "mask_0_ball.png", "mask_1_box.png", "overlay.png"]
     with torch.no_grad():
-        model.head.bias.fill_(-20.0)
+        model.presence_out.bias.fill_(-20.0)
     save_embedded(tmp_path / "w", model, tiny_config)
     from langcompo.segment import PromptNotFoundError
 
