@@ -9,8 +9,8 @@ produces per-pixel features once per image; the prompt modulates a per-pixel hea
 features (FiLM, 1x1 conv, FiLM, 1x1 conv), as LSeg-style language segmenters do. P prompts cost
 one U-Net pass plus P cheap heads, so training can afford many prompts (positives and negatives)
 per image, and every prompt's gradient shapes the shared features. An earlier variant modulated
-every decoder block, so the whole decoder ran once per prompt (about 2.5x the multiply-adds per
-prompt of this model's entire U-Net); trained 500 steps of 8 images x 4 prompts on synthetic
+every decoder block, so the whole decoder ran once per prompt (about 475 M multiply-adds per
+prompt at 128x128, against about 20 M for this head); trained 500 steps of 8 images x 4 prompts on synthetic
 scenes it reached mIoU 0.47 on unseen instances and rejected no absent prompt (40 scenes).
 
 The head gives a mask logit per pixel and a presence logit per prompt (pooled head features). A
