@@ -8,10 +8,11 @@ Public API::
     result = search(model, image, corners, SearchConfig(), masks_hint)  # SearchResult
     image, masks = render(model, z, (H, W))
     write_scene_figure(path, image, result.reconstruction, result.masks)
+    search_and_write_figure(path, model, image, corners)           # both, for the CLI
 """
 
 from langcompo.scene.config import SceneModelConfig, SceneTrainConfig, SearchConfig, StageConfig
-from langcompo.scene.figure import write_scene_figure
+from langcompo.scene.figure import search_and_write_figure, write_scene_figure
 from langcompo.scene.model import SceneModel, build_scene_model, render
 from langcompo.scene.search import SearchResult, find_corner_sets, latent_search, psnr, relabel, search
 from langcompo.scene.train import train_scene_model, training_psnr
@@ -30,6 +31,7 @@ __all__ = [
     "relabel",
     "render",
     "search",
+    "search_and_write_figure",
     "train_scene_model",
     "training_psnr",
     "write_scene_figure",

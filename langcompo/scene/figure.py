@@ -11,6 +11,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from langcompo.io import atomic_path
+from langcompo.scene.config import SearchConfig
+from langcompo.scene.model import SceneModel
+from langcompo.scene.search import SearchResult, search
 
 
 def write_scene_figure(
@@ -41,3 +44,19 @@ def write_scene_figure(
         fig.savefig(tmp, format="png", dpi=100)
     plt.close(fig)
     return path
+
+
+def search_and_write_figure(
+    path: str | Path,
+    model: SceneModel,
+    image: np.ndarray,
+    corners: list[np.ndarray],
+    config: SearchConfig | None = None,
+    masks_hint: np.ndarray | None = None,
+    names: list[str] | None = None,
+    seed: int = 0,
+) -> SearchResult:
+    """The whole figure command: search ``image`` [H, W, 3] and write its Fig. 1 panel to ``path``."""
+    result = search(model, image, corners, config, masks_hint, seed)
+    write_scene_figure(path, image, result.reconstruction, result.masks, names)
+    return result

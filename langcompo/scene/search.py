@@ -28,6 +28,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
+from langcompo.errors import LangcompoError
 from langcompo.scene.config import SearchConfig
 from langcompo.scene.data import prepare, resize_image, resize_masks
 from langcompo.scene.model import SceneModel, pixel_grid
@@ -266,6 +267,8 @@ def find_corner_sets(
     add the failing trained latent farthest from the hull samples, up to ``max_corners``.
     """
     config = config or SearchConfig()
+    if inputs.images.shape[0] < 2:
+        raise LangcompoError("corner sets need at least two training images")
     rng = np.random.default_rng(seed)
     data = prepare(inputs, tuple(model.config.image_size))
     latents = model.latents.detach()  # [K, N, d_z]

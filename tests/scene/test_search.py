@@ -5,12 +5,25 @@ IoU >= 0.8 and PSNR near the relabeled training PSNR, monotone convex weights al
 """
 
 import numpy as np
+import pytest
 import torch
+from matplotlib.image import imread
 
-from langcompo.scene import SearchConfig, psnr, relabel, search, training_psnr, write_scene_figure
+from langcompo.errors import LangcompoError
+from langcompo.scene import (
+    SearchConfig,
+    find_corner_sets,
+    psnr,
+    relabel,
+    search,
+    search_and_write_figure,
+    training_psnr,
+    write_scene_figure,
+)
 from langcompo.scene.data import prepare
 from langcompo.scene.search import convex_weights, gaussian_blur, project_simplex
 from langcompo.scene.synthetic import scenes_at
+from langcompo.types import SceneInputs
 
 
 def test_simplex_projection_and_convex_weights():
@@ -89,11 +102,15 @@ def test_convex_weights_move_monotonically_along_a_sweep(trained, scenes, corner
 
 def test_scene_figure_is_written(trained, scenes, corners, tmp_path):
     test = scenes[2]
-    result = search(trained, test.inputs.images[0], corners, SearchConfig(), seed=0)
-    path = write_scene_figure(
-        tmp_path / "fig.png", test.inputs.images[0], result.reconstruction, result.masks
-    )
-    from matplotlib.image import imread
-
-    png = imread(path)
+    result = search_and_write_figure(tmp_path / "fig.png", trained, test.inputs.images[0], corners, seed=0)
+    assert result.reconstruction.shape == (64, 64, 3)
+    png = imread(tmp_path / "fig.png")
     assert png.shape[1] > 3 * png.shape[0]  # input, reconstruction, two mask panels side by side
+    write_scene_figure(tmp_path / "three.png", test.inputs.images[0], result.reconstruction, result.masks[:1])
+    assert imread(tmp_path / "three.png").shape[1] < png.shape[1]  # one mask panel fewer
+
+
+def test_corner_sets_need_two_images(trained, scenes):
+    one = SceneInputs(scenes[1].inputs.images[:1], scenes[1].inputs.masks[:1])
+    with pytest.raises(LangcompoError):
+        find_corner_sets(trained, one)
