@@ -215,6 +215,41 @@ def segment_cmd(
     out.print(f"wrote {out_dir}/")
 
 
+segmenter_app = typer.Typer(no_args_is_help=True, help="The embedded text-grounded segmenter.")
+app.add_typer(segmenter_app, name="segmenter")
+
+
+@segmenter_app.command("train")
+def segmenter_train(
+    out_dir: Optional[Path] = typer.Option(None, "--out", help="Checkpoint folder (default: the shipped weights' folder)."),
+    scenes: int = typer.Option(2000, help="ManiSkill training scenes to render (cached under runs/segmenter)."),
+    steps: int = typer.Option(3000, help="Training steps."),
+    seed: int = typer.Option(0),
+) -> None:
+    """Reproduce the shipped embedded segmenter: render scenes, train, evaluate on unseen instances."""
+    from langcompo.pipeline import train_segmenter
+    from langcompo.segment.builder import DEFAULT_EMBEDDED_WEIGHTS
+
+    metrics = train_segmenter(out_dir or DEFAULT_EMBEDDED_WEIGHTS, scenes=scenes, steps=steps, seed=seed)
+    out.print({k: round(v, 3) if isinstance(v, float) else v for k, v in metrics.items()})
+
+
+@segmenter_app.command("evaluate")
+def segmenter_evaluate(
+    weights: Optional[Path] = typer.Option(None, help="Checkpoint folder (default: the shipped weights)."),
+    per_task: int = typer.Option(30, help="Unseen-instance scenes per task."),
+    seed: int = typer.Option(1),
+) -> None:
+    """mIoU (default and held-out phrasings, colour prompts) and absent-object rejection on unseen instances."""
+    from langcompo.pipeline import segmenter_eval_scenes
+    from langcompo.segment import build_segmenter
+    from langcompo.segment.train import evaluate_segmenter
+
+    seg = build_segmenter("embedded", **({"weights": weights} if weights else {}))
+    metrics = evaluate_segmenter(seg, segmenter_eval_scenes(per_task, seed), num_scenes=per_task * 3, seed=seed)
+    out.print({k: round(v, 3) if isinstance(v, float) else v for k, v in metrics.items()})
+
+
 def main() -> None:
     """Console-script entry point: user errors become one line and exit code 2."""
     from langcompo.sim.runtime import prepare_environment

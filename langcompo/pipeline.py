@@ -297,6 +297,7 @@ class Episode:
     image: np.ndarray
     frames: list[np.ndarray]
     seconds: float
+    tcp_pos: np.ndarray  # [S, 3] the TCP positions the robot actually went through
 
 
 def make_task_env(spec: TaskSpec, split: str, instances_file: str | Path | None = None):
@@ -332,7 +333,7 @@ def run_episode(run: Run, env, prompts: list[str] | None, segmenter_name: str, s
     result = run.generate(image, prompts, segmenter, coarse=coarse, seed=seed)
     pos, quat, grip = result.poses()
     done = execute(env, pos, quat, grip, ExecutorConfig(settle_steps=run.spec.settle_steps), record_video=record_video)
-    return Episode(done.success, done.info, result, image, done.frames, time.perf_counter() - t0)
+    return Episode(done.success, done.info, result, image, done.frames, time.perf_counter() - t0, done.tcp_pos)
 
 
 def write_generation(out_dir: str | Path, result: Result, spec: TaskSpec, image: np.ndarray, prompts: list[str]) -> dict[str, Path]:
@@ -408,3 +409,52 @@ def load_image(path: str | Path, size: tuple[int, int]) -> tuple[np.ndarray, str
         warning = f"{path} is {rgb.shape[1]}x{rgb.shape[0]}, the model's camera is {size[1]}x{size[0]}: resized"
         rgb = cv2.resize(rgb, (size[1], size[0]), interpolation=cv2.INTER_AREA)
     return rgb, warning
+
+
+# ------------------------------------------------------------------------------------------------
+# The embedded segmenter, trained on ManiSkill renders
+# ------------------------------------------------------------------------------------------------
+
+SEGMENTER_EVAL_TASKS = ("ball_in_box", "cup_on_paper", "pick_to_bowl")
+
+
+def segmenter_eval_scenes(per_task: int, seed: int = 1, cache: Path | None = None) -> list:
+    """Renders of the tasks' own layouts with *unseen* instances (never trained on)."""
+    from itertools import islice
+
+    from langcompo.sim.segscenes import cache_scenes, task_scenes
+
+    def scenes(start: int):
+        def chain():
+            for task in SEGMENTER_EVAL_TASKS:
+                yield from task_scenes(task, per_task, "unseen", seed)
+        return islice(chain(), start, None)
+
+    n = per_task * len(SEGMENTER_EVAL_TASKS)
+    if cache is None:
+        return list(scenes(0))
+    return cache_scenes(cache, scenes, n)
+
+
+def train_segmenter(
+    out_dir: Path,
+    work_dir: Path = Path("runs/segmenter"),
+    scenes: int = 2000,
+    steps: int = 3000,
+    seed: int = 0,
+    eval_per_task: int = 30,
+) -> dict:
+    """Render training scenes (cached, resumable), train the embedded segmenter, evaluate it on
+    unseen instances; returns the evaluation numbers (also in ``out_dir/metrics.json``)."""
+    from langcompo.segment.train import TrainConfig, evaluate_segmenter, train_embedded
+    from langcompo.segment.vocabulary import load_vocabulary
+    from langcompo.sim.segscenes import cache_scenes, training_scenes
+
+    vocab = load_vocabulary()
+    samples = cache_scenes(work_dir / f"train_{scenes}_s{seed}.h5", lambda s: training_scenes(scenes, seed, vocab.colours, start=s), scenes)
+    evaluation = segmenter_eval_scenes(eval_per_task, seed=seed + 1, cache=work_dir / f"eval_unseen_{eval_per_task}_s{seed + 1}.h5")
+    segmenter = train_embedded(samples, TrainConfig(steps=steps), out_dir, seed=seed, resume=True, vocabulary=vocab)
+    metrics = evaluate_segmenter(segmenter, evaluation, vocab, num_scenes=len(evaluation), seed=seed)
+    metrics.update(train_scenes=scenes, steps=steps, seed=seed, eval_tasks=list(SEGMENTER_EVAL_TASKS), eval_split="unseen")
+    write_json(out_dir / "evaluation.json", metrics)
+    return metrics

@@ -15,7 +15,7 @@ renders (about 50 ms), so the pool is rebuilt only every ``POOL_EVERY`` scenes.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from typing import Any
 
 import numpy as np
@@ -152,14 +152,19 @@ def _capture_labelled(env, visible: list[int]):
     )
 
 
-def training_scenes(n: int, seed: int, colours: dict[str, tuple[int, int, int]], instances_file: str | None = None) -> Iterator[Any]:
-    """Yield ``n`` labelled renders of random procedural scenes (2-5 objects each)."""
+def training_scenes(n: int, seed: int, colours: dict[str, tuple[int, int, int]], instances_file: str | None = None, start: int = 0) -> Iterator[Any]:
+    """Yield labelled renders of random procedural scenes ``start..n-1`` (2-5 objects each).
+
+    Scene k is the same whatever ``start`` is (the random draws of skipped scenes are replayed
+    without rendering), so an interrupted cache resumes exactly.
+    """
     from langcompo.sim.runtime import make_env
 
     rng = np.random.default_rng(seed)
     unseen = [i for i in load_instances(instances_file).instances.values() if i.split == "unseen"]
     categories = list(RANGES)
     env = make_env("LangcompoSegmentationScenes-v1")
+    built = False
     try:
         for k in range(n):
             if k % POOL_EVERY == 0:
@@ -170,9 +175,14 @@ def training_scenes(n: int, seed: int, colours: dict[str, tuple[int, int, int]],
                         if not _too_close(inst, unseen):
                             break
                     pool.append((inst, *PARKED))
-                env.reset(seed=seed * 1_000_003 + k, options={"objects": pool, "reconfigure": True})
+                built = False
             chosen = sorted(rng.choice(POOL_SIZE, size=int(rng.integers(2, 6)), replace=False).tolist(), key=lambda j: -pool[j][0].footprint)
             placed = _place([pool[j][0] for j in chosen], rng)  # large and flat objects first
+            if k < start:
+                continue
+            if not built:
+                env.reset(seed=seed * 1_000_003 + k, options={"objects": pool, "reconfigure": True})
+                built = True
             visible = chosen[: len(placed)]
             base = env.unwrapped
             for j, actor in enumerate(base.slot_actors):
@@ -185,7 +195,7 @@ def training_scenes(n: int, seed: int, colours: dict[str, tuple[int, int, int]],
         env.close()
 
 
-def task_scenes(task: str, n: int, split: str, seed: int, instances_file: str | None = None) -> Iterator[Any]:
+def task_scenes(task: str, n: int, split: str, seed: int, instances_file: str | None = None, start: int = 0) -> Iterator[Any]:
     """Yield labelled renders of a task's own layouts (slots and distractors) from ``split``."""
     from langcompo.sim.layout import sample_layouts
     from langcompo.sim.runtime import make_env
@@ -196,7 +206,56 @@ def task_scenes(task: str, n: int, split: str, seed: int, instances_file: str | 
     env = make_env("LangcompoSegmentationScenes-v1")
     try:
         for k, layout in enumerate(sample_layouts(spec, inst, n, split, seed)):
+            if k < start:
+                continue
             objects = [(inst[p.instance], p.x, p.y) for p in [*layout.slots, *layout.distractors]]
             yield render_scene(env, objects, seed * 1_000_003 + k)
     finally:
         env.close()
+
+
+def cache_scenes(path, scenes: Callable[[int], Iterator[Any]], n: int) -> list[Any]:
+    """Render ``n`` scenes (``scenes(start)`` yields scene ``start`` onwards) into an HDF5 cache at
+    ``path``, resuming a partial one, and return them all.
+
+    Layout: ``images`` uint8 [n, H, W, 3]; ``labels`` int16 [n, H, W] (object index + 1, 0 for
+    none); attribute ``objects`` JSON, per scene a list of [category, colour, instance].
+    """
+    import json
+    from pathlib import Path
+
+    import h5py
+
+    from langcompo.progress import progress_bar
+    from langcompo.segment.base import SegmentationSample
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with h5py.File(path, "a") as f:
+        done = int(f.attrs.get("done", 0))
+        meta = json.loads(f.attrs.get("objects", "[]"))
+        with progress_bar(f"render {path.name}", n) as advance:
+            advance(done)
+            for k, sample in enumerate(scenes(done), start=done):
+                if k >= n:
+                    break
+                if "images" not in f:
+                    h, w = sample.image.shape[:2]
+                    f.create_dataset("images", (n, h, w, 3), np.uint8, chunks=(1, h, w, 3), compression="gzip")
+                    f.create_dataset("labels", (n, h, w), np.int16, chunks=(1, h, w), compression="gzip")
+                label = np.zeros(sample.image.shape[:2], np.int16)
+                for j, m in enumerate(sample.masks):
+                    label[m] = j + 1
+                f["images"][k] = sample.image
+                f["labels"][k] = label
+                meta.append([[c, col, i] for c, col, i in zip(sample.categories, sample.colours, sample.instances)])
+                f.attrs["objects"] = json.dumps(meta)
+                f.attrs["done"] = k + 1
+                advance()
+        images, labels = f["images"][:n], f["labels"][:n]
+    out = []
+    for k in range(n):
+        objs = meta[k]
+        masks = np.stack([labels[k] == j + 1 for j in range(len(objs))]) if objs else np.zeros((0, *labels.shape[1:]), bool)
+        out.append(SegmentationSample(images[k], masks, [o[0] for o in objs], [o[1] for o in objs], [o[2] for o in objs]))
+    return out

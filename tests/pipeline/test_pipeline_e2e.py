@@ -1,0 +1,125 @@
+"""The whole chain at CI size: collect, train a small model, generate, execute, bad input."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+from langcompo.errors import CheckpointError, LangcompoError
+from langcompo.motion import MotionTrainConfig
+from langcompo.pipeline import PipelineConfig, Run, load_image, make_task_env, reset_episode, run_episode, train, write_generation
+from langcompo.scene import SceneTrainConfig, SearchConfig, StageConfig
+from langcompo.sim.collect import collect
+from langcompo.sim.dataset import load_dataset
+
+pytestmark = pytest.mark.sim
+ROOT = Path(__file__).resolve().parents[2]
+
+TINY = PipelineConfig(
+    perception="segmenter",
+    segmenter="oracle",
+    scene_train=SceneTrainConfig(
+        background=StageConfig(steps=80, batch_size=1024),
+        objects=StageConfig(steps=80, batch_size=1024),
+        joint=StageConfig(steps=40, batch_size=1024),
+    ),
+    search=SearchConfig(num_samples=8, refine_steps=3, max_corners=3),
+    motion=MotionTrainConfig(max_steps=60),
+)
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("e2e")
+    data = tmp / "bib.h5"
+    collect("ball_in_box", 4, "train", 0, data)
+    run = train("ball_in_box", data, tmp / "run", TINY)
+    return tmp, data, run
+
+
+def test_run_folder_is_complete_and_reloads(trained):
+    tmp, data, run = trained
+    folder = tmp / "run"
+    header = json.loads((folder / "run.json").read_text())
+    assert header["complete"] and header["task"] == "ball_in_box" and header["demos"] == 4
+    for name in ("scene/config.json", "motion/config.json", "relabel.safetensors", "figures/gating.png", "figures/scene.png"):
+        assert (folder / name).is_file(), name
+    again = train("ball_in_box", data, folder, TINY)  # finished with the same settings: reloaded
+    assert again.latents.z.shape == run.latents.z.shape and again.latents.z.shape[:1] == (4,)
+    with pytest.raises(LangcompoError, match="other settings"):
+        train("ball_in_box", data, folder, PipelineConfig.from_dict({**TINY.to_dict(), "seed": 3}))
+
+
+def test_generate_writes_trajectory_and_figures(trained, tmp_path):
+    tmp, data, run = trained
+    d = load_dataset(data).demos[0]
+    from langcompo.segment import build_segmenter
+
+    seg = build_segmenter("oracle", segmentation=d.segmentation, resolve=lambda p: [int(d.slot_ids[["ball", "box"].index(p)])])
+    result = run.generate(d.image, ["ball", "box"], seg)
+    T = run.spec.T
+    assert result.trajectory.mu.shape == (T, 7) and (result.trajectory.sigma > 0).all()
+    np.testing.assert_allclose(result.trajectory.gating.sum(1), 1.0, atol=1e-5)
+    paths = write_generation(tmp_path / "gen", result, run.spec, d.image, ["ball", "box"])
+    payload = json.loads(paths["trajectory.json"].read_text())
+    assert len(payload["position"]) == T and payload["segments"][0]["start"] == 0
+    assert sum(s["stop"] - s["start"] for s in payload["segments"]) == T
+    assert cv2.imread(str(paths["panel.png"])) is not None
+
+
+def test_execute_tracks_the_generated_trajectory(trained):
+    _, _, run = trained
+    env = make_task_env(run.spec, "unseen")
+    try:
+        reset_episode(env, run.spec, 7, "unseen")
+        ep = run_episode(run, env, None, "oracle")
+    finally:
+        env.close()
+    assert isinstance(ep.success, bool) and set(ep.info) >= {"success", "is_grasped"}
+    pos, _, _ = ep.result.poses()
+    # the robot went where the trajectory said: every predicted point lies near the executed path
+    gaps = np.linalg.norm(pos[:, None, :] - ep.tcp_pos[None, :, :], axis=-1).min(axis=1)  # [T]
+    assert gaps.mean() < 0.02 and len(ep.tcp_pos) >= len(pos)
+
+
+def test_bad_images_are_rejected_or_resized(tmp_path):
+    gray = tmp_path / "gray.png"
+    cv2.imwrite(str(gray), np.zeros((128, 128), np.uint8))
+    with pytest.raises(LangcompoError, match="not an RGB image"):
+        load_image(gray, (128, 128))
+    junk = tmp_path / "junk.png"
+    junk.write_bytes(b"no image here")
+    with pytest.raises(LangcompoError, match="cannot read an image"):
+        load_image(junk, (128, 128))
+    big = tmp_path / "big.png"
+    cv2.imwrite(str(big), np.full((256, 200, 3), 90, np.uint8))
+    rgb, warning = load_image(big, (128, 128))
+    assert rgb.shape == (128, 128, 3) and "resized" in warning
+
+
+def test_model_checks_on_load(trained, tmp_path):
+    tmp, _, _ = trained
+    with pytest.raises(CheckpointError, match="model of task ball_in_box, not cup_on_paper"):
+        Run.load(tmp / "run", task="cup_on_paper")
+    with pytest.raises(CheckpointError, match="no trained model"):
+        Run.load(tmp_path / "nothing")
+
+
+def test_generate_cli_bad_input_exit_2_and_no_output(trained, tmp_path):
+    tmp, data, _ = trained
+    img = tmp_path / "scene.png"
+    cv2.imwrite(str(img), load_dataset(data).demos[0].image[..., ::-1])
+    out = tmp_path / "out"
+    for args, message in [
+        (["generate", str(img), "--model", str(tmp_path / "missing"), "--out", str(out)], "no trained model"),
+        (["generate", str(tmp_path / "none.png"), "--model", str(tmp / "run"), "--out", str(out)], "no image at"),
+        (["generate", str(img), "--model", str(tmp / "run"), "--segmenter", "oracle", "--out", str(out)], "oracle"),
+    ]:
+        r = subprocess.run([sys.executable, str(ROOT / "cli.py"), *args], capture_output=True, text=True, timeout=300)
+        assert r.returncode == 2, r.stderr
+        assert message in r.stderr and r.stderr.strip().count("\n") == 0
+        assert not out.exists()
