@@ -270,9 +270,8 @@ def oracle_resolver(env) -> object:
     """
     from langcompo.segment.vocabulary import load_vocabulary
 
-    base = env.unwrapped
     vocab = load_vocabulary()
-    objects = list(zip(base.slot_instances, base.slot_actors)) + list(zip(base.distractor_instances, base.distractor_actors))
+    objects = env.unwrapped.objects()
 
     def resolve(prompt: str) -> list[int]:
         text = " ".join(prompt.lower().split())

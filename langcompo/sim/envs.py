@@ -151,8 +151,17 @@ class LangcompoTabletopEnv(SceneCameraMixin, BaseEnv):
         return self.slot_actors[k], self.slot_instances[k]
 
     def evaluate(self) -> dict[str, torch.Tensor]:
-        obj, obj_inst = self._picked()
-        tgt, tgt_inst = self._target()
+        return self.placement_success(*self._picked(), *self._target())
+
+    def objects(self) -> list[tuple[ObjectInstance, Any]]:
+        """Every object in the scene as (instance, actor): the slots, then the distractors."""
+        return list(zip(self.slot_instances, self.slot_actors)) + list(zip(self.distractor_instances, self.distractor_actors))
+
+    def placement_success(self, obj: Any, obj_inst: ObjectInstance, tgt: Any, tgt_inst: ObjectInstance) -> dict[str, torch.Tensor]:
+        """Whether ``obj`` rests in (box, bowl) or upright on (paper) ``tgt``, released and at rest.
+
+        The task's success for its slots; multi-object trials call it for the prompted pair.
+        """
         rel = obj.pose.p - tgt.pose.p  # [1, 3], in the target's frame (targets are not rotated)
         p = tgt_inst.params
         if tgt_inst.category == "box":
@@ -162,7 +171,7 @@ class LangcompoTabletopEnv(SceneCameraMixin, BaseEnv):
             placed = (torch.linalg.norm(rel[:, :2], dim=1) < p["radius"]) & (rel[:, 2] < p["height"] + 0.02)
         elif tgt_inst.category == "paper":
             on = (rel[:, 0].abs() < p["half_x"]) & (rel[:, 1].abs() < p["half_y"]) & (rel[:, 2] < 0.01)
-            up = obj.pose.to_transformation_matrix()[:, 2, 2] > 0.9  # the cup's z axis points up
+            up = obj.pose.to_transformation_matrix()[:, 2, 2] > 0.9  # the object's z axis points up
             placed = on & up
         else:
             raise NotImplementedError(f"no success test for target category {tgt_inst.category}")
