@@ -44,6 +44,7 @@ PICKABLE_Z = {"ball": "radius", "cube": "half_size", "cylinder": "half_height"}
 POOL_SIZE = 14  # two instances per category
 POOL_EVERY = 8  # scenes drawn from one pool before it is rebuilt
 PARKED = (2.0, 2.0)  # out of the camera's view
+CHECKPOINT_EVERY = 50  # scenes between cache checkpoints (an interrupted cache resumes from the last)
 
 
 def procedural_instance(category: str, colours: dict[str, tuple[int, int, int]], rng: np.random.Generator, index: int) -> ObjectInstance:
@@ -233,7 +234,7 @@ def cache_scenes(path, scenes: Callable[[int], Iterator[Any]], n: int) -> list[A
     path.parent.mkdir(parents=True, exist_ok=True)
     with h5py.File(path, "a") as f:
         done = int(f.attrs.get("done", 0))
-        meta = json.loads(f.attrs.get("objects", "[]"))
+        meta = json.loads(f.attrs.get("objects", "[]"))[:done]
         with progress_bar(f"render {path.name}", n) as advance:
             advance(done)
             for k, sample in enumerate(scenes(done), start=done):
@@ -249,8 +250,10 @@ def cache_scenes(path, scenes: Callable[[int], Iterator[Any]], n: int) -> list[A
                 f["images"][k] = sample.image
                 f["labels"][k] = label
                 meta.append([[c, col, i] for c, col, i in zip(sample.categories, sample.colours, sample.instances)])
-                f.attrs["objects"] = json.dumps(meta)
-                f.attrs["done"] = k + 1
+                if (k + 1) % CHECKPOINT_EVERY == 0 or k + 1 == n:  # rewriting a large attribute grows the file
+                    f.attrs["objects"] = json.dumps(meta)
+                    f.attrs["done"] = k + 1
+                    f.flush()
                 advance()
         images, labels = f["images"][:n], f["labels"][:n]
     out = []
