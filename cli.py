@@ -154,40 +154,29 @@ def generate(
 @app.command()
 def execute(
     model: Path = typer.Option(..., "--model", help="A run folder from `langcompo train`."),
-    seed: int = typer.Option(0, help="Scene seed."),
+    seed: int = typer.Option(0, help="Scene seed (the first of --episodes consecutive seeds)."),
+    episodes: int = typer.Option(1, help="Run this many consecutive seeds and report the success rate."),
     split: str = typer.Option("unseen", help="Instances to build the scene from: train or unseen."),
     prompt: list[str] = typer.Option(None, "--prompt", "-p", help="Prompts (default: the task's)."),
     segmenter: Optional[str] = typer.Option(None, help="embedded, grounded-sam or oracle."),
-    video: Optional[Path] = typer.Option(None, help="Write an mp4 of the rollout."),
-    out_dir: Optional[Path] = typer.Option(None, "--out", help="Also write the generation's files here."),
+    video: Optional[Path] = typer.Option(None, help="Write an mp4 of the rollout (single episode)."),
+    out_dir: Optional[Path] = typer.Option(None, "--out", help="Also write the generation's files (single episode) or results.json."),
     instances: Optional[Path] = InstancesOpt,
 ) -> None:
-    """Generate for a simulated scene and run it in ManiSkill; report success."""
-    from langcompo.pipeline import Run, make_task_env, reset_episode, run_episode, write_generation
+    """Generate for simulated scenes and run them in ManiSkill; report success."""
+    from langcompo.pipeline import Run, execute_many
 
     run = Run.load(model)
-    env = make_task_env(run.spec, split, instances)
-    try:
-        reset_episode(env, run.spec, seed, split, instances)
-        ep = run_episode(run, env, prompt, segmenter or run.config.segmenter, record_video=video is not None, seed=seed)
-    finally:
-        env.close()
-    if video is not None:
-        _write_video(video, ep.frames)
-    if out_dir is not None:
-        write_generation(out_dir, ep.result, run.spec, ep.image, prompt or run.spec.prompts)
-    out.print(f"{run.task} seed {seed} ({split}): {'[green]success[/]' if ep.success else '[red]failure[/]'} in {ep.seconds:.1f} s")
-    if not ep.success:
+    if episodes > 1 and video is not None:
+        raise LangcompoError("--video records a single episode; drop --episodes or --video")
+    report = execute_many(run, range(seed, seed + episodes), split, prompt, segmenter, instances, video, out_dir)
+    for row in report["episodes"]:
+        mark = "[green]success[/]" if row["success"] else "[red]failure[/]"
+        out.print(f"{run.task} seed {row['seed']} ({split}): {mark} in {row['seconds']:.1f} s")
+    if episodes > 1:
+        out.print(f"success {report['successes']}/{episodes} = {report['success_rate']:.2f}")
+    if report["successes"] < episodes:
         raise typer.Exit(1)
-
-
-def _write_video(path: Path, frames: list) -> None:
-    import imageio.v2 as imageio
-
-    from langcompo.io import atomic_path
-
-    with atomic_path(path) as tmp:
-        imageio.mimwrite(tmp, frames, fps=30, format="FFMPEG", codec="libx264", macro_block_size=1)
 
 
 @app.command("segment")

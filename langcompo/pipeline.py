@@ -457,3 +457,51 @@ def train_segmenter(
     metrics.update(train_scenes=scenes, steps=steps, seed=seed, eval_tasks=list(SEGMENTER_EVAL_TASKS), eval_split="unseen")
     write_json(out_dir / "evaluation.json", metrics)
     return metrics
+
+
+def write_video(path: Path, frames: list[np.ndarray], fps: int = 30) -> None:
+    """Write rollout frames as an H.264 mp4, atomically."""
+    import imageio.v2 as imageio
+
+    with atomic_path(Path(path)) as tmp:
+        imageio.mimwrite(tmp, frames, fps=fps, format="FFMPEG", codec="libx264", macro_block_size=1)
+
+
+def execute_many(
+    run: Run,
+    seeds,
+    split: str,
+    prompts: list[str] | None = None,
+    segmenter_name: str | None = None,
+    instances_file: Path | None = None,
+    video: Path | None = None,
+    out_dir: Path | None = None,
+) -> dict:
+    """Execute the run on the scenes of ``seeds``; one env and one segmenter for all episodes."""
+    from langcompo.progress import progress_bar
+    from langcompo.segment import build_segmenter
+
+    seeds = list(seeds)
+    name = segmenter_name or run.config.segmenter
+    segmenter = build_segmenter(name) if run.config.perception == "segmenter" and name != "oracle" else None
+    env = make_task_env(run.spec, split, instances_file)
+    rows, last = [], None
+    try:
+        with progress_bar(f"execute {run.task}", len(seeds)) as advance:
+            for seed in seeds:
+                reset_episode(env, run.spec, seed, split, instances_file)
+                last = run_episode(run, env, prompts, name, segmenter, record_video=video is not None, seed=seed)
+                rows.append({"seed": seed, "success": last.success, "seconds": last.seconds, **{k: v for k, v in last.info.items() if k != "success"}})
+                advance(1, success=float(np.mean([r["success"] for r in rows])))
+    finally:
+        env.close()
+    report = {"task": run.task, "model": str(run.folder), "split": split, "segmenter": name, "episodes": rows,
+              "successes": int(sum(r["success"] for r in rows)), "success_rate": float(np.mean([r["success"] for r in rows]))}
+    if video is not None and last is not None:
+        write_video(video, last.frames)
+    if out_dir is not None:
+        if len(seeds) == 1 and last is not None:
+            write_generation(out_dir, last.result, run.spec, last.image, prompts or run.spec.prompts)
+        else:
+            write_json(Path(out_dir) / "results.json", report)
+    return report
