@@ -127,7 +127,9 @@ class FilmUNet(nn.Module):
         self, features: torch.Tensor, index: torch.Tensor, embeddings: torch.Tensor
     ) -> tuple[torch.Tensor, torch.Tensor]:
         """(mask logits [P, S, S], presence logits [P]) for image index[p] and prompt embeddings[p]."""
-        g1, b1, g2, b2 = self.film(embeddings).chunk(4, dim=1)  # [P, C] each
+        # Unit-norm sentence embeddings have entries of about 1/sqrt(384) and share a large common
+        # component; scaling them to unit-size entries lets prompt differences reach the FiLM.
+        g1, b1, g2, b2 = self.film(embeddings * math.sqrt(EMBED_DIM)).chunk(4, dim=1)  # [P, C] each
         h = F.silu(film(features.index_select(0, index), g1, b1))  # [P, C, S, S]
         h = F.silu(film(self.hidden_norm(self.hidden(h)), g2, b2))
         pooled = torch.cat([h.mean(dim=(2, 3)), h.amax(dim=(2, 3))], dim=1)  # [P, 2C]
