@@ -20,7 +20,9 @@ class MotionConfig(Config):
     hidden: width H of the generator f(t | c(t)) and of the FiLM parameters gamma, beta in R^H.
     num_layers: FiLM-modulated hidden layers of the generator (Sec. IV-E, one {gamma, beta} each).
     num_frequencies: Fourier features sin/cos(pi k t), k = 1..F, fed to the generator with t itself.
-    cond_hidden: hidden width of the per-object MLPs z_i -> {gamma_i, beta_i} and z_i -> s_i(t).
+    cond_hidden: hidden width of the per-object MLPs z_i -> {gamma_i, beta_i} (and z_i -> s_i(t)).
+    gating: True for the temporal MoE; False for the paper's "w/o gating" ablation, where one MLP
+        over the concatenated latents gives FiLM parameters that are constant over time.
     num_score_basis: Gaussian basis functions over t; the relevance score s_i(t) of Eq. (4) is a
         coefficient vector dotted with this basis (a movement-primitive-like form).
     latent_scores: where the coefficients of s_i(t) come from. False (default): learned per object,
@@ -29,10 +31,8 @@ class MotionConfig(Config):
         so the gating may shift with the scene. On the synthetic task (20 demos x 8 candidates,
         held-out MED) scene-dependent scores generalised worse, 1.35 cm against 0.78 cm: with 17
         training scenes they let the gating itself memorise scenes and leak the irrelevant object.
-    gating: True for the temporal MoE; False for the paper's "w/o gating" ablation, where one MLP
-        over the concatenated latents gives FiLM parameters that are constant over time.
     sigma_floor: added to softplus(.) so sigma(t) > 0 (Eq. (6)), in normalised units.
-    std_floor: lower bound on the per-dimension z-score scales (trajectory and latents), so a
+    std_floor: lower bound on the normalisation scales (per state dimension, per object latent), so a
         dimension that never varies (e.g. a fixed orientation axis) is not blown up.
     """
 
@@ -82,7 +82,7 @@ class MotionTrainConfig(Config):
 
     model: MotionConfig = field(default_factory=MotionConfig)
     max_steps: int = 2000
-    batch_size: int = 32
+    batch_size: int = 16
     lr: float = 3e-3
     gating_entropy: float = 0.1
     final_lr_ratio: float = 0.05

@@ -11,9 +11,10 @@ i.e. gamma scales the weights and the bias and beta shifts the bias. The generat
 sigma(t) = softplus(.) + floor (Eq. (5), Eq. (6)), trained by the Gaussian NLL of Eq. (7).
 
 The state is D = 7: TCP position (3), orientation as axis-angle in the tangent space of the
-reference quaternion (3, see :mod:`langcompo.motion.rotations`), gripper command (1). Trajectories
-and latents are z-scored per dimension inside the model; the statistics live in buffers and so in
-the checkpoint.
+reference quaternion (3, see :mod:`langcompo.motion.rotations`), gripper command (1). The states
+are z-scored per dimension inside the model, each object's latent is centred and scaled by one
+scalar (keeping the scene model's latent geometry); the statistics live in buffers and so in the
+checkpoint.
 
 :class:`TemporalMoE` is the torch module; :class:`MotionModel` is the numpy-facing artefact that the
 pipeline generates from and saves/loads.
@@ -135,7 +136,10 @@ class TemporalMoE(nn.Module):
         self.state_mean.copy_(torch.as_tensor(state.mean(0), dtype=torch.float32))
         self.state_std.copy_(torch.as_tensor(np.maximum(state.std(0), floor), dtype=torch.float32))
         self.latent_mean.copy_(torch.as_tensor(latents.mean(0), dtype=torch.float32))
-        self.latent_std.copy_(torch.as_tensor(np.maximum(latents.std(0), floor), dtype=torch.float32))
+        # One scale per object, not per dimension: a latent direction the relabeled candidates barely
+        # move along (e.g. refinement jitter) must not be blown up to the weight of the real factors.
+        scale = np.sqrt(latents.var(0).mean(-1, keepdims=True))  # [N, 1]
+        self.latent_std.copy_(torch.as_tensor(np.maximum(scale, floor), dtype=torch.float32).expand_as(self.latent_std))
         self.quat0.copy_(torch.as_tensor(quat0, dtype=torch.float32))
 
     def normalize_latents(self, z: torch.Tensor) -> torch.Tensor:

@@ -161,7 +161,8 @@ def train_motion_model(
     }
     model = MotionModel(module, metrics)
     if len(val_idx):
-        pred = model.generate_batch(z_all[val_idx, 0])[0]  # best candidate of each held-out demo
+        best_candidate = np.argmin(np.asarray(latents.errors)[val_idx], axis=1)  # lowest reconstruction error
+        pred = model.generate_batch(z_all[val_idx, best_candidate])[0]
         model.metrics["val_med_cm"] = float(np.mean([med_cm(p[:, :3], tcp_pos[k]) for p, k in zip(pred, val_idx)]))
     if out_dir is not None:
         model.save(out_dir)

@@ -14,7 +14,7 @@ def test_model_defaults_pinned():
 
 def test_train_defaults_pinned():
     c = MotionTrainConfig()
-    assert (c.max_steps, c.batch_size, c.lr, c.final_lr_ratio, c.grad_clip) == (2000, 32, 3e-3, 0.05, 1.0)
+    assert (c.max_steps, c.batch_size, c.lr, c.final_lr_ratio, c.grad_clip) == (2000, 16, 3e-3, 0.05, 1.0)
     assert c.gating_entropy == 0.1
     assert (c.latent_dropout, c.dropout_warmup, c.val_fraction, c.eval_every, c.patience) == (0.3, 0.3, 0.15, 50, 10)
     assert c.model == MotionConfig()

@@ -136,3 +136,14 @@ def test_generate_checks_latent_shape():
         model.generate(np.zeros((3, 8)))
     traj = model.generate(np.zeros((2, 8)))
     assert traj.mu.shape == (20, 7) and traj.gating.shape == (20, 2) and traj.t[-1] == 1.0
+
+
+def test_latents_are_scaled_per_object_not_per_dimension():
+    """A dimension the candidates barely move along keeps its small weight after normalisation."""
+    module = TemporalMoE(SMALL, num_objects=2, latent_dim=8, num_steps=20)
+    rng = np.random.default_rng(0)
+    z = rng.normal(size=(50, 2, 8)) * np.r_[np.ones(7), 1e-4]  # last dimension: jitter only
+    module.set_statistics(rng.normal(size=(100, 7)), z, np.array([1.0, 0, 0, 0]))
+    zn = module.normalize_latents(torch.as_tensor(z, dtype=torch.float32)).numpy()
+    assert np.allclose(zn.mean(0), 0, atol=1e-5)
+    assert zn[..., 7].std() < 1e-3 and 0.5 < zn[..., :7].std() < 1.5
