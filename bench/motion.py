@@ -19,7 +19,15 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from langcompo.motion import MotionConfig, MotionTrainConfig, med_cm, phase_gating, segments, train_motion_model, write_gating_figure
+from langcompo.motion import (
+    MotionConfig,
+    MotionTrainConfig,
+    med_cm,
+    phase_gating,
+    segments,
+    train_motion_model,
+    write_gating_figure,
+)
 from langcompo.motion.synthetic import PHASES, SLOT_NAMES, SyntheticTask, phase_starts
 
 RESULTS = Path(__file__).parent / "results" / "motion.json"

@@ -29,7 +29,7 @@ class MotionConfig(Config):
         the same in every scene, as Eq. (4) writes s_i(t); the demonstrations are time-aligned, so
         which object matters when is a property of the task. True: a per-object MLP of z_i (Fig. 4),
         so the gating may shift with the scene. On the synthetic task (20 demos x 8 candidates,
-        held-out MED) scene-dependent scores generalised worse, 1.35 cm against 0.78 cm: with 17
+        batch 32, held-out MED) scene-dependent scores generalised worse, 1.35 cm against 0.78 cm: with 17
         training scenes they let the gating itself memorise scenes and leak the irrelevant object.
     sigma_floor: added to softplus(.) so sigma(t) > 0 (Eq. (6)), in normalised units.
     std_floor: lower bound on the normalisation scales (per state dimension, per object latent), so a
@@ -70,7 +70,7 @@ class MotionTrainConfig(Config):
         it the gating settles at ~0.8 / 0.2 and the minor weight lets the irrelevant object's latent
         fit scene-specific detail that does not generalise (swapping the box latent moved the
         pre-grasp trajectory by ~5 cm on the synthetic task); 0.1 sharpens w(t) and lowered the
-        held-out MED from 0.97 to 0.78 cm. Too large (1.0) collapses the gating onto one object.
+        held-out MED from 0.97 to 0.78 cm (batch 32). Too large (1.0) collapses the gating onto one object.
     dropout_warmup: fraction of ``max_steps`` during which latent dropout is applied.
     val_fraction: fraction of demonstrations (not candidates) held out for early stopping.
     eval_every: steps between validation NLL evaluations; patience: evaluations without improvement

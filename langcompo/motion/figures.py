@@ -8,12 +8,12 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from langcompo.io import atomic_path  # noqa: E402
-from langcompo.motion.trajectory import gripper_edges  # noqa: E402
-from langcompo.types import Trajectory  # noqa: E402
+from langcompo.io import atomic_path
+from langcompo.motion.trajectory import gripper_edges
+from langcompo.types import Trajectory
 
 
 def write_gating_figure(

@@ -144,7 +144,10 @@ def demo_trajectory(object_pos: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.
     ball, box = object_pos[0], object_pos[1]
     yaw_ball = 0.5 * ball[0] / 0.1  # up to +-0.5 rad, set by the ball's x
     yaw_box = -0.4 * box[0] / 0.1
-    above = lambda p, h: np.array([p[0], p[1], h])  # noqa: E731
+
+    def above(p: np.ndarray, height: float) -> np.ndarray:
+        return np.array([p[0], p[1], height])
+
     # (end position, end yaw, gripper during the phase) for each phase of PHASES
     targets = [
         (above(ball, HOVER_Z), yaw_ball, GRIPPER_OPEN),

@@ -155,7 +155,7 @@ def train_motion_model(
         "initial_train_nll": initial_nll,
         "train_nll": _sequence_nll(module, z_train, x_train),
         "val_nll": best["val_nll"] if z_val is not None else None,
-        "num_train_demos": int(len(train_idx)),
+        "num_train_demos": len(train_idx),
         "val_demos": val_idx.tolist(),
         "history": history,
     }

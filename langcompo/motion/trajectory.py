@@ -10,6 +10,7 @@ issued at its end (Sec. V-B).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from itertools import pairwise
 
 import numpy as np
 
@@ -65,7 +66,7 @@ def segments(trajectory: Trajectory, threshold: float = 0.0) -> list[Segment]:
     command = np.where(grip > threshold, GRIPPER_OPEN, GRIPPER_CLOSED)  # [T]
     bounds = [0, *gripper_edges(grip, threshold).tolist(), len(grip)]
     out = []
-    for start, stop in zip(bounds[:-1], bounds[1:]):
+    for start, stop in pairwise(bounds):
         after = command[stop] if stop < len(grip) else command[start]
         out.append(Segment(start, stop, pos[start:stop], quat[start:stop], float(command[start]), float(after)))
     return out

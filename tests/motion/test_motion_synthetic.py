@@ -8,7 +8,14 @@ import matplotlib.image
 import numpy as np
 import pytest
 
-from langcompo.motion import MotionConfig, MotionTrainConfig, med_cm, phase_gating, train_motion_model, write_gating_figure
+from langcompo.motion import (
+    MotionConfig,
+    MotionTrainConfig,
+    med_cm,
+    phase_gating,
+    train_motion_model,
+    write_gating_figure,
+)
 from langcompo.motion.synthetic import PHASES, SLOT_NAMES, SyntheticTask, phase_starts
 
 STARTS = dict(zip([name for name, _ in PHASES], phase_starts().tolist()))

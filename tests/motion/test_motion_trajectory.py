@@ -5,7 +5,14 @@ import pytest
 
 from langcompo.motion.rotations import quat_angle
 from langcompo.motion.synthetic import demo_trajectory
-from langcompo.motion.trajectory import decode_states, encode_states, gripper_edges, med_cm, phase_gating, segments
+from langcompo.motion.trajectory import (
+    decode_states,
+    encode_states,
+    gripper_edges,
+    med_cm,
+    phase_gating,
+    segments,
+)
 from langcompo.types import Trajectory
 
 
