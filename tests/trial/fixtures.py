@@ -1,0 +1,36 @@
+"""A tiny trained ball_in_box run shared by tests/trial and tests/shell (trained once per session).
+
+Built as tests/pipeline/test_pipeline_e2e.py builds its run (3 demonstrations, its TINY config).
+Such a model rarely succeeds at the task: the tests assert what does not depend on a good model.
+"""
+
+from pathlib import Path
+
+import torch
+
+from langcompo.motion import MotionTrainConfig
+from langcompo.pipeline import PipelineConfig, Run, train
+from langcompo.scene import SceneTrainConfig, SearchConfig, StageConfig
+from langcompo.sim.collect import collect
+
+TINY = PipelineConfig(
+    perception="segmenter",
+    segmenter="oracle",
+    scene_train=SceneTrainConfig(
+        background=StageConfig(steps=80, batch_size=1024),
+        objects=StageConfig(steps=80, batch_size=1024),
+        joint=StageConfig(steps=40, batch_size=1024),
+    ),
+    search=SearchConfig(num_samples=8, refine_steps=3, max_corners=3),
+    motion=MotionTrainConfig(max_steps=60),
+)
+
+
+def tiny_run(base: Path) -> Run:
+    """Collect 3 demonstrations and train into ``base/run``; a finished run there is reloaded."""
+    torch.set_num_threads(1)
+    base.mkdir(parents=True, exist_ok=True)
+    data = base / "bib.h5"
+    if not data.is_file():
+        collect("ball_in_box", 3, "train", 0, data)
+    return train("ball_in_box", data, base / "run", TINY)
