@@ -15,6 +15,16 @@ GRIPPER_OPEN = 1.0
 GRIPPER_CLOSED = -1.0
 
 
+def gripper_edges(gripper: np.ndarray, threshold: float = 0.0) -> np.ndarray:
+    """int [E]: the steps i where a gripper channel [T] crosses ``threshold`` between i-1 and i.
+
+    A falling edge (open -> closed) or a rising edge (closed -> open). The one definition the
+    executor and the motion model both cut trajectories with (the paper's Sec. V-B protocol).
+    """
+    state = np.asarray(gripper) > threshold  # [T], True = open
+    return np.flatnonzero(state[1:] != state[:-1]) + 1
+
+
 @dataclass
 class Demo:
     """One time-aligned demonstration.
@@ -39,7 +49,7 @@ class Demo:
     object_pos: np.ndarray = field(default_factory=lambda: np.zeros((0, 3), np.float32))
 
     @property
-    def T(self) -> int:  # noqa: N802 - the paper's symbol
+    def T(self) -> int:
         return int(self.tcp_pos.shape[0])
 
     def true_masks(self) -> np.ndarray:

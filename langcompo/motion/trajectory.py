@@ -15,7 +15,7 @@ from itertools import pairwise
 import numpy as np
 
 from langcompo.motion.rotations import quats_to_tangent, tangent_to_quats
-from langcompo.types import GRIPPER_CLOSED, GRIPPER_OPEN, Trajectory
+from langcompo.types import GRIPPER_CLOSED, GRIPPER_OPEN, Trajectory, gripper_edges
 
 
 def encode_states(tcp_pos: np.ndarray, tcp_quat: np.ndarray, gripper: np.ndarray, quat0: np.ndarray) -> np.ndarray:
@@ -33,14 +33,6 @@ def trajectory_poses(trajectory: Trajectory) -> tuple[np.ndarray, np.ndarray, np
     """The mean trajectory as poses: (pos [T, 3], quat [T, 4], gripper mean [T])."""
     return decode_states(trajectory.mu, trajectory.quat0)
 
-
-def gripper_edges(gripper: np.ndarray, threshold: float = 0.0) -> np.ndarray:
-    """Step indices i where the gripper command changes side of ``threshold`` between i-1 and i.
-
-    A rising edge (closed -> open) or a falling edge (open -> closed); int [E], increasing.
-    """
-    state = np.asarray(gripper) > threshold  # [T], True = open
-    return np.flatnonzero(state[1:] != state[:-1]) + 1
 
 
 @dataclass

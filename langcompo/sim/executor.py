@@ -16,7 +16,7 @@ import torch
 from mani_skill.utils.geometry.rotation_conversions import matrix_to_euler_angles, quaternion_to_matrix
 
 from langcompo.config import Config, check
-from langcompo.types import GRIPPER_CLOSED, GRIPPER_OPEN
+from langcompo.types import GRIPPER_CLOSED, GRIPPER_OPEN, gripper_edges
 
 
 @dataclass
@@ -58,7 +58,7 @@ def gripper_state(g: np.ndarray) -> np.ndarray:
 def split_at_gripper_edges(pos: np.ndarray, quat: np.ndarray, gripper: np.ndarray) -> list[Segment]:
     """Cut a trajectory [T] at the rising and falling edges of its binarised gripper channel."""
     g = gripper_state(gripper)
-    edges = np.flatnonzero(np.diff(g) != 0) + 1  # first index of each new gripper state
+    edges = gripper_edges(g)  # first index of each new gripper state
     bounds = [0, *edges.tolist(), len(g)]
     segments = []
     for k in range(len(bounds) - 1):
