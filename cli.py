@@ -82,17 +82,20 @@ def replay(
 @app.command()
 def demo(
     out_dir: Path = typer.Option(Path("runs/demo"), "--out", help="Where the demo writes its files."),
+    video: bool = typer.Option(False, help="Also write an mp4 of the rollout."),
 ) -> None:
-    """The main job of `make demo`: collect three ball_in_box demonstrations and replay them."""
-    from langcompo.sim.collect import collect as run_collect
-    from langcompo.sim.collect import replay as run_replay
+    """The main job of `make demo`: the shipped ball_in_box model on the shipped example image.
 
-    path = out_dir / "ball_in_box_demo.h5"
-    report = run_collect("ball_in_box", 3, "train", 0, path, overwrite=True)
-    out.print(f"collected {report.demos} demonstrations into {path}")
-    rep = run_replay(path)
-    out.print(f"replay success: {sum(rep.successes)}/{len(rep.successes)}")
-    if rep.rate < 1.0:
+    Segments the image with the prompts "ball" and "box", generates the trajectory, writes the
+    panel and trajectory, executes it in the example's ManiSkill scene and prints the success.
+    """
+    from langcompo.pipeline import run_demo
+
+    report = run_demo(out_dir, video=video)
+    out.print(f"segmenter: {report['segmenter']}; search {report['per_object_s']:.2f} s per object")
+    out.print(f"wrote {out_dir}/ (panel.png, trajectory.json, trajectory.npz{', rollout.mp4' if video else ''})")
+    out.print(f"execution in ManiSkill: {'[green]success[/]' if report['success'] else '[red]failure[/]'} ({report['seconds']:.1f} s)")
+    if not report["success"]:
         raise typer.Exit(1)
 
 
@@ -202,6 +205,37 @@ def segment_cmd(
     for p, score in zip(prompt, result.scores):
         out.print(f"{p!r}: found (score {score:.2f})")
     out.print(f"wrote {out_dir}/")
+
+
+@app.command()
+def trial(
+    script: Path = typer.Argument(..., help="A trial script (prompts/trials/*.yaml)."),
+    model: Optional[Path] = typer.Option(None, "--model", help="Run folder (default: the script's)."),
+    segmenter: Optional[str] = typer.Option(None, help="embedded, grounded-sam or oracle."),
+    out_dir: Optional[Path] = typer.Option(None, "--out", help="Folder for results.json and per-step panels."),
+    video: bool = typer.Option(False, help="Write an mp4 per step."),
+    instances: Optional[Path] = InstancesOpt,
+) -> None:
+    """Scripted multi-object trials: per step segment the current scene, generate, execute; a table at the end."""
+    from langcompo.trial import trial_command
+
+    raise typer.Exit(trial_command(script, model, segmenter, out_dir, instances, video))
+
+
+@app.command()
+def shell(
+    task: str = typer.Argument(..., help="Task name."),
+    model: Path = typer.Option(..., "--model", help="Run folder from `langcompo train`."),
+    seed: int = typer.Option(0, help="Scene seed."),
+    segmenter: Optional[str] = typer.Option(None, help="embedded, grounded-sam or oracle."),
+    out_dir: Optional[Path] = typer.Option(None, "--out", help="Folder for per-step files (default runs/shell/<time>)."),
+    video: bool = typer.Option(True, help="Write an mp4 per execution."),
+    instances: Optional[Path] = InstancesOpt,
+) -> None:
+    """Interactive prompting of a live multi-object scene (type `help` inside)."""
+    from langcompo.shell import shell_command
+
+    raise typer.Exit(shell_command(task, model, instances, seed, segmenter, out_dir, video=video))
 
 
 segmenter_app = typer.Typer(no_args_is_help=True, help="The embedded text-grounded segmenter.")

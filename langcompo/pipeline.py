@@ -505,3 +505,64 @@ def execute_many(
         else:
             write_json(Path(out_dir) / "results.json", report)
     return report
+
+
+SHIPPED = Path(__file__).resolve().parents[1] / "tasks" / "models" / "ball_in_box"
+EXAMPLE = Path(__file__).resolve().parents[1] / "tasks" / "examples" / "ball_in_box"
+
+
+def run_demo(out_dir: Path, model: Path = SHIPPED, example: Path = EXAMPLE, video: bool = False) -> dict:
+    """The shipped model on the shipped example: segment, generate, write the panel, execute.
+
+    ``example`` holds ``scene.png`` (the scene camera image) and ``scene.json`` (task, split, seed
+    and layout, so the same scene is rebuilt in ManiSkill for execution). The embedded segmenter is
+    used when its shipped weights exist; otherwise the oracle (ManiSkill's ground truth), and the
+    report says which.
+    """
+    from langcompo.segment import build_segmenter
+    from langcompo.segment.builder import DEFAULT_EMBEDDED_WEIGHTS
+    from langcompo.sim.executor import ExecutorConfig, execute
+    from langcompo.sim.layout import Layout
+
+    run = Run.load(model)
+    meta = read_json(example / "scene.json")
+    image, warning = load_image(example / "scene.png", tuple(run.header["image_size"]))
+    env = make_task_env(run.spec, meta["split"])
+    try:
+        env.reset(seed=meta["seed"], options={"layout": Layout.from_json(meta["layout"]), "reconfigure": True})
+        if (DEFAULT_EMBEDDED_WEIGHTS / "config.json").is_file():
+            name, segmenter = "embedded", build_segmenter("embedded")
+        else:
+            from langcompo.sim.demos import observe
+
+            _, seg, _, _ = observe(env, run.spec)
+            name, segmenter = "oracle (no shipped embedded weights)", build_segmenter("oracle", segmentation=seg, resolve=oracle_resolver(env))
+        t0 = time.perf_counter()
+        result = run.generate(image, meta["prompts"], segmenter, seed=meta["seed"])
+        write_generation(out_dir, result, run.spec, image, meta["prompts"])
+        pos, quat, grip = result.poses()
+        done = execute(env, pos, quat, grip, ExecutorConfig(settle_steps=run.spec.settle_steps), record_video=video)
+        seconds = time.perf_counter() - t0
+    finally:
+        env.close()
+    if video:
+        write_video(Path(out_dir) / "rollout.mp4", done.frames)
+    return {"success": done.success, "segmenter": name, "per_object_s": result.timings["per_object_s"], "seconds": seconds, "warning": warning}
+
+
+def write_example(example: Path, task: str = "ball_in_box", split: str = "unseen", seed: int = 3) -> None:
+    """Write a scene camera image and its scene description (for ``run_demo``)."""
+    import cv2
+
+    from langcompo.sim.demos import observe
+
+    spec = load_task(task)
+    env = make_task_env(spec, split)
+    try:
+        layout = reset_episode(env, spec, seed, split)
+        image, _, _, _ = observe(env, spec)
+    finally:
+        env.close()
+    example.mkdir(parents=True, exist_ok=True)
+    cv2.imwrite(str(example / "scene.png"), cv2.cvtColor(image, cv2.COLOR_RGB2BGR))
+    write_json(example / "scene.json", {"task": task, "split": split, "seed": seed, "prompts": spec.prompts, "layout": layout.to_json()})

@@ -123,3 +123,14 @@ def test_generate_cli_bad_input_exit_2_and_no_output(trained, tmp_path):
         assert r.returncode == 2, r.stderr
         assert message in r.stderr and r.stderr.strip().count("\n") == 0
         assert not out.exists()
+
+
+def test_shipped_model_runs_the_demo(tmp_path):
+    from langcompo.pipeline import SHIPPED, run_demo
+
+    run = Run.load(SHIPPED, task="ball_in_box")
+    assert run.header["demos"] == 20 and run.latents.z.shape[0] == 20
+    report = run_demo(tmp_path / "demo")
+    for name in ("panel.png", "trajectory.json", "trajectory.npz", "colorized.png"):
+        assert (tmp_path / "demo" / name).is_file()
+    assert report["success"], report
