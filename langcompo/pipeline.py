@@ -46,6 +46,9 @@ from langcompo.sim.spec import TaskSpec, load_task
 from langcompo.types import Latents, SceneInputs, Trajectory
 
 RUN_KIND = "langcompo-run"
+# Torch threads for inference. Latent search is many small operations: on this 2-core machine one
+# thread searched at 0.59 s per object under load where two threads took 3.2 s (bench/generate.py).
+THREADS_ENV = "LANGCOMPO_THREADS"
 RUN_VERSION = 1
 PERCEPTIONS = ("segmenter", "rgb")
 
@@ -171,13 +174,22 @@ class Run:
             from langcompo.segment import build_segmenter
 
             segmenter = build_segmenter(self.config.segmenter)
-        t0 = time.perf_counter()
-        perceived = perceive(image, prompts, self.config.perception, segmenter, coarse)
-        t1 = time.perf_counter()
-        found = search(self.scene, perceived.image, self.corners, self.config.search, masks_hint=perceived.masks, seed=seed)
-        t2 = time.perf_counter()
-        trajectory = self.motion.generate(found.latents[0])
-        t3 = time.perf_counter()
+        import os
+
+        import torch
+
+        threads = torch.get_num_threads()
+        torch.set_num_threads(int(os.environ.get(THREADS_ENV, "1")))
+        try:
+            t0 = time.perf_counter()
+            perceived = perceive(image, prompts, self.config.perception, segmenter, coarse)
+            t1 = time.perf_counter()
+            found = search(self.scene, perceived.image, self.corners, self.config.search, masks_hint=perceived.masks, seed=seed)
+            t2 = time.perf_counter()
+            trajectory = self.motion.generate(found.latents[0])
+            t3 = time.perf_counter()
+        finally:
+            torch.set_num_threads(threads)
         return Result(
             trajectory, perceived, found.reconstruction, found.masks, found.latents, found.errors,
             {"segment_s": t1 - t0, "search_s": t2 - t1, "generate_s": t3 - t2, "per_object_s": (t2 - t1) / len(prompts)},

@@ -1,0 +1,70 @@
+"""Scene model on ManiSkill data: training PSNR, held-out search PSNR and mask IoU (issue 3).
+
+    python -m bench.scene_sim [--model tasks/models/ball_in_box] [--data data/ball_in_box_unseen.h5]
+
+The held-out images are colorized from ground-truth masks (the oracle segmenter), searched with the
+model's corner sets (Algorithm 1), and scored: PSNR of the reconstruction against the colorized
+input, IoU of each model mask M_i > 0.5 with the object's true mask, and search seconds per object.
+Results go to ``bench/results/scene_sim.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+from datetime import date
+from pathlib import Path
+
+import numpy as np
+
+from langcompo.pipeline import Run, perceive
+from langcompo.scene import psnr, search
+from langcompo.segment import build_segmenter
+from langcompo.sim.dataset import load_dataset
+
+RESULTS = Path(__file__).parent / "results" / "scene_sim.json"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--model", default="tasks/models/ball_in_box")
+    parser.add_argument("--data", default="data/ball_in_box_unseen.h5")
+    args = parser.parse_args()
+    run = Run.load(args.model)
+    data = load_dataset(args.data, task=run.task)
+    scores, ious, seconds = [], [], []
+    for d in data.demos:
+        ids = d.slot_ids.tolist()
+        seg = build_segmenter("oracle", segmentation=d.segmentation, resolve=lambda p, _m=dict(zip(run.spec.prompts, ids)): [_m[p]])
+        seen = perceive(d.image, run.spec.prompts, "segmenter", seg)
+        found = search(run.scene, seen.image, run.corners, run.config.search, masks_hint=seen.masks, seed=d.seed)
+        scores.append(float(psnr(np.mean((found.reconstruction - seen.image) ** 2))))
+        truth = d.true_masks()
+        ious.append([float(np.logical_and(m > 0.5, t).sum() / max(np.logical_or(m > 0.5, t).sum(), 1)) for m, t in zip(found.masks, truth)])
+        seconds.append(found.seconds.tolist())
+    scene_metrics = json.loads((Path(args.model) / "scene" / "metrics.json").read_text())
+    relabel_psnr = float(np.mean(psnr(np.asarray(run.latents.errors)[:, 0])))
+    ious_a = np.asarray(ious)
+    out = {
+        "date": str(date.today()),
+        "machine": f"{platform.machine()}, 2-core CPU, no GPU",
+        "model": args.model,
+        "data": args.data,
+        "train_psnr_autodecoded": scene_metrics["train_psnr_mean"],
+        "train_psnr_relabeled": relabel_psnr,
+        "heldout_psnr_mean": float(np.mean(scores)),
+        "heldout_psnr_min": float(np.min(scores)),
+        "heldout_mask_iou_mean": ious_a.mean(0).tolist(),
+        "heldout_mask_iou_min": ious_a.min(0).tolist(),
+        "search_s_per_object_mean": float(np.mean(seconds)),
+        "slots": run.spec.slot_names,
+        "n": len(scores),
+    }
+    print(json.dumps(out, indent=1))
+    RESULTS.parent.mkdir(exist_ok=True)
+    RESULTS.write_text(json.dumps(out, indent=2) + "\n")
+
+
+if __name__ == "__main__":
+    main()
