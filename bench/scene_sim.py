@@ -18,9 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from langcompo.pipeline import Run, perceive
+from langcompo.pipeline import Run, demo_oracle, perceive, torch_threads
 from langcompo.scene import psnr, search
-from langcompo.segment import build_segmenter
 from langcompo.sim.dataset import load_dataset
 
 RESULTS = Path(__file__).parent / "results" / "scene_sim.json"
@@ -35,10 +34,9 @@ def main() -> None:
     data = load_dataset(args.data, task=run.task)
     scores, ious, seconds = [], [], []
     for d in data.demos:
-        ids = d.slot_ids.tolist()
-        seg = build_segmenter("oracle", segmentation=d.segmentation, resolve=lambda p, _m=dict(zip(run.spec.prompts, ids)): [_m[p]])
-        seen = perceive(d.image, run.spec.prompts, "segmenter", seg)
-        found = search(run.scene, seen.image, run.corners, run.config.search, masks_hint=seen.masks, seed=d.seed)
+        with torch_threads():
+            seen = perceive(d.image, run.spec.prompts, "segmenter", demo_oracle(d, run.spec.prompts))
+            found = search(run.scene, seen.image, run.corners, run.config.search, masks_hint=seen.masks, seed=d.seed)
         scores.append(float(psnr(np.mean((found.reconstruction - seen.image) ** 2))))
         truth = d.true_masks()
         ious.append([float(np.logical_and(m > 0.5, t).sum() / max(np.logical_or(m > 0.5, t).sum(), 1)) for m, t in zip(found.masks, truth)])

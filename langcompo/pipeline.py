@@ -27,7 +27,10 @@ Run folder layout::
 from __future__ import annotations
 
 import json
+import os
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -37,8 +40,24 @@ from safetensors.numpy import load_file, save_file
 from langcompo.config import Config, check
 from langcompo.errors import CheckpointError, LangcompoError
 from langcompo.io import atomic_path, read_json, write_json
-from langcompo.motion import MotionModel, MotionTrainConfig, train_motion_model, trajectory_poses, write_gating_figure
-from langcompo.scene import SceneModel, SceneModelConfig, SceneTrainConfig, SearchConfig, find_corner_sets, relabel, search, train_scene_model, write_scene_figure
+from langcompo.motion import (
+    MotionModel,
+    MotionTrainConfig,
+    train_motion_model,
+    trajectory_poses,
+    write_gating_figure,
+)
+from langcompo.scene import (
+    SceneModel,
+    SceneModelConfig,
+    SceneTrainConfig,
+    SearchConfig,
+    find_corner_sets,
+    relabel,
+    search,
+    train_scene_model,
+    write_scene_figure,
+)
 from langcompo.segment.colorize import colorize, slot_colors
 from langcompo.sim.dataset import Dataset, load_dataset
 from langcompo.sim.masks import coarse_mask
@@ -51,6 +70,19 @@ RUN_KIND = "langcompo-run"
 THREADS_ENV = "LANGCOMPO_THREADS"
 RUN_VERSION = 1
 PERCEPTIONS = ("segmenter", "rgb")
+
+
+@contextmanager
+def torch_threads() -> Iterator[None]:
+    """Run the block on ``$LANGCOMPO_THREADS`` torch threads (default 1), restoring the setting."""
+    import torch
+
+    before = torch.get_num_threads()
+    torch.set_num_threads(int(os.environ.get(THREADS_ENV, "1")))
+    try:
+        yield
+    finally:
+        torch.set_num_threads(before)
 
 
 @dataclass
@@ -91,13 +123,12 @@ def perceive(image: np.ndarray, prompts: list[str], perception: str, segmenter=N
     return Perceived(col.astype(np.float32) / 255.0, result.masks, col)
 
 
-def _oracle_for(demo) -> object:
-    """An oracle segmenter over a demonstration's ground truth: prompt i -> slot i's actor id."""
+def demo_oracle(demo, prompts: list[str]):
+    """An oracle segmenter over a demonstration's ground truth: prompt i names slot i's actor."""
     from langcompo.segment import build_segmenter
 
-    return lambda prompts: build_segmenter(
-        "oracle", segmentation=demo.segmentation, resolve=lambda p, _ids=dict(zip(prompts, demo.slot_ids.tolist())): [_ids[p]]
-    )
+    ids = dict(zip(prompts, demo.slot_ids.tolist()))
+    return build_segmenter("oracle", segmentation=demo.segmentation, resolve=lambda p: [ids[p]])
 
 
 def scene_inputs(dataset: Dataset, spec: TaskSpec, config: PipelineConfig, prompts: list[list[str]] | None = None) -> tuple[SceneInputs, list[Perceived]]:
@@ -108,7 +139,7 @@ def scene_inputs(dataset: Dataset, spec: TaskSpec, config: PipelineConfig, promp
     seg = build_segmenter(config.segmenter) if config.perception == "segmenter" and config.segmenter != "oracle" else None
     perceived = []
     for demo, ps in zip(dataset.demos, per_demo):
-        s = _oracle_for(demo)(ps) if config.segmenter == "oracle" and config.perception == "segmenter" else seg
+        s = demo_oracle(demo, ps) if config.segmenter == "oracle" and config.perception == "segmenter" else seg
         perceived.append(perceive(demo.image, ps, config.perception, s, demo.coarse_masks))
     masks = np.stack([np.stack([coarse_mask(m) for m in p.masks]) for p in perceived])
     return SceneInputs(np.stack([p.image for p in perceived]), masks), perceived
@@ -148,7 +179,7 @@ class Run:
         return self.header["task"]
 
     @classmethod
-    def load(cls, folder: str | Path, task: str | None = None) -> "Run":
+    def load(cls, folder: str | Path, task: str | None = None) -> Run:
         folder = Path(folder)
         if not (folder / "run.json").is_file():
             raise CheckpointError(f"no trained model at {folder} (run.json missing): train one with `langcompo train`")
@@ -174,13 +205,7 @@ class Run:
             from langcompo.segment import build_segmenter
 
             segmenter = build_segmenter(self.config.segmenter)
-        import os
-
-        import torch
-
-        threads = torch.get_num_threads()
-        torch.set_num_threads(int(os.environ.get(THREADS_ENV, "1")))
-        try:
+        with torch_threads():
             t0 = time.perf_counter()
             perceived = perceive(image, prompts, self.config.perception, segmenter, coarse)
             t1 = time.perf_counter()
@@ -188,8 +213,6 @@ class Run:
             t2 = time.perf_counter()
             trajectory = self.motion.generate(found.latents[0])
             t3 = time.perf_counter()
-        finally:
-            torch.set_num_threads(threads)
         return Result(
             trajectory, perceived, found.reconstruction, found.masks, found.latents, found.errors,
             {"segment_s": t1 - t0, "search_s": t2 - t1, "generate_s": t3 - t2, "per_object_s": (t2 - t1) / len(prompts)},
@@ -215,6 +238,11 @@ def _load_relabel(path: Path, n: int) -> tuple[list[np.ndarray], Latents]:
 
 def train(task: str, dataset_path: str | Path, out: str | Path, config: PipelineConfig | None = None, resume: bool = True) -> Run:
     """Train the whole pipeline on a dataset into the run folder ``out``; resumable stage by stage."""
+    with torch_threads():
+        return _train(task, dataset_path, out, config, resume)
+
+
+def _train(task: str, dataset_path: str | Path, out: str | Path, config: PipelineConfig | None, resume: bool) -> Run:
     config = config or PipelineConfig()
     spec = load_task(task)
     dataset = load_dataset(dataset_path, task=task, spec_digest=spec.digest)
@@ -246,7 +274,7 @@ def train(task: str, dataset_path: str | Path, out: str | Path, config: Pipeline
         latents = relabel(scene, inputs, corners, config.search, seed=config.seed)
         _save_relabel(relabel_path, corners, latents)
         metrics["relabel_s"] = time.perf_counter() - t
-        metrics["corners"] = [int(len(c)) for c in corners]
+        metrics["corners"] = [len(c) for c in corners]
     if (out / "motion" / "config.json").is_file():
         motion = MotionModel.load(out / "motion")
     else:

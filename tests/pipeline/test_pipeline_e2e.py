@@ -11,7 +11,17 @@ import pytest
 
 from langcompo.errors import CheckpointError, LangcompoError
 from langcompo.motion import MotionTrainConfig
-from langcompo.pipeline import PipelineConfig, Run, load_image, make_task_env, reset_episode, run_episode, train, write_generation
+from langcompo.pipeline import (
+    PipelineConfig,
+    Run,
+    demo_oracle,
+    load_image,
+    make_task_env,
+    reset_episode,
+    run_episode,
+    train,
+    write_generation,
+)
 from langcompo.scene import SceneTrainConfig, SearchConfig, StageConfig
 from langcompo.sim.collect import collect
 from langcompo.sim.dataset import load_dataset
@@ -57,10 +67,7 @@ def test_run_folder_is_complete_and_reloads(trained):
 def test_generate_writes_trajectory_and_figures(trained, tmp_path):
     tmp, data, run = trained
     d = load_dataset(data).demos[0]
-    from langcompo.segment import build_segmenter
-
-    seg = build_segmenter("oracle", segmentation=d.segmentation, resolve=lambda p: [int(d.slot_ids[["ball", "box"].index(p)])])
-    result = run.generate(d.image, ["ball", "box"], seg)
+    result = run.generate(d.image, ["ball", "box"], demo_oracle(d, ["ball", "box"]))
     T = run.spec.T
     assert result.trajectory.mu.shape == (T, 7) and (result.trajectory.sigma > 0).all()
     np.testing.assert_allclose(result.trajectory.gating.sum(1), 1.0, atol=1e-5)
