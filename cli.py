@@ -56,12 +56,13 @@ def collect(
     seed: int = typer.Option(0, help="Seed of the layouts and episodes."),
     out_path: Path = typer.Option(..., "--out", help="HDF5 file to write."),
     overwrite: bool = typer.Option(False, help="Replace an existing file."),
+    uniform: bool = typer.Option(False, help="Uniform positions even for the train split (held-out scenes of training objects)."),
     instances: Optional[Path] = InstancesOpt,
 ) -> None:
     """Record demonstrations into one HDF5 file (resumable; refuses to overwrite unless asked)."""
     from langcompo.sim.collect import collect as run
 
-    report = run(task, demos, split, seed, out_path, overwrite, instances)
+    report = run(task, demos, split, seed, out_path, overwrite, instances, uniform)
     resumed = f", resumed after {report.resumed_from}" if report.resumed_from else ""
     out.print(f"wrote {report.demos} {task} demonstrations to {report.path} (dropped: {report.dropped or 'none'}{resumed})")
 

@@ -43,8 +43,12 @@ def collect(
     out: Path,
     overwrite: bool = False,
     instances_file: Path | None = None,
+    uniform: bool = False,
 ) -> CollectReport:
-    """Record ``n`` demonstrations of ``task`` into the HDF5 file ``out`` (resumable)."""
+    """Record ``n`` demonstrations of ``task`` into the HDF5 file ``out`` (resumable).
+
+    ``uniform`` draws even training-split layouts uniformly (held-out scenes of the training objects).
+    """
     if n < 1:
         raise LangcompoError("--demos must be at least 1")
     if split not in ("train", "unseen"):
@@ -58,12 +62,13 @@ def collect(
         "split": split,
         "seed": seed,
         "requested": n,
+        "uniform": uniform,
         "slot_names": spec.slot_names,
         "prompts": spec.prompts,
         "camera": {"width": spec.camera.width, "height": spec.camera.height, "eye": list(spec.camera.eye), "target": list(spec.camera.target), "fov": spec.camera.fov},
     }
     f, done = open_for_writing(Path(out), header, overwrite)
-    layouts = sample_layouts(spec, instances, n * SPARE_FACTOR, split, seed)
+    layouts = sample_layouts(spec, instances, n * SPARE_FACTOR, split, seed, uniform=uniform or None)
     dropped: Counter[str] = Counter()
     try:
         env, plan_env = _envs(spec, split, instances_file)

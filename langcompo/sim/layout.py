@@ -59,8 +59,16 @@ def _unit_design(n: int, rng: np.random.Generator, boundary_first: bool) -> np.n
     return np.concatenate(points)
 
 
-def sample_layouts(spec: TaskSpec, instances: InstanceSet, n: int, split: str, seed: int, max_tries: int = 200) -> list[Layout]:
-    """Draw ``n`` layouts of ``spec`` from ``split`` instances, deterministically for ``seed``."""
+def sample_layouts(
+    spec: TaskSpec, instances: InstanceSet, n: int, split: str, seed: int, max_tries: int = 200, uniform: bool | None = None
+) -> list[Layout]:
+    """Draw ``n`` layouts of ``spec`` from ``split`` instances, deterministically for ``seed``.
+
+    Positions cover the range boundaries first for the train split and are uniform for unseen;
+    ``uniform=True`` draws training instances at uniform positions (held-out scenes of the
+    training objects).
+    """
+    boundary_first = split == "train" if uniform is None else not uniform
     rng = np.random.default_rng(seed)
     pools: list[list[ObjectInstance]] = []
     for slot in spec.slots:
@@ -71,8 +79,8 @@ def sample_layouts(spec: TaskSpec, instances: InstanceSet, n: int, split: str, s
     # Per slot an independent design; a different corner order per slot pairs the corners differently.
     designs = []
     for s in range(len(spec.slots)):
-        d = _unit_design(n, rng, boundary_first=(split == "train"))
-        if split == "train":
+        d = _unit_design(n, rng, boundary_first=boundary_first)
+        if boundary_first:
             d[: min(n, 4)] = np.roll(d[: min(n, 4)], s, axis=0)
         designs.append(d)
     layouts = []

@@ -67,3 +67,12 @@ def test_coarse_mask_covers_object_with_one_or_two_rectangles():
     seg[disc] = 7
     assert coarse_masks(seg, np.array([7, 9])).shape == (2, 40, 40)
     assert not coarse_masks(seg, np.array([7, 9]))[1].any()
+
+
+def test_uniform_training_layouts_are_held_out_scenes_of_training_objects():
+    spec = load_task("ball_in_box")
+    inst = load_instances()
+    layouts = sample_layouts(spec, inst, 8, "train", seed=3, uniform=True)
+    corners = {(x, y) for x in spec.slots[0].x for y in spec.slots[0].y}
+    assert not {(l.slots[0].x, l.slots[0].y) for l in layouts} & corners
+    assert all(inst[p.instance].split == "train" for l in layouts for p in l.slots)
