@@ -123,6 +123,16 @@ def perceive(image: np.ndarray, prompts: list[str], perception: str, segmenter=N
     return Perceived(col.astype(np.float32) / 255.0, result.masks, col)
 
 
+def slot_prompts(spec: TaskSpec, categories: list[str]) -> list[str]:
+    """The default prompt of each slot for a scene whose slot objects have ``categories``.
+
+    A slot of one category uses the spec's prompt ("ball"); a slot that admits several (the
+    pick_to_bowl target: cube, ball or cylinder) is named by its object's category, as the paper's
+    multi-object task names the target in the prompt.
+    """
+    return [slot.prompt if len(slot.categories) == 1 else cat for slot, cat in zip(spec.slots, categories)]
+
+
 def demo_oracle(demo, prompts: list[str]):
     """An oracle segmenter over a demonstration's ground truth: prompt i names slot i's actor."""
     from langcompo.segment import build_segmenter
@@ -135,7 +145,10 @@ def scene_inputs(dataset: Dataset, spec: TaskSpec, config: PipelineConfig, promp
     """The scene model's training inputs from a dataset's demonstration images."""
     from langcompo.segment import build_segmenter
 
-    per_demo = prompts or [spec.prompts] * len(dataset)
+    from langcompo.sim.objects import load_instances
+
+    instances = load_instances(spec.instances_path())
+    per_demo = prompts or [slot_prompts(spec, [instances[i].category for i in d.instances]) for d in dataset.demos]
     seg = build_segmenter(config.segmenter) if config.perception == "segmenter" and config.segmenter != "oracle" else None
     perceived = []
     for demo, ps in zip(dataset.demos, per_demo):
@@ -337,6 +350,7 @@ class Episode:
     frames: list[np.ndarray]
     seconds: float
     tcp_pos: np.ndarray  # [S, 3] the TCP positions the robot actually went through
+    prompts: list[str] = field(default_factory=list)
 
 
 def make_task_env(spec: TaskSpec, split: str, instances_file: str | Path | None = None):
@@ -369,10 +383,11 @@ def run_episode(run: Run, env, prompts: list[str] | None, segmenter_name: str, s
             segmenter = build_segmenter("oracle", segmentation=seg, resolve=oracle_resolver(env))
         elif segmenter is None:
             segmenter = build_segmenter(segmenter_name)
+    prompts = prompts or slot_prompts(run.spec, [i.category for i in env.unwrapped.slot_instances])
     result = run.generate(image, prompts, segmenter, coarse=coarse, seed=seed)
     pos, quat, grip = result.poses()
     done = execute(env, pos, quat, grip, ExecutorConfig(settle_steps=run.spec.settle_steps), record_video=record_video)
-    return Episode(done.success, done.info, result, image, done.frames, time.perf_counter() - t0, done.tcp_pos)
+    return Episode(done.success, done.info, result, image, done.frames, time.perf_counter() - t0, done.tcp_pos, prompts)
 
 
 def write_generation(out_dir: str | Path, result: Result, spec: TaskSpec, image: np.ndarray, prompts: list[str]) -> dict[str, Path]:
@@ -541,7 +556,7 @@ def execute_many(
         write_video(video, last.frames)
     if out_dir is not None:
         if len(seeds) == 1 and last is not None:
-            write_generation(out_dir, last.result, run.spec, last.image, prompts or run.spec.prompts)
+            write_generation(out_dir, last.result, run.spec, last.image, last.prompts)
         else:
             write_json(Path(out_dir) / "results.json", report)
     return report
