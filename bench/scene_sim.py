@@ -29,6 +29,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--model", default="tasks/models/ball_in_box")
     parser.add_argument("--data", default="data/ball_in_box_unseen.h5")
+    parser.add_argument("--out", default=str(RESULTS))
     args = parser.parse_args()
     run = Run.load(args.model)
     data = load_dataset(args.data, task=run.task)
@@ -60,8 +61,8 @@ def main() -> None:
         "n": len(scores),
     }
     print(json.dumps(out, indent=1))
-    RESULTS.parent.mkdir(exist_ok=True)
-    RESULTS.write_text(json.dumps(out, indent=2) + "\n")
+    Path(args.out).parent.mkdir(exist_ok=True)
+    Path(args.out).write_text(json.dumps(out, indent=2) + "\n")
 
 
 if __name__ == "__main__":
