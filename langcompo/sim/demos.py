@@ -66,20 +66,24 @@ def record_scripted(env, spec: TaskSpec, layout: Layout, seed: int, settle: Exec
     info = base.evaluate()
     if not bool(info["success"][0]):
         return Attempt(None, "failed")
-    return Attempt(
-        Demo(
-            image=image,
-            segmentation=seg,
-            coarse_masks=masks,
-            tcp_pos=np.asarray(pos, np.float32),
-            tcp_quat=_continuous(np.asarray(quat, np.float32)),
-            gripper=grip,
-            phases=phases,
-            seed=seed,
-            instances=[p.instance for p in layout.slots],
-            slot_ids=ids,
-            object_pos=obj_pos,
-        )
+    return Attempt(_demo((image, seg, masks, ids), obj_pos, pos, quat, grip, phases, seed, layout))
+
+
+def _demo(observed: tuple, obj_pos: np.ndarray, pos: list, quat: list, grip, phases, seed: int, layout: Layout) -> Demo:
+    """A :class:`Demo` from what :func:`observe` saw and the recorded TCP poses per step."""
+    image, seg, masks, ids = observed
+    return Demo(
+        image=image,
+        segmentation=seg,
+        coarse_masks=masks,
+        tcp_pos=np.asarray(pos, np.float32),
+        tcp_quat=_continuous(np.asarray(quat, np.float32)),
+        gripper=np.asarray(grip, np.float32),
+        phases=np.asarray(phases, np.int32),
+        seed=seed,
+        instances=[p.instance for p in layout.slots],
+        slot_ids=ids,
+        object_pos=obj_pos,
     )
 
 
@@ -182,18 +186,4 @@ def record_mplib(plan_env, spec: TaskSpec, layout: Layout, seed: int) -> Attempt
         pos.extend(rp)
         quat.extend(rq)
         grip.extend([g] * n)
-    return Attempt(
-        Demo(
-            image=image,
-            segmentation=seg,
-            coarse_masks=masks,
-            tcp_pos=np.asarray(pos, np.float32),
-            tcp_quat=_continuous(np.asarray(quat, np.float32)),
-            gripper=np.asarray(grip, np.float32),
-            phases=np.asarray(phases, np.int32),
-            seed=seed,
-            instances=[p.instance for p in layout.slots],
-            slot_ids=ids,
-            object_pos=obj_pos,
-        )
-    )
+    return Attempt(_demo((image, seg, masks, ids), obj_pos, pos, quat, grip, phases, seed, layout))

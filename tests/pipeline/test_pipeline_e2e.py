@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 
 from langcompo.errors import CheckpointError, LangcompoError
-from langcompo.motion import MotionTrainConfig
 from langcompo.pipeline import (
     PipelineConfig,
     Run,
@@ -22,25 +21,12 @@ from langcompo.pipeline import (
     train,
     write_generation,
 )
-from langcompo.scene import SceneTrainConfig, SearchConfig, StageConfig
 from langcompo.sim.collect import collect
 from langcompo.sim.dataset import load_dataset
+from tiny_run import TINY
 
 pytestmark = pytest.mark.sim
 ROOT = Path(__file__).resolve().parents[2]
-
-TINY = PipelineConfig(
-    perception="segmenter",
-    segmenter="oracle",
-    scene_train=SceneTrainConfig(
-        background=StageConfig(steps=80, batch_size=1024),
-        objects=StageConfig(steps=80, batch_size=1024),
-        joint=StageConfig(steps=40, batch_size=1024),
-    ),
-    search=SearchConfig(num_samples=8, refine_steps=3, max_corners=3),
-    motion=MotionTrainConfig(max_steps=60),
-)
-
 
 @pytest.fixture(scope="module")
 def trained(tmp_path_factory):

@@ -1,5 +1,5 @@
 import pytest
-from trial.fixtures import tiny_run
+from tiny_run import tiny_run
 
 
 @pytest.fixture(scope="session")

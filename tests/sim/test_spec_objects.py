@@ -64,6 +64,6 @@ def test_user_instance_file_and_its_errors(tmp_path: Path):
     with pytest.raises(TaskError, match="cannot read"):
         load_instances(tmp_path / "absent.yaml")
     mesh = tmp_path / "mesh.yaml"
-    mesh.write_text("instances:\n  - {id: m, category: mesh, split: train, color: [1, 0, 0], color_name: red, file: no.obj, scale: 1}\n")
+    mesh.write_text("instances:\n  - {id: m, category: cup, split: train, color: [1, 0, 0], color_name: red, mesh: no.obj, scale: 1}\n")
     with pytest.raises(TaskError, match="mesh file .* not found"):
         load_instances(mesh)

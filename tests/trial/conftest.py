@@ -1,6 +1,6 @@
 import pytest
 
-from trial.fixtures import tiny_run
+from tiny_run import tiny_run
 
 
 @pytest.fixture(scope="session")

@@ -1,6 +1,5 @@
-"""A tiny trained ball_in_box run shared by tests/trial and tests/shell (trained once per session).
+"""The CI-size training config and a tiny trained ball_in_box run shared by the end-to-end tests.
 
-Built as tests/pipeline/test_pipeline_e2e.py builds its run (3 demonstrations, its TINY config).
 Such a model rarely succeeds at the task: the tests assert what does not depend on a good model.
 """
 
