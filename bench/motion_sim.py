@@ -25,6 +25,7 @@ import numpy as np
 from langcompo.motion import MotionConfig, MotionTrainConfig, med_cm, train_motion_model, trajectory_poses
 from langcompo.pipeline import Run, demo_oracle, perceive, torch_threads
 from langcompo.scene import search
+from bench.data import ensure_dataset
 from langcompo.sim.dataset import load_dataset
 
 RESULTS = Path(__file__).parent / "results" / "motion_sim.json"
@@ -58,6 +59,8 @@ def main() -> None:
     parser.add_argument("--heldout", default="data/ball_in_box_heldout.h5")
     args = parser.parse_args()
     run = Run.load(args.model)
+    ensure_dataset(args.train, run.task, "train", seed=0, uniform=False)
+    ensure_dataset(args.heldout, run.task, "train", seed=7, uniform=True)
     heldout = load_dataset(args.heldout, task=run.task)
     train = load_dataset(args.train, task=run.task)
     latents = []

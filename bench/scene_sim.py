@@ -20,6 +20,7 @@ import numpy as np
 
 from langcompo.pipeline import Run, demo_oracle, perceive, torch_threads
 from langcompo.scene import psnr, search
+from bench.data import ensure_dataset
 from langcompo.sim.dataset import load_dataset
 
 RESULTS = Path(__file__).parent / "results" / "scene_sim.json"
@@ -32,6 +33,7 @@ def main() -> None:
     parser.add_argument("--out", default=str(RESULTS))
     args = parser.parse_args()
     run = Run.load(args.model)
+    ensure_dataset(args.data, run.task, "unseen", seed=1, uniform=False)
     data = load_dataset(args.data, task=run.task)
     scores, ious, seconds = [], [], []
     for d in data.demos:
