@@ -61,6 +61,8 @@ from langcompo.scene import (
 from langcompo.segment.colorize import colorize, slot_colors
 from langcompo.sim.dataset import Dataset, load_dataset
 from langcompo.sim.masks import coarse_mask
+from langcompo.sim.objects import load_instances
+from langcompo.sim.runtime import make_task_env
 from langcompo.sim.spec import TaskSpec, load_task
 from langcompo.types import Latents, SceneInputs, Trajectory
 
@@ -113,7 +115,11 @@ class Perceived:
 
 
 def perceive(image: np.ndarray, prompts: list[str], perception: str, segmenter=None, coarse: np.ndarray | None = None) -> Perceived:
-    """Turn an RGB image into the scene model's input (language-conditioned or RGB)."""
+    """Turn an RGB image into the scene model's input.
+
+    ``segmenter``: one mask per prompt, colorized with the slot colours (a prompt that matches
+    nothing is a one-line error naming it). ``rgb``: the image itself with the ``coarse`` masks.
+    """
     if perception == "rgb":
         if coarse is None:
             raise LangcompoError("the rgb perception needs coarse masks (from a dataset)")
@@ -144,8 +150,6 @@ def demo_oracle(demo, prompts: list[str]):
 def scene_inputs(dataset: Dataset, spec: TaskSpec, config: PipelineConfig, prompts: list[list[str]] | None = None) -> tuple[SceneInputs, list[Perceived]]:
     """The scene model's training inputs from a dataset's demonstration images."""
     from langcompo.segment import build_segmenter
-
-    from langcompo.sim.objects import load_instances
 
     instances = load_instances(spec.instances_path())
     per_demo = prompts or [slot_prompts(spec, [instances[i].category for i in d.instances]) for d in dataset.demos]
@@ -353,17 +357,9 @@ class Episode:
     prompts: list[str] = field(default_factory=list)
 
 
-def make_task_env(spec: TaskSpec, split: str, instances_file: str | Path | None = None):
-    from langcompo.sim.runtime import make_env
-
-    kwargs = {} if spec.demonstrator == "mplib" else {"split": split, **({"instances_file": str(instances_file)} if instances_file else {})}
-    return make_env(spec.env_id, "pd_ee_pose", **kwargs)
-
-
 def reset_episode(env, spec: TaskSpec, seed: int, split: str, instances_file: str | Path | None = None):
     """Reset ``env`` to the layout the seed draws from ``split``; returns the layout."""
     from langcompo.sim.layout import sample_layouts
-    from langcompo.sim.objects import load_instances
 
     layout = sample_layouts(spec, load_instances(instances_file or spec.instances_path()), 1, split, seed)[0]
     env.reset(seed=seed, options={"layout": layout, "reconfigure": True})

@@ -3,14 +3,11 @@
 from __future__ import annotations
 
 import sys
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from typing import TypeVar
 
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
-
-T = TypeVar("T")
 
 console = Console(stderr=True)
 
@@ -20,7 +17,7 @@ def _enabled() -> bool:
 
 
 @contextmanager
-def progress_bar(description: str, total: int) -> Iterator[callable]:
+def progress_bar(description: str, total: int) -> Iterator[Callable[..., None]]:
     """Yield ``advance(n=1, **fields)``; draws a bar on a terminal, nothing otherwise.
 
     ``fields`` are shown after the bar (e.g. ``loss=0.01``), so training loops report their metric.
@@ -44,13 +41,3 @@ def progress_bar(description: str, total: int) -> Iterator[callable]:
             progress.update(task, advance=n, info=info)
 
         yield advance
-
-
-def track(items: Iterable[T], description: str, total: int | None = None) -> Iterator[T]:
-    """Iterate ``items`` with a progress bar (``total`` defaults to ``len(items)``)."""
-    items = list(items) if total is None and not hasattr(items, "__len__") else items
-    n = total if total is not None else len(items)  # type: ignore[arg-type]
-    with progress_bar(description, n) as advance:
-        for item in items:
-            yield item
-            advance()

@@ -21,7 +21,7 @@ from langcompo.sim.demos import record_mplib, record_scripted
 from langcompo.sim.executor import ExecutorConfig, execute
 from langcompo.sim.layout import Layout, sample_layouts
 from langcompo.sim.objects import load_instances
-from langcompo.sim.runtime import make_env
+from langcompo.sim.runtime import make_task_env
 from langcompo.sim.spec import TaskSpec, load_task
 
 SPARE_FACTOR = 2  # layouts drawn per requested demonstration, to replace dropped ones
@@ -107,9 +107,9 @@ def collect(
 
 
 def _envs(spec: TaskSpec, split: str, instances_file: Path | None):
-    kwargs = {} if spec.demonstrator == "mplib" else {"split": split, **({"instances_file": str(instances_file)} if instances_file else {})}
-    env = make_env(spec.env_id, "pd_ee_pose", **kwargs)
-    plan_env = make_env(spec.env_id, "pd_joint_pos", **kwargs) if spec.demonstrator == "mplib" else None
+    """The env the executor drives and, for mplib demonstrations, the one the planner drives."""
+    env = make_task_env(spec, split, instances_file)
+    plan_env = make_task_env(spec, split, instances_file, "pd_joint_pos") if spec.demonstrator == "mplib" else None
     return env, plan_env
 
 

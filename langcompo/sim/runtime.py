@@ -53,6 +53,13 @@ def make_env(env_id: str, control_mode: str = "pd_ee_pose", **kwargs):
         raise
 
 
+def make_task_env(spec, split: str = "train", instances_file: str | Path | None = None, control_mode: str = "pd_ee_pose"):
+    """The env of a task spec. Our tasks take the instance split (and a user's instance file);
+    ManiSkill's stock tasks build their own objects."""
+    kwargs = {} if spec.demonstrator == "mplib" else {"split": split, **({"instances_file": str(instances_file)} if instances_file else {})}
+    return make_env(spec.env_id, control_mode, **kwargs)
+
+
 def lavapipe_version() -> str | None:
     """The installed Debian ``mesa-vulkan-drivers`` version, if any."""
     try:
