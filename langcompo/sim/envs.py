@@ -65,6 +65,10 @@ class SceneCameraMixin:
     def _default_human_render_camera_configs(self) -> CameraConfig:
         return _human_camera()
 
+    def object_positions(self) -> np.ndarray:
+        """float [N, 3]: the slot objects' world positions, in spec order."""
+        return np.stack([a.pose.p[0].cpu().numpy() for a in self.slot_actors]).astype(np.float32)
+
 
 class LangcompoTabletopEnv(SceneCameraMixin, BaseEnv):
     """A table, a Panda, and the spec's object slots (plus distractors) built from instances.
@@ -188,9 +192,6 @@ class LangcompoTabletopEnv(SceneCameraMixin, BaseEnv):
     def compute_normalized_dense_reward(self, obs: Any, action: torch.Tensor, info: dict) -> torch.Tensor:
         return info["success"].float()
 
-    def object_positions(self) -> np.ndarray:
-        """float [N, 3]: the slot objects' world positions, in spec order."""
-        return np.stack([a.pose.p[0].cpu().numpy() for a in self.slot_actors]).astype(np.float32)
 
 
 @register_env("LangcompoBallInBox-v1", max_episode_steps=200)
@@ -217,9 +218,14 @@ class PickToBowlEnv(LangcompoTabletopEnv):
 class StockTaskMixin(SceneCameraMixin):
     """ManiSkill's own task with the scene camera and an optional layout of its objects."""
 
-    def _init_stock(self, camera: CameraSpec | None) -> None:
+    def __init__(self, *args: Any, camera: CameraSpec | None = None, **kwargs: Any) -> None:
         self._init_spec(camera)
         self.layout = None
+        super().__init__(*args, **kwargs)
+
+    def _initialize_episode(self, env_idx: torch.Tensor, options: dict) -> None:
+        super()._initialize_episode(env_idx, options)
+        self._apply_layout(options, self.slot_actors)
 
     def _apply_layout(self, options: dict, actors: list[Any]) -> None:
         """Move the task's objects to the xy of ``options['layout']`` (heights and yaw unchanged)."""
@@ -241,21 +247,10 @@ class LangcompoPickCubeEnv(StockTaskMixin, PickCubeEnv):
 
     TASK = "pick_cube"
 
-    def __init__(self, *args: Any, camera: CameraSpec | None = None, **kwargs: Any) -> None:
-        self._init_stock(camera)
-        super().__init__(*args, **kwargs)
-
     def _load_scene(self, options: dict) -> None:
         super()._load_scene(options)
         self._hidden_objects.remove(self.goal_site)
         self.slot_actors = [self.cube, self.goal_site]
-
-    def _initialize_episode(self, env_idx: torch.Tensor, options: dict) -> None:
-        super()._initialize_episode(env_idx, options)
-        self._apply_layout(options, [self.cube, self.goal_site])
-
-    def object_positions(self) -> np.ndarray:
-        return np.stack([a.pose.p[0].cpu().numpy() for a in self.slot_actors]).astype(np.float32)
 
 
 @register_env("LangcompoStackCube-v1", max_episode_steps=50)
@@ -264,20 +259,9 @@ class LangcompoStackCubeEnv(StockTaskMixin, StackCubeEnv):
 
     TASK = "stack_cube"
 
-    def __init__(self, *args: Any, camera: CameraSpec | None = None, **kwargs: Any) -> None:
-        self._init_stock(camera)
-        super().__init__(*args, **kwargs)
-
     def _load_scene(self, options: dict) -> None:
         super()._load_scene(options)
         self.slot_actors = [self.cubeA, self.cubeB]
-
-    def _initialize_episode(self, env_idx: torch.Tensor, options: dict) -> None:
-        super()._initialize_episode(env_idx, options)
-        self._apply_layout(options, [self.cubeA, self.cubeB])
-
-    def object_positions(self) -> np.ndarray:
-        return np.stack([a.pose.p[0].cpu().numpy() for a in self.slot_actors]).astype(np.float32)
 
 
 def capture_scene(env: BaseEnv) -> tuple[np.ndarray, np.ndarray]:
