@@ -87,6 +87,15 @@ def torch_threads() -> Iterator[None]:
         torch.set_num_threads(before)
 
 
+# Working resolution and search strides for the tasks' 128x128 camera images, by measurement on
+# ball_in_box (20 training demonstrations, 50 unseen-instance scenes, oracle masks): 64x64 with
+# stride 2 (the scene package's defaults, chosen on 64x64 synthetic scenes) succeeded 40/50, the
+# ball being 4-5 px across; 96x96 with stride 2 succeeded 49/50 at 1.04 s per object; 96x96 with
+# stride 3 succeeded 50/50 at 0.47 s per object.
+TASK_IMAGE_SIZE = (96, 96)
+TASK_STRIDE = 3
+
+
 @dataclass
 class PipelineConfig(Config):
     """Everything a training run is made of; stored in ``run.json``."""
@@ -95,9 +104,9 @@ class PipelineConfig(Config):
 
     perception: str = "segmenter"
     segmenter: str = "embedded"  # backend that segments the demonstration images
-    scene_model: SceneModelConfig = field(default_factory=SceneModelConfig)
+    scene_model: SceneModelConfig = field(default_factory=lambda: SceneModelConfig(image_size=TASK_IMAGE_SIZE))
     scene_train: SceneTrainConfig = field(default_factory=SceneTrainConfig)
-    search: SearchConfig = field(default_factory=SearchConfig)
+    search: SearchConfig = field(default_factory=lambda: SearchConfig(score_stride=TASK_STRIDE, refine_stride=TASK_STRIDE))
     motion: MotionTrainConfig = field(default_factory=MotionTrainConfig)
     seed: int = 0
 
