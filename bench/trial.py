@@ -27,7 +27,7 @@ RESULTS = Path(__file__).resolve().parent / "results"
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--model", type=Path, default=Path("runs/bib_oracle64"))
+    parser.add_argument("--model", type=Path, default=Path("tasks/models/ball_in_box"))
     parser.add_argument("--script", type=Path, default=Path("prompts/trials/ball_in_box.yaml"))
     args = parser.parse_args()
     torch.set_num_threads(1)
