@@ -175,7 +175,7 @@ def execute(
         raise LangcompoError("--video records a single episode; drop --episodes or --video")
     report = execute_many(run, range(seed, seed + episodes), split, prompt, segmenter, instances, video, out_dir)
     for row in report["episodes"]:
-        mark = "[green]success[/]" if row["success"] else "[red]failure[/]"
+        mark = "[green]success[/]" if row["success"] else ("[red]failure[/] (" + row["not_found"] + ")" if "not_found" in row else "[red]failure[/]")
         out.print(f"{run.task} seed {row['seed']} ({split}): {mark} in {row['seconds']:.1f} s")
     if episodes > 1:
         out.print(f"success {report['successes']}/{episodes} = {report['success_rate']:.2f}")

@@ -540,6 +540,7 @@ def execute_many(
     """Execute the run on the scenes of ``seeds``; one env and one segmenter for all episodes."""
     from langcompo.progress import progress_bar
     from langcompo.segment import build_segmenter
+    from langcompo.segment.base import PromptNotFoundError
 
     seeds = list(seeds)
     name = segmenter_name or run.config.segmenter
@@ -550,7 +551,14 @@ def execute_many(
         with progress_bar(f"execute {run.task}", len(seeds)) as advance:
             for seed in seeds:
                 reset_episode(env, run.spec, seed, split, instances_file)
-                last = run_episode(run, env, prompts, name, segmenter, record_video=video is not None, seed=seed)
+                try:
+                    last = run_episode(run, env, prompts, name, segmenter, record_video=video is not None, seed=seed)
+                except PromptNotFoundError as exc:
+                    if len(seeds) == 1:
+                        raise
+                    rows.append({"seed": seed, "success": False, "seconds": 0.0, "not_found": str(exc)})  # counts as a failure
+                    advance(1, success=float(np.mean([r["success"] for r in rows])))
+                    continue
                 rows.append({"seed": seed, "success": last.success, "seconds": last.seconds, **{k: v for k, v in last.info.items() if k != "success"}})
                 advance(1, success=float(np.mean([r["success"] for r in rows])))
     finally:
