@@ -127,3 +127,14 @@ def test_shipped_model_runs_the_demo(tmp_path):
     for name in ("panel.png", "trajectory.json", "trajectory.npz", "colorized.png"):
         assert (tmp_path / "demo" / name).is_file()
     assert report["success"], report
+
+
+def test_unmatched_prompt_fails_its_episode_in_a_batch_and_raises_alone(trained):
+    from langcompo.pipeline import execute_many
+    from langcompo.segment.base import PromptNotFoundError
+
+    _, _, run = trained
+    report = execute_many(run, [0, 1], "unseen", ["purple ball", "box"], "oracle")  # no purple ball is unseen
+    assert report["successes"] == 0 and all("purple ball" in r["not_found"] for r in report["episodes"])
+    with pytest.raises(PromptNotFoundError, match="purple ball"):
+        execute_many(run, [0], "unseen", ["purple ball", "box"], "oracle")
