@@ -139,12 +139,13 @@ def generate(
     rgb, warning = load_image(image, tuple(run.header["image_size"]))
     if warning:
         err.print(f"warning: {warning}", markup=False)
-    name = segmenter or run.config.segmenter
-    if name == "oracle":
-        raise LangcompoError("the oracle segmenter needs the simulator's ground truth: use `langcompo execute --segmenter oracle`")
-    seg = build_segmenter(name) if run.config.perception == "segmenter" else None
     if run.config.perception == "rgb":
         raise LangcompoError(f"{model} was trained on rgb images with dataset masks; generate from images needs a segmenter-trained run")
+    # A run whose demonstrations were segmented by the simulator's ground truth segments a plain image with text.
+    name = segmenter or ("embedded" if run.config.segmenter == "oracle" else run.config.segmenter)
+    if name == "oracle":
+        raise LangcompoError("the oracle segmenter needs the simulator's ground truth: use `langcompo execute --segmenter oracle`")
+    seg = build_segmenter(name)
     prompts = prompt or run.spec.prompts
     result = run.generate(rgb, prompts, seg)
     paths = write_generation(out_dir, result, run.spec, rgb, prompts)

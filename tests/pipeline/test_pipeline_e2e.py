@@ -138,3 +138,18 @@ def test_unmatched_prompt_fails_its_episode_in_a_batch_and_raises_alone(trained)
     assert report["successes"] == 0 and all("purple ball" in r["not_found"] for r in report["episodes"])
     with pytest.raises(PromptNotFoundError, match="purple ball"):
         execute_many(run, [0], "unseen", ["purple ball", "box"], "oracle")
+
+
+def test_generate_cli_on_the_shipped_model_uses_the_text_segmenter(tmp_path):
+    from langcompo.pipeline import EXAMPLE, SHIPPED
+
+    out = tmp_path / "gen"
+    r = subprocess.run(
+        [sys.executable, str(ROOT / "cli.py"), "generate", str(EXAMPLE / "scene.png"), "--prompt", "ball", "--prompt", "box",
+         "--model", str(SHIPPED), "--out", str(out), "--json"],
+        capture_output=True, text=True, timeout=300,
+    )
+    assert r.returncode == 0, r.stderr
+    payload = json.loads(r.stdout)
+    assert payload["prompts"] == ["ball", "box"] and len(payload["position"]) == Run.load(SHIPPED).spec.T
+    assert (out / "panel.png").is_file() and (out / "mask_0_ball.png").is_file()
