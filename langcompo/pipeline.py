@@ -262,19 +262,31 @@ def _load_relabel(path: Path, n: int) -> tuple[list[np.ndarray], Latents]:
     return [t[f"corner_{i}"] for i in range(n)], Latents(t["z"], t["errors"])
 
 
-def train(task: str, dataset_path: str | Path, out: str | Path, config: PipelineConfig | None = None, resume: bool = True) -> Run:
-    """Train the whole pipeline on a dataset into the run folder ``out``; resumable stage by stage."""
+def train(task: str, dataset: str | Path | Dataset, out: str | Path, config: PipelineConfig | None = None, resume: bool = True) -> Run:
+    """Train the whole pipeline on a dataset into the run folder ``out``; resumable stage by stage.
+
+    ``dataset`` is an HDF5 path or an in-memory :class:`Dataset` (a subset or a perturbed copy, as
+    the evaluation builds them); its ``meta['source']`` then names it in ``run.json``.
+    """
     with torch_threads():
-        return _train(task, dataset_path, out, config, resume)
+        return _train(task, dataset, out, config, resume)
 
 
-def _train(task: str, dataset_path: str | Path, out: str | Path, config: PipelineConfig | None, resume: bool) -> Run:
+def _resolve_dataset(dataset: str | Path | Dataset, spec: TaskSpec) -> tuple[Dataset, str]:
+    if not isinstance(dataset, Dataset):
+        return load_dataset(dataset, task=spec.name, spec_digest=spec.digest), str(dataset)
+    if dataset.task != spec.name or dataset.spec_digest != spec.digest:
+        raise LangcompoError(f"the dataset holds demonstrations of {dataset.task} (another spec version?), not {spec.name}")
+    return dataset, str(dataset.meta.get("source", "in-memory"))
+
+
+def _train(task: str, dataset: str | Path | Dataset, out: str | Path, config: PipelineConfig | None, resume: bool) -> Run:
     config = config or PipelineConfig()
     spec = load_task(task)
-    dataset = load_dataset(dataset_path, task=task, spec_digest=spec.digest)
+    dataset, source = _resolve_dataset(dataset, spec)
     out = Path(out)
     header = {"kind": RUN_KIND, "version": RUN_VERSION, "task": task, "spec_digest": spec.digest, "config": config.to_dict(),
-              "dataset": str(dataset_path), "demos": len(dataset), "slot_names": spec.slot_names, "prompts": spec.prompts,
+              "dataset": source, "demos": len(dataset), "slot_names": spec.slot_names, "prompts": spec.prompts,
               "image_size": list(dataset.demos[0].image.shape[:2]), "phases": dataset.demos[0].phases.tolist(), "complete": False}
     if (out / "run.json").is_file():
         old = read_json(out / "run.json")

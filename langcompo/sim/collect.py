@@ -67,6 +67,11 @@ def collect(
         "prompts": spec.prompts,
         "camera": {"width": spec.camera.width, "height": spec.camera.height, "eye": list(spec.camera.eye), "target": list(spec.camera.target), "fov": spec.camera.fov},
     }
+    if spec.scan is not None:  # 3-D tasks: the scan's cameras and grid, for provenance
+        header["scan"] = {
+            "cameras": [{"eye": list(c.eye), "target": list(c.target), "width": c.width, "height": c.height, "fov": c.fov} for c in spec.scan.cameras],
+            "lo": list(spec.scan.lo), "hi": list(spec.scan.hi), "voxel_size": spec.scan.voxel_size, "epsilon": spec.scan.epsilon,
+        }
     f, done = open_for_writing(Path(out), header, overwrite)
     layouts = sample_layouts(spec, instances, n * SPARE_FACTOR, split, seed, uniform=uniform or None)
     dropped: Counter[str] = Counter()
@@ -91,7 +96,7 @@ def collect(
                 if attempt.demo is None:
                     dropped[attempt.reason] += 1
                     continue
-                append_demo(f, written, attempt.demo, layout.to_json())
+                append_demo(f, written, attempt.demo, layout.to_json(), attempt.scan)
                 written += 1
                 advance(1, dropped=sum(dropped.values()))
         if written < n:

@@ -15,6 +15,18 @@ Layout (``FORMAT = "langcompo-demos"``, ``VERSION = 1``)::
         tcp_quat          float32 [T, 4]      TCP orientation (w, x, y, z), sign-continuous
         gripper           float32 [T]         +1 open, -1 closed
         phases            int32   [P]         first step of each phase (spec order)
+        scan/             optional (tasks with a ``scan:`` spec, e.g. box_in_drawer); attrs:
+                          voxel_size (m), epsilon (m; occupancy = distance < epsilon)
+            points        float32 [P, 3]      fused multi-view depth points, world frame, robot hidden
+            point_labels  int32   [P]         each point's segmentation id (``slot_ids`` name the slots)
+            distance      float16 [X, Y, Z]   signed distance (m) at voxel centres: 0 on surface
+                                              voxels, > 0 in seen free space, < 0 inside/unobserved
+            grid_origin   float32 [3]         world position of voxel (0, 0, 0)'s centre; voxel
+                                              (i, j, k) is at grid_origin + voxel_size * (i, j, k)
+            slot_boxes    float32 [N, 2, 3]   per slot the (min, max) corners of its coarse 3-D box
+
+Datasets without ``scan/`` groups (all earlier ones) load unchanged; ``Dataset.scans`` is then a
+list of None.
 
 A file being collected has ``complete = False`` and lives under ``<path>.partial`` until the last
 demonstration is written, so an interrupted collection resumes and a finished file is never
@@ -31,11 +43,13 @@ import h5py
 import numpy as np
 
 from langcompo.errors import DatasetError
+from langcompo.sim.scan import Scan
 from langcompo.types import Demo
 
 FORMAT = "langcompo-demos"
 VERSION = 1
 _ARRAYS = ("image", "segmentation", "slot_ids", "coarse_masks", "object_pos", "tcp_pos", "tcp_quat", "gripper", "phases")
+_SCAN_ARRAYS = {"points": np.float32, "point_labels": np.int32, "distance": np.float16, "grid_origin": np.float32, "slot_boxes": np.float32}
 
 
 @dataclass
@@ -48,6 +62,7 @@ class Dataset:
     demos: list[Demo]
     layouts: list[str] = field(default_factory=list)
     meta: dict = field(default_factory=dict)
+    scans: list[Scan | None] = field(default_factory=list)  # per demo; None where none was stored
 
     def __len__(self) -> int:
         return len(self.demos)
@@ -102,15 +117,30 @@ def _attr(f: h5py.File, key: str):
     return value
 
 
-def append_demo(f: h5py.File, index: int, demo: Demo, layout_json: str) -> None:
-    """Write demo ``index`` and flush, so a crash after it keeps it."""
+def append_demo(f: h5py.File, index: int, demo: Demo, layout_json: str, scan: Scan | None = None) -> None:
+    """Write demo ``index`` (and its 3-D scan, if any) and flush, so a crash after it keeps it."""
     g = f["demos"].create_group(f"demo_{index:05d}")
     g.attrs["seed"] = demo.seed
     g.attrs["layout"] = layout_json
     g.attrs["instances"] = json.dumps(demo.instances)
     for name in _ARRAYS:
         g.create_dataset(name, data=getattr(demo, name), compression="gzip" if name in ("image", "segmentation", "coarse_masks") else None)
+    if scan is not None:
+        sg = g.create_group("scan")
+        sg.attrs["voxel_size"] = float(scan.voxel_size)
+        sg.attrs["epsilon"] = float(scan.epsilon)
+        for name, dtype in _SCAN_ARRAYS.items():
+            data = np.asarray(getattr(scan, name), dtype)
+            sg.create_dataset(name, data=data, compression="gzip" if data.ndim >= 1 and data.size > 64 else None, shuffle=data.size > 64)
     f.flush()
+
+
+def _read_scan(g: h5py.Group) -> Scan | None:
+    if "scan" not in g:
+        return None
+    sg = g["scan"]
+    arrays = {k: sg[k][()] for k in _SCAN_ARRAYS}
+    return Scan(voxel_size=float(sg.attrs["voxel_size"]), epsilon=float(sg.attrs["epsilon"]), **arrays)
 
 
 def finish(f: h5py.File, path: Path, dropped: dict[str, int]) -> None:
@@ -143,18 +173,20 @@ def load_dataset(path: str | Path, task: str | None = None, spec_digest: str | N
             raise DatasetError(f"{path} holds {file_task} demonstrations, not {task}")
         if spec_digest is not None and _attr(f, "spec_digest") != spec_digest:
             raise DatasetError(f"{path} was collected with another version of the {file_task} task spec")
-        demos, layouts = [], []
+        demos, layouts, scans = [], [], []
         try:
             for name in sorted(f["demos"]):
                 g = f["demos"][name]
                 arrays = {k: g[k][()] for k in _ARRAYS}
                 demos.append(Demo(seed=int(g.attrs["seed"]), instances=json.loads(g.attrs["instances"]), **arrays))
                 layouts.append(str(g.attrs["layout"]))
+                scans.append(_read_scan(g))
         except (KeyError, OSError, ValueError) as exc:
             raise DatasetError(f"{path} is corrupted: {exc}") from exc
         meta = {k: _attr(f, k) for k in f.attrs}
     _validate(path, demos)
-    return Dataset(file_task, str(meta.get("spec_digest")), str(meta.get("split")), demos, layouts, meta)
+    _validate_scans(path, demos, scans)
+    return Dataset(file_task, str(meta.get("spec_digest")), str(meta.get("split")), demos, layouts, meta, scans)
 
 
 def _validate(path: Path, demos: list[Demo]) -> None:
@@ -176,3 +208,21 @@ def _validate(path: Path, demos: list[Demo]) -> None:
         )
         if not ok:
             raise DatasetError(f"{path}: demonstration {k} has inconsistent shapes or values")
+
+
+def _validate_scans(path: Path, demos: list[Demo], scans: list[Scan | None]) -> None:
+    present = [s is not None for s in scans]
+    if any(present) and not all(present):
+        raise DatasetError(f"{path}: some demonstrations have a 3-D scan and some do not")
+    if not any(present):
+        return
+    ref = scans[0]
+    for k, (d, s) in enumerate(zip(demos, scans)):
+        ok = (
+            s.points.ndim == 2 and s.points.shape[1] == 3 and s.point_labels.shape == (len(s.points),)
+            and s.distance.shape == ref.distance.shape and s.distance.ndim == 3
+            and s.grid_origin.shape == (3,) and s.slot_boxes.shape == (len(d.slot_ids), 2, 3)
+            and s.voxel_size > 0 and np.all(np.isfinite(s.points))
+        )
+        if not ok:
+            raise DatasetError(f"{path}: demonstration {k} has an inconsistent 3-D scan")

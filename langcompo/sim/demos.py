@@ -4,12 +4,15 @@ Either way a demonstration is recorded as the TCP pose actually reached at every
 frame) with the gripper command, the phase starts, the scene-camera image taken before the robot
 moves (robot hidden), its ground-truth segmentation and the coarse rectangle masks the paper
 annotates. A demonstration that fails the task, or whose phase structure differs from the spec, is
-dropped (the caller counts it).
+dropped (the caller counts it). An env with its own 6-DoF demonstrator (a ``scripted_plan`` method,
+e.g. box_in_drawer's) is driven by that instead of the top-down one, and a task with a ``scan:``
+spec is also scanned in 3-D before the robot moves (:mod:`langcompo.sim.scan`).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -28,6 +31,7 @@ class Attempt:
 
     demo: Demo | None
     reason: str = ""
+    scan: Any = None  # a langcompo.sim.scan.Scan for tasks with a scan spec
 
 
 def tcp_pose(env) -> tuple[np.ndarray, np.ndarray]:
@@ -44,29 +48,42 @@ def observe(env, spec: TaskSpec) -> tuple[np.ndarray, np.ndarray, np.ndarray, np
 
 
 def record_scripted(env, spec: TaskSpec, layout: Layout, seed: int, settle: ExecutorConfig | None = None) -> Attempt:
-    """Reset ``env`` to ``layout``, run the scripted top-down demonstrator, and record it."""
+    """Reset ``env`` to ``layout``, run the scripted demonstrator, and record it.
+
+    The top-down one, or the env's own ``scripted_plan`` (6-DoF: per-step orientation targets).
+    """
     env.reset(seed=seed, options={"layout": layout, "reconfigure": True})
     base = env.unwrapped
     image, seg, masks, ids = observe(env, spec)
+    scan = None
+    if spec.scan is not None:
+        from langcompo.sim.scan import capture_scan
+
+        scan = capture_scan(env, spec.scan, ids)
     obj_pos = base.object_positions()
-    kp = next(i for i, s in enumerate(spec.slots) if s.role == "pick")
-    kt = next(i for i, s in enumerate(spec.slots) if s.role == "place")
     start_p, start_q = tcp_pose(env)
-    targets, grip, phases = scripted_targets(
-        spec, start_p, obj_pos[kp], base.slot_instances[kp], obj_pos[kt], base.slot_instances[kt]
-    )
+    plan = getattr(base, "scripted_plan", None)
+    if plan is not None:
+        targets, quats, grip, phases = plan(spec, start_p, start_q)
+    else:
+        kp = next(i for i, s in enumerate(spec.slots) if s.role == "pick")
+        kt = next(i for i, s in enumerate(spec.slots) if s.role == "place")
+        targets, grip, phases = scripted_targets(
+            spec, start_p, obj_pos[kp], base.slot_instances[kp], obj_pos[kt], base.slot_instances[kt]
+        )
+        quats = np.repeat(np.asarray(start_q)[None], len(targets), axis=0)
     pos, quat = [], []
-    for p, g in zip(targets, grip):
-        env.step(_pose_action(env, p, start_q, float(g)))
+    for p, q, g in zip(targets, quats, grip):
+        env.step(_pose_action(env, p, q, float(g)))
         p_now, q_now = tcp_pose(env)
         pos.append(p_now)
         quat.append(q_now)
     for _ in range((settle or ExecutorConfig()).settle_steps):
-        env.step(_pose_action(env, targets[-1], start_q, float(grip[-1])))
+        env.step(_pose_action(env, targets[-1], quats[-1], float(grip[-1])))
     info = base.evaluate()
     if not bool(info["success"][0]):
         return Attempt(None, "failed")
-    return Attempt(_demo((image, seg, masks, ids), obj_pos, pos, quat, grip, phases, seed, layout))
+    return Attempt(_demo((image, seg, masks, ids), obj_pos, pos, quat, grip, phases, seed, layout), scan=scan)
 
 
 def _demo(observed: tuple, obj_pos: np.ndarray, pos: list, quat: list, grip, phases, seed: int, layout: Layout) -> Demo:

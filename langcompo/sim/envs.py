@@ -14,6 +14,8 @@ Every env has a fixed ``scene_camera``; :func:`capture_scene` renders it with th
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from typing import Any, ClassVar
 
 import numpy as np
@@ -132,7 +134,8 @@ class LangcompoTabletopEnv(SceneCameraMixin, BaseEnv):
         """Actor origin resting on the table: centred shapes sit at half their height."""
         if inst.is_mesh:  # mesh instances have their origin at the bottom centre
             return (p.x, p.y, 1e-4)
-        z = {"ball": inst.params.get("radius", 0), "cube": inst.params.get("half_size", 0), "cylinder": inst.params.get("half_height", 0)}
+        z = {"ball": inst.params.get("radius", 0), "cube": inst.params.get("half_size", 0), "cylinder": inst.params.get("half_height", 0),
+             "carton": inst.params.get("half_z", 0)}
         return (p.x, p.y, float(z.get(inst.category, 0.0)) + 1e-4)
 
     def _initialize_episode(self, env_idx: torch.Tensor, options: dict) -> None:
@@ -264,11 +267,9 @@ class LangcompoStackCubeEnv(StockTaskMixin, StackCubeEnv):
         self.slot_actors = [self.cubeA, self.cubeB]
 
 
-def capture_scene(env: BaseEnv) -> tuple[np.ndarray, np.ndarray]:
-    """Render the scene camera with the robot hidden: (rgb uint8 [H, W, 3], segmentation int32 [H, W]).
-
-    The robot's render bodies are made invisible for this one capture; physics is untouched.
-    """
+@contextmanager
+def robot_hidden(env: BaseEnv) -> Iterator[None]:
+    """Make the robot's render bodies invisible inside the block; physics is untouched."""
     base = env.unwrapped
     hidden = []
     for link in base.agent.robot.get_links():
@@ -278,13 +279,23 @@ def capture_scene(env: BaseEnv) -> tuple[np.ndarray, np.ndarray]:
                 hidden.append((body, body.visibility))
                 body.visibility = 0.0
     try:
+        yield
+    finally:
+        for body, visibility in hidden:
+            body.visibility = visibility
+
+
+def capture_scene(env: BaseEnv) -> tuple[np.ndarray, np.ndarray]:
+    """Render the scene camera with the robot hidden: (rgb uint8 [H, W, 3], segmentation int32 [H, W]).
+
+    The robot's render bodies are made invisible for this one capture; physics is untouched.
+    """
+    base = env.unwrapped
+    with robot_hidden(env):
         base.scene.update_render(update_sensors=True, update_human_render_cameras=False)
         camera = base.scene.sensors[SCENE_CAMERA]
         camera.capture()
         obs = camera.get_obs(rgb=True, depth=False, segmentation=True, position=False)
-    finally:
-        for body, visibility in hidden:
-            body.visibility = visibility
     rgb = obs["rgb"][0].cpu().numpy().astype(np.uint8)
     seg = obs["segmentation"][0, ..., 0].cpu().numpy().astype(np.int32)
     return rgb, seg

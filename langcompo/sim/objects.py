@@ -27,6 +27,9 @@ import yaml
 from langcompo.errors import TaskError
 
 CATEGORIES = ("ball", "box", "cup", "paper", "bowl", "cube", "cylinder")
+# Categories of one task's own instance file (``tasks/instances_drawer.yaml``): a closed carton
+# (a dynamic cuboid) and a cabinet with a drawer (an articulation built by langcompo.sim.drawer).
+TASK_CATEGORIES = ("carton", "cabinet")
 SPLITS = ("train", "unseen")
 
 # Required shape parameters per category (metres); mesh instances derive them from their bounds.
@@ -38,10 +41,12 @@ SHAPE_PARAMS: dict[str, tuple[str, ...]] = {
     "bowl": ("radius", "height", "wall"),
     "cube": ("half_size",),
     "cylinder": ("radius", "half_height"),
+    "carton": ("half_x", "half_y", "half_z"),
+    "cabinet": ("bay_width", "depth", "height", "max_opening"),
 }
 
 # Which categories are picked up (dynamic) and which are fixed targets (kinematic).
-DYNAMIC = {"ball", "cup", "cube", "cylinder"}
+DYNAMIC = {"ball", "cup", "cube", "cylinder", "carton"}
 
 
 @dataclass(frozen=True)
@@ -56,8 +61,9 @@ class ObjectInstance:
     params: dict[str, Any] = field(default_factory=dict, hash=False, compare=False)
 
     def __post_init__(self) -> None:
-        if self.category not in CATEGORIES:
-            raise TaskError(f"instance {self.id!r}: unknown category {self.category!r} (known: {', '.join(CATEGORIES)})")
+        if self.category not in CATEGORIES + TASK_CATEGORIES:
+            known = ", ".join(CATEGORIES + TASK_CATEGORIES)
+            raise TaskError(f"instance {self.id!r}: unknown category {self.category!r} (known: {known})")
         if self.split not in SPLITS:
             raise TaskError(f"instance {self.id!r}: split must be one of {SPLITS}, got {self.split!r}")
         missing = [p for p in SHAPE_PARAMS[self.category] if p not in self.params]
@@ -76,6 +82,10 @@ class ObjectInstance:
             return float(math.hypot(p["half_x"], p["half_y"]))
         if self.category == "cube":
             return float(p["half_size"]) * math.sqrt(2)
+        if self.category == "carton":
+            return float(math.hypot(p["half_x"], p["half_y"]))
+        if self.category == "cabinet":  # a fixture: its task's slot ranges keep the others clear
+            return 0.0
         raise AssertionError(self.category)
 
     @property
@@ -90,6 +100,8 @@ class ObjectInstance:
             return float(p["radius"])
         if self.category == "cube":
             return float(p["half_size"])
+        if self.category == "carton":
+            return float(p["half_z"])
         if self.category == "cylinder":
             return float(max(p["half_height"] - 0.015, p["half_height"] * 0.6))
         if self.category == "cup":
@@ -109,6 +121,8 @@ class ObjectInstance:
                 "box": p.get("height", 0),
                 "bowl": p.get("height", 0),
                 "paper": 0.002,
+                "carton": 2 * p.get("half_z", 0),
+                "cabinet": p.get("height", 0),
             }[self.category]
         )
 
@@ -264,6 +278,10 @@ def build_instance(scene: Any, inst: ObjectInstance, name: str, initial_xyz: tup
         n_shapes = 1
     elif inst.category == "cube":
         box(sapien.Pose(), [p["half_size"]] * 3)
+    elif inst.category == "carton":
+        box(sapien.Pose(), [p["half_x"], p["half_y"], p["half_z"]])
+    elif inst.category == "cabinet":
+        raise TaskError(f"instance {inst.id!r}: cabinets are articulations, built by langcompo.sim.drawer.build_cabinet")
     elif inst.category == "cylinder":
         vertical = sapien.Pose(q=[math.cos(math.pi / 4), 0, math.sin(math.pi / 4), 0])  # PhysX cylinders lie along x
         builder.add_cylinder_collision(pose=vertical, radius=p["radius"], half_length=p["half_height"], material=physical)

@@ -3,13 +3,16 @@
 A spec names the ManiSkill environment, the object slots (category, default prompt, role and
 position range), the scene camera, the phase lengths that make demonstrations time-aligned (their
 sum is the trajectory length T), the number of distractors, and the instance file whose ``train``
-and ``unseen`` splits the task draws from.
+and ``unseen`` splits the task draws from. A 3-D task adds an optional ``scan:`` block
+(:class:`ScanSpec`): the depth cameras it is scanned with, the workspace bounds and voxel size of
+its distance field, and the occupancy threshold epsilon.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
+import math
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -44,6 +47,28 @@ class CameraSpec:
 
 
 @dataclass(frozen=True)
+class ScanSpec:
+    """A 3-D scan: depth cameras (each a :class:`CameraSpec`), and the voxel grid of the distance field.
+
+    ``lo``/``hi``: world-frame workspace bounds (metres) the grid covers; ``voxel_size`` its cell
+    edge; ``epsilon``: occupancy is distance < epsilon (the paper's 0.02 m); ``box_pad``: margin
+    added around each slot's points for its coarse 3-D box.
+    """
+
+    cameras: tuple[CameraSpec, ...]
+    lo: tuple[float, float, float]
+    hi: tuple[float, float, float]
+    voxel_size: float = 0.0075
+    epsilon: float = 0.02
+    box_pad: float = 0.01
+
+    @property
+    def grid_shape(self) -> tuple[int, int, int]:
+        """Cells per axis (X, Y, Z): enough to cover ``lo``..``hi``."""
+        return tuple(math.ceil((h - l) / self.voxel_size - 1e-6) for l, h in zip(self.lo, self.hi))  # type: ignore[return-value]
+
+
+@dataclass(frozen=True)
 class TaskSpec:
     name: str
     env_id: str
@@ -56,6 +81,7 @@ class TaskSpec:
     distractor_categories: tuple[str, ...] = ()
     settle_steps: int = 20
     instances: str = "instances.yaml"
+    scan: ScanSpec | None = None
 
     @property
     def T(self) -> int:  # noqa: N802 - the paper's symbol
@@ -73,20 +99,23 @@ class TaskSpec:
     @property
     def digest(self) -> str:
         """A short hash of the spec, stored in datasets and models to detect a changed task."""
-        return hashlib.sha256(json.dumps(asdict(self), sort_keys=True).encode()).hexdigest()[:16]
+        data = asdict(self)
+        if data.get("scan") is None:  # specs without a scan hash as they did before it existed
+            data.pop("scan", None)
+        return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16]
 
     def instances_path(self) -> Path:
         return (TASKS_DIR / self.instances).resolve()
 
 
 def available_tasks() -> list[str]:
-    return sorted(p.stem for p in TASKS_DIR.glob("*.yaml") if p.stem != "instances")
+    return sorted(p.stem for p in TASKS_DIR.glob("*.yaml") if not p.stem.startswith("instances"))
 
 
 def load_task(name: str) -> TaskSpec:
     """Load ``tasks/<name>.yaml``; an unknown name or an invalid file raises :class:`TaskError`."""
     path = TASKS_DIR / f"{name}.yaml"
-    if not path.is_file() or name == "instances":
+    if not path.is_file() or name.startswith("instances"):
         raise TaskError(f"unknown task {name!r} (available: {', '.join(available_tasks())})")
     try:
         data = yaml.safe_load(path.read_text())
@@ -102,6 +131,8 @@ def load_task(name: str) -> TaskSpec:
             for s in data.pop("slots")
         )
         camera = CameraSpec(**{k: tuple(v) if isinstance(v, list) else v for k, v in data.pop("camera", {}).items()})
+        if "scan" in data:
+            data["scan"] = _scan_spec(data.pop("scan"))
         if "distractor_categories" in data:
             data["distractor_categories"] = tuple(data["distractor_categories"])
         spec = TaskSpec(slots=slots, camera=camera, **data)
@@ -115,3 +146,17 @@ def load_task(name: str) -> TaskSpec:
     if spec.demonstrator not in ("scripted", "mplib"):
         raise TaskError(f"task {name}: demonstrator must be scripted or mplib")
     return spec
+
+
+def _scan_spec(data: dict) -> ScanSpec:
+    """A ``scan:`` block: ``cameras`` (eye/target each), shared ``width``/``height``/``fov``, ``lo``/``hi``."""
+    shared = {k: data.pop(k) for k in ("width", "height", "fov") if k in data}
+    cameras = tuple(
+        CameraSpec(**shared, **{k: tuple(v) if isinstance(v, list) else v for k, v in c.items()}) for c in data.pop("cameras")
+    )
+    if not cameras:
+        raise KeyError("scan.cameras")
+    scan = ScanSpec(cameras=cameras, lo=tuple(data.pop("lo")), hi=tuple(data.pop("hi")), **data)  # type: ignore[arg-type]
+    if any(h <= l for l, h in zip(scan.lo, scan.hi)) or scan.voxel_size <= 0 or scan.epsilon <= 0:
+        raise TypeError("scan: empty bounds or a non-positive voxel size / epsilon")
+    return scan

@@ -1,0 +1,201 @@
+"""3-D scene scans: multi-view depth fused into a point cloud, a distance field, occupancy, 3-D slot boxes.
+
+The paper's 3-D task scans the scene from several predefined camera poses, estimates a Euclidean
+(signed) distance field and marks ``ESDF < epsilon`` (0.02 m) as occupied. Here, with the robot
+hidden (as :func:`~langcompo.sim.envs.capture_scene` does):
+
+1. every scan camera renders depth and the simulator's per-actor segmentation;
+2. :func:`backproject` lifts each valid pixel to the world frame (OpenCV intrinsics and
+   world-to-camera extrinsics, pixel centres at ``u + 0.5``); :func:`fuse` concatenates the views
+   and keeps the points inside the workspace bounds, each labelled with its segmentation id;
+3. :func:`distance_field` voxelises the points on the task's grid (surface voxels) and takes
+   ``scipy.ndimage.distance_transform_edt`` to them. The sign comes from space carving: a voxel
+   some camera sees in front of its depth is free (positive distance); one no camera sees free is
+   inside or unobserved (negative), so solid objects and the table are occupied throughout, as
+   with an ESDF. Surface voxels are 0;
+4. :func:`slot_boxes`: each slot's labelled points, coarsened to an axis-aligned box padded by
+   ``box_pad`` (the 3-D counterpart of the 2-D rectangles of :mod:`langcompo.sim.masks`).
+
+Grid convention: ``distance[i, j, k]`` is the value at the voxel centre
+``grid_origin + voxel_size * (i, j, k)`` (x, y, z in metres, world frame).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage
+
+from langcompo.sim.spec import ScanSpec
+
+
+@dataclass
+class DepthView:
+    """One camera's depth image (metres along the optical axis, 0 = no hit) with its parameters."""
+
+    depth: np.ndarray  # float32 [H, W]
+    segmentation: np.ndarray  # int32 [H, W]
+    intrinsic: np.ndarray  # float [3, 3], OpenCV
+    extrinsic: np.ndarray  # float [3, 4] or [4, 4], world -> OpenCV camera
+
+
+@dataclass
+class Scan:
+    """A fused scan of one scene and its fields (see the module docstring for conventions)."""
+
+    points: np.ndarray  # float32 [P, 3], world frame
+    point_labels: np.ndarray  # int32 [P], segmentation id of each point
+    distance: np.ndarray  # float16/32 [X, Y, Z], signed distance (metres)
+    grid_origin: np.ndarray  # float32 [3], centre of voxel (0, 0, 0)
+    voxel_size: float
+    slot_boxes: np.ndarray  # float32 [N, 2, 3], (min, max) corner per slot
+    epsilon: float = 0.02
+
+    def occupancy(self, epsilon: float | None = None) -> np.ndarray:
+        """bool [X, Y, Z]: distance < epsilon (the paper's occupancy from the ESDF)."""
+        return np.asarray(self.distance, np.float32) < (self.epsilon if epsilon is None else epsilon)
+
+    def grid_points(self) -> np.ndarray:
+        """float32 [X, Y, Z, 3]: the world position of every voxel centre."""
+        return grid_centres(self.grid_origin, self.voxel_size, self.distance.shape)
+
+    def box_masks(self) -> np.ndarray:
+        """bool [N, X, Y, Z]: the voxels whose centres lie in each slot's box."""
+        c = self.grid_points()
+        lo, hi = self.slot_boxes[:, 0], self.slot_boxes[:, 1]
+        return np.stack([((c >= lo[n]) & (c <= hi[n])).all(axis=-1) for n in range(len(self.slot_boxes))])
+
+
+def grid_centres(origin: np.ndarray, voxel_size: float, shape: tuple[int, ...]) -> np.ndarray:
+    axes = [origin[d] + voxel_size * np.arange(shape[d], dtype=np.float32) for d in range(3)]
+    return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).astype(np.float32)
+
+
+def grid_of(scan: ScanSpec) -> tuple[np.ndarray, tuple[int, int, int]]:
+    """The grid's origin (centre of voxel 0) and shape for a scan spec's bounds."""
+    return np.asarray(scan.lo, np.float32) + scan.voxel_size / 2, scan.grid_shape
+
+
+def backproject(depth: np.ndarray, intrinsic: np.ndarray, extrinsic: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """World points [H * W, 3] of a depth image and which are valid (depth > 0) [H * W]."""
+    h, w = depth.shape
+    v, u = np.mgrid[0:h, 0:w]
+    z = depth.reshape(-1).astype(np.float64)
+    pix = np.stack([u.reshape(-1) + 0.5, v.reshape(-1) + 0.5, np.ones(h * w)], axis=0)  # [3, HW]
+    cam = (np.linalg.inv(intrinsic) @ pix) * z  # [3, HW], OpenCV camera frame
+    ext = np.asarray(extrinsic, np.float64)[:3]
+    rot, t = ext[:, :3], ext[:, 3]
+    world = (rot.T @ (cam - t[:, None])).T
+    return world.astype(np.float32), z > 0
+
+
+def fuse(views: list[DepthView], lo, hi) -> tuple[np.ndarray, np.ndarray]:
+    """All views' valid points inside the bounds ``lo``..``hi``: points [P, 3] and their labels [P]."""
+    pts, labels = [], []
+    lo, hi = np.asarray(lo, np.float32), np.asarray(hi, np.float32)
+    for view in views:
+        p, valid = backproject(view.depth, view.intrinsic, view.extrinsic)
+        keep = valid & (p >= lo).all(axis=1) & (p <= hi).all(axis=1)
+        pts.append(p[keep])
+        labels.append(view.segmentation.reshape(-1)[keep].astype(np.int32))
+    return np.concatenate(pts), np.concatenate(labels)
+
+
+def free_space(views: list[DepthView], centres: np.ndarray, margin: float) -> np.ndarray:
+    """bool [...]: voxel centres that some camera sees in front of its depth (by more than ``margin``).
+
+    A pixel without a hit (depth 0) sees free space all along its ray.
+    """
+    flat = centres.reshape(-1, 3).astype(np.float64)
+    free = np.zeros(len(flat), bool)
+    for view in views:
+        ext = np.asarray(view.extrinsic, np.float64)[:3]
+        cam = flat @ ext[:, :3].T + ext[:, 3]
+        z = cam[:, 2]
+        front = z > 1e-6
+        uvw = cam[front] @ np.asarray(view.intrinsic, np.float64).T
+        u = np.floor(uvw[:, 0] / uvw[:, 2]).astype(np.int64)
+        v = np.floor(uvw[:, 1] / uvw[:, 2]).astype(np.int64)
+        h, w = view.depth.shape
+        inside = (u >= 0) & (u < w) & (v >= 0) & (v < h)
+        idx = np.flatnonzero(front)[inside]
+        d = view.depth[v[inside], u[inside]].astype(np.float64)
+        free[idx] |= (d <= 0) | (z[idx] < d - margin)
+    return free.reshape(centres.shape[:-1])
+
+
+def distance_field(points: np.ndarray, views: list[DepthView] | None, origin: np.ndarray, voxel_size: float,
+                   shape: tuple[int, int, int]) -> np.ndarray:
+    """float32 [X, Y, Z]: distance (metres) from each voxel centre to the nearest surface voxel.
+
+    Surface voxels (holding a point) are 0. With ``views`` the field is signed: voxels no view sees
+    as free space are negative (inside or unobserved); without, it is unsigned.
+    """
+    idx = np.floor((points - (origin - voxel_size / 2)) / voxel_size).astype(np.int64)
+    ok = ((idx >= 0) & (idx < np.asarray(shape))).all(axis=1)
+    surface = np.zeros(shape, bool)
+    surface[tuple(idx[ok].T)] = True
+    if not surface.any():
+        raise ValueError("no scanned point lies inside the grid")
+    dist = ndimage.distance_transform_edt(~surface).astype(np.float32) * voxel_size
+    if views is not None:
+        free = free_space(views, grid_centres(origin, voxel_size, shape), margin=voxel_size)
+        dist[~free & ~surface] *= -1.0
+    return dist
+
+
+def slot_boxes(points: np.ndarray, labels: np.ndarray, slot_ids: np.ndarray, pad: float) -> np.ndarray:
+    """float32 [N, 2, 3]: each slot's points' axis-aligned bounds, padded; NaN for an unseen slot."""
+    out = np.full((len(slot_ids), 2, 3), np.nan, np.float32)
+    for n, sid in enumerate(slot_ids):
+        mine = points[labels == sid]
+        if len(mine):
+            out[n, 0], out[n, 1] = mine.min(axis=0) - pad, mine.max(axis=0) + pad
+    return out
+
+
+def scan_from_views(views: list[DepthView], scan: ScanSpec, slot_ids: np.ndarray) -> Scan:
+    """Fuse ``views`` and compute the fields of a :class:`Scan` on ``scan``'s grid."""
+    points, labels = fuse(views, scan.lo, scan.hi)
+    origin, shape = grid_of(scan)
+    dist = distance_field(points, views, origin, scan.voxel_size, shape)
+    return Scan(points, labels, dist.astype(np.float16), origin.astype(np.float32), float(scan.voxel_size),
+                slot_boxes(points, labels, slot_ids, scan.box_pad), float(scan.epsilon))
+
+
+# ------------------------------------------------------------------------------------------------
+# Capturing from a ManiSkill env
+# ------------------------------------------------------------------------------------------------
+
+
+def capture_views(env, prefix: str = "scan_") -> list[DepthView]:
+    """Render every scan camera (sensors named ``prefix*``) with the robot hidden."""
+    from langcompo.sim.envs import robot_hidden
+
+    base = env.unwrapped
+    names = sorted(n for n in base.scene.sensors if n.startswith(prefix))
+    if not names:
+        raise ValueError(f"{type(base).__name__} has no scan cameras ({prefix}*)")
+    views = []
+    with robot_hidden(env):
+        base.scene.update_render(update_sensors=True, update_human_render_cameras=False)
+        for name in names:
+            camera = base.scene.sensors[name]
+            camera.capture()
+            obs = camera.get_obs(rgb=False, depth=True, segmentation=True, position=False)
+            params = camera.get_params()
+            views.append(
+                DepthView(
+                    depth=obs["depth"][0, ..., 0].cpu().numpy().astype(np.float32) / 1000.0,  # mm -> m
+                    segmentation=obs["segmentation"][0, ..., 0].cpu().numpy().astype(np.int32),
+                    intrinsic=params["intrinsic_cv"][0].cpu().numpy().astype(np.float64),
+                    extrinsic=params["extrinsic_cv"][0].cpu().numpy().astype(np.float64),
+                )
+            )
+    return views
+
+
+def capture_scan(env, scan: ScanSpec, slot_ids: np.ndarray) -> Scan:
+    """Scan the env's current scene: fused points, signed distance field and 3-D slot boxes."""
+    return scan_from_views(capture_views(env), scan, slot_ids)
