@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
-from typing import Optional
 
 import typer
 from rich.console import Console
@@ -57,7 +56,7 @@ def collect(
     out_path: Path = typer.Option(..., "--out", help="HDF5 file to write."),
     overwrite: bool = typer.Option(False, help="Replace an existing file."),
     uniform: bool = typer.Option(False, help="Uniform positions even for the train split (held-out scenes of training objects)."),
-    instances: Optional[Path] = InstancesOpt,
+    instances: Path | None = InstancesOpt,
 ) -> None:
     """Record demonstrations into one HDF5 file (resumable; refuses to overwrite unless asked)."""
     from langcompo.sim.collect import collect as run
@@ -70,8 +69,8 @@ def collect(
 @app.command()
 def replay(
     dataset: Path = typer.Argument(..., help="A dataset written by `langcompo collect`."),
-    limit: Optional[int] = typer.Option(None, help="Replay only the first N demonstrations."),
-    instances: Optional[Path] = InstancesOpt,
+    limit: int | None = typer.Option(None, help="Replay only the first N demonstrations."),
+    instances: Path | None = InstancesOpt,
 ) -> None:
     """Run recorded TCP trajectories through the common executor and report ManiSkill's success."""
     from langcompo.sim.collect import replay as run
@@ -108,16 +107,16 @@ def train(
     perception: str = typer.Option("segmenter", help="segmenter (prompts -> colorized images) or rgb (images + coarse masks)."),
     segmenter: str = typer.Option("embedded", help="Backend that segments the demonstration images: embedded, grounded-sam, oracle."),
     seed: int = typer.Option(0, help="Training seed."),
-    config: Optional[Path] = typer.Option(None, help="A JSON PipelineConfig overriding the defaults."),
+    config: Path | None = typer.Option(None, help="A JSON PipelineConfig overriding the defaults."),
 ) -> None:
     """Segment the demonstrations, train the scene model, relabel the latents, train the motion model."""
     import json
 
-    from langcompo.pipeline import PipelineConfig
+    from langcompo.pipeline import pipeline_config
     from langcompo.pipeline import train as run_train
 
     base = json.loads(config.read_text()) if config else {}
-    cfg = PipelineConfig.from_dict({**base, "perception": perception, "segmenter": segmenter, "seed": seed})
+    cfg = pipeline_config(task, {**base, "perception": perception, "segmenter": segmenter, "seed": seed})  # 3-D tasks drop the first two
     run = run_train(task, data, out_dir, cfg)
     out.print(f"trained {task} on {run.header['demos']} demonstrations into {out_dir}")
 
@@ -127,7 +126,7 @@ def generate(
     image: Path = typer.Argument(..., help="Scene image (PNG/JPEG), the task camera's view."),
     prompt: list[str] = typer.Option(None, "--prompt", "-p", help="One prompt per object slot, in the task's slot order."),
     model: Path = typer.Option(..., "--model", help="A run folder from `langcompo train`."),
-    segmenter: Optional[str] = typer.Option(None, help="embedded, grounded-sam (oracle needs a live scene: use execute)."),
+    segmenter: str | None = typer.Option(None, help="embedded, grounded-sam (oracle needs a live scene: use execute)."),
     out_dir: Path = typer.Option(..., "--out", help="Folder for the trajectory, images and panel."),
     as_json: bool = typer.Option(False, "--json", help="Print the trajectory JSON on stdout."),
 ) -> None:
@@ -163,10 +162,10 @@ def execute(
     episodes: int = typer.Option(1, help="Run this many consecutive seeds and report the success rate."),
     split: str = typer.Option("unseen", help="Instances to build the scene from: train or unseen."),
     prompt: list[str] = typer.Option(None, "--prompt", "-p", help="Prompts (default: the task's)."),
-    segmenter: Optional[str] = typer.Option(None, help="embedded, grounded-sam or oracle."),
-    video: Optional[Path] = typer.Option(None, help="Write an mp4 of the rollout (single episode)."),
-    out_dir: Optional[Path] = typer.Option(None, "--out", help="Also write the generation's files (single episode) or results.json."),
-    instances: Optional[Path] = InstancesOpt,
+    segmenter: str | None = typer.Option(None, help="embedded, grounded-sam or oracle."),
+    video: Path | None = typer.Option(None, help="Write an mp4 of the rollout (single episode)."),
+    out_dir: Path | None = typer.Option(None, "--out", help="Also write the generation's files (single episode) or results.json."),
+    instances: Path | None = InstancesOpt,
 ) -> None:
     """Generate for simulated scenes and run them in ManiSkill; report success."""
     from langcompo.pipeline import Run, execute_many
@@ -191,8 +190,8 @@ def segment_cmd(
     out_dir: Path = typer.Option(..., "--out", help="Folder for colorized.png, mask_*.png and overlay.png."),
     segmenter: str = typer.Option("embedded", help="embedded or grounded-sam."),
     keep_background: bool = typer.Option(False, help="Colorize on the original image instead of a plain background."),
-    weights: Optional[Path] = typer.Option(None, help="Embedded segmenter checkpoint folder (default: the shipped one)."),
-    model_path: Optional[Path] = typer.Option(None, "--model-path", help="grounded-sam: folder holding grounding-dino and sam model folders."),
+    weights: Path | None = typer.Option(None, help="Embedded segmenter checkpoint folder (default: the shipped one)."),
+    model_path: Path | None = typer.Option(None, "--model-path", help="grounded-sam: folder holding grounding-dino and sam model folders."),
 ) -> None:
     """Segment an image with text prompts; write the colorized image, the masks and an overlay."""
     from langcompo.segment.command import segment_to_dir
@@ -212,11 +211,11 @@ def segment_cmd(
 @app.command()
 def trial(
     script: Path = typer.Argument(..., help="A trial script (prompts/trials/*.yaml)."),
-    model: Optional[Path] = typer.Option(None, "--model", help="Run folder (default: the script's)."),
-    segmenter: Optional[str] = typer.Option(None, help="embedded, grounded-sam or oracle."),
-    out_dir: Optional[Path] = typer.Option(None, "--out", help="Folder for results.json and per-step panels."),
+    model: Path | None = typer.Option(None, "--model", help="Run folder (default: the script's)."),
+    segmenter: str | None = typer.Option(None, help="embedded, grounded-sam or oracle."),
+    out_dir: Path | None = typer.Option(None, "--out", help="Folder for results.json and per-step panels."),
     video: bool = typer.Option(False, help="Write an mp4 per step."),
-    instances: Optional[Path] = InstancesOpt,
+    instances: Path | None = InstancesOpt,
 ) -> None:
     """Scripted multi-object trials: per step segment the current scene, generate, execute; a table at the end."""
     from langcompo.trial import trial_command
@@ -229,15 +228,67 @@ def shell(
     task: str = typer.Argument(..., help="Task name."),
     model: Path = typer.Option(..., "--model", help="Run folder from `langcompo train`."),
     seed: int = typer.Option(0, help="Scene seed."),
-    segmenter: Optional[str] = typer.Option(None, help="embedded, grounded-sam or oracle."),
-    out_dir: Optional[Path] = typer.Option(None, "--out", help="Folder for per-step files (default runs/shell/<time>)."),
+    segmenter: str | None = typer.Option(None, help="embedded, grounded-sam or oracle."),
+    out_dir: Path | None = typer.Option(None, "--out", help="Folder for per-step files (default runs/shell/<time>)."),
     video: bool = typer.Option(True, help="Write an mp4 per execution."),
-    instances: Optional[Path] = InstancesOpt,
+    instances: Path | None = InstancesOpt,
 ) -> None:
     """Interactive prompting of a live multi-object scene (type `help` inside)."""
     from langcompo.shell import shell_command
 
     raise typer.Exit(shell_command(task, model, instances, seed, segmenter, out_dir, video=video))
+
+
+@app.command()
+def evaluate(
+    task: str = typer.Argument(..., help="Task name (see `langcompo tasks`)."),
+    method: str = typer.Option("ours", help="ours, ours_no_gating, cnn_film, cnn_cnmp, diffusion_policy, dino_film."),
+    demos: int = typer.Option(20, help="Training demonstrations (the first N of the task's training pool)."),
+    seed: int = typer.Option(0, help="Training seed."),
+    episodes: int = typer.Option(20, help="Unseen-instance scenes to execute."),
+    heldout: int = typer.Option(10, help="Unseen-instance demonstrations MED is measured on."),
+    segmenter: list[str] = typer.Option(["oracle"], help="Test-time segmenter(s) for ours (repeatable)."),
+    dino: Path | None = typer.Option(None, help="Local DINOv2 weights (for dino_film)."),
+    out_dir: Path = typer.Option(Path("runs/evaluate"), "--out", help="Folder of the job (idempotent)."),
+) -> None:
+    """Train one method on one task and measure MED and success on unseen instances."""
+    from langcompo.evaluate.data import ensure_task_data
+    from langcompo.evaluate.jobs import Job, SweepConfig, run_job
+
+    try:
+        config = SweepConfig(name="evaluate", tasks=(task,), methods=(method,), train_sizes=(demos,), seeds=(seed,), episodes=episodes,
+                             heldout=heldout, segmenters=tuple(segmenter), dino_path=str(dino or ""), pool=max(50, demos))
+    except ValueError as exc:
+        raise LangcompoError(str(exc)) from exc
+    ensure_task_data(task, config.pool_size, heldout)
+    result = run_job(Job(task, method, demos, seed), config, out_dir)
+    for seg, med in result["med_cm"].items():
+        ok = result["success"].get(seg)
+        out.print(f"{task} {method} ({seg}): MED {med['mean']:.2f} ± {med['std']:.2f} cm"
+                  + (f", success {ok['rate']:.2f} on {len(ok['episodes'])} unseen scenes" if ok else ""))
+
+
+@app.command()
+def sweep(
+    manifest: Path = typer.Argument(..., help="Sweep manifest (tasks/sweeps/*.yaml)."),
+    out_dir: Path | None = typer.Option(None, "--out", help="Sweep folder (default: runs/sweeps/<name>)."),
+    backend: str = typer.Option("local", help="local (process pool) or ray."),
+    workers: int = typer.Option(1, help="Local worker processes (one torch thread each)."),
+    dino: Path | None = typer.Option(None, help="Local DINOv2 weights: adds the dino_film jobs."),
+    task: list[str] = typer.Option([], "--task", help="Run only these of the manifest's tasks (repeatable)."),
+) -> None:
+    """Run a sweep's jobs (idempotent, resumable) and write its report: Table I, JSON, plots."""
+    from dataclasses import replace
+
+    from langcompo.evaluate.jobs import SweepConfig
+    from langcompo.evaluate.sweep import run_sweep
+
+    config = SweepConfig.load(manifest)
+    if dino is not None:
+        config = replace(config, dino_path=str(dino), methods=tuple(dict.fromkeys((*config.methods, "dino_film"))))
+    report = run_sweep(config, out_dir or Path("runs/sweeps") / config.name, backend=backend, workers=workers, tasks=tuple(task) or None)
+    out.print((report / "report.md").read_text(), markup=False, highlight=False)
+    out.print(f"report: {report}")
 
 
 segmenter_app = typer.Typer(no_args_is_help=True, help="The embedded text-grounded segmenter.")
@@ -246,7 +297,7 @@ app.add_typer(segmenter_app, name="segmenter")
 
 @segmenter_app.command("train")
 def segmenter_train(
-    out_dir: Optional[Path] = typer.Option(None, "--out", help="Checkpoint folder (default: the shipped weights' folder)."),
+    out_dir: Path | None = typer.Option(None, "--out", help="Checkpoint folder (default: the shipped weights' folder)."),
     scenes: int = typer.Option(2000, help="ManiSkill training scenes to render (cached under runs/segmenter)."),
     steps: int = typer.Option(1500, help="Training steps (the shipped weights: 1500)."),
     seed: int = typer.Option(0),
@@ -261,7 +312,7 @@ def segmenter_train(
 
 @segmenter_app.command("evaluate")
 def segmenter_evaluate(
-    weights: Optional[Path] = typer.Option(None, help="Checkpoint folder (default: the shipped weights)."),
+    weights: Path | None = typer.Option(None, help="Checkpoint folder (default: the shipped weights)."),
     per_task: int = typer.Option(30, help="Unseen-instance scenes per task."),
     seed: int = typer.Option(1),
 ) -> None:

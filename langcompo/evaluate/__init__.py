@@ -1,0 +1,14 @@
+"""Evaluation of the method against the paper's image-based baselines (Sec. V-A, Table I).
+
+Model, data and runner are kept apart (as diffusion_policy does):
+
+- :mod:`~langcompo.evaluate.baselines`: CNN-FiLM, CNN-CNMP, Diffusion Policy, DINO-FiLM models;
+- :mod:`~langcompo.evaluate.policies`: every method (ours, ours w/o gating, the baselines) behind
+  one ``predict(observation) -> Trajectory`` interface;
+- :mod:`~langcompo.evaluate.data`: the shared training pools and unseen held-out sets;
+- :mod:`~langcompo.evaluate.robustness`: incomplete masks, temporal warping, distractors;
+- :mod:`~langcompo.evaluate.metrics`: MED on held-out demonstrations, success in ManiSkill;
+- :mod:`~langcompo.evaluate.jobs`: the sweep manifest, one idempotent folder per job;
+- :mod:`~langcompo.evaluate.sweep`: local process pool or Ray backends;
+- :mod:`~langcompo.evaluate.report`: Table I Markdown, JSON, data-efficiency plots (Fig. 7).
+"""

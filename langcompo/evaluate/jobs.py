@@ -1,0 +1,221 @@
+"""A sweep as a job manifest: tasks x methods x training sizes x seeds (x robustness variants).
+
+Each :class:`Job` owns one idempotent output folder under ``<root>/jobs/``::
+
+    jobs/<task>/<method>/<variant>/n<size>_s<seed>/
+        job.json      the job and the sweep settings it depends on (a folder holding another job's
+                      settings is an error, not silently overwritten)
+        model/        the trained run folder (ours) or baseline checkpoint; resumable
+        result.json   written last and atomically: MED and success per test segmenter
+
+A job whose ``result.json`` exists is not run again, so an interrupted sweep resumes where it
+stopped, and a sweep over more seeds reuses the jobs it shares with a smaller one.
+"""
+
+from __future__ import annotations
+
+import shutil
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+from langcompo.config import Config, check
+from langcompo.errors import LangcompoError
+from langcompo.evaluate import robustness
+from langcompo.evaluate.data import heldout_path, load_subset, train_path
+from langcompo.evaluate.metrics import heldout_med, success_episodes
+from langcompo.evaluate.policies import METHODS, OURS, load_policy
+from langcompo.io import read_json, write_json
+from langcompo.sim.dataset import Dataset, load_dataset
+from langcompo.sim.spec import load_task
+
+
+@dataclass
+class SweepConfig(Config):
+    """What a sweep runs (``tasks/sweeps/*.yaml``) and how each job is measured.
+
+    episodes: unseen-instance scenes executed per job, seeds ``episode_seed ...``; heldout: unseen
+    demonstrations MED is measured on; segmenters: the test-time segmenters ours is evaluated with
+    (baselines see raw RGB); variants: ``none`` plus robustness perturbations, run at
+    ``robustness_size`` demonstrations; ours / baselines: config overrides (nested dicts) for
+    ``PipelineConfig`` and per baseline method; dino_path: local DINOv2 weights (dino_film jobs are
+    skipped without them).
+    """
+
+    name: str = "sweep"
+    tasks: tuple[str, ...] = ("ball_in_box",)
+    methods: tuple[str, ...] = ("ours", "ours_no_gating", "cnn_film", "cnn_cnmp", "diffusion_policy")
+    train_sizes: tuple[int, ...] = (20, 50)
+    seeds: tuple[int, ...] = (0, 1, 2)
+    episodes: int = 20
+    episode_seed: int = 100
+    heldout: int = 10
+    segmenters: tuple[str, ...] = ("oracle",)
+    variants: tuple[str, ...] = ("none",)
+    robustness_size: int = 20
+    incomplete_k: int = 5
+    warp_strength: float = 0.5
+    distractors: int = 2
+    dino_path: str = ""
+    ours: dict = field(default_factory=dict)
+    baselines: dict = field(default_factory=dict)
+    data_dir: str = "data"
+    pool: int = 50
+
+    def validate(self) -> None:
+        check(len(self.tasks) > 0 and len(self.methods) > 0, "a sweep needs tasks and methods")
+        bad = [m for m in self.methods if m not in METHODS]
+        check(not bad, f"unknown methods {bad}; known: {list(METHODS)}")
+        bad = [v for v in self.variants if v not in robustness.VARIANTS]
+        check(not bad, f"unknown variants {bad}; known: {list(robustness.VARIANTS)}")
+        check(all(n >= 1 for n in self.train_sizes) and self.robustness_size >= 1, "training sizes must be >= 1")
+        check(self.episodes >= 0 and self.heldout >= 1, "episodes must be >= 0 and heldout >= 1")
+        check(all(s in ("oracle", "embedded", "grounded-sam") for s in self.segmenters) and self.segmenters, "segmenters: oracle, embedded, grounded-sam")
+        check(0 <= self.warp_strength < 1, "warp_strength must be in [0, 1)")
+        largest = max([*self.train_sizes, self.robustness_size if set(self.variants) - {"none"} else 0])
+        check(self.pool >= largest, f"pool ({self.pool}) must hold the largest training size ({largest})")
+
+    @property
+    def pool_size(self) -> int:
+        """Demonstrations in each task's training pool (shared by sweeps with the same pool)."""
+        return self.pool
+
+    @classmethod
+    def load(cls, path: str | Path) -> SweepConfig:
+        import yaml
+
+        path = Path(path)
+        if not path.is_file():
+            raise LangcompoError(f"no sweep manifest at {path}")
+        try:
+            return cls.from_dict(yaml.safe_load(path.read_text()) or {})
+        except (ValueError, TypeError) as exc:
+            raise LangcompoError(f"{path}: {exc}") from exc
+
+
+@dataclass(frozen=True)
+class Job:
+    task: str
+    method: str
+    train_size: int
+    seed: int
+    variant: str = "none"
+
+    @property
+    def key(self) -> str:
+        return f"{self.task}/{self.method}/{self.variant}/n{self.train_size}_s{self.seed}"
+
+
+def manifest(config: SweepConfig) -> list[Job]:
+    """Every job of the sweep; ``ours`` comes before ``ours_no_gating`` so the latter reuses its scene model."""
+    methods = [m for m in config.methods if m != "dino_film" or config.dino_path]
+    jobs = []
+    for task in config.tasks:
+        for seed in config.seeds:
+            for size in config.train_sizes:
+                jobs += [Job(task, m, size, seed) for m in methods]
+            for variant in config.variants:
+                if variant != "none":
+                    jobs += [Job(task, m, config.robustness_size, seed, variant) for m in methods]
+    return sorted(jobs, key=lambda j: (j.task, j.seed, robustness.VARIANTS.index(j.variant), j.train_size, METHODS.index(j.method)))
+
+
+def waves(jobs: list[Job]) -> list[list[Job]]:
+    """Jobs in two waves: the second (``ours_no_gating``, distractor tests) reuses the first's models."""
+    first = [j for j in jobs if j.method != "ours_no_gating" and j.variant != "distractors"]
+    return [w for w in (first, [j for j in jobs if j not in first]) if w]
+
+
+def _job_settings(job: Job, config: SweepConfig) -> dict:
+    """What a job's result depends on: the job and the sweep fields it reads."""
+    keys = ("episodes", "episode_seed", "heldout", "segmenters", "ours", "data_dir", "pool", "incomplete_k", "warp_strength", "distractors")
+    settings = {"job": asdict(job), **{k: getattr(config, k) for k in keys}}
+    settings["baseline"] = config.baselines.get(job.method, {})
+    if job.method == "dino_film":
+        settings["dino_path"] = config.dino_path
+    return settings
+
+
+def _training_data(job: Job, config: SweepConfig) -> Dataset:
+    data = load_subset(train_path(job.task, config.pool_size, Path(config.data_dir)), job.task, job.train_size)
+    if job.variant == "incomplete_masks":
+        return robustness.incomplete_masks(data, config.incomplete_k, seed=job.seed)
+    if job.variant == "temporal_warp":
+        return robustness.temporal_warp(data, config.warp_strength, seed=job.seed)
+    return data
+
+
+def _train_ours(job: Job, config: SweepConfig, data: Dataset, model_dir: Path, root: Path) -> None:
+    from langcompo.pipeline import PipelineConfig, train
+
+    overrides = {**config.ours, "perception": "segmenter", "segmenter": "oracle", "seed": job.seed}
+    if job.method == "ours_no_gating":
+        motion = dict(overrides.get("motion", {}))
+        motion["model"] = {**motion.get("model", {}), "gating": False}
+        overrides["motion"] = motion
+        # Same data and scene settings as the ``ours`` job: reuse its scene model and relabeling.
+        variant = "none" if job.variant == "distractors" else job.variant
+        sibling = root / "jobs" / Job(job.task, "ours", job.train_size, job.seed, variant).key / "model"
+        if (sibling / "relabel.safetensors").is_file() and not (model_dir / "scene").exists():
+            model_dir.mkdir(parents=True, exist_ok=True)
+            shutil.copytree(sibling / "scene", model_dir / "scene")
+            shutil.copy2(sibling / "relabel.safetensors", model_dir / "relabel.safetensors")
+    train(job.task, data, model_dir, PipelineConfig.from_dict(overrides))
+
+
+def _train_baseline(job: Job, config: SweepConfig, data: Dataset, model_dir: Path) -> None:
+    from langcompo.evaluate.baselines import train_baseline
+    from langcompo.evaluate.baselines.config import config_class
+
+    overrides = dict(config.baselines.get(job.method, {}))
+    if job.method == "dino_film":
+        overrides["dino_path"] = config.dino_path
+    if (model_dir / "config.json").is_file():
+        return  # trained before (checkpoints are written atomically)
+    train_baseline(job.method, data.stack("image"), data.stack("tcp_pos"), data.stack("tcp_quat"), data.stack("gripper"),
+                   config_class(job.method).from_dict(overrides), out_dir=model_dir, seed=job.seed)
+
+
+def run_job(job: Job, config: SweepConfig, root: str | Path) -> dict:
+    """Train and measure one job in its folder, or return its earlier result."""
+    root = Path(root)
+    folder = root / "jobs" / job.key
+    settings = _job_settings(job, config)
+    if (folder / "job.json").is_file():
+        if read_json(folder / "job.json") != read_json_roundtrip(settings):
+            raise LangcompoError(f"{folder} holds a job with other settings; use another sweep name or delete it")
+        if (folder / "result.json").is_file():
+            return read_json(folder / "result.json")
+    folder.mkdir(parents=True, exist_ok=True)
+    write_json(folder / "job.json", settings)
+    spec = load_task(job.task)
+    t0 = time.perf_counter()
+    data = _training_data(job, config)
+    model_dir = folder / "model"
+    if job.variant == "distractors":  # trained as without them: share the plain job's model
+        model_dir = root / "jobs" / Job(job.task, job.method, job.train_size, job.seed).key / "model"
+    if job.method in OURS:
+        _train_ours(job, config, data, model_dir, root)
+    else:
+        _train_baseline(job, config, data, model_dir)
+    train_s = time.perf_counter() - t0
+    heldout = load_dataset(heldout_path(job.task, config.heldout, Path(config.data_dir)), task=job.task)
+    test_spec = robustness.with_distractors(spec, config.distractors) if job.variant == "distractors" else spec
+    seeds = list(range(config.episode_seed, config.episode_seed + config.episodes))
+    result: dict = {"job": asdict(job), "train_s": train_s, "med_cm": {}, "success": {}}
+    for segmenter in config.segmenters if job.method in OURS else ("rgb",):
+        policy = load_policy(job.method, model_dir, segmenter if segmenter != "rgb" else "oracle")
+        if job.variant != "distractors":  # the held-out demonstrations hold no distractors: MED as without
+            result["med_cm"][segmenter] = heldout_med(policy, spec, heldout, seed=job.seed)
+        if seeds:
+            result["success"][segmenter] = success_episodes(policy, test_spec, seeds, "unseen")
+    result["seconds"] = time.perf_counter() - t0
+    write_json(folder / "result.json", result)
+    return result
+
+
+def read_json_roundtrip(data: dict) -> dict:
+    """``data`` as it reads back from JSON (tuples become lists), for comparing with a file."""
+    import json
+
+    return json.loads(json.dumps(data))

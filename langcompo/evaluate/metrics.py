@@ -1,0 +1,85 @@
+"""The two numbers of the paper's Table I, for any :class:`~langcompo.evaluate.policies.Policy`.
+
+- MED: the mean Euclidean distance (cm) between the predicted and the demonstrated TCP positions,
+  averaged over the steps of a trajectory and then over held-out demonstrations.
+- Success: the task's success in ManiSkill after executing the predicted mean trajectory with the
+  common executor (for PickCube-v1 and StackCube-v1 that is ManiSkill's own ``evaluate()``).
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from langcompo.evaluate.policies import Observation, Policy
+from langcompo.motion import med_cm, trajectory_poses
+from langcompo.pipeline import reset_episode, slot_prompts, torch_threads
+from langcompo.progress import progress_bar
+from langcompo.segment.base import PromptNotFoundError
+from langcompo.sim.dataset import Dataset
+from langcompo.sim.objects import load_instances
+from langcompo.sim.spec import TaskSpec
+
+
+def mean_std(values: list[float]) -> dict[str, float]:
+    """{"mean", "std", "n"} of ``values`` (population std; 0 for one value)."""
+    a = np.asarray(values, dtype=np.float64)
+    return {"mean": float(a.mean()), "std": float(a.std()), "n": len(a)}
+
+
+def demo_prompts(spec: TaskSpec, dataset: Dataset) -> list[list[str]]:
+    """Each demonstration's slot prompts (a multi-category slot is named by its object)."""
+    instances = load_instances(spec.instances_path())
+    return [slot_prompts(spec, [instances[i].category for i in d.instances]) for d in dataset.demos]
+
+
+def heldout_med(policy: Policy, spec: TaskSpec, heldout: Dataset, seed: int = 0) -> dict:
+    """MED (cm) of ``policy`` on every held-out demonstration; prompts found nothing -> NaN row."""
+    rows = []
+    with torch_threads(), progress_bar(f"MED {policy.name}", len(heldout)) as advance:
+        for k, (demo, prompts) in enumerate(zip(heldout.demos, demo_prompts(spec, heldout))):
+            try:
+                traj = policy.predict(Observation.of_demo(demo, prompts), seed=seed + k)
+                rows.append(med_cm(trajectory_poses(traj)[0], demo.tcp_pos))
+            except PromptNotFoundError:
+                rows.append(float("nan"))
+            advance(1)
+    found = [r for r in rows if np.isfinite(r)]
+    return {"per_demo": rows, "not_found": len(rows) - len(found), **(mean_std(found) if found else {"mean": float("nan"), "std": 0.0, "n": 0})}
+
+
+def success_episodes(policy: Policy, spec: TaskSpec, seeds: list[int], split: str = "unseen") -> dict:
+    """Execute ``policy`` on the scenes that ``seeds`` draw from ``split``; one row per episode.
+
+    A prompt that matches nothing fails its episode. The observation's prompts are the spec's, and
+    the oracle resolves them by slot (the spec's slot order is the segmentation's).
+    """
+    from langcompo.sim.demos import observe
+    from langcompo.sim.executor import ExecutorConfig, execute
+    from langcompo.sim.runtime import make_task_env
+
+    env = make_task_env(spec, split)
+    instances = load_instances(spec.instances_path())
+    rows = []
+    try:
+        with torch_threads(), progress_bar(f"execute {policy.name}", len(seeds)) as advance:
+            for seed in seeds:
+                t0 = time.perf_counter()
+                layout = reset_episode(env, spec, seed, split)
+                image, seg, _, ids = observe(env, spec)
+                prompts = slot_prompts(spec, [instances[p.instance].category for p in layout.slots])
+                lookup = dict(zip(prompts, ids.tolist()))
+                obs = Observation(image, seg, prompts, lambda p, lookup=lookup: [lookup[p]] if p in lookup else [])
+                try:
+                    pos, quat, grip = trajectory_poses(policy.predict(obs, seed=seed))
+                except PromptNotFoundError as exc:
+                    rows.append({"seed": seed, "success": False, "error": str(exc), "seconds": time.perf_counter() - t0})
+                    advance(1)
+                    continue
+                done = execute(env, pos, quat, grip, ExecutorConfig(settle_steps=spec.settle_steps))
+                rows.append({"seed": seed, "success": bool(done.success), "seconds": time.perf_counter() - t0})
+                advance(1, ok=sum(r["success"] for r in rows))
+    finally:
+        env.close()
+    return {"episodes": rows, "rate": float(np.mean([r["success"] for r in rows])) if rows else float("nan")}

@@ -1,0 +1,10 @@
+# MED against training size with success beside it (the paper's Fig. 7) on ball_in_box.
+# `langcompo sweep tasks/sweeps/data_efficiency.yaml`
+name: data_efficiency
+tasks: [ball_in_box]
+methods: [ours, ours_no_gating, cnn_film, cnn_cnmp, diffusion_policy]
+train_sizes: [5, 10, 20, 50]
+seeds: [0, 1, 2]
+episodes: 20
+heldout: 10
+segmenters: [oracle]

@@ -1,0 +1,16 @@
+# The end of the paper's Sec. V-A: 5 of 20 demonstrations with incomplete masks, demonstrations
+# warped in time within their phases, and two distractor objects at test time.
+# `langcompo sweep tasks/sweeps/robustness.yaml`
+name: robustness
+tasks: [ball_in_box]
+methods: [ours, cnn_film, diffusion_policy]
+train_sizes: [20]
+seeds: [0, 1, 2]
+variants: [none, incomplete_masks, temporal_warp, distractors]
+robustness_size: 20
+incomplete_k: 5
+warp_strength: 0.5
+distractors: 2
+episodes: 20
+heldout: 10
+segmenters: [oracle]

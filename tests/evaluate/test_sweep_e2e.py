@@ -1,0 +1,120 @@
+"""The evaluation end to end at CI size: collect, train every method, MED, execute, report.
+
+A tiny version of ``tasks/sweeps/table1.yaml`` (``tasks/sweeps/ci.yaml``): ball_in_box, 3 training
+demonstrations, 2 unseen held-out demonstrations, 1 executed scene per job, every method (DINO-FiLM
+on a tiny random DINOv2 saved locally), plus the distractor test. Such models rarely succeed: the
+test asserts what does not depend on a good model.
+"""
+
+import json
+import sys
+import types
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from langcompo.errors import LangcompoError
+from langcompo.evaluate.jobs import Job, SweepConfig, manifest, run_job
+from langcompo.evaluate.sweep import run_sweep
+
+CI_MANIFEST = Path(__file__).resolve().parents[2] / "tasks" / "sweeps" / "ci.yaml"
+
+
+@pytest.fixture(scope="module")
+def tiny_dino(tmp_path_factory) -> Path:
+    from transformers import Dinov2Config, Dinov2Model
+
+    path = tmp_path_factory.mktemp("dino") / "dinov2-tiny"
+    config = Dinov2Config(hidden_size=32, num_hidden_layers=2, num_attention_heads=2, intermediate_size=64, patch_size=8, image_size=32)
+    Dinov2Model(config).save_pretrained(path)
+    return path
+
+
+@pytest.fixture(scope="module")
+def sweep(tmp_path_factory, tiny_dino):
+    root = tmp_path_factory.mktemp("sweep")
+    config = SweepConfig.load(CI_MANIFEST)
+    config = replace(config, data_dir=str(root / "data"), dino_path=str(tiny_dino))
+    report = run_sweep(config, root / "out")
+    return config, root / "out", report
+
+
+def test_every_method_is_trained_measured_and_executed(sweep):
+    config, _, report = sweep
+    data = json.loads((report / "results.json").read_text())
+    assert data["missing"] == []
+    jobs = {(j["job"]["method"], j["job"]["variant"]): j for j in data["jobs"]}
+    assert {m for m, _ in jobs} == {"ours", "ours_no_gating", "cnn_film", "cnn_cnmp", "diffusion_policy", "dino_film"}
+    for (method, variant), job in jobs.items():
+        segmenters = ["oracle"] if method.startswith("ours") else ["rgb"]
+        if variant == "distractors":
+            assert job["med_cm"] == {}  # the held-out demonstrations hold no distractors
+        else:
+            assert list(job["med_cm"]) == segmenters
+            med = job["med_cm"][segmenters[0]]
+            assert len(med["per_demo"]) == config.heldout and np.isfinite(med["mean"]) and 0 < med["mean"] < 100
+        episodes = job["success"][segmenters[0]]["episodes"]
+        assert [e["seed"] for e in episodes] == list(range(config.episode_seed, config.episode_seed + config.episodes))
+        assert all(isinstance(e["success"], bool) for e in episodes)
+    text = (report / "report.md").read_text()
+    for label in ("Ours (oracle)", "Ours w/o gating (oracle)", "CNN-FiLM", "CNN-CNMP", "Diffusion Policy", "DINO-FiLM"):
+        assert f"| {label} |" in text
+    assert "robustness at 3 demonstrations" in text
+    assert (report / "ball_in_box_data_efficiency.png").stat().st_size > 5000
+
+
+def test_no_gating_reuses_the_scene_model_and_distractor_jobs_reuse_models(sweep):
+    _, root, _ = sweep
+    ours = root / "jobs" / "ball_in_box/ours/none/n3_s0/model"
+    plain = root / "jobs" / "ball_in_box/ours_no_gating/none/n3_s0/model"
+    assert (ours / "scene" / "weights.safetensors").read_bytes() == (plain / "scene" / "weights.safetensors").read_bytes()
+    assert json.loads((plain / "run.json").read_text())["config"]["motion"]["model"]["gating"] is False
+    assert not (root / "jobs" / "ball_in_box/cnn_film/distractors/n3_s0/model").exists()
+
+
+def test_a_finished_sweep_is_not_run_again_and_changed_settings_are_refused(sweep):
+    config, root, _ = sweep
+    stamps = {p: p.stat().st_mtime_ns for p in root.glob("jobs/**/result.json")}
+    run_sweep(config, root)
+    assert {p: p.stat().st_mtime_ns for p in root.glob("jobs/**/result.json")} == stamps
+    with pytest.raises(LangcompoError, match="other settings"):
+        run_job(Job("ball_in_box", "cnn_film", 3, 0), replace(config, episodes=config.episodes + 1), root)
+
+
+def test_the_ray_backend_dispatches_every_job(sweep, monkeypatch):
+    """Against a stand-in for ray's API (init/remote/wait/get): every job goes through it once."""
+    config, root, _ = sweep
+    calls = []
+
+    class Ref:
+        def __init__(self, value):
+            self.value = value
+
+    def remote(**_options):
+        def wrap(fn):
+            return types.SimpleNamespace(remote=lambda *args: calls.append(args[0]) or Ref(fn(*args)))
+        return wrap
+
+    fake = types.SimpleNamespace(init=lambda **_: None, remote=remote, wait=lambda refs, num_returns: (refs[:num_returns], refs[num_returns:]),
+                                 get=lambda ref: ref.value)
+    monkeypatch.setitem(sys.modules, "ray", fake)
+    report = run_sweep(config, root, backend="ray")
+    assert sorted(j.key for j in calls) == sorted(j.key for j in manifest(config))
+    assert json.loads((report / "results.json").read_text())["missing"] == []
+
+
+def test_bad_backend_and_unknown_task_are_one_line_errors(sweep):
+    config, root, _ = sweep
+    with pytest.raises(LangcompoError, match="unknown backend"):
+        run_sweep(config, root, backend="slurm")
+    with pytest.raises(LangcompoError, match="not in the sweep"):
+        run_sweep(config, root, tasks=("stack_cube",))
+
+
+def test_the_ray_backend_without_ray_says_how_to_get_it(sweep, monkeypatch):
+    config, root, _ = sweep
+    monkeypatch.setitem(sys.modules, "ray", None)  # import ray -> ImportError
+    with pytest.raises(LangcompoError, match="pip install ray"):
+        run_sweep(config, root, backend="ray")
