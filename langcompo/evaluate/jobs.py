@@ -203,6 +203,8 @@ def run_job(job: Job, config: SweepConfig, root: str | Path) -> dict:
     test_spec = robustness.with_distractors(spec, config.distractors) if job.variant == "distractors" else spec
     seeds = list(range(config.episode_seed, config.episode_seed + config.episodes))
     result: dict = {"job": asdict(job), "train_s": train_s, "med_cm": {}, "success": {}}
+    if job.method in OURS and "embedded" in config.segmenters:
+        result["embedded_weights_sha256"] = _embedded_digest()
     for segmenter in config.segmenters if job.method in OURS else ("rgb",):
         policy = load_policy(job.method, model_dir, segmenter if segmenter != "rgb" else "oracle")
         if job.variant != "distractors":  # the held-out demonstrations hold no distractors: MED as without
@@ -212,6 +214,15 @@ def run_job(job: Job, config: SweepConfig, root: str | Path) -> dict:
     result["seconds"] = time.perf_counter() - t0
     write_json(folder / "result.json", result)
     return result
+
+
+def _embedded_digest() -> str:
+    """SHA256 of the embedded segmenter weights the job is measured with (they may be retrained)."""
+    import hashlib
+
+    from langcompo.segment.builder import DEFAULT_EMBEDDED_WEIGHTS
+
+    return hashlib.sha256((DEFAULT_EMBEDDED_WEIGHTS / "weights.safetensors").read_bytes()).hexdigest()
 
 
 def read_json_roundtrip(data: dict) -> dict:
