@@ -123,18 +123,33 @@ def train(
 
 @app.command()
 def generate(
-    image: Path = typer.Argument(..., help="Scene image (PNG/JPEG), the task camera's view."),
+    image: Path | None = typer.Argument(None, help="Scene image (PNG/JPEG), the task camera's view (2-D models)."),
+    scan: Path | None = typer.Option(None, "--scan", help="A fused point cloud (.ply, or .npz with points [P, 3]) in place of an image (3-D models)."),
     prompt: list[str] = typer.Option(None, "--prompt", "-p", help="One prompt per object slot, in the task's slot order."),
     model: Path = typer.Option(..., "--model", help="A run folder from `langcompo train`."),
     segmenter: str | None = typer.Option(None, help="embedded, grounded-sam (oracle needs a live scene: use execute)."),
     out_dir: Path = typer.Option(..., "--out", help="Folder for the trajectory, images and panel."),
     as_json: bool = typer.Option(False, "--json", help="Print the trajectory JSON on stdout."),
 ) -> None:
-    """A prompt and an image in, a trajectory out (JSON + npz, colorized image, masks, panel)."""
+    """A prompt and an image in, a trajectory out (JSON + npz, colorized image, masks, panel); or a scan in (3-D models)."""
     from langcompo.pipeline import Run, load_image, write_generation
     from langcompo.segment import build_segmenter
 
     run = Run.load(model)
+    if (image is None) == (scan is None):
+        raise LangcompoError("give a scene image or --scan FILE, not both" if image else "give a scene image or --scan FILE")
+    if scan is not None or run.volume:
+        from langcompo.pipeline import generate_from_scan, load_scan_file, write_volume_generation
+
+        if scan is None:
+            raise LangcompoError(f"{model} is a 3-D model of {run.task}: generate from a scan with --scan FILE")
+        result = generate_from_scan(run, load_scan_file(scan, run.spec))
+        paths = write_volume_generation(out_dir, result, run.spec)
+        if as_json:
+            print(paths["trajectory.json"].read_text())
+        else:
+            out.print(f"wrote {out_dir}/ (trajectory.json, trajectory.npz, scene.png); search {result.timings['per_object_s']:.2f} s per object")
+        return
     rgb, warning = load_image(image, tuple(run.header["image_size"]))
     if warning:
         err.print(f"warning: {warning}", markup=False)
@@ -166,14 +181,15 @@ def execute(
     video: Path | None = typer.Option(None, help="Write an mp4 of the rollout (single episode)."),
     out_dir: Path | None = typer.Option(None, "--out", help="Also write the generation's files (single episode) or results.json."),
     instances: Path | None = InstancesOpt,
+    uniform: bool = typer.Option(False, help="Uniform positions even for the train split (novel configurations of the training objects)."),
 ) -> None:
-    """Generate for simulated scenes and run them in ManiSkill; report success."""
+    """Generate for simulated scenes (photographed; scanned for 3-D models) and run them in ManiSkill; report success."""
     from langcompo.pipeline import Run, execute_many
 
     run = Run.load(model)
     if episodes > 1 and video is not None:
         raise LangcompoError("--video records a single episode; drop --episodes or --video")
-    report = execute_many(run, range(seed, seed + episodes), split, prompt, segmenter, instances, video, out_dir)
+    report = execute_many(run, range(seed, seed + episodes), split, prompt, segmenter, instances, video, out_dir, uniform=uniform or None)
     for row in report["episodes"]:
         mark = "[green]success[/]" if row["success"] else ("[red]failure[/] (" + row["not_found"] + ")" if "not_found" in row else "[red]failure[/]")
         out.print(f"{run.task} seed {row['seed']} ({split}): {mark} in {row['seconds']:.1f} s")

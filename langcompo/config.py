@@ -28,8 +28,13 @@ class Config:
         """Raise ``ValueError`` if a field is out of range. Default: no constraints."""
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain-JSON form, nested configs included."""
-        return dataclasses.asdict(self)
+        """Plain-JSON form, nested configs included (each by its own ``to_dict``)."""
+        data = dataclasses.asdict(self)
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, Config):
+                data[f.name] = value.to_dict()
+        return data
 
     @classmethod
     def from_dict(cls: type[T], data: dict[str, Any]) -> T:

@@ -33,6 +33,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from safetensors.numpy import load_file, save_file
@@ -52,6 +53,7 @@ from langcompo.scene import (
     SceneModelConfig,
     SceneTrainConfig,
     SearchConfig,
+    StageConfig,
     find_corner_sets,
     relabel,
     search,
@@ -65,6 +67,9 @@ from langcompo.sim.objects import load_instances
 from langcompo.sim.runtime import make_task_env
 from langcompo.sim.spec import TaskSpec, load_task
 from langcompo.types import Latents, SceneInputs, Trajectory
+
+if TYPE_CHECKING:
+    from langcompo.scene.volume import VolumeInputs
 
 RUN_KIND = "langcompo-run"
 # Torch threads for inference. Latent search is many small operations: on this 2-core machine one
@@ -193,7 +198,8 @@ class Run:
     def __init__(self, folder: Path, header: dict, scene: SceneModel, corners: list[np.ndarray], latents: Latents, motion: MotionModel):
         self.folder = folder
         self.header = header
-        self.config = PipelineConfig.from_dict(header["config"])
+        self.volume = header.get("representation") == "volume"  # a 3-D (occupancy) run, see the section below
+        self.config = (VolumePipelineConfig if self.volume else PipelineConfig).from_dict(header["config"])
         self.spec = load_task(header["task"])
         self.scene = scene
         self.corners = corners
@@ -222,8 +228,14 @@ class Run:
         corners, latents = _load_relabel(folder / "relabel.safetensors", len(spec.slots))
         return cls(folder, header, SceneModel.load(folder / "scene"), corners, latents, MotionModel.load(folder / "motion"))
 
+    def generate_scan(self, scan, seed: int = 0) -> VolumeResult:
+        """Trajectory for a scanned scene (3-D runs); see :func:`generate_from_scan`."""
+        return generate_from_scan(self, scan, seed)
+
     def generate(self, image: np.ndarray, prompts: list[str] | None = None, segmenter=None, coarse: np.ndarray | None = None, seed: int = 0) -> Result:
         """Trajectory for a new image (uint8 [H, W, 3] at the task camera's size) and prompts."""
+        if self.volume:
+            raise LangcompoError(f"{self.folder} is a 3-D model of {self.task}: generate from a scan (generate_from_scan, `generate --scan`)")
         prompts = prompts or self.spec.prompts
         if len(prompts) != len(self.spec.slots):
             raise LangcompoError(f"task {self.task} has {len(self.spec.slots)} slots ({', '.join(self.spec.slot_names)}); got {len(prompts)} prompts")
@@ -281,8 +293,10 @@ def _resolve_dataset(dataset: str | Path | Dataset, spec: TaskSpec) -> tuple[Dat
 
 
 def _train(task: str, dataset: str | Path | Dataset, out: str | Path, config: PipelineConfig | None, resume: bool) -> Run:
-    config = config or PipelineConfig()
     spec = load_task(task)
+    if spec.scan is not None:  # a 3-D task: the occupancy path (section below)
+        return _train_volume(spec, dataset, Path(out), config, resume)
+    config = config or PipelineConfig()
     dataset, source = _resolve_dataset(dataset, spec)
     out = Path(out)
     header = {"kind": RUN_KIND, "version": RUN_VERSION, "task": task, "spec_digest": spec.digest, "config": config.to_dict(),
@@ -378,11 +392,15 @@ class Episode:
     prompts: list[str] = field(default_factory=list)
 
 
-def reset_episode(env, spec: TaskSpec, seed: int, split: str, instances_file: str | Path | None = None):
-    """Reset ``env`` to the layout the seed draws from ``split``; returns the layout."""
+def reset_episode(env, spec: TaskSpec, seed: int, split: str, instances_file: str | Path | None = None, uniform: bool | None = None):
+    """Reset ``env`` to the layout the seed draws from ``split``; returns the layout.
+
+    ``uniform``: positions uniform in the slots' ranges even for the train split (novel
+    configurations of the training objects; a single train-split layout is otherwise a range corner).
+    """
     from langcompo.sim.layout import sample_layouts
 
-    layout = sample_layouts(spec, load_instances(instances_file or spec.instances_path()), 1, split, seed)[0]
+    layout = sample_layouts(spec, load_instances(instances_file or spec.instances_path()), 1, split, seed, uniform=uniform)[0]
     env.reset(seed=seed, options={"layout": layout, "reconfigure": True})
     return layout
 
@@ -394,6 +412,8 @@ def run_episode(run: Run, env, prompts: list[str] | None, segmenter_name: str, s
     from langcompo.sim.executor import ExecutorConfig, execute
 
     t0 = time.perf_counter()
+    if run.volume:
+        return _run_volume_episode(run, env, record_video, seed, t0)
     image, seg, coarse, _ = observe(env, run.spec)
     if run.config.perception == "segmenter":
         if segmenter_name == "oracle":
@@ -417,14 +437,33 @@ def write_generation(out_dir: str | Path, result: Result, spec: TaskSpec, image:
     import cv2
 
     from langcompo.io import atomic_dir
-    from langcompo.motion import segments
     from langcompo.sim.camera import project
     from langcompo.viz import write_panel
 
     traj = result.trajectory
+    pos, _, _ = result.poses()
+    payload = _trajectory_payload(result, spec, prompts)
+    out_dir = Path(out_dir)
+    with atomic_dir(out_dir) as tmp:
+        _write_trajectory(tmp, result, payload)
+        cv2.imwrite(str(tmp / "colorized.png"), cv2.cvtColor(result.perceived.colorized, cv2.COLOR_RGB2BGR))
+        cv2.imwrite(str(tmp / "reconstruction.png"), cv2.cvtColor((np.clip(result.reconstruction, 0, 1) * 255).astype(np.uint8), cv2.COLOR_RGB2BGR))
+        for i, m in enumerate(result.perceived.masks):
+            cv2.imwrite(str(tmp / f"mask_{i}_{spec.slot_names[i]}.png"), m.astype(np.uint8) * 255)
+        uv = project(pos, spec.camera) * (image.shape[1] / spec.camera.width)
+        write_panel(tmp / "panel.png", image, result.perceived.colorized, np.clip(result.reconstruction, 0, 1), result.model_masks,
+                    traj, uv, spec.slot_names, title=f"{spec.name}: " + ", ".join(prompts))
+    return {name: out_dir / name for name in ("trajectory.json", "trajectory.npz", "panel.png", "colorized.png", "reconstruction.png", "latents.npz")}
+
+
+def _trajectory_payload(result, spec: TaskSpec, prompts: list[str]) -> dict:
+    """The trajectory.json content of a generation (2-D or 3-D)."""
+    from langcompo.motion import segments
+
+    traj = result.trajectory
     pos, quat, grip = result.poses()
     pieces = segments(traj)
-    payload = {
+    return {
         "task": spec.name,
         "prompts": prompts,
         "slots": spec.slot_names,
@@ -439,20 +478,19 @@ def write_generation(out_dir: str | Path, result: Result, spec: TaskSpec, image:
         "segments": [{"start": s.start, "stop": s.stop, "gripper": s.gripper, "gripper_after": s.gripper_after} for s in pieces],
         "timings": result.timings,
     }
-    out_dir = Path(out_dir)
-    with atomic_dir(out_dir) as tmp:
-        (tmp / "trajectory.json").write_text(json.dumps(payload, indent=1) + "\n")
-        np.savez(tmp / "trajectory.npz", t=traj.t, position=pos, orientation=quat, tangent=traj.mu[:, 3:6], gripper=grip,
-                 mu=traj.mu, sigma=traj.sigma, gating=traj.gating, segment_bounds=np.array([[s.start, s.stop] for s in pieces]))
-        np.savez(tmp / "latents.npz", latents=result.latents, errors=result.search_errors)
-        cv2.imwrite(str(tmp / "colorized.png"), cv2.cvtColor(result.perceived.colorized, cv2.COLOR_RGB2BGR))
-        cv2.imwrite(str(tmp / "reconstruction.png"), cv2.cvtColor((np.clip(result.reconstruction, 0, 1) * 255).astype(np.uint8), cv2.COLOR_RGB2BGR))
-        for i, m in enumerate(result.perceived.masks):
-            cv2.imwrite(str(tmp / f"mask_{i}_{spec.slot_names[i]}.png"), m.astype(np.uint8) * 255)
-        uv = project(pos, spec.camera) * (image.shape[1] / spec.camera.width)
-        write_panel(tmp / "panel.png", image, result.perceived.colorized, np.clip(result.reconstruction, 0, 1), result.model_masks,
-                    traj, uv, spec.slot_names, title=f"{spec.name}: " + ", ".join(prompts))
-    return {name: out_dir / name for name in ("trajectory.json", "trajectory.npz", "panel.png", "colorized.png", "reconstruction.png", "latents.npz")}
+
+
+def _write_trajectory(folder: Path, result, payload: dict) -> None:
+    """trajectory.json, trajectory.npz and latents.npz of a generation into ``folder``."""
+    from langcompo.motion import segments
+
+    traj = result.trajectory
+    pos, quat, grip = result.poses()
+    pieces = segments(traj)
+    (folder / "trajectory.json").write_text(json.dumps(payload, indent=1) + "\n")
+    np.savez(folder / "trajectory.npz", t=traj.t, position=pos, orientation=quat, tangent=traj.mu[:, 3:6], gripper=grip,
+             mu=traj.mu, sigma=traj.sigma, gating=traj.gating, segment_bounds=np.array([[s.start, s.stop] for s in pieces]))
+    np.savez(folder / "latents.npz", latents=result.latents, errors=result.search_errors)
 
 
 def load_image(path: str | Path, size: tuple[int, int]) -> tuple[np.ndarray, str | None]:
@@ -548,8 +586,12 @@ def execute_many(
     instances_file: Path | None = None,
     video: Path | None = None,
     out_dir: Path | None = None,
+    uniform: bool | None = None,
 ) -> dict:
-    """Execute the run on the scenes of ``seeds``; one env and one segmenter for all episodes."""
+    """Execute the run on the scenes of ``seeds``; one env and one segmenter for all episodes.
+
+    ``uniform``: uniform positions for the train split too (see :func:`reset_episode`).
+    """
     from langcompo.progress import progress_bar
     from langcompo.segment import build_segmenter
     from langcompo.segment.base import PromptNotFoundError
@@ -562,7 +604,7 @@ def execute_many(
     try:
         with progress_bar(f"execute {run.task}", len(seeds)) as advance:
             for seed in seeds:
-                reset_episode(env, run.spec, seed, split, instances_file)
+                reset_episode(env, run.spec, seed, split, instances_file, uniform)
                 try:
                     last = run_episode(run, env, prompts, name, segmenter, record_video=video is not None, seed=seed)
                 except PromptNotFoundError as exc:
@@ -575,12 +617,14 @@ def execute_many(
                 advance(1, success=float(np.mean([r["success"] for r in rows])))
     finally:
         env.close()
-    report = {"task": run.task, "model": str(run.folder), "split": split, "segmenter": name, "episodes": rows,
+    report = {"task": run.task, "model": str(run.folder), "split": split, **({"uniform": True} if uniform else {}), "segmenter": name, "episodes": rows,
               "successes": int(sum(r["success"] for r in rows)), "success_rate": float(np.mean([r["success"] for r in rows]))}
     if video is not None and last is not None:
         write_video(video, last.frames)
     if out_dir is not None:
-        if len(seeds) == 1 and last is not None:
+        if len(seeds) == 1 and last is not None and run.volume:
+            write_volume_generation(out_dir, last.result, run.spec)
+        elif len(seeds) == 1 and last is not None:
             write_generation(out_dir, last.result, run.spec, last.image, last.prompts)
         else:
             write_json(Path(out_dir) / "results.json", report)
@@ -646,3 +690,262 @@ def write_example(example: Path, task: str = "ball_in_box", split: str = "unseen
     example.mkdir(parents=True, exist_ok=True)
     cv2.imwrite(str(example / "scene.png"), cv2.cvtColor(image, cv2.COLOR_RGB2BGR))
     write_json(example / "scene.json", {"task": task, "split": split, "seed": seed, "prompts": spec.prompts, "layout": layout.to_json()})
+
+
+# ------------------------------------------------------------------------------------------------
+# The 3-D path: tasks with a ``scan:`` spec (box_in_drawer), occupancy fields over xyz
+# ------------------------------------------------------------------------------------------------
+#
+# Training:   Dataset.scans --occupancy (distance < epsilon), slot boxes--> VolumeInputs
+#             --train_scene_model (occupancy MoE)--> corners / relabel --> MotionModel
+# Generation: fused points (or a Scan) --scan_from_points--> occupancy --search_volume--> z --> Trajectory
+#
+# The run folder has the 2-D layout; run.json adds "representation": "volume" and the scan grid,
+# its "config" is a VolumePipelineConfig, and figures/scene.png shows the scans' meshes beside the
+# reconstructions'.
+
+# Sizes measured on box_in_drawer (4 training scans, 63x55x25 voxels, 1 thread of a loaded 2-core
+# CPU): see bench/scene3d.py and the 3-D section of BENCHMARKS.md.
+VOLUME_SCENE_TRAIN = SceneTrainConfig(
+    background=StageConfig(steps=400, lr=2e-3, batch_size=2048),
+    objects=StageConfig(steps=600, lr=2e-3, batch_size=2048),
+    joint=StageConfig(steps=300, lr=1e-3, batch_size=2048),
+    surface_fraction=0.5,
+)
+
+
+def _volume_scene_model() -> SceneModelConfig:
+    return SceneModelConfig(coord_dim=3, out_channels=1, output="occupancy")
+
+
+@dataclass
+class VolumePipelineConfig(Config):
+    """A 3-D run's settings (stored in ``run.json``): the occupancy scene model, its training and
+    search, the motion model. ``perception`` is always ``scan`` (the env is scanned, not photographed)."""
+
+    VERSION = 1
+
+    perception: str = "scan"
+    segmenter: str = "none"
+    scene_model: SceneModelConfig = field(default_factory=_volume_scene_model)
+    scene_train: SceneTrainConfig = field(default_factory=lambda: SceneTrainConfig.from_dict(VOLUME_SCENE_TRAIN.to_dict()))
+    search: SearchConfig = field(default_factory=SearchConfig)
+    # Four demonstrations leave none to hold out: the motion model trains on all of them for max_steps
+    # (holding one corner out for early stopping put 1.3 cm on its key poses).
+    motion: MotionTrainConfig = field(default_factory=lambda: MotionTrainConfig(val_fraction=0.0))
+    seed: int = 0
+
+    def validate(self) -> None:
+        check(self.perception == "scan", "a 3-D run's perception is scan")
+        check(self.scene_model.coord_dim == 3 and self.scene_model.output == "occupancy", "a 3-D run needs an occupancy scene model (coord_dim 3)")
+
+
+def pipeline_config(task: str, data: dict) -> PipelineConfig | VolumePipelineConfig:
+    """The config class the task trains with, from a JSON dict (the CLI's options merged in).
+
+    For a 3-D task the 2-D options (perception, segmenter) do not apply and are dropped.
+    """
+    spec = load_task(task)
+    if spec.scan is None:
+        return PipelineConfig.from_dict(data)
+    data = {k: v for k, v in data.items() if k not in ("perception", "segmenter")}
+    return VolumePipelineConfig.from_dict(data)
+
+
+def volume_inputs(dataset: Dataset) -> VolumeInputs:
+    """The 3-D scene model's inputs: each demo's occupancy (distance < epsilon) and slot box masks."""
+    from langcompo.scene.volume import VolumeInputs
+
+    if not dataset.scans or any(s is None for s in dataset.scans):
+        raise LangcompoError("the dataset has no 3-D scans (collect it with a task that has a scan spec)")
+    if any(np.isnan(s.slot_boxes).any() for s in dataset.scans):
+        raise LangcompoError("a demonstration's scan misses a slot object: every slot must be seen in every scan")
+    return VolumeInputs(np.stack([s.occupancy() for s in dataset.scans]), np.stack([s.box_masks() for s in dataset.scans]))
+
+
+def _volume_config(config) -> VolumePipelineConfig:
+    if config is None:
+        return VolumePipelineConfig()
+    if isinstance(config, VolumePipelineConfig):
+        return config
+    return VolumePipelineConfig(seed=config.seed)  # a 2-D config (the CLI's default): only its seed applies
+
+
+def _train_volume(spec: TaskSpec, dataset, out: Path, config, resume: bool) -> Run:
+    config = _volume_config(config)
+    dataset, source = _resolve_dataset(dataset, spec)
+    from langcompo.sim.scan import grid_of
+
+    origin, shape = grid_of(spec.scan)
+    header = {"kind": RUN_KIND, "version": RUN_VERSION, "task": spec.name, "spec_digest": spec.digest, "config": config.to_dict(),
+              "dataset": source, "demos": len(dataset), "slot_names": spec.slot_names, "prompts": spec.prompts,
+              "image_size": list(dataset.demos[0].image.shape[:2]), "phases": dataset.demos[0].phases.tolist(),
+              "representation": "volume", "grid": {"origin": origin.tolist(), "voxel_size": spec.scan.voxel_size, "shape": list(shape)},
+              "complete": False}
+    if (out / "run.json").is_file():
+        old = read_json(out / "run.json")
+        keys = ("task", "spec_digest", "config", "dataset", "demos", "representation")
+        same = all(old.get(k) == json.loads(json.dumps(header[k])) for k in keys)
+        if not same or not resume:
+            raise LangcompoError(f"{out} already holds a run with other settings; choose another --out or delete it")
+        if old.get("complete"):
+            return Run.load(out)
+    out.mkdir(parents=True, exist_ok=True)
+    write_json(out / "run.json", header)
+    metrics: dict = read_json(out / "metrics.json") if (out / "metrics.json").is_file() else {}
+    inputs = volume_inputs(dataset)
+    if inputs.shape != tuple(shape):
+        raise LangcompoError(f"the dataset's scans are {inputs.shape} voxels, the task's grid {tuple(shape)}: recollect it")
+    t = time.perf_counter()
+    scene = train_scene_model(inputs, config.scene_model, config.scene_train, out / "scene", seed=config.seed, resume=resume)
+    metrics.setdefault("scene_s", time.perf_counter() - t)
+    relabel_path = out / "relabel.safetensors"
+    if relabel_path.is_file():
+        corners, latents = _load_relabel(relabel_path, len(spec.slots))
+    else:
+        t = time.perf_counter()
+        corners = find_corner_sets(scene, inputs, config.search, seed=config.seed)
+        latents = relabel(scene, inputs, corners, config.search, seed=config.seed)
+        _save_relabel(relabel_path, corners, latents)
+        metrics["relabel_s"] = time.perf_counter() - t
+        metrics["corners"] = [len(c) for c in corners]
+    if (out / "motion" / "config.json").is_file():
+        motion = MotionModel.load(out / "motion")
+    else:
+        t = time.perf_counter()
+        motion = train_motion_model(latents, dataset.stack("tcp_pos"), dataset.stack("tcp_quat"), dataset.stack("gripper"), config.motion, out / "motion", seed=config.seed)
+        metrics["motion_s"] = time.perf_counter() - t
+    figures = out / "figures"
+    figures.mkdir(exist_ok=True)
+    traj0 = motion.generate(latents.z[0, 0])
+    write_gating_figure(figures / "gating.png", traj0, spec.slot_names, dataset.demos[0].phases)
+    from langcompo.scene.volume import render_volume
+
+    rows = []
+    for k in range(min(3, len(dataset))):
+        recon, _ = render_volume(scene, latents.z[k, 0], inputs.shape)
+        rows.append((f"demo {k}", dataset.scans[k], recon))
+    write_scan_figure(figures / "scene.png", rows, spec)
+    write_json(out / "metrics.json", metrics)
+    header["complete"] = True
+    write_json(out / "run.json", header)
+    return Run.load(out)
+
+
+def write_scan_figure(path: Path, rows: list, spec: TaskSpec) -> Path:
+    """Meshes (marching cubes) of each row's scan occupancy beside its reconstruction [X, Y, Z]."""
+    from langcompo.scene.volume import occupancy_mesh, write_mesh_figure
+
+    meshes = []
+    for title, scan, recon in rows:
+        meshes.append((title, occupancy_mesh(scan.occupancy().astype(np.float32), scan.grid_origin, scan.voxel_size, step_size=2),
+                       occupancy_mesh(recon, scan.grid_origin, scan.voxel_size, step_size=2)))
+    bounds = (np.asarray(spec.scan.lo, np.float32), np.asarray(spec.scan.hi, np.float32))
+    return write_mesh_figure(path, meshes, bounds)
+
+
+@dataclass
+class VolumeResult:
+    """One 3-D generation: the trajectory and the scan and reconstruction it came from."""
+
+    trajectory: Trajectory
+    scan: object  # the langcompo.sim.scan.Scan searched
+    reconstruction: np.ndarray  # float [X, Y, Z] occupancy probability of the best candidate
+    model_masks: np.ndarray  # float [N, X, Y, Z]
+    latents: np.ndarray  # [L, N, d_z], best first
+    search_errors: np.ndarray  # [L]
+    timings: dict[str, float]
+
+    def poses(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return trajectory_poses(self.trajectory)
+
+
+def generate_from_scan(run: Run, scan, seed: int = 0) -> VolumeResult:
+    """Trajectory for a scanned scene (a :class:`~langcompo.sim.scan.Scan` on the task's grid).
+
+    The scan's slot boxes, where it has them (a simulator scan), only order the search.
+    """
+    from langcompo.scene.volume import search_volume
+
+    if not run.volume:
+        raise LangcompoError(f"{run.folder} is a 2-D (image) model: generate from an image, not a scan")
+    shape = tuple(run.header["grid"]["shape"])
+    if tuple(scan.distance.shape) != shape:
+        raise LangcompoError(f"the scan's grid is {tuple(scan.distance.shape)}, the model's {shape}")
+    boxes = np.asarray(scan.slot_boxes)
+    hint = scan.box_masks() if len(boxes) == len(run.spec.slots) and not np.isnan(boxes).any() else None
+    with torch_threads():
+        t0 = time.perf_counter()
+        found = search_volume(run.scene, scan.occupancy(), run.corners, run.config.search, masks_hint=hint, seed=seed)
+        t1 = time.perf_counter()
+        trajectory = run.motion.generate(found.latents[0])
+        t2 = time.perf_counter()
+    n = len(run.spec.slots)
+    return VolumeResult(trajectory, scan, found.reconstruction, found.masks, found.latents, found.errors,
+                        {"search_s": t1 - t0, "generate_s": t2 - t1, "per_object_s": (t1 - t0) / n})
+
+
+def load_scan_file(path: str | Path, spec: TaskSpec):
+    """A :class:`~langcompo.sim.scan.Scan` on the task's grid from a fused point cloud file.
+
+    ``.npz`` with ``points`` [P, 3] (world frame, metres), or ``.ply`` (its vertices). The signed
+    distance is rebuilt from the points with the task's scan cameras (:func:`scan_from_points`).
+    """
+    from langcompo.sim.scan import scan_from_points
+
+    path = Path(path)
+    if not path.is_file():
+        raise LangcompoError(f"no scan at {path}")
+    if spec.scan is None:
+        raise LangcompoError(f"task {spec.name} has no scan spec: it is generated from images")
+    if path.suffix.lower() == ".npz":
+        with np.load(path) as data:
+            if "points" not in data:
+                raise LangcompoError(f"{path} holds no 'points' array (expected a fused point cloud [P, 3])")
+            points = np.asarray(data["points"], np.float32)
+    elif path.suffix.lower() == ".ply":
+        import trimesh
+
+        try:
+            points = np.asarray(trimesh.load(path, process=False).vertices, np.float32)
+        except Exception as exc:  # trimesh raises many kinds on a broken file
+            raise LangcompoError(f"cannot read a point cloud from {path}: {exc}") from exc
+    else:
+        raise LangcompoError(f"{path}: a scan is a .npz (with 'points') or a .ply point cloud")
+    if points.ndim != 2 or points.shape[1] != 3 or len(points) == 0:
+        raise LangcompoError(f"{path}: points must be [P, 3], got {list(points.shape)}")
+    try:
+        return scan_from_points(points, spec.scan)
+    except ValueError as exc:
+        raise LangcompoError(f"{path}: {exc}") from exc
+
+
+def write_volume_generation(out_dir: str | Path, result: VolumeResult, spec: TaskSpec) -> dict[str, Path]:
+    """Write a 3-D generation into ``out_dir`` atomically: trajectory.json / .npz and latents.npz as
+    for images, reconstruction.npz (occupancy probability and masks, the grid) and scene.png (the
+    scan's mesh beside the reconstruction's)."""
+    from langcompo.io import atomic_dir
+
+    out_dir = Path(out_dir)
+    scan = result.scan
+    with atomic_dir(out_dir) as tmp:
+        _write_trajectory(tmp, result, _trajectory_payload(result, spec, spec.prompts))
+        np.savez_compressed(tmp / "reconstruction.npz", occupancy=result.reconstruction.astype(np.float16),
+                            masks=result.model_masks.astype(np.float16), grid_origin=scan.grid_origin, voxel_size=scan.voxel_size)
+        write_scan_figure(tmp / "scene.png", [("scene", scan, result.reconstruction)], spec)
+    return {name: out_dir / name for name in ("trajectory.json", "trajectory.npz", "latents.npz", "reconstruction.npz", "scene.png")}
+
+
+def _run_volume_episode(run: Run, env, record_video: bool, seed: int, t0: float) -> Episode:
+    """Scan the env's scene (robot hidden), generate from the scan and execute."""
+    from langcompo.sim.demos import observe
+    from langcompo.sim.envs import slot_segmentation_ids
+    from langcompo.sim.executor import ExecutorConfig, execute
+    from langcompo.sim.scan import capture_scan
+
+    image, _, _, _ = observe(env, run.spec)
+    scan = capture_scan(env, run.spec.scan, slot_segmentation_ids(env))
+    result = generate_from_scan(run, scan, seed=seed)
+    pos, quat, grip = result.poses()
+    done = execute(env, pos, quat, grip, ExecutorConfig(settle_steps=run.spec.settle_steps), record_video=record_video)
+    return Episode(done.success, done.info, result, image, done.frames, time.perf_counter() - t0, done.tcp_pos, list(run.spec.prompts))

@@ -9,18 +9,39 @@ lift the PSNR ceiling, and the search needs full-image, blurred-then-sharpened s
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any, ClassVar
 
 from langcompo.config import Config, check
 
+OUTPUTS = ("rgb", "occupancy")
+
+
+class _Compact(Config):
+    """Fields added for the 3-D model (``ADDED``) are written only when they differ from their
+    defaults, so every 2-D config keeps the JSON form (and the run folders) it had before them."""
+
+    ADDED: ClassVar[dict[str, Any]] = {}
+
+    def to_dict(self) -> dict[str, Any]:
+        data = super().to_dict()
+        for name, default in self.ADDED.items():
+            if data.get(name) == default:
+                data.pop(name)
+        return data
+
 
 @dataclass
-class SceneModelConfig(Config):
+class SceneModelConfig(_Compact):
     """Architecture of the spatial MoE, Eq. (1)-(2).
 
-    ``coord_dim`` 2 / ``out_channels`` 3 is an RGB image model; 3 / 1 an occupancy model.
+    ``coord_dim`` 2 / ``out_channels`` 3 / ``output`` rgb is an RGB image model (MSE loss);
+    3 / 1 / occupancy an occupancy-field model over xyz (BCE loss, :mod:`langcompo.scene.volume`).
     ``image_size`` (H, W) is the working resolution images and masks are resized to (area
-    interpolation / any-pixel) for training and search; renders may use any size.
+    interpolation / any-pixel) for training and search; renders may use any size. A volume model
+    works on its inputs' voxel grid and ignores it.
     """
+
+    ADDED: ClassVar[dict[str, Any]] = {"output": "rgb"}
 
     coord_dim: int = 2
     out_channels: int = 3
@@ -37,9 +58,12 @@ class SceneModelConfig(Config):
     background_logit: float = 0.0
     latent_init_std: float = 0.1
     image_size: tuple[int, int] = (64, 64)
+    output: str = "rgb"
 
     def validate(self) -> None:
         check(self.coord_dim >= 1, "coord_dim must be >= 1")
+        check(self.output in OUTPUTS, f"output must be one of {OUTPUTS}")
+        check(self.output != "occupancy" or self.out_channels == 1, "an occupancy model has out_channels 1")
         check(self.out_channels >= 1, "out_channels must be >= 1")
         check(self.latent_dim >= 1, "latent_dim must be >= 1")
         for name in ("object", "background", "deform"):
@@ -65,13 +89,17 @@ class StageConfig(Config):
 
 
 @dataclass
-class SceneTrainConfig(Config):
+class SceneTrainConfig(_Compact):
     """The paper's three stages (Sec. IV-B) and their sampling and regularisation.
 
     background: F_bg on pixels outside every mask. objects: each (F_i, l_i, Delta_i) against the
     background with box-importance sampling, a zoom curriculum and an offset warm-up. joint: the
     full composition, Eq. (1), all parts trained (the background at ``joint_background_lr_scale``).
+    ``surface_fraction`` (volumes only): the share of the uniform points drawn near the inputs'
+    occupied surfaces instead (the rest sample free space and interiors).
     """
+
+    ADDED: ClassVar[dict[str, Any]] = {"surface_fraction": 0.0}
 
     background: StageConfig = field(default_factory=lambda: StageConfig(steps=1500, lr=2e-3, batch_size=4096))
     objects: StageConfig = field(default_factory=lambda: StageConfig(steps=900, lr=2e-3, batch_size=2048))
@@ -85,9 +113,11 @@ class SceneTrainConfig(Config):
     lipschitz_weight: float = 1e-9
     joint_background_lr_scale: float = 0.1
     checkpoint_every: int = 300
+    surface_fraction: float = 0.0
 
     def validate(self) -> None:
         check(0.0 <= self.object_fraction <= 1.0, "object_fraction must be in [0, 1]")
+        check(0.0 <= self.surface_fraction <= 1.0, "surface_fraction must be in [0, 1]")
         check(0.0 < self.zoom_start <= self.zoom_end, "need 0 < zoom_start <= zoom_end")
         check(0.0 <= self.zoom_fraction <= 1.0, "zoom_fraction must be in [0, 1]")
         check(0.0 <= self.offset_warmup <= 1.0, "offset_warmup must be in [0, 1]")
@@ -97,7 +127,7 @@ class SceneTrainConfig(Config):
 
 
 @dataclass
-class SearchConfig(Config):
+class SearchConfig(_Compact):
     """Algorithm 1 and the corner-set growth of Sec. IV-C.
 
     num_samples P Dirichlet(``concentration``) weight vectors are scored on a ``score_stride``-
@@ -112,7 +142,13 @@ class SearchConfig(Config):
     with other jobs): P=64, L'=2, 20 steps at lr 0.02 gave PSNR 35.9 dB, mask IoU 0.94 (disc) /
     0.90 (square) in 0.40 s per object; P=128, L'=4 doubled the time for no gain; 10 steps lost
     2.4 dB; lr 0.04 lost 2.7 dB; refining the convex weights instead of the latents: IoU 0.71.
+
+    Volumes (occupancy models) are scored on sparse points instead of a strided grid:
+    ``surface_points`` voxel centres within ``surface_band`` voxels of the target's occupied
+    surfaces plus ``free_points`` uniform ones; there is no blur.
     """
+
+    ADDED: ClassVar[dict[str, Any]] = {"surface_points": 4096, "free_points": 1024, "surface_band": 2}
 
     num_samples: int = 64
     preselect: int = 2
@@ -127,6 +163,9 @@ class SearchConfig(Config):
     corner_tolerance_db: float = 1.0
     min_corners: int = 3
     max_corners: int = 12
+    surface_points: int = 4096
+    free_points: int = 1024
+    surface_band: int = 2
 
     def validate(self) -> None:
         check(self.num_samples >= 1, "num_samples must be >= 1")
@@ -139,3 +178,5 @@ class SearchConfig(Config):
         check(self.score_stride >= 1 and self.refine_stride >= 1, "strides must be >= 1")
         check(self.corner_tolerance_db >= 0, "corner_tolerance_db must be >= 0")
         check(2 <= self.min_corners <= self.max_corners, "need 2 <= min_corners <= max_corners")
+        check(self.surface_points >= 1 and self.free_points >= 0, "surface_points >= 1 and free_points >= 0")
+        check(self.surface_band >= 1, "surface_band must be >= 1")

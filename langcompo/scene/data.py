@@ -62,13 +62,16 @@ class PreparedScenes:
     """Training tensors at the working resolution.
 
     images [K, C, H, W]; masks bool [K, N, H, W]; centres, half [K, N, 2]: coarse box centre and
-    half-extent (x, y) in [-1, 1] coordinates.
+    half-extent (x, y) in [-1, 1] coordinates. Volumes (:func:`langcompo.scene.volume.prepare_volume`)
+    are stored [K, C, Z, Y, X] / [K, N, Z, Y, X] with (x, y, z) boxes, and ``surface`` holds the
+    flat (k, voxel) indices of the voxels near occupied surfaces.
     """
 
     images: torch.Tensor
     masks: torch.Tensor
     centres: torch.Tensor
     half: torch.Tensor
+    surface: torch.Tensor | None = None
 
     @property
     def num_demos(self) -> int:

@@ -33,6 +33,17 @@ def pixel_grid(height: int, width: int) -> torch.Tensor:
     return torch.stack([gx, gy], dim=-1).reshape(-1, 2)
 
 
+def coordinate_grid(shape: tuple[int, ...]) -> torch.Tensor:
+    """Cell-centre coordinates [prod(shape), D] in [-1, 1], row-major over ``shape``.
+
+    Coordinate d runs along the d-th axis from the end, as :func:`pixel_grid` (x along W): for a
+    volume stored [Z, Y, X] the coordinates are (x, y, z).
+    """
+    axes = [(torch.arange(n, dtype=torch.float32) * 2 + 1) / n - 1 for n in shape]
+    mesh = torch.meshgrid(*axes, indexing="ij")
+    return torch.stack(mesh[::-1], dim=-1).reshape(-1, len(shape))
+
+
 class ObjectExpert(nn.Module):
     """Expert i: Delta_i(x | z_i) and (F_i, l_i)(x_i) on the deformed coordinate."""
 
@@ -113,6 +124,16 @@ class SceneModel(nn.Module):
         h, w = size
         image, masks = self.compose(pixel_grid(h, w)[None], z[None])
         return image[0].reshape(h, w, -1), masks[0].T.reshape(-1, h, w)
+
+    @torch.no_grad()
+    def query(self, x: torch.Tensor, z: torch.Tensor, chunk: int = 16384) -> tuple[torch.Tensor, torch.Tensor]:
+        """Eq. (1) at points x [P, D] for latents z [N, d_z], in chunks: values [P, C], masks [P, N]."""
+        values, masks = [], []
+        for start in range(0, x.shape[0], chunk):
+            v, m = self.compose(x[None, start : start + chunk], z[None])
+            values.append(v[0])
+            masks.append(m[0])
+        return torch.cat(values), torch.cat(masks)
 
     def save(self, folder: str | Path, metrics: dict[str, Any] | None = None) -> None:
         """Write ``config.json`` + ``weights.safetensors`` (+ ``metrics.json``) to ``folder``."""

@@ -17,6 +17,10 @@ Design choices, measured on the synthetic scenes (prototype notes 3, 4, 6 and be
 - Objects are searched in sequence, larger first; each one found joins the composition (its
   logits and colours are cached) before the next is searched.
 E is the mean squared error per pixel and channel; lambda thresholds E, not its square root.
+
+Volumes (occupancy models, :mod:`langcompo.scene.volume`) are searched the same way on a
+:class:`PointTarget`: sparse voxel centres near the target's occupied surfaces and in free space
+with their occupancy, scored unblurred (E: MSE of the occupancy probability).
 """
 
 from __future__ import annotations
@@ -52,6 +56,14 @@ class SearchResult:
     masks: np.ndarray
     seconds: np.ndarray
     order: list[int]
+
+
+@dataclass
+class PointTarget:
+    """A target given at sparse points: coordinates [G, D] in [-1, 1] and values [G, C]."""
+
+    points: torch.Tensor
+    values: torch.Tensor
 
 
 def psnr(mse: np.ndarray | float) -> np.ndarray:
@@ -98,6 +110,52 @@ def convex_weights(z: torch.Tensor, corners: torch.Tensor, steps: int = 200) -> 
     return alpha
 
 
+class _Points:
+    """The :class:`_Grid` interface on a :class:`PointTarget`: the composition at its points."""
+
+    def __init__(self, model: SceneModel, target: PointTarget, placed: dict[int, torch.Tensor]):
+        self.x, self.target = target.points, target.values  # [G, D], [G, C]
+        with torch.no_grad():
+            logits = [model.background_logit.expand(self.x.shape[0])]
+            colours = [model.background_colour(self.x)]
+            for j, z in placed.items():
+                colour, logit, _ = model.experts[j](self.x, z)
+                logits.append(logit)
+                colours.append(colour)
+        self.ctx_logits = torch.stack(logits, dim=-1)  # [G, n + 1]
+        self.ctx_colours = torch.stack(colours, dim=-2)  # [G, n + 1, C]
+
+    def render(self, model: SceneModel, i: int, z: torch.Tensor) -> torch.Tensor:
+        """Composition with object i at each of z [P, d_z] added: values [P, G, C]."""
+        p = z.shape[0]
+        colour, logit, _ = model.experts[i](self.x.expand(p, -1, -1), z)  # [P, G, C], [P, G]
+        logits = torch.cat([self.ctx_logits.expand(p, -1, -1), logit[..., None]], dim=-1)
+        colours = torch.cat([self.ctx_colours.expand(p, -1, -1, -1), colour[:, :, None]], dim=-2)
+        return (torch.softmax(logits, dim=-1)[..., None] * colours).sum(dim=-2)
+
+    def errors(self, model: SceneModel, i: int, z: torch.Tensor, sigma: float) -> torch.Tensor:
+        """MSE [P] at the points (``sigma`` is ignored: points are not blurred)."""
+        return ((self.render(model, i, z) - self.target) ** 2).mean(dim=(1, 2))
+
+
+def _scorer(model: SceneModel, target, stride: int, placed: dict[int, torch.Tensor]):
+    """A _Grid on an image target [C, H, W], a _Points on a :class:`PointTarget` (stride unused)."""
+    if isinstance(target, PointTarget):
+        return _Points(model, target, placed)
+    return _Grid(model, target, stride, placed)
+
+
+def composition_errors(model: SceneModel, target, z: torch.Tensor) -> torch.Tensor:
+    """MSE [L] of the full composition at latents z [L, N, d_z] against an image [C, H, W] or points."""
+    with torch.no_grad():
+        if isinstance(target, PointTarget):
+            values, _ = model.compose(target.points.expand(z.shape[0], -1, -1), z)  # [L, G, C]
+            return ((values - target.values) ** 2).mean(dim=(1, 2))
+        c, h, w = target.shape
+        image, _ = model.compose(pixel_grid(h, w).expand(z.shape[0], -1, -1), z)  # [L, G, C]
+        return ((image - target.reshape(c, -1).T) ** 2).mean(dim=(1, 2))
+
+
 class _Grid:
     """One pixel grid (full or strided) with the target image and the cached composition context."""
 
@@ -140,7 +198,7 @@ def latent_search(
     rng: np.random.Generator,
     placed: dict[int, torch.Tensor] | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Algorithm 1 for object ``i`` of ``target`` [C, H, W] (working resolution).
+    """Algorithm 1 for object ``i`` of ``target`` [C, H, W] (working resolution) or a :class:`PointTarget`.
 
     ``placed`` maps already-found objects to their latents [d_z]; they are part of the
     composition. Returns latents [L_i, d_z], weights [L_i, |C^i|], errors [L_i], best first.
@@ -152,7 +210,8 @@ def latent_search(
         rng.dirichlet(np.full(len(cs), config.concentration), config.num_samples), dtype=torch.float32
     )
     alphas = torch.cat([torch.eye(len(cs)), alphas])  # the corners themselves are candidates too
-    score = _Grid(model, target, config.score_stride, placed)
+    score = _scorer(model, target, config.score_stride, placed)
+    points = isinstance(target, PointTarget)
     with torch.no_grad():
         e = score.errors(model, i, alphas @ cs, config.blur_sigma / config.score_stride)
     # Line 5: top-L' preselection.
@@ -162,7 +221,7 @@ def latent_search(
     if config.refine_steps > 0:
         refine = (
             score
-            if config.refine_stride == config.score_stride
+            if points or config.refine_stride == config.score_stride
             else _Grid(model, target, config.refine_stride, placed)
         )
         opt = torch.optim.Adam([z], lr=config.refine_lr)
@@ -175,7 +234,7 @@ def latent_search(
     # Lines 7-8: sharp full-resolution errors, keep E < lambda * E_min, at most L.
     z = z.detach()
     with torch.no_grad():
-        final = _Grid(model, target, 1, placed).errors(model, i, z, 0.0)
+        final = (score if points else _Grid(model, target, 1, placed)).errors(model, i, z, 0.0)
     order = torch.argsort(final)
     keep = order[final[order] < config.threshold * final[order[0]]][: config.max_candidates]
     keep = order[:1] if keep.numel() == 0 else keep
@@ -190,7 +249,7 @@ def _search_prepared(
     order: list[int],
     rng,
 ):
-    """Sequential search on a working-resolution target [C, H, W]; see :func:`search`."""
+    """Sequential search on a working-resolution target [C, H, W] or points; see :func:`search`."""
     placed: dict[int, torch.Tensor] = {}
     found: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
     seconds = np.zeros(model.num_objects)
@@ -204,10 +263,7 @@ def _search_prepared(
     count = max(len(found[i][0]) for i in order)
     pick = [[l % len(found[i][0]) for i in range(model.num_objects)] for l in range(count)]
     z = np.stack([[found[i][0][p[i]] for i in range(model.num_objects)] for p in pick]).astype(np.float32)
-    c, h, w = target.shape
-    with torch.no_grad():
-        image, _ = model.compose(pixel_grid(h, w).expand(count, -1, -1), torch.as_tensor(z))  # [L, G, C]
-        errors = ((image - target.reshape(c, -1).T) ** 2).mean(dim=(1, 2)).numpy()
+    errors = composition_errors(model, target, torch.as_tensor(z)).numpy()
     rank = np.argsort(errors, kind="stable")
     weights = [np.stack([found[i][1][pick[r][i]] for r in rank]) for i in range(model.num_objects)]
     return z[rank], errors[rank], weights, seconds
@@ -248,6 +304,21 @@ def search(
     return SearchResult(z, errors, weights, recon.numpy(), masks.numpy(), seconds, order)
 
 
+def _training_targets(model: SceneModel, inputs, config: SearchConfig, seed: int) -> tuple[list, list[np.ndarray]]:
+    """Per training instance the search target and the masks that order its objects.
+
+    Images: the working-resolution image [C, H, W]. Volumes: a :class:`PointTarget` sampled near
+    the occupied surfaces (deterministic for ``seed`` and the instance index).
+    """
+    if hasattr(inputs, "occupancy"):
+        from langcompo.scene.volume import volume_target
+
+        targets = [volume_target(occ, config, seed + j) for j, occ in enumerate(inputs.occupancy)]
+        return targets, [np.asarray(m) for m in inputs.masks]
+    data = prepare(inputs, tuple(model.config.image_size))
+    return [data.images[j] for j in range(data.num_demos)], [data.masks[j].numpy() for j in range(data.num_demos)]
+
+
 def _hull_samples(
     corners: np.ndarray, count: int, concentration: float, rng: np.random.Generator
 ) -> np.ndarray:
@@ -267,17 +338,13 @@ def find_corner_sets(
     add the failing trained latent farthest from the hull samples, up to ``max_corners``.
     """
     config = config or SearchConfig()
-    if inputs.images.shape[0] < 2:
+    if inputs.masks.shape[0] < 2:
         raise LangcompoError("corner sets need at least two training images")
     rng = np.random.default_rng(seed)
-    data = prepare(inputs, tuple(model.config.image_size))
     latents = model.latents.detach()  # [K, N, d_z]
-    k, c, h, w = data.images.shape
-    with torch.no_grad():
-        image, _ = model.compose(pixel_grid(h, w).expand(k, -1, -1), latents)
-        trained = psnr(
-            ((image - data.images.reshape(k, c, -1).transpose(1, 2)) ** 2).mean(dim=(1, 2)).numpy()
-        )
+    targets, _ = _training_targets(model, inputs, config, seed)
+    k = len(targets)
+    trained = psnr(np.array([float(composition_errors(model, t, latents[j : j + 1])[0]) for j, t in enumerate(targets)]))
     result = []
     for i in range(model.num_objects):
         z = latents[:, i].numpy()  # [K, d_z]
@@ -290,7 +357,7 @@ def find_corner_sets(
             failing = []
             for j in pending:
                 placed = {o: latents[j, o] for o in range(model.num_objects) if o != i}
-                _, _, errors = latent_search(model, data.images[j], i, z[chosen], config, rng, placed)
+                _, _, errors = latent_search(model, targets[j], i, z[chosen], config, rng, placed)
                 if psnr(errors[0]) < trained[j] - config.corner_tolerance_db:
                     failing.append(j)
             if not failing:
@@ -317,12 +384,11 @@ def relabel(
     """
     config = config or SearchConfig()
     rng = np.random.default_rng(seed)
-    size = tuple(model.config.image_size)
-    data = prepare(inputs, size)
+    targets, masks = _training_targets(model, inputs, config, seed)
     zs, errs = [], []
-    for j in range(data.num_demos):
-        order = _order(model, data.masks[j].numpy())
-        z, errors, _, _ = _search_prepared(model, data.images[j], corners, config, order, rng)
+    for j, target in enumerate(targets):
+        order = _order(model, masks[j])
+        z, errors, _, _ = _search_prepared(model, target, corners, config, order, rng)
         take = np.arange(config.max_candidates) % len(z)
         zs.append(z[take])
         errs.append(errors[take])

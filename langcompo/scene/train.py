@@ -35,7 +35,7 @@ from langcompo.io import load_checkpoint, read_json, save_checkpoint, write_json
 from langcompo.progress import progress_bar
 from langcompo.scene.config import SceneModelConfig, SceneTrainConfig, StageConfig
 from langcompo.scene.data import PreparedScenes, prepare
-from langcompo.scene.model import SceneModel, build_scene_model, pixel_grid
+from langcompo.scene.model import SceneModel, build_scene_model, coordinate_grid, pixel_grid
 from langcompo.types import SceneInputs
 
 STATE_KIND = "scene_train_state"
@@ -43,10 +43,13 @@ STATE_VERSION = 1
 STAGES = ("background", "objects", "joint")
 
 
-def inputs_digest(inputs: SceneInputs) -> str:
+def inputs_digest(inputs) -> str:
     """A short hash of the training inputs, so a resume never continues on different data."""
     h = hashlib.sha1()
-    h.update(np.ascontiguousarray(inputs.images, dtype=np.float32).tobytes())
+    if hasattr(inputs, "occupancy"):  # VolumeInputs
+        h.update(np.ascontiguousarray(inputs.occupancy, dtype=bool).tobytes())
+    else:
+        h.update(np.ascontiguousarray(inputs.images, dtype=np.float32).tobytes())
     h.update(np.ascontiguousarray(inputs.masks, dtype=bool).tobytes())
     return h.hexdigest()[:16]
 
@@ -70,11 +73,55 @@ def sample_bilinear(images: torch.Tensor, k: torch.Tensor, pts: torch.Tensor) ->
 
 
 def sample_nearest(masks: torch.Tensor, k: torch.Tensor, pts: torch.Tensor) -> torch.Tensor:
-    """Nearest lookup: masks bool [K, N, H, W], k [B], points [B, 2] -> bool [B, N]."""
+    """Nearest lookup: masks bool [K, N, H, W], k [B], points [B, 2] -> bool [B, N].
+
+    Volumes [K, N, Z, Y, X] with points [B, 3] (x, y, z) work the same way (coordinate d indexes
+    the d-th spatial axis from the end, as in 2-D where x indexes W).
+    """
+    if masks.dim() == 5:
+        d, h, w = masks.shape[-3:]
+        col = ((pts[:, 0] + 1) * w / 2).long().clamp(0, w - 1)
+        row = ((pts[:, 1] + 1) * h / 2).long().clamp(0, h - 1)
+        dep = ((pts[:, 2] + 1) * d / 2).long().clamp(0, d - 1)
+        return masks[k, :, dep, row, col]
     h, w = masks.shape[-2:]
     col = ((pts[:, 0] + 1) * w / 2).long().clamp(0, w - 1)
     row = ((pts[:, 1] + 1) * h / 2).long().clamp(0, h - 1)
     return masks[k, :, row, col]
+
+
+def sample_trilinear(volumes: torch.Tensor, k: torch.Tensor, pts: torch.Tensor) -> torch.Tensor:
+    """Trilinear lookup: volumes [K, C, Z, Y, X], k [B], points [B, 3] (x, y, z) in [-1, 1] -> [B, C]."""
+    _, c, d, h, w = volumes.shape
+    flat = volumes.permute(0, 2, 3, 4, 1).reshape(-1, c)  # [K Z Y X, C]
+    idx, frac = [], []
+    for coord, size in zip(pts.unbind(1), (w, h, d)):
+        p = ((coord + 1) * size / 2 - 0.5).clamp(0, size - 1)
+        i0 = p.floor().long().clamp(max=max(size - 2, 0))
+        idx.append(i0)
+        frac.append((p - i0).clamp(0, 1)[:, None])
+    (x0, y0, z0), (fx, fy, fz) = idx, frac
+    base = k * (d * h * w)
+    out = torch.zeros(len(k), c)
+    for dz in (0, 1):
+        for dy in (0, 1):
+            for dx in (0, 1):
+                weight = (fz if dz else 1 - fz) * (fy if dy else 1 - fy) * (fx if dx else 1 - fx)
+                zz, yy, xx = (z0 + dz).clamp(max=d - 1), (y0 + dy).clamp(max=h - 1), (x0 + dx).clamp(max=w - 1)
+                out = out + weight * flat[base + (zz * h + yy) * w + xx]
+    return out
+
+
+def sample_linear(images: torch.Tensor, k: torch.Tensor, pts: torch.Tensor) -> torch.Tensor:
+    """Bilinear (images [K, C, H, W]) or trilinear (volumes [K, C, Z, Y, X]) lookup -> [B, C]."""
+    return sample_trilinear(images, k, pts) if images.dim() == 5 else sample_bilinear(images, k, pts)
+
+
+def reconstruction_loss(pred: torch.Tensor, target: torch.Tensor, output: str) -> torch.Tensor:
+    """MSE for colours; binary cross-entropy for occupancy probabilities (targets in [0, 1])."""
+    if output == "occupancy":
+        return F.binary_cross_entropy(pred.clamp(1e-5, 1 - 1e-5), target.clamp(0, 1))  # interpolation may overshoot 1 by an ulp
+    return F.mse_loss(pred, target)
 
 
 def _cosine(base_lr: float, step: int, total: int) -> float:
@@ -88,11 +135,19 @@ class _Trainer:
         self, model: SceneModel, data: PreparedScenes, config: SceneTrainConfig, generator: torch.Generator
     ):
         self.model, self.data, self.config, self.gen = model, data, config, generator
-        k, _, h, w = data.images.shape
-        self.grid = pixel_grid(h, w)  # [H W, 2]
+        k = data.images.shape[0]
+        shape = tuple(data.images.shape[2:])
+        self.grid = pixel_grid(*shape) if len(shape) == 2 else coordinate_grid(shape)  # [H W, D]
+        self.dim = len(shape)
+        self.output = model.config.output
         outside = ~data.masks.any(dim=1).reshape(k, -1)  # [K, H W]
         self.background_pixels = outside.reshape(-1).nonzero().squeeze(1)  # flat (k, p) indices
-        self.mean_centre = data.centres.mean(dim=0)  # [N, 2], the canonical position of each template
+        self.mean_centre = data.centres.mean(dim=0)  # [N, D], the canonical position of each template
+        # Volumes: the voxels near occupied surfaces (flat (k, p) indices), overall and in the background.
+        self.surface = data.surface if data.surface is not None and config.surface_fraction > 0 else None
+        if self.surface is not None:
+            self.background_surface = self.surface[outside.reshape(-1)[self.surface]]
+            self.half_voxel = 1.0 / torch.tensor(shape[::-1], dtype=torch.float32)  # per coordinate
 
     # -- optimisers, one per stage -------------------------------------------------------------
     def optimizer(self, stage: str) -> torch.optim.Adam:
@@ -114,15 +169,26 @@ class _Trainer:
 
     # -- point sampling ------------------------------------------------------------------------
     def _uniform(self, count: int) -> tuple[torch.Tensor, torch.Tensor]:
-        k = torch.randint(self.data.num_demos, (count,), generator=self.gen)
-        pts = torch.rand(count, 2, generator=self.gen) * 2 - 1
+        n_surface = round(count * self.config.surface_fraction) if self.surface is not None else 0
+        k = torch.randint(self.data.num_demos, (count - n_surface,), generator=self.gen)
+        pts = torch.rand(count - n_surface, self.dim, generator=self.gen) * 2 - 1
+        if n_surface:
+            k_s, p_s = self._near_surface(self.surface, n_surface)
+            k, pts = torch.cat([k, k_s]), torch.cat([pts, p_s])
         return k, pts
+
+    def _near_surface(self, indices: torch.Tensor, count: int) -> tuple[torch.Tensor, torch.Tensor]:
+        """``count`` points jittered within the voxels of ``indices`` (flat (k, p) voxel indices)."""
+        flat = indices[torch.randint(indices.numel(), (count,), generator=self.gen)]
+        v = self.grid.shape[0]
+        jitter = (torch.rand(count, self.dim, generator=self.gen) * 2 - 1) * self.half_voxel
+        return flat // v, (self.grid[flat % v] + jitter).clamp(-1, 1)
 
     def _around(self, count: int, objects: torch.Tensor, zoom: float) -> tuple[torch.Tensor, torch.Tensor]:
         """Points in a window of ``zoom`` box half-extents around object ``objects[b]`` of image k[b]."""
         k = torch.randint(self.data.num_demos, (count,), generator=self.gen)
-        u = torch.rand(count, 2, generator=self.gen) * 2 - 1
-        centre, half = self.data.centres[k, objects], self.data.half[k, objects]  # [B, 2]
+        u = torch.rand(count, self.dim, generator=self.gen) * 2 - 1
+        centre, half = self.data.centres[k, objects], self.data.half[k, objects]  # [B, D]
         return k, (centre + u * half * zoom).clamp(-1, 1)
 
     def _mixed(self, count: int, objects: torch.Tensor, zoom: float) -> tuple[torch.Tensor, torch.Tensor]:
@@ -133,6 +199,8 @@ class _Trainer:
 
     # -- the three losses ----------------------------------------------------------------------
     def background_loss(self, stage: StageConfig, step: int) -> torch.Tensor:
+        if self.dim != 2:
+            return self._background_volume_loss(stage)
         h_w = self.grid.shape[0]
         pick = torch.randint(self.background_pixels.numel(), (stage.batch_size,), generator=self.gen)
         flat = self.background_pixels[pick]
@@ -142,6 +210,20 @@ class _Trainer:
             k, :, p // self.data.images.shape[-1], p % self.data.images.shape[-1]
         ]  # [B, C]
         return F.mse_loss(self.model.background_colour(pts), target)
+
+    def _background_volume_loss(self, stage: StageConfig) -> torch.Tensor:
+        """Voxels outside every box; ``surface_fraction`` of them near occupied surfaces."""
+        v = self.grid.shape[0]
+        n_surface = round(stage.batch_size * self.config.surface_fraction) if self.surface is not None else 0
+        if n_surface and self.background_surface.numel() == 0:
+            n_surface = 0
+        pick = torch.randint(self.background_pixels.numel(), (stage.batch_size - n_surface,), generator=self.gen)
+        flat = self.background_pixels[pick]
+        if n_surface:
+            flat = torch.cat([flat, self.background_surface[torch.randint(self.background_surface.numel(), (n_surface,), generator=self.gen)]])
+        k, p = flat // v, flat % v
+        target = self.data.images.flatten(2)[k, :, p]  # [B, C]
+        return reconstruction_loss(self.model.background_colour(self.grid[p]), target, self.output)
 
     def object_loss(self, stage: StageConfig, step: int) -> torch.Tensor:
         c, m = self.config, self.model
@@ -158,13 +240,15 @@ class _Trainer:
             with torch.no_grad():
                 background = m.background_colour(pts)  # [B, C]
             target = torch.where(
-                (other.any(dim=1) & ~own)[:, None], background, sample_bilinear(self.data.images, k, pts)
+                (other.any(dim=1) & ~own)[:, None], background, sample_linear(self.data.images, k, pts)
             )
             colour, logit, offset = expert(pts[:, None], m.latents[k, i])  # [B, 1, C], [B, 1], [B, 1, D]
             mask = torch.sigmoid(logit - m.background_logit)[..., None]  # [B, 1, 1]
             pred = (mask * colour + (1 - mask) * background[:, None])[:, 0]  # [B, C]
             total = (
-                total + F.mse_loss(pred, target) + c.lipschitz_weight * expert.deformation.lipschitz_bound()
+                total
+                + reconstruction_loss(pred, target, self.output)
+                + c.lipschitz_weight * expert.deformation.lipschitz_bound()
             )
             if warmup and own.any():
                 goal = self.data.centres[k[own], i] - self.mean_centre[i]  # [B_own, 2]
@@ -176,7 +260,7 @@ class _Trainer:
         objects = torch.randint(m.num_objects, (stage.batch_size,), generator=self.gen)
         k, pts = self._mixed(stage.batch_size, objects, c.zoom_end)
         image, _ = m.compose(pts[:, None], m.latents[k])  # [B, 1, C]
-        loss = F.mse_loss(image[:, 0], sample_bilinear(self.data.images, k, pts))
+        loss = reconstruction_loss(image[:, 0], sample_linear(self.data.images, k, pts), self.output)
         return loss + c.lipschitz_weight * sum(e.deformation.lipschitz_bound() for e in m.experts)
 
 
@@ -231,7 +315,7 @@ def _load_state(
 
 
 def train_scene_model(
-    inputs: SceneInputs,
+    inputs,
     model_config: SceneModelConfig | None = None,
     train_config: SceneTrainConfig | None = None,
     out_dir: str | Path | None = None,
@@ -239,6 +323,9 @@ def train_scene_model(
     resume: bool = True,
 ) -> SceneModel:
     """Train the spatial MoE on ``inputs`` through the three stages; deterministic for ``seed``.
+
+    ``inputs`` is a :class:`SceneInputs` (images) or a :class:`~langcompo.scene.volume.VolumeInputs`
+    (occupancy grids, for a ``coord_dim`` 3 ``output`` occupancy model).
 
     With ``out_dir``, training state is checkpointed every ``checkpoint_every`` steps to
     ``out_dir/train_state`` and the finished model is saved to ``out_dir`` (config.json,
@@ -267,9 +354,14 @@ def train_scene_model(
             )
         return SceneModel.load(out)
 
-    data = prepare(inputs, model_config.image_size)
+    if hasattr(inputs, "occupancy"):  # VolumeInputs: the occupancy model of Sec. IV-B's 3-D extension
+        from langcompo.scene.volume import prepare_volume
+
+        data = prepare_volume(inputs)
+    else:
+        data = prepare(inputs, model_config.image_size)
     model = build_scene_model(model_config, data.num_objects, data.num_demos, seed)
-    model.object_area.copy_(data.masks.float().mean(dim=(0, 2, 3)))
+    model.object_area.copy_(data.masks.float().mean(dim=(0, *range(2, data.masks.dim()))))
     gen = torch.Generator().manual_seed(seed)
     trainer = _Trainer(model, data, train_config, gen)
     state_dir = out / "train_state" if out is not None else None
@@ -310,10 +402,15 @@ def train_scene_model(
         opt = None
     model.eval()
     if out is not None:
-        psnr = training_psnr(model, data)
-        model.save(
-            out, {"seconds": seconds, "train_psnr_mean": float(psnr.mean()), "train_psnr": psnr.tolist()}
-        )
+        if data.images.dim() == 5:
+            from langcompo.scene.volume import training_iou
+
+            iou = training_iou(model, data)
+            quality = {"train_iou_mean": float(iou.mean()), "train_iou": iou.tolist()}
+        else:
+            psnr = training_psnr(model, data)
+            quality = {"train_psnr_mean": float(psnr.mean()), "train_psnr": psnr.tolist()}
+        model.save(out, {"seconds": seconds, **quality})
         write_json(out / "training.json", run)
         shutil.rmtree(state_dir, ignore_errors=True)
     return model

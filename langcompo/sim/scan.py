@@ -164,6 +164,49 @@ def scan_from_views(views: list[DepthView], scan: ScanSpec, slot_ids: np.ndarray
                 slot_boxes(points, labels, slot_ids, scan.box_pad), float(scan.epsilon))
 
 
+def scan_camera_views(points: np.ndarray, scan: ScanSpec) -> list[DepthView]:
+    """Depth images of a fused point cloud [P, 3] as the spec's scan cameras would see it (z-buffer).
+
+    A cloud fused from those cameras reprojects onto the pixels it came from, so the views (and the
+    space carving of :func:`distance_field`) are recovered from the points alone. Labels are 0.
+    """
+    from langcompo.sim.camera import camera_axes
+
+    views = []
+    pts = np.asarray(points, np.float64)
+    for cam in scan.cameras:
+        rot, eye = camera_axes(cam)
+        f = (cam.height / 2) / np.tan(np.deg2rad(cam.fov) / 2)
+        intrinsic = np.array([[f, 0, cam.width / 2], [0, f, cam.height / 2], [0, 0, 1.0]])
+        extrinsic = np.concatenate([rot, (-rot @ eye)[:, None]], axis=1)
+        c = pts @ rot.T - rot @ eye
+        front = c[:, 2] > 1e-6
+        u = np.floor(f * c[front, 0] / c[front, 2] + cam.width / 2).astype(np.int64)
+        v = np.floor(f * c[front, 1] / c[front, 2] + cam.height / 2).astype(np.int64)
+        z = c[front, 2]
+        ok = (u >= 0) & (u < cam.width) & (v >= 0) & (v < cam.height)
+        depth = np.full(cam.height * cam.width, np.inf)
+        np.minimum.at(depth, v[ok] * cam.width + u[ok], z[ok])
+        depth[~np.isfinite(depth)] = 0.0
+        views.append(DepthView(depth.reshape(cam.height, cam.width).astype(np.float32), np.zeros((cam.height, cam.width), np.int32),
+                               intrinsic, extrinsic))
+    return views
+
+
+def scan_from_points(points: np.ndarray, scan: ScanSpec) -> Scan:
+    """A :class:`Scan` (signed distance on ``scan``'s grid) from a fused point cloud [P, 3] alone.
+
+    The free space is carved with :func:`scan_camera_views`; there are no slot boxes (NaN).
+    """
+    points = np.asarray(points, np.float32)
+    lo, hi = np.asarray(scan.lo, np.float32), np.asarray(scan.hi, np.float32)
+    points = points[(points >= lo).all(axis=1) & (points <= hi).all(axis=1)]
+    origin, shape = grid_of(scan)
+    dist = distance_field(points, scan_camera_views(points, scan), origin, scan.voxel_size, shape)
+    return Scan(points, np.zeros(len(points), np.int32), dist.astype(np.float16), origin.astype(np.float32), float(scan.voxel_size),
+                np.full((0, 2, 3), np.nan, np.float32), float(scan.epsilon))
+
+
 # ------------------------------------------------------------------------------------------------
 # Capturing from a ManiSkill env
 # ------------------------------------------------------------------------------------------------
