@@ -292,17 +292,22 @@ def sweep(
     workers: int = typer.Option(1, help="Local worker processes (one torch thread each)."),
     dino: Path | None = typer.Option(None, help="Local DINOv2 weights: adds the dino_film jobs."),
     task: list[str] = typer.Option([], "--task", help="Run only these of the manifest's tasks (repeatable)."),
+    report_only: bool = typer.Option(False, "--report-only", help="Only write the report of the jobs finished so far."),
 ) -> None:
     """Run a sweep's jobs (idempotent, resumable) and write its report: Table I, JSON, plots."""
     from dataclasses import replace
 
     from langcompo.evaluate.jobs import SweepConfig
-    from langcompo.evaluate.sweep import run_sweep
+    from langcompo.evaluate.sweep import run_sweep, write_sweep_report
 
     config = SweepConfig.load(manifest)
     if dino is not None:
         config = replace(config, dino_path=str(dino), methods=tuple(dict.fromkeys((*config.methods, "dino_film"))))
-    report = run_sweep(config, out_dir or Path("runs/sweeps") / config.name, backend=backend, workers=workers, tasks=tuple(task) or None)
+    root = out_dir or Path("runs/sweeps") / config.name
+    if report_only:
+        report = write_sweep_report(config, root)
+    else:
+        report = run_sweep(config, root, backend=backend, workers=workers, tasks=tuple(task) or None)
     out.print((report / "report.md").read_text(), markup=False, highlight=False)
     out.print(f"report: {report}")
 

@@ -67,14 +67,15 @@ def markdown(rows: list[dict], title: str, missing: list[str] | None = None) -> 
         plain = [r for r in rows if r["task"] == task and r["variant"] == "none"]
         sizes = sorted({r["train_size"] for r in plain})
         if plain:
-            lines += [f"## {task}", "", "| method | " + " | ".join(f"MED @{n} | success @{n}" for n in sizes) + " |",
-                      "|---|" + "---|---|" * len(sizes)]
+            lines += [f"## {task}", "", "| method | " + " | ".join(f"MED @{n} | success @{n}" for n in sizes) + " | seeds |",
+                      "|---|" + "---|---|" * len(sizes) + "---|"]
             for label in dict.fromkeys(_label(r) for r in plain):
-                cells = []
+                cells, seeds = [], []
                 for n in sizes:
                     row = next((r for r in plain if _label(r) == label and r["train_size"] == n), None)
                     cells += [_cell(row and row["med_cm"], ".2f"), _cell(row and row["success"], ".2f")]
-                lines.append(f"| {label} | " + " | ".join(cells) + " |")
+                    seeds.append(str(len(row["seeds"])) if row else "0")
+                lines.append(f"| {label} | " + " | ".join(cells) + f" | {' / '.join(seeds)} |")
             lines.append("")
         robust = [r for r in rows if r["task"] == task and r["variant"] != "none"]
         if robust:

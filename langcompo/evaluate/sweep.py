@@ -71,6 +71,12 @@ def finished_results(config: SweepConfig, root: Path) -> tuple[list[dict], list[
     return done, missing
 
 
+def write_sweep_report(config: SweepConfig, root: str | Path) -> Path:
+    """The report of every job of the manifest finished in ``root`` so far (runs nothing)."""
+    results, missing = finished_results(config, Path(root))
+    return write_report(config, results, Path(root) / "report", missing=[j.key for j in missing])
+
+
 def run_sweep(config: SweepConfig, root: str | Path, backend: str = "local", workers: int = 1, tasks: tuple[str, ...] | None = None) -> Path:
     """Collect the data, run every job not run before, and write the report; returns the report folder.
 
@@ -98,5 +104,4 @@ def run_sweep(config: SweepConfig, root: str | Path, backend: str = "local", wor
                 _run_ray(wave, config, root, done)
             else:
                 _run_local(wave, config, root, workers, done)
-    results, missing = finished_results(config, root)
-    return write_report(config, results, root / "report", missing=[j.key for j in missing])
+    return write_sweep_report(config, root)

@@ -84,3 +84,18 @@ def test_sweep_config_defaults_and_validation(tmp_path):
         SweepConfig.load(path)
     path.write_text("name: x\ntasks: [cup_on_paper]\ntrain_sizes: [3]\n")
     assert SweepConfig.load(path).train_sizes == (3,)
+
+
+def test_a_partial_sweep_reports_what_is_done_and_lists_the_rest(tmp_path):
+    from langcompo.evaluate.sweep import write_sweep_report
+    from langcompo.io import write_json
+
+    config = SweepConfig(name="p", methods=("cnn_film", "cnn_cnmp"), train_sizes=(20,), seeds=(0, 1))
+    done = [j for j in manifest(config) if j.method == "cnn_film"]
+    for j in done:
+        write_json(tmp_path / "jobs" / j.key / "result.json", _result(j.task, j.method, j.train_size, j.seed, 1.0 + j.seed, 0.5))
+    report = write_sweep_report(config, tmp_path)
+    data = json.loads((report / "results.json").read_text())
+    assert sorted(data["missing"]) == sorted(j.key for j in manifest(config) if j.method == "cnn_cnmp")
+    text = (report / "report.md").read_text()
+    assert "Not run yet (2 jobs)" in text and "| CNN-FiLM | 1.50 ± 0.50 | 0.50 ± 0.00 | 2 |" in text
