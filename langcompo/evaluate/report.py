@@ -14,7 +14,7 @@ their mean and std over the training seeds.
 
 from __future__ import annotations
 
-from collections import defaultdict
+from collections import Counter, defaultdict
 from pathlib import Path
 
 import numpy as np
@@ -39,7 +39,8 @@ def aggregate(results: list[dict]) -> list[dict]:
             if segmenter in r["success"]:
                 g["success"].append(r["success"][segmenter]["rate"])
     rows = []
-    for (task, method, segmenter, variant, size), g in sorted(groups.items(), key=lambda kv: (kv[0][0], METHODS.index(kv[0][1]), *kv[0][2:])):
+    order = {"oracle": 0, "embedded": 1, "grounded-sam": 2, "rgb": 3}
+    for (task, method, segmenter, variant, size), g in sorted(groups.items(), key=lambda kv: (kv[0][0], METHODS.index(kv[0][1]), order[kv[0][2]], *kv[0][3:])):
         rows.append({
             "task": task, "method": method, "segmenter": segmenter, "variant": variant, "train_size": size,
             "seeds": sorted(g["seeds"]), "med_cm": mean_std(g["med"]) if g["med"] else None,
@@ -62,7 +63,8 @@ def markdown(rows: list[dict], title: str, missing: list[str] | None = None) -> 
     lines = [f"# {title}", "", "MED: cm on held-out demonstrations of unseen instances (lower is better); success: rate on",
              "unseen-instance scenes executed in ManiSkill. Mean ± std over training seeds.", ""]
     if missing:
-        lines += [f"Not run yet ({len(missing)} jobs): " + ", ".join(missing[:20]) + (" ..." if len(missing) > 20 else ""), ""]
+        per_task = Counter(key.split("/")[0] for key in missing)
+        lines += [f"Not run yet ({len(missing)} jobs, listed in results.json): " + ", ".join(f"{t} {n}" for t, n in per_task.items()), ""]
     for task in dict.fromkeys(r["task"] for r in rows):
         plain = [r for r in rows if r["task"] == task and r["variant"] == "none"]
         sizes = sorted({r["train_size"] for r in plain})

@@ -98,4 +98,4 @@ def test_a_partial_sweep_reports_what_is_done_and_lists_the_rest(tmp_path):
     data = json.loads((report / "results.json").read_text())
     assert sorted(data["missing"]) == sorted(j.key for j in manifest(config) if j.method == "cnn_cnmp")
     text = (report / "report.md").read_text()
-    assert "Not run yet (2 jobs)" in text and "| CNN-FiLM | 1.50 ± 0.50 | 0.50 ± 0.00 | 2 |" in text
+    assert "Not run yet (2 jobs, listed in results.json): ball_in_box 2" in text and "| CNN-FiLM | 1.50 ± 0.50 | 0.50 ± 0.00 | 2 |" in text
