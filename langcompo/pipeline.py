@@ -161,6 +161,24 @@ def demo_oracle(demo, prompts: list[str]):
     return build_segmenter("oracle", segmentation=demo.segmentation, resolve=lambda p: [ids[p]])
 
 
+def observable_demos(dataset: Dataset) -> tuple[Dataset, list[int]]:
+    """The demonstrations whose image shows every slot object, and the seeds of those that do not.
+
+    An object outside the camera's view (PickCube's goal drawn high and far) leaves nothing for any
+    perception to find: such a demonstration cannot teach the image-to-motion mapping.
+    """
+    from dataclasses import replace
+
+    keep = [k for k, d in enumerate(dataset.demos) if d.true_masks().any(axis=(1, 2)).all()]
+    if len(keep) < 2:
+        raise LangcompoError(f"only {len(keep)} of {len(dataset)} demonstrations show every slot object; at least 2 are needed")
+    hidden = [int(d.seed) for k, d in enumerate(dataset.demos) if k not in keep]
+    if not hidden:
+        return dataset, []
+    layouts = [dataset.layouts[k] for k in keep] if dataset.layouts else []
+    return replace(dataset, demos=[dataset.demos[k] for k in keep], layouts=layouts), hidden
+
+
 def scene_inputs(dataset: Dataset, spec: TaskSpec, config: PipelineConfig, prompts: list[list[str]] | None = None) -> tuple[SceneInputs, list[Perceived]]:
     """The scene model's training inputs from a dataset's demonstration images."""
     from langcompo.segment import build_segmenter
@@ -313,6 +331,9 @@ def _train(task: str, dataset: str | Path | Dataset, out: str | Path, config: Pi
     out.mkdir(parents=True, exist_ok=True)
     write_json(out / "run.json", header)
     metrics: dict = read_json(out / "metrics.json") if (out / "metrics.json").is_file() else {}
+    dataset, hidden = observable_demos(dataset)
+    if hidden:
+        metrics["skipped_demos"] = hidden
     inputs, perceived = scene_inputs(dataset, spec, config)
     t = time.perf_counter()
     scene = train_scene_model(inputs, config.scene_model, config.scene_train, out / "scene", seed=config.seed, resume=resume)
@@ -729,14 +750,29 @@ class VolumePipelineConfig(Config):
     segmenter: str = "none"
     scene_model: SceneModelConfig = field(default_factory=_volume_scene_model)
     scene_train: SceneTrainConfig = field(default_factory=lambda: SceneTrainConfig.from_dict(VOLUME_SCENE_TRAIN.to_dict()))
-    search: SearchConfig = field(default_factory=SearchConfig)
+    # Four corners: the boundary-first demos put the box at the four corners of its range, and three
+    # of them (enough to pass the corner tolerance) span only half of it (the search then missed the
+    # box by up to 2.7 cm in the fourth corner's half; bench/scene3d.py).
+    search: SearchConfig = field(default_factory=lambda: SearchConfig(min_corners=4))
     # Four demonstrations leave none to hold out: the motion model trains on all of them for max_steps
     # (holding one corner out for early stopping put 1.3 cm on its key poses).
     motion: MotionTrainConfig = field(default_factory=lambda: MotionTrainConfig(val_fraction=0.0))
     seed: int = 0
+    # What the scene model's offset warm-up pulls each template to: "scan_side", the slot box's face
+    # toward the scan cameras along axes where the box's extent varies across the training scans
+    # (the open drawer's box reaches back into the cabinet), else its centre; "centre": box centres.
+    warmup_anchor: str = "scan_side"
+    # Synthetic scenes added to the motion model's training: convex combinations (Dirichlet(1)
+    # weights over the demonstrations) of the demos' relabeled latents paired with the same
+    # combination of their trajectories. The search finds a new scene's latents near the corner
+    # hull, and the scripted waypoints are affine in the configuration, so the pairs teach the
+    # motion model the hull's interior, which 4 demonstrations leave empty. 0: none.
+    motion_mixup: int = 32
 
     def validate(self) -> None:
         check(self.perception == "scan", "a 3-D run's perception is scan")
+        check(self.warmup_anchor in ("scan_side", "centre"), "warmup_anchor is scan_side or centre")
+        check(self.motion_mixup >= 0, "motion_mixup must be >= 0")
         check(self.scene_model.coord_dim == 3 and self.scene_model.output == "occupancy", "a 3-D run needs an occupancy scene model (coord_dim 3)")
 
 
@@ -752,15 +788,25 @@ def pipeline_config(task: str, data: dict) -> PipelineConfig | VolumePipelineCon
     return VolumePipelineConfig.from_dict(data)
 
 
-def volume_inputs(dataset: Dataset) -> VolumeInputs:
-    """The 3-D scene model's inputs: each demo's occupancy (distance < epsilon) and slot box masks."""
+def scan_side(scan_spec) -> np.ndarray:
+    """Per axis (x, y, z) the side of the grid the scan cameras look from on average: -1, 0 or +1
+    (0 where the mean camera lies within a tenth of the grid's extent of its centre)."""
+    lo, hi = np.asarray(scan_spec.lo, float), np.asarray(scan_spec.hi, float)
+    eye = np.mean([c.eye for c in scan_spec.cameras], axis=0)
+    offset = eye - (lo + hi) / 2
+    return np.where(np.abs(offset) > 0.1 * (hi - lo), np.sign(offset), 0.0).astype(np.float32)
+
+
+def volume_inputs(dataset: Dataset, toward: np.ndarray | None = None) -> VolumeInputs:
+    """The 3-D scene model's inputs: each demo's occupancy (distance < epsilon) and slot box masks;
+    ``toward``: the scan's side for the warm-up anchors (:func:`langcompo.scene.volume.warmup_anchors`)."""
     from langcompo.scene.volume import VolumeInputs
 
     if not dataset.scans or any(s is None for s in dataset.scans):
         raise LangcompoError("the dataset has no 3-D scans (collect it with a task that has a scan spec)")
     if any(np.isnan(s.slot_boxes).any() for s in dataset.scans):
         raise LangcompoError("a demonstration's scan misses a slot object: every slot must be seen in every scan")
-    return VolumeInputs(np.stack([s.occupancy() for s in dataset.scans]), np.stack([s.box_masks() for s in dataset.scans]))
+    return VolumeInputs(np.stack([s.occupancy() for s in dataset.scans]), np.stack([s.box_masks() for s in dataset.scans]), toward)
 
 
 def _volume_config(config) -> VolumePipelineConfig:
@@ -793,7 +839,7 @@ def _train_volume(spec: TaskSpec, dataset, out: Path, config, resume: bool) -> R
     out.mkdir(parents=True, exist_ok=True)
     write_json(out / "run.json", header)
     metrics: dict = read_json(out / "metrics.json") if (out / "metrics.json").is_file() else {}
-    inputs = volume_inputs(dataset)
+    inputs = volume_inputs(dataset, scan_side(spec.scan) if config.warmup_anchor == "scan_side" else None)
     if inputs.shape != tuple(shape):
         raise LangcompoError(f"the dataset's scans are {inputs.shape} voxels, the task's grid {tuple(shape)}: recollect it")
     t = time.perf_counter()
@@ -813,7 +859,8 @@ def _train_volume(spec: TaskSpec, dataset, out: Path, config, resume: bool) -> R
         motion = MotionModel.load(out / "motion")
     else:
         t = time.perf_counter()
-        motion = train_motion_model(latents, dataset.stack("tcp_pos"), dataset.stack("tcp_quat"), dataset.stack("gripper"), config.motion, out / "motion", seed=config.seed)
+        mixed = mixup_demos(latents, dataset.stack("tcp_pos"), dataset.stack("tcp_quat"), dataset.stack("gripper"), config.motion_mixup, config.seed)
+        motion = train_motion_model(*mixed, config.motion, out / "motion", seed=config.seed)
         metrics["motion_s"] = time.perf_counter() - t
     figures = out / "figures"
     figures.mkdir(exist_ok=True)
@@ -830,6 +877,27 @@ def _train_volume(spec: TaskSpec, dataset, out: Path, config, resume: bool) -> R
     header["complete"] = True
     write_json(out / "run.json", header)
     return Run.load(out)
+
+
+def mixup_demos(latents: Latents, tcp_pos: np.ndarray, tcp_quat: np.ndarray, gripper: np.ndarray, n: int, seed: int = 0):
+    """The K demonstrations plus ``n`` convex combinations of them (see ``VolumePipelineConfig.motion_mixup``).
+
+    Each synthetic scene draws weights a ~ Dirichlet(1) over the K demos and takes z = sum_k a_k z_k
+    (every object, every candidate), positions and gripper the same combination, orientations the
+    normalised combination of the (sign-aligned) quaternions. Returns (latents, tcp_pos, tcp_quat, gripper).
+    """
+    if n <= 0:
+        return latents, tcp_pos, tcp_quat, gripper
+    rng = np.random.default_rng([seed, 1])
+    a = rng.dirichlet(np.ones(len(latents.z)), n)  # [n, K]
+    quat = np.asarray(tcp_quat, np.float64)
+    quat = quat * np.where((quat * quat[:1]).sum(-1, keepdims=True) < 0, -1.0, 1.0)  # same hemisphere as demo 0
+    mq = np.einsum("mk,ktd->mtd", a, quat)
+    mq /= np.linalg.norm(mq, axis=-1, keepdims=True)
+    z = np.concatenate([latents.z, np.einsum("mk,k...->m...", a, latents.z).astype(np.float32)])
+    errors = np.concatenate([latents.errors, np.einsum("mk,kl->ml", a, latents.errors).astype(np.float32)])
+    return (Latents(z, errors), np.concatenate([tcp_pos, np.einsum("mk,ktd->mtd", a, tcp_pos)]),
+            np.concatenate([tcp_quat, mq]), np.concatenate([gripper, a @ gripper]))
 
 
 def write_scan_figure(path: Path, rows: list, spec: TaskSpec) -> Path:

@@ -166,12 +166,14 @@ def _train_ours(job: Job, config: SweepConfig, data: Dataset, model_dir: Path, r
 def _train_baseline(job: Job, config: SweepConfig, data: Dataset, model_dir: Path) -> None:
     from langcompo.evaluate.baselines import train_baseline
     from langcompo.evaluate.baselines.config import config_class
+    from langcompo.pipeline import observable_demos
 
     overrides = dict(config.baselines.get(job.method, {}))
     if job.method == "dino_film":
         overrides["dino_path"] = config.dino_path
     if (model_dir / "config.json").is_file():
         return  # trained before (checkpoints are written atomically)
+    data, _ = observable_demos(data)  # as ours: an image that misses a slot object teaches nothing
     train_baseline(job.method, data.stack("image"), data.stack("tcp_pos"), data.stack("tcp_quat"), data.stack("gripper"),
                    config_class(job.method).from_dict(overrides), out_dir=model_dir, seed=job.seed)
 
