@@ -750,29 +750,18 @@ class VolumePipelineConfig(Config):
     segmenter: str = "none"
     scene_model: SceneModelConfig = field(default_factory=_volume_scene_model)
     scene_train: SceneTrainConfig = field(default_factory=lambda: SceneTrainConfig.from_dict(VOLUME_SCENE_TRAIN.to_dict()))
-    # Four corners: the boundary-first demos put the box at the four corners of its range, and three
-    # of them (enough to pass the corner tolerance) span only half of it (the search then missed the
-    # box by up to 2.7 cm in the fourth corner's half; bench/scene3d.py).
+    # Four corners: the boundary-first demos put the box at the four corners of its range, and the
+    # three that pass the corner tolerance span only half of it (on the 8 held-out scans of
+    # bench/scene3d.py the search's convex weights placed the box up to 2.7 cm off in the other half;
+    # with four, 0.9 cm).
     search: SearchConfig = field(default_factory=lambda: SearchConfig(min_corners=4))
     # Four demonstrations leave none to hold out: the motion model trains on all of them for max_steps
     # (holding one corner out for early stopping put 1.3 cm on its key poses).
     motion: MotionTrainConfig = field(default_factory=lambda: MotionTrainConfig(val_fraction=0.0))
     seed: int = 0
-    # What the scene model's offset warm-up pulls each template to: "scan_side", the slot box's face
-    # toward the scan cameras along axes where the box's extent varies across the training scans
-    # (the open drawer's box reaches back into the cabinet), else its centre; "centre": box centres.
-    warmup_anchor: str = "scan_side"
-    # Synthetic scenes added to the motion model's training: convex combinations (Dirichlet(1)
-    # weights over the demonstrations) of the demos' relabeled latents paired with the same
-    # combination of their trajectories. The search finds a new scene's latents near the corner
-    # hull, and the scripted waypoints are affine in the configuration, so the pairs teach the
-    # motion model the hull's interior, which 4 demonstrations leave empty. 0: none.
-    motion_mixup: int = 32
 
     def validate(self) -> None:
         check(self.perception == "scan", "a 3-D run's perception is scan")
-        check(self.warmup_anchor in ("scan_side", "centre"), "warmup_anchor is scan_side or centre")
-        check(self.motion_mixup >= 0, "motion_mixup must be >= 0")
         check(self.scene_model.coord_dim == 3 and self.scene_model.output == "occupancy", "a 3-D run needs an occupancy scene model (coord_dim 3)")
 
 
@@ -788,25 +777,15 @@ def pipeline_config(task: str, data: dict) -> PipelineConfig | VolumePipelineCon
     return VolumePipelineConfig.from_dict(data)
 
 
-def scan_side(scan_spec) -> np.ndarray:
-    """Per axis (x, y, z) the side of the grid the scan cameras look from on average: -1, 0 or +1
-    (0 where the mean camera lies within a tenth of the grid's extent of its centre)."""
-    lo, hi = np.asarray(scan_spec.lo, float), np.asarray(scan_spec.hi, float)
-    eye = np.mean([c.eye for c in scan_spec.cameras], axis=0)
-    offset = eye - (lo + hi) / 2
-    return np.where(np.abs(offset) > 0.1 * (hi - lo), np.sign(offset), 0.0).astype(np.float32)
-
-
-def volume_inputs(dataset: Dataset, toward: np.ndarray | None = None) -> VolumeInputs:
-    """The 3-D scene model's inputs: each demo's occupancy (distance < epsilon) and slot box masks;
-    ``toward``: the scan's side for the warm-up anchors (:func:`langcompo.scene.volume.warmup_anchors`)."""
+def volume_inputs(dataset: Dataset) -> VolumeInputs:
+    """The 3-D scene model's inputs: each demo's occupancy (distance < epsilon) and slot box masks."""
     from langcompo.scene.volume import VolumeInputs
 
     if not dataset.scans or any(s is None for s in dataset.scans):
         raise LangcompoError("the dataset has no 3-D scans (collect it with a task that has a scan spec)")
     if any(np.isnan(s.slot_boxes).any() for s in dataset.scans):
         raise LangcompoError("a demonstration's scan misses a slot object: every slot must be seen in every scan")
-    return VolumeInputs(np.stack([s.occupancy() for s in dataset.scans]), np.stack([s.box_masks() for s in dataset.scans]), toward)
+    return VolumeInputs(np.stack([s.occupancy() for s in dataset.scans]), np.stack([s.box_masks() for s in dataset.scans]))
 
 
 def _volume_config(config) -> VolumePipelineConfig:
@@ -839,7 +818,7 @@ def _train_volume(spec: TaskSpec, dataset, out: Path, config, resume: bool) -> R
     out.mkdir(parents=True, exist_ok=True)
     write_json(out / "run.json", header)
     metrics: dict = read_json(out / "metrics.json") if (out / "metrics.json").is_file() else {}
-    inputs = volume_inputs(dataset, scan_side(spec.scan) if config.warmup_anchor == "scan_side" else None)
+    inputs = volume_inputs(dataset)
     if inputs.shape != tuple(shape):
         raise LangcompoError(f"the dataset's scans are {inputs.shape} voxels, the task's grid {tuple(shape)}: recollect it")
     t = time.perf_counter()
@@ -859,8 +838,7 @@ def _train_volume(spec: TaskSpec, dataset, out: Path, config, resume: bool) -> R
         motion = MotionModel.load(out / "motion")
     else:
         t = time.perf_counter()
-        mixed = mixup_demos(latents, dataset.stack("tcp_pos"), dataset.stack("tcp_quat"), dataset.stack("gripper"), config.motion_mixup, config.seed)
-        motion = train_motion_model(*mixed, config.motion, out / "motion", seed=config.seed)
+        motion = train_motion_model(latents, dataset.stack("tcp_pos"), dataset.stack("tcp_quat"), dataset.stack("gripper"), config.motion, out / "motion", seed=config.seed)
         metrics["motion_s"] = time.perf_counter() - t
     figures = out / "figures"
     figures.mkdir(exist_ok=True)
@@ -877,27 +855,6 @@ def _train_volume(spec: TaskSpec, dataset, out: Path, config, resume: bool) -> R
     header["complete"] = True
     write_json(out / "run.json", header)
     return Run.load(out)
-
-
-def mixup_demos(latents: Latents, tcp_pos: np.ndarray, tcp_quat: np.ndarray, gripper: np.ndarray, n: int, seed: int = 0):
-    """The K demonstrations plus ``n`` convex combinations of them (see ``VolumePipelineConfig.motion_mixup``).
-
-    Each synthetic scene draws weights a ~ Dirichlet(1) over the K demos and takes z = sum_k a_k z_k
-    (every object, every candidate), positions and gripper the same combination, orientations the
-    normalised combination of the (sign-aligned) quaternions. Returns (latents, tcp_pos, tcp_quat, gripper).
-    """
-    if n <= 0:
-        return latents, tcp_pos, tcp_quat, gripper
-    rng = np.random.default_rng([seed, 1])
-    a = rng.dirichlet(np.ones(len(latents.z)), n)  # [n, K]
-    quat = np.asarray(tcp_quat, np.float64)
-    quat = quat * np.where((quat * quat[:1]).sum(-1, keepdims=True) < 0, -1.0, 1.0)  # same hemisphere as demo 0
-    mq = np.einsum("mk,ktd->mtd", a, quat)
-    mq /= np.linalg.norm(mq, axis=-1, keepdims=True)
-    z = np.concatenate([latents.z, np.einsum("mk,k...->m...", a, latents.z).astype(np.float32)])
-    errors = np.concatenate([latents.errors, np.einsum("mk,kl->ml", a, latents.errors).astype(np.float32)])
-    return (Latents(z, errors), np.concatenate([tcp_pos, np.einsum("mk,ktd->mtd", a, tcp_pos)]),
-            np.concatenate([tcp_quat, mq]), np.concatenate([gripper, a @ gripper]))
 
 
 def write_scan_figure(path: Path, rows: list, spec: TaskSpec) -> Path:

@@ -4,12 +4,15 @@ A :class:`Layout` fully determines a scene, so demonstrations and evaluations ar
 from it (and it is stored with each demonstration). :func:`sample_layouts` draws the layouts of a
 dataset. For the training split it covers the boundary values of every slot's position range first
 (its four corners), then a jittered grid over the range, as the paper requires: convex combinations
-of training latents cannot reach configurations outside their hull. The unseen split draws
+of training latents cannot reach configurations outside their hull. A slot whose range is a line
+(one axis a single point, like the drawer's opening) instead spreads its first four points evenly
+along the line, ends first: its corners would hold only the two ends. The unseen split draws
 uniformly from the whole range.
 """
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 from dataclasses import asdict, dataclass
@@ -59,6 +62,39 @@ def _unit_design(n: int, rng: np.random.Generator, boundary_first: bool) -> np.n
     return np.concatenate(points)
 
 
+def _line_design(n: int, rng: np.random.Generator, axis: int, others: list[np.ndarray]) -> np.ndarray:
+    """``n`` points in [0, 1]^2 varying along ``axis`` only, for a slot whose other range is a point.
+
+    The unit-square corners would collapse to two values there (both ends, twice), so the first
+    m = min(n, 4) points are evenly spaced over the line (0, 1/3, 2/3, 1: four demos hold four
+    distinct values, e.g. four drawer openings), in the order least correlated with the first m
+    points of the ``others`` slots' designs (so no other object's coordinate moves with this one
+    across the demonstrations; ties keep ends first); the rest is a jittered 1-D grid.
+    """
+    m = min(n, 4)
+    ends_first = np.linspace(0.0, 1.0, m)[[0, m - 1, *range(1, m - 1)]] if m > 1 else np.zeros(1)
+
+    def cost(order: tuple[int, ...]) -> tuple[float, float]:
+        v = ends_first[list(order)] - ends_first.mean()
+        corr = []
+        for d in others:
+            for a in range(2):
+                w = d[:m, a] - d[:m, a].mean()
+                if np.linalg.norm(v) > 0 and np.linalg.norm(w) > 0:
+                    corr.append(abs(float(v @ w)) / (np.linalg.norm(v) * np.linalg.norm(w)))
+        return (round(max(corr, default=0.0), 9), round(sum(corr), 9))
+
+    best = min(itertools.permutations(range(m)), key=cost)  # min keeps the first of equal costs
+    values = [ends_first[list(best)]]
+    rest = n - m
+    if rest > 0:
+        cells = rng.permutation(rest).astype(float)
+        values.append((cells + rng.uniform(0.15, 0.85, size=rest)) / rest)
+    points = np.zeros((n, 2))
+    points[:, axis] = np.concatenate(values)
+    return points
+
+
 def sample_layouts(
     spec: TaskSpec, instances: InstanceSet, n: int, split: str, seed: int, max_tries: int = 200, uniform: bool | None = None
 ) -> list[Layout]:
@@ -77,12 +113,20 @@ def sample_layouts(
             raise TaskError(f"task {spec.name}: no {split} instances of {'/'.join(slot.categories)} in {instances.source}")
         pools.append(pool)
     # Per slot an independent design; a different corner order per slot pairs the corners differently.
-    designs = []
-    for s in range(len(spec.slots)):
+    designs: list[np.ndarray | None] = []
+    lines: dict[int, int] = {}  # slot -> the axis its range varies along, for slots whose range is a line
+    for s, slot in enumerate(spec.slots):
+        flat = [slot.x[0] == slot.x[1], slot.y[0] == slot.y[1]]
+        if boundary_first and sum(flat) == 1:  # e.g. the drawer's opening: designed after the others
+            lines[s] = flat.index(False)
+            designs.append(None)
+            continue
         d = _unit_design(n, rng, boundary_first=boundary_first)
         if boundary_first:
             d[: min(n, 4)] = np.roll(d[: min(n, 4)], s, axis=0)
         designs.append(d)
+    for s, axis in lines.items():
+        designs[s] = _line_design(n, rng, axis, [d for d in designs if d is not None])
     layouts = []
     for k in range(n):
         placements: list[Placement] = []

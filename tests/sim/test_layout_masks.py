@@ -3,6 +3,7 @@
 import math
 
 import numpy as np
+import pytest
 
 from langcompo.sim.layout import Layout, sample_layouts
 from langcompo.sim.masks import coarse_mask, coarse_masks
@@ -76,3 +77,25 @@ def test_uniform_training_layouts_are_held_out_scenes_of_training_objects():
     corners = {(x, y) for x in spec.slots[0].x for y in spec.slots[0].y}
     assert not {(l.slots[0].x, l.slots[0].y) for l in layouts} & corners
     assert all(inst[p.instance].split == "train" for l in layouts for p in l.slots)
+
+
+def test_a_line_range_spreads_its_first_four_points_and_leaves_other_tasks_alone():
+    # The drawer's range is a line (y fixed): its corners would hold only the two end openings.
+    spec = load_task("box_in_drawer")
+    inst = load_instances(spec.instances_path())
+    layouts = sample_layouts(spec, inst, 8, "train", seed=0)
+    drawer, box = spec.slots
+    openings = [round(drawer.x[1] - l.slots[0].x, 6) for l in layouts[:4]]
+    assert sorted(openings) == pytest.approx([0.0, 0.02, 0.04, 0.06])  # four distinct, evenly spaced
+    assert {round(l.slots[0].y, 6) for l in layouts} == {drawer.y[0]}
+    corners = {(round(x, 6), round(y, 6)) for x in box.x for y in box.y}
+    assert {(round(l.slots[1].x, 6), round(l.slots[1].y, 6)) for l in layouts[:4]} == corners  # the box still takes the corners
+    # the openings do not move with the box's y (and are not fully tied to its x)
+    o = np.array(openings)
+    assert abs(np.corrcoef(o, [l.slots[1].y for l in layouts[:4]])[0, 1]) < 1e-6
+    assert abs(np.corrcoef(o, [l.slots[1].x for l in layouts[:4]])[0, 1]) < 0.5
+    xs = np.array([l.slots[0].x for l in layouts])
+    assert len(set(np.round(xs, 6))) == 8 and xs.min() >= drawer.x[0] - 1e-9 and xs.max() <= drawer.x[1] + 1e-9
+    # a 2-D range keeps the corners-first design (the same layouts as before line ranges existed)
+    first = sample_layouts(load_task("pick_cube"), load_instances(), 4, "train", seed=0)
+    assert {(round(l.slots[0].x, 6), round(l.slots[0].y, 6)) for l in first} == {(x, y) for x in (-0.1, 0.1) for y in (-0.1, 0.1)}
