@@ -133,7 +133,30 @@ def _job_settings(job: Job, config: SweepConfig) -> dict:
     settings["baseline"] = config.baselines.get(job.method, {})
     if job.method == "dino_film":
         settings["dino_path"] = config.dino_path
+    settings["resolved_config"] = _method_config(job, config).to_dict()  # a changed default is a changed job
     return settings
+
+
+def _ours_overrides(job: Job, config: SweepConfig) -> dict:
+    overrides = {**config.ours, "perception": "segmenter", "segmenter": "oracle", "seed": job.seed}
+    if job.method == "ours_no_gating":
+        motion = dict(overrides.get("motion", {}))
+        motion["model"] = {**motion.get("model", {}), "gating": False}
+        overrides["motion"] = motion
+    return overrides
+
+
+def _method_config(job: Job, config: SweepConfig):
+    """The full config the job trains with: PipelineConfig for ours, the baseline's config otherwise."""
+    from langcompo.evaluate.baselines.config import config_class
+    from langcompo.pipeline import PipelineConfig
+
+    if job.method in OURS:
+        return PipelineConfig.from_dict(_ours_overrides(job, config))
+    overrides = dict(config.baselines.get(job.method, {}))
+    if job.method == "dino_film":
+        overrides["dino_path"] = config.dino_path
+    return config_class(job.method).from_dict(overrides)
 
 
 def _training_data(job: Job, config: SweepConfig) -> Dataset:
@@ -146,13 +169,9 @@ def _training_data(job: Job, config: SweepConfig) -> Dataset:
 
 
 def _train_ours(job: Job, config: SweepConfig, data: Dataset, model_dir: Path, root: Path) -> None:
-    from langcompo.pipeline import PipelineConfig, train
+    from langcompo.pipeline import train
 
-    overrides = {**config.ours, "perception": "segmenter", "segmenter": "oracle", "seed": job.seed}
     if job.method == "ours_no_gating":
-        motion = dict(overrides.get("motion", {}))
-        motion["model"] = {**motion.get("model", {}), "gating": False}
-        overrides["motion"] = motion
         # Same data and scene settings as the ``ours`` job: reuse its scene model and relabeling.
         variant = "none" if job.variant == "distractors" else job.variant
         sibling = root / "jobs" / Job(job.task, "ours", job.train_size, job.seed, variant).key / "model"
@@ -160,22 +179,18 @@ def _train_ours(job: Job, config: SweepConfig, data: Dataset, model_dir: Path, r
             model_dir.mkdir(parents=True, exist_ok=True)
             shutil.copytree(sibling / "scene", model_dir / "scene")
             shutil.copy2(sibling / "relabel.safetensors", model_dir / "relabel.safetensors")
-    train(job.task, data, model_dir, PipelineConfig.from_dict(overrides))
+    train(job.task, data, model_dir, _method_config(job, config))
 
 
 def _train_baseline(job: Job, config: SweepConfig, data: Dataset, model_dir: Path) -> None:
     from langcompo.evaluate.baselines import train_baseline
-    from langcompo.evaluate.baselines.config import config_class
     from langcompo.pipeline import observable_demos
 
-    overrides = dict(config.baselines.get(job.method, {}))
-    if job.method == "dino_film":
-        overrides["dino_path"] = config.dino_path
     if (model_dir / "config.json").is_file():
         return  # trained before (checkpoints are written atomically)
     data, _ = observable_demos(data)  # as ours: an image that misses a slot object teaches nothing
     train_baseline(job.method, data.stack("image"), data.stack("tcp_pos"), data.stack("tcp_quat"), data.stack("gripper"),
-                   config_class(job.method).from_dict(overrides), out_dir=model_dir, seed=job.seed)
+                   _method_config(job, config), out_dir=model_dir, seed=job.seed)
 
 
 def run_job(job: Job, config: SweepConfig, root: str | Path) -> dict:

@@ -107,6 +107,7 @@ def test_defaults_are_pinned():
     assert isinstance(dp, DiffusionConfig)
     assert (dp.num_train_timesteps, dp.beta_schedule, dp.num_inference_steps, dp.num_samples) == (
         100, "squaredcos_cap_v2", 10, 4)
+    assert dp.prediction_type == "sample"  # epsilon-prediction ignored the image on ball_in_box (config docstring)
     dino = baseline_config("dino_film")
     assert isinstance(dino, DINOFiLMConfig) and (dino.dino_path, dino.dino_image_size) == ("", 224)
     assert baseline_config("cnn_film", max_steps=7).max_steps == 7
@@ -124,6 +125,7 @@ def test_defaults_are_pinned():
         ("diffusion_policy", {"num_samples": 1}),
         ("diffusion_policy", {"beta_schedule": "cosine"}),
         ("diffusion_policy", {"kernel_size": 4}),
+        ("diffusion_policy", {"prediction_type": "v_prediction"}),
         ("dino_film", {"dino_image_size": 4}),
         ("cnn_film", {"no_such_field": 1}),
     ],

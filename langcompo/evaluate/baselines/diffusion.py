@@ -4,7 +4,8 @@ A 1-D temporal U-Net (Conv1d residual blocks with GroupNorm and Mish, halving / 
 length between levels, skip connections) denoises the normalised trajectory x [T, D]; every
 residual block is FiLM-conditioned on [sinusoidal embedding of the diffusion step, image
 feature]. As in the paper's footnote, normalised time t in [0, 1] is an extra input channel, so
-every method predicts the same time-indexed quantity. The network predicts the noise epsilon;
+every method predicts the same time-indexed quantity. The network predicts the clean trajectory
+(``prediction_type='sample'``, measured better here than Chi et al.'s noise prediction, see the config);
 training uses diffusers' ``DDPMScheduler`` and generation ``DDIMScheduler`` built from the same
 config, without clipping (the states are z-scored, not scaled to [-1, 1]). A trajectory
 distribution is read off ``num_samples`` samples: mu their mean, sigma their spread.
@@ -98,7 +99,7 @@ class DiffusionNet(BaselineNet):
             num_train_timesteps=config.num_train_timesteps,
             beta_schedule=config.beta_schedule,
             clip_sample=False,
-            prediction_type="epsilon",
+            prediction_type=config.prediction_type,
         )
         self.sample_scheduler = DDIMScheduler.from_config(self.train_scheduler.config)
         self.multiple = 2 ** (len(config.unet_channels) - 1)
@@ -123,7 +124,8 @@ class DiffusionNet(BaselineNet):
         noise = torch.randn(y.shape, generator=generator)
         steps = torch.randint(0, self.config.num_train_timesteps, (y.shape[0],), generator=generator)
         noisy = self.train_scheduler.add_noise(y, noise, steps)
-        return F.mse_loss(self.denoise(noisy, steps, feature), noise)
+        target = noise if self.config.prediction_type == "epsilon" else y
+        return F.mse_loss(self.denoise(noisy, steps, feature), target)
 
     def predict(self, x: torch.Tensor, generator: torch.Generator) -> tuple[torch.Tensor, torch.Tensor]:
         B, S = x.shape[0], self.config.num_samples
@@ -132,7 +134,7 @@ class DiffusionNet(BaselineNet):
         scheduler = self.sample_scheduler
         scheduler.set_timesteps(self.config.num_inference_steps)
         for step in scheduler.timesteps:
-            eps = self.denoise(sample, step.expand(B * S), feature)
-            sample = scheduler.step(eps, step, sample, generator=generator).prev_sample
+            out = self.denoise(sample, step.expand(B * S), feature)  # noise or x_0, as the scheduler knows
+            sample = scheduler.step(out, step, sample, generator=generator).prev_sample
         sample = sample.reshape(B, S, self.num_steps, STATE_DIM)
         return sample.mean(dim=1), sample.std(dim=1) + self.config.sigma_floor
