@@ -320,7 +320,7 @@ app.add_typer(segmenter_app, name="segmenter")
 def segmenter_train(
     out_dir: Path | None = typer.Option(None, "--out", help="Checkpoint folder (default: the shipped weights' folder)."),
     scenes: int = typer.Option(2000, help="ManiSkill training scenes to render (cached under runs/segmenter)."),
-    steps: int = typer.Option(1500, help="Training steps (the shipped weights: 1500)."),
+    steps: int = typer.Option(2500, help="Training steps (the shipped weights: 2500)."),
     seed: int = typer.Option(0),
 ) -> None:
     """Reproduce the shipped embedded segmenter: render scenes, train, evaluate on unseen instances."""

@@ -570,7 +570,7 @@ def train_segmenter(
     out_dir: Path,
     work_dir: Path = Path("runs/segmenter"),
     scenes: int = 2000,
-    steps: int = 1500,
+    steps: int = 2500,
     seed: int = 0,
     eval_per_task: int = 30,
 ) -> dict:
