@@ -292,6 +292,27 @@ def _load_relabel(path: Path, n: int) -> tuple[list[np.ndarray], Latents]:
     return [t[f"corner_{i}"] for i in range(n)], Latents(t["z"], t["errors"])
 
 
+def _relabel_and_motion(scene, inputs, dataset: Dataset, spec: TaskSpec, config, out: Path, metrics: dict) -> tuple[Latents, MotionModel]:
+    """The stages after the scene model, each resumed from its file: corner sets and relabeled
+    latents (``relabel.safetensors``), then the motion model (``motion/``); 2-D and 3-D alike."""
+    relabel_path = out / "relabel.safetensors"
+    if relabel_path.is_file():
+        corners, latents = _load_relabel(relabel_path, len(spec.slots))
+    else:
+        t = time.perf_counter()
+        corners = find_corner_sets(scene, inputs, config.search, seed=config.seed)
+        latents = relabel(scene, inputs, corners, config.search, seed=config.seed)
+        _save_relabel(relabel_path, corners, latents)
+        metrics["relabel_s"] = time.perf_counter() - t
+        metrics["corners"] = [len(c) for c in corners]
+    if (out / "motion" / "config.json").is_file():
+        return latents, MotionModel.load(out / "motion")
+    t = time.perf_counter()
+    motion = train_motion_model(latents, dataset.stack("tcp_pos"), dataset.stack("tcp_quat"), dataset.stack("gripper"), config.motion, out / "motion", seed=config.seed)
+    metrics["motion_s"] = time.perf_counter() - t
+    return latents, motion
+
+
 def train(task: str, dataset: str | Path | Dataset, out: str | Path, config: PipelineConfig | None = None, resume: bool = True) -> Run:
     """Train the whole pipeline on a dataset into the run folder ``out``; resumable stage by stage.
 
@@ -338,22 +359,7 @@ def _train(task: str, dataset: str | Path | Dataset, out: str | Path, config: Pi
     t = time.perf_counter()
     scene = train_scene_model(inputs, config.scene_model, config.scene_train, out / "scene", seed=config.seed, resume=resume)
     metrics.setdefault("scene_s", time.perf_counter() - t)
-    relabel_path = out / "relabel.safetensors"
-    if relabel_path.is_file():
-        corners, latents = _load_relabel(relabel_path, len(spec.slots))
-    else:
-        t = time.perf_counter()
-        corners = find_corner_sets(scene, inputs, config.search, seed=config.seed)
-        latents = relabel(scene, inputs, corners, config.search, seed=config.seed)
-        _save_relabel(relabel_path, corners, latents)
-        metrics["relabel_s"] = time.perf_counter() - t
-        metrics["corners"] = [len(c) for c in corners]
-    if (out / "motion" / "config.json").is_file():
-        motion = MotionModel.load(out / "motion")
-    else:
-        t = time.perf_counter()
-        motion = train_motion_model(latents, dataset.stack("tcp_pos"), dataset.stack("tcp_quat"), dataset.stack("gripper"), config.motion, out / "motion", seed=config.seed)
-        metrics["motion_s"] = time.perf_counter() - t
+    latents, motion = _relabel_and_motion(scene, inputs, dataset, spec, config, out, metrics)
     # Figures: the first demonstration's reconstruction and gating over time.
     figures = out / "figures"
     figures.mkdir(exist_ok=True)
@@ -824,22 +830,7 @@ def _train_volume(spec: TaskSpec, dataset, out: Path, config, resume: bool) -> R
     t = time.perf_counter()
     scene = train_scene_model(inputs, config.scene_model, config.scene_train, out / "scene", seed=config.seed, resume=resume)
     metrics.setdefault("scene_s", time.perf_counter() - t)
-    relabel_path = out / "relabel.safetensors"
-    if relabel_path.is_file():
-        corners, latents = _load_relabel(relabel_path, len(spec.slots))
-    else:
-        t = time.perf_counter()
-        corners = find_corner_sets(scene, inputs, config.search, seed=config.seed)
-        latents = relabel(scene, inputs, corners, config.search, seed=config.seed)
-        _save_relabel(relabel_path, corners, latents)
-        metrics["relabel_s"] = time.perf_counter() - t
-        metrics["corners"] = [len(c) for c in corners]
-    if (out / "motion" / "config.json").is_file():
-        motion = MotionModel.load(out / "motion")
-    else:
-        t = time.perf_counter()
-        motion = train_motion_model(latents, dataset.stack("tcp_pos"), dataset.stack("tcp_quat"), dataset.stack("gripper"), config.motion, out / "motion", seed=config.seed)
-        metrics["motion_s"] = time.perf_counter() - t
+    latents, motion = _relabel_and_motion(scene, inputs, dataset, spec, config, out, metrics)
     figures = out / "figures"
     figures.mkdir(exist_ok=True)
     traj0 = motion.generate(latents.z[0, 0])
