@@ -4,15 +4,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from langcompo.sim.collect import collect
+from langcompo.evaluate.data import ensure_dataset as collect_missing
 
 
 def ensure_dataset(path: str | Path, task: str, split: str, seed: int, uniform: bool, demos: int = 20) -> Path:
     """Collect ``demos`` demonstrations into ``path`` unless it exists (resumes a partial one)."""
-    path = Path(path)
-    if not path.is_file():
+    if not Path(path).is_file():
         print(f"collecting {path} ({task}, {split}, seed {seed}{', uniform' if uniform else ''})", flush=True)
-        collect(task, demos, split, seed, path, uniform=uniform)
-    return path
+    return collect_missing(path, task, demos, split, seed, uniform=uniform)
 
 

@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from bench.data import ensure_dataset
 from langcompo.pipeline import Run, execute_many, generate_from_scan, train, write_scan_figure
 from langcompo.scene.volume import occupancy_iou
 from langcompo.sim.dataset import load_dataset
@@ -31,14 +32,6 @@ from langcompo.sim.scan import scan_from_points
 RESULTS = Path(__file__).parent / "results"
 DATA = Path("data")
 KEY_PHASES = {"drawer_handle": "grasp_handle", "box": "grasp"}
-
-
-def ensure_data(path: Path, n: int, seed: int, uniform: bool) -> Path:
-    if not path.is_file():
-        from langcompo.sim.collect import collect
-
-        collect("box_in_drawer", n, "train", seed, path, uniform=uniform)
-    return path
 
 
 def main() -> None:
@@ -50,8 +43,8 @@ def main() -> None:
     args = parser.parse_args()
     torch.set_num_threads(1)
 
-    train_data = ensure_data(DATA / "box_in_drawer_train4.h5", 4, 0, False)
-    heldout_data = ensure_data(DATA / "box_in_drawer_heldout8.h5", 8, 7, True)
+    train_data = ensure_dataset(DATA / "box_in_drawer_train4.h5", "box_in_drawer", "train", seed=0, uniform=False, demos=4)
+    heldout_data = ensure_dataset(DATA / "box_in_drawer_heldout8.h5", "box_in_drawer", "train", seed=7, uniform=True, demos=8)
     began = time.perf_counter()
     run = train("box_in_drawer", train_data, args.run)
     train_wall = time.perf_counter() - began

@@ -56,7 +56,7 @@ def sweep(run: Run, dataset: Dataset, slot: int = 0, steps: int = 9) -> dict:
             env.reset(seed=0, options={"layout": Layout(tuple(placements), base.distractors), "reconfigure": True})
             image, seg, _, ids = observe(env, spec)
             lookup = dict(zip(spec.prompts, ids.tolist()))
-            oracle = build_segmenter("oracle", segmentation=seg, resolve=lambda p: [lookup[p]])
+            oracle = build_segmenter("oracle", segmentation=seg, resolve=lambda p, lookup=lookup: [lookup[p]])
             with torch_threads():
                 seen = perceive(image, spec.prompts, "segmenter", oracle)
                 found = search(run.scene, seen.image, run.corners, run.config.search, masks_hint=seen.masks, seed=0)

@@ -153,6 +153,12 @@ def slot_prompts(spec: TaskSpec, categories: list[str]) -> list[str]:
     return [slot.prompt if len(slot.categories) == 1 else cat for slot, cat in zip(spec.slots, categories)]
 
 
+def demo_prompts(spec: TaskSpec, dataset: Dataset) -> list[list[str]]:
+    """Each demonstration's slot prompts (a multi-category slot is named by its object)."""
+    instances = load_instances(spec.instances_path())
+    return [slot_prompts(spec, [instances[i].category for i in d.instances]) for d in dataset.demos]
+
+
 def demo_oracle(demo, prompts: list[str]):
     """An oracle segmenter over a demonstration's ground truth: prompt i names slot i's actor."""
     from langcompo.segment import build_segmenter
@@ -183,8 +189,7 @@ def scene_inputs(dataset: Dataset, spec: TaskSpec, config: PipelineConfig, promp
     """The scene model's training inputs from a dataset's demonstration images."""
     from langcompo.segment import build_segmenter
 
-    instances = load_instances(spec.instances_path())
-    per_demo = prompts or [slot_prompts(spec, [instances[i].category for i in d.instances]) for d in dataset.demos]
+    per_demo = prompts or demo_prompts(spec, dataset)
     seg = build_segmenter(config.segmenter) if config.perception == "segmenter" and config.segmenter != "oracle" else None
     perceived = []
     for demo, ps in zip(dataset.demos, per_demo):
@@ -331,6 +336,32 @@ def _resolve_dataset(dataset: str | Path | Dataset, spec: TaskSpec) -> tuple[Dat
     return dataset, str(dataset.meta.get("source", "in-memory"))
 
 
+# The run.json fields a resumed run must share with the one in its folder.
+RUN_SETTINGS = ("task", "spec_digest", "config", "dataset", "demos", "representation")
+
+
+def _run_header(spec: TaskSpec, config: Config, dataset: Dataset, source: str, **extra) -> dict:
+    """run.json of a run being trained (``extra``: the 3-D path's representation and grid)."""
+    return {"kind": RUN_KIND, "version": RUN_VERSION, "task": spec.name, "spec_digest": spec.digest, "config": config.to_dict(),
+            "dataset": source, "demos": len(dataset), "slot_names": spec.slot_names, "prompts": spec.prompts,
+            "image_size": list(dataset.demos[0].image.shape[:2]), "phases": dataset.demos[0].phases.tolist(), **extra, "complete": False}
+
+
+def _open_run(out: Path, header: dict, resume: bool) -> Run | None:
+    """Start or resume the run folder ``out``: the finished :class:`Run` if it holds one with the
+    same settings, else None after writing ``header`` (training goes on, resuming stage by stage)."""
+    if (out / "run.json").is_file():
+        old = read_json(out / "run.json")
+        same = all(old.get(k) == json.loads(json.dumps(header.get(k))) for k in RUN_SETTINGS)  # JSON turns tuples to lists
+        if not same or not resume:
+            raise LangcompoError(f"{out} already holds a run with other settings; choose another --out or delete it")
+        if old.get("complete"):
+            return Run.load(out)  # finished with the same settings: nothing to do
+    out.mkdir(parents=True, exist_ok=True)
+    write_json(out / "run.json", header)
+    return None
+
+
 def _train(task: str, dataset: str | Path | Dataset, out: str | Path, config: PipelineConfig | None, resume: bool) -> Run:
     spec = load_task(task)
     if spec.scan is not None:  # a 3-D task: the occupancy path (section below)
@@ -338,19 +369,10 @@ def _train(task: str, dataset: str | Path | Dataset, out: str | Path, config: Pi
     config = config or PipelineConfig()
     dataset, source = _resolve_dataset(dataset, spec)
     out = Path(out)
-    header = {"kind": RUN_KIND, "version": RUN_VERSION, "task": task, "spec_digest": spec.digest, "config": config.to_dict(),
-              "dataset": source, "demos": len(dataset), "slot_names": spec.slot_names, "prompts": spec.prompts,
-              "image_size": list(dataset.demos[0].image.shape[:2]), "phases": dataset.demos[0].phases.tolist(), "complete": False}
-    if (out / "run.json").is_file():
-        old = read_json(out / "run.json")
-        keys = ("task", "spec_digest", "config", "dataset", "demos")
-        same = all(old.get(k) == json.loads(json.dumps(header[k])) for k in keys)  # JSON turns tuples to lists
-        if not same or not resume:
-            raise LangcompoError(f"{out} already holds a run with other settings; choose another --out or delete it")
-        if old.get("complete"):
-            return Run.load(out)  # finished with the same settings: nothing to do
-    out.mkdir(parents=True, exist_ok=True)
-    write_json(out / "run.json", header)
+    header = _run_header(spec, config, dataset, source)
+    finished = _open_run(out, header, resume)
+    if finished is not None:
+        return finished
     metrics: dict = read_json(out / "metrics.json") if (out / "metrics.json").is_file() else {}
     dataset, hidden = observable_demos(dataset)
     if hidden:
@@ -808,21 +830,11 @@ def _train_volume(spec: TaskSpec, dataset, out: Path, config, resume: bool) -> R
     from langcompo.sim.scan import grid_of
 
     origin, shape = grid_of(spec.scan)
-    header = {"kind": RUN_KIND, "version": RUN_VERSION, "task": spec.name, "spec_digest": spec.digest, "config": config.to_dict(),
-              "dataset": source, "demos": len(dataset), "slot_names": spec.slot_names, "prompts": spec.prompts,
-              "image_size": list(dataset.demos[0].image.shape[:2]), "phases": dataset.demos[0].phases.tolist(),
-              "representation": "volume", "grid": {"origin": origin.tolist(), "voxel_size": spec.scan.voxel_size, "shape": list(shape)},
-              "complete": False}
-    if (out / "run.json").is_file():
-        old = read_json(out / "run.json")
-        keys = ("task", "spec_digest", "config", "dataset", "demos", "representation")
-        same = all(old.get(k) == json.loads(json.dumps(header[k])) for k in keys)
-        if not same or not resume:
-            raise LangcompoError(f"{out} already holds a run with other settings; choose another --out or delete it")
-        if old.get("complete"):
-            return Run.load(out)
-    out.mkdir(parents=True, exist_ok=True)
-    write_json(out / "run.json", header)
+    grid = {"origin": origin.tolist(), "voxel_size": spec.scan.voxel_size, "shape": list(shape)}
+    header = _run_header(spec, config, dataset, source, representation="volume", grid=grid)
+    finished = _open_run(out, header, resume)
+    if finished is not None:
+        return finished
     metrics: dict = read_json(out / "metrics.json") if (out / "metrics.json").is_file() else {}
     inputs = volume_inputs(dataset)
     if inputs.shape != tuple(shape):

@@ -31,12 +31,13 @@ def heldout_path(task: str, size: int, data_dir: Path = DATA_DIR, seed: int = HE
     return Path(data_dir) / f"{task}_unseen{size}_s{seed}.h5"
 
 
-def ensure_dataset(path: Path, task: str, n: int, split: str, seed: int) -> Path:
-    """Collect ``n`` demonstrations of ``task`` into ``path`` unless a finished file is there."""
+def ensure_dataset(path: str | Path, task: str, n: int, split: str, seed: int, uniform: bool = False) -> Path:
+    """Collect ``n`` demonstrations of ``task`` into ``path`` unless a finished file is there
+    (a partial one is resumed); ``uniform``: held-out layouts of the training split."""
     path = Path(path)
     if not path.is_file():
         path.parent.mkdir(parents=True, exist_ok=True)
-        collect(task, n, split, seed, path)
+        collect(task, n, split, seed, path, uniform=uniform)
     return path
 
 

@@ -24,7 +24,7 @@ from langcompo.errors import LangcompoError
 from langcompo.evaluate import robustness
 from langcompo.evaluate.data import heldout_path, load_subset, train_path
 from langcompo.evaluate.metrics import heldout_med, success_episodes
-from langcompo.evaluate.policies import METHODS, OURS, load_policy
+from langcompo.evaluate.policies import METHODS, OURS, load_policies
 from langcompo.io import read_json, write_json
 from langcompo.sim.dataset import Dataset, load_dataset
 from langcompo.sim.spec import load_task
@@ -222,8 +222,7 @@ def run_job(job: Job, config: SweepConfig, root: str | Path) -> dict:
     result: dict = {"job": asdict(job), "train_s": train_s, "med_cm": {}, "success": {}}
     if job.method in OURS and "embedded" in config.segmenters:
         result["embedded_weights_sha256"] = _embedded_digest()
-    for segmenter in config.segmenters if job.method in OURS else ("rgb",):
-        policy = load_policy(job.method, model_dir, segmenter if segmenter != "rgb" else "oracle")
+    for segmenter, policy in load_policies(job.method, model_dir, config.segmenters).items():
         if job.variant != "distractors":  # the held-out demonstrations hold no distractors: MED as without
             result["med_cm"][segmenter] = heldout_med(policy, spec, heldout, seed=job.seed)
         if seeds:

@@ -14,7 +14,7 @@ import numpy as np
 
 from langcompo.evaluate.policies import Observation, Policy
 from langcompo.motion import med_cm, trajectory_poses
-from langcompo.pipeline import reset_episode, slot_prompts, torch_threads
+from langcompo.pipeline import demo_prompts, reset_episode, slot_prompts, torch_threads
 from langcompo.progress import progress_bar
 from langcompo.segment.base import PromptNotFoundError
 from langcompo.sim.dataset import Dataset
@@ -26,12 +26,6 @@ def mean_std(values: list[float]) -> dict[str, float]:
     """{"mean", "std", "n"} of ``values`` (population std; 0 for one value)."""
     a = np.asarray(values, dtype=np.float64)
     return {"mean": float(a.mean()), "std": float(a.std()), "n": len(a)}
-
-
-def demo_prompts(spec: TaskSpec, dataset: Dataset) -> list[list[str]]:
-    """Each demonstration's slot prompts (a multi-category slot is named by its object)."""
-    instances = load_instances(spec.instances_path())
-    return [slot_prompts(spec, [instances[i].category for i in d.instances]) for d in dataset.demos]
 
 
 def heldout_med(policy: Policy, spec: TaskSpec, heldout: Dataset, seed: int = 0) -> dict:

@@ -86,8 +86,10 @@ class BaselineAdapter:
         return self.policy.generate(obs.image, seed=seed)
 
 
-def load_policy(method: str, folder: Path, segmenter: str = "oracle") -> Policy:
-    """The trained ``method`` in ``folder`` (a run folder for ours, a checkpoint for baselines)."""
+def load_policies(method: str, folder: Path, segmenters: tuple[str, ...]) -> dict[str, Policy]:
+    """The trained ``method`` in ``folder`` (a run folder for ours, a checkpoint for baselines), read
+    once: ours once per test segmenter, a baseline once under the key ``rgb`` (it sees raw images)."""
     if method in OURS:
-        return OursPolicy(Run.load(folder), method, segmenter)
-    return BaselineAdapter(BaselinePolicy.load(folder), method)
+        run = Run.load(folder)
+        return {seg: OursPolicy(run, method, seg) for seg in segmenters}
+    return {"rgb": BaselineAdapter(BaselinePolicy.load(folder), method)}

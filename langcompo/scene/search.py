@@ -110,28 +110,44 @@ def convex_weights(z: torch.Tensor, corners: torch.Tensor, steps: int = 200) -> 
     return alpha
 
 
-class _Points:
-    """The :class:`_Grid` interface on a :class:`PointTarget`: the composition at its points."""
+class _Context:
+    """The composition at fixed coordinates x [G, D] without the object being searched.
 
-    def __init__(self, model: SceneModel, target: PointTarget, placed: dict[int, torch.Tensor]):
-        self.x, self.target = target.points, target.values  # [G, D], [G, C]
+    Background and already-placed objects are evaluated once; :meth:`values` adds object i at
+    P candidate latents. Shared by the pixel-grid and the point scorers.
+    """
+
+    def __init__(self, model: SceneModel, x: torch.Tensor, placed: dict[int, torch.Tensor]):
+        self.x = x  # [G, D]
         with torch.no_grad():
-            logits = [model.background_logit.expand(self.x.shape[0])]
-            colours = [model.background_colour(self.x)]
+            logits = [model.background_logit.expand(x.shape[0])]
+            colours = [model.background_colour(x)]
             for j, z in placed.items():
-                colour, logit, _ = model.experts[j](self.x, z)
+                colour, logit, _ = model.experts[j](x, z)
                 logits.append(logit)
                 colours.append(colour)
         self.ctx_logits = torch.stack(logits, dim=-1)  # [G, n + 1]
         self.ctx_colours = torch.stack(colours, dim=-2)  # [G, n + 1, C]
 
-    def render(self, model: SceneModel, i: int, z: torch.Tensor) -> torch.Tensor:
+    def values(self, model: SceneModel, i: int, z: torch.Tensor) -> torch.Tensor:
         """Composition with object i at each of z [P, d_z] added: values [P, G, C]."""
         p = z.shape[0]
         colour, logit, _ = model.experts[i](self.x.expand(p, -1, -1), z)  # [P, G, C], [P, G]
-        logits = torch.cat([self.ctx_logits.expand(p, -1, -1), logit[..., None]], dim=-1)
+        logits = torch.cat([self.ctx_logits.expand(p, -1, -1), logit[..., None]], dim=-1)  # [P, G, n + 2]
         colours = torch.cat([self.ctx_colours.expand(p, -1, -1, -1), colour[:, :, None]], dim=-2)
         return (torch.softmax(logits, dim=-1)[..., None] * colours).sum(dim=-2)
+
+
+class _Points(_Context):
+    """The :class:`_Grid` interface on a :class:`PointTarget`: the composition at its points."""
+
+    def __init__(self, model: SceneModel, target: PointTarget, placed: dict[int, torch.Tensor]):
+        super().__init__(model, target.points, placed)
+        self.target = target.values  # [G, C]
+
+    def render(self, model: SceneModel, i: int, z: torch.Tensor) -> torch.Tensor:
+        """Composition with object i at each of z [P, d_z] added: values [P, G, C]."""
+        return self.values(model, i, z)
 
     def errors(self, model: SceneModel, i: int, z: torch.Tensor, sigma: float) -> torch.Tensor:
         """MSE [P] at the points (``sigma`` is ignored: points are not blurred)."""
@@ -156,32 +172,19 @@ def composition_errors(model: SceneModel, target, z: torch.Tensor) -> torch.Tens
         return ((image - target.reshape(c, -1).T) ** 2).mean(dim=(1, 2))
 
 
-class _Grid:
+class _Grid(_Context):
     """One pixel grid (full or strided) with the target image and the cached composition context."""
 
     def __init__(self, model: SceneModel, target: torch.Tensor, stride: int, placed: dict[int, torch.Tensor]):
         _, h, w = target.shape
         self.h, self.w = h // stride, w // stride
-        self.x = pixel_grid(self.h, self.w)  # [G, D]
+        super().__init__(model, pixel_grid(self.h, self.w), placed)
         self.target = target[None] if stride == 1 else F.adaptive_avg_pool2d(target[None], (self.h, self.w))
-        with torch.no_grad():
-            logits = [model.background_logit.expand(self.x.shape[0])]
-            colours = [model.background_colour(self.x)]
-            for j, z in placed.items():
-                colour, logit, _ = model.experts[j](self.x, z)
-                logits.append(logit)
-                colours.append(colour)
-        self.ctx_logits = torch.stack(logits, dim=-1)  # [G, n + 1]
-        self.ctx_colours = torch.stack(colours, dim=-2)  # [G, n + 1, C]
 
     def render(self, model: SceneModel, i: int, z: torch.Tensor) -> torch.Tensor:
         """Composition with object i at each of z [P, d_z] added: images [P, C, h, w]."""
-        p = z.shape[0]
-        colour, logit, _ = model.experts[i](self.x.expand(p, -1, -1), z)  # [P, G, C], [P, G]
-        logits = torch.cat([self.ctx_logits.expand(p, -1, -1), logit[..., None]], dim=-1)  # [P, G, n + 2]
-        colours = torch.cat([self.ctx_colours.expand(p, -1, -1, -1), colour[:, :, None]], dim=-2)
-        image = (torch.softmax(logits, dim=-1)[..., None] * colours).sum(dim=-2)  # [P, G, C]
-        return image.transpose(1, 2).reshape(p, -1, self.h, self.w)
+        image = self.values(model, i, z)  # [P, G, C]
+        return image.transpose(1, 2).reshape(z.shape[0], -1, self.h, self.w)
 
     def errors(self, model: SceneModel, i: int, z: torch.Tensor, sigma: float) -> torch.Tensor:
         """MSE [P] between the blurred target and the blurred compositions (sigma in grid pixels)."""

@@ -39,7 +39,7 @@ from mani_skill.utils.structs.pose import Pose
 
 from langcompo.errors import TaskError
 from langcompo.sim.envs import LangcompoTabletopEnv, _scene_camera
-from langcompo.sim.layout import Layout, sample_layouts
+from langcompo.sim.layout import Layout
 from langcompo.sim.objects import ObjectInstance
 from langcompo.sim.scripted import min_jerk
 from langcompo.sim.spec import TaskSpec
@@ -204,13 +204,7 @@ class BoxInDrawerEnv(LangcompoTabletopEnv):
     def _load_scene(self, options: dict) -> None:
         self.table_scene = TableSceneBuilder(self, robot_init_qpos_noise=self.robot_init_qpos_noise)
         self.table_scene.build()
-        layout = options.get("layout")
-        if isinstance(layout, str):
-            layout = Layout.from_json(layout)
-        if layout is None:
-            seed = int(self._episode_seed[0]) if self._episode_seed is not None else 0
-            layout = sample_layouts(self.task_spec, self.instance_set, 1, self.split, seed)[0]
-        self.layout = layout
+        layout = self.layout = self._episode_layout(options)
         self.slot_instances = [self.instance_set[p.instance] for p in layout.slots]
         cab_inst, box_inst = self.slot_instances
         if cab_inst.category != "cabinet" or box_inst.category != "carton":

@@ -103,16 +103,20 @@ class LangcompoTabletopEnv(SceneCameraMixin, BaseEnv):
     def _load_agent(self, options: dict) -> None:
         super()._load_agent(options, sapien.Pose(p=list(ROBOT_BASE)))
 
-    def _load_scene(self, options: dict) -> None:
-        self.table_scene = TableSceneBuilder(self, robot_init_qpos_noise=self.robot_init_qpos_noise)
-        self.table_scene.build()
+    def _episode_layout(self, options: dict) -> Layout:
+        """The layout of ``options['layout']`` (a Layout or its JSON), else the one the episode seed draws."""
         layout = options.get("layout")
         if isinstance(layout, str):
             layout = Layout.from_json(layout)
         if layout is None:
             seed = int(self._episode_seed[0]) if self._episode_seed is not None else 0
             layout = sample_layouts(self.task_spec, self.instance_set, 1, self.split, seed)[0]
-        self.layout = layout
+        return layout
+
+    def _load_scene(self, options: dict) -> None:
+        self.table_scene = TableSceneBuilder(self, robot_init_qpos_noise=self.robot_init_qpos_noise)
+        self.table_scene.build()
+        layout = self.layout = self._episode_layout(options)
         self.slot_instances: list[ObjectInstance] = [self.instance_set[p.instance] for p in layout.slots]
         self.distractor_instances = [self.instance_set[p.instance] for p in layout.distractors]
         self.slot_actors = [
