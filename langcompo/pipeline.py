@@ -61,6 +61,7 @@ from langcompo.scene import (
     write_scene_figure,
 )
 from langcompo.segment.colorize import colorize, slot_colors
+from langcompo.segment.instances import one_per_prompt
 from langcompo.sim.dataset import Dataset, load_dataset
 from langcompo.sim.masks import coarse_mask
 from langcompo.sim.objects import load_instances
@@ -131,14 +132,14 @@ class Perceived:
 def perceive(image: np.ndarray, prompts: list[str], perception: str, segmenter=None, coarse: np.ndarray | None = None) -> Perceived:
     """Turn an RGB image into the scene model's input.
 
-    ``segmenter``: one mask per prompt, colorized with the slot colours (a prompt that matches
-    nothing is a one-line error naming it). ``rgb``: the image itself with the ``coarse`` masks.
+    ``segmenter``: one mask per prompt, one object each (:func:`one_per_prompt`), colorized with
+    the slot colours (a prompt that matches nothing is a one-line error naming it). ``rgb``: the image itself with the ``coarse`` masks.
     """
     if perception == "rgb":
         if coarse is None:
             raise LangcompoError("the rgb perception needs coarse masks (from a dataset)")
         return Perceived(image.astype(np.float32) / 255.0, coarse, image)
-    result = segmenter.segment(image, prompts).require_found(prompts)
+    result = one_per_prompt(segmenter).segment(image, prompts).require_found(prompts)
     col = colorize(image, result.masks, slot_colors(len(prompts)))
     return Perceived(col.astype(np.float32) / 255.0, result.masks, col)
 
@@ -602,8 +603,11 @@ def train_segmenter(
     seed: int = 0,
     eval_per_task: int = 30,
 ) -> dict:
-    """Render training scenes (cached, resumable), train the embedded segmenter, evaluate it on
-    unseen instances; returns the evaluation numbers (also in ``out_dir/metrics.json``)."""
+    """Render training scenes (cached, resumable), train the embedded segmenter, fit its colour
+    model on the same renders, evaluate both on unseen instances; returns the evaluation numbers
+    (also in ``out_dir/evaluation.json``). A finished training of the same config is reused."""
+    from langcompo.segment.embedded import COLOURS_FILE
+    from langcompo.segment.instances import colour_accuracy, fit_colour_model
     from langcompo.segment.train import TrainConfig, evaluate_segmenter, train_embedded
     from langcompo.segment.vocabulary import load_vocabulary
     from langcompo.sim.segscenes import cache_scenes, training_scenes
@@ -612,7 +616,10 @@ def train_segmenter(
     samples = cache_scenes(work_dir / f"train_{scenes}_s{seed}.h5", lambda s: training_scenes(scenes, seed, vocab.colours, start=s), scenes)
     evaluation = segmenter_eval_scenes(eval_per_task, seed=seed + 1, cache=work_dir / f"eval_unseen_{eval_per_task}_s{seed + 1}.h5")
     segmenter = train_embedded(samples, TrainConfig(steps=steps), out_dir, seed=seed, resume=True, vocabulary=vocab)
+    segmenter.colours = fit_colour_model(samples, vocab)
+    write_json(out_dir / COLOURS_FILE, segmenter.colours.to_json())
     metrics = evaluate_segmenter(segmenter, evaluation, vocab, num_scenes=len(evaluation), seed=seed)
+    metrics["colour_name_accuracy"] = colour_accuracy(segmenter.colours, evaluation)
     metrics.update(train_scenes=scenes, steps=steps, seed=seed, eval_tasks=list(SEGMENTER_EVAL_TASKS), eval_split="unseen")
     write_json(out_dir / "evaluation.json", metrics)
     return metrics

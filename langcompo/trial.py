@@ -55,6 +55,7 @@ from langcompo.config import Config, check
 from langcompo.errors import LangcompoError, TaskError
 from langcompo.io import atomic_path, write_json
 from langcompo.segment.base import SegmentationResult
+from langcompo.segment.instances import one_per_prompt
 from langcompo.sim.layout import Layout, Placement
 from langcompo.sim.objects import InstanceSet, ObjectInstance, load_instances
 from langcompo.sim.spec import TaskSpec, load_task
@@ -544,7 +545,7 @@ class TrialSession:
     def segment(self, prompts: list[str], segmenter: str | None = None) -> tuple[np.ndarray, SegmentationResult]:
         """Segment the current scene image with ``prompts``; remembers the masks for :meth:`scene`."""
         image, seg = self.observe()
-        result = self._segmenter(segmenter or self.segmenter_name, seg).segment(image, list(prompts))
+        result = one_per_prompt(self._segmenter(segmenter or self.segmenter_name, seg)).segment(image, list(prompts))
         self.last_masks = (list(prompts), result.masks)
         return image, result
 

@@ -20,6 +20,7 @@ prompt is *found* when its presence probability passes ``presence_threshold`` an
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -33,9 +34,11 @@ from torch.nn import functional as F
 from langcompo.config import Config, check
 from langcompo.io import load_checkpoint, save_checkpoint
 from langcompo.segment.base import SegmentationResult, check_image
+from langcompo.segment.instances import ColourModel
 from langcompo.segment.text_encoder import EMBED_DIM, ENCODER_SHA256, SentenceEncoder, shared_encoder
 
 CHECKPOINT_KIND = "segmenter-embedded"
+COLOURS_FILE = "colours.json"  # optional, beside the weights: the fitted ColourModel
 
 
 @dataclass
@@ -144,12 +147,19 @@ def image_tensor(images: np.ndarray, size: int) -> torch.Tensor:
 
 
 class EmbeddedSegmenter:
-    """The :class:`~langcompo.segment.base.Segmenter` backed by a trained :class:`FilmUNet`."""
+    """The :class:`~langcompo.segment.base.Segmenter` backed by a trained :class:`FilmUNet`.
 
-    def __init__(self, model: FilmUNet, config: EmbeddedConfig, encoder: SentenceEncoder | None = None):
+    ``semantic``: a prompt's mask is the union of every object it refers to; callers that need one
+    object per prompt wrap it in :class:`~langcompo.segment.instances.InstanceSelector`.
+    """
+
+    semantic = True
+
+    def __init__(self, model: FilmUNet, config: EmbeddedConfig, encoder: SentenceEncoder | None = None, colours: ColourModel | None = None):
         self.model = model.eval()
         self.config = config
         self.encoder = encoder or shared_encoder()
+        self.colours = colours  # colour names of rendered objects, for instance selection (None: nominal colours)
 
     @torch.no_grad()
     def probabilities(self, image: np.ndarray, prompts: list[str]) -> tuple[np.ndarray, np.ndarray]:
@@ -201,4 +211,6 @@ def load_embedded(folder: str | Path, encoder: SentenceEncoder | None = None) ->
         model.load_state_dict(state)
     except RuntimeError as exc:
         raise CheckpointError(f"{folder}: weights do not fit the config: {str(exc).splitlines()[0]}") from exc
-    return EmbeddedSegmenter(model, config, encoder)
+    colours_file = Path(folder) / COLOURS_FILE
+    colours = ColourModel.from_json(json.loads(colours_file.read_text())) if colours_file.is_file() else None
+    return EmbeddedSegmenter(model, config, encoder, colours)

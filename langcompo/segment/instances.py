@@ -1,0 +1,197 @@
+"""One object per prompt from a *semantic* segmenter: instance selection and colour attributes.
+
+The embedded segmenter answers a prompt with the union of every object it refers to (its training
+target, :meth:`SegmentationSample.target`): "ball" in a scene of three balls gives three blobs. A
+task slot, though, is one object expert, so the scene model must see one object per prompt (the
+paper's language segmenter returns its best-scoring box, one instance). :class:`InstanceSelector`
+wraps a semantic segmenter and keeps one connected component per prompt:
+
+- a prompt with a colour word ("red ball") is answered from the *category's* mask ("ball") joined
+  with its own: the component whose median colour is most probably the prompted one under a
+  :class:`ColourModel` (Gaussians over CIELAB fitted on training renders) is kept, if that
+  probability reaches ``min_colour_posterior``; touching instances (one component) are split by
+  classifying their pixels; nothing of the colour means the prompt matched nothing. The network's own colour conditioning is weak among
+  instances of one category (measured on the multi-object trials: "red ball" segmented all three
+  balls), while the category masks are good, so the attribute is read from the pixels;
+- a prompt without one keeps its largest component.
+
+Backends that already return one instance (the oracle's actor, grounded-sam's best box) are not
+wrapped (:func:`one_per_prompt`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from langcompo.config import Config, check
+from langcompo.segment.base import SegmentationResult, Segmenter
+from langcompo.segment.vocabulary import Vocabulary, load_vocabulary
+
+
+@dataclass
+class InstanceConfig(Config):
+    """Instance selection. ``min_pixels``: smaller components are noise, never kept."""
+
+    min_pixels: int = 6
+    erode: int = 1  # pixels trimmed off a component's border before reading its colour (edges blend)
+    min_colour_posterior: float = 0.25  # a component "has" the prompted colour above this posterior
+
+    def validate(self) -> None:
+        check(self.min_pixels >= 1, "min_pixels must be >= 1")
+        check(self.erode >= 0, "erode must be >= 0")
+        check(0.0 < self.min_colour_posterior < 1.0, "min_colour_posterior must be in (0, 1)")
+
+
+def components(mask: np.ndarray, min_pixels: int) -> list[np.ndarray]:
+    """bool [H, W] -> its 8-connected components of at least ``min_pixels``, largest first."""
+    n, labels = cv2.connectedComponents(mask.astype(np.uint8), connectivity=8)
+    parts = [labels == k for k in range(1, n)]
+    return sorted((p for p in parts if p.sum() >= min_pixels), key=lambda p: -int(p.sum()))
+
+
+def _lab(rgb: np.ndarray) -> np.ndarray:
+    """uint8 [..., 3] RGB -> float CIELAB [..., 3] (L in 0..100)."""
+    lab = cv2.cvtColor(rgb.reshape(-1, 1, 3).astype(np.uint8), cv2.COLOR_RGB2LAB).reshape(-1, 3).astype(np.float32)
+    lab[:, 0] *= 100.0 / 255.0
+    lab[:, 1:] -= 128.0
+    return lab.reshape(rgb.shape)
+
+
+def median_lab(image: np.ndarray, part: np.ndarray, erode: int = 1) -> np.ndarray | None:
+    """CIELAB [3] of the median colour of ``image`` [H, W, 3] under ``part`` (its border trimmed
+    by ``erode`` pixels, where colours blend with the background); None if nothing is left."""
+    core = part
+    if erode:
+        trimmed = cv2.erode(part.astype(np.uint8), np.ones((3, 3), np.uint8), iterations=erode).astype(bool)
+        core = trimmed if trimmed.sum() >= 4 else part
+    if not core.any():
+        return None
+    return _lab(np.median(image[core].reshape(-1, 3), axis=0).astype(np.uint8)[None])[0]
+
+
+@dataclass
+class ColourModel:
+    """Colour names from rendered pixels: one Gaussian per vocabulary colour over CIELAB medians.
+
+    Rendered colours are not the nominal ones (lighting desaturates and brightens them: a nominal
+    blue [40, 70, 200] renders about [111, 143, 208], nearer to nominal grey), so the Gaussians are
+    fitted on the objects of the segmenter's training renders (:func:`fit_colour_model`).
+    names: C colour words; means: [C, 3]; covariances: [C, 3, 3].
+    """
+
+    names: list[str]
+    means: np.ndarray
+    covariances: np.ndarray
+
+    def posterior(self, lab: np.ndarray) -> np.ndarray:
+        """Probabilities of each colour name (equal priors): CIELAB [..., 3] -> [..., C]."""
+        d = lab[..., None, :] - self.means  # [..., C, 3]
+        inv = np.linalg.inv(self.covariances)  # [C, 3, 3]
+        loglik = -0.5 * np.einsum("...ci,cij,...cj->...c", d, inv, d) - 0.5 * np.log(np.linalg.det(self.covariances))
+        p = np.exp(loglik - loglik.max(axis=-1, keepdims=True))
+        return p / p.sum(axis=-1, keepdims=True)
+
+    def to_json(self) -> dict:
+        return {"names": self.names, "means": self.means.tolist(), "covariances": self.covariances.tolist()}
+
+    @classmethod
+    def from_json(cls, data: dict) -> ColourModel:
+        return cls(list(data["names"]), np.asarray(data["means"], np.float64), np.asarray(data["covariances"], np.float64))
+
+    @classmethod
+    def nominal(cls, colours: dict[str, tuple[int, int, int]], spread: float = 15.0) -> ColourModel:
+        """The prior before fitting: each nominal colour with an isotropic spread (CIELAB units)."""
+        names = list(colours)
+        means = _lab(np.asarray([colours[n] for n in names], np.uint8)).astype(np.float64)
+        return cls(names, means, np.tile(np.eye(3) * spread**2, (len(names), 1, 1)))
+
+
+def fit_colour_model(samples, vocabulary: Vocabulary, erode: int = 1, ridge: float = 4.0) -> ColourModel:
+    """Fit a :class:`ColourModel` on labelled renders (``SegmentationSample``s): each object's median
+    CIELAB colour, grouped by its colour name; ``ridge`` is added to every covariance's diagonal.
+    A name with fewer than 5 objects keeps its nominal prior."""
+    found: dict[str, list[np.ndarray]] = {n: [] for n in vocabulary.colours}
+    for sample in samples:
+        for mask, colour in zip(sample.masks, sample.colours):
+            lab = median_lab(sample.image, mask, erode)
+            if lab is not None and colour in found:
+                found[colour].append(lab)
+    prior = ColourModel.nominal(vocabulary.colours)
+    means, covs = prior.means.copy(), prior.covariances.copy()
+    for c, name in enumerate(prior.names):
+        x = np.asarray(found[name])
+        if len(x) >= 5:
+            means[c], covs[c] = x.mean(axis=0), np.cov(x.T) + np.eye(3) * ridge
+    return ColourModel(prior.names, means, covs)
+
+
+def colour_accuracy(model: ColourModel, samples, erode: int = 1) -> float:
+    """Fraction of the objects in ``samples`` whose colour name the model gets right."""
+    hits = []
+    for sample in samples:
+        for mask, colour in zip(sample.masks, sample.colours):
+            lab = median_lab(sample.image, mask, erode)
+            if lab is not None and colour in model.names:
+                hits.append(model.names[int(np.argmax(model.posterior(lab)))] == colour)
+    return float(np.mean(hits)) if hits else float("nan")
+
+
+class InstanceSelector:
+    """A :class:`Segmenter` that answers each prompt with one object of a semantic segmenter's mask."""
+
+    def __init__(self, base: Segmenter, vocabulary: Vocabulary | None = None, config: InstanceConfig | None = None):
+        self.base = base
+        self.vocabulary = vocabulary or load_vocabulary()
+        self.config = config or InstanceConfig()
+        self.colours = getattr(base, "colours", None) or ColourModel.nominal(self.vocabulary.colours)
+
+    def _colour_part(self, image: np.ndarray, region: np.ndarray, colour: str) -> np.ndarray | None:
+        """The object of ``colour`` in ``region`` (bool [H, W], the category's mask), or None.
+
+        Components first, each named by its median colour (robust to shading); if none has the
+        colour, instances that touch may have merged into one component, so the region's pixels
+        are classified one by one and the largest connected patch of the colour is kept.
+        """
+        if not region.any():
+            return None
+        c, least = self.colours.names.index(colour), self.config.min_colour_posterior
+        parts = components(region, self.config.min_pixels)
+        scored = [(float(self.colours.posterior(lab)[c]), k) for k, p in enumerate(parts)
+                  if (lab := median_lab(image, p, self.config.erode)) is not None]
+        score, best = max(scored, default=(0.0, -1))
+        if score >= least:
+            return parts[best]
+        pixels = np.zeros_like(region)
+        pixels[region] = self.colours.posterior(_lab(image[region]))[:, c] >= least  # [N] per pixel
+        pixels = cv2.morphologyEx(pixels.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)).astype(bool)
+        patches = components(pixels, self.config.min_pixels)
+        return patches[0] if patches else None
+
+    def segment(self, image: np.ndarray, prompts: list[str]) -> SegmentationResult:
+        result = self.base.segment(image, prompts)
+        specs = [self.vocabulary.parse(p) for p in prompts]
+        coloured = [i for i, s in enumerate(specs) if s is not None and s.colour in self.colours.names]
+        bare = [" ".join(prompts[i].lower().split())[len(specs[i].colour) + 1:] for i in coloured]
+        category = self.base.segment(image, bare) if coloured else None
+        masks, found, scores = result.masks.copy(), result.found.copy(), result.scores.copy()
+        for i in range(len(prompts)):
+            if i in coloured:  # the category's objects, ranked by how well they have the colour
+                j = coloured.index(i)
+                part = self._colour_part(image, masks[i] | category.masks[j], specs[i].colour)
+                parts = [] if part is None else [part]
+                scores[i] = max(scores[i], category.scores[j])
+            else:
+                parts = components(masks[i], self.config.min_pixels) if found[i] else []
+            found[i] = bool(parts)
+            masks[i] = parts[0] if parts else np.zeros_like(masks[i])
+        return SegmentationResult(masks=masks, scores=np.where(found, scores, 0.0).astype(np.float32), found=found)
+
+
+def one_per_prompt(segmenter: Segmenter) -> Segmenter:
+    """``segmenter`` wrapped in an :class:`InstanceSelector` if its masks are semantic (unions)."""
+    if getattr(segmenter, "semantic", False) and not isinstance(segmenter, InstanceSelector):
+        return InstanceSelector(segmenter)
+    return segmenter

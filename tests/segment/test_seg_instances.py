@@ -1,0 +1,141 @@
+"""Instance selection over a semantic segmenter: one object per prompt, colour words from pixels."""
+
+from __future__ import annotations
+
+import json
+
+import cv2
+import numpy as np
+import pytest
+
+from langcompo.pipeline import perceive
+from langcompo.segment.base import SegmentationResult, SegmentationSample
+from langcompo.segment.embedded import COLOURS_FILE, build_model, load_embedded, save_embedded
+from langcompo.segment.instances import (
+    ColourModel,
+    InstanceConfig,
+    InstanceSelector,
+    colour_accuracy,
+    components,
+    fit_colour_model,
+    one_per_prompt,
+)
+from langcompo.segment.vocabulary import load_vocabulary
+
+VOCAB = load_vocabulary()
+SIZE = 64
+
+
+def rendered(name: str) -> tuple[int, int, int]:
+    """A stand-in for the renderer: colours washed out towards light grey, as lighting does."""
+    rgb = np.asarray(VOCAB.colours[name], float)
+    return tuple(int(v) for v in 0.55 * rgb + 0.45 * 190.0)
+
+
+def scene(objects: list[tuple[str, str, tuple[int, int], int]]) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """A 64x64 image of discs/squares on wood brown; returns (image, category -> union mask)."""
+    image = np.full((SIZE, SIZE, 3), (150, 90, 50), np.uint8)
+    union: dict[str, np.ndarray] = {}
+    for category, colour, (x, y), r in objects:
+        m = np.zeros((SIZE, SIZE), np.uint8)
+        if category == "ball":
+            cv2.circle(m, (x, y), r, 1, -1)
+        else:
+            cv2.rectangle(m, (x - r, y - r), (x + r, y + r), 1, -1)
+        image[m.astype(bool)] = rendered(colour)
+        union[category] = union.get(category, np.zeros((SIZE, SIZE), bool)) | m.astype(bool)
+    return image, union
+
+
+class SemanticStub:
+    """A semantic segmenter that knows categories but not colours (like the embedded one's weakness)."""
+
+    semantic = True
+
+    def __init__(self, union: dict[str, np.ndarray], colours: ColourModel | None = None):
+        self.union, self.colours, self.calls = union, colours, []
+
+    def segment(self, image: np.ndarray, prompts: list[str]) -> SegmentationResult:
+        self.calls.append(list(prompts))
+        masks = np.stack([self.union.get(VOCAB.parse(p).category, np.zeros((SIZE, SIZE), bool)) for p in prompts])
+        found = masks.any(axis=(1, 2))
+        return SegmentationResult(masks, found.astype(np.float32) * 0.9, found)
+
+
+@pytest.fixture(scope="module")
+def colours() -> ColourModel:
+    samples = []
+    rng = np.random.default_rng(0)
+    for k in range(6 * len(VOCAB.colours)):  # 6 objects per colour: each gets its own Gaussian
+        name = list(VOCAB.colours)[k % len(VOCAB.colours)]
+        image, union = scene([("ball", name, (int(rng.integers(12, 52)), int(rng.integers(12, 52))), 8)])
+        samples.append(SegmentationSample(image, union["ball"][None], ["ball"], [name], ["b"]))
+    return fit_colour_model(samples, VOCAB)
+
+
+def test_defaults_are_pinned():
+    cfg = InstanceConfig()
+    assert (cfg.min_pixels, cfg.erode, cfg.min_colour_posterior) == (6, 1, 0.25)
+    with pytest.raises(ValueError, match="min_colour_posterior"):
+        InstanceConfig(min_colour_posterior=1.0)
+
+
+def test_components_are_largest_first_and_drop_specks():
+    m = np.zeros((20, 20), bool)
+    m[0:3, 0:3] = True  # 9 px
+    m[10:16, 10:16] = True  # 36 px
+    m[19, 19] = True  # a speck
+    parts = components(m, min_pixels=4)
+    assert [int(p.sum()) for p in parts] == [36, 9]
+
+
+def test_fitted_colour_model_names_washed_out_colours_the_nominal_one_does_not(colours):
+    samples = []
+    for name in ("blue", "green", "orange", "red"):
+        image, union = scene([("ball", name, (32, 32), 9)])
+        samples.append(SegmentationSample(image, union["ball"][None], ["ball"], [name], ["b"]))
+    assert colour_accuracy(colours, samples) == 1.0
+    assert colour_accuracy(ColourModel.nominal(VOCAB.colours), samples) < 1.0
+    assert ColourModel.from_json(json.loads(json.dumps(colours.to_json()))).names == colours.names
+
+
+def test_a_colour_word_picks_that_instance_and_an_absent_colour_matches_nothing(colours):
+    image, union = scene([("ball", "red", (12, 12), 6), ("ball", "blue", (40, 20), 8), ("ball", "white", (30, 50), 7),
+                          ("box", "green", (50, 50), 6)])
+    sel = InstanceSelector(SemanticStub(union, colours))
+    result = sel.segment(image, ["red ball", "ball", "yellow ball", "box"])
+    assert result.found.tolist() == [True, True, False, True]
+    ys, xs = np.nonzero(result.masks[0])
+    assert abs(xs.mean() - 12) < 1 and abs(ys.mean() - 12) < 1  # the red one only
+    ys, xs = np.nonzero(result.masks[1])
+    assert abs(xs.mean() - 40) < 1 and abs(ys.mean() - 20) < 1  # no colour word: the largest ball
+    assert not result.masks[2].any() and result.scores[2] == 0.0
+    assert sel.base.calls[-1] == ["ball", "ball"]  # colour-qualified prompts also ask for their category
+
+
+def test_touching_instances_of_two_colours_are_split(colours):
+    image, union = scene([("box", "blue", (20, 32), 10), ("box", "green", (41, 32), 10)])  # one component
+    assert len(components(union["box"], 6)) == 1
+    result = InstanceSelector(SemanticStub(union, colours)).segment(image, ["green box"])
+    ys, xs = np.nonzero(result.masks[0])
+    assert result.found[0] and xs.min() >= 30 and 300 <= result.masks[0].sum() <= 441
+
+
+def test_only_semantic_segmenters_are_wrapped_and_perceive_uses_it(colours):
+    image, union = scene([("ball", "red", (12, 12), 6), ("ball", "blue", (40, 20), 8), ("box", "green", (50, 50), 6)])
+    stub = SemanticStub(union, colours)
+    assert isinstance(one_per_prompt(stub), InstanceSelector)
+    not_semantic = SemanticStub(union)
+    not_semantic.semantic = False
+    assert one_per_prompt(not_semantic) is not_semantic
+    perceived = perceive(image, ["red ball", "box"], "segmenter", stub)
+    assert perceived.masks[0].sum() == union["ball"][:25, :25].sum()  # only the red ball reaches the scene model
+
+
+def test_embedded_checkpoint_carries_its_colour_model(tiny_config, tmp_path, colours):
+    save_embedded(tmp_path / "seg", build_model(tiny_config, 0), tiny_config)
+    assert load_embedded(tmp_path / "seg").colours is None  # falls back to the nominal prior
+    (tmp_path / "seg" / COLOURS_FILE).write_text(json.dumps(colours.to_json()))
+    loaded = load_embedded(tmp_path / "seg").colours
+    np.testing.assert_allclose(loaded.means, colours.means)
+    assert InstanceSelector(SemanticStub({}, loaded)).colours is loaded
