@@ -44,6 +44,7 @@ from langcompo.io import atomic_path, read_json, write_json
 from langcompo.motion import (
     MotionModel,
     MotionTrainConfig,
+    proximity_scores,
     train_motion_model,
     trajectory_poses,
     write_gating_figure,
@@ -298,9 +299,12 @@ def _load_relabel(path: Path, n: int) -> tuple[list[np.ndarray], Latents]:
     return [t[f"corner_{i}"] for i in range(n)], Latents(t["z"], t["errors"])
 
 
-def _relabel_and_motion(scene, inputs, dataset: Dataset, spec: TaskSpec, config, out: Path, metrics: dict) -> tuple[Latents, MotionModel]:
+def _relabel_and_motion(
+    scene, inputs, dataset: Dataset, spec: TaskSpec, config, out: Path, metrics: dict, initial_scores: np.ndarray | None = None
+) -> tuple[Latents, MotionModel]:
     """The stages after the scene model, each resumed from its file: corner sets and relabeled
-    latents (``relabel.safetensors``), then the motion model (``motion/``); 2-D and 3-D alike."""
+    latents (``relabel.safetensors``), then the motion model (``motion/``, its relevance scores
+    started at ``initial_scores`` [T, N] if given); 2-D and 3-D alike."""
     relabel_path = out / "relabel.safetensors"
     if relabel_path.is_file():
         corners, latents = _load_relabel(relabel_path, len(spec.slots))
@@ -314,7 +318,8 @@ def _relabel_and_motion(scene, inputs, dataset: Dataset, spec: TaskSpec, config,
     if (out / "motion" / "config.json").is_file():
         return latents, MotionModel.load(out / "motion")
     t = time.perf_counter()
-    motion = train_motion_model(latents, dataset.stack("tcp_pos"), dataset.stack("tcp_quat"), dataset.stack("gripper"), config.motion, out / "motion", seed=config.seed)
+    motion = train_motion_model(latents, dataset.stack("tcp_pos"), dataset.stack("tcp_quat"), dataset.stack("gripper"), config.motion,
+                                out / "motion", seed=config.seed, initial_scores=initial_scores)
     metrics["motion_s"] = time.perf_counter() - t
     return latents, motion
 
@@ -793,10 +798,21 @@ class VolumePipelineConfig(Config):
     # Four demonstrations leave none to hold out: the motion model trains on all of them for max_steps
     # (holding one corner out for early stopping put 1.3 cm on its key poses).
     motion: MotionTrainConfig = field(default_factory=lambda: MotionTrainConfig(val_fraction=0.0))
+    # Where the relevance scores s_i(t) start: "proximity" (the object the demonstrated TCP is
+    # nearest to at t, within ``proximity_scale`` metres, scores highest; see proximity_scores) or
+    # "uniform" (zero, as the 2-D runs). With 4 demonstrations each object's latent identifies the
+    # demonstration, so either object can explain any phase: from uniform the gating at the handle
+    # grasp ended at 0.55 / 0.45 (drawer / box; handle key pose 1.04 cm), and with a stronger
+    # entropy weight (1.0) on the box in one training seed of three (2.27 cm). From proximity it
+    # was 0.99 / 0.01 in every seed tried, and the handle key pose 0.41-0.44 cm (BENCHMARKS.md).
+    gating_init: str = "proximity"
+    proximity_scale: float = 0.05
     seed: int = 0
 
     def validate(self) -> None:
         check(self.perception == "scan", "a 3-D run's perception is scan")
+        check(self.gating_init in ("uniform", "proximity"), f"gating_init must be uniform or proximity, got {self.gating_init!r}")
+        check(self.proximity_scale > 0, f"proximity_scale must be > 0, got {self.proximity_scale}")
         check(self.scene_model.coord_dim == 3 and self.scene_model.output == "occupancy", "a 3-D run needs an occupancy scene model (coord_dim 3)")
 
 
@@ -849,7 +865,10 @@ def _train_volume(spec: TaskSpec, dataset, out: Path, config, resume: bool) -> R
     t = time.perf_counter()
     scene = train_scene_model(inputs, config.scene_model, config.scene_train, out / "scene", seed=config.seed, resume=resume)
     metrics.setdefault("scene_s", time.perf_counter() - t)
-    latents, motion = _relabel_and_motion(scene, inputs, dataset, spec, config, out, metrics)
+    scores = None
+    if config.gating_init == "proximity":
+        scores = proximity_scores(dataset.stack("tcp_pos"), dataset.stack("object_pos"), config.proximity_scale)  # [T, N]
+    latents, motion = _relabel_and_motion(scene, inputs, dataset, spec, config, out, metrics, scores)
     figures = out / "figures"
     figures.mkdir(exist_ok=True)
     traj0 = motion.generate(latents.z[0, 0])

@@ -10,7 +10,7 @@ demonstrator: scripted
 instances: instances_drawer.yaml
 slots:
   - {name: drawer, categories: [cabinet], prompt: drawer, role: place, x: [-0.04, 0.02], y: [0.08, 0.08]}
-  - {name: box, categories: [carton], prompt: box, role: pick, x: [0.075, 0.165], y: [-0.16, -0.06]}
+  - {name: box, categories: [carton], prompt: box, role: pick, x: [0.097, 0.150], y: [-0.16, -0.07]}
 phases: {withdraw: 12, orient: 25, approach_handle: 15, grasp_handle: 8, pull: 25, release_handle: 8, back_off: 12, rise: 20,
          approach_box: 25, descend: 20, grasp: 8, lift: 15, transport: 25, lower: 15, release: 8, retreat: 10}
 settle_steps: 25

@@ -3,7 +3,7 @@
 from langcompo.motion.configuration import MotionConfig, MotionTrainConfig
 from langcompo.motion.figures import write_gating_figure
 from langcompo.motion.modeling import MotionModel, TemporalMoE
-from langcompo.motion.training import train_motion_model
+from langcompo.motion.training import proximity_scores, train_motion_model
 from langcompo.motion.trajectory import Segment, med_cm, phase_gating, segments, trajectory_poses
 
 __all__ = [
@@ -15,6 +15,7 @@ __all__ = [
     "med_cm",
     "phase_gating",
     "segments",
+    "proximity_scores",
     "train_motion_model",
     "trajectory_poses",
     "write_gating_figure",

@@ -142,6 +142,17 @@ class TemporalMoE(nn.Module):
         self.latent_std.copy_(torch.as_tensor(np.maximum(scale, floor), dtype=torch.float32).expand_as(self.latent_std))
         self.quat0.copy_(torch.as_tensor(quat0, dtype=torch.float32))
 
+    def init_scores(self, scores: np.ndarray) -> None:
+        """Start the time-only relevance scores s_i(t) at ``scores`` [T, N] (least squares in the basis)."""
+        if not self.config.gating or self.config.latent_scores:
+            raise ValueError("initial relevance scores need the temporal MoE with time-only scores (gating, not latent_scores)")
+        if scores.shape != (self.num_steps, self.num_objects):
+            raise ValueError(f"initial scores must be [{self.num_steps}, {self.num_objects}], got {list(scores.shape)}")
+        basis = self.basis.double().numpy()  # [T, R]
+        coeffs, *_ = np.linalg.lstsq(basis, scores - scores.mean(axis=1, keepdims=True), rcond=None)  # [R, N]
+        with torch.no_grad():
+            self.score_coeffs.copy_(torch.as_tensor(coeffs.T, dtype=torch.float32))
+
     def normalize_latents(self, z: torch.Tensor) -> torch.Tensor:
         return (z - self.latent_mean) / self.latent_std  # [B, N, d_z]
 

@@ -49,6 +49,17 @@ def gating_entropy(w: torch.Tensor) -> torch.Tensor:
     return -(w * torch.log(w.clamp_min(1e-12))).sum(-1).mean()
 
 
+def proximity_scores(tcp_pos: np.ndarray, object_pos: np.ndarray, scale: float) -> np.ndarray:
+    """Relevance scores from where the gripper is: s_i(t) = -mean_k ||p_k(t) - o_k,i|| / scale.
+
+    tcp_pos [K, T, 3] demonstrated TCP positions; object_pos [K, N, 3] the objects' initial
+    positions; returns [T, N]. The object the gripper is nearest to at time t scores highest: the
+    one it interacts with, a prior on "which object matters when" that the demonstrations give.
+    """
+    d = np.linalg.norm(tcp_pos[:, :, None, :] - object_pos[:, None, :, :], axis=-1)  # [K, T, N]
+    return -d.mean(axis=0) / scale
+
+
 def _sequence_nll(module: TemporalMoE, z: torch.Tensor, x: torch.Tensor) -> float:
     """NLL of normalised states x [B, T, D] under normalised latents z [B, N, d_z], no dropout."""
     with torch.no_grad():
@@ -64,12 +75,15 @@ def train_motion_model(
     config: MotionTrainConfig | None = None,
     out_dir: str | Path | None = None,
     seed: int = 0,
+    initial_scores: np.ndarray | None = None,
 ) -> MotionModel:
     """Fit the temporal MoE to demonstrations; optionally save the checkpoint folder to ``out_dir``.
 
     latents.z [K, L, N, d_z] relabeled candidates; tcp_pos [K, T, 3]; tcp_quat [K, T, 4] (w, x, y, z);
     gripper [K, T] (+1 open, -1 closed). The orientation reference q_0 is the first demonstration's
-    first quaternion (the demonstrations share a home pose). Deterministic for a ``seed``.
+    first quaternion (the demonstrations share a home pose). ``initial_scores`` [T, N]: where the
+    time-only relevance scores s_i(t) start (least-squares fit of their basis coefficients, e.g.
+    :func:`proximity_scores`); None starts them at zero (equal weights). Deterministic for a ``seed``.
     """
     config = config or MotionTrainConfig()
     z_all = np.asarray(latents.z, dtype=np.float32)
@@ -87,6 +101,8 @@ def train_motion_model(
     module = TemporalMoE(config.model, N, d_z, T)
     module.reset_parameters(gen)
     module.set_statistics(states[train_idx].reshape(-1, states.shape[-1]), z_all[train_idx].reshape(-1, N, d_z), quat0)
+    if initial_scores is not None:
+        module.init_scores(np.asarray(initial_scores, np.float64))
 
     def pairs(idx: np.ndarray) -> tuple[torch.Tensor, torch.Tensor]:
         """All (demonstration, candidate) pairs of ``idx``: z [P, N, d_z], x [P, T, D], normalised."""

@@ -8,7 +8,7 @@ import torch
 from torch.nn import functional as F
 
 from langcompo.errors import CheckpointError
-from langcompo.motion import MotionConfig, MotionModel, MotionTrainConfig, TemporalMoE, train_motion_model
+from langcompo.motion import MotionConfig, MotionModel, MotionTrainConfig, TemporalMoE, proximity_scores, train_motion_model
 from langcompo.motion.synthetic import SyntheticTask
 
 SMALL = MotionConfig(hidden=32, num_layers=2, num_frequencies=4, cond_hidden=16, num_score_basis=6)
@@ -147,3 +147,40 @@ def test_latents_are_scaled_per_object_not_per_dimension():
     zn = module.normalize_latents(torch.as_tensor(z, dtype=torch.float32)).numpy()
     assert np.allclose(zn.mean(0), 0, atol=1e-5)
     assert zn[..., 7].std() < 1e-3 and 0.5 < zn[..., :7].std() < 1.5
+
+
+def test_proximity_scores_favour_the_object_the_gripper_is_near():
+    object_pos = np.array([[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]]])  # [K=1, N=2, 3]
+    tcp = np.linspace([0.0, 0.0, 0.0], [1.0, 0.0, 0.0], 11)[None]  # [1, T=11, 3], from object 0 to 1
+    scores = proximity_scores(tcp, object_pos, scale=0.5)
+    assert scores.shape == (11, 2)
+    assert scores[0, 0] > scores[0, 1] and scores[-1, 1] > scores[-1, 0]
+    np.testing.assert_allclose(scores[0], [0.0, -2.0])
+
+
+def test_init_scores_start_the_gating_at_the_prior_and_check_shapes():
+    module = TemporalMoE(SMALL, num_objects=2, latent_dim=8, num_steps=20)
+    module.reset_parameters(torch.Generator().manual_seed(0))
+    prior = np.where(np.arange(20)[:, None] < 10, [4.0, -4.0], [-4.0, 4.0])  # object 0 first, then 1
+    module.init_scores(prior)
+    _, _, w = module(torch.zeros(1, 2, 8))
+    assert (w[0, :7, 0] > 0.9).all() and (w[0, 13:, 1] > 0.9).all()
+    with pytest.raises(ValueError, match=r"\[20, 2\]"):
+        module.init_scores(prior[:5])
+    with pytest.raises(ValueError, match="time-only scores"):
+        TemporalMoE(MotionConfig(gating=False), 2, 8, 20).init_scores(prior)
+
+
+def test_proximity_prior_breaks_the_tie_when_both_latents_identify_the_demo(data):
+    """With as few demonstrations as latents per object, either object's latent can explain every
+    phase; started at the proximity prior, the gating keeps the ball for the grasp and the box for
+    the release (the synthetic task's phases)."""
+    few = SyntheticTask.create(0).sample(4, 2, np.random.default_rng(1))
+    cfg = MotionTrainConfig(model=SMALL, max_steps=300, val_fraction=0.0)
+    prior = proximity_scores(few.tcp_pos, few.object_pos, 0.05)
+    model = train_motion_model(few.latents, few.tcp_pos, few.tcp_quat, few.gripper, cfg, seed=0, initial_scores=prior)
+    w = model.generate(few.latents.z[0, 0]).gating  # [T, 2]
+    grasp, release = int(few.phases[2]), int(few.phases[6])
+    assert w[grasp, 0] > 0.9 and w[release, 1] > 0.9
+    uniform = train_motion_model(few.latents, few.tcp_pos, few.tcp_quat, few.gripper, cfg, seed=0)
+    assert uniform.generate(few.latents.z[0, 0]).gating[grasp, 0] < 0.9  # the tie, left to chance
