@@ -1,6 +1,6 @@
 """3-D scene model benchmark on box_in_drawer: training time, search time per object, key-pose errors, success.
 
-    .venv/bin/python -m bench.scene3d [--episodes 10] [--run runs/box_in_drawer4]
+    .venv/bin/python -m bench.scene3d [--episodes 10] [--run runs/box_in_drawer4] [--seed 0]
 
 Trains the pipeline (occupancy MoE + motion model) on 4 training demonstrations (collected when
 missing: ``langcompo collect box_in_drawer -n 4 --split train --seed 0``), then on 8 held-out
@@ -24,7 +24,7 @@ import numpy as np
 import torch
 
 from bench.data import ensure_dataset
-from langcompo.pipeline import Run, execute_many, generate_from_scan, train, write_scan_figure
+from langcompo.pipeline import Run, VolumePipelineConfig, execute_many, generate_from_scan, train, write_scan_figure
 from langcompo.scene.volume import occupancy_iou
 from langcompo.sim.dataset import load_dataset
 from langcompo.sim.scan import scan_from_points
@@ -39,6 +39,7 @@ def main() -> None:
     parser.add_argument("--run", type=Path, default=Path("runs/box_in_drawer4"))
     parser.add_argument("--episodes", type=int, default=10)
     parser.add_argument("--first-seed", type=int, default=100)
+    parser.add_argument("--seed", type=int, default=0, help="training seed (VolumePipelineConfig.seed)")
     parser.add_argument("--out", type=Path, default=RESULTS / "scene3d.json")
     args = parser.parse_args()
     torch.set_num_threads(1)
@@ -46,7 +47,7 @@ def main() -> None:
     train_data = ensure_dataset(DATA / "box_in_drawer_train4.h5", "box_in_drawer", "train", seed=0, uniform=False, demos=4)
     heldout_data = ensure_dataset(DATA / "box_in_drawer_heldout8.h5", "box_in_drawer", "train", seed=7, uniform=True, demos=8)
     began = time.perf_counter()
-    run = train("box_in_drawer", train_data, args.run)
+    run = train("box_in_drawer", train_data, args.run, VolumePipelineConfig(seed=args.seed))
     train_wall = time.perf_counter() - began
     metrics = json.loads((args.run / "metrics.json").read_text())
     scene_metrics = json.loads((args.run / "scene" / "metrics.json").read_text())
@@ -88,6 +89,7 @@ def main() -> None:
             name: {"mean": float(np.mean(v)), "max": float(np.max(v)), "per_demo": [round(x, 3) for x in v]} for name, v in errors.items()
         },
         "threads": 1,
+        "train_seed": args.seed,
     }
     if args.episodes:
         seeds = range(args.first_seed, args.first_seed + args.episodes)

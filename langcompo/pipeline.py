@@ -44,6 +44,7 @@ from langcompo.io import atomic_path, read_json, write_json
 from langcompo.motion import (
     MotionModel,
     MotionTrainConfig,
+    convex_mixes,
     proximity_scores,
     train_motion_model,
     trajectory_poses,
@@ -300,11 +301,13 @@ def _load_relabel(path: Path, n: int) -> tuple[list[np.ndarray], Latents]:
 
 
 def _relabel_and_motion(
-    scene, inputs, dataset: Dataset, spec: TaskSpec, config, out: Path, metrics: dict, initial_scores: np.ndarray | None = None
+    scene, inputs, dataset: Dataset, spec: TaskSpec, config, out: Path, metrics: dict,
+    initial_scores: np.ndarray | None = None, mixes: int = 0,
 ) -> tuple[Latents, MotionModel]:
     """The stages after the scene model, each resumed from its file: corner sets and relabeled
     latents (``relabel.safetensors``), then the motion model (``motion/``, its relevance scores
-    started at ``initial_scores`` [T, N] if given); 2-D and 3-D alike."""
+    started at ``initial_scores`` [T, N] if given, trained with ``mixes`` convex mixes of the
+    demonstrations added, see :func:`convex_mixes`); 2-D and 3-D alike."""
     relabel_path = out / "relabel.safetensors"
     if relabel_path.is_file():
         corners, latents = _load_relabel(relabel_path, len(spec.slots))
@@ -318,8 +321,10 @@ def _relabel_and_motion(
     if (out / "motion" / "config.json").is_file():
         return latents, MotionModel.load(out / "motion")
     t = time.perf_counter()
-    motion = train_motion_model(latents, dataset.stack("tcp_pos"), dataset.stack("tcp_quat"), dataset.stack("gripper"), config.motion,
-                                out / "motion", seed=config.seed, initial_scores=initial_scores)
+    demos = (latents, dataset.stack("tcp_pos"), dataset.stack("tcp_quat"), dataset.stack("gripper"))
+    if mixes:
+        demos = convex_mixes(*demos, count=mixes, seed=config.seed)
+    motion = train_motion_model(*demos, config.motion, out / "motion", seed=config.seed, initial_scores=initial_scores)
     metrics["motion_s"] = time.perf_counter() - t
     return latents, motion
 
@@ -807,12 +812,17 @@ class VolumePipelineConfig(Config):
     # was 0.99 / 0.01 in every seed tried, and the handle key pose 0.41-0.44 cm (BENCHMARKS.md).
     gating_init: str = "proximity"
     proximity_scale: float = 0.05
+    # Convex mixes of the demonstrations added to the motion model's training (convex_mixes): with
+    # 4 demonstrations the network's interpolation between them put 0.70 cm on the box key pose
+    # even given the ideal latents of a held-out scene; with 64 mixes 0.05-0.08 cm (BENCHMARKS.md).
+    mix_demos: int = 64
     seed: int = 0
 
     def validate(self) -> None:
         check(self.perception == "scan", "a 3-D run's perception is scan")
         check(self.gating_init in ("uniform", "proximity"), f"gating_init must be uniform or proximity, got {self.gating_init!r}")
         check(self.proximity_scale > 0, f"proximity_scale must be > 0, got {self.proximity_scale}")
+        check(self.mix_demos >= 0, f"mix_demos must be >= 0, got {self.mix_demos}")
         check(self.scene_model.coord_dim == 3 and self.scene_model.output == "occupancy", "a 3-D run needs an occupancy scene model (coord_dim 3)")
 
 
@@ -868,7 +878,7 @@ def _train_volume(spec: TaskSpec, dataset, out: Path, config, resume: bool) -> R
     scores = None
     if config.gating_init == "proximity":
         scores = proximity_scores(dataset.stack("tcp_pos"), dataset.stack("object_pos"), config.proximity_scale)  # [T, N]
-    latents, motion = _relabel_and_motion(scene, inputs, dataset, spec, config, out, metrics, scores)
+    latents, motion = _relabel_and_motion(scene, inputs, dataset, spec, config, out, metrics, scores, config.mix_demos)
     figures = out / "figures"
     figures.mkdir(exist_ok=True)
     traj0 = motion.generate(latents.z[0, 0])

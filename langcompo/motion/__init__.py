@@ -3,7 +3,7 @@
 from langcompo.motion.configuration import MotionConfig, MotionTrainConfig
 from langcompo.motion.figures import write_gating_figure
 from langcompo.motion.modeling import MotionModel, TemporalMoE
-from langcompo.motion.training import proximity_scores, train_motion_model
+from langcompo.motion.training import convex_mixes, proximity_scores, train_motion_model
 from langcompo.motion.trajectory import Segment, med_cm, phase_gating, segments, trajectory_poses
 
 __all__ = [
@@ -12,6 +12,7 @@ __all__ = [
     "MotionTrainConfig",
     "Segment",
     "TemporalMoE",
+    "convex_mixes",
     "med_cm",
     "phase_gating",
     "segments",

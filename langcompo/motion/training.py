@@ -22,7 +22,7 @@ from langcompo.motion.modeling import MotionModel, TemporalMoE, gaussian_nll
 from langcompo.motion.rotations import quat_normalize
 from langcompo.motion.trajectory import encode_states, med_cm
 from langcompo.progress import progress_bar
-from langcompo.types import Latents
+from langcompo.types import GRIPPER_CLOSED, GRIPPER_OPEN, Latents
 
 
 def split_demos(num_demos: int, val_fraction: float, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
@@ -58,6 +58,33 @@ def proximity_scores(tcp_pos: np.ndarray, object_pos: np.ndarray, scale: float) 
     """
     d = np.linalg.norm(tcp_pos[:, :, None, :] - object_pos[:, None, :, :], axis=-1)  # [K, T, N]
     return -d.mean(axis=0) / scale
+
+
+def convex_mixes(
+    latents: Latents, tcp_pos: np.ndarray, tcp_quat: np.ndarray, gripper: np.ndarray, count: int,
+    concentration: float = 0.7, seed: int = 0,
+) -> tuple[Latents, np.ndarray, np.ndarray, np.ndarray]:
+    """The demonstrations followed by ``count`` convex mixes of them, latents and trajectories alike.
+
+    Each mix draws weights w ~ Dirichlet(concentration) over the K demonstrations and takes
+    sum_k w_k z^(k, l) for every candidate l, sum_k w_k p_k(t) for the TCP positions, the normalised
+    weighted mean of the (sign-aligned) quaternions and the sign of the weighted gripper command.
+    A mix is the demonstration of the mixed scene when the demonstrations are time-aligned and
+    their waypoints are affine in the objects' positions (scripted demonstrations are; measured on
+    box_in_drawer to 0.13 cm at the key poses), and the scene model's latents vary along the
+    segment between two scenes; it fills the space between very few demonstrations, where the
+    network would otherwise interpolate as it likes. Inputs as :func:`train_motion_model` takes them.
+    """
+    z, errors = np.asarray(latents.z), np.asarray(latents.errors)
+    w = np.random.default_rng([seed, 11]).dirichlet(np.full(len(z), concentration), size=count)  # [M, K]
+    aligned = tcp_quat * np.sign(np.sum(tcp_quat * tcp_quat[:1], axis=-1, keepdims=True))  # one hemisphere
+    quat = np.einsum("mk,ktc->mtc", w, aligned)
+    grip = np.where(np.einsum("mk,kt->mt", w, gripper) >= 0, GRIPPER_OPEN, GRIPPER_CLOSED)
+    mixed = Latents(np.concatenate([z, np.einsum("mk,klnd->mlnd", w, z)]).astype(np.float32),
+                    np.concatenate([errors, w @ errors]).astype(np.float32))
+    return (mixed, np.concatenate([tcp_pos, np.einsum("mk,ktc->mtc", w, tcp_pos)]),
+            np.concatenate([tcp_quat, quat / np.linalg.norm(quat, axis=-1, keepdims=True)]),
+            np.concatenate([gripper, grip]).astype(gripper.dtype))
 
 
 def _sequence_nll(module: TemporalMoE, z: torch.Tensor, x: torch.Tensor) -> float:

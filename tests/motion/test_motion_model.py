@@ -8,7 +8,15 @@ import torch
 from torch.nn import functional as F
 
 from langcompo.errors import CheckpointError
-from langcompo.motion import MotionConfig, MotionModel, MotionTrainConfig, TemporalMoE, proximity_scores, train_motion_model
+from langcompo.motion import (
+    MotionConfig,
+    MotionModel,
+    MotionTrainConfig,
+    TemporalMoE,
+    convex_mixes,
+    proximity_scores,
+    train_motion_model,
+)
 from langcompo.motion.synthetic import SyntheticTask
 
 SMALL = MotionConfig(hidden=32, num_layers=2, num_frequencies=4, cond_hidden=16, num_score_basis=6)
@@ -184,3 +192,20 @@ def test_proximity_prior_breaks_the_tie_when_both_latents_identify_the_demo(data
     assert w[grasp, 0] > 0.9 and w[release, 1] > 0.9
     uniform = train_motion_model(few.latents, few.tcp_pos, few.tcp_quat, few.gripper, cfg, seed=0)
     assert uniform.generate(few.latents.z[0, 0]).gating[grasp, 0] < 0.9  # the tie, left to chance
+
+
+def test_convex_mixes_keep_the_demos_and_add_convex_combinations(data):
+    lat, pos, quat, grip = convex_mixes(data.latents, data.tcp_pos, data.tcp_quat, data.gripper, count=10, seed=0)
+    K = len(data.tcp_pos)
+    assert lat.z.shape == (K + 10, *data.latents.z.shape[1:]) and pos.shape == (K + 10, *data.tcp_pos.shape[1:])
+    np.testing.assert_array_equal(lat.z[:K], data.latents.z)
+    np.testing.assert_array_equal(pos[:K], data.tcp_pos)
+    lo, hi = data.tcp_pos.min(axis=0), data.tcp_pos.max(axis=0)  # [T, 3]
+    assert ((pos[K:] >= lo - 1e-9) & (pos[K:] <= hi + 1e-9)).all()
+    assert not np.allclose(pos[K:], pos[K:].mean(axis=0))  # the mixes differ
+    np.testing.assert_allclose(np.linalg.norm(quat, axis=-1), 1.0, atol=1e-9)
+    agree = (data.gripper == data.gripper[:1]).all(axis=0)  # [T] steps where every demo agrees
+    assert set(np.unique(grip)) <= {1.0, -1.0} and (grip[K:, agree] == data.gripper[0, agree]).all()
+    again = convex_mixes(data.latents, data.tcp_pos, data.tcp_quat, data.gripper, count=10, seed=0)[1]
+    other = convex_mixes(data.latents, data.tcp_pos, data.tcp_quat, data.gripper, count=10, seed=1)[1]
+    assert np.array_equal(pos, again) and not np.allclose(pos, other)
