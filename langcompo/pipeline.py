@@ -908,6 +908,15 @@ def write_scan_figure(path: Path, rows: list, spec: TaskSpec) -> Path:
     return write_mesh_figure(path, meshes, bounds)
 
 
+# Steps a 3-D (6-DoF) trajectory's piece holds its last pose before the gripper acts (2-D tasks: 4).
+# The demonstrations record the TCP as the pd_ee_pose controller moved it, which lags the
+# demonstrator's targets (at the handle grasp by about 0.4 cm and 10-25 degrees of rotation), and
+# executing those poses lags once more: after 4 steps the TCP stopped about 1 cm short of the handle
+# in the drawers that did not open. Holding lets it converge onto the predicted grasp pose: 5 / 7 / 8
+# of 10 novel configurations with 4 / 12 / 25 steps (training seed 0, BENCHMARKS.md).
+VOLUME_HOLD_STEPS = 25
+
+
 @dataclass
 class VolumeResult:
     """One 3-D generation: the trajectory and the scan and reconstruction it came from."""
@@ -1011,5 +1020,6 @@ def _run_volume_episode(run: Run, env, record_video: bool, seed: int, t0: float)
     scan = capture_scan(env, run.spec.scan, slot_segmentation_ids(env))
     result = generate_from_scan(run, scan, seed=seed)
     pos, quat, grip = result.poses()
-    done = execute(env, pos, quat, grip, ExecutorConfig(settle_steps=run.spec.settle_steps), record_video=record_video)
+    config = ExecutorConfig(hold_steps=VOLUME_HOLD_STEPS, settle_steps=run.spec.settle_steps)
+    done = execute(env, pos, quat, grip, config, record_video=record_video)
     return Episode(done.success, done.info, result, image, done.frames, time.perf_counter() - t0, done.tcp_pos, list(run.spec.prompts))
