@@ -218,14 +218,16 @@ def _mesh_params(iid: str, base: Path, entry: dict[str, Any]) -> dict[str, Any]:
 def _ring_segments(radius: float, height: float, wall: float, n: int, tilt: float = 0.0) -> list[tuple[np.ndarray, np.ndarray, list[float]]]:
     """Box segments (pose p, quaternion wxyz, half sizes) forming a vertical (or tilted) ring wall."""
     segments = []
-    seg_half = radius * math.tan(math.pi / n) + wall / 2
+    spread = math.tan(tilt) * height  # how much wider the ring is at the top than at the bottom
+    seg_half = (radius + spread) * math.tan(math.pi / n) + wall / 2  # closed at the top, overlapping below
     for k in range(n):
         a = 2 * math.pi * k / n
-        r = radius + wall / 2 + math.sin(tilt) * height / 2
+        r = radius + wall / 2 + spread / 2  # the segment's centre, half-way up
         p = np.array([r * math.cos(a), r * math.sin(a), height / 2])
-        # yaw a, then tilt outwards about the segment's tangent axis
+        # yaw a, then tilt outwards about the segment's tangent axis: the segment's top leans to
+        # larger radii, so a bowl widens upwards (a positive angle about y turns z towards +x)
         qz = np.array([math.cos(a / 2), 0.0, 0.0, math.sin(a / 2)])
-        qt = np.array([math.cos(-tilt / 2), 0.0, math.sin(-tilt / 2), 0.0])
+        qt = np.array([math.cos(tilt / 2), 0.0, math.sin(tilt / 2), 0.0])
         segments.append((p, _qmul(qz, qt), [wall / 2, seg_half, height / 2 / max(math.cos(tilt), 1e-3)]))
     return segments
 

@@ -1,11 +1,13 @@
 """Task specs, instance files and the train/unseen split."""
 
+import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from langcompo.errors import TaskError
-from langcompo.sim.objects import CATEGORIES, load_instances
+from langcompo.sim.objects import CATEGORIES, _ring_segments, load_instances
 from langcompo.sim.spec import available_tasks, load_task
 
 OUR_TASKS = ["ball_in_box", "cup_on_paper", "pick_to_bowl"]
@@ -67,3 +69,20 @@ def test_user_instance_file_and_its_errors(tmp_path: Path):
     mesh.write_text("instances:\n  - {id: m, category: cup, split: train, color: [1, 0, 0], color_name: red, mesh: no.obj, scale: 1}\n")
     with pytest.raises(TaskError, match="mesh file .* not found"):
         load_instances(mesh)
+
+
+def _rotate(q, v):
+    """Rotate vector v by the unit quaternion q (w, x, y, z)."""
+    w, x, y, z = q
+    u = np.array([x, y, z])
+    return v + 2 * np.cross(u, np.cross(u, v) + w * v)
+
+
+def test_a_tilted_ring_widens_upwards_like_a_bowl():
+    base, height = 0.025, 0.04
+    for p, q, half in _ring_segments(base, height, 0.005, 16, tilt=math.radians(25)):
+        axis = _rotate(q, np.array([0.0, 0.0, half[2]]))  # the segment's half-height axis, world frame
+        bottom, top = np.asarray(p) - axis, np.asarray(p) + axis
+        assert abs(bottom[2]) < 1e-6 and abs(top[2] - height) < 1e-6
+        assert np.hypot(*top[:2]) - np.hypot(*bottom[:2]) == pytest.approx(height * math.tan(math.radians(25)), abs=1e-4)
+        assert np.hypot(*bottom[:2]) == pytest.approx(base + 0.0025, abs=1e-4)  # the floor's edge
