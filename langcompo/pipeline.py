@@ -814,7 +814,7 @@ class VolumePipelineConfig(Config):
     proximity_scale: float = 0.05
     # Convex mixes of the demonstrations added to the motion model's training (convex_mixes): with
     # 4 demonstrations the network's interpolation between them put 0.70 cm on the box key pose
-    # even given the ideal latents of a held-out scene; with 64 mixes 0.05-0.08 cm (BENCHMARKS.md).
+    # even given the ideal latents of a held-out scene; with 64 mixes 0.07-0.08 cm (BENCHMARKS.md).
     mix_demos: int = 64
     seed: int = 0
 
