@@ -24,12 +24,15 @@ class SegmentationResult:
     """One mask per prompt.
 
     masks: bool [P, H, W]; scores: float32 [P] (the backend's confidence, in [0, 1]);
-    found: bool [P], False where the prompted object is absent (its mask is then all False).
+    found: bool [P], False where the prompted object is absent (its mask is then all False);
+    probabilities: optional float32 [P, H, W], the per-pixel confidence behind the masks (backends
+    that have one), which ranks the objects of a mask (:mod:`langcompo.segment.instances`).
     """
 
     masks: np.ndarray
     scores: np.ndarray
     found: np.ndarray
+    probabilities: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         if self.masks.ndim != 3 or self.masks.dtype != np.bool_:
@@ -37,6 +40,8 @@ class SegmentationResult:
         p = self.masks.shape[0]
         if self.scores.shape != (p,) or self.found.shape != (p,):
             raise ValueError(f"scores and found must be [{p}], got {self.scores.shape}, {self.found.shape}")
+        if self.probabilities is not None and self.probabilities.shape != self.masks.shape:
+            raise ValueError(f"probabilities must be [P, H, W] like the masks, got {self.probabilities.shape}")
 
     def missing(self, prompts: list[str]) -> list[str]:
         """The prompts whose object was not found."""

@@ -182,7 +182,7 @@ class EmbeddedSegmenter:
             probs = np.stack([cv2.resize(p, (w, h), interpolation=cv2.INTER_LINEAR) for p in probs])
         masks = (probs > cfg.threshold) & found[:, None, None]
         scores = np.where(found, presence, 0.0).astype(np.float32)
-        return SegmentationResult(masks=masks, scores=scores, found=found)
+        return SegmentationResult(masks=masks, scores=scores, found=found, probabilities=probs.astype(np.float32))
 
 
 def build_model(config: EmbeddedConfig, seed: int = 0) -> FilmUNet:

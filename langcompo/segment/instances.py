@@ -13,7 +13,12 @@ wraps a semantic segmenter and keeps one connected component per prompt:
   classifying their pixels; nothing of the colour means the prompt matched nothing. The network's own colour conditioning is weak among
   instances of one category (measured on the multi-object trials: "red ball" segmented all three
   balls), while the category masks are good, so the attribute is read from the pixels;
-- a prompt without one keeps its largest component.
+- a prompt without one keeps the component of highest mean probability where the segmenter gives
+  per-pixel probabilities (the embedded one does; the paper's language segmenter keeps its
+  best-scoring box), else the largest. On pick_to_bowl's unseen scenes, where "ball" also lights
+  up a cube or cylinder beside the ball, the largest component was a distractor in 10 of the 15
+  scenes that failed with the embedded segmenter and not with the oracle; the surest one was the
+  target in 7 of 11 of them.
 
 Backends that already return one instance (the oracle's actor, grounded-sam's best box) are not
 wrapped (:func:`one_per_prompt`).
@@ -185,9 +190,12 @@ class InstanceSelector:
                 scores[i] = max(scores[i], category.scores[j])
             else:
                 parts = components(masks[i], self.config.min_pixels) if found[i] else []
+                if result.probabilities is not None:  # the object the segmenter is surest of, larger first on ties
+                    parts.sort(key=lambda p, prob=result.probabilities[i]: -float(prob[p].mean()))
             found[i] = bool(parts)
             masks[i] = parts[0] if parts else np.zeros_like(masks[i])
-        return SegmentationResult(masks=masks, scores=np.where(found, scores, 0.0).astype(np.float32), found=found)
+        return SegmentationResult(masks=masks, scores=np.where(found, scores, 0.0).astype(np.float32), found=found,
+                                  probabilities=result.probabilities)
 
 
 def one_per_prompt(segmenter: Segmenter) -> Segmenter:

@@ -139,3 +139,21 @@ def test_embedded_checkpoint_carries_its_colour_model(tiny_config, tmp_path, col
     loaded = load_embedded(tmp_path / "seg").colours
     np.testing.assert_allclose(loaded.means, colours.means)
     assert InstanceSelector(SemanticStub({}, loaded)).colours is loaded
+
+
+def test_without_a_colour_word_the_surest_object_wins_over_the_largest(colours):
+    image, union = scene([("ball", "red", (12, 12), 9), ("ball", "blue", (44, 44), 5)])
+    probs = np.where(union["ball"], 0.7, 0.0).astype(np.float32)
+    probs[32:, 32:] = np.where(union["ball"][32:, 32:], 0.99, 0.0)  # the small blue one is surer
+
+    class WithProbabilities(SemanticStub):
+        def segment(self, image, prompts):
+            r = super().segment(image, prompts)
+            return SegmentationResult(r.masks, r.scores, r.found, np.stack([probs] * len(prompts)))
+
+    ys, xs = np.nonzero(InstanceSelector(WithProbabilities(union, colours)).segment(image, ["ball"]).masks[0])
+    assert abs(xs.mean() - 44) < 1 and abs(ys.mean() - 44) < 1
+    ys, xs = np.nonzero(InstanceSelector(SemanticStub(union, colours)).segment(image, ["ball"]).masks[0])
+    assert abs(xs.mean() - 12) < 1  # without probabilities: the largest
+    with pytest.raises(ValueError, match="probabilities"):
+        SegmentationResult(union["ball"][None], np.ones(1, np.float32), np.ones(1, bool), probs[None, :5])
