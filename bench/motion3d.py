@@ -29,13 +29,13 @@ import numpy as np
 import torch
 from scipy.optimize import nnls
 
+from bench.scene3d import KEY_PHASES
 from langcompo.motion import convex_mixes, proximity_scores, train_motion_model
 from langcompo.pipeline import Run, generate_from_scan
 from langcompo.sim.dataset import load_dataset
 from langcompo.sim.scan import scan_from_points
 
 RESULTS = Path(__file__).parent / "results"
-KEY_PHASES = {"drawer_handle": "grasp_handle", "box": "grasp"}
 
 
 def ideal_latents(train_z: np.ndarray, train_pos: np.ndarray, pos: np.ndarray) -> np.ndarray:

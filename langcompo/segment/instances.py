@@ -33,7 +33,7 @@ import numpy as np
 
 from langcompo.config import Config, check
 from langcompo.segment.base import SegmentationResult, Segmenter
-from langcompo.segment.vocabulary import Vocabulary, load_vocabulary
+from langcompo.segment.vocabulary import Vocabulary, shared_vocabulary
 
 
 @dataclass
@@ -149,7 +149,7 @@ class InstanceSelector:
 
     def __init__(self, base: Segmenter, vocabulary: Vocabulary | None = None, config: InstanceConfig | None = None):
         self.base = base
-        self.vocabulary = vocabulary or load_vocabulary()
+        self.vocabulary = vocabulary or shared_vocabulary()
         self.config = config or InstanceConfig()
         self.colours = getattr(base, "colours", None) or ColourModel.nominal(self.vocabulary.colours)
 
@@ -176,18 +176,20 @@ class InstanceSelector:
         return patches[0] if patches else None
 
     def segment(self, image: np.ndarray, prompts: list[str]) -> SegmentationResult:
-        result = self.base.segment(image, prompts)
         specs = [self.vocabulary.parse(p) for p in prompts]
         coloured = [i for i, s in enumerate(specs) if s is not None and s.colour in self.colours.names]
         bare = [" ".join(prompts[i].lower().split())[len(specs[i].colour) + 1:] for i in coloured]
-        category = self.base.segment(image, bare) if coloured else None
+        both = self.base.segment(image, list(prompts) + bare)  # one pass: the prompts, then their categories
+        n = len(prompts)
+        result = SegmentationResult(both.masks[:n], both.scores[:n], both.found[:n],
+                                    None if both.probabilities is None else both.probabilities[:n])
         masks, found, scores = result.masks.copy(), result.found.copy(), result.scores.copy()
-        for i in range(len(prompts)):
+        for i in range(n):
             if i in coloured:  # the category's objects, ranked by how well they have the colour
-                j = coloured.index(i)
-                part = self._colour_part(image, masks[i] | category.masks[j], specs[i].colour)
+                j = n + coloured.index(i)
+                part = self._colour_part(image, masks[i] | both.masks[j], specs[i].colour)
                 parts = [] if part is None else [part]
-                scores[i] = max(scores[i], category.scores[j])
+                scores[i] = max(scores[i], both.scores[j])
             else:
                 parts = components(masks[i], self.config.min_pixels) if found[i] else []
                 if result.probabilities is not None:  # the object the segmenter is surest of, larger first on ties

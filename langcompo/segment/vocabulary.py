@@ -103,3 +103,14 @@ def load_vocabulary(path: str | Path = DEFAULT_VOCABULARY) -> Vocabulary:
     if any(len(v) == 0 for v in train.values()):
         raise LangcompoError(f"vocabulary {path}: every category needs at least one train phrasing")
     return Vocabulary(train=train, held_out=held, colours=colours)
+
+
+_SHARED: Vocabulary | None = None
+
+
+def shared_vocabulary() -> Vocabulary:
+    """The default vocabulary, read once per process (every generation's instance selection uses it)."""
+    global _SHARED
+    if _SHARED is None:
+        _SHARED = load_vocabulary()
+    return _SHARED

@@ -110,7 +110,8 @@ def test_a_colour_word_picks_that_instance_and_an_absent_colour_matches_nothing(
     ys, xs = np.nonzero(result.masks[1])
     assert abs(xs.mean() - 40) < 1 and abs(ys.mean() - 20) < 1  # no colour word: the largest ball
     assert not result.masks[2].any() and result.scores[2] == 0.0
-    assert sel.base.calls[-1] == ["ball", "ball"]  # colour-qualified prompts also ask for their category
+    # one segmenter pass: the prompts, then the categories of the colour-qualified ones
+    assert sel.base.calls == [["red ball", "ball", "yellow ball", "box", "ball", "ball"]]
 
 
 def test_touching_instances_of_two_colours_are_split(colours):
