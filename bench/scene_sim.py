@@ -11,6 +11,7 @@ Results go to ``bench/results/scene_sim.json``.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import platform
 from datetime import date
@@ -31,15 +32,20 @@ def main() -> None:
     parser.add_argument("--model", default="tasks/models/ball_in_box")
     parser.add_argument("--data", default="data/ball_in_box_unseen.h5")
     parser.add_argument("--out", default=str(RESULTS))
+    parser.add_argument("--limit", type=int, default=None, help="search only the first N images")
+    parser.add_argument("--search", action="append", default=[], metavar="FIELD=VALUE",
+                        help="override a SearchConfig field of the model's search (repeatable), e.g. refine_steps=60")
     args = parser.parse_args()
     run = Run.load(args.model)
+    overrides = {k: type(getattr(run.config.search, k))(v) for k, v in (o.split("=", 1) for o in args.search)}
+    search_config = dataclasses.replace(run.config.search, **overrides)
     ensure_dataset(args.data, run.task, "unseen", seed=1, uniform=False)
     data = load_dataset(args.data, task=run.task)
     scores, ious, seconds = [], [], []
-    for d in data.demos:
+    for d in data.demos[: args.limit]:
         with torch_threads():
             seen = perceive(d.image, run.spec.prompts, "segmenter", demo_oracle(d, run.spec.prompts))
-            found = search(run.scene, seen.image, run.corners, run.config.search, masks_hint=seen.masks, seed=d.seed)
+            found = search(run.scene, seen.image, run.corners, search_config, masks_hint=seen.masks, seed=d.seed)
         scores.append(float(psnr(np.mean((found.reconstruction - seen.image) ** 2))))
         truth = d.true_masks()
         ious.append([float(np.logical_and(m > 0.5, t).sum() / max(np.logical_or(m > 0.5, t).sum(), 1)) for m, t in zip(found.masks, truth)])
@@ -52,6 +58,7 @@ def main() -> None:
         "machine": f"{platform.machine()}, 2-core CPU, no GPU",
         "model": args.model,
         "data": args.data,
+        "search_overrides": overrides,
         "train_psnr_autodecoded": scene_metrics["train_psnr_mean"],
         "train_psnr_relabeled": relabel_psnr,
         "heldout_psnr_mean": float(np.mean(scores)),
