@@ -9,7 +9,10 @@ Each :class:`Job` owns one idempotent output folder under ``<root>/jobs/``::
         result.json   written last and atomically: MED and success per test segmenter
 
 A job whose ``result.json`` exists is not run again, so an interrupted sweep resumes where it
-stopped, and a sweep over more seeds reuses the jobs it shares with a smaller one.
+stopped, and a sweep over more seeds reuses the jobs it shares with a smaller one. A sweep that
+names other sweep folders in ``reuse`` adopts their finished jobs with the same settings (hard
+links, no rerun): the data-efficiency and robustness sweeps share their 20- and 50-demonstration
+jobs with Table I.
 """
 
 from __future__ import annotations
@@ -39,7 +42,8 @@ class SweepConfig(Config):
     (baselines see raw RGB); variants: ``none`` plus robustness perturbations, run at
     ``robustness_size`` demonstrations; ours / baselines: config overrides (nested dicts) for
     ``PipelineConfig`` and per baseline method; dino_path: local DINOv2 weights (dino_film jobs are
-    skipped without them).
+    skipped without them); reuse: other sweep folders whose finished jobs with the same settings
+    are adopted instead of rerun (a job measured with more test segmenters counts as the same).
     """
 
     name: str = "sweep"
@@ -61,6 +65,7 @@ class SweepConfig(Config):
     baselines: dict = field(default_factory=dict)
     data_dir: str = "data"
     pool: int = 50
+    reuse: tuple[str, ...] = ()
 
     def validate(self) -> None:
         check(len(self.tasks) > 0 and len(self.methods) > 0, "a sweep needs tasks and methods")
@@ -193,11 +198,54 @@ def _train_baseline(job: Job, config: SweepConfig, data: Dataset, model_dir: Pat
                    _method_config(job, config), out_dir=model_dir, seed=job.seed)
 
 
+def _same_settings(finished: dict, wanted: dict) -> bool:
+    """Whether a finished job's settings give ``wanted``'s result: equal, except that it may have
+    been measured with more test segmenters than asked for."""
+    rest = lambda s: {k: v for k, v in s.items() if k != "segmenters"}  # noqa: E731
+    return rest(finished) == rest(wanted) and set(wanted["segmenters"]) <= set(finished["segmenters"])
+
+
+def _adopt(job: Job, config: SweepConfig, folder: Path, settings: dict) -> bool:
+    """Hard-link a finished job with the same settings from one of ``config.reuse`` into ``folder``.
+
+    The adopted ``job.json`` and ``result.json`` are rewritten (atomically, which replaces the links
+    and leaves the source untouched) to this sweep's settings and test segmenters.
+    """
+    import os
+
+    wanted = read_json_roundtrip(settings)
+    for source in config.reuse:
+        other = Path(source) / "jobs" / job.key
+        if not ((other / "result.json").is_file() and (other / "job.json").is_file()):
+            continue
+        if not _same_settings(read_json(other / "job.json"), wanted):
+            continue
+        if folder.exists():
+            shutil.rmtree(folder)  # an unfinished attempt of this job
+        try:
+            shutil.copytree(other, folder, copy_function=os.link)
+        except OSError:  # another file system: copy instead
+            shutil.rmtree(folder, ignore_errors=True)
+            shutil.copytree(other, folder)
+        result = read_json(other / "result.json")
+        for key in ("med_cm", "success"):
+            result[key] = {s: v for s, v in result[key].items() if s in config.segmenters or s == "rgb"}
+        if "embedded" not in config.segmenters:
+            result.pop("embedded_weights_sha256", None)
+        result["adopted_from"] = str(other)
+        write_json(folder / "job.json", settings)
+        write_json(folder / "result.json", result)
+        return True
+    return False
+
+
 def run_job(job: Job, config: SweepConfig, root: str | Path) -> dict:
-    """Train and measure one job in its folder, or return its earlier result."""
+    """Train and measure one job in its folder, or return its earlier (or adopted) result."""
     root = Path(root)
     folder = root / "jobs" / job.key
     settings = _job_settings(job, config)
+    if not (folder / "result.json").is_file() and _adopt(job, config, folder, settings):
+        return read_json(folder / "result.json")
     if (folder / "job.json").is_file():
         if read_json(folder / "job.json") != read_json_roundtrip(settings):
             raise LangcompoError(f"{folder} holds a job with other settings; use another sweep name or delete it")

@@ -8,3 +8,5 @@ seeds: [0, 1, 2]
 episodes: 20
 heldout: 10
 segmenters: [oracle]
+# Jobs shared with Table I (same settings) are adopted from its folder, not rerun.
+reuse: [runs/sweeps/table1]

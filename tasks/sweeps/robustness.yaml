@@ -14,3 +14,5 @@ distractors: 2
 episodes: 20
 heldout: 10
 segmenters: [oracle]
+# Jobs shared with Table I (same settings) are adopted from its folder, not rerun.
+reuse: [runs/sweeps/table1]

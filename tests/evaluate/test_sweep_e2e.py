@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from langcompo.errors import LangcompoError
-from langcompo.evaluate.jobs import Job, SweepConfig, manifest, run_job
+from langcompo.evaluate.jobs import Job, SweepConfig, _same_settings, manifest, run_job
 from langcompo.evaluate.sweep import run_sweep
 
 CI_MANIFEST = Path(__file__).resolve().parents[2] / "tasks" / "sweeps" / "ci.yaml"
@@ -81,6 +81,25 @@ def test_a_finished_sweep_is_not_run_again_and_changed_settings_are_refused(swee
     assert {p: p.stat().st_mtime_ns for p in root.glob("jobs/**/result.json")} == stamps
     with pytest.raises(LangcompoError, match="other settings"):
         run_job(Job("ball_in_box", "cnn_film", 3, 0), replace(config, episodes=config.episodes + 1), root)
+
+
+def test_another_sweep_adopts_finished_jobs_by_hard_link(sweep, tmp_path):
+    config, root, _ = sweep
+    sources = {p: p.read_bytes() for p in root.glob("jobs/**/*.json")}
+    other = replace(config, name="reuser", reuse=(str(root),))
+    report = run_sweep(other, tmp_path / "reuser")
+    data = json.loads((report / "results.json").read_text())
+    assert data["missing"] == [] and all(j["adopted_from"].startswith(str(root)) for j in data["jobs"])
+    weights = "jobs/ball_in_box/ours/none/n3_s0/model/scene/weights.safetensors"
+    assert (tmp_path / "reuser" / weights).stat().st_ino == (root / weights).stat().st_ino  # linked, not retrained
+    assert {p: p.read_bytes() for p in root.glob("jobs/**/*.json")} == sources  # the source is untouched
+
+
+def test_adoption_needs_equal_settings_and_covers_fewer_segmenters():
+    base = {"job": {"task": "t"}, "episodes": 20, "segmenters": ["oracle", "embedded"]}
+    assert _same_settings(base, {**base, "segmenters": ["oracle"]})
+    assert not _same_settings({**base, "segmenters": ["oracle"]}, base)
+    assert not _same_settings(base, {**base, "episodes": 21})
 
 
 def test_the_ray_backend_dispatches_every_job(sweep, monkeypatch):
