@@ -320,14 +320,15 @@ app.add_typer(segmenter_app, name="segmenter")
 def segmenter_train(
     out_dir: Path | None = typer.Option(None, "--out", help="Checkpoint folder (default: the shipped weights' folder)."),
     scenes: int = typer.Option(2000, help="ManiSkill training scenes to render (cached under runs/segmenter)."),
-    steps: int = typer.Option(2500, help="Training steps (the shipped weights: 2500)."),
+    steps: int = typer.Option(2500, help="Training steps from scratch (the shipped weights: 2500)."),
+    finetune_steps: int = typer.Option(1000, help="Fine-tuning steps with hard negatives after them (the shipped weights: 1000; 0: none)."),
     seed: int = typer.Option(0),
 ) -> None:
-    """Reproduce the shipped embedded segmenter: render scenes, train, evaluate on unseen instances."""
+    """Reproduce the shipped embedded segmenter: render scenes, train, fine-tune, evaluate on unseen instances."""
     from langcompo.pipeline import train_segmenter
     from langcompo.segment.builder import DEFAULT_EMBEDDED_WEIGHTS
 
-    metrics = train_segmenter(out_dir or DEFAULT_EMBEDDED_WEIGHTS, scenes=scenes, steps=steps, seed=seed)
+    metrics = train_segmenter(out_dir or DEFAULT_EMBEDDED_WEIGHTS, scenes=scenes, steps=steps, seed=seed, finetune_steps=finetune_steps)
     out.print({k: round(v, 3) if isinstance(v, float) else v for k, v in metrics.items()})
 
 

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -587,6 +588,11 @@ def load_image(path: str | Path, size: tuple[int, int]) -> tuple[np.ndarray, str
 SEGMENTER_EVAL_TASKS = ("ball_in_box", "cup_on_paper", "pick_to_bowl")
 
 
+# The segmenter's fine-tuning stage: a quarter of the base rate, short warm-up, and 60% of the
+# absent-object prompts naming a look-alike of a present category (prompts/vocabulary.yaml).
+SEGMENTER_FINETUNE = {"lr": 5e-4, "warmup_steps": 50, "hard_negative_prob": 0.6}
+
+
 def segmenter_eval_scenes(per_task: int, seed: int = 1, cache: Path | None = None) -> list:
     """Renders of the tasks' own layouts with *unseen* instances (never trained on)."""
     from itertools import islice
@@ -612,10 +618,17 @@ def train_segmenter(
     steps: int = 2500,
     seed: int = 0,
     eval_per_task: int = 30,
+    finetune_steps: int = 1000,
 ) -> dict:
     """Render training scenes (cached, resumable), train the embedded segmenter, fit its colour
     model on the same renders, evaluate both on unseen instances; returns the evaluation numbers
-    (also in ``out_dir/evaluation.json``). A finished training of the same config is reused."""
+    (also in ``out_dir/evaluation.json``).
+
+    Two stages, each reused when finished with the same config: ``steps`` from scratch (into
+    ``work_dir/embedded_<steps>_s<seed>``), then ``finetune_steps`` from those weights at a lower
+    rate with hard negatives, look-alike categories of the present ones (:data:`SEGMENTER_FINETUNE`),
+    into ``out_dir``.
+    """
     from langcompo.segment.embedded import COLOURS_FILE
     from langcompo.segment.instances import colour_accuracy, fit_colour_model
     from langcompo.segment.train import TrainConfig, evaluate_segmenter, train_embedded
@@ -625,12 +638,22 @@ def train_segmenter(
     vocab = load_vocabulary()
     samples = cache_scenes(work_dir / f"train_{scenes}_s{seed}.h5", lambda s: training_scenes(scenes, seed, vocab.colours, start=s), scenes)
     evaluation = segmenter_eval_scenes(eval_per_task, seed=seed + 1, cache=work_dir / f"eval_unseen_{eval_per_task}_s{seed + 1}.h5")
-    segmenter = train_embedded(samples, TrainConfig(steps=steps), out_dir, seed=seed, resume=True, vocabulary=vocab)
+    first = work_dir / f"embedded_{steps}_s{seed}"
+    segmenter = train_embedded(samples, TrainConfig(steps=steps), first, seed=seed, resume=True, vocabulary=vocab)
+    if finetune_steps:
+        cfg = TrainConfig(steps=finetune_steps, **SEGMENTER_FINETUNE)
+        segmenter = train_embedded(samples, cfg, out_dir, seed=seed, resume=True, vocabulary=vocab, init_from=first)
+    else:
+        Path(out_dir).mkdir(parents=True, exist_ok=True)
+        for name in ("config.json", "weights.safetensors", "metrics.json"):
+            with atomic_path(Path(out_dir) / name) as tmp:
+                shutil.copy2(first / name, tmp)
     segmenter.colours = fit_colour_model(samples, vocab)
     write_json(out_dir / COLOURS_FILE, segmenter.colours.to_json())
     metrics = evaluate_segmenter(segmenter, evaluation, vocab, num_scenes=len(evaluation), seed=seed)
     metrics["colour_name_accuracy"] = colour_accuracy(segmenter.colours, evaluation)
-    metrics.update(train_scenes=scenes, steps=steps, seed=seed, eval_tasks=list(SEGMENTER_EVAL_TASKS), eval_split="unseen")
+    metrics.update(train_scenes=scenes, steps=steps, finetune_steps=finetune_steps, seed=seed,
+                   eval_tasks=list(SEGMENTER_EVAL_TASKS), eval_split="unseen")
     write_json(out_dir / "evaluation.json", metrics)
     return metrics
 

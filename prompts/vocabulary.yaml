@@ -6,7 +6,9 @@
 # word (or words: "light blue") followed by a phrasing ("red ball"); a bare phrasing means every
 # object of the category. Colour names match the sim's instance `color_name`s (tasks/instances.yaml).
 # `colours` maps each colour word to a nominal RGB (0-255), used by the synthetic generator and as
-# the colour name of ground-truth objects.
+# the colour name of ground-truth objects. `confusable` groups categories whose silhouettes look
+# alike from the scene camera (flat rectangles; small primitives; round containers): the
+# segmenter's fine-tuning stage draws its absent-object prompts from them (hard negatives).
 version: 1
 categories:
   ball:
@@ -30,6 +32,10 @@ categories:
   cylinder:
     train: [cylinder, can, tin can]
     held_out: [soda can, tube]
+confusable:
+  - [box, paper]
+  - [ball, cube, cylinder]
+  - [cup, bowl, cylinder]
 colours:
   red: [200, 40, 40]
   green: [40, 160, 60]

@@ -5,7 +5,9 @@ callable ``index -> SegmentationSample`` (e.g. :class:`~langcompo.segment.synthe
 Each step draws ``batch_images`` scenes and, per scene, ``prompts_per_image`` prompts from the
 vocabulary's *train* phrasings: prompts for objects in the scene (sometimes colour-qualified, which
 restricts the target to that colour) and negatives, prompts for a category or colour absent from
-the scene, whose target is empty. Loss: binary cross-entropy on every prompt plus soft Dice on the
+the scene, whose target is empty; with ``hard_negative_prob`` an absent category is drawn from
+those the vocabulary groups as confusable with a present one (a box's "paper", a ball's "cube"),
+which the fine-tuning stage uses. ``init_from`` starts from another checkpoint's weights. Loss: binary cross-entropy on every prompt plus soft Dice on the
 positive ones, plus BCE on each prompt's presence logit (is the prompted object in the image).
 
 Step ``t`` draws its scenes and prompts from ``np.random.default_rng([seed, t])``, so a run
@@ -57,6 +59,7 @@ class TrainConfig(Config):
     prompts_per_image: int = 4
     negative_fraction: float = 0.3  # share of prompts that name something absent from the scene
     colour_prompt_prob: float = 0.35  # chance a positive prompt carries a colour word
+    hard_negative_prob: float = 0.0  # chance an absent-category prompt names a look-alike of a present one
     lr: float = 2e-3
     weight_decay: float = 1e-4
     warmup_steps: int = 100
@@ -69,6 +72,7 @@ class TrainConfig(Config):
         check(self.steps > 0 and self.batch_images > 0 and self.prompts_per_image > 0, "sizes must be > 0")
         check(0.0 <= self.negative_fraction < 1.0, "negative_fraction must be in [0, 1)")
         check(0.0 <= self.colour_prompt_prob <= 1.0, "colour_prompt_prob must be in [0, 1]")
+        check(0.0 <= self.hard_negative_prob <= 1.0, "hard_negative_prob must be in [0, 1]")
         check(self.lr > 0 and self.weight_decay >= 0, "lr must be > 0 and weight_decay >= 0")
         check(self.warmup_steps >= 0 and self.checkpoint_every > 0, "warmup_steps >= 0, checkpoint_every > 0")
         check(self.threads >= 1, "threads must be >= 1")
@@ -83,16 +87,19 @@ def draw_sample(source: SampleSource, rng: np.random.Generator, counter: int) ->
 
 def draw_prompts(
     sample: SegmentationSample, vocab: Vocabulary, n: int, rng: np.random.Generator, negative_fraction: float,
-    colour_prob: float, split: str = "train",
+    colour_prob: float, split: str = "train", hard_negative_prob: float = 0.0,
 ) -> list[tuple[PromptSpec, np.ndarray]]:
     """``n`` (prompt, target [H, W] bool) pairs for one scene: positives and absent-object negatives."""
     present = sorted(set(sample.categories))
     absent = [c for c in vocab.categories if c not in present]
+    lookalikes = sorted(vocab.confusable_with(present) & set(absent))
     out = []
     for _ in range(n):
         negative = not present or (rng.random() < negative_fraction)
         if negative and absent and (rng.random() < 0.7 or not present):
-            spec = vocab.sample(absent[int(rng.integers(len(absent)))], rng, split)  # absent category
+            hard = hard_negative_prob > 0 and lookalikes and rng.random() < hard_negative_prob
+            pool = lookalikes if hard else absent
+            spec = vocab.sample(pool[int(rng.integers(len(pool)))], rng, split)  # absent category
         elif negative and present:  # present category, absent colour
             category = present[int(rng.integers(len(present)))]
             have = {k for c, k in zip(sample.categories, sample.colours) if c == category}
@@ -134,7 +141,7 @@ def _batch(
         sample = draw_sample(source, rng, step * cfg.batch_images + b)
         images.append(sample.image)
         for spec, target in draw_prompts(sample, vocab, cfg.prompts_per_image, rng, cfg.negative_fraction,
-                                         cfg.colour_prompt_prob):
+                                         cfg.colour_prompt_prob, hard_negative_prob=cfg.hard_negative_prob):
             index.append(b)
             texts.append(spec.text)
             targets.append(target)
@@ -163,20 +170,20 @@ def _resume_dir(out_dir: Path) -> Path:
 
 
 def _save_resume(path: Path, model: FilmUNet, opt: torch.optim.Optimizer, cfg: TrainConfig, step: int,
-                 seed: int, history: list[dict]) -> None:
+                 seed: int, history: list[dict], init: str | None) -> None:
     state = {f"model.{k}": v for k, v in model.state_dict().items()}
     names = dict(model.named_parameters())
     for name, param in names.items():
         for key, value in opt.state.get(param, {}).items():
             state[f"opt.{name}.{key}"] = torch.as_tensor(value, dtype=torch.float32)
     save_checkpoint(path, RESUME_KIND, TrainConfig.VERSION, cfg.to_dict(), state,
-                    {"step": step, "seed": seed, "history": history})
+                    {"step": step, "seed": seed, "history": history, "init_sha256": init})
 
 
 def _load_resume(path: Path, model: FilmUNet, opt: torch.optim.Optimizer, cfg: TrainConfig,
-                 seed: int) -> tuple[int, list[dict]]:
+                 seed: int, init: str | None) -> tuple[int, list[dict]]:
     config, state, meta = load_checkpoint(path, RESUME_KIND, TrainConfig.VERSION)
-    if not _same_config(config, cfg) or meta.get("seed") != seed:
+    if not _same_config(config, cfg) or meta.get("seed") != seed or meta.get("init_sha256") != init:
         return 0, []  # another run's state: start afresh rather than mix runs
     model.load_state_dict({k[6:]: v for k, v in state.items() if k.startswith("model.")})
     for name, param in model.named_parameters():
@@ -187,13 +194,28 @@ def _load_resume(path: Path, model: FilmUNet, opt: torch.optim.Optimizer, cfg: T
     return int(meta["step"]), list(meta.get("history", []))
 
 
-def _finished(out_dir: Path, cfg: TrainConfig, seed: int) -> bool:
-    """Whether ``out_dir`` holds the finished checkpoint of this exact run."""
+def _finished(out_dir: Path, cfg: TrainConfig, seed: int, init: str | None) -> bool:
+    """Whether ``out_dir`` holds the finished checkpoint of this exact run (and starting weights)."""
     try:
         _, _, meta = load_checkpoint(out_dir, CHECKPOINT_KIND, EmbeddedConfig.VERSION)
     except CheckpointError:
         return False
-    return _same_config(meta.get("train_config"), cfg) and meta.get("seed") == seed
+    return _same_config(meta.get("train_config"), cfg) and meta.get("seed") == seed and meta.get("init_sha256") == init
+
+
+def _weights_digest(folder: str | Path | None) -> str | None:
+    """SHA256 of a checkpoint folder's weights (what a fine-tuning run started from)."""
+    import hashlib
+
+    return None if folder is None else hashlib.sha256((Path(folder) / "weights.safetensors").read_bytes()).hexdigest()
+
+
+def _initial_weights(model: FilmUNet, cfg: TrainConfig, folder: str | Path) -> None:
+    """Load a finished checkpoint's weights into ``model``; its architecture must be ``cfg.model``'s."""
+    config, state, _ = load_checkpoint(folder, CHECKPOINT_KIND, EmbeddedConfig.VERSION)
+    if EmbeddedConfig.from_dict(config) != cfg.model:
+        raise CheckpointError(f"{folder}: its network config differs from the one to fine-tune")
+    model.load_state_dict(state)
 
 
 def _same_config(data: dict | None, cfg: TrainConfig) -> bool:
@@ -213,6 +235,7 @@ def train_embedded(
     vocabulary: Vocabulary | None = None,
     encoder: SentenceEncoder | None = None,
     evaluate_on: SampleSource | None = None,
+    init_from: str | Path | None = None,
 ) -> EmbeddedSegmenter:
     """Train the embedded segmenter and write its checkpoint folder to ``out_dir``.
 
@@ -220,13 +243,16 @@ def train_embedded(
     ``.<name>.resume``); with ``resume`` an interrupted run continues from it, and a finished run
     of the same config and seed in ``out_dir`` is loaded instead of retrained. ``metrics.json`` in
     ``out_dir`` holds the loss history, seconds per step and, if ``evaluate_on`` is given,
-    :func:`evaluate_segmenter` on it. Deterministic for ``seed``.
+    :func:`evaluate_segmenter` on it. ``init_from``: a finished checkpoint to fine-tune (a fresh
+    optimiser; its weights' digest is part of what makes a finished run reusable). Deterministic
+    for ``seed``.
     """
     cfg = config or TrainConfig()
     out_dir = Path(out_dir)
     vocab = vocabulary or load_vocabulary()
     encoder = encoder or shared_encoder()
-    if resume and _finished(out_dir, cfg, seed):
+    init = _weights_digest(init_from)
+    if resume and _finished(out_dir, cfg, seed, init):
         return load_embedded(out_dir, encoder)
     threads = torch.get_num_threads()
     torch.set_num_threads(cfg.threads)
@@ -236,7 +262,9 @@ def train_embedded(
         resume_dir = _resume_dir(out_dir)
         start, history = (0, [])
         if resume and resume_dir.is_dir():
-            start, history = _load_resume(resume_dir, model, opt, cfg, seed)
+            start, history = _load_resume(resume_dir, model, opt, cfg, seed, init)
+        if start == 0 and init_from is not None:
+            _initial_weights(model, cfg, init_from)
         model.train()
         t0, running = time.perf_counter(), []
         with progress_bar("train segmenter", cfg.steps) as advance:
@@ -257,14 +285,14 @@ def train_embedded(
                     history.append({"step": step + 1, "loss": float(np.mean(running))})
                     running = []
                     if step + 1 < cfg.steps:
-                        _save_resume(resume_dir, model, opt, cfg, step + 1, seed, history)
+                        _save_resume(resume_dir, model, opt, cfg, step + 1, seed, history, init)
         seconds_per_step = (time.perf_counter() - t0) / max(1, cfg.steps - start)
         model.eval()
         segmenter = EmbeddedSegmenter(model, cfg.model, encoder)
         metrics: dict = {"steps": cfg.steps, "seed": seed, "seconds_per_step": seconds_per_step, "history": history}
         if evaluate_on is not None:
             metrics["evaluation"] = evaluate_segmenter(segmenter, evaluate_on, vocab, seed=seed)
-        save_embedded(out_dir, model, cfg.model, {"train_config": cfg.to_dict(), "seed": seed})
+        save_embedded(out_dir, model, cfg.model, {"train_config": cfg.to_dict(), "seed": seed, "init_sha256": init})
         write_json(out_dir / "metrics.json", metrics)
         shutil.rmtree(resume_dir, ignore_errors=True)
         return segmenter

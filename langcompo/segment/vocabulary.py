@@ -34,11 +34,18 @@ class PromptSpec:
 
 @dataclass(frozen=True)
 class Vocabulary:
-    """Categories with their train and held-out phrasings, and colour words with nominal RGB."""
+    """Categories with their train and held-out phrasings, colour words with nominal RGB, and
+    groups of categories that look alike (hard negatives for each other)."""
 
     train: dict[str, tuple[str, ...]]
     held_out: dict[str, tuple[str, ...]]
     colours: dict[str, tuple[int, int, int]]
+    confusable: tuple[tuple[str, ...], ...] = ()
+
+    def confusable_with(self, categories: set[str] | list[str]) -> set[str]:
+        """Every category sharing a ``confusable`` group with one of ``categories`` (not those themselves)."""
+        wanted = set(categories)
+        return {c for group in self.confusable if wanted & set(group) for c in group} - wanted
 
     @property
     def categories(self) -> tuple[str, ...]:
@@ -89,6 +96,7 @@ def load_vocabulary(path: str | Path = DEFAULT_VOCABULARY) -> Vocabulary:
         train = {c: tuple(str(p).lower() for p in v["train"]) for c, v in cats.items()}
         held = {c: tuple(str(p).lower() for p in v.get("held_out", [])) for c, v in cats.items()}
         colours = {str(k): tuple(int(x) for x in rgb) for k, rgb in data["colours"].items()}
+        confusable = tuple(tuple(str(c) for c in group) for group in data.get("confusable", []))
     except (KeyError, TypeError, AttributeError) as exc:
         raise LangcompoError(f"malformed vocabulary {path}: {exc!r}") from exc
     seen: dict[str, str] = {}
@@ -102,7 +110,10 @@ def load_vocabulary(path: str | Path = DEFAULT_VOCABULARY) -> Vocabulary:
         raise LangcompoError(f"vocabulary {path}: phrasings both train and held out: {sorted(overlap)}")
     if any(len(v) == 0 for v in train.values()):
         raise LangcompoError(f"vocabulary {path}: every category needs at least one train phrasing")
-    return Vocabulary(train=train, held_out=held, colours=colours)
+    unknown = sorted({c for group in confusable for c in group} - set(train))
+    if unknown:
+        raise LangcompoError(f"vocabulary {path}: confusable groups name unknown categories {unknown}")
+    return Vocabulary(train=train, held_out=held, colours=colours, confusable=confusable)
 
 
 _SHARED: Vocabulary | None = None

@@ -130,6 +130,40 @@ def test_prompts_include_absent_negatives_with_empty_targets():
     assert 30 < negatives < 100
 
 
+def test_hard_negatives_name_look_alikes_of_present_categories():
+    """With hard_negative_prob 1, an absent-category prompt names a look-alike of a present one."""
+    from langcompo.segment.base import SegmentationSample
+
+    vocab = load_vocabulary()
+    sample = SegmentationSample(image=np.zeros((8, 8, 3), np.uint8), masks=np.ones((1, 8, 8), bool),
+                                categories=["box"], colours=["green"], instances=["b"])
+    def negatives(p: float) -> set[str]:
+        pairs = draw_prompts(sample, vocab, 300, np.random.default_rng(0), 0.9, 0.0, hard_negative_prob=p)
+        return {spec.category for spec, target in pairs if spec.category != "box"}
+    assert negatives(1.0) == {"paper"}
+    assert negatives(0.0) == set(vocab.categories) - {"box"}
+    plain = draw_prompts(sample, vocab, 50, np.random.default_rng(3), 0.3, 0.5)
+    same = draw_prompts(sample, vocab, 50, np.random.default_rng(3), 0.3, 0.5, hard_negative_prob=0.0)
+    assert [s.text for s, _ in plain] == [s.text for s, _ in same]  # off: the random stream is unchanged
+
+
+def test_fine_tuning_starts_from_the_given_weights(tiny_config, tmp_path):
+    cfg = TrainConfig(model=tiny_config, steps=2, batch_images=2, prompts_per_image=2, warmup_steps=1, bf16=False)
+    scenes = SyntheticScenes(SyntheticConfig(size=64), seed=0)
+    base = train_embedded(scenes, cfg, tmp_path / "base", seed=0)
+    tune = TrainConfig(**{**cfg.__dict__, "steps": 1, "lr": 1e-12, "warmup_steps": 0, "hard_negative_prob": 0.5})
+    tuned = train_embedded(scenes, tune, tmp_path / "tuned", seed=0, init_from=tmp_path / "base")
+    scratch = train_embedded(scenes, tune, tmp_path / "scratch", seed=0)
+    torch.testing.assert_close(tuned.model.mask_out.weight, base.model.mask_out.weight)  # lr ~0: kept
+    assert not torch.allclose(scratch.model.mask_out.weight, base.model.mask_out.weight)
+    meta = json.loads((tmp_path / "tuned" / "config.json").read_text())["meta"]
+    assert len(meta["init_sha256"]) == 64
+    other = EmbeddedConfig(**{**tiny_config.__dict__, "head_channels": tiny_config.head_channels + 8})
+    with pytest.raises(CheckpointError, match="differs"):
+        train_embedded(scenes, TrainConfig(**{**tune.__dict__, "model": other}), tmp_path / "bad", seed=0,
+                       init_from=tmp_path / "base")
+
+
 def test_loss_prefers_the_target_and_handles_negatives():
     target = torch.zeros(2, 8, 8)
     target[0, 2:5, 2:5] = 1.0

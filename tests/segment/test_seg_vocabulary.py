@@ -71,3 +71,13 @@ def test_covers_the_sim_instances(vocab):
     entries = [e for e in yaml.safe_load(path.read_text())["instances"] if e["category"] != "mesh"]
     assert {e["category"] for e in entries} <= set(vocab.categories)
     assert {e["color_name"] for e in entries} <= set(vocab.colours)
+
+
+def test_confusable_groups_give_look_alikes(vocab, tmp_path):
+    assert vocab.confusable_with(["box"]) == {"paper"}
+    assert vocab.confusable_with(["ball", "bowl"]) == {"cube", "cylinder"} | {"cup"}
+    assert vocab.confusable_with([]) == set()
+    bad = tmp_path / "v.yaml"
+    bad.write_text("categories:\n  a: {train: [thing]}\nconfusable: [[a, zebra]]\ncolours: {red: [1, 2, 3]}\n")
+    with pytest.raises(LangcompoError, match="unknown categories"):
+        load_vocabulary(bad)
