@@ -1,0 +1,96 @@
+"""Where a 2-D run's held-out error comes from: per demonstration, the search against the trajectory.
+
+    .venv/bin/python -m bench.heldout_search --run runs/sweeps/table1/jobs/stack_cube/ours/none/n50_s0/model
+
+For each unseen-instance held-out demonstration of the run's task (oracle segmentation, as
+``heldout_med``): MED, the position error at the pick slot's grasp (the first step of the
+``close`` phase) and at the end, the IoU of the scene model's mask M_i with each slot's true mask
+after the search, and the search's reconstruction error. A search that misses an object shows as
+an IoU near 0 with a search error several times the others'. An *outlier* is a demonstration whose
+grasp (MED where the task has no ``close`` phase) is over 10 cm off. Seeds as in the sweeps
+(the run's seed + demonstration index), so MED equals the sweep's. Writes
+``bench/results/heldout_search_<task>_<run name>.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from langcompo.evaluate.data import heldout_path
+from langcompo.evaluate.policies import Observation
+from langcompo.pipeline import Run, demo_prompts, torch_threads
+from langcompo.segment import build_segmenter
+from langcompo.sim.dataset import load_dataset
+
+RESULTS = Path(__file__).parent / "results"
+
+
+def mask_iou(model_mask: np.ndarray, truth: np.ndarray) -> float:
+    """IoU of a soft model mask (thresholded at 0.5, resized to the truth's size) with a bool mask."""
+    m = cv2.resize(model_mask.astype(np.float32), truth.shape[::-1], interpolation=cv2.INTER_LINEAR) > 0.5
+    union = np.logical_or(m, truth).sum()
+    return 1.0 if union == 0 else float(np.logical_and(m, truth).sum() / union)
+
+
+OUTLIER_CM = 10.0
+
+
+def measure(run: Run, heldout_file: Path) -> list[dict]:
+    spec = run.spec
+    held = load_dataset(heldout_file, task=spec.name)
+    close = list(spec.phases).index("close") if "close" in spec.phases else None
+    rows = []
+    with torch_threads():
+        for k, (demo, prompts) in enumerate(zip(held.demos, demo_prompts(spec, held))):
+            obs = Observation.of_demo(demo, prompts)
+            seg = build_segmenter("oracle", segmentation=obs.segmentation, resolve=obs.resolve)
+            result = run.generate(obs.image, obs.prompts, seg, seed=run.config.seed + k)
+            pos = result.poses()[0]
+            err = np.linalg.norm(pos - demo.tcp_pos, axis=1) * 100.0  # [T] cm
+            truth = demo.true_masks()
+            rows.append({
+                "demo": k,
+                "med_cm": float(err.mean()),
+                "grasp_cm": float(err[demo.phases[close]]) if close is not None else None,
+                "end_cm": float(err[-1]),
+                "mask_iou": [mask_iou(result.model_masks[i], truth[i]) for i in range(len(truth))],
+                "search_error": float(np.asarray(result.search_errors)[0]),
+                "object_xy_cm": (np.asarray(demo.object_pos)[:, :2] * 100.0).round(1).tolist(),
+            })
+    return rows
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--run", type=Path, required=True, help="A trained 2-D run folder.")
+    parser.add_argument("--heldout", type=int, default=10, help="Held-out demonstrations (the sweeps' default: 10).")
+    parser.add_argument("--data-dir", type=Path, default=Path("data"))
+    args = parser.parse_args()
+    run = Run.load(args.run)
+    rows = measure(run, heldout_path(run.spec.name, args.heldout, args.data_dir))
+    med = np.array([r["med_cm"] for r in rows])
+    outliers = [r["demo"] for r in rows if (r["grasp_cm"] if r["grasp_cm"] is not None else r["med_cm"]) > OUTLIER_CM]
+    rest = [r["med_cm"] for r in rows if r["demo"] not in outliers]
+    summary = {
+        "run": str(args.run), "task": run.spec.name, "med_cm": float(med.mean()),
+        "med_cm_without_outliers": float(np.mean(rest)) if rest else None,
+        "outliers": outliers, "rows": rows,
+    }
+    RESULTS.mkdir(exist_ok=True)
+    name = "_".join(p for p in args.run.parts[-4:-1] if p not in ("jobs", "none")) or args.run.name
+    out = RESULTS / f"heldout_search_{run.spec.name}_{name}.json"
+    out.write_text(json.dumps(summary, indent=2) + "\n")
+    for r in rows:
+        print(f"demo {r['demo']}: MED {r['med_cm']:5.1f} cm  grasp {r['grasp_cm'] or float('nan'):5.1f}  end {r['end_cm']:5.1f}  "
+              f"IoU {' '.join(f'{x:.2f}' for x in r['mask_iou'])}  search error {r['search_error']:.4f}")
+    print(f"MED {summary['med_cm']:.2f} cm; grasp over {OUTLIER_CM:.0f} cm off in demos {outliers}; MED without them {summary['med_cm_without_outliers']}")
+    print(f"wrote {out}")
+
+
+if __name__ == "__main__":
+    main()
