@@ -1,9 +1,9 @@
 """Where a 2-D run's held-out error comes from: per demonstration, the search against the trajectory.
 
-    .venv/bin/python -m bench.heldout_search --run runs/sweeps/table1/jobs/stack_cube/ours/none/n50_s0/model
+    .venv/bin/python -m bench.heldout_search --run runs/sweeps/table1/jobs/stack_cube/ours/none/n50_s0/model [--segmenter embedded]
 
-For each unseen-instance held-out demonstration of the run's task (oracle segmentation, as
-``heldout_med``): MED, the position error at the pick slot's grasp (the first step of the
+For each unseen-instance held-out demonstration of the run's task (oracle segmentation as
+``heldout_med``, or the embedded segmenter, whose masks' IoU with the truth is then given too): MED, the position error at the pick slot's grasp (the first step of the
 ``close`` phase) and at the end, the IoU of the scene model's mask M_i with each slot's true mask
 after the search, and the search's reconstruction error. A search that misses an object shows as
 an IoU near 0 with a search error several times the others'. An *outlier* is a demonstration whose
@@ -25,6 +25,7 @@ from langcompo.evaluate.data import heldout_path
 from langcompo.evaluate.policies import Observation
 from langcompo.pipeline import Run, demo_prompts, torch_threads
 from langcompo.segment import build_segmenter
+from langcompo.segment.base import PromptNotFoundError
 from langcompo.sim.dataset import load_dataset
 
 RESULTS = Path(__file__).parent / "results"
@@ -40,16 +41,21 @@ def mask_iou(model_mask: np.ndarray, truth: np.ndarray) -> float:
 OUTLIER_CM = 10.0
 
 
-def measure(run: Run, heldout_file: Path) -> list[dict]:
+def measure(run: Run, heldout_file: Path, segmenter: str = "oracle") -> list[dict]:
     spec = run.spec
+    shared = None if segmenter == "oracle" else build_segmenter(segmenter)
     held = load_dataset(heldout_file, task=spec.name)
     close = list(spec.phases).index("close") if "close" in spec.phases else None
     rows = []
     with torch_threads():
         for k, (demo, prompts) in enumerate(zip(held.demos, demo_prompts(spec, held))):
             obs = Observation.of_demo(demo, prompts)
-            seg = build_segmenter("oracle", segmentation=obs.segmentation, resolve=obs.resolve)
-            result = run.generate(obs.image, obs.prompts, seg, seed=run.config.seed + k)
+            seg = shared or build_segmenter("oracle", segmentation=obs.segmentation, resolve=obs.resolve)
+            try:
+                result = run.generate(obs.image, obs.prompts, seg, seed=run.config.seed + k)
+            except PromptNotFoundError as exc:
+                rows.append({"demo": k, "not_found": str(exc)})
+                continue
             pos = result.poses()[0]
             err = np.linalg.norm(pos - demo.tcp_pos, axis=1) * 100.0  # [T] cm
             truth = demo.true_masks()
@@ -59,6 +65,7 @@ def measure(run: Run, heldout_file: Path) -> list[dict]:
                 "grasp_cm": float(err[demo.phases[close]]) if close is not None else None,
                 "end_cm": float(err[-1]),
                 "mask_iou": [mask_iou(result.model_masks[i], truth[i]) for i in range(len(truth))],
+                "segment_iou": [mask_iou(result.perceived.masks[i].astype(np.float32), truth[i]) for i in range(len(truth))],
                 "search_error": float(np.asarray(result.search_errors)[0]),
                 "object_xy_cm": (np.asarray(demo.object_pos)[:, :2] * 100.0).round(1).tolist(),
             })
@@ -70,25 +77,33 @@ def main() -> None:
     parser.add_argument("--run", type=Path, required=True, help="A trained 2-D run folder.")
     parser.add_argument("--heldout", type=int, default=10, help="Held-out demonstrations (the sweeps' default: 10).")
     parser.add_argument("--data-dir", type=Path, default=Path("data"))
+    parser.add_argument("--segmenter", default="oracle", choices=["oracle", "embedded"])
     args = parser.parse_args()
     run = Run.load(args.run)
-    rows = measure(run, heldout_path(run.spec.name, args.heldout, args.data_dir))
+    rows = measure(run, heldout_path(run.spec.name, args.heldout, args.data_dir), args.segmenter)
+    missing = [r for r in rows if "not_found" in r]
+    rows = [r for r in rows if "not_found" not in r]
     med = np.array([r["med_cm"] for r in rows])
     outliers = [r["demo"] for r in rows if (r["grasp_cm"] if r["grasp_cm"] is not None else r["med_cm"]) > OUTLIER_CM]
     rest = [r["med_cm"] for r in rows if r["demo"] not in outliers]
     summary = {
-        "run": str(args.run), "task": run.spec.name, "med_cm": float(med.mean()),
+        "run": str(args.run), "task": run.spec.name, "segmenter": args.segmenter,
+        "med_cm": float(med.mean()) if rows else None, "not_found": missing,
         "med_cm_without_outliers": float(np.mean(rest)) if rest else None,
         "outliers": outliers, "rows": rows,
     }
     RESULTS.mkdir(exist_ok=True)
     name = "_".join(p for p in args.run.parts[-4:-1] if p not in ("jobs", "none")) or args.run.name
-    out = RESULTS / f"heldout_search_{run.spec.name}_{name}.json"
+    suffix = "" if args.segmenter == "oracle" else f"_{args.segmenter}"
+    out = RESULTS / f"heldout_search_{run.spec.name}_{name}{suffix}.json"
     out.write_text(json.dumps(summary, indent=2) + "\n")
     for r in rows:
         print(f"demo {r['demo']}: MED {r['med_cm']:5.1f} cm  grasp {r['grasp_cm'] or float('nan'):5.1f}  end {r['end_cm']:5.1f}  "
-              f"IoU {' '.join(f'{x:.2f}' for x in r['mask_iou'])}  search error {r['search_error']:.4f}")
-    print(f"MED {summary['med_cm']:.2f} cm; grasp over {OUTLIER_CM:.0f} cm off in demos {outliers}; MED without them {summary['med_cm_without_outliers']}")
+              f"IoU {' '.join(f'{x:.2f}' for x in r['mask_iou'])} (segmenter {' '.join(f'{x:.2f}' for x in r['segment_iou'])})  "
+              f"search error {r['search_error']:.4f}")
+    for r in missing:
+        print(f"demo {r['demo']}: {r['not_found']}")
+    print(f"MED {summary['med_cm']} cm; grasp over {OUTLIER_CM:.0f} cm off in demos {outliers}; MED without them {summary['med_cm_without_outliers']}")
     print(f"wrote {out}")
 
 
