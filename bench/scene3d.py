@@ -1,6 +1,6 @@
 """3-D scene model benchmark on box_in_drawer: training time, search time per object, key-pose errors, success.
 
-    .venv/bin/python -m bench.scene3d [--episodes 10] [--run runs/box_in_drawer4] [--seed 0]
+    .venv/bin/python -m bench.scene3d [--episodes 10] [--run runs/box_in_drawer4] [--seed 0] [--search FIELD=VALUE ...]
 
 Trains the pipeline (occupancy MoE + motion model) on 4 training demonstrations (collected when
 missing: ``langcompo collect box_in_drawer -n 4 --split train --seed 0``), then on 8 held-out
@@ -11,11 +11,14 @@ the first step of ``grasp_handle`` (the drawer-handle grasp) and of ``grasp`` (t
 With ``--episodes N`` it also executes N novel configurations in ManiSkill (``langcompo execute
 --split train --uniform``, seeds 100..). Writes bench/results/scene3d.json and the figure
 bench/results/scene3d_meshes.png (scan meshes beside the reconstructions, three held-out scenes).
+``--search`` overrides fields of the run's SearchConfig for the held-out searches and the episodes
+(the trained run is unchanged), to compare search settings on one trained model.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import time
 from pathlib import Path
@@ -41,6 +44,8 @@ def main() -> None:
     parser.add_argument("--first-seed", type=int, default=100)
     parser.add_argument("--seed", type=int, default=0, help="training seed (VolumePipelineConfig.seed)")
     parser.add_argument("--out", type=Path, default=RESULTS / "scene3d.json")
+    parser.add_argument("--search", action="append", default=[], metavar="FIELD=VALUE",
+                        help="override a SearchConfig field of the run's search (repeatable), e.g. num_samples=256")
     args = parser.parse_args()
     torch.set_num_threads(1)
 
@@ -49,6 +54,8 @@ def main() -> None:
     began = time.perf_counter()
     run = train("box_in_drawer", train_data, args.run, VolumePipelineConfig(seed=args.seed))
     train_wall = time.perf_counter() - began
+    overrides = {k: type(getattr(run.config.search, k))(v) for k, v in (o.split("=", 1) for o in args.search)}
+    run.config = dataclasses.replace(run.config, search=dataclasses.replace(run.config.search, **overrides))
     metrics = json.loads((args.run / "metrics.json").read_text())
     scene_metrics = json.loads((args.run / "scene" / "metrics.json").read_text())
 
@@ -90,10 +97,11 @@ def main() -> None:
         },
         "threads": 1,
         "train_seed": args.seed,
+        "search_overrides": overrides,
     }
     if args.episodes:
         seeds = range(args.first_seed, args.first_seed + args.episodes)
-        ex = execute_many(Run.load(args.run), seeds, "train", uniform=True)
+        ex = execute_many(run, seeds, "train", uniform=True)
         report["execute"] = {"command": f"langcompo execute --model {args.run} --seed {args.first_seed} --episodes {args.episodes} --split train --uniform",
                              "successes": ex["successes"], "episodes": len(ex["episodes"]), "rows": ex["episodes"]}
     args.out.parent.mkdir(parents=True, exist_ok=True)

@@ -1,0 +1,25 @@
+"""`langcompo segmenter train` at toy size: renders, the from-scratch stage, the fine-tuning stage
+from its weights, the colour model and the evaluation, each reused when finished."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+
+from langcompo.pipeline import train_segmenter
+from langcompo.segment.embedded import load_embedded
+
+
+def test_two_stage_training_fine_tunes_the_first_stage(tmp_path):
+    out, work = tmp_path / "weights", tmp_path / "work"
+    metrics = train_segmenter(out, work_dir=work, scenes=3, steps=2, seed=0, eval_per_task=1, finetune_steps=1)
+    first = work / "embedded_2_s0"
+    meta = json.loads((out / "config.json").read_text())["meta"]
+    assert meta["init_sha256"] == hashlib.sha256((first / "weights.safetensors").read_bytes()).hexdigest()
+    assert meta["train_config"]["hard_negative_prob"] > 0 and meta["train_config"]["steps"] == 1
+    assert (first / "weights.safetensors").read_bytes() != (out / "weights.safetensors").read_bytes()
+    assert metrics["finetune_steps"] == 1 and metrics["num_scenes"] == 3 and 0 <= metrics["miou_default"] <= 1
+    assert load_embedded(out).colours is not None  # the colour model ships beside the weights
+    stamp = (out / "weights.safetensors").stat().st_mtime_ns
+    train_segmenter(out, work_dir=work, scenes=3, steps=2, seed=0, eval_per_task=1, finetune_steps=1)
+    assert (out / "weights.safetensors").stat().st_mtime_ns == stamp  # finished stages are reused
