@@ -22,10 +22,10 @@ from pathlib import Path
 
 import numpy as np
 
-from langcompo.motion import MotionConfig, MotionTrainConfig, med_cm, train_motion_model, trajectory_poses
+from bench.data import ensure_dataset
+from langcompo.motion import MotionTrainConfig, med_cm, train_motion_model, trajectory_poses
 from langcompo.pipeline import Run, demo_oracle, perceive, torch_threads
 from langcompo.scene import search
-from bench.data import ensure_dataset
 from langcompo.sim.dataset import load_dataset
 
 RESULTS = Path(__file__).parent / "results" / "motion_sim.json"

@@ -27,7 +27,13 @@ import numpy as np
 import torch
 
 from bench.data import ensure_dataset
-from langcompo.pipeline import Run, VolumePipelineConfig, execute_many, generate_from_scan, train, write_scan_figure
+from langcompo.pipeline import (
+    VolumePipelineConfig,
+    execute_many,
+    generate_from_scan,
+    train,
+    write_scan_figure,
+)
 from langcompo.scene.volume import occupancy_iou
 from langcompo.sim.dataset import load_dataset
 from langcompo.sim.scan import scan_from_points

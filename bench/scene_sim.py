@@ -19,9 +19,9 @@ from pathlib import Path
 
 import numpy as np
 
+from bench.data import ensure_dataset
 from langcompo.pipeline import Run, demo_oracle, perceive, torch_threads
 from langcompo.scene import psnr, search
-from bench.data import ensure_dataset
 from langcompo.sim.dataset import load_dataset
 
 RESULTS = Path(__file__).parent / "results" / "scene_sim.json"

@@ -36,7 +36,6 @@ from langcompo.progress import progress_bar
 from langcompo.scene.config import SceneModelConfig, SceneTrainConfig, StageConfig
 from langcompo.scene.data import PreparedScenes, prepare
 from langcompo.scene.model import SceneModel, build_scene_model, coordinate_grid, pixel_grid
-from langcompo.types import SceneInputs
 
 STATE_KIND = "scene_train_state"
 STATE_VERSION = 1

@@ -14,7 +14,6 @@ import pytest
 from langcompo.errors import LangcompoError
 from langcompo.motion import MotionTrainConfig
 from langcompo.pipeline import (
-    Run,
     VolumePipelineConfig,
     generate_from_scan,
     load_scan_file,

@@ -8,6 +8,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
+from tiny_run import TINY
 
 from langcompo.errors import CheckpointError, LangcompoError
 from langcompo.pipeline import (
@@ -23,7 +24,6 @@ from langcompo.pipeline import (
 )
 from langcompo.sim.collect import collect
 from langcompo.sim.dataset import load_dataset
-from tiny_run import TINY
 
 pytestmark = pytest.mark.sim
 ROOT = Path(__file__).resolve().parents[2]

@@ -5,7 +5,15 @@ import pytest
 import torch
 from scipy import ndimage
 
-from langcompo.scene import SceneModelConfig, SceneTrainConfig, SearchConfig, StageConfig, find_corner_sets, relabel, train_scene_model
+from langcompo.scene import (
+    SceneModelConfig,
+    SceneTrainConfig,
+    SearchConfig,
+    StageConfig,
+    find_corner_sets,
+    relabel,
+    train_scene_model,
+)
 from langcompo.scene.model import coordinate_grid
 from langcompo.scene.train import sample_nearest, sample_trilinear
 from langcompo.scene.volume import (
