@@ -822,7 +822,13 @@ class VolumePipelineConfig(Config):
     # three that pass the corner tolerance span only half of it (on the 8 held-out scans of
     # bench/scene3d.py the search's convex weights placed the box up to 2.7 cm off in the other half;
     # with four, 0.9 cm).
-    search: SearchConfig = field(default_factory=lambda: SearchConfig(min_corners=4))
+    # The search refines the convex weights of the corner latents, not the latents: the motion model
+    # is trained on the corners and their convex mixes, and a latent refined off that hull moved the
+    # predicted key poses. On the 8 held-out scans of bench/scene3d.py (seed-0 run), box key pose:
+    # latents refined 20 steps (Algorithm 1) 0.68 cm, 60 steps 1.96; no refinement 0.57 (P=64),
+    # 0.41 (P=256), 0.39 (P=1024, 31 s per object); weights refined 20 steps at lr 0.05 0.43 (P=64,
+    # 2.4 s per object), 0.41 (P=256). BENCHMARKS.md has the three seeds.
+    search: SearchConfig = field(default_factory=lambda: SearchConfig(min_corners=4, refine_space="weights", refine_lr=0.05))
     # Four demonstrations leave none to hold out: the motion model trains on all of them for max_steps
     # (holding one corner out for early stopping put 1.3 cm on its key poses).
     motion: MotionTrainConfig = field(default_factory=lambda: MotionTrainConfig(val_fraction=0.0))

@@ -146,9 +146,13 @@ class SearchConfig(_Compact):
     Volumes (occupancy models) are scored on sparse points instead of a strided grid:
     ``surface_points`` voxel centres within ``surface_band`` voxels of the target's occupied
     surfaces plus ``free_points`` uniform ones; there is no blur.
+
+    ``refine_space``: what line 6 refines, the ``latents`` themselves (Algorithm 1) or the
+    ``weights`` of their convex combination of the corner set (softmax-parametrised, so the latent
+    stays inside the hull the motion model was trained on).
     """
 
-    ADDED: ClassVar[dict[str, Any]] = {"surface_points": 4096, "free_points": 1024, "surface_band": 2}
+    ADDED: ClassVar[dict[str, Any]] = {"surface_points": 4096, "free_points": 1024, "surface_band": 2, "refine_space": "latents"}
 
     num_samples: int = 64
     preselect: int = 2
@@ -166,9 +170,11 @@ class SearchConfig(_Compact):
     surface_points: int = 4096
     free_points: int = 1024
     surface_band: int = 2
+    refine_space: str = "latents"
 
     def validate(self) -> None:
         check(self.num_samples >= 1, "num_samples must be >= 1")
+        check(self.refine_space in ("latents", "weights"), f"refine_space must be latents or weights, got {self.refine_space!r}")
         check(1 <= self.preselect <= self.num_samples, "need 1 <= preselect <= num_samples")
         check(1 <= self.max_candidates, "max_candidates must be >= 1")
         check(self.threshold >= 1.0, "threshold (lambda) must be >= 1")

@@ -219,23 +219,25 @@ def latent_search(
         e = score.errors(model, i, alphas @ cs, config.blur_sigma / config.score_stride)
     # Line 5: top-L' preselection.
     top = torch.argsort(e)[: config.preselect]
-    # Line 6: gradient refinement of the latents while the blur anneals to 0.
-    z = (alphas[top] @ cs).requires_grad_(True)  # [L', d_z]
+    # Line 6: gradient refinement of the latents (or of their convex weights) while the blur anneals to 0.
+    on_hull = config.refine_space == "weights"
+    param = (alphas[top].clamp_min(1e-6).log() if on_hull else alphas[top] @ cs).requires_grad_(True)  # [L', |C|] or [L', d_z]
+    latents = (lambda: torch.softmax(param, dim=1) @ cs) if on_hull else (lambda: param)  # noqa: E731
     if config.refine_steps > 0:
         refine = (
             score
             if points or config.refine_stride == config.score_stride
             else _Grid(model, target, config.refine_stride, placed)
         )
-        opt = torch.optim.Adam([z], lr=config.refine_lr)
+        opt = torch.optim.Adam([param], lr=config.refine_lr)
         for step in range(config.refine_steps):
             sigma = config.blur_sigma * (1 - step / config.refine_steps) / config.refine_stride
-            loss = refine.errors(model, i, z, sigma).sum()
+            loss = refine.errors(model, i, latents(), sigma).sum()
             opt.zero_grad(set_to_none=True)
             loss.backward()
             opt.step()
     # Lines 7-8: sharp full-resolution errors, keep E < lambda * E_min, at most L.
-    z = z.detach()
+    z = latents().detach()
     with torch.no_grad():
         final = (score if points else _Grid(model, target, 1, placed)).errors(model, i, z, 0.0)
     order = torch.argsort(final)

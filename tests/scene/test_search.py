@@ -114,3 +114,19 @@ def test_corner_sets_need_two_images(trained, scenes):
     one = SceneInputs(scenes[1].inputs.images[:1], scenes[1].inputs.masks[:1])
     with pytest.raises(LangcompoError):
         find_corner_sets(trained, one)
+
+
+def test_refining_the_weights_keeps_the_latent_in_the_hull_and_lowers_the_error(trained, scenes, corners):
+    """refine_space="weights": the result is a convex mix of the corners (weights on the simplex,
+    reproducing the latent exactly), and refinement improves on the sampled candidates alone."""
+    _, _, test = scenes
+    image, masks = test.inputs.images[0], test.inputs.masks[0]
+    sampled = search(trained, image, corners, SearchConfig(refine_steps=0), masks, seed=0)
+    on_hull = search(trained, image, corners, SearchConfig(refine_space="weights", refine_lr=0.05), masks, seed=0)
+    for i in range(2):
+        w = on_hull.weights[i][0]
+        assert np.all(w >= -1e-6) and abs(w.sum() - 1.0) < 1e-5
+        np.testing.assert_allclose(w @ corners[i], on_hull.latents[0, i], atol=1e-3)  # weights re-fitted by convex_weights
+    assert on_hull.errors[0] < sampled.errors[0]
+    with pytest.raises(ValueError, match="refine_space"):
+        SearchConfig(refine_space="corners")
