@@ -319,13 +319,16 @@ def evaluate_segmenter(
       ("ball"; the target is every object of the category);
     - ``miou_held_out``: the same with a random held-out phrasing per category ("baseball");
     - ``miou_colour``: a random present object's colour + default phrasing ("red ball");
-    - ``absent_rejection``: share of prompts for absent categories that return no mask.
+    - ``absent_rejection``: share of prompts for absent categories that return no mask;
+    - ``per_category``: per category, the default prompt's mIoU where present and the share of
+      absent-category prompts that found something (where the errors are).
     """
     vocab = vocabulary or load_vocabulary()
     rng = np.random.default_rng([seed, 7])
     if isinstance(samples, Sequence):
         num_scenes = min(num_scenes, len(samples))
     scores: dict[str, list[float]] = {"default": [], "held_out": [], "colour": [], "absent": []}
+    per_category = {c: {"iou": [], "false_found": []} for c in vocab.categories}
     for i in range(num_scenes):
         sample = samples[i % len(samples)] if isinstance(samples, Sequence) else samples(i)
         present = sorted(set(sample.categories))
@@ -345,8 +348,11 @@ def evaluate_segmenter(
         for (kind, spec), mask, found in zip(specs, result.masks, result.found):
             if kind == "absent":
                 scores[kind].append(float(not found))
+                per_category[spec.category]["false_found"].append(float(found))
             else:
                 scores[kind].append(iou(mask, sample.target(spec.category, spec.colour)))
+                if kind == "default":
+                    per_category[spec.category]["iou"].append(scores[kind][-1])
     return {
         "miou_default": float(np.mean(scores["default"])) if scores["default"] else float("nan"),
         "miou_held_out": float(np.mean(scores["held_out"])) if scores["held_out"] else float("nan"),
@@ -354,5 +360,6 @@ def evaluate_segmenter(
         "absent_rejection": float(np.mean(scores["absent"])) if scores["absent"] else float("nan"),
         "num_scenes": num_scenes,
         "num_prompts": sum(len(v) for v in scores.values()),
+        "per_category": {c: {k: round(float(np.mean(v)), 4) if v else None for k, v in d.items()} for c, d in per_category.items()},
     }
 
