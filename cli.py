@@ -323,12 +323,13 @@ def segmenter_train(
     steps: int = typer.Option(2500, help="Training steps from scratch (the shipped weights: 2500)."),
     finetune_steps: int = typer.Option(1000, help="Fine-tuning steps with hard negatives after them (the shipped weights: 1000; 0: none)."),
     seed: int = typer.Option(0),
+    threads: int = typer.Option(1, help="Torch threads (2 on a quiet 2-core machine: about twice as fast; slower under contention)."),
 ) -> None:
     """Reproduce the shipped embedded segmenter: render scenes, train, fine-tune, evaluate on unseen instances."""
     from langcompo.pipeline import train_segmenter
     from langcompo.segment.builder import DEFAULT_EMBEDDED_WEIGHTS
 
-    metrics = train_segmenter(out_dir or DEFAULT_EMBEDDED_WEIGHTS, scenes=scenes, steps=steps, seed=seed, finetune_steps=finetune_steps)
+    metrics = train_segmenter(out_dir or DEFAULT_EMBEDDED_WEIGHTS, scenes=scenes, steps=steps, seed=seed, finetune_steps=finetune_steps, threads=threads)
     out.print({k: round(v, 3) if isinstance(v, float) else v for k, v in metrics.items()})
 
 

@@ -619,6 +619,7 @@ def train_segmenter(
     seed: int = 0,
     eval_per_task: int = 30,
     finetune_steps: int = 1000,
+    threads: int = 1,
 ) -> dict:
     """Render training scenes (cached, resumable), train the embedded segmenter, fit its colour
     model on the same renders, evaluate both on unseen instances; returns the evaluation numbers
@@ -639,9 +640,9 @@ def train_segmenter(
     samples = cache_scenes(work_dir / f"train_{scenes}_s{seed}.h5", lambda s: training_scenes(scenes, seed, vocab.colours, start=s), scenes)
     evaluation = segmenter_eval_scenes(eval_per_task, seed=seed + 1, cache=work_dir / f"eval_unseen_{eval_per_task}_s{seed + 1}.h5")
     first = work_dir / f"embedded_{steps}_s{seed}"
-    segmenter = train_embedded(samples, TrainConfig(steps=steps), first, seed=seed, resume=True, vocabulary=vocab)
+    segmenter = train_embedded(samples, TrainConfig(steps=steps, threads=threads), first, seed=seed, resume=True, vocabulary=vocab)
     if finetune_steps:
-        cfg = TrainConfig(steps=finetune_steps, **SEGMENTER_FINETUNE)
+        cfg = TrainConfig(steps=finetune_steps, threads=threads, **SEGMENTER_FINETUNE)
         segmenter = train_embedded(samples, cfg, out_dir, seed=seed, resume=True, vocabulary=vocab, init_from=first)
     else:
         Path(out_dir).mkdir(parents=True, exist_ok=True)

@@ -219,9 +219,12 @@ def _initial_weights(model: FilmUNet, cfg: TrainConfig, folder: str | Path) -> N
 
 
 def _same_config(data: dict | None, cfg: TrainConfig) -> bool:
-    """Whether a stored (JSON) train config equals ``cfg`` (JSON turns tuples into lists)."""
+    """Whether a stored (JSON) train config equals ``cfg`` (JSON turns tuples into lists), whatever
+    thread count either ran with: threads set the speed, so a run may resume on more of them."""
+    from dataclasses import replace
+
     try:
-        return data is not None and TrainConfig.from_dict(data) == cfg
+        return data is not None and replace(TrainConfig.from_dict(data), threads=cfg.threads) == cfg
     except (TypeError, ValueError):
         return False
 

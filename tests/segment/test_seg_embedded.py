@@ -212,6 +212,8 @@ def test_resumed_training_equals_uninterrupted(tiny_config, tmp_path):
     again = train_embedded(recording, cfg, tmp_path / "b", seed=1)  # finished: loaded, not retrained
     assert asked == []
     torch.testing.assert_close(again.model.mask_out.weight, resumed.model.mask_out.weight)
+    train_embedded(recording, TrainConfig(**{**cfg.__dict__, "threads": 2}), tmp_path / "b", seed=1)
+    assert asked == []  # the thread count is not part of what was trained
     train_embedded(recording, TrainConfig(**{**cfg.__dict__, "steps": 5}), tmp_path / "b", seed=1)
     assert min(asked) == 0  # another config trains afresh
 
