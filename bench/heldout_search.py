@@ -15,6 +15,7 @@ grasp (MED where the task has no ``close`` phase) is over 10 cm off. Seeds as in
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 from pathlib import Path
 
@@ -78,8 +79,12 @@ def main() -> None:
     parser.add_argument("--heldout", type=int, default=10, help="Held-out demonstrations (the sweeps' default: 10).")
     parser.add_argument("--data-dir", type=Path, default=Path("data"))
     parser.add_argument("--segmenter", default="oracle", choices=["oracle", "embedded"])
+    parser.add_argument("--search", action="append", default=[], metavar="FIELD=VALUE",
+                        help="override a SearchConfig field of the run's search (repeatable), e.g. refine_space=weights")
     args = parser.parse_args()
     run = Run.load(args.run)
+    overrides = {k: type(getattr(run.config.search, k))(v) for k, v in (o.split("=", 1) for o in args.search)}
+    run.config = dataclasses.replace(run.config, search=dataclasses.replace(run.config.search, **overrides))
     rows = measure(run, heldout_path(run.spec.name, args.heldout, args.data_dir), args.segmenter)
     missing = [r for r in rows if "not_found" in r]
     rows = [r for r in rows if "not_found" not in r]
@@ -87,14 +92,14 @@ def main() -> None:
     outliers = [r["demo"] for r in rows if (r["grasp_cm"] if r["grasp_cm"] is not None else r["med_cm"]) > OUTLIER_CM]
     rest = [r["med_cm"] for r in rows if r["demo"] not in outliers]
     summary = {
-        "run": str(args.run), "task": run.spec.name, "segmenter": args.segmenter,
+        "run": str(args.run), "task": run.spec.name, "segmenter": args.segmenter, "search_overrides": overrides,
         "med_cm": float(med.mean()) if rows else None, "not_found": missing,
         "med_cm_without_outliers": float(np.mean(rest)) if rest else None,
         "outliers": outliers, "rows": rows,
     }
     RESULTS.mkdir(exist_ok=True)
     name = "_".join(p for p in args.run.parts[-4:-1] if p not in ("jobs", "none")) or args.run.name
-    suffix = "" if args.segmenter == "oracle" else f"_{args.segmenter}"
+    suffix = ("" if args.segmenter == "oracle" else f"_{args.segmenter}") + "".join(f"_{k}-{v}" for k, v in overrides.items())
     out = RESULTS / f"heldout_search_{run.spec.name}_{name}{suffix}.json"
     out.write_text(json.dumps(summary, indent=2) + "\n")
     for r in rows:
