@@ -1,6 +1,6 @@
 """Motion-model variants on a trained box_in_drawer run: key-pose errors with searched and ideal latents.
 
-    .venv/bin/python -m bench.motion3d --run runs/box_in_drawer4 [--variants uniform,proximity+mix64@2 ...]
+    .venv/bin/python -m bench.motion3d --run runs/box_in_drawer5 [--variants uniform,proximity+mix64@2 ...]
 
 Keeps the run's scene model and relabeled latents and retrains only the motion model, once per
 variant, then measures the position error of the key poses (first step of ``grasp_handle`` and of
@@ -61,7 +61,7 @@ def key_pose_errors(model, latents: np.ndarray, demos, starts: dict[str, int]) -
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--run", type=Path, default=Path("runs/box_in_drawer4"))
+    parser.add_argument("--run", type=Path, default=Path("runs/box_in_drawer5"))
     parser.add_argument("--train", type=Path, default=Path("data/box_in_drawer_train4.h5"))
     parser.add_argument("--heldout", type=Path, default=Path("data/box_in_drawer_heldout8.h5"))
     parser.add_argument("--variants", default="uniform,uniform+ent1.0,uniform+mix64,proximity,proximity+mix64")

@@ -1,6 +1,6 @@
 """3-D scene model benchmark on box_in_drawer: training time, search time per object, key-pose errors, success.
 
-    .venv/bin/python -m bench.scene3d [--episodes 10] [--run runs/box_in_drawer4] [--seed 0] [--search FIELD=VALUE ...]
+    .venv/bin/python -m bench.scene3d [--episodes 10] [--run runs/box_in_drawer5] [--seed 0] [--search FIELD=VALUE ...]
 
 Trains the pipeline (occupancy MoE + motion model) on 4 training demonstrations (collected when
 missing: ``langcompo collect box_in_drawer -n 4 --split train --seed 0``), then on 8 held-out
@@ -45,7 +45,7 @@ KEY_PHASES = {"drawer_handle": "grasp_handle", "box": "grasp"}
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--run", type=Path, default=Path("runs/box_in_drawer4"))
+    parser.add_argument("--run", type=Path, default=Path("runs/box_in_drawer5"))
     parser.add_argument("--episodes", type=int, default=10)
     parser.add_argument("--first-seed", type=int, default=100)
     parser.add_argument("--seed", type=int, default=0, help="training seed (VolumePipelineConfig.seed)")
