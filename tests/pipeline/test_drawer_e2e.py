@@ -38,9 +38,18 @@ TINY_3D = VolumePipelineConfig(
         joint=StageConfig(steps=20, batch_size=512),
         surface_fraction=0.5,
     ),
-    search=SearchConfig(num_samples=8, refine_steps=2, min_corners=2, max_corners=2, surface_points=512, free_points=128),
+    search=SearchConfig(num_samples=8, refine_steps=2, min_corners=2, max_corners=2, surface_points=512, free_points=128,
+                        refine_space="weights", refine_lr=0.05),
     motion=MotionTrainConfig(max_steps=30, val_fraction=0.0),
 )
+
+
+def test_volume_defaults_are_pinned():
+    """The 3-D defaults BENCHMARKS.md measured (box_in_drawer, 4 demonstrations)."""
+    c = VolumePipelineConfig()
+    assert (c.search.min_corners, c.search.num_samples, c.search.refine_steps) == (4, 64, 20)
+    assert (c.search.refine_space, c.search.refine_lr) == ("weights", 0.05)
+    assert (c.gating_init, c.proximity_scale, c.mix_demos, c.motion.val_fraction) == ("proximity", 0.05, 64, 0.0)
 
 
 @pytest.fixture(scope="module")
@@ -107,8 +116,9 @@ def test_execute_scans_and_tracks_the_trajectory(trained):
     assert layout.slots[0].x not in (-0.04, 0.02)  # a novel (uniform) configuration, not a range corner
     assert isinstance(ep.success, bool) and set(ep.info) >= {"success", "is_grasped", "is_placed"}
     pos, _, _ = ep.result.poses()
-    gaps = np.linalg.norm(pos[:, None, :] - ep.tcp_pos[None, :, :], axis=-1).min(axis=1)  # [T]
-    # a tiny model's targets may leave the workspace (the scan grid); inside it the executor follows them
-    lo, hi = np.asarray(run.spec.scan.lo), np.asarray(run.spec.scan.hi)
-    inside = ((pos >= lo) & (pos <= hi)).all(axis=1)
-    assert inside.mean() > 0.25 and gaps[inside].mean() < 0.03 and len(ep.tcp_pos) >= len(pos)
+    # A tiny model's targets may lie inside the cabinet or outside the workspace, where the arm
+    # cannot follow (feasible ones, replayed demonstrations, succeed: tests/sim/test_drawer.py). The whole
+    # trajectory is executed here and the arm moves towards its first target.
+    assert len(ep.tcp_pos) >= len(pos)
+    start, first = ep.tcp_pos[0], pos[min(5, len(pos) - 1)]
+    assert np.linalg.norm(ep.tcp_pos - first, axis=1).min() < np.linalg.norm(start - first)
