@@ -626,7 +626,7 @@ def train_segmenter(
     (also in ``out_dir/evaluation.json``).
 
     Two stages, each reused when finished with the same config: ``steps`` from scratch (into
-    ``work_dir/embedded_<steps>_s<seed>``), then ``finetune_steps`` from those weights at a lower
+    ``work_dir/embedded_<steps>_s<seed>_r<RENDERS_VERSION>``), then ``finetune_steps`` from those weights at a lower
     rate with hard negatives, look-alike categories of the present ones (:data:`SEGMENTER_FINETUNE`),
     into ``out_dir``.
     """
@@ -634,12 +634,13 @@ def train_segmenter(
     from langcompo.segment.instances import colour_accuracy, fit_colour_model
     from langcompo.segment.train import TrainConfig, evaluate_segmenter, train_embedded
     from langcompo.segment.vocabulary import load_vocabulary
-    from langcompo.sim.segscenes import cache_scenes, training_scenes
+    from langcompo.sim.segscenes import RENDERS_VERSION, cache_scenes, training_scenes
 
     vocab = load_vocabulary()
-    samples = cache_scenes(work_dir / f"train_{scenes}_s{seed}.h5", lambda s: training_scenes(scenes, seed, vocab.colours, start=s), scenes)
-    evaluation = segmenter_eval_scenes(eval_per_task, seed=seed + 1, cache=work_dir / f"eval_unseen_{eval_per_task}_s{seed + 1}.h5")
-    first = work_dir / f"embedded_{steps}_s{seed}"
+    v = f"r{RENDERS_VERSION}"  # renders of another geometry are other data
+    samples = cache_scenes(work_dir / f"train_{scenes}_s{seed}_{v}.h5", lambda s: training_scenes(scenes, seed, vocab.colours, start=s), scenes)
+    evaluation = segmenter_eval_scenes(eval_per_task, seed=seed + 1, cache=work_dir / f"eval_unseen_{eval_per_task}_s{seed + 1}_{v}.h5")
+    first = work_dir / f"embedded_{steps}_s{seed}_{v}"
     segmenter = train_embedded(samples, TrainConfig(steps=steps, threads=threads), first, seed=seed, resume=True, vocabulary=vocab)
     if finetune_steps:
         cfg = TrainConfig(steps=finetune_steps, threads=threads, **SEGMENTER_FINETUNE)

@@ -45,6 +45,10 @@ POOL_SIZE = 14  # two instances per category
 POOL_EVERY = 8  # scenes drawn from one pool before it is rebuilt
 PARKED = (2.0, 2.0)  # out of the camera's view
 CHECKPOINT_EVERY = 50  # scenes between cache checkpoints (an interrupted cache resumes from the last)
+# What the renders look like: bumped when the objects' geometry changes, so caches (and the
+# segmenters trained on them) of an older geometry are not reused. 1: bowls narrowing upwards
+# (the shipped weights' renders); 2: bowls widening upwards.
+RENDERS_VERSION = 2
 
 
 def procedural_instance(category: str, colours: dict[str, tuple[int, int, int]], rng: np.random.Generator, index: int) -> ObjectInstance:
