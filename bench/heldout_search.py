@@ -1,6 +1,8 @@
 """Where a 2-D run's held-out error comes from: per demonstration, the search against the trajectory.
 
-    .venv/bin/python -m bench.heldout_search --run runs/sweeps/table1/jobs/stack_cube/ours/none/n50_s0/model [--segmenter embedded]
+    .venv/bin/python -m bench.heldout_search [--run runs/sweeps/table1/jobs/stack_cube/ours/none/n50_s0/model] [--segmenter embedded]
+
+The default run is the shipped ball_in_box model.
 
 For each unseen-instance held-out demonstration of the run's task (oracle segmentation as
 ``heldout_med``, or the embedded segmenter, whose masks' IoU with the truth is then given too): MED, the position error at the pick slot's grasp (the first step of the
@@ -22,7 +24,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from langcompo.evaluate.data import heldout_path
+from langcompo.evaluate.data import HELDOUT_SEED, ensure_dataset, heldout_path
 from langcompo.evaluate.policies import Observation
 from langcompo.pipeline import Run, demo_prompts, torch_threads
 from langcompo.segment import build_segmenter
@@ -75,7 +77,7 @@ def measure(run: Run, heldout_file: Path, segmenter: str = "oracle") -> list[dic
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--run", type=Path, required=True, help="A trained 2-D run folder.")
+    parser.add_argument("--run", type=Path, default=Path("tasks/models/ball_in_box"), help="A trained 2-D run folder.")
     parser.add_argument("--heldout", type=int, default=10, help="Held-out demonstrations (the sweeps' default: 10).")
     parser.add_argument("--data-dir", type=Path, default=Path("data"))
     parser.add_argument("--segmenter", default="oracle", choices=["oracle", "embedded"])
@@ -85,7 +87,9 @@ def main() -> None:
     run = Run.load(args.run)
     overrides = {k: type(getattr(run.config.search, k))(v) for k, v in (o.split("=", 1) for o in args.search)}
     run.config = dataclasses.replace(run.config, search=dataclasses.replace(run.config.search, **overrides))
-    rows = measure(run, heldout_path(run.spec.name, args.heldout, args.data_dir), args.segmenter)
+    held = heldout_path(run.spec.name, args.heldout, args.data_dir)
+    ensure_dataset(held, run.spec.name, args.heldout, "unseen", HELDOUT_SEED)  # the sweeps' held-out set; collected if missing
+    rows = measure(run, held, args.segmenter)
     missing = [r for r in rows if "not_found" in r]
     rows = [r for r in rows if "not_found" not in r]
     med = np.array([r["med_cm"] for r in rows])
@@ -98,7 +102,8 @@ def main() -> None:
         "outliers": outliers, "rows": rows,
     }
     RESULTS.mkdir(exist_ok=True)
-    name = "_".join(p for p in args.run.parts[-4:-1] if p not in ("jobs", "none")) or args.run.name
+    # a sweep job (.../jobs/<task>/<method>/<variant>/n<size>_s<seed>/model): method and size; else the run's folder
+    name = "_".join(p for p in args.run.parts[-4:-1] if p != "none") if args.run.name == "model" else args.run.name
     suffix = ("" if args.segmenter == "oracle" else f"_{args.segmenter}") + "".join(f"_{k}-{v}" for k, v in overrides.items())
     out = RESULTS / f"heldout_search_{run.spec.name}_{name}{suffix}.json"
     out.write_text(json.dumps(summary, indent=2) + "\n")

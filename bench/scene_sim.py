@@ -5,7 +5,11 @@
 The held-out images are colorized from ground-truth masks (the oracle segmenter), searched with the
 model's corner sets (Algorithm 1), and scored: PSNR of the reconstruction against the colorized
 input, IoU of each model mask M_i > 0.5 with the object's true mask, and search seconds per object.
-Results go to ``bench/results/scene_sim.json``.
+PSNR is given at the model's working resolution (the image area-resized to it, as training,
+relabeling and the search see it; comparable with the relabeled training PSNR) and at the
+camera's native one (the fields rendered at 128x128 against the 128x128 image: about 3.5 dB lower
+on training and held-out images alike, since the fields never saw the finer edges). Results go to
+``bench/results/scene_sim.json``.
 """
 
 from __future__ import annotations
@@ -41,12 +45,13 @@ def main() -> None:
     search_config = dataclasses.replace(run.config.search, **overrides)
     ensure_dataset(args.data, run.task, "unseen", seed=1, uniform=False)
     data = load_dataset(args.data, task=run.task)
-    scores, ious, seconds = [], [], []
+    scores, working, ious, seconds = [], [], [], []
     for d in data.demos[: args.limit]:
         with torch_threads():
             seen = perceive(d.image, run.spec.prompts, "segmenter", demo_oracle(d, run.spec.prompts))
             found = search(run.scene, seen.image, run.corners, search_config, masks_hint=seen.masks, seed=d.seed)
-        scores.append(float(psnr(np.mean((found.reconstruction - seen.image) ** 2))))
+        scores.append(float(psnr(np.mean((found.reconstruction - seen.image) ** 2))))  # native resolution
+        working.append(float(psnr(found.errors[0])))  # the search's own error, at the working resolution
         truth = d.true_masks()
         ious.append([float(np.logical_and(m > 0.5, t).sum() / max(np.logical_or(m > 0.5, t).sum(), 1)) for m, t in zip(found.masks, truth)])
         seconds.append(found.seconds.tolist())
@@ -61,8 +66,10 @@ def main() -> None:
         "search_overrides": overrides,
         "train_psnr_autodecoded": scene_metrics["train_psnr_mean"],
         "train_psnr_relabeled": relabel_psnr,
-        "heldout_psnr_mean": float(np.mean(scores)),
-        "heldout_psnr_min": float(np.min(scores)),
+        "heldout_psnr_working_mean": float(np.mean(working)),
+        "heldout_psnr_working_min": float(np.min(working)),
+        "heldout_psnr_native_mean": float(np.mean(scores)),
+        "heldout_psnr_native_min": float(np.min(scores)),
         "heldout_mask_iou_mean": ious_a.mean(0).tolist(),
         "heldout_mask_iou_min": ious_a.min(0).tolist(),
         "search_s_per_object_mean": float(np.mean(seconds)),
