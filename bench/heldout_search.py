@@ -17,13 +17,13 @@ grasp (MED where the task has no ``close`` phase) is over 10 cm off. Seeds as in
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 from pathlib import Path
 
 import cv2
 import numpy as np
 
+from bench._search_options import add_search_option, with_search_overrides
 from langcompo.evaluate.data import HELDOUT_SEED, ensure_dataset, heldout_path
 from langcompo.evaluate.policies import Observation
 from langcompo.pipeline import Run, demo_prompts, torch_threads
@@ -81,12 +81,10 @@ def main() -> None:
     parser.add_argument("--heldout", type=int, default=10, help="Held-out demonstrations (the sweeps' default: 10).")
     parser.add_argument("--data-dir", type=Path, default=Path("data"))
     parser.add_argument("--segmenter", default="oracle", choices=["oracle", "embedded"])
-    parser.add_argument("--search", action="append", default=[], metavar="FIELD=VALUE",
-                        help="override a SearchConfig field of the run's search (repeatable), e.g. refine_space=weights")
+    add_search_option(parser)
     args = parser.parse_args()
     run = Run.load(args.run)
-    overrides = {k: type(getattr(run.config.search, k))(v) for k, v in (o.split("=", 1) for o in args.search)}
-    run.config = dataclasses.replace(run.config, search=dataclasses.replace(run.config.search, **overrides))
+    overrides = with_search_overrides(run, args.search)
     held = heldout_path(run.spec.name, args.heldout, args.data_dir)
     ensure_dataset(held, run.spec.name, args.heldout, "unseen", HELDOUT_SEED)  # the sweeps' held-out set; collected if missing
     rows = measure(run, held, args.segmenter)

@@ -18,7 +18,6 @@ bench/results/scene3d_meshes.png (scan meshes beside the reconstructions, three 
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import time
 from pathlib import Path
@@ -26,6 +25,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from bench._search_options import add_search_option, with_search_overrides
 from bench.data import ensure_dataset
 from langcompo.pipeline import (
     VolumePipelineConfig,
@@ -50,8 +50,7 @@ def main() -> None:
     parser.add_argument("--first-seed", type=int, default=100)
     parser.add_argument("--seed", type=int, default=0, help="training seed (VolumePipelineConfig.seed)")
     parser.add_argument("--out", type=Path, default=RESULTS / "scene3d.json")
-    parser.add_argument("--search", action="append", default=[], metavar="FIELD=VALUE",
-                        help="override a SearchConfig field of the run's search (repeatable), e.g. num_samples=256")
+    add_search_option(parser)
     args = parser.parse_args()
     torch.set_num_threads(1)
 
@@ -60,8 +59,7 @@ def main() -> None:
     began = time.perf_counter()
     run = train("box_in_drawer", train_data, args.run, VolumePipelineConfig(seed=args.seed))
     train_wall = time.perf_counter() - began
-    overrides = {k: type(getattr(run.config.search, k))(v) for k, v in (o.split("=", 1) for o in args.search)}
-    run.config = dataclasses.replace(run.config, search=dataclasses.replace(run.config.search, **overrides))
+    overrides = with_search_overrides(run, args.search)
     metrics = json.loads((args.run / "metrics.json").read_text())
     scene_metrics = json.loads((args.run / "scene" / "metrics.json").read_text())
 

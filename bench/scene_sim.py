@@ -15,7 +15,6 @@ on training and held-out images alike, since the fields never saw the finer edge
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import platform
 from datetime import date
@@ -23,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from bench._search_options import add_search_option, with_search_overrides
 from bench.data import ensure_dataset
 from langcompo.pipeline import Run, demo_oracle, perceive, torch_threads
 from langcompo.scene import psnr, search
@@ -37,19 +37,17 @@ def main() -> None:
     parser.add_argument("--data", default="data/ball_in_box_unseen.h5")
     parser.add_argument("--out", default=str(RESULTS))
     parser.add_argument("--limit", type=int, default=None, help="search only the first N images")
-    parser.add_argument("--search", action="append", default=[], metavar="FIELD=VALUE",
-                        help="override a SearchConfig field of the model's search (repeatable), e.g. refine_steps=60")
+    add_search_option(parser)
     args = parser.parse_args()
     run = Run.load(args.model)
-    overrides = {k: type(getattr(run.config.search, k))(v) for k, v in (o.split("=", 1) for o in args.search)}
-    search_config = dataclasses.replace(run.config.search, **overrides)
+    overrides = with_search_overrides(run, args.search)
     ensure_dataset(args.data, run.task, "unseen", seed=1, uniform=False)
     data = load_dataset(args.data, task=run.task)
     scores, working, ious, seconds = [], [], [], []
     for d in data.demos[: args.limit]:
         with torch_threads():
             seen = perceive(d.image, run.spec.prompts, "segmenter", demo_oracle(d, run.spec.prompts))
-            found = search(run.scene, seen.image, run.corners, search_config, masks_hint=seen.masks, seed=d.seed)
+            found = search(run.scene, seen.image, run.corners, run.config.search, masks_hint=seen.masks, seed=d.seed)
         scores.append(float(psnr(np.mean((found.reconstruction - seen.image) ** 2))))  # native resolution
         working.append(float(psnr(found.errors[0])))  # the search's own error, at the working resolution
         truth = d.true_masks()

@@ -282,11 +282,10 @@ def run_job(job: Job, config: SweepConfig, root: str | Path) -> dict:
 
 def _embedded_digest() -> str:
     """SHA256 of the embedded segmenter weights the job is measured with (they may be retrained)."""
-    import hashlib
-
     from langcompo.segment.builder import DEFAULT_EMBEDDED_WEIGHTS
+    from langcompo.segment.text_encoder import file_sha256
 
-    return hashlib.sha256((DEFAULT_EMBEDDED_WEIGHTS / "weights.safetensors").read_bytes()).hexdigest()
+    return file_sha256(DEFAULT_EMBEDDED_WEIGHTS / "weights.safetensors")
 
 
 def read_json_roundtrip(data: dict) -> dict:

@@ -19,7 +19,7 @@ from __future__ import annotations
 import shutil
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import cv2
@@ -42,7 +42,7 @@ from langcompo.segment.embedded import (
     load_embedded,
     save_embedded,
 )
-from langcompo.segment.text_encoder import SentenceEncoder, shared_encoder
+from langcompo.segment.text_encoder import SentenceEncoder, file_sha256, shared_encoder
 from langcompo.segment.vocabulary import PromptSpec, Vocabulary, load_vocabulary
 
 SampleSource = Sequence[SegmentationSample] | Callable[[int], SegmentationSample]
@@ -205,9 +205,7 @@ def _finished(out_dir: Path, cfg: TrainConfig, seed: int, init: str | None) -> b
 
 def _weights_digest(folder: str | Path | None) -> str | None:
     """SHA256 of a checkpoint folder's weights (what a fine-tuning run started from)."""
-    import hashlib
-
-    return None if folder is None else hashlib.sha256((Path(folder) / "weights.safetensors").read_bytes()).hexdigest()
+    return None if folder is None else file_sha256(Path(folder) / "weights.safetensors")
 
 
 def _initial_weights(model: FilmUNet, cfg: TrainConfig, folder: str | Path) -> None:
@@ -221,8 +219,6 @@ def _initial_weights(model: FilmUNet, cfg: TrainConfig, folder: str | Path) -> N
 def _same_config(data: dict | None, cfg: TrainConfig) -> bool:
     """Whether a stored (JSON) train config equals ``cfg`` (JSON turns tuples into lists), whatever
     thread count either ran with: threads set the speed, so a run may resume on more of them."""
-    from dataclasses import replace
-
     try:
         return data is not None and replace(TrainConfig.from_dict(data), threads=cfg.threads) == cfg
     except (TypeError, ValueError):
