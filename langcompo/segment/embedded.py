@@ -16,6 +16,20 @@ scenes it reached mIoU 0.47 on unseen instances and rejected no absent prompt (4
 The head gives a mask logit per pixel and a presence logit per prompt (pooled head features). A
 prompt is *found* when its presence probability passes ``presence_threshold`` and at least
 ``min_area`` of the image is above ``threshold``; an absent object gives an empty mask.
+
+Vocabulary anchoring. The FiLM MLP has only seen the embeddings of the vocabulary's training
+prompts (26 phrasings, bare and with each colour word: 325 points of a 384-d sphere); a new
+wording lands elsewhere on the sphere, where the MLP extrapolates. How well it does so varied
+from one training run to the next: "bin" and "tray" (held-out phrasings of box) reached IoU 0.93
+and 0.90 with one run's weights and 0.00 with the next one's, trained the same way on other
+renders. So a prompt's embedding ``e`` is replaced by an attention-weighted mixture of the
+training prompts' embeddings ``a_k``: ``normalise(sum_k softmax_k(<e, a_k> / tau) a_k)``, with
+``tau = anchor_temperature``. For a training prompt this is (almost) its own embedding, so
+training needs no change; a new wording becomes a mixture of the trained prompts nearest to it
+under the sentence encoder, a point the network was trained near. On the unseen-instance
+renders it raised held-out phrasings from 0.79 to 0.91 mIoU and left the default prompts'
+(0.97) and absent-object rejection (1.00) as they were. The price: any prompt now reads as its
+nearest trained prompts ("banana" as "orange cup"), so whether it is found is up to the image.
 """
 
 from __future__ import annotations
@@ -36,6 +50,7 @@ from langcompo.io import load_checkpoint, save_checkpoint
 from langcompo.segment.base import SegmentationResult, check_image
 from langcompo.segment.instances import ColourModel
 from langcompo.segment.text_encoder import EMBED_DIM, ENCODER_SHA256, SentenceEncoder, shared_encoder
+from langcompo.segment.vocabulary import Vocabulary, shared_vocabulary
 
 CHECKPOINT_KIND = "segmenter-embedded"
 COLOURS_FILE = "colours.json"  # optional, beside the weights: the fitted ColourModel
@@ -52,6 +67,7 @@ class EmbeddedConfig(Config):
     threshold: float = 0.5  # probability above which a pixel is in the mask
     presence_threshold: float = 0.5  # presence probability above which a prompt counts as found
     min_area: float = 0.0015  # fraction of the image a mask needs to count as found
+    anchor_temperature: float = 0.02  # vocabulary anchoring's softmax temperature (module docstring); 0 = off
 
     def validate(self) -> None:
         check(self.input_size % (2 ** (len(self.widths) - 1)) == 0, "input_size must divide by 2^(levels-1)")
@@ -60,6 +76,7 @@ class EmbeddedConfig(Config):
         check(0.0 < self.threshold < 1.0, "threshold must be in (0, 1)")
         check(0.0 < self.presence_threshold < 1.0, "presence_threshold must be in (0, 1)")
         check(0.0 <= self.min_area < 0.5, "min_area must be in [0, 0.5)")
+        check(self.anchor_temperature >= 0.0, "anchor_temperature must be >= 0 (0 turns anchoring off)")
 
 
 class ConvBlock(nn.Module):
@@ -155,18 +172,34 @@ class EmbeddedSegmenter:
 
     semantic = True
 
-    def __init__(self, model: FilmUNet, config: EmbeddedConfig, encoder: SentenceEncoder | None = None, colours: ColourModel | None = None):
+    def __init__(self, model: FilmUNet, config: EmbeddedConfig, encoder: SentenceEncoder | None = None,
+                 colours: ColourModel | None = None, vocabulary: Vocabulary | None = None):
         self.model = model.eval()
         self.config = config
         self.encoder = encoder or shared_encoder()
         self.colours = colours  # colour names of rendered objects, for instance selection (None: nominal colours)
+        self.vocabulary = vocabulary  # whose training prompts anchor new wordings (None: the shipped one)
+        self._anchors: np.ndarray | None = None  # float32 [K, 384], encoded on first use
+
+    def anchors(self) -> np.ndarray:
+        """Embeddings of every training prompt of the vocabulary, float32 [K, 384] (unit norm)."""
+        if self._anchors is None:
+            vocab = self.vocabulary or shared_vocabulary()
+            self._anchors = self.encoder.encode(vocab.all_prompts("train", with_colours=True))
+        return self._anchors
+
+    def embed(self, prompts: list[str]) -> np.ndarray:
+        """float32 [P, 384]: the prompts' sentence embeddings, anchored to the trained ones."""
+        emb = self.encoder.encode(prompts)  # [P, 384]
+        tau = self.config.anchor_temperature
+        return emb if tau == 0 or not prompts else anchor_embeddings(emb, self.anchors(), tau)
 
     @torch.no_grad()
     def probabilities(self, image: np.ndarray, prompts: list[str]) -> tuple[np.ndarray, np.ndarray]:
         """(mask probabilities float32 [P, S, S] at the network's input size, presence [P])."""
         check_image(image)
         features = self.model.encode(image_tensor(image[None], self.config.input_size))  # [1, C, S, S]
-        emb = torch.from_numpy(self.encoder.encode(prompts))  # [P, 384]
+        emb = torch.from_numpy(self.embed(prompts))  # [P, 384]
         logits, presence = self.model.decode(features, torch.zeros(len(prompts), dtype=torch.long), emb)
         return torch.sigmoid(logits).numpy(), torch.sigmoid(presence).numpy()
 
@@ -185,6 +218,17 @@ class EmbeddedSegmenter:
         return SegmentationResult(masks=masks, scores=scores, found=found, probabilities=probs.astype(np.float32))
 
 
+def anchor_embeddings(emb: np.ndarray, anchors: np.ndarray, temperature: float) -> np.ndarray:
+    """Vocabulary anchoring: ``normalise(softmax(emb @ anchors.T / temperature) @ anchors)``.
+
+    emb: float32 [P, D] and anchors [K, D], unit norm; returns float32 [P, D], unit norm.
+    """
+    logits = emb @ anchors.T / temperature  # [P, K]
+    weights = np.exp(logits - logits.max(axis=1, keepdims=True))
+    mixed = (weights / weights.sum(axis=1, keepdims=True)) @ anchors  # [P, D]
+    return (mixed / np.linalg.norm(mixed, axis=1, keepdims=True)).astype(np.float32)
+
+
 def build_model(config: EmbeddedConfig, seed: int = 0) -> FilmUNet:
     """A freshly initialised network, deterministic for ``seed``."""
     model = FilmUNet(config)
@@ -198,8 +242,13 @@ def save_embedded(folder: str | Path, model: FilmUNet, config: EmbeddedConfig, m
     save_checkpoint(folder, CHECKPOINT_KIND, EmbeddedConfig.VERSION, config.to_dict(), model.state_dict(), meta)
 
 
-def load_embedded(folder: str | Path, encoder: SentenceEncoder | None = None) -> EmbeddedSegmenter:
-    """Load an embedded segmenter; a :class:`CheckpointError` names what does not match."""
+def load_embedded(folder: str | Path, encoder: SentenceEncoder | None = None,
+                  vocabulary: Vocabulary | None = None) -> EmbeddedSegmenter:
+    """Load an embedded segmenter; a :class:`CheckpointError` names what does not match.
+
+    ``vocabulary``: the one it was trained with, whose training prompts anchor new wordings
+    (None: the shipped ``prompts/vocabulary.yaml``).
+    """
     from langcompo.errors import CheckpointError
 
     config_dict, state, meta = load_checkpoint(folder, CHECKPOINT_KIND, EmbeddedConfig.VERSION)
@@ -213,4 +262,4 @@ def load_embedded(folder: str | Path, encoder: SentenceEncoder | None = None) ->
         raise CheckpointError(f"{folder}: weights do not fit the config: {str(exc).splitlines()[0]}") from exc
     colours_file = Path(folder) / COLOURS_FILE
     colours = ColourModel.from_json(json.loads(colours_file.read_text())) if colours_file.is_file() else None
-    return EmbeddedSegmenter(model, config, encoder, colours)
+    return EmbeddedSegmenter(model, config, encoder, colours, vocabulary)

@@ -252,7 +252,7 @@ def train_embedded(
     encoder = encoder or shared_encoder()
     init = _weights_digest(init_from)
     if resume and _finished(out_dir, cfg, seed, init):
-        return load_embedded(out_dir, encoder)
+        return load_embedded(out_dir, encoder, vocab)
     threads = torch.get_num_threads()
     torch.set_num_threads(cfg.threads)
     try:
@@ -287,7 +287,7 @@ def train_embedded(
                         _save_resume(resume_dir, model, opt, cfg, step + 1, seed, history, init)
         seconds_per_step = (time.perf_counter() - t0) / max(1, cfg.steps - start)
         model.eval()
-        segmenter = EmbeddedSegmenter(model, cfg.model, encoder)
+        segmenter = EmbeddedSegmenter(model, cfg.model, encoder, vocabulary=vocab)
         metrics: dict = {"steps": cfg.steps, "seed": seed, "seconds_per_step": seconds_per_step, "history": history}
         if evaluate_on is not None:
             metrics["evaluation"] = evaluate_segmenter(segmenter, evaluate_on, vocab, seed=seed)

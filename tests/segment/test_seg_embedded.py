@@ -13,6 +13,7 @@ from langcompo.segment import build_segmenter, segment_to_dir
 from langcompo.segment.embedded import (
     EmbeddedConfig,
     EmbeddedSegmenter,
+    anchor_embeddings,
     build_model,
     load_embedded,
     save_embedded,
@@ -34,7 +35,7 @@ torch.set_num_threads(1)
 def test_defaults_are_pinned():
     cfg = EmbeddedConfig()
     assert (cfg.input_size, cfg.widths, cfg.head_channels, cfg.film_hidden) == (128, (16, 32, 64, 96), 32, 128)
-    assert (cfg.threshold, cfg.presence_threshold, cfg.min_area) == (0.5, 0.5, 0.0015)
+    assert (cfg.threshold, cfg.presence_threshold, cfg.min_area, cfg.anchor_temperature) == (0.5, 0.5, 0.0015, 0.02)
     t = TrainConfig()
     assert (t.steps, t.batch_images, t.prompts_per_image, t.lr, t.threads, t.bf16) == (3000, 8, 4, 2e-3, 1, True)
     with pytest.raises(ValueError, match="input_size"):
@@ -75,6 +76,34 @@ def test_zero_film_init_and_seeded_determinism(tiny_config):
     p, presence = seg.probabilities(image, ["ball", "paper"])
     np.testing.assert_allclose(p[0], p[1], atol=1e-6)  # gamma = beta = 0 before training
     assert presence[0] == pytest.approx(presence[1], abs=1e-6)
+
+
+def test_anchoring_keeps_trained_prompts_and_pulls_new_wordings_to_their_neighbours():
+    vocab, encoder = load_vocabulary(), shared_encoder()
+    trained = vocab.all_prompts("train", with_colours=True)
+    anchors = encoder.encode(trained)  # [K, 384]
+    own = anchor_embeddings(encoder.encode(["ball", "red ball", "paper"]), anchors, 0.02)
+    assert np.all(np.sum(own * encoder.encode(["ball", "red ball", "paper"]), axis=1) > 0.99)
+    assert np.allclose(np.linalg.norm(own, axis=1), 1.0, atol=1e-5)
+    raw = encoder.encode(["baseball", "rubber ball"])  # held-out phrasings of "ball"
+    pulled = anchor_embeddings(raw, anchors, 0.02)
+    balls = anchors[[i for i, p in enumerate(trained) if p in vocab.train["ball"]]]  # bare ball phrasings
+    assert np.all((pulled @ balls.T).max(axis=1) > (raw @ balls.T).max(axis=1))  # closer to what was trained
+    soft = anchor_embeddings(raw, anchors, 10.0)  # a hot softmax averages every anchor
+    assert np.all(np.sum(soft * raw, axis=1) < np.sum(pulled * raw, axis=1))
+
+
+def test_segmenter_anchors_prompts_unless_turned_off(tiny_config):
+    model = build_model(tiny_config, 0)
+    torch.nn.init.normal_(model.film[-1].weight, std=0.1, generator=torch.Generator().manual_seed(1))
+    image = SyntheticScenes(seed=0)(0).image
+    on = EmbeddedSegmenter(model, tiny_config)
+    off = EmbeddedSegmenter(model, EmbeddedConfig(**{**tiny_config.to_dict(), "anchor_temperature": 0.0}))
+    np.testing.assert_allclose(on.probabilities(image, ["ball"])[0], off.probabilities(image, ["ball"])[0], atol=1e-3)
+    assert np.abs(on.probabilities(image, ["baseball"])[0] - off.probabilities(image, ["baseball"])[0]).max() > 1e-3
+    np.testing.assert_allclose(on.embed(["baseball"]), anchor_embeddings(on.encoder.encode(["baseball"]), on.anchors(), 0.02))
+    with pytest.raises(ValueError, match="anchor_temperature"):
+        EmbeddedConfig(anchor_temperature=-1.0)
 
 
 def test_found_rule_and_output_size(tiny_config):
