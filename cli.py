@@ -338,13 +338,18 @@ def segmenter_evaluate(
     weights: Path | None = typer.Option(None, help="Checkpoint folder (default: the shipped weights)."),
     per_task: int = typer.Option(30, help="Unseen-instance scenes per task."),
     seed: int = typer.Option(1),
+    anchor_temperature: float | None = typer.Option(None, help="Override the weights' vocabulary-anchoring temperature (0: raw sentence embeddings)."),
 ) -> None:
     """mIoU (default and held-out phrasings, colour prompts) and absent-object rejection on unseen instances."""
+    from dataclasses import replace
+
     from langcompo.pipeline import segmenter_eval_scenes
     from langcompo.segment import build_segmenter
     from langcompo.segment.train import evaluate_segmenter
 
     seg = build_segmenter("embedded", **({"weights": weights} if weights else {}))
+    if anchor_temperature is not None:
+        seg.config = replace(seg.config, anchor_temperature=anchor_temperature)
     metrics = evaluate_segmenter(seg, segmenter_eval_scenes(per_task, seed), num_scenes=per_task * 3, seed=seed)
     out.print({k: round(v, 3) if isinstance(v, float) else v for k, v in metrics.items()})
 

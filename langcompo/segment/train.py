@@ -320,7 +320,8 @@ def evaluate_segmenter(
     - ``miou_colour``: a random present object's colour + default phrasing ("red ball");
     - ``absent_rejection``: share of prompts for absent categories that return no mask;
     - ``per_category``: per category, the default prompt's mIoU where present and the share of
-      absent-category prompts that found something (where the errors are).
+      absent-category prompts that found something (where the errors are);
+    - ``per_held_out``: per held-out phrasing, its mIoU over the scenes it was drawn for.
     """
     vocab = vocabulary or load_vocabulary()
     rng = np.random.default_rng([seed, 7])
@@ -328,6 +329,7 @@ def evaluate_segmenter(
         num_scenes = min(num_scenes, len(samples))
     scores: dict[str, list[float]] = {"default": [], "held_out": [], "colour": [], "absent": []}
     per_category = {c: {"iou": [], "false_found": []} for c in vocab.categories}
+    per_held_out: dict[str, list[float]] = {}
     for i in range(num_scenes):
         sample = samples[i % len(samples)] if isinstance(samples, Sequence) else samples(i)
         present = sorted(set(sample.categories))
@@ -352,6 +354,8 @@ def evaluate_segmenter(
                 scores[kind].append(iou(mask, sample.target(spec.category, spec.colour)))
                 if kind == "default":
                     per_category[spec.category]["iou"].append(scores[kind][-1])
+                elif kind == "held_out":
+                    per_held_out.setdefault(spec.text, []).append(scores[kind][-1])
     return {
         "miou_default": float(np.mean(scores["default"])) if scores["default"] else float("nan"),
         "miou_held_out": float(np.mean(scores["held_out"])) if scores["held_out"] else float("nan"),
@@ -360,5 +364,6 @@ def evaluate_segmenter(
         "num_scenes": num_scenes,
         "num_prompts": sum(len(v) for v in scores.values()),
         "per_category": {c: {k: round(float(np.mean(v)), 4) if v else None for k, v in d.items()} for c, d in per_category.items()},
+        "per_held_out": {p: round(float(np.mean(v)), 4) for p, v in sorted(per_held_out.items())},
     }
 

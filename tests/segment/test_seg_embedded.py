@@ -284,3 +284,22 @@ def test_segment_to_dir_writes_everything_and_names_a_missing_prompt(tiny_config
     with pytest.raises(PromptNotFoundError, match="'ball'"):
         segment_to_dir(image, ["ball"], tmp_path / "out2", weights=tmp_path / "w")
     assert not (tmp_path / "out2").exists()
+
+
+def test_evaluation_reports_each_held_out_phrasing():
+    """A segmenter that answers every prompt but "baseball" with a full mask: the per-phrasing
+    numbers single out "baseball", and the held-out mIoU is their draw-weighted mean."""
+    from langcompo.segment.base import SegmentationResult
+
+    class AllButBaseball:
+        def segment(self, image, prompts):
+            found = np.array([p != "baseball" for p in prompts])
+            masks = np.broadcast_to(found[:, None, None], (len(prompts), *image.shape[:2])).copy()
+            return SegmentationResult(masks, found.astype(np.float32), found)
+
+    vocab = load_vocabulary()
+    metrics = evaluate_segmenter(AllButBaseball(), SyntheticScenes(seed=0), vocab, num_scenes=40, seed=0)
+    per = metrics["per_held_out"]
+    assert set(per) <= {p for c in vocab.categories for p in vocab.held_out[c]}
+    assert per["baseball"] == 0.0 and all(v > 0 for k, v in per.items() if k != "baseball")
+    assert metrics["miou_held_out"] < np.mean([v for k, v in per.items() if k != "baseball"])
