@@ -10,7 +10,7 @@ scene was reset (its centre, world frame). Per category of that object: how many
 and the mean and spread of the grasp offset (x towards the camera's far side, y along the
 gripper's closing direction, z up), for successes and failures apart. A failure whose offset is
 no larger than the successes' is not a grasp-precision failure. Writes
-``bench/results/grasp_error_<task>_<run name>_<segmenter>_<split>.json``.
+``bench/results/grasp_error_<task>_<run name>_<segmenter>_<split>[_<search overrides>].json``.
 """
 
 from __future__ import annotations
@@ -93,7 +93,8 @@ def main() -> None:
                 line += f"  {label}: offset {e['mean_cm']} ± {e['std_cm']} cm, |xy| {e['xy_cm']} cm"
         print(line)
     RESULTS.mkdir(exist_ok=True)
-    out = RESULTS / f"grasp_error_{run.task}_{Path(args.run).name}_{args.segmenter}_{args.split}.json"
+    searched = "".join(f"_{k}={v}" for k, v in overrides.items())  # another search is another file
+    out = RESULTS / f"grasp_error_{run.task}_{Path(args.run).name}_{args.segmenter}_{args.split}{searched}.json"
     out.write_text(json.dumps({"run": str(args.run), "segmenter": args.segmenter, "split": args.split,
                                "seeds": [args.seed, args.seed + args.n], "search": overrides,
                                "summary": summary, "scenes": rows}, indent=1))

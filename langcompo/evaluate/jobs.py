@@ -240,43 +240,76 @@ def _adopt(job: Job, config: SweepConfig, folder: Path, settings: dict) -> bool:
 
 
 def run_job(job: Job, config: SweepConfig, root: str | Path) -> dict:
-    """Train and measure one job in its folder, or return its earlier (or adopted) result."""
+    """Train and measure one job in its folder, or return its earlier (or adopted) result.
+
+    A finished job of ours measured with embedded segmenter weights other than the shipped ones
+    is measured again for that segmenter only (:func:`_remeasure_embedded`).
+    """
     root = Path(root)
     folder = root / "jobs" / job.key
     settings = _job_settings(job, config)
     if not (folder / "result.json").is_file() and _adopt(job, config, folder, settings):
-        return read_json(folder / "result.json")
+        return _remeasure_embedded(job, config, root, read_json(folder / "result.json"))
     if (folder / "job.json").is_file():
         if read_json(folder / "job.json") != read_json_roundtrip(settings):
             raise LangcompoError(f"{folder} holds a job with other settings; use another sweep name or delete it")
         if (folder / "result.json").is_file():
-            return read_json(folder / "result.json")
+            return _remeasure_embedded(job, config, root, read_json(folder / "result.json"))
     folder.mkdir(parents=True, exist_ok=True)
     write_json(folder / "job.json", settings)
-    spec = load_task(job.task)
     t0 = time.perf_counter()
     data = _training_data(job, config)
-    model_dir = folder / "model"
-    if job.variant == "distractors":  # trained as without them: share the plain job's model
-        model_dir = root / "jobs" / Job(job.task, job.method, job.train_size, job.seed).key / "model"
+    model_dir = _model_dir(job, root)
     if job.method in OURS:
         _train_ours(job, config, data, model_dir, root)
     else:
         _train_baseline(job, config, data, model_dir)
-    train_s = time.perf_counter() - t0
+    result: dict = {"job": asdict(job), "train_s": time.perf_counter() - t0, "med_cm": {}, "success": {}}
+    if job.method in OURS and "embedded" in config.segmenters:
+        result["embedded_weights_sha256"] = _embedded_digest()
+    _measure(job, config, model_dir, config.segmenters, result)
+    result["seconds"] = time.perf_counter() - t0
+    write_json(folder / "result.json", result)
+    return result
+
+
+def _model_dir(job: Job, root: Path) -> Path:
+    """Where the job's model lives: its own folder, or (distractor test) the plain job's."""
+    if job.variant == "distractors":  # trained as without them: share the plain job's model
+        return root / "jobs" / Job(job.task, job.method, job.train_size, job.seed).key / "model"
+    return root / "jobs" / job.key / "model"
+
+
+def _measure(job: Job, config: SweepConfig, model_dir: Path, segmenters, result: dict) -> None:
+    """Held-out MED and success on unseen scenes for each test segmenter, into ``result``."""
+    spec = load_task(job.task)
     heldout = load_dataset(heldout_path(job.task, config.heldout, Path(config.data_dir)), task=job.task)
     test_spec = robustness.with_distractors(spec, config.distractors) if job.variant == "distractors" else spec
     seeds = list(range(config.episode_seed, config.episode_seed + config.episodes))
-    result: dict = {"job": asdict(job), "train_s": train_s, "med_cm": {}, "success": {}}
-    if job.method in OURS and "embedded" in config.segmenters:
-        result["embedded_weights_sha256"] = _embedded_digest()
-    for segmenter, policy in load_policies(job.method, model_dir, config.segmenters).items():
+    for segmenter, policy in load_policies(job.method, model_dir, segmenters).items():
         if job.variant != "distractors":  # the held-out demonstrations hold no distractors: MED as without
             result["med_cm"][segmenter] = heldout_med(policy, spec, heldout, seed=job.seed)
         if seeds:
             result["success"][segmenter] = success_episodes(policy, test_spec, seeds, "unseen")
-    result["seconds"] = time.perf_counter() - t0
-    write_json(folder / "result.json", result)
+
+
+def _remeasure_embedded(job: Job, config: SweepConfig, root: Path, result: dict) -> dict:
+    """``result``, with its embedded-segmenter numbers measured again if they were measured with
+    weights other than the shipped ones (retrained, or trained on other renders): the model is
+    the same, its perception is not. The earlier numbers are kept under ``embedded_before``."""
+    if job.method not in OURS or "embedded" not in config.segmenters:
+        return result
+    digest = _embedded_digest()
+    if result.get("embedded_weights_sha256") == digest:
+        return result
+    t0 = time.perf_counter()
+    before = {"embedded_weights_sha256": result.get("embedded_weights_sha256"),
+              "med_cm": result["med_cm"].pop("embedded", None), "success": result["success"].pop("embedded", None)}
+    result.setdefault("embedded_before", []).append(before)
+    _measure(job, config, _model_dir(job, root), ["embedded"], result)
+    result["embedded_weights_sha256"] = digest
+    result["embedded_remeasure_s"] = time.perf_counter() - t0
+    write_json(root / "jobs" / job.key / "result.json", result)
     return result
 
 

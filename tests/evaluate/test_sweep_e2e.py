@@ -137,3 +137,33 @@ def test_the_ray_backend_without_ray_says_how_to_get_it(sweep, monkeypatch):
     monkeypatch.setitem(sys.modules, "ray", None)  # import ray -> ImportError
     with pytest.raises(LangcompoError, match="pip install ray"):
         run_sweep(config, root, backend="ray")
+
+
+def test_embedded_numbers_are_measured_again_for_other_segmenter_weights(sweep, tmp_path, monkeypatch):
+    """A job of ours measured with earlier embedded weights: only its embedded numbers are redone,
+    the earlier ones kept; with the current weights nothing is redone."""
+    import shutil
+
+    from langcompo.evaluate import jobs
+    from langcompo.io import read_json, write_json
+
+    config, root, _ = sweep
+    job = Job("ball_in_box", "ours", 3, 0)
+    wanted = replace(config, segmenters=("oracle", "embedded"))
+    folder = tmp_path / "jobs" / job.key
+    shutil.copytree(root / "jobs" / job.key, folder)
+    write_json(folder / "job.json", jobs._job_settings(job, wanted))
+    old = read_json(folder / "result.json")
+    stale = {**old, "embedded_weights_sha256": "0" * 64,
+             "med_cm": {**old["med_cm"], "embedded": {"mean": -1.0}}, "success": {**old["success"], "embedded": {"rate": -1.0}}}
+    write_json(folder / "result.json", stale)
+    result = run_job(job, wanted, tmp_path)
+    assert result["embedded_weights_sha256"] == jobs._embedded_digest()
+    assert result["embedded_before"] == [{"embedded_weights_sha256": "0" * 64, "med_cm": {"mean": -1.0}, "success": {"rate": -1.0}}]
+    assert result["med_cm"]["oracle"] == old["med_cm"]["oracle"]  # the oracle's numbers stay
+    med = result["med_cm"]["embedded"]
+    assert len(med["per_demo"]) == config.heldout and 0 < med["mean"] < 100
+    assert len(result["success"]["embedded"]["episodes"]) == config.episodes
+    assert read_json(folder / "result.json") == jobs.read_json_roundtrip(result)
+    monkeypatch.setattr(jobs, "_measure", lambda *a, **k: pytest.fail("measured again with the same weights"))
+    assert run_job(job, wanted, tmp_path) == read_json(folder / "result.json")
