@@ -470,7 +470,7 @@ def run_episode(run: Run, env, prompts: list[str] | None, segmenter_name: str, s
     """Observe the env's current scene, generate a trajectory and execute it."""
     from langcompo.segment import build_segmenter
     from langcompo.sim.demos import observe
-    from langcompo.sim.executor import ExecutorConfig, execute
+    from langcompo.sim.executor import execute, executor_config
 
     t0 = time.perf_counter()
     if run.volume:
@@ -484,7 +484,7 @@ def run_episode(run: Run, env, prompts: list[str] | None, segmenter_name: str, s
     prompts = prompts or slot_prompts(run.spec, [i.category for i in env.unwrapped.slot_instances])
     result = run.generate(image, prompts, segmenter, coarse=coarse, seed=seed)
     pos, quat, grip = result.poses()
-    done = execute(env, pos, quat, grip, ExecutorConfig(settle_steps=run.spec.settle_steps), record_video=record_video)
+    done = execute(env, pos, quat, grip, executor_config(run.spec), record_video=record_video)
     return Episode(done.success, done.info, result, image, done.frames, time.perf_counter() - t0, done.tcp_pos, prompts)
 
 
@@ -736,7 +736,7 @@ def run_demo(out_dir: Path, model: Path = SHIPPED, example: Path = EXAMPLE, vide
     """
     from langcompo.segment import build_segmenter
     from langcompo.segment.builder import DEFAULT_EMBEDDED_WEIGHTS
-    from langcompo.sim.executor import ExecutorConfig, execute
+    from langcompo.sim.executor import execute, executor_config
     from langcompo.sim.layout import Layout
 
     run = Run.load(model)
@@ -756,7 +756,7 @@ def run_demo(out_dir: Path, model: Path = SHIPPED, example: Path = EXAMPLE, vide
         result = run.generate(image, meta["prompts"], segmenter, seed=meta["seed"])
         write_generation(out_dir, result, run.spec, image, meta["prompts"])
         pos, quat, grip = result.poses()
-        done = execute(env, pos, quat, grip, ExecutorConfig(settle_steps=run.spec.settle_steps), record_video=video)
+        done = execute(env, pos, quat, grip, executor_config(run.spec), record_video=video)
         seconds = time.perf_counter() - t0
     finally:
         env.close()
@@ -939,15 +939,6 @@ def write_scan_figure(path: Path, rows: list, spec: TaskSpec) -> Path:
     return write_mesh_figure(path, meshes, bounds)
 
 
-# Steps a 3-D (6-DoF) trajectory's piece holds its last pose before the gripper acts (2-D tasks: 4).
-# The demonstrations record the TCP as the pd_ee_pose controller moved it, which lags the
-# demonstrator's targets (at the handle grasp by about 0.4 cm and 10-25 degrees of rotation), and
-# executing those poses lags once more: after 4 steps the TCP stopped about 1 cm short of the handle
-# in the drawers that did not open. Holding lets it converge onto the predicted grasp pose: 5 / 7 / 8
-# of 10 novel configurations with 4 / 12 / 25 steps (training seed 0, BENCHMARKS.md).
-VOLUME_HOLD_STEPS = 25
-
-
 @dataclass
 class VolumeResult:
     """One 3-D generation: the trajectory and the scan and reconstruction it came from."""
@@ -1044,13 +1035,12 @@ def _run_volume_episode(run: Run, env, record_video: bool, seed: int, t0: float)
     """Scan the env's scene (robot hidden), generate from the scan and execute."""
     from langcompo.sim.demos import observe
     from langcompo.sim.envs import slot_segmentation_ids
-    from langcompo.sim.executor import ExecutorConfig, execute
+    from langcompo.sim.executor import execute, executor_config
     from langcompo.sim.scan import capture_scan
 
     image, _, _, _ = observe(env, run.spec)
     scan = capture_scan(env, run.spec.scan, slot_segmentation_ids(env))
     result = generate_from_scan(run, scan, seed=seed)
     pos, quat, grip = result.poses()
-    config = ExecutorConfig(hold_steps=VOLUME_HOLD_STEPS, settle_steps=run.spec.settle_steps)
-    done = execute(env, pos, quat, grip, config, record_video=record_video)
+    done = execute(env, pos, quat, grip, executor_config(run.spec), record_video=record_video)
     return Episode(done.success, done.info, result, image, done.frames, time.perf_counter() - t0, done.tcp_pos, list(run.spec.prompts))

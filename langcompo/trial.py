@@ -575,7 +575,7 @@ class TrialSession:
         ``video``, ``rollout.mp4`` are written there. Ctrl-C (KeyboardInterrupt) during execution
         marks the scene interrupted and propagates.
         """
-        from langcompo.sim.executor import ExecutorConfig, execute
+        from langcompo.sim.executor import execute, executor_config
 
         if len(prompts) != len(self.spec.slots):
             raise LangcompoError(
@@ -596,7 +596,7 @@ class TrialSession:
             placed_before = self._placed(list(prompts))
             pos, quat, grip = result.poses()
             try:
-                done = execute(self.env, pos, quat, grip, ExecutorConfig(settle_steps=self.spec.settle_steps), record_video=video and out_dir is not None)
+                done = execute(self.env, pos, quat, grip, executor_config(self.spec), record_video=video and out_dir is not None)
             except KeyboardInterrupt:
                 scene.interrupted = True
                 raise

@@ -14,6 +14,13 @@ slots:
 phases: {withdraw: 12, orient: 25, approach_handle: 15, grasp_handle: 8, pull: 25, release_handle: 8, back_off: 12, rise: 20,
          approach_box: 25, descend: 20, grasp: 8, lift: 15, transport: 25, lower: 15, release: 8, retreat: 10}
 settle_steps: 25
+# Executor steps a piece holds its last pose before the gripper acts (2-D tasks: the default 4).
+# The demonstrations record the TCP as the pd_ee_pose controller moved it, which lags the
+# demonstrator's targets (at the handle grasp by about 0.4 cm and 10-25 degrees of rotation), and
+# executing those poses lags once more: after 4 steps the TCP stopped about 1 cm short of the handle
+# in the drawers that did not open. Holding lets it converge onto the predicted grasp pose: 5 / 7 / 8
+# of 10 novel configurations with 4 / 12 / 25 steps (training seed 0, BENCHMARKS.md).
+hold_steps: 25
 camera: {width: 128, height: 128, eye: [-0.24, -0.03, 0.62], target: [0.05, -0.03, 0.02], fov: 50.0}
 # Depth scans (robot hidden) fused into one world-frame point cloud; the distance field's grid
 # covers lo..hi; occupancy = distance < epsilon.

@@ -50,7 +50,7 @@ def success_episodes(policy: Policy, spec: TaskSpec, seeds: list[int], split: st
     the oracle resolves them by slot (the spec's slot order is the segmentation's).
     """
     from langcompo.sim.demos import observe
-    from langcompo.sim.executor import ExecutorConfig, execute
+    from langcompo.sim.executor import execute, executor_config
     from langcompo.sim.runtime import make_task_env
 
     env = make_task_env(spec, split)
@@ -71,7 +71,7 @@ def success_episodes(policy: Policy, spec: TaskSpec, seeds: list[int], split: st
                     rows.append({"seed": seed, "success": False, "error": str(exc), "seconds": time.perf_counter() - t0})
                     advance(1)
                     continue
-                done = execute(env, pos, quat, grip, ExecutorConfig(settle_steps=spec.settle_steps))
+                done = execute(env, pos, quat, grip, executor_config(spec))
                 rows.append({"seed": seed, "success": bool(done.success), "seconds": time.perf_counter() - t0})
                 advance(1, ok=sum(r["success"] for r in rows))
     finally:

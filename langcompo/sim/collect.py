@@ -18,7 +18,7 @@ from langcompo.errors import LangcompoError
 from langcompo.progress import progress_bar
 from langcompo.sim.dataset import Dataset, append_demo, finish, load_dataset, open_for_writing
 from langcompo.sim.demos import record_mplib, record_scripted
-from langcompo.sim.executor import ExecutorConfig, execute
+from langcompo.sim.executor import ExecutorConfig, execute, executor_config
 from langcompo.sim.layout import Layout, sample_layouts
 from langcompo.sim.objects import load_instances
 from langcompo.sim.runtime import make_task_env
@@ -136,7 +136,7 @@ def replay(dataset_path: Path, limit: int | None = None, instances_file: Path | 
     """Run recorded TCP trajectories through the common executor; report ManiSkill's success."""
     dataset = load_dataset(dataset_path)
     spec = load_task(dataset.task)
-    config = config or ExecutorConfig(settle_steps=spec.settle_steps)
+    config = config or executor_config(spec)
     env, _ = _envs(spec, dataset.split, instances_file)
     results = []
     count = len(dataset) if limit is None else min(limit, len(dataset))

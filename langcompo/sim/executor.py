@@ -31,6 +31,11 @@ class ExecutorConfig(Config):
         check(self.hold_steps >= 0 and self.gripper_steps >= 1 and self.settle_steps >= 0, "executor steps must be non-negative")
 
 
+def executor_config(spec) -> ExecutorConfig:
+    """The task's tracking parameters (``spec``: a :class:`~langcompo.sim.spec.TaskSpec`)."""
+    return ExecutorConfig(hold_steps=spec.hold_steps, settle_steps=spec.settle_steps)
+
+
 @dataclass
 class Segment:
     """A piece of trajectory tracked with one gripper state; ``then_gripper`` is issued after it."""

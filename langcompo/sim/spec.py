@@ -82,6 +82,9 @@ class TaskSpec:
     settle_steps: int = 20
     instances: str = "instances.yaml"
     scan: ScanSpec | None = None
+    # Executor steps on a piece's last pose before the gripper acts (ExecutorConfig.hold_steps):
+    # how a trajectory is executed, not what the data is, so it is left out of the digest.
+    hold_steps: int = 4
 
     @property
     def T(self) -> int:  # noqa: N802 - the paper's symbol
@@ -100,6 +103,7 @@ class TaskSpec:
     def digest(self) -> str:
         """A short hash of the spec, stored in datasets and models to detect a changed task."""
         data = asdict(self)
+        data.pop("hold_steps")  # execution only: datasets and models stay valid when it changes
         if data.get("scan") is None:  # specs without a scan hash as they did before it existed
             data.pop("scan", None)
         return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16]
@@ -143,6 +147,8 @@ def load_task(name: str) -> TaskSpec:
             raise TaskError(f"task {name}: slot {slot.name!r} has role {slot.role!r}, expected pick or place")
         if slot.x[0] > slot.x[1] or slot.y[0] > slot.y[1]:
             raise TaskError(f"task {name}: slot {slot.name!r} has an empty position range")
+    if spec.hold_steps < 0:
+        raise TaskError(f"task {name}: hold_steps must be >= 0")
     if spec.demonstrator not in ("scripted", "mplib"):
         raise TaskError(f"task {name}: demonstrator must be scripted or mplib")
     return spec

@@ -23,6 +23,18 @@ def test_all_tasks_load_with_consistent_lengths():
         assert spec.digest == load_task(name).digest
 
 
+def test_hold_steps_set_execution_and_leave_the_digest_alone():
+    from dataclasses import replace
+
+    from langcompo.sim.executor import executor_config
+
+    bib, drawer = load_task("ball_in_box"), load_task("box_in_drawer")
+    assert (bib.hold_steps, drawer.hold_steps) == (4, 25)
+    assert executor_config(drawer).hold_steps == 25 and executor_config(drawer).settle_steps == drawer.settle_steps
+    assert replace(bib, hold_steps=12).digest == bib.digest  # datasets and models stay valid
+    assert replace(bib, settle_steps=bib.settle_steps + 1).digest != bib.digest
+
+
 def test_unknown_task_names_the_available_ones():
     with pytest.raises(TaskError, match="unknown task 'nope'.*ball_in_box"):
         load_task("nope")
