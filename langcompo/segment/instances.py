@@ -43,11 +43,15 @@ class InstanceConfig(Config):
     min_pixels: int = 6
     erode: int = 1  # pixels trimmed off a component's border before reading its colour (edges blend)
     min_colour_posterior: float = 0.25  # a component "has" the prompted colour above this posterior
+    # Parts of a colour prompt's region smaller than this fraction of its largest component are
+    # fragments (a shaded edge the prompt's mask split off an object), never an object of their own.
+    min_part_fraction: float = 0.2
 
     def validate(self) -> None:
         check(self.min_pixels >= 1, "min_pixels must be >= 1")
         check(self.erode >= 0, "erode must be >= 0")
         check(0.0 < self.min_colour_posterior < 1.0, "min_colour_posterior must be in (0, 1)")
+        check(0.0 <= self.min_part_fraction < 1.0, "min_part_fraction must be in [0, 1)")
 
 
 def components(mask: np.ndarray, min_pixels: int) -> list[np.ndarray]:
@@ -158,12 +162,19 @@ class InstanceSelector:
 
         Components first, each named by its median colour (robust to shading); if none has the
         colour, instances that touch may have merged into one component, so the region's pixels
-        are classified one by one and the largest connected patch of the colour is kept.
+        are classified one by one and the largest connected patch of the colour is kept. Neither
+        may be a fragment (``min_part_fraction`` of the region's largest component): in a trial
+        scene the edge of a grey box, split off by the prompt's mask and shaded greyer than the
+        box, had been kept as the grey box.
         """
         if not region.any():
             return None
         c, least = self.colours.names.index(colour), self.config.min_colour_posterior
         parts = components(region, self.config.min_pixels)
+        if not parts:
+            return None
+        smallest = self.config.min_part_fraction * int(parts[0].sum())  # parts: largest first
+        parts = [p for p in parts if p.sum() >= smallest]
         scored = [(float(self.colours.posterior(lab)[c]), k) for k, p in enumerate(parts)
                   if (lab := median_lab(image, p, self.config.erode)) is not None]
         score, best = max(scored, default=(0.0, -1))
@@ -173,7 +184,7 @@ class InstanceSelector:
         pixels[region] = self.colours.posterior(_lab(image[region]))[:, c] >= least  # [N] per pixel
         pixels = cv2.morphologyEx(pixels.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)).astype(bool)
         patches = components(pixels, self.config.min_pixels)
-        return patches[0] if patches else None
+        return patches[0] if patches and patches[0].sum() >= smallest else None
 
     def segment(self, image: np.ndarray, prompts: list[str]) -> SegmentationResult:
         specs = [self.vocabulary.parse(p) for p in prompts]

@@ -75,7 +75,7 @@ def colours() -> ColourModel:
 
 def test_defaults_are_pinned():
     cfg = InstanceConfig()
-    assert (cfg.min_pixels, cfg.erode, cfg.min_colour_posterior) == (6, 1, 0.25)
+    assert (cfg.min_pixels, cfg.erode, cfg.min_colour_posterior, cfg.min_part_fraction) == (6, 1, 0.25, 0.2)
     with pytest.raises(ValueError, match="min_colour_posterior"):
         InstanceConfig(min_colour_posterior=1.0)
 
@@ -120,6 +120,23 @@ def test_touching_instances_of_two_colours_are_split(colours):
     result = InstanceSelector(SemanticStub(union, colours)).segment(image, ["green box"])
     ys, xs = np.nonzero(result.masks[0])
     assert result.found[0] and xs.min() >= 30 and 300 <= result.masks[0].sum() <= 441
+
+
+def test_a_fragment_split_off_an_object_is_not_taken_for_it(colours):
+    """A blue box whose colour is a little off, and a 3x3 fragment of purer blue beside it (its
+    shaded edge, split off by the mask): "blue box" takes the box, and a region of fragments only
+    matches nothing."""
+    image, union = scene([("box", "blue", (24, 32), 10)])
+    off = (0.8 * np.asarray(rendered("blue")) + 0.2 * np.asarray(rendered("purple"))).astype(np.uint8)
+    image[union["box"]] = off
+    fragment = np.zeros_like(union["box"])
+    fragment[30:35, 40:45] = True  # 5x5: 3x3 left after the 1 px erosion
+    image[fragment] = rendered("blue")
+    region = union["box"] | fragment
+    result = InstanceSelector(SemanticStub({"box": region}, colours)).segment(image, ["blue box"])
+    assert result.found[0] and result.masks[0].sum() == union["box"].sum()
+    assert InstanceSelector(SemanticStub({"box": region}, colours), config=InstanceConfig(min_part_fraction=0.0)).segment(
+        image, ["blue box"]).masks[0].sum() == fragment.sum()  # the rule is what keeps the box
 
 
 def test_only_semantic_segmenters_are_wrapped_and_perceive_uses_it(colours):
