@@ -323,7 +323,7 @@ def segmenter_train(
     steps: int = typer.Option(2500, help="Training steps from scratch (the shipped weights: 2500)."),
     finetune_steps: int = typer.Option(1000, help="Fine-tuning steps with hard negatives after them (the shipped weights: 1000; 0: none)."),
     seed: int = typer.Option(0),
-    threads: int = typer.Option(1, help="Torch threads (2 on a quiet 2-core machine: about twice as fast; slower under contention)."),
+    threads: int = typer.Option(2, help="Torch threads: 2 take about 45 min on a quiet 2-core machine, 1 about twice as long (but less slowed by other jobs)."),
 ) -> None:
     """Reproduce the shipped embedded segmenter: render scenes, train, fine-tune, evaluate on unseen instances."""
     from langcompo.pipeline import train_segmenter
