@@ -198,5 +198,5 @@ def test_box_in_drawer_spec_has_a_small_grid_and_other_specs_hash_without_scan()
     import json
     from dataclasses import asdict
 
-    legacy = {k: v for k, v in asdict(other).items() if k != "scan"}
+    legacy = {k: v for k, v in asdict(other).items() if k not in ("scan", "hold_steps")}  # fields added later
     assert other.digest == hashlib.sha256(json.dumps(legacy, sort_keys=True).encode()).hexdigest()[:16]
