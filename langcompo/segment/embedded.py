@@ -20,15 +20,15 @@ prompt is *found* when its presence probability passes ``presence_threshold`` an
 Vocabulary anchoring. The FiLM MLP has only seen the embeddings of the vocabulary's training
 prompts (26 phrasings, bare and with each colour word: 325 points of a 384-d sphere); a new
 wording lands elsewhere on the sphere, where the MLP extrapolates. How well it does so varied
-from one training run to the next: "bin" and "tray" (held-out phrasings of box) reached IoU 0.93
-and 0.90 with one run's weights and 0.00 with the next one's, trained the same way on other
+from one training run to the next: "bin" and "tray" (held-out phrasings of box) reached IoU 0.87
+and 0.96 with one run's weights and 0.00 with the next one's, trained the same way on other
 renders. So a prompt's embedding ``e`` is replaced by an attention-weighted mixture of the
 training prompts' embeddings ``a_k``: ``normalise(sum_k softmax_k(<e, a_k> / tau) a_k)``, with
 ``tau = anchor_temperature``. For a training prompt this is (almost) its own embedding, so
 training needs no change; a new wording becomes a mixture of the trained prompts nearest to it
 under the sentence encoder, a point the network was trained near. On the unseen-instance
-renders it raised held-out phrasings from 0.79 to 0.91 mIoU and left the default prompts'
-(0.97) and absent-object rejection (1.00) as they were. The price: any prompt now reads as its
+renders it raised held-out phrasings from 0.81 to 0.94 mIoU and left the default prompts'
+(0.97) and absent-object rejection (1.00) as they were (BENCHMARKS.md). The price: any prompt now reads as its
 nearest trained prompts ("banana" as "orange cup"), so whether it is found is up to the image.
 """
 
