@@ -241,7 +241,8 @@ def cache_scenes(path, scenes: Callable[[int], Iterator[Any]], n: int) -> list[A
         meta = json.loads(f.attrs.get("objects", "[]"))[:done]
         with progress_bar(f"render {path.name}", n) as advance:
             advance(done)
-            for k, sample in enumerate(scenes(done), start=done):
+            # A complete cache never starts the renderer: a generator's first scene builds the env.
+            for k, sample in enumerate(scenes(done) if done < n else (), start=done):
                 if k >= n:
                     break
                 if "images" not in f:

@@ -54,6 +54,8 @@ def test_cache_resumes_from_its_last_checkpoint(tmp_path, monkeypatch):
 
     out = cache_scenes(path, counting, 20)
     assert calls == [10]  # resumed from the checkpoint at 10, not from 0
+    again = cache_scenes(path, counting, 20)
+    assert calls == [10] and len(again) == 20  # a complete cache renders nothing
     ref = cache_scenes(tmp_path / "ref.h5", _fake(), 20)
     for a, b in zip(out, ref):
         np.testing.assert_array_equal(a.image, b.image)
