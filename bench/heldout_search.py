@@ -26,7 +26,7 @@ import numpy as np
 from bench._search_options import add_search_option, with_search_overrides
 from langcompo.evaluate.data import HELDOUT_SEED, ensure_dataset, heldout_path
 from langcompo.evaluate.policies import Observation
-from langcompo.pipeline import Run, demo_prompts, torch_threads
+from langcompo.pipeline import SHIPPED, Run, demo_prompts, torch_threads
 from langcompo.segment import build_segmenter
 from langcompo.segment.base import PromptNotFoundError
 from langcompo.sim.dataset import load_dataset
@@ -77,7 +77,7 @@ def measure(run: Run, heldout_file: Path, segmenter: str = "oracle") -> list[dic
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--run", type=Path, default=Path("tasks/models/ball_in_box"), help="A trained 2-D run folder.")
+    parser.add_argument("--run", type=Path, default=SHIPPED, help="A trained 2-D run folder.")
     parser.add_argument("--heldout", type=int, default=10, help="Held-out demonstrations (the sweeps' default: 10).")
     parser.add_argument("--data-dir", type=Path, default=Path("data"))
     parser.add_argument("--segmenter", default="oracle", choices=["oracle", "embedded"])

@@ -89,7 +89,7 @@ def collect(
                     continue
                 episode_seed = seed * 100_000 + k
                 attempt = (
-                    record_scripted(env, spec, layout, episode_seed, ExecutorConfig(settle_steps=spec.settle_steps))
+                    record_scripted(env, spec, layout, episode_seed, executor_config(spec))
                     if spec.demonstrator == "scripted"
                     else record_mplib(plan_env, spec, layout, episode_seed)
                 )

@@ -47,7 +47,7 @@ PARKED = (2.0, 2.0)  # out of the camera's view
 CHECKPOINT_EVERY = 50  # scenes between cache checkpoints (an interrupted cache resumes from the last)
 # What the renders look like: bumped when the objects' geometry changes, so caches (and the
 # segmenters trained on them) of an older geometry are not reused. 1: bowls narrowing upwards
-# (the shipped weights' renders); 2: bowls widening upwards.
+# (earlier weights' renders); 2: bowls widening upwards (the shipped weights' renders).
 RENDERS_VERSION = 2
 
 
