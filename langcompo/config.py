@@ -36,6 +36,12 @@ class Config:
                 data[f.name] = value.to_dict()
         return data
 
+    def with_overrides(self: T, overrides: dict[str, Any]) -> T:
+        """A copy with ``overrides`` applied: a partial, nested dict (a CLI ``--config`` file, a
+        sweep's ``ours:``) whose unnamed fields keep this config's values, nested ones included.
+        (``from_dict`` of a partial dict would take a nested config's class defaults instead.)"""
+        return type(self).from_dict(deep_update(self.to_dict(), overrides))
+
     @classmethod
     def from_dict(cls: type[T], data: dict[str, Any]) -> T:
         """Build from :meth:`to_dict` output; nested configs and tuples are rebuilt too."""
@@ -53,6 +59,14 @@ class Config:
                 value = tuple(value)
             kwargs[key] = value
         return cls(**kwargs)
+
+
+def deep_update(base: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:
+    """``base`` with ``overrides`` applied key by key; a dict meeting a dict is merged, not replaced."""
+    merged = dict(base)
+    for key, value in overrides.items():
+        merged[key] = deep_update(merged[key], value) if isinstance(value, dict) and isinstance(merged.get(key), dict) else value
+    return merged
 
 
 def check(condition: bool, message: str) -> None:

@@ -103,6 +103,14 @@ def torch_threads() -> Iterator[None]:
 # stride 3 succeeded 50/50 at 0.47 s per object.
 TASK_IMAGE_SIZE = (96, 96)
 TASK_STRIDE = 3
+# Latent relabeling keeps L = 8 candidates per demonstration within 2x the best error (inference
+# keeps 2 and uses the best). On pick_to_bowl (20 demonstrations, oracle masks, 50 scenes of seeds
+# 1000-1049, not the reported ones) L = 2 succeeded 39/50 and 40/50 (two motion seeds), its grasps
+# spread 0.75-0.91 cm in x, and a ball grasped ~1 cm short slips; L = 8 succeeded 48/50 and 47/50
+# with a spread of 0.48-0.49 cm (`bench/relabel_candidates.py`, BENCHMARKS.md). ball_in_box went
+# from 47/50 to 50/50 there, cup_on_paper stayed 50/50. Relabeling takes about a minute.
+RELABEL_CANDIDATES = 8
+RELABEL_THRESHOLD = 2.0
 
 
 @dataclass
@@ -115,7 +123,10 @@ class PipelineConfig(Config):
     segmenter: str = "embedded"  # backend that segments the demonstration images
     scene_model: SceneModelConfig = field(default_factory=lambda: SceneModelConfig(image_size=TASK_IMAGE_SIZE))
     scene_train: SceneTrainConfig = field(default_factory=SceneTrainConfig)
-    search: SearchConfig = field(default_factory=lambda: SearchConfig(score_stride=TASK_STRIDE, refine_stride=TASK_STRIDE))
+    search: SearchConfig = field(default_factory=lambda: SearchConfig(
+        score_stride=TASK_STRIDE, refine_stride=TASK_STRIDE,
+        relabel_candidates=RELABEL_CANDIDATES, relabel_threshold=RELABEL_THRESHOLD,
+    ))
     motion: MotionTrainConfig = field(default_factory=MotionTrainConfig)
     seed: int = 0
 
@@ -858,15 +869,16 @@ class VolumePipelineConfig(Config):
 
 
 def pipeline_config(task: str, data: dict) -> PipelineConfig | VolumePipelineConfig:
-    """The config class the task trains with, from a JSON dict (the CLI's options merged in).
-
-    For a 3-D task the 2-D options (perception, segmenter) do not apply and are dropped.
+    """The config the task trains with: its defaults with a partial JSON dict applied (the CLI's
+    ``--config`` file and options; fields it does not name, nested ones too, keep the task's
+    defaults, e.g. the search strides). For a 3-D task the 2-D options (perception, segmenter) do
+    not apply and are dropped.
     """
     spec = load_task(task)
     if spec.scan is None:
-        return PipelineConfig.from_dict(data)
+        return PipelineConfig().with_overrides(data)
     data = {k: v for k, v in data.items() if k not in ("perception", "segmenter")}
-    return VolumePipelineConfig.from_dict(data)
+    return VolumePipelineConfig().with_overrides(data)
 
 
 def volume_inputs(dataset: Dataset) -> VolumeInputs:

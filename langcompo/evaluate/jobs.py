@@ -157,7 +157,7 @@ def _method_config(job: Job, config: SweepConfig):
     from langcompo.pipeline import PipelineConfig
 
     if job.method in OURS:
-        return PipelineConfig.from_dict(_ours_overrides(job, config))
+        return PipelineConfig().with_overrides(_ours_overrides(job, config))
     overrides = dict(config.baselines.get(job.method, {}))
     if job.method == "dino_film":
         overrides["dino_path"] = config.dino_path
@@ -198,11 +198,22 @@ def _train_baseline(job: Job, config: SweepConfig, data: Dataset, model_dir: Pat
                    _method_config(job, config), out_dir=model_dir, seed=job.seed)
 
 
+# The sweep file's override dicts as written: what they change is in ``resolved_config``, so
+# spelling out a value equal to the default (e.g. pinning an older default) is the same job.
+_RAW_OVERRIDES = ("ours", "baseline")
+
+
+def _same_job(stored: dict, wanted: dict) -> bool:
+    """Whether a job folder's ``job.json`` holds the job of ``wanted`` (JSON form)."""
+    rest = lambda s: {k: v for k, v in s.items() if k not in _RAW_OVERRIDES}  # noqa: E731
+    return rest(stored) == rest(wanted)
+
+
 def _same_settings(finished: dict, wanted: dict) -> bool:
-    """Whether a finished job's settings give ``wanted``'s result: equal, except that it may have
-    been measured with more test segmenters than asked for."""
+    """Whether a finished job's settings give ``wanted``'s result: the same job, except that it
+    may have been measured with more test segmenters than asked for."""
     rest = lambda s: {k: v for k, v in s.items() if k != "segmenters"}  # noqa: E731
-    return rest(finished) == rest(wanted) and set(wanted["segmenters"]) <= set(finished["segmenters"])
+    return _same_job(rest(finished), rest(wanted)) and set(wanted["segmenters"]) <= set(finished["segmenters"])
 
 
 def _adopt(job: Job, config: SweepConfig, folder: Path, settings: dict) -> bool:
@@ -251,7 +262,7 @@ def run_job(job: Job, config: SweepConfig, root: str | Path) -> dict:
     if not (folder / "result.json").is_file() and _adopt(job, config, folder, settings):
         return _remeasure_embedded(job, config, root, read_json(folder / "result.json"))
     if (folder / "job.json").is_file():
-        if read_json(folder / "job.json") != read_json_roundtrip(settings):
+        if not _same_job(read_json(folder / "job.json"), read_json_roundtrip(settings)):
             raise LangcompoError(f"{folder} holds a job with other settings; use another sweep name or delete it")
         if (folder / "result.json").is_file():
             return _remeasure_embedded(job, config, root, read_json(folder / "result.json"))

@@ -8,6 +8,7 @@ lift the PSNR ceiling, and the search needs full-image, blurred-then-sharpened s
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
@@ -150,9 +151,18 @@ class SearchConfig(_Compact):
     ``refine_space``: what line 6 refines, the ``latents`` themselves (Algorithm 1) or the
     ``weights`` of their convex combination of the corner set (softmax-parametrised, so the latent
     stays inside the hull the motion model was trained on).
+
+    Latent relabeling (Sec. IV-C) runs the same search on every training image but keeps the top
+    ``relabel_candidates`` L per image within ``relabel_threshold`` * E_min (None: the inference
+    values ``max_candidates`` and ``threshold``), refining at least that many; the motion model
+    then trains on K x L pairs. Inference uses only the best candidate, so a large relabeling L
+    costs training time only (:meth:`for_relabel`).
     """
 
-    ADDED: ClassVar[dict[str, Any]] = {"surface_points": 4096, "free_points": 1024, "surface_band": 2, "refine_space": "latents"}
+    ADDED: ClassVar[dict[str, Any]] = {
+        "surface_points": 4096, "free_points": 1024, "surface_band": 2, "refine_space": "latents",
+        "relabel_candidates": None, "relabel_threshold": None,
+    }
 
     num_samples: int = 64
     preselect: int = 2
@@ -171,9 +181,13 @@ class SearchConfig(_Compact):
     free_points: int = 1024
     surface_band: int = 2
     refine_space: str = "latents"
+    relabel_candidates: int | None = None
+    relabel_threshold: float | None = None
 
     def validate(self) -> None:
         check(self.num_samples >= 1, "num_samples must be >= 1")
+        check(self.relabel_candidates is None or self.relabel_candidates >= 1, "relabel_candidates must be >= 1 (or None)")
+        check(self.relabel_threshold is None or self.relabel_threshold >= 1.0, "relabel_threshold must be >= 1 (or None)")
         check(self.refine_space in ("latents", "weights"), f"refine_space must be latents or weights, got {self.refine_space!r}")
         check(1 <= self.preselect <= self.num_samples, "need 1 <= preselect <= num_samples")
         check(1 <= self.max_candidates, "max_candidates must be >= 1")
@@ -186,3 +200,11 @@ class SearchConfig(_Compact):
         check(2 <= self.min_corners <= self.max_corners, "need 2 <= min_corners <= max_corners")
         check(self.surface_points >= 1 and self.free_points >= 0, "surface_points >= 1 and free_points >= 0")
         check(self.surface_band >= 1, "surface_band must be >= 1")
+
+    def for_relabel(self) -> SearchConfig:
+        """The search latent relabeling runs: L = ``relabel_candidates`` kept within
+        ``relabel_threshold`` * E_min, and at least L of the scored samples refined (at most all)."""
+        keep = self.relabel_candidates or self.max_candidates
+        threshold = self.threshold if self.relabel_threshold is None else self.relabel_threshold
+        refined = min(self.num_samples, max(self.preselect, keep))
+        return dataclasses.replace(self, max_candidates=keep, preselect=refined, threshold=threshold)

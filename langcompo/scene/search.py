@@ -384,10 +384,11 @@ def relabel(
 ) -> Latents:
     """Latent relabeling (Sec. IV-C): the search on every training image, K x L candidates.
 
-    Each image gets exactly L = ``max_candidates`` candidates [L, N, d_z]: where Algorithm 1 kept
-    fewer, the kept ones repeat (cycled), so the motion model sees each valid alternative.
+    The search is ``config.for_relabel()`` (L = ``relabel_candidates``, else ``max_candidates``).
+    Each image gets exactly L candidates [L, N, d_z]: where Algorithm 1 kept fewer, the kept ones
+    repeat (cycled), so the motion model sees each valid alternative.
     """
-    config = config or SearchConfig()
+    config = (config or SearchConfig()).for_relabel()
     rng = np.random.default_rng(seed)
     targets, masks = _training_targets(model, inputs, config, seed)
     zs, errs = [], []

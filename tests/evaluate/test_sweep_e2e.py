@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from langcompo.errors import LangcompoError
-from langcompo.evaluate.jobs import Job, SweepConfig, _same_settings, manifest, run_job
+from langcompo.evaluate.jobs import Job, SweepConfig, _job_settings, _same_job, _same_settings, manifest, read_json_roundtrip, run_job
 from langcompo.evaluate.sweep import run_sweep
 
 CI_MANIFEST = Path(__file__).resolve().parents[2] / "tasks" / "sweeps" / "ci.yaml"
@@ -100,6 +100,19 @@ def test_adoption_needs_equal_settings_and_covers_fewer_segmenters():
     assert _same_settings(base, {**base, "segmenters": ["oracle"]})
     assert not _same_settings({**base, "segmenters": ["oracle"]}, base)
     assert not _same_settings(base, {**base, "episodes": 21})
+
+
+def test_pinning_an_older_default_keeps_the_finished_jobs():
+    """Table I pins relabeling at L = 2 (``ours: search: relabel_candidates: null``): the resolved
+    config is the one its jobs were measured with, so they are the same jobs; the default is not."""
+    table1 = SweepConfig.load(Path("tasks/sweeps/table1.yaml"))
+    job = next(j for j in manifest(table1) if j.method == "ours")
+    pinned = read_json_roundtrip(_job_settings(job, table1))
+    assert "relabel_candidates" not in pinned["resolved_config"]["search"]  # L = 2, as before the default
+    unpinned = read_json_roundtrip(_job_settings(job, SweepConfig.from_dict({**table1.to_dict(), "ours": {}})))
+    assert unpinned["resolved_config"]["search"]["relabel_candidates"] == 8
+    assert _same_job({**pinned, "ours": {}}, pinned)  # the override as written is not the job
+    assert not _same_job(unpinned, pinned)
 
 
 def test_the_ray_backend_dispatches_every_job(sweep, monkeypatch):

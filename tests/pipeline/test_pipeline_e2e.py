@@ -122,7 +122,7 @@ def test_shipped_model_runs_the_demo(tmp_path):
     from langcompo.pipeline import SHIPPED, run_demo
 
     run = Run.load(SHIPPED, task="ball_in_box")
-    assert run.header["demos"] == 20 and run.latents.z.shape[0] == 20
+    assert run.header["demos"] == 20 and run.latents.z.shape[:2] == (20, 8)  # relabeled with the default L
     report = run_demo(tmp_path / "demo")
     for name in ("panel.png", "trajectory.json", "trajectory.npz", "colorized.png"):
         assert (tmp_path / "demo" / name).is_file()

@@ -22,6 +22,17 @@ def test_search_defaults_are_pinned():
     c = SearchConfig()
     assert (c.num_samples, c.preselect, c.max_candidates, c.refine_steps) == (64, 2, 2, 20)
     assert (c.threshold, c.refine_lr, c.blur_sigma, c.min_corners) == (1.5, 0.02, 3.0, 3)
+    assert (c.relabel_candidates, c.relabel_threshold) == (None, None)
+
+
+def test_relabel_search_keeps_more_candidates_only_when_asked():
+    plain = SearchConfig()
+    assert plain.for_relabel() == plain  # None: relabeling keeps what inference keeps
+    r = SearchConfig(preselect=2, relabel_candidates=8, relabel_threshold=2.0).for_relabel()
+    assert (r.max_candidates, r.preselect, r.threshold) == (8, 8, 2.0)  # at least L refined
+    assert SearchConfig(preselect=12, relabel_candidates=4).for_relabel().preselect == 12
+    assert "relabel_candidates" not in plain.to_dict()  # earlier configs keep their JSON form
+    assert SearchConfig.from_dict(SearchConfig(relabel_candidates=8).to_dict()).relabel_candidates == 8
 
 
 @pytest.mark.parametrize(

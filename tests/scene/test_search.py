@@ -64,6 +64,16 @@ def test_relabel_gives_k_by_l_candidates(trained, scenes, corners):
     assert psnr(latents.errors[:, 0]).mean() > 30.0
 
 
+def test_relabel_keeps_relabel_candidates_per_image(trained, scenes, corners):
+    train = scenes[1]
+    config = SearchConfig(relabel_candidates=4, relabel_threshold=3.0)
+    latents = relabel(trained, train.inputs, corners, config, seed=0)
+    assert latents.z.shape == (12, 4, 2, 8)
+    assert np.all(np.diff(latents.errors, axis=1) >= 0)  # best first
+    distinct = [len({row.tobytes() for row in latents.z[k]}) for k in range(12)]
+    assert max(distinct) > 2  # more alternatives than inference's L = 2 survive the threshold
+
+
 def test_held_out_search_masks_and_psnr(trained, scenes, corners):
     _, train, test = scenes
     relabeled = psnr(relabel(trained, train.inputs, corners, SearchConfig(), seed=0).errors[:, 0]).mean()
