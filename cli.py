@@ -107,7 +107,7 @@ def train(
     perception: str = typer.Option("segmenter", help="segmenter (prompts -> colorized images) or rgb (images + coarse masks)."),
     segmenter: str = typer.Option("embedded", help="Backend that segments the demonstration images: embedded, grounded-sam, oracle."),
     seed: int = typer.Option(0, help="Training seed."),
-    config: Path | None = typer.Option(None, help="A JSON PipelineConfig overriding the defaults."),
+    config: Path | None = typer.Option(None, help="A JSON PipelineConfig, possibly partial: fields it does not name (nested ones too) keep the task's defaults."),
 ) -> None:
     """Segment the demonstrations, train the scene model, relabel the latents, train the motion model."""
     import json

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import typing
-from typing import Any, ClassVar, TypeVar
+from typing import Any, ClassVar, Self, TypeVar
 
 T = TypeVar("T", bound="Config")
 
@@ -36,7 +36,7 @@ class Config:
                 data[f.name] = value.to_dict()
         return data
 
-    def with_overrides(self: T, overrides: dict[str, Any]) -> T:
+    def with_overrides(self, overrides: dict[str, Any]) -> Self:
         """A copy with ``overrides`` applied: a partial, nested dict (a CLI ``--config`` file, a
         sweep's ``ours:``) whose unnamed fields keep this config's values, nested ones included.
         (``from_dict`` of a partial dict would take a nested config's class defaults instead.)"""

@@ -205,8 +205,8 @@ _RAW_OVERRIDES = ("ours", "baseline")
 
 def _same_job(stored: dict, wanted: dict) -> bool:
     """Whether a job folder's ``job.json`` holds the job of ``wanted`` (JSON form)."""
-    rest = lambda s: {k: v for k, v in s.items() if k not in _RAW_OVERRIDES}  # noqa: E731
-    return rest(stored) == rest(wanted)
+    stored, wanted = ({k: v for k, v in s.items() if k not in _RAW_OVERRIDES} for s in (stored, wanted))
+    return stored == wanted
 
 
 def _same_settings(finished: dict, wanted: dict) -> bool:

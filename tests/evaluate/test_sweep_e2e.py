@@ -16,7 +16,16 @@ import numpy as np
 import pytest
 
 from langcompo.errors import LangcompoError
-from langcompo.evaluate.jobs import Job, SweepConfig, _job_settings, _same_job, _same_settings, manifest, read_json_roundtrip, run_job
+from langcompo.evaluate.jobs import (
+    Job,
+    SweepConfig,
+    _job_settings,
+    _same_job,
+    _same_settings,
+    manifest,
+    read_json_roundtrip,
+    run_job,
+)
 from langcompo.evaluate.sweep import run_sweep
 
 CI_MANIFEST = Path(__file__).resolve().parents[2] / "tasks" / "sweeps" / "ci.yaml"
