@@ -152,7 +152,9 @@ def _ours_overrides(job: Job, config: SweepConfig) -> dict:
 
 
 def _method_config(job: Job, config: SweepConfig):
-    """The full config the job trains with: PipelineConfig for ours, the baseline's config otherwise."""
+    """The full config the job trains with: PipelineConfig for ours, the baseline's config
+    otherwise; the sweep's overrides on top of its defaults (nested fields it does not name keep
+    them, e.g. the FiLM baselines' ungated motion head)."""
     from langcompo.evaluate.baselines.config import config_class
     from langcompo.pipeline import PipelineConfig
 
@@ -161,7 +163,7 @@ def _method_config(job: Job, config: SweepConfig):
     overrides = dict(config.baselines.get(job.method, {}))
     if job.method == "dino_film":
         overrides["dino_path"] = config.dino_path
-    return config_class(job.method).from_dict(overrides)
+    return config_class(job.method)().with_overrides(overrides)
 
 
 def _training_data(job: Job, config: SweepConfig) -> Dataset:

@@ -124,6 +124,14 @@ def test_pinning_an_older_default_keeps_the_finished_jobs():
     assert not _same_job(unpinned, pinned)
 
 
+def test_a_baseline_override_keeps_the_defaults_it_does_not_name():
+    """A partial ``baselines:`` entry changes what it names only: CNN-FiLM's motion head stays ungated."""
+    config = SweepConfig.from_dict({"name": "t", "tasks": ["ball_in_box"], "methods": ["cnn_film"],
+                                    "baselines": {"cnn_film": {"motion": {"hidden": 32}}}})
+    resolved = _job_settings(manifest(config)[0], config)["resolved_config"]
+    assert resolved["motion"]["hidden"] == 32 and resolved["motion"]["gating"] is False
+
+
 def test_the_ray_backend_dispatches_every_job(sweep, monkeypatch):
     """Against a stand-in for ray's API (init/remote/wait/get): every job goes through it once."""
     config, root, _ = sweep
