@@ -31,17 +31,24 @@ from bench.grasp_error import measure, summarise
 from langcompo.motion import train_motion_model
 from langcompo.pipeline import SHIPPED, Run, observable_demos, scene_inputs
 from langcompo.scene import relabel
-from langcompo.sim.dataset import load_dataset
+from langcompo.sim.dataset import Dataset, load_dataset
+from langcompo.types import SceneInputs
 
 RESULTS = Path(__file__).parent / "results"
 
 
-def relabeled(run: Run, candidates: int, threshold: float, motion_seeds: list[int]) -> tuple[list[Run], float]:
-    """The run with its latents relabeled at L = ``candidates`` and one motion model per seed
-    (held in memory; the run folder is not touched), and the relabeling's seconds."""
+def training_inputs(run: Run) -> tuple[Dataset, SceneInputs]:
+    """The run's training demonstrations (collected if missing) and the scene model's inputs."""
     data_path = ensure_dataset(run.header["dataset"], run.task, "train", seed=0, uniform=False, demos=run.header["demos"])
     dataset, _ = observable_demos(load_dataset(data_path, task=run.task))
     inputs, _ = scene_inputs(dataset, run.spec, run.config)
+    return dataset, inputs
+
+
+def relabeled(run: Run, dataset: Dataset, inputs: SceneInputs, candidates: int, threshold: float,
+              motion_seeds: list[int]) -> tuple[list[Run], float]:
+    """The run with its latents relabeled at L = ``candidates`` and one motion model per seed
+    (held in memory; the run folder is not touched), and the relabeling's seconds."""
     search = dataclasses.replace(run.config.search, relabel_candidates=candidates, relabel_threshold=threshold)
     t0 = time.perf_counter()
     latents = relabel(run.scene, inputs, run.corners, search, seed=run.config.seed)
@@ -66,10 +73,11 @@ def main() -> None:
     args = parser.parse_args()
     run = Run.load(args.run)
     seeds = list(range(args.seed, args.seed + args.n))
+    dataset, inputs = training_inputs(run)
     rows = []
     for candidates in args.candidates:
         threshold = run.config.search.threshold if candidates <= 2 else args.threshold
-        runs, seconds = relabeled(run, candidates, threshold, args.motion_seeds)
+        runs, seconds = relabeled(run, dataset, inputs, candidates, threshold, args.motion_seeds)
         for motion_seed, variant in zip(args.motion_seeds, runs):
             scenes = measure(variant, seeds, "unseen", args.segmenter)
             offsets = np.array([s["grasp_offset_cm"] for s in scenes if "grasp_offset_cm" in s])  # [S, 3]
