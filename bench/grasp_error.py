@@ -22,9 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from bench._search_options import add_search_option, with_search_overrides
-from langcompo.pipeline import SHIPPED, Run, make_task_env, reset_episode, run_episode
-from langcompo.segment import build_segmenter
-from langcompo.segment.base import PromptNotFoundError
+from langcompo.pipeline import SHIPPED, Run, RunPlanner, make_task_env, observe_scene, reset_episode, run_episode
 from langcompo.sim.executor import gripper_state
 
 RESULTS = Path(__file__).parent / "results"
@@ -32,19 +30,18 @@ RESULTS = Path(__file__).parent / "results"
 
 def measure(run: Run, seeds: list[int], split: str, segmenter: str) -> list[dict]:
     """One row per scene: success, the pick object's category and the grasp offset in cm."""
-    shared = None if segmenter == "oracle" else build_segmenter(segmenter)
+    planner = RunPlanner(run, segmenter)
     env = make_task_env(run.spec, split, None)
     pick = next(k for k, slot in enumerate(run.spec.slots) if slot.role == "pick")
     rows = []
     try:
         for seed in seeds:
-            reset_episode(env, run.spec, seed, split, None, True if split == "train" else None)
+            layout = reset_episode(env, run.spec, seed, split, None, True if split == "train" else None)
             target = env.unwrapped.slot_actors[pick].pose.p[0].cpu().numpy().copy()  # [3] world frame
             category = env.unwrapped.slot_instances[pick].category
-            try:
-                episode = run_episode(run, env, None, segmenter, shared, seed=seed)
-            except PromptNotFoundError as exc:
-                rows.append({"seed": seed, "category": category, "success": False, "not_found": str(exc)})
+            episode = run_episode(env, run.spec, planner, observe_scene(env, run.spec, layout), seed)
+            if episode.not_found is not None:
+                rows.append({"seed": seed, "category": category, "success": False, "not_found": episode.not_found})
                 continue
             pos, _, grip = episode.result.poses()  # [T, 3], [T, 4], [T]
             closed = np.flatnonzero(gripper_state(grip) < 0)

@@ -8,17 +8,14 @@
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 
 from langcompo.evaluate.policies import Observation, Policy
 from langcompo.motion import med_cm, trajectory_poses
-from langcompo.pipeline import demo_prompts, reset_episode, slot_prompts, torch_threads
+from langcompo.pipeline import demo_prompts, run_episodes, torch_threads
 from langcompo.progress import progress_bar
 from langcompo.segment.base import PromptNotFoundError
 from langcompo.sim.dataset import Dataset
-from langcompo.sim.objects import load_instances
 from langcompo.sim.spec import TaskSpec
 
 
@@ -46,34 +43,9 @@ def heldout_med(policy: Policy, spec: TaskSpec, heldout: Dataset, seed: int = 0)
 def success_episodes(policy: Policy, spec: TaskSpec, seeds: list[int], split: str = "unseen") -> dict:
     """Execute ``policy`` on the scenes that ``seeds`` draw from ``split``; one row per episode.
 
-    A prompt that matches nothing fails its episode. The observation's prompts are the spec's, and
+    The episodes go through the one episode runner (:func:`~langcompo.pipeline.run_episodes`). A
+    prompt that matches nothing fails its episode. The observation's prompts are the slots', and
     the oracle resolves them by slot (the spec's slot order is the segmentation's).
     """
-    from langcompo.sim.demos import observe
-    from langcompo.sim.executor import execute, executor_config
-    from langcompo.sim.runtime import make_task_env
-
-    env = make_task_env(spec, split)
-    instances = load_instances(spec.instances_path())
-    rows = []
-    try:
-        with torch_threads(), progress_bar(f"execute {policy.name}", len(seeds)) as advance:
-            for seed in seeds:
-                t0 = time.perf_counter()
-                layout = reset_episode(env, spec, seed, split)
-                image, seg, _, ids = observe(env, spec)
-                prompts = slot_prompts(spec, [instances[p.instance].category for p in layout.slots])
-                lookup = dict(zip(prompts, ids.tolist()))
-                obs = Observation(image, seg, prompts, lambda p, lookup=lookup: [lookup[p]] if p in lookup else [])
-                try:
-                    pos, quat, grip = trajectory_poses(policy.predict(obs, seed=seed))
-                except PromptNotFoundError as exc:
-                    rows.append({"seed": seed, "success": False, "error": str(exc), "seconds": time.perf_counter() - t0})
-                    advance(1)
-                    continue
-                done = execute(env, pos, quat, grip, executor_config(spec))
-                rows.append({"seed": seed, "success": bool(done.success), "seconds": time.perf_counter() - t0})
-                advance(1, ok=sum(r["success"] for r in rows))
-    finally:
-        env.close()
-    return {"episodes": rows, "rate": float(np.mean([r["success"] for r in rows])) if rows else float("nan")}
+    summary, _ = run_episodes(policy, spec, seeds, split, f"execute {policy.name}", resolve="slots")
+    return {**summary, "rate": summary["success_rate"]}

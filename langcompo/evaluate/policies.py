@@ -1,9 +1,9 @@
 """Every evaluated method behind one interface: an observation in, a trajectory out.
 
 The methods (``METHODS``) are the paper's Table I rows: ours (the spatial and temporal mixtures of
-experts of ``pipeline.py``), ours without gating, and the end-to-end baselines of
+experts of :mod:`langcompo.pipeline`), ours without gating, and the end-to-end baselines of
 :mod:`langcompo.evaluate.baselines`. They are trained on the same demonstrations and executed by the
-same executor; only :meth:`Policy.predict` differs.
+same episode runner (:func:`langcompo.pipeline.run_episode`); only :meth:`Policy.plan` differs.
 
 An :class:`Observation` carries what each method may use: the scene image for all of them, plus,
 for ours, the prompts and a resolver of prompts to ground-truth actor ids (used only when the test
@@ -12,16 +12,12 @@ segmenter is the oracle; the embedded segmenter sees the image alone).
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Protocol
 
-import numpy as np
-
 from langcompo.evaluate.baselines import BASELINES, BaselinePolicy
-from langcompo.pipeline import Run
-from langcompo.types import Demo, Trajectory
+from langcompo.pipeline import Generation, Observation, Planned, Run, RunPlanner
+from langcompo.types import Trajectory
 
 OURS = ("ours", "ours_no_gating")
 METHODS = (*OURS, *BASELINES)
@@ -34,46 +30,28 @@ METHOD_LABELS = {
     "dino_film": "DINO-FiLM",
 }
 
-
-@dataclass
-class Observation:
-    """One scene as a method sees it.
-
-    image uint8 [H, W, 3]; segmentation int32 [H, W] (ground truth, for the oracle); prompts, one
-    per slot; resolve: prompt -> actor ids in ``segmentation``.
-    """
-
-    image: np.ndarray
-    segmentation: np.ndarray
-    prompts: list[str]
-    resolve: Callable[[str], list[int]]
-
-    @classmethod
-    def of_demo(cls, demo: Demo, prompts: list[str]) -> Observation:
-        ids = dict(zip(prompts, demo.slot_ids.tolist()))
-        return cls(demo.image, demo.segmentation, prompts, lambda p: [ids[p]] if p in ids else [])
+__all__ = ["METHODS", "METHOD_LABELS", "OURS", "BaselineAdapter", "Observation", "OursPolicy", "Policy", "load_policies"]
 
 
 class Policy(Protocol):
+    """A method under evaluation: a :class:`~langcompo.pipeline.Planner` with a name."""
+
     name: str
+
+    def plan(self, obs: Observation, seed: int = 0) -> Generation: ...
 
     def predict(self, obs: Observation, seed: int = 0) -> Trajectory: ...
 
 
-class OursPolicy:
+class OursPolicy(RunPlanner):
     """A trained :class:`Run`, segmenting test images with the oracle or the embedded segmenter."""
 
     def __init__(self, run: Run, name: str, segmenter: str) -> None:
-        from langcompo.segment import build_segmenter
-
-        self.run, self.name, self.segmenter = run, name, segmenter
-        self._shared = None if segmenter == "oracle" else build_segmenter(segmenter)
+        super().__init__(run, segmenter)
+        self.name = name
 
     def predict(self, obs: Observation, seed: int = 0) -> Trajectory:
-        from langcompo.segment import build_segmenter
-
-        seg = build_segmenter("oracle", segmentation=obs.segmentation, resolve=obs.resolve) if self._shared is None else self._shared
-        return self.run.generate(obs.image, obs.prompts, seg, seed=seed).trajectory
+        return self.plan(obs, seed).trajectory
 
 
 class BaselineAdapter:
@@ -81,6 +59,9 @@ class BaselineAdapter:
 
     def __init__(self, policy: BaselinePolicy, name: str) -> None:
         self.policy, self.name = policy, name
+
+    def plan(self, obs: Observation, seed: int = 0) -> Planned:
+        return Planned(self.predict(obs, seed))
 
     def predict(self, obs: Observation, seed: int = 0) -> Trajectory:
         return self.policy.generate(obs.image, seed=seed)

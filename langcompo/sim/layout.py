@@ -16,9 +16,11 @@ import itertools
 import json
 import math
 from dataclasses import asdict, dataclass
+from typing import Any
 
 import numpy as np
 
+from langcompo.config import Config, check
 from langcompo.errors import TaskError
 from langcompo.sim.objects import InstanceSet, ObjectInstance
 from langcompo.sim.spec import TaskSpec
@@ -170,3 +172,147 @@ def _sample_distractors(
                 out.append(Placement(inst.id, float(x), float(y)))
                 break
     return out
+
+
+# ------------------------------------------------------------------------------------------------
+# Multi-object scenes: listed objects (several instances per category) placed without overlap
+# ------------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class ObjectEntry:
+    """One ``objects:`` entry: an instance id (optional ``x``, ``y``) or ``count`` of a category."""
+
+    instance: str | None = None
+    category: str | None = None
+    count: int = 1
+    x: float | None = None
+    y: float | None = None
+
+    def to_yaml(self) -> dict[str, Any]:
+        if self.instance is not None:
+            out: dict[str, Any] = {"instance": self.instance}
+            if self.x is not None:
+                out.update(x=self.x, y=self.y)
+            return out
+        return {"category": self.category, "count": self.count}
+
+
+@dataclass
+class SceneDrawConfig(Config):
+    """How drawn objects are placed: slot ranges widened by ``margin``, footprints kept ``gap`` apart (m)."""
+
+    VERSION = 1
+
+    margin: float = 0.03
+    gap: float = 0.01
+    max_tries: int = 100  # position draws per object
+    restarts: int = 50  # whole re-draws when an object finds no room
+
+    def validate(self) -> None:
+        check(self.margin >= 0 and self.gap >= 0, "margin and gap must be non-negative")
+        check(self.max_tries >= 1 and self.restarts >= 1, "max_tries and restarts must be at least 1")
+
+
+def half_extent(inst: ObjectInstance) -> tuple[float, float]:
+    """Axis-aligned half extent (x, y) of an object's footprint; targets are never rotated."""
+    if inst.category in ("box", "paper"):
+        return float(inst.params["half_x"]), float(inst.params["half_y"])
+    return inst.footprint, inst.footprint
+
+
+def _overlaps(a: ObjectInstance, pa: tuple[float, float], b: ObjectInstance, pb: tuple[float, float], gap: float) -> bool:
+    (ax, ay), (bx, by) = half_extent(a), half_extent(b)
+    return abs(pa[0] - pb[0]) < ax + bx + gap and abs(pa[1] - pb[1]) < ay + by + gap
+
+
+def _slot_for(spec: TaskSpec, inst: ObjectInstance) -> int:
+    """The slot whose categories hold ``inst`` (objects of other categories: the pick slot)."""
+    for k, slot in enumerate(spec.slots):
+        if inst.category in slot.categories:
+            return k
+    return next(k for k, s in enumerate(spec.slots) if s.role == "pick")
+
+
+def scene_layout(
+    spec: TaskSpec,
+    instances: InstanceSet,
+    objects: tuple[ObjectEntry, ...] | list[ObjectEntry],
+    seed: int,
+    split: str = "unseen",
+    config: SceneDrawConfig | None = None,
+) -> Layout:
+    """The :class:`Layout` of a multi-object scene, deterministic for ``seed``.
+
+    Slot ``k`` holds the first listed object of slot ``k``'s categories; every other object is a
+    distractor. ``count`` entries draw distinct instances of ``split`` not named elsewhere.
+    """
+    config = config or SceneDrawConfig()
+    config.validate()
+    rng = np.random.default_rng(seed)
+    named = {o.instance for o in objects if o.instance is not None}
+    chosen: list[tuple[ObjectInstance, tuple[float, float] | None]] = []
+    for entry in objects:
+        if entry.instance is not None:
+            chosen.append((instances[entry.instance], None if entry.x is None else (entry.x, entry.y)))
+            continue
+        taken = named | {inst.id for inst, _ in chosen}
+        pool = [i for i in instances.select([entry.category], split) if i.id not in taken]
+        if len(pool) < entry.count:
+            raise TaskError(f"scene needs {entry.count} {split} instances of {entry.category!r}, {instances.source} has {len(pool)} left")
+        for k in rng.permutation(len(pool))[: entry.count]:
+            chosen.append((pool[int(k)], None))
+    ids = [inst.id for inst, _ in chosen]
+    if len(set(ids)) != len(ids):
+        raise TaskError(f"scene lists an instance twice: {sorted({i for i in ids if ids.count(i) > 1})}")
+    # Fixed positions first, then drawn ones (largest first: they are the hardest to fit).
+    placed: list[tuple[ObjectInstance, tuple[float, float]]] = [(i, p) for i, p in chosen if p is not None]
+    for a, (inst, p) in enumerate(placed):
+        for other, q in placed[:a]:
+            if _overlaps(inst, p, other, q, 0.0):
+                raise TaskError(f"scene: {inst.id} at {p} overlaps {other.id} at {q}")
+    drawn = sorted((i for i, p in chosen if p is None), key=lambda i: -math.prod(half_extent(i)))
+    placed = _draw_positions(spec, drawn, placed, rng, config, seed)
+    where = {inst.id: p for inst, p in placed}
+    slots: list[Placement] = []
+    for k, slot in enumerate(spec.slots):
+        inst = next((i for i, _ in chosen if i.category in slot.categories and i.id not in {s.instance for s in slots}), None)
+        if inst is None:
+            raise TaskError(f"scene has no object for slot {slot.name!r} ({'/'.join(slot.categories)})")
+        slots.append(Placement(inst.id, *where[inst.id]))
+    in_slots = {s.instance for s in slots}
+    distractors = tuple(Placement(i.id, *where[i.id]) for i, _ in chosen if i.id not in in_slots)
+    return Layout(tuple(slots), distractors)
+
+
+def _draw_positions(
+    spec: TaskSpec,
+    drawn: list[ObjectInstance],
+    fixed: list[tuple[ObjectInstance, tuple[float, float]]],
+    rng: np.random.Generator,
+    config: SceneDrawConfig,
+    seed: int,
+) -> list[tuple[ObjectInstance, tuple[float, float]]]:
+    """Place ``drawn`` one by one by rejection; start over (up to ``restarts`` times) when one has no room."""
+    for _ in range(config.restarts):
+        placed = list(fixed)
+        for inst in drawn:
+            slot = spec.slots[_slot_for(spec, inst)]
+            lo = (slot.x[0] - config.margin, slot.y[0] - config.margin)
+            hi = (slot.x[1] + config.margin, slot.y[1] + config.margin)
+            for _ in range(config.max_tries):
+                p = (float(rng.uniform(lo[0], hi[0])), float(rng.uniform(lo[1], hi[1])))
+                if not any(_overlaps(inst, p, other, q, config.gap) for other, q in placed):
+                    placed.append((inst, p))
+                    break
+            else:
+                break
+        else:
+            return placed
+    names = ", ".join(i.id for i in drawn)
+    raise TaskError(f"scene: no room for {names} without overlap in the task's slot ranges (seed {seed}); give x, y or fewer objects")
+
+
+def layout_objects(layout: Layout) -> tuple[ObjectEntry, ...]:
+    """The explicit object list (slots first, with positions) that reproduces ``layout``."""
+    return tuple(ObjectEntry(instance=p.instance, x=p.x, y=p.y) for p in (*layout.slots, *layout.distractors))

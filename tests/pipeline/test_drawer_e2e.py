@@ -19,6 +19,8 @@ from langcompo.pipeline import (
     load_scan_file,
     make_task_env,
     reset_episode,
+    RunPlanner,
+    observe_scene,
     run_episode,
     train,
     write_volume_generation,
@@ -110,7 +112,7 @@ def test_execute_scans_and_tracks_the_trajectory(trained):
     env = make_task_env(run.spec, "train")
     try:
         layout = reset_episode(env, run.spec, 7, "train", uniform=True)
-        ep = run_episode(run, env, None, "oracle")
+        ep = run_episode(env, run.spec, RunPlanner(run, "oracle"), observe_scene(env, run.spec, layout))
     finally:
         env.close()
     assert layout.slots[0].x not in (-0.04, 0.02)  # a novel (uniform) configuration, not a range corner

@@ -18,6 +18,8 @@ from langcompo.pipeline import (
     load_image,
     make_task_env,
     reset_episode,
+    RunPlanner,
+    observe_scene,
     run_episode,
     train,
     write_generation,
@@ -68,8 +70,8 @@ def test_execute_tracks_the_generated_trajectory(trained):
     _, _, run = trained
     env = make_task_env(run.spec, "unseen")
     try:
-        reset_episode(env, run.spec, 7, "unseen")
-        ep = run_episode(run, env, None, "oracle")
+        layout = reset_episode(env, run.spec, 7, "unseen")
+        ep = run_episode(env, run.spec, RunPlanner(run, "oracle"), observe_scene(env, run.spec, layout))
     finally:
         env.close()
     assert isinstance(ep.success, bool) and set(ep.info) >= {"success", "is_grasped"}

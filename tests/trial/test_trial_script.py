@@ -14,7 +14,7 @@ from langcompo.trial import (
     ObjectEntry,
     SceneDrawConfig,
     StepResult,
-    _half_extent,
+    half_extent,
     layout_objects,
     load_prompt_set,
     load_trial_script,
@@ -39,7 +39,7 @@ def _no_overlap(layout) -> bool:
     placed = [(INSTANCES[p.instance], (p.x, p.y)) for p in (*layout.slots, *layout.distractors)]
     for i, (a, pa) in enumerate(placed):
         for b, pb in placed[:i]:
-            (ax, ay), (bx, by) = _half_extent(a), _half_extent(b)
+            (ax, ay), (bx, by) = half_extent(a), half_extent(b)
             if abs(pa[0] - pb[0]) < ax + bx and abs(pa[1] - pb[1]) < ay + by:
                 return False
     return True

@@ -1,0 +1,256 @@
+"""Perception: images (and their prompts) turned into the scene model's inputs.
+
+``segmenter`` perception (the language-conditioned setting of the paper's tasks 2-3): prompts ->
+masks -> colorized image, which makes unseen instances of a category look like the demonstrated
+ones. ``rgb``: raw images with the dataset's coarse rectangle masks (the paper's simulation
+setting). The 3-D path's inputs are occupancy grids and slot boxes of the demonstrations' scans.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from langcompo.errors import LangcompoError
+from langcompo.pipeline.config import PipelineConfig
+from langcompo.segment.base import Segmenter
+from langcompo.segment.colorize import colorize, slot_colors
+from langcompo.segment.instances import one_per_prompt
+from langcompo.sim.dataset import Dataset
+from langcompo.sim.masks import coarse_mask
+from langcompo.sim.objects import load_instances
+from langcompo.sim.spec import TaskSpec
+from langcompo.types import Demo, SceneInputs
+
+if TYPE_CHECKING:
+    from langcompo.scene.volume import VolumeInputs
+    from langcompo.sim.scan import Scan
+
+Resolver = Callable[[str], list[int]]  # prompt -> actor ids in a segmentation image
+
+
+@dataclass
+class Perceived:
+    """What the scene model sees of one image: colorized (or RGB) float image and slot masks."""
+
+    image: np.ndarray  # float32 [H, W, 3] in [0, 1]
+    masks: np.ndarray  # bool [N, H, W], the masks the segmenter found (or coarse ones)
+    colorized: np.ndarray  # uint8 [H, W, 3]
+
+
+def perceive(
+    image: np.ndarray,
+    prompts: list[str],
+    perception: str,
+    segmenter: Segmenter | None = None,
+    coarse: np.ndarray | None = None,
+) -> Perceived:
+    """Turn an RGB image into the scene model's input.
+
+    ``segmenter``: one mask per prompt, one object each (:func:`one_per_prompt`), colorized with the
+    slot colours (a prompt that matches nothing is a one-line error naming it). ``rgb``: the image
+    itself with the ``coarse`` masks.
+    """
+    if perception == "rgb":
+        if coarse is None:
+            raise LangcompoError("the rgb perception needs coarse masks (from a dataset)")
+        return Perceived(image.astype(np.float32) / 255.0, coarse, image)
+    result = one_per_prompt(segmenter).segment(image, prompts).require_found(prompts)
+    col = colorize(image, result.masks, slot_colors(len(prompts)))
+    return Perceived(col.astype(np.float32) / 255.0, result.masks, col)
+
+
+def slot_prompts(spec: TaskSpec, categories: list[str]) -> list[str]:
+    """The default prompt of each slot for a scene whose slot objects have ``categories``.
+
+    A slot of one category uses the spec's prompt ("ball"); a slot that admits several (the
+    pick_to_bowl target: cube, ball or cylinder) is named by its object's category, as the paper's
+    multi-object task names the target in the prompt.
+    """
+    return [slot.prompt if len(slot.categories) == 1 else cat for slot, cat in zip(spec.slots, categories)]
+
+
+def demo_prompts(spec: TaskSpec, dataset: Dataset) -> list[list[str]]:
+    """Each demonstration's slot prompts (a multi-category slot is named by its object)."""
+    instances = load_instances(spec.instances_path())
+    return [slot_prompts(spec, [instances[i].category for i in d.instances]) for d in dataset.demos]
+
+
+def slot_resolver(prompts: list[str], ids: np.ndarray) -> Resolver:
+    """prompt i -> slot i's actor id ``ids[i]``; any other prompt names nothing."""
+    lookup = dict(zip(prompts, np.asarray(ids).tolist()))
+    return lambda p: [lookup[p]] if p in lookup else []
+
+
+def demo_oracle(demo: Demo, prompts: list[str]) -> Segmenter:
+    """An oracle segmenter over a demonstration's ground truth: prompt i names slot i's actor."""
+    from langcompo.segment import build_segmenter
+
+    ids = dict(zip(prompts, demo.slot_ids.tolist()))
+    return build_segmenter("oracle", segmentation=demo.segmentation, resolve=lambda p: [ids[p]])
+
+
+def oracle_resolver(env: Any) -> Resolver:
+    """prompt -> actor ids of the env's visible objects that the prompt names.
+
+    An instance's own name ("tennis ball" for ``tennis_ball``) names just it; otherwise the prompt
+    is parsed with the segmentation vocabulary into a category and an optional colour. ``env`` is
+    one of the task envs that list their objects (``objects()``).
+    """
+    from langcompo.segment.vocabulary import load_vocabulary
+
+    vocab = load_vocabulary()
+    objects = env.unwrapped.objects()
+
+    def resolve(prompt: str) -> list[int]:
+        text = " ".join(prompt.lower().split())
+        exact = [int(a.per_scene_id[0]) for inst, a in objects if inst.id.replace("_", " ") == text]
+        if exact:
+            return exact
+        parsed = vocab.parse(prompt)
+        if parsed is None:
+            return []
+        return [int(a.per_scene_id[0]) for inst, a in objects if parsed.matches(inst.category, inst.color_name)]
+
+    return resolve
+
+
+def observable_demos(dataset: Dataset) -> tuple[Dataset, list[int]]:
+    """The demonstrations whose image shows every slot object, and the seeds of those that do not.
+
+    An object outside the camera's view (PickCube's goal drawn high and far) leaves nothing for any
+    perception to find: such a demonstration cannot teach the image-to-motion mapping.
+    """
+    keep = [k for k, d in enumerate(dataset.demos) if d.true_masks().any(axis=(1, 2)).all()]
+    if len(keep) < 2:
+        raise LangcompoError(
+            f"only {len(keep)} of {len(dataset)} demonstrations show every slot object; at least 2 are needed"
+        )
+    hidden = [int(d.seed) for k, d in enumerate(dataset.demos) if k not in keep]
+    if not hidden:
+        return dataset, []
+    layouts = [dataset.layouts[k] for k in keep] if dataset.layouts else []
+    return replace(dataset, demos=[dataset.demos[k] for k in keep], layouts=layouts), hidden
+
+
+def scene_inputs(
+    dataset: Dataset, spec: TaskSpec, config: PipelineConfig, prompts: list[list[str]] | None = None
+) -> tuple[SceneInputs, list[Perceived]]:
+    """The scene model's training inputs from a dataset's demonstration images."""
+    from langcompo.segment import build_segmenter
+
+    per_demo = prompts or demo_prompts(spec, dataset)
+    segmenting = config.perception == "segmenter"
+    seg = build_segmenter(config.segmenter) if segmenting and config.segmenter != "oracle" else None
+    perceived = []
+    for demo, ps in zip(dataset.demos, per_demo):
+        s = demo_oracle(demo, ps) if config.segmenter == "oracle" and segmenting else seg
+        perceived.append(perceive(demo.image, ps, config.perception, s, demo.coarse_masks))
+    masks = np.stack([np.stack([coarse_mask(m) for m in p.masks]) for p in perceived])
+    return SceneInputs(np.stack([p.image for p in perceived]), masks), perceived
+
+
+def volume_inputs(dataset: Dataset) -> VolumeInputs:
+    """The 3-D scene model's inputs: each demo's occupancy (distance < epsilon) and slot box masks."""
+    from langcompo.scene.volume import VolumeInputs
+
+    if not dataset.scans or any(s is None for s in dataset.scans):
+        raise LangcompoError("the dataset has no 3-D scans (collect it with a task that has a scan spec)")
+    if any(np.isnan(s.slot_boxes).any() for s in dataset.scans):
+        raise LangcompoError("a demonstration's scan misses a slot object: every slot must be seen in every scan")
+    return VolumeInputs(np.stack([s.occupancy() for s in dataset.scans]), np.stack([s.box_masks() for s in dataset.scans]))
+
+
+@dataclass
+class Observation:
+    """One scene as a method sees it.
+
+    image uint8 [H, W, 3]; segmentation int32 [H, W] (ground truth, for the oracle); prompts, one
+    per slot; resolve: prompt -> actor ids in ``segmentation``; coarse: bool [N, H, W] rectangle
+    masks of the slots (the rgb perception's); capture_scan: takes the 3-D scan of the scene (a
+    :class:`~langcompo.sim.scan.Scan`) when a 3-D method asks for it.
+    """
+
+    image: np.ndarray
+    segmentation: np.ndarray
+    prompts: list[str]
+    resolve: Resolver
+    coarse: np.ndarray | None = None
+    capture_scan: Callable[[], Any] | None = None
+
+    @classmethod
+    def of_demo(cls, demo: Demo, prompts: list[str]) -> Observation:
+        """A demonstration's first frame, its prompts resolved to the demonstrated slot actors."""
+        return cls(demo.image, demo.segmentation, prompts, slot_resolver(prompts, demo.slot_ids))
+
+    def scan(self) -> Any:
+        """The scene's 3-D scan; a one-line error where the observation has none (an image)."""
+        if self.capture_scan is None:
+            raise LangcompoError("this observation has no 3-D scan (a 3-D model needs a scanned scene)")
+        return self.capture_scan()
+
+
+def load_image(path: str | Path, size: tuple[int, int]) -> tuple[np.ndarray, str | None]:
+    """uint8 RGB [H, W, 3] from an image file, resized to ``size`` (H, W) if needed.
+
+    Returns the image and a warning when it was resized. An unreadable file or an image that is not
+    RGB (grayscale, two channels) is a one-line :class:`LangcompoError`; an alpha channel is dropped.
+    """
+    import cv2
+
+    path = Path(path)
+    if not path.is_file():
+        raise LangcompoError(f"no image at {path}")
+    data = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+    if data is None:
+        raise LangcompoError(f"cannot read an image from {path}")
+    if data.ndim != 3 or data.shape[2] not in (3, 4):
+        channels = 1 if data.ndim == 2 else data.shape[2]
+        raise LangcompoError(f"{path} is not an RGB image ({channels} channel{'s' if channels != 1 else ''})")
+    if data.dtype != np.uint8:
+        data = (data.astype(np.float64) / np.iinfo(data.dtype).max * 255).round().astype(np.uint8)
+    rgb = np.ascontiguousarray(data[..., 2::-1])
+    warning = None
+    if rgb.shape[:2] != tuple(size):
+        warning = f"{path} is {rgb.shape[1]}x{rgb.shape[0]}, the model's camera is {size[1]}x{size[0]}: resized"
+        rgb = cv2.resize(rgb, (size[1], size[0]), interpolation=cv2.INTER_AREA)
+    return rgb, warning
+
+
+def load_scan_file(path: str | Path, spec: TaskSpec) -> Scan:
+    """A :class:`~langcompo.sim.scan.Scan` on the task's grid from a fused point cloud file.
+
+    ``.npz`` with ``points`` [P, 3] (world frame, metres), or ``.ply`` (its vertices). The signed
+    distance is rebuilt from the points with the task's scan cameras (:func:`scan_from_points`).
+    """
+    from langcompo.sim.scan import scan_from_points
+
+    path = Path(path)
+    if not path.is_file():
+        raise LangcompoError(f"no scan at {path}")
+    if spec.scan is None:
+        raise LangcompoError(f"task {spec.name} has no scan spec: it is generated from images")
+    if path.suffix.lower() == ".npz":
+        with np.load(path) as data:
+            if "points" not in data:
+                raise LangcompoError(f"{path} holds no 'points' array (expected a fused point cloud [P, 3])")
+            points = np.asarray(data["points"], np.float32)
+    elif path.suffix.lower() == ".ply":
+        import trimesh
+
+        try:
+            points = np.asarray(trimesh.load(path, process=False).vertices, np.float32)
+        except Exception as exc:  # trimesh raises many kinds on a broken file
+            raise LangcompoError(f"cannot read a point cloud from {path}: {exc}") from exc
+    else:
+        raise LangcompoError(f"{path}: a scan is a .npz (with 'points') or a .ply point cloud")
+    if points.ndim != 2 or points.shape[1] != 3 or len(points) == 0:
+        raise LangcompoError(f"{path}: points must be [P, 3], got {list(points.shape)}")
+    try:
+        return scan_from_points(points, spec.scan)
+    except ValueError as exc:
+        raise LangcompoError(f"{path}: {exc}") from exc

@@ -1,0 +1,194 @@
+"""What a 2-D (image) run and a 3-D (occupancy) run do differently, behind one small interface.
+
+Training (:func:`langcompo.pipeline.train.train`) and generation (:meth:`Run.plan`) share one
+skeleton; a :class:`Representation` supplies the config type, the run.json fields, the scene
+model's inputs, the motion model's start, the scene figure, generation from an observation and
+the files a generation writes.
+
+2-D::  Dataset --perceive--> SceneInputs (colorized images, masks); image + prompts --> search --> z
+3-D::  Dataset.scans --occupancy (distance < epsilon), slot boxes--> VolumeInputs;
+       scan --occupancy--> search_volume --> z
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, ClassVar, Protocol
+
+import numpy as np
+
+from langcompo.config import Config
+from langcompo.errors import LangcompoError
+from langcompo.pipeline.config import AnyPipelineConfig, PipelineConfig, VolumePipelineConfig, volume_config
+from langcompo.pipeline.perception import Observation, observable_demos, scene_inputs, volume_inputs
+from langcompo.scene import SceneModel
+from langcompo.segment.base import Segmenter
+from langcompo.sim.dataset import Dataset
+from langcompo.sim.spec import TaskSpec
+from langcompo.types import Latents
+
+if TYPE_CHECKING:
+    from langcompo.pipeline.run import Generation, Run
+
+
+@dataclass
+class TrainingInputs:
+    """A representation's training material: the demonstrations used, the scene model's inputs
+    (SceneInputs or VolumeInputs) and what the scene figure shows of them."""
+
+    dataset: Dataset
+    inputs: Any
+    shown: list[Any]
+
+
+class Representation(Protocol):
+    """The 2-D / 3-D difference of training and generation."""
+
+    name: str
+    config_type: ClassVar[type[Config]]
+
+    def config(self, config: AnyPipelineConfig | None) -> AnyPipelineConfig: ...
+
+    def header(self, spec: TaskSpec) -> dict[str, Any]: ...
+
+    def training_inputs(self, dataset: Dataset, spec: TaskSpec, config: Any, metrics: dict) -> TrainingInputs: ...
+
+    def initial_scores(self, dataset: Dataset, config: Any) -> np.ndarray | None: ...
+
+    def mixes(self, config: Any) -> int: ...
+
+    def write_scene_figure(
+        self, path: Path, scene: SceneModel, latents: Latents, prepared: TrainingInputs, spec: TaskSpec
+    ) -> None: ...
+
+    def generate(self, run: Run, obs: Observation, segmenter: Segmenter | None, seed: int) -> Generation: ...
+
+    def write_generation(
+        self, out_dir: Path, generation: Any, spec: TaskSpec, image: np.ndarray, prompts: list[str]
+    ) -> dict[str, Path]: ...
+
+
+class ImageRepresentation:
+    """Colour fields over image coordinates, learnt from the demonstrations' (colorized) images."""
+
+    name = "image"
+    config_type = PipelineConfig
+
+    def config(self, config: AnyPipelineConfig | None) -> PipelineConfig:
+        return config or PipelineConfig()
+
+    def header(self, spec: TaskSpec) -> dict[str, Any]:
+        return {}
+
+    def training_inputs(self, dataset: Dataset, spec: TaskSpec, config: PipelineConfig, metrics: dict) -> TrainingInputs:
+        dataset, hidden = observable_demos(dataset)
+        if hidden:
+            metrics["skipped_demos"] = hidden
+        inputs, perceived = scene_inputs(dataset, spec, config)
+        return TrainingInputs(dataset, inputs, perceived)
+
+    def initial_scores(self, dataset: Dataset, config: PipelineConfig) -> None:
+        return None
+
+    def mixes(self, config: PipelineConfig) -> int:
+        return 0
+
+    def write_scene_figure(
+        self, path: Path, scene: SceneModel, latents: Latents, prepared: TrainingInputs, spec: TaskSpec
+    ) -> None:
+        """The first demonstration's perceived image beside its reconstruction and masks."""
+        from langcompo.scene import render, write_scene_figure
+
+        demo0 = prepared.dataset.demos[0]
+        recon, masks = render(scene, latents.z[0, 0], demo0.image.shape[:2])
+        write_scene_figure(path, prepared.shown[0].image, recon, masks)
+
+    def generate(self, run: Run, obs: Observation, segmenter: Segmenter | None, seed: int) -> Generation:
+        return run.generate(obs.image, obs.prompts, segmenter, coarse=obs.coarse, seed=seed)
+
+    def write_generation(
+        self, out_dir: Path, generation: Any, spec: TaskSpec, image: np.ndarray, prompts: list[str]
+    ) -> dict[str, Path]:
+        from langcompo.pipeline.outputs import write_generation
+
+        return write_generation(out_dir, generation, spec, image, prompts)
+
+
+class VolumeRepresentation:
+    """Occupancy fields over xyz, learnt from the demonstrations' scans (tasks with a ``scan:`` spec)."""
+
+    name = "volume"
+    config_type = VolumePipelineConfig
+
+    def config(self, config: AnyPipelineConfig | None) -> VolumePipelineConfig:
+        return volume_config(config)
+
+    def header(self, spec: TaskSpec) -> dict[str, Any]:
+        from langcompo.sim.scan import grid_of
+
+        origin, shape = grid_of(spec.scan)
+        grid = {"origin": origin.tolist(), "voxel_size": spec.scan.voxel_size, "shape": list(shape)}
+        return {"representation": "volume", "grid": grid}
+
+    def training_inputs(
+        self, dataset: Dataset, spec: TaskSpec, config: VolumePipelineConfig, metrics: dict
+    ) -> TrainingInputs:
+        from langcompo.sim.scan import grid_of
+
+        inputs = volume_inputs(dataset)
+        shape = grid_of(spec.scan)[1]
+        if inputs.shape != tuple(shape):
+            raise LangcompoError(
+                f"the dataset's scans are {inputs.shape} voxels, the task's grid {tuple(shape)}: recollect it"
+            )
+        return TrainingInputs(dataset, inputs, dataset.scans)
+
+    def initial_scores(self, dataset: Dataset, config: VolumePipelineConfig) -> np.ndarray | None:
+        if config.gating_init != "proximity":
+            return None
+        from langcompo.motion import proximity_scores
+
+        return proximity_scores(dataset.stack("tcp_pos"), dataset.stack("object_pos"), config.proximity_scale)  # [T, N]
+
+    def mixes(self, config: VolumePipelineConfig) -> int:
+        return config.mix_demos
+
+    def write_scene_figure(
+        self, path: Path, scene: SceneModel, latents: Latents, prepared: TrainingInputs, spec: TaskSpec
+    ) -> None:
+        """Meshes of up to three demonstrations' scans beside their reconstructions."""
+        from langcompo.pipeline.outputs import write_scan_figure
+        from langcompo.scene.volume import render_volume
+
+        rows = []
+        for k in range(min(3, len(prepared.dataset))):
+            recon, _ = render_volume(scene, latents.z[k, 0], prepared.inputs.shape)
+            rows.append((f"demo {k}", prepared.shown[k], recon))
+        write_scan_figure(path, rows, spec)
+
+    def generate(self, run: Run, obs: Observation, segmenter: Segmenter | None, seed: int) -> Generation:
+        from langcompo.pipeline.run import generate_from_scan
+
+        return generate_from_scan(run, obs.scan(), seed)
+
+    def write_generation(
+        self, out_dir: Path, generation: Any, spec: TaskSpec, image: np.ndarray, prompts: list[str]
+    ) -> dict[str, Path]:
+        from langcompo.pipeline.outputs import write_volume_generation
+
+        return write_volume_generation(out_dir, generation, spec)
+
+
+IMAGE = ImageRepresentation()
+VOLUME = VolumeRepresentation()
+
+
+def representation_for(spec: TaskSpec) -> Representation:
+    """A task with a ``scan:`` spec trains occupancy fields; every other task image fields."""
+    return IMAGE if spec.scan is None else VOLUME
+
+
+def representation_of(header: dict) -> Representation:
+    """The representation a run folder's run.json records (absent: an image run)."""
+    return VOLUME if header.get("representation") == "volume" else IMAGE

@@ -1,0 +1,224 @@
+"""A trained run folder and what it generates.
+
+Run folder layout::
+
+    run.json               {"kind": "langcompo-run", "version", "task", "spec_digest", "config", ...}
+    scene/                 the scene model checkpoint (config.json, weights.safetensors, metrics.json)
+    relabel.safetensors    corner_<i> [C_i, d_z] per slot, z [K, L, N, d_z], errors [K, L]
+    motion/                the motion model checkpoint
+    metrics.json           what training measured; figures/ PNGs
+
+A 3-D run's run.json adds ``"representation": "volume"`` and the scan grid, and its ``config`` is a
+:class:`~langcompo.pipeline.config.VolumePipelineConfig`; the representation
+(:mod:`langcompo.pipeline.representation`) holds everything that differs between the two.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Protocol
+
+import numpy as np
+from safetensors.numpy import load_file, save_file
+
+from langcompo.errors import CheckpointError, LangcompoError
+from langcompo.io import atomic_path, read_json
+from langcompo.motion import MotionModel, trajectory_poses
+from langcompo.pipeline.config import AnyPipelineConfig, torch_threads
+from langcompo.pipeline.perception import Observation, Perceived, perceive
+from langcompo.scene import SceneModel, search
+from langcompo.segment.base import Segmenter
+from langcompo.sim.spec import load_task
+from langcompo.types import Latents, Trajectory
+
+if TYPE_CHECKING:
+    from langcompo.pipeline.representation import Representation
+    from langcompo.sim.scan import Scan
+
+RUN_KIND = "langcompo-run"
+RUN_VERSION = 1
+
+
+class Generation(Protocol):
+    """What a method generated for one scene: the trajectory and how long its stages took."""
+
+    trajectory: Trajectory
+    timings: dict[str, float]
+
+    def poses(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]: ...
+
+
+@dataclass
+class Result:
+    """One generation from an image: the trajectory and everything that led to it."""
+
+    trajectory: Trajectory
+    perceived: Perceived
+    reconstruction: np.ndarray  # float [H, W, 3]
+    model_masks: np.ndarray  # float [N, H, W], the scene model's M_i
+    latents: np.ndarray  # [L, N, d_z], best first
+    search_errors: np.ndarray  # [L]
+    timings: dict[str, float]
+
+    def poses(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return trajectory_poses(self.trajectory)
+
+
+@dataclass
+class VolumeResult:
+    """One 3-D generation: the trajectory and the scan and reconstruction it came from."""
+
+    trajectory: Trajectory
+    scan: Scan  # the scan searched
+    reconstruction: np.ndarray  # float [X, Y, Z] occupancy probability of the best candidate
+    model_masks: np.ndarray  # float [N, X, Y, Z]
+    latents: np.ndarray  # [L, N, d_z], best first
+    search_errors: np.ndarray  # [L]
+    timings: dict[str, float]
+
+    def poses(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return trajectory_poses(self.trajectory)
+
+
+class Run:
+    """A trained run folder: the scene model, corner sets, relabeled latents and motion model."""
+
+    def __init__(
+        self,
+        folder: Path,
+        header: dict,
+        scene: SceneModel,
+        corners: list[np.ndarray],
+        latents: Latents,
+        motion: MotionModel,
+    ) -> None:
+        from langcompo.pipeline.representation import representation_of
+
+        self.folder = folder
+        self.header = header
+        self.representation: Representation = representation_of(header)
+        self.config: AnyPipelineConfig = self.representation.config_type.from_dict(header["config"])
+        self.spec = load_task(header["task"])
+        self.scene = scene
+        self.corners = corners
+        self.latents = latents
+        self.motion = motion
+
+    @property
+    def task(self) -> str:
+        return self.header["task"]
+
+    @property
+    def volume(self) -> bool:
+        """True for a 3-D (occupancy) run, generated from scans rather than images."""
+        return self.representation.name == "volume"
+
+    @classmethod
+    def load(cls, folder: str | Path, task: str | None = None) -> Run:
+        folder = Path(folder)
+        if not (folder / "run.json").is_file():
+            raise CheckpointError(f"no trained model at {folder} (run.json missing): train one with `langcompo train`")
+        header = read_json(folder / "run.json")
+        if header.get("kind") != RUN_KIND or header.get("version") != RUN_VERSION:
+            raise CheckpointError(f"{folder} is not a langcompo run of version {RUN_VERSION}")
+        if task is not None and header["task"] != task:
+            raise CheckpointError(f"{folder} is a model of task {header['task']}, not {task}")
+        spec = load_task(header["task"])
+        if header.get("spec_digest") != spec.digest:
+            raise CheckpointError(f"{folder} was trained on another version of the {spec.name} task spec")
+        if not header.get("complete"):
+            raise CheckpointError(
+                f"{folder} is unfinished: rerun `langcompo train` with the same arguments to resume"
+            )
+        corners, latents = load_relabel(folder / "relabel.safetensors", len(spec.slots))
+        scene, motion = SceneModel.load(folder / "scene"), MotionModel.load(folder / "motion")
+        return cls(folder, header, scene, corners, latents, motion)
+
+    def plan(self, obs: Observation, segmenter: Segmenter | None, seed: int = 0) -> Generation:
+        """Trajectory for an observed scene: from its image (2-D runs) or its scan (3-D runs)."""
+        return self.representation.generate(self, obs, segmenter, seed)
+
+    def generate_scan(self, scan: Scan, seed: int = 0) -> VolumeResult:
+        """Trajectory for a scanned scene (3-D runs); see :func:`generate_from_scan`."""
+        return generate_from_scan(self, scan, seed)
+
+    def generate(
+        self,
+        image: np.ndarray,
+        prompts: list[str] | None = None,
+        segmenter: Segmenter | None = None,
+        coarse: np.ndarray | None = None,
+        seed: int = 0,
+    ) -> Result:
+        """Trajectory for a new image (uint8 [H, W, 3] at the task camera's size) and prompts."""
+        if self.volume:
+            raise LangcompoError(
+                f"{self.folder} is a 3-D model of {self.task}: generate from a scan (generate_from_scan, `generate --scan`)"
+            )
+        prompts = prompts or self.spec.prompts
+        if len(prompts) != len(self.spec.slots):
+            raise LangcompoError(
+                f"task {self.task} has {len(self.spec.slots)} slots ({', '.join(self.spec.slot_names)}); "
+                f"got {len(prompts)} prompts"
+            )
+        if self.config.perception == "segmenter" and segmenter is None:
+            from langcompo.segment import build_segmenter
+
+            segmenter = build_segmenter(self.config.segmenter)
+        with torch_threads():
+            t0 = time.perf_counter()
+            perceived = perceive(image, prompts, self.config.perception, segmenter, coarse)
+            t1 = time.perf_counter()
+            found = search(self.scene, perceived.image, self.corners, self.config.search, masks_hint=perceived.masks, seed=seed)
+            t2 = time.perf_counter()
+            trajectory = self.motion.generate(found.latents[0])
+            t3 = time.perf_counter()
+        timings = {"segment_s": t1 - t0, "search_s": t2 - t1, "generate_s": t3 - t2, "per_object_s": (t2 - t1) / len(prompts)}
+        return Result(trajectory, perceived, found.reconstruction, found.masks, found.latents, found.errors, timings)
+
+
+def generate_from_scan(run: Run, scan: Scan, seed: int = 0) -> VolumeResult:
+    """Trajectory for a scanned scene (a :class:`~langcompo.sim.scan.Scan` on the task's grid).
+
+    The scan's slot boxes, where it has them (a simulator scan), only order the search.
+    """
+    from langcompo.scene.volume import search_volume
+
+    if not run.volume:
+        raise LangcompoError(f"{run.folder} is a 2-D (image) model: generate from an image, not a scan")
+    shape = tuple(run.header["grid"]["shape"])
+    if tuple(scan.distance.shape) != shape:
+        raise LangcompoError(f"the scan's grid is {tuple(scan.distance.shape)}, the model's {shape}")
+    boxes = np.asarray(scan.slot_boxes)
+    hint = scan.box_masks() if len(boxes) == len(run.spec.slots) and not np.isnan(boxes).any() else None
+    with torch_threads():
+        t0 = time.perf_counter()
+        found = search_volume(run.scene, scan.occupancy(), run.corners, run.config.search, masks_hint=hint, seed=seed)
+        t1 = time.perf_counter()
+        trajectory = run.motion.generate(found.latents[0])
+        t2 = time.perf_counter()
+    n = len(run.spec.slots)
+    return VolumeResult(trajectory, scan, found.reconstruction, found.masks, found.latents, found.errors,
+                        {"search_s": t1 - t0, "generate_s": t2 - t1, "per_object_s": (t1 - t0) / n})
+
+
+def save_relabel(path: Path, corners: list[np.ndarray], latents: Latents) -> None:
+    """relabel.safetensors: corner_<i> [C_i, d_z] per slot, z [K, L, N, d_z], errors [K, L]."""
+    tensors = {f"corner_{i}": np.ascontiguousarray(c, np.float32) for i, c in enumerate(corners)}
+    tensors["z"] = np.ascontiguousarray(latents.z, np.float32)
+    tensors["errors"] = np.ascontiguousarray(latents.errors, np.float32)
+    with atomic_path(path) as tmp:
+        save_file(tensors, str(tmp))
+
+
+def load_relabel(path: Path, n: int) -> tuple[list[np.ndarray], Latents]:
+    """The corner sets of ``n`` slots and the relabeled latents of :func:`save_relabel`."""
+    if not path.is_file():
+        raise CheckpointError(f"missing {path}")
+    t = load_file(str(path))
+    if any(f"corner_{i}" not in t for i in range(n)):
+        raise CheckpointError(f"{path} does not hold corner sets for {n} slots")
+    return [t[f"corner_{i}"] for i in range(n)], Latents(t["z"], t["errors"])
+

@@ -1,0 +1,149 @@
+"""Training: ``train(task, dataset, out) -> Run``, one skeleton for 2-D and 3-D runs, resumable stage by stage::
+
+    Dataset --representation--> scene inputs --train_scene_model--> SceneModel
+            --find_corner_sets/relabel--> Latents [K, L, N, d_z] --train_motion_model--> MotionModel
+
+The :class:`~langcompo.pipeline.representation.Representation` of the task's spec supplies the
+inputs (images or scans), the motion model's start and the scene figure.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from langcompo.config import Config
+from langcompo.errors import LangcompoError
+from langcompo.io import read_json, write_json
+from langcompo.motion import MotionModel, convex_mixes, train_motion_model, write_gating_figure
+from langcompo.pipeline.config import AnyPipelineConfig, torch_threads
+from langcompo.pipeline.representation import representation_for
+from langcompo.pipeline.run import RUN_KIND, RUN_VERSION, Run, load_relabel, save_relabel
+from langcompo.scene import SceneModel, find_corner_sets, relabel, train_scene_model
+from langcompo.sim.dataset import Dataset, load_dataset
+from langcompo.sim.spec import TaskSpec, load_task
+from langcompo.types import Latents
+
+# The run.json fields a resumed run must share with the one in its folder.
+RUN_SETTINGS = ("task", "spec_digest", "config", "dataset", "demos", "representation")
+
+
+def train(
+    task: str,
+    dataset: str | Path | Dataset,
+    out: str | Path,
+    config: AnyPipelineConfig | None = None,
+    resume: bool = True,
+) -> Run:
+    """Train the whole pipeline on a dataset into the run folder ``out``; resumable stage by stage.
+
+    ``dataset`` is an HDF5 path or an in-memory :class:`Dataset` (a subset or a perturbed copy, as
+    the evaluation builds them); its ``meta['source']`` then names it in ``run.json``. A 3-D task
+    given a 2-D config (the CLI's default) keeps only its seed.
+    """
+    with torch_threads():
+        return _train(load_task(task), dataset, Path(out), config, resume)
+
+
+def _train(spec: TaskSpec, dataset: str | Path | Dataset, out: Path, config: AnyPipelineConfig | None, resume: bool) -> Run:
+    representation = representation_for(spec)
+    config = representation.config(config)
+    dataset, source = _resolve_dataset(dataset, spec)
+    header = _run_header(spec, config, dataset, source, **representation.header(spec))
+    finished = _open_run(out, header, resume)
+    if finished is not None:
+        return finished
+    metrics: dict = read_json(out / "metrics.json") if (out / "metrics.json").is_file() else {}
+    prepared = representation.training_inputs(dataset, spec, config, metrics)
+    dataset = prepared.dataset
+    t = time.perf_counter()
+    scene = train_scene_model(prepared.inputs, config.scene_model, config.scene_train, out / "scene",
+                              seed=config.seed, resume=resume)
+    metrics.setdefault("scene_s", time.perf_counter() - t)
+    scores = representation.initial_scores(dataset, config)
+    latents, motion = _relabel_and_motion(scene, prepared.inputs, dataset, len(spec.slots), config, out, metrics,
+                                          scores, representation.mixes(config))
+    # Figures: the gating over time of the first demonstration's latents, and its reconstruction.
+    figures = out / "figures"
+    figures.mkdir(exist_ok=True)
+    traj0 = motion.generate(latents.z[0, 0])
+    write_gating_figure(figures / "gating.png", traj0, spec.slot_names, dataset.demos[0].phases)
+    representation.write_scene_figure(figures / "scene.png", scene, latents, prepared, spec)
+    write_json(out / "metrics.json", metrics)
+    header["complete"] = True
+    write_json(out / "run.json", header)
+    return Run.load(out)
+
+
+def _relabel_and_motion(
+    scene: SceneModel,
+    inputs: Any,
+    dataset: Dataset,
+    slots: int,
+    config: AnyPipelineConfig,
+    out: Path,
+    metrics: dict,
+    initial_scores: np.ndarray | None = None,
+    mixes: int = 0,
+) -> tuple[Latents, MotionModel]:
+    """The stages after the scene model, each resumed from its file: corner sets and relabeled
+    latents (``relabel.safetensors``), then the motion model (``motion/``, its relevance scores
+    started at ``initial_scores`` [T, N] if given, trained with ``mixes`` convex mixes of the
+    demonstrations added, see :func:`convex_mixes`). ``inputs``: SceneInputs or VolumeInputs."""
+    relabel_path = out / "relabel.safetensors"
+    if relabel_path.is_file():
+        corners, latents = load_relabel(relabel_path, slots)
+    else:
+        t = time.perf_counter()
+        corners = find_corner_sets(scene, inputs, config.search, seed=config.seed)
+        latents = relabel(scene, inputs, corners, config.search, seed=config.seed)
+        save_relabel(relabel_path, corners, latents)
+        metrics["relabel_s"] = time.perf_counter() - t
+        metrics["corners"] = [len(c) for c in corners]
+    if (out / "motion" / "config.json").is_file():
+        return latents, MotionModel.load(out / "motion")
+    t = time.perf_counter()
+    demos = (latents, dataset.stack("tcp_pos"), dataset.stack("tcp_quat"), dataset.stack("gripper"))
+    if mixes:
+        demos = convex_mixes(*demos, count=mixes, seed=config.seed)
+    motion = train_motion_model(*demos, config.motion, out / "motion", seed=config.seed, initial_scores=initial_scores)
+    metrics["motion_s"] = time.perf_counter() - t
+    return latents, motion
+
+
+def _resolve_dataset(dataset: str | Path | Dataset, spec: TaskSpec) -> tuple[Dataset, str]:
+    if not isinstance(dataset, Dataset):
+        return load_dataset(dataset, task=spec.name, spec_digest=spec.digest), str(dataset)
+    if dataset.task != spec.name or dataset.spec_digest != spec.digest:
+        raise LangcompoError(
+            f"the dataset holds demonstrations of {dataset.task} (another spec version?), not {spec.name}"
+        )
+    return dataset, str(dataset.meta.get("source", "in-memory"))
+
+
+def _run_header(spec: TaskSpec, config: Config, dataset: Dataset, source: str, **extra: Any) -> dict:
+    """run.json of a run being trained (``extra``: the representation's fields, e.g. the 3-D grid)."""
+    return {"kind": RUN_KIND, "version": RUN_VERSION, "task": spec.name, "spec_digest": spec.digest,
+            "config": config.to_dict(), "dataset": source, "demos": len(dataset), "slot_names": spec.slot_names,
+            "prompts": spec.prompts, "image_size": list(dataset.demos[0].image.shape[:2]),
+            "phases": dataset.demos[0].phases.tolist(), **extra, "complete": False}
+
+
+def _open_run(out: Path, header: dict, resume: bool) -> Run | None:
+    """Start or resume the run folder ``out``: the finished :class:`Run` if it holds one with the
+    same settings, else None after writing ``header`` (training goes on, resuming stage by stage)."""
+    if (out / "run.json").is_file():
+        old = read_json(out / "run.json")
+        # JSON turns tuples to lists
+        same = all(old.get(k) == json.loads(json.dumps(header.get(k))) for k in RUN_SETTINGS)
+        if not same or not resume:
+            raise LangcompoError(f"{out} already holds a run with other settings; choose another --out or delete it")
+        if old.get("complete"):
+            return Run.load(out)  # finished with the same settings: nothing to do
+    out.mkdir(parents=True, exist_ok=True)
+    write_json(out / "run.json", header)
+    return None

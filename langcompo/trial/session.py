@@ -1,0 +1,260 @@
+"""A live multi-object scene of a trained run, prompted step by step (``langcompo trial`` and
+``langcompo shell``); every step is one episode of the pipeline's episode runner."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from langcompo.errors import LangcompoError
+from langcompo.pipeline import (
+    ExecutionInterrupted,
+    Observation,
+    Run,
+    RunPlanner,
+    oracle_resolver,
+    run_episode,
+    write_generation,
+    write_video,
+)
+from langcompo.segment.base import SegmentationResult, Segmenter
+from langcompo.segment.instances import one_per_prompt
+from langcompo.sim.layout import Layout, ObjectEntry, layout_objects, scene_layout
+from langcompo.sim.objects import load_instances
+from langcompo.sim.runtime import make_task_env
+from langcompo.sim.spec import TaskSpec
+from langcompo.trial.script import SceneScript, StepScript, TrialScript
+
+
+def step_seed(scene_seed: int, index: int) -> int:
+    """The latent-search seed of step ``index`` of a scene: one seed per scene, passed down."""
+    return int(np.random.SeedSequence([scene_seed, index]).generate_state(1)[0])
+
+
+@dataclass
+class StepResult:
+    """One executed (or refused) step of a scene."""
+
+    scene: int  # 1-based
+    step: int  # 1-based within the scene
+    prompts: list[str]
+    segmenter: str
+    seed: int
+    found: list[bool]
+    success: bool
+    seconds: float
+    error: str | None = None
+    poses_before: dict[str, list[float]] = field(default_factory=dict)  # instance id -> [x, y, z]
+    poses_after: dict[str, list[float]] = field(default_factory=dict)
+    files: dict[str, str] = field(default_factory=dict)
+
+    @property
+    def all_found(self) -> bool:
+        return all(self.found)
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "scene": self.scene, "step": self.step, "prompts": self.prompts, "segmenter": self.segmenter, "seed": self.seed,
+            "found": self.found, "success": self.success, "seconds": round(self.seconds, 3), "error": self.error,
+            "poses_before": self.poses_before, "poses_after": self.poses_after, "files": self.files,
+        }
+
+
+@dataclass
+class SceneRecord:
+    """A scene as it was reset, and the steps run on it."""
+
+    seed: int
+    layout: Layout
+    steps: list[StepResult] = field(default_factory=list)
+    interrupted: bool = False  # an execution was cut short: the scene's state is not replayable
+
+
+class _Fixed:
+    """A segmenter that answers with a result already computed for the same image and prompts."""
+
+    def __init__(self, result: SegmentationResult) -> None:
+        self.result = result
+
+    def segment(self, image: np.ndarray, prompts: list[str]) -> SegmentationResult:
+        return self.result
+
+
+class TrialSession:
+    """One live ManiSkill scene of a trained run, reset to multi-object layouts and prompted step by step.
+
+    The env is made once; :meth:`reset` rebuilds its scene; :meth:`step` observes the *current*
+    scene (the objects where the previous step left them), segments it with the step's prompts,
+    generates (Algorithm 1 search, then the temporal MoE) and executes.
+    """
+
+    def __init__(
+        self, run: Run, segmenter: str | None = None, instances_file: str | Path | None = None, split: str = "unseen"
+    ) -> None:
+        if run.config.perception != "segmenter":
+            raise LangcompoError(f"{run.folder} was trained on rgb images with dataset masks; prompted trials need a segmenter-trained run")
+        if not any(s.role == "pick" for s in run.spec.slots) or not any(s.role == "place" for s in run.spec.slots):
+            raise LangcompoError(f"task {run.task} has no pick and place slots to prompt")
+        self.run = run
+        self.spec: TaskSpec = run.spec
+        self.instances_file = instances_file
+        self.instances = load_instances(instances_file or self.spec.instances_path())
+        self.split = split
+        self.pick = next(k for k, s in enumerate(self.spec.slots) if s.role == "pick")
+        self.place = next(k for k, s in enumerate(self.spec.slots) if s.role == "place")
+        self._segmenters: dict[str, Any] = {}
+        self.segmenter_name = self.set_segmenter(segmenter or run.config.segmenter)
+        self.env: Any = None
+        self.scenes: list[SceneRecord] = []
+        self.last_masks: tuple[list[str], np.ndarray] | None = None  # prompts and bool [N, H, W]
+
+    # -- segmenters ------------------------------------------------------------------------------
+    def set_segmenter(self, name: str) -> str:
+        """Switch backend (built once and kept); an unknown one or missing weights is a LangcompoError."""
+        from langcompo.segment.builder import BACKENDS, build_segmenter
+
+        if name not in BACKENDS:
+            raise LangcompoError(f"unknown segmenter {name!r}; choose one of {', '.join(BACKENDS)}")
+        if name != "oracle" and name not in self._segmenters:
+            self._segmenters[name] = build_segmenter(name)
+        self.segmenter_name = name
+        return name
+
+    def _segmenter(self, name: str, segmentation: np.ndarray) -> Segmenter:
+        from langcompo.segment import build_segmenter
+
+        if name == "oracle":
+            return build_segmenter("oracle", segmentation=segmentation, resolve=oracle_resolver(self.env))
+        if name not in self._segmenters:
+            self.set_segmenter(name)
+        return self._segmenters[name]
+
+    # -- scene -----------------------------------------------------------------------------------
+    @property
+    def scene(self) -> SceneRecord:
+        if not self.scenes:
+            raise LangcompoError("no scene yet: reset one first")
+        return self.scenes[-1]
+
+    def reset(self, objects: tuple[ObjectEntry, ...] | list[ObjectEntry], seed: int) -> Layout:
+        """Build a new scene from ``objects`` (drawn positions from ``seed``) and start recording it."""
+        layout = scene_layout(self.spec, self.instances, objects, seed, self.split)
+        if self.env is None:
+            env = make_task_env(self.spec, self.split, self.instances_file)
+            if not hasattr(env.unwrapped, "placement_success"):
+                env.close()
+                raise LangcompoError(f"task {self.spec.name} has no multi-object scenes (it is a stock ManiSkill task)")
+            self.env = env
+        self.env.reset(seed=seed, options={"layout": layout, "reconfigure": True})
+        self.scenes.append(SceneRecord(seed, layout))
+        self.last_masks = None
+        return layout
+
+    def object_poses(self) -> dict[str, list[float]]:
+        """instance id -> world position [x, y, z] of every object in the scene."""
+        return {inst.id: [round(float(v), 5) for v in actor.pose.p[0].tolist()] for inst, actor in self.env.unwrapped.objects()}
+
+    def observe(self) -> tuple[np.ndarray, np.ndarray]:
+        """The scene camera now (robot hidden): rgb uint8 [H, W, 3], segmentation int32 [H, W]."""
+        from langcompo.sim.envs import capture_scene
+
+        return capture_scene(self.env)
+
+    def segment(self, prompts: list[str], segmenter: str | None = None) -> tuple[np.ndarray, SegmentationResult]:
+        """Segment the current scene image with ``prompts``; remembers the masks for :meth:`scene`."""
+        image, seg = self.observe()
+        return image, self._segment(image, seg, list(prompts), segmenter or self.segmenter_name)
+
+    def _segment(self, image: np.ndarray, seg: np.ndarray, prompts: list[str], name: str) -> SegmentationResult:
+        result = one_per_prompt(self._segmenter(name, seg)).segment(image, prompts)
+        self.last_masks = (prompts, result.masks)
+        return result
+
+    def _placed(self, prompts: list[str]) -> set[tuple[int, int]]:
+        """The (object, target) actor-id pairs named by the prompts that are placed right now."""
+        resolve = oracle_resolver(self.env)
+        by_id = {int(a.per_scene_id[0]): (inst, a) for inst, a in self.env.unwrapped.objects()}
+        pairs = set()
+        for o in resolve(prompts[self.pick]):
+            for t in resolve(prompts[self.place]):
+                if o == t:
+                    continue
+                (oi, oa), (ti, ta) = by_id[o], by_id[t]
+                if ti.category not in ("box", "bowl", "paper"):
+                    continue
+                if bool(self.env.unwrapped.placement_success(oa, oi, ta, ti)["success"][0]):
+                    pairs.add((o, t))
+        return pairs
+
+    def step(self, prompts: list[str], segmenter: str | None = None, out_dir: Path | None = None,
+             video: bool = False) -> StepResult:
+        """Segment the current scene, generate and execute; the scene carries on from here.
+
+        A prompt that matches nothing is answered (``found`` False, ``error`` set) without moving
+        the robot. With ``out_dir`` the generation's files (panel.png, trajectory, masks) and, with
+        ``video``, ``rollout.mp4`` are written there. Ctrl-C (KeyboardInterrupt) during execution
+        marks the scene interrupted and propagates.
+        """
+        if len(prompts) != len(self.spec.slots):
+            raise LangcompoError(
+                f"task {self.spec.name} takes {len(self.spec.slots)} prompts, one per slot "
+                f"({', '.join(self.spec.slot_names)}); got {len(prompts)}"
+            )
+        prompts = list(prompts)
+        scene = self.scene
+        name = segmenter or self.segmenter_name
+        index = len(scene.steps) + 1
+        seed = step_seed(scene.seed, index)
+        t0 = time.perf_counter()
+        before = self.object_poses()
+        image, seg = self.observe()
+        seg_result = self._segment(image, seg, prompts, name)
+        row = StepResult(len(self.scenes), index, prompts, name, seed, [bool(f) for f in seg_result.found], False, 0.0,
+                         poses_before=before)
+        placed_before = self._placed(prompts)
+        obs = Observation(image, seg, prompts, oracle_resolver(self.env))
+        try:
+            episode = run_episode(self.env, self.spec, RunPlanner(self.run, name, _Fixed(seg_result)), obs, seed,
+                                  judge=lambda env, done: bool(self._placed(prompts) - placed_before),
+                                  record_video=video and out_dir is not None)
+        except ExecutionInterrupted:
+            scene.interrupted = True
+            raise
+        if episode.not_found is not None:
+            missing = ", ".join(repr(p) for p in seg_result.missing(prompts))
+            row.error = f"no object found for prompt {missing} in the scene"
+        else:
+            row.success = episode.success
+            if out_dir is not None:
+                files = write_generation(out_dir, episode.result, self.spec, image, prompts)
+                row.files = {"panel": str(files["panel.png"]), "trajectory": str(files["trajectory.json"])}
+                if video:
+                    write_video(Path(out_dir) / "rollout.mp4", episode.frames)
+                    row.files["video"] = str(Path(out_dir) / "rollout.mp4")
+        row.poses_after = self.object_poses()
+        row.seconds = time.perf_counter() - t0
+        scene.steps.append(row)
+        return row
+
+    def script(self, model: str | None = None) -> TrialScript:
+        """The session so far as a trial script: each scene with its explicit layout and its steps."""
+        scenes = tuple(
+            SceneScript(layout_objects(s.layout), tuple(StepScript(tuple(r.prompts), r.segmenter) for r in s.steps), s.seed)
+            for s in self.scenes if s.steps
+        )
+        if not scenes:
+            raise LangcompoError("nothing to save yet: no step has been run")
+        segmenters = {st.segmenter for s in scenes for st in s.steps}
+        default = segmenters.pop() if len(segmenters) == 1 else None
+        if default is not None:
+            scenes = tuple(SceneScript(s.objects, tuple(StepScript(st.prompts) for st in s.steps), s.seed) for s in scenes)
+        return TrialScript(self.spec.name, scenes, model, default, scenes[0].seed, self.split)
+
+    def close(self) -> None:
+        if self.env is not None:
+            self.env.close()
+            self.env: Any = None
