@@ -25,11 +25,11 @@ TINY = PipelineConfig(
 )
 
 
-def tiny_run(base: Path) -> Run:
-    """Collect 3 demonstrations and train into ``base/run``; a finished run there is reloaded."""
+def tiny_run(base: Path, task: str = "ball_in_box", demos: int = 3) -> Run:
+    """Collect ``demos`` demonstrations of ``task`` and train into ``base/run``; a finished run there is reloaded."""
     torch.set_num_threads(1)
     base.mkdir(parents=True, exist_ok=True)
-    data = base / "bib.h5"
+    data = base / ("bib.h5" if task == "ball_in_box" else f"{task}.h5")
     if not data.is_file():
-        collect("ball_in_box", 3, "train", 0, data)
-    return train("ball_in_box", data, base / "run", TINY)
+        collect(task, demos, "train", 0, data)
+    return train(task, data, base / "run", TINY)
