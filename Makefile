@@ -22,6 +22,7 @@ setup: $(STAMP)
 	@mkdir -p -m 700 $(XDG_RUNTIME_DIR)
 
 test: setup
+	$(VENV)/bin/ruff check .
 	$(PY) -m pytest -m "not slow" -q $(PYTEST_ARGS)
 
 test-slow: setup

@@ -1,4 +1,4 @@
-"""``generate`` latency per object, process start-up excluded (issue 6).
+"""``generate`` latency per object, process start-up excluded.
 
     python -m bench.generate [--model tasks/models/ball_in_box] [--repeats 5]
 

@@ -1,4 +1,4 @@
-"""Motion model on ManiSkill data with latents from the scene model's search (issue 4).
+"""Motion model on ManiSkill data with latents from the scene model's search.
 
     python -m bench.motion_sim [--model tasks/models/ball_in_box] [--train data/ball_in_box_train.h5]
                                [--heldout data/ball_in_box_heldout.h5]

@@ -1,4 +1,4 @@
-"""Scene model on ManiSkill data: training PSNR, held-out search PSNR and mask IoU (issue 3).
+"""Scene model on ManiSkill data: training PSNR, held-out search PSNR and mask IoU.
 
     python -m bench.scene_sim [--model tasks/models/ball_in_box] [--data data/ball_in_box_unseen.h5]
 

@@ -1,4 +1,4 @@
-"""Convex weights along a 1-D sweep of an object's true position, on ManiSkill renders (issue 3).
+"""Convex weights along a 1-D sweep of an object's true position, on ManiSkill renders.
 
     python -m bench.scene_sweep_sim [--model tasks/models/ball_in_box] [--steps 9]
 

@@ -1,4 +1,4 @@
-"""``langcompo shell``: prompting a live ManiSkill scene at the terminal (issue 8).
+"""``langcompo shell``: prompting a live ManiSkill scene at the terminal.
 
 The interactive form of the paper's multi-object, language-conditioned setting (Sec. V-B): one
 scene with several instances per category (the task's prompt set, ``prompts/<task>.yaml``, says
@@ -20,6 +20,7 @@ from __future__ import annotations
 import os
 import time
 from pathlib import Path
+from types import ModuleType
 
 from rich.console import Console
 
@@ -217,7 +218,7 @@ class Shell:
                 self.error(f"{type(exc).__name__}: {exc}")
 
 
-def _setup_readline(words: list[str], history_file: Path):
+def _setup_readline(words: list[str], history_file: Path) -> ModuleType | None:
     """Line editing, Tab completion and persistent history; returns the readline module or None."""
     try:
         import readline

@@ -1,4 +1,4 @@
-# Prompt vocabulary for text-grounded segmentation (issue 5).
+# Prompt vocabulary for text-grounded segmentation.
 #
 # Per category: `train` phrasings (the first one is the category's default prompt) are what the
 # embedded segmenter is trained on; `held_out` phrasings are never trained on and measure how well

@@ -26,8 +26,9 @@ from langcompo.config import Config, check
 from langcompo.errors import LangcompoError
 from langcompo.evaluate import robustness
 from langcompo.evaluate.data import heldout_path, load_subset, train_path
+from langcompo.evaluate.methods import METHODS, OURS
 from langcompo.evaluate.metrics import heldout_med, success_episodes
-from langcompo.evaluate.policies import METHODS, OURS, load_policies
+from langcompo.evaluate.policies import load_policies
 from langcompo.io import read_json, write_json
 from langcompo.sim.dataset import Dataset, load_dataset
 from langcompo.sim.spec import load_task
@@ -155,7 +156,7 @@ def _method_config(job: Job, config: SweepConfig):
     """The full config the job trains with: PipelineConfig for ours, the baseline's config
     otherwise; the sweep's overrides on top of its defaults (nested fields it does not name keep
     them, e.g. the FiLM baselines' ungated motion head)."""
-    from langcompo.evaluate.baselines.config import config_class
+    from langcompo.evaluate.baselines.registry import config_class
     from langcompo.pipeline import PipelineConfig
 
     if job.method in OURS:

@@ -1,6 +1,6 @@
 """Every evaluated method behind one interface: an observation in, a trajectory out.
 
-The methods (``METHODS``) are the paper's Table I rows: ours (the spatial and temporal mixtures of
+The methods (``METHODS``, declared in :mod:`langcompo.evaluate.methods`) are the paper's Table I rows: ours (the spatial and temporal mixtures of
 experts of :mod:`langcompo.pipeline`), ours without gating, and the end-to-end baselines of
 :mod:`langcompo.evaluate.baselines`. They are trained on the same demonstrations and executed by the
 same episode runner (:func:`langcompo.pipeline.run_episode`); only :meth:`Policy.plan` differs.
@@ -15,20 +15,10 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Protocol
 
-from langcompo.evaluate.baselines import BASELINES, BaselinePolicy
+from langcompo.evaluate.baselines import BaselinePolicy
+from langcompo.evaluate.methods import METHOD_LABELS, METHODS, OURS, method
 from langcompo.pipeline import Generation, Observation, Planned, Run, RunPlanner
 from langcompo.types import Trajectory
-
-OURS = ("ours", "ours_no_gating")
-METHODS = (*OURS, *BASELINES)
-METHOD_LABELS = {
-    "ours": "Ours",
-    "ours_no_gating": "Ours w/o gating",
-    "cnn_film": "CNN-FiLM",
-    "cnn_cnmp": "CNN-CNMP",
-    "diffusion_policy": "Diffusion Policy",
-    "dino_film": "DINO-FiLM",
-}
 
 __all__ = ["METHODS", "METHOD_LABELS", "OURS", "BaselineAdapter", "Observation", "OursPolicy", "Policy", "load_policies"]
 
@@ -67,10 +57,10 @@ class BaselineAdapter:
         return self.policy.generate(obs.image, seed=seed)
 
 
-def load_policies(method: str, folder: Path, segmenters: tuple[str, ...]) -> dict[str, Policy]:
-    """The trained ``method`` in ``folder`` (a run folder for ours, a checkpoint for baselines), read
+def load_policies(name: str, folder: Path, segmenters: tuple[str, ...]) -> dict[str, Policy]:
+    """The trained method ``name`` in ``folder`` (a run folder for ours, a checkpoint for baselines), read
     once: ours once per test segmenter, a baseline once under the key ``rgb`` (it sees raw images)."""
-    if method in OURS:
+    if method(name).ours:
         run = Run.load(folder)
-        return {seg: OursPolicy(run, method, seg) for seg in segmenters}
-    return {"rgb": BaselineAdapter(BaselinePolicy.load(folder), method)}
+        return {seg: OursPolicy(run, name, seg) for seg in segmenters}
+    return {"rgb": BaselineAdapter(BaselinePolicy.load(folder), name)}

@@ -19,8 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
+from langcompo.evaluate.methods import METHOD_LABELS, METHODS
 from langcompo.evaluate.metrics import mean_std
-from langcompo.evaluate.policies import METHOD_LABELS, METHODS
 from langcompo.io import atomic_path, write_json
 
 

@@ -1,4 +1,8 @@
-"""Temporal mixture-of-experts motion model (Sec. IV-D, IV-E): latents -> trajectory distribution."""
+"""Temporal mixture-of-experts motion model (Sec. IV-D, IV-E): latents -> trajectory distribution.
+
+Modules: ``configuration``, ``modeling``, ``training``, ``trajectory``, ``rotations``, ``figures``,
+``synthetic``. May import: the shared modules (``config``, ``errors``, ``io``, ``progress``, ``types``) only.
+"""
 
 from langcompo.motion.configuration import MotionConfig, MotionTrainConfig
 from langcompo.motion.figures import write_gating_figure

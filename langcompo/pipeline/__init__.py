@@ -7,8 +7,8 @@ Generation::
                     --MotionModel.generate--> Trajectory --> executor
 
 Modules: ``config`` (the run configs), ``perception`` (images and scans into scene inputs,
-observations, input files), ``run`` (the run folder and its generations), ``representation`` (the
-2-D / 3-D difference), ``train`` (one training skeleton), ``outputs`` (files of generations),
+observations, input files), ``run`` (the run folder and its generations), ``results`` (what a
+generation returns), ``representation`` (the 2-D / 3-D difference), ``train`` (one training skeleton), ``outputs`` (files of generations),
 ``rollout`` (the episode runner, ``langcompo execute``), ``demo`` (``langcompo demo``).
 
 May import: every stage package (``sim``, ``segment``, ``scene``, ``motion``) and the shared modules
@@ -30,7 +30,12 @@ from langcompo.pipeline.config import (
     torch_threads,
 )
 from langcompo.pipeline.demo import EXAMPLE, SHIPPED, run_demo
-from langcompo.pipeline.outputs import write_generation, write_scan_figure, write_video, write_volume_generation
+from langcompo.pipeline.outputs import (
+    write_generation,
+    write_scan_figure,
+    write_video,
+    write_volume_generation,
+)
 from langcompo.pipeline.perception import (
     Observation,
     Perceived,
@@ -46,7 +51,8 @@ from langcompo.pipeline.perception import (
     slot_resolver,
     volume_inputs,
 )
-from langcompo.pipeline.representation import IMAGE, VOLUME, Representation
+from langcompo.pipeline.representation import IMAGE, VOLUME, Representation, generate_from_scan
+from langcompo.pipeline.results import Generation, Result, VolumeResult
 from langcompo.pipeline.rollout import (
     Episode,
     ExecutionInterrupted,
@@ -60,9 +66,14 @@ from langcompo.pipeline.rollout import (
     run_episodes,
     summarize,
 )
-from langcompo.pipeline.run import RUN_KIND, RUN_VERSION, Generation, Result, Run, VolumeResult, generate_from_scan
+from langcompo.pipeline.run import RUN_KIND, RUN_VERSION, Run
 from langcompo.pipeline.train import train
-from langcompo.segment.recipe import SEGMENTER_EVAL_TASKS, SEGMENTER_FINETUNE, segmenter_eval_scenes, train_segmenter
+from langcompo.segment.recipe import (
+    SEGMENTER_EVAL_TASKS,
+    SEGMENTER_FINETUNE,
+    segmenter_eval_scenes,
+    train_segmenter,
+)
 from langcompo.sim.runtime import make_task_env
 
 __all__ = [

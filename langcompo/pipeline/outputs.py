@@ -13,7 +13,7 @@ import numpy as np
 
 from langcompo.io import atomic_dir, atomic_path
 from langcompo.motion import segments
-from langcompo.pipeline.run import Generation, Result, VolumeResult
+from langcompo.pipeline.results import Generation, Result, VolumeResult
 from langcompo.sim.spec import TaskSpec
 
 

@@ -12,6 +12,7 @@ the files a generation writes.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, ClassVar, Protocol
@@ -20,8 +21,15 @@ import numpy as np
 
 from langcompo.config import Config
 from langcompo.errors import LangcompoError
-from langcompo.pipeline.config import AnyPipelineConfig, PipelineConfig, VolumePipelineConfig, volume_config
+from langcompo.pipeline.config import (
+    AnyPipelineConfig,
+    PipelineConfig,
+    VolumePipelineConfig,
+    torch_threads,
+    volume_config,
+)
 from langcompo.pipeline.perception import Observation, observable_demos, scene_inputs, volume_inputs
+from langcompo.pipeline.results import Generation, VolumeResult
 from langcompo.scene import SceneModel
 from langcompo.segment.base import Segmenter
 from langcompo.sim.dataset import Dataset
@@ -29,7 +37,8 @@ from langcompo.sim.spec import TaskSpec
 from langcompo.types import Latents
 
 if TYPE_CHECKING:
-    from langcompo.pipeline.run import Generation, Run
+    from langcompo.pipeline.run import Run
+    from langcompo.sim.scan import Scan
 
 
 @dataclass
@@ -168,8 +177,6 @@ class VolumeRepresentation:
         write_scan_figure(path, rows, spec)
 
     def generate(self, run: Run, obs: Observation, segmenter: Segmenter | None, seed: int) -> Generation:
-        from langcompo.pipeline.run import generate_from_scan
-
         return generate_from_scan(run, obs.scan(), seed)
 
     def write_generation(
@@ -192,3 +199,28 @@ def representation_for(spec: TaskSpec) -> Representation:
 def representation_of(header: dict) -> Representation:
     """The representation a run folder's run.json records (absent: an image run)."""
     return VOLUME if header.get("representation") == "volume" else IMAGE
+
+
+def generate_from_scan(run: Run, scan: Scan, seed: int = 0) -> VolumeResult:
+    """Trajectory for a scanned scene (a :class:`~langcompo.sim.scan.Scan` on the task's grid).
+
+    The scan's slot boxes, where it has them (a simulator scan), only order the search.
+    """
+    from langcompo.scene.volume import search_volume
+
+    if not run.volume:
+        raise LangcompoError(f"{run.folder} is a 2-D (image) model: generate from an image, not a scan")
+    shape = tuple(run.header["grid"]["shape"])
+    if tuple(scan.distance.shape) != shape:
+        raise LangcompoError(f"the scan's grid is {tuple(scan.distance.shape)}, the model's {shape}")
+    boxes = np.asarray(scan.slot_boxes)
+    hint = scan.box_masks() if len(boxes) == len(run.spec.slots) and not np.isnan(boxes).any() else None
+    with torch_threads():
+        t0 = time.perf_counter()
+        found = search_volume(run.scene, scan.occupancy(), run.corners, run.config.search, masks_hint=hint, seed=seed)
+        t1 = time.perf_counter()
+        trajectory = run.motion.generate(found.latents[0])
+        t2 = time.perf_counter()
+    n = len(run.spec.slots)
+    return VolumeResult(trajectory, scan, found.reconstruction, found.masks, found.latents, found.errors,
+                        {"search_s": t1 - t0, "generate_s": t2 - t1, "per_object_s": (t1 - t0) / n})

@@ -21,7 +21,8 @@ import numpy as np
 from langcompo.io import write_json
 from langcompo.pipeline.config import torch_threads
 from langcompo.pipeline.perception import Observation, Resolver, oracle_resolver, slot_prompts, slot_resolver
-from langcompo.pipeline.run import Generation, Run
+from langcompo.pipeline.results import Generation
+from langcompo.pipeline.run import Run
 from langcompo.segment.base import PromptNotFoundError, Segmenter
 from langcompo.sim.layout import Layout
 from langcompo.sim.objects import InstanceSet, load_instances
@@ -127,7 +128,8 @@ def scene_resolver(env: Any, prompts: list[str], ids: np.ndarray, resolve: str =
 
 
 def observe_scene(
-    env: Any, spec: TaskSpec, layout: Layout, instances: InstanceSet | None = None, prompts: list[str] | None = None,
+    env: Any, spec: TaskSpec, layout: Layout, instances: InstanceSet | None = None,
+    prompts: list[str] | None = None,
     resolve: str = "scene",
 ) -> Observation:
     """The env's current scene (reset to ``layout``) as an :class:`Observation`; ``prompts`` default
@@ -168,14 +170,16 @@ def run_episode(
         with torch_threads():
             result = planner.plan(obs, seed=seed)
     except PromptNotFoundError as exc:
-        return Episode(seed, list(obs.prompts), False, time.perf_counter() - t0, not_found=str(exc), image=obs.image)
+        return Episode(seed, list(obs.prompts), False, time.perf_counter() - t0, not_found=str(exc),
+                       image=obs.image)
     pos, quat, grip = result.poses()
     try:
         done = execute(env, pos, quat, grip, executor_config(spec), record_video=record_video)
     except KeyboardInterrupt as exc:
         raise ExecutionInterrupted() from exc
     success = bool(done.success) if judge is None else bool(judge(env, done))
-    return Episode(seed, list(obs.prompts), success, time.perf_counter() - t0, done.info, None, result, obs.image,
+    return Episode(seed, list(obs.prompts), success, time.perf_counter() - t0, done.info, None, result,
+                   obs.image,
                    done.frames, done.tcp_pos)
 
 
@@ -253,12 +257,15 @@ def execute_many(
 
     seeds = list(seeds)
     planner = RunPlanner(run, segmenter_name)
-    summary, last = run_episodes(planner, run.spec, seeds, split, f"execute {run.task}", prompts, instances_file,
+    summary, last = run_episodes(planner, run.spec, seeds, split, f"execute {run.task}", prompts,
+                                 instances_file,
                                  uniform, record_video=video is not None)
     if len(seeds) == 1 and last is not None and last.not_found is not None:
         raise PromptNotFoundError(last.not_found)
-    report = {"task": run.task, "model": str(run.folder), "split": split, **({"uniform": True} if uniform else {}),
-              "segmenter": planner.segmenter, "episodes": summary["episodes"], "successes": summary["successes"],
+    report = {"task": run.task, "model": str(run.folder), "split": split,
+              **({"uniform": True} if uniform else {}),
+              "segmenter": planner.segmenter, "episodes": summary["episodes"],
+              "successes": summary["successes"],
               "success_rate": summary["success_rate"]}
     if video is not None and last is not None:
         write_video(video, last.frames)

@@ -16,70 +16,29 @@ A 3-D run's run.json adds ``"representation": "volume"`` and the scan grid, and 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Protocol
+from typing import TYPE_CHECKING
 
 import numpy as np
 from safetensors.numpy import load_file, save_file
 
 from langcompo.errors import CheckpointError, LangcompoError
 from langcompo.io import atomic_path, read_json
-from langcompo.motion import MotionModel, trajectory_poses
+from langcompo.motion import MotionModel
 from langcompo.pipeline.config import AnyPipelineConfig, torch_threads
-from langcompo.pipeline.perception import Observation, Perceived, perceive
+from langcompo.pipeline.perception import Observation, perceive
+from langcompo.pipeline.representation import Representation, generate_from_scan, representation_of
+from langcompo.pipeline.results import Generation, Result, VolumeResult
 from langcompo.scene import SceneModel, search
 from langcompo.segment.base import Segmenter
 from langcompo.sim.spec import load_task
-from langcompo.types import Latents, Trajectory
+from langcompo.types import Latents
 
 if TYPE_CHECKING:
-    from langcompo.pipeline.representation import Representation
     from langcompo.sim.scan import Scan
 
 RUN_KIND = "langcompo-run"
 RUN_VERSION = 1
-
-
-class Generation(Protocol):
-    """What a method generated for one scene: the trajectory and how long its stages took."""
-
-    trajectory: Trajectory
-    timings: dict[str, float]
-
-    def poses(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]: ...
-
-
-@dataclass
-class Result:
-    """One generation from an image: the trajectory and everything that led to it."""
-
-    trajectory: Trajectory
-    perceived: Perceived
-    reconstruction: np.ndarray  # float [H, W, 3]
-    model_masks: np.ndarray  # float [N, H, W], the scene model's M_i
-    latents: np.ndarray  # [L, N, d_z], best first
-    search_errors: np.ndarray  # [L]
-    timings: dict[str, float]
-
-    def poses(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        return trajectory_poses(self.trajectory)
-
-
-@dataclass
-class VolumeResult:
-    """One 3-D generation: the trajectory and the scan and reconstruction it came from."""
-
-    trajectory: Trajectory
-    scan: Scan  # the scan searched
-    reconstruction: np.ndarray  # float [X, Y, Z] occupancy probability of the best candidate
-    model_masks: np.ndarray  # float [N, X, Y, Z]
-    latents: np.ndarray  # [L, N, d_z], best first
-    search_errors: np.ndarray  # [L]
-    timings: dict[str, float]
-
-    def poses(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        return trajectory_poses(self.trajectory)
 
 
 class Run:
@@ -94,8 +53,6 @@ class Run:
         latents: Latents,
         motion: MotionModel,
     ) -> None:
-        from langcompo.pipeline.representation import representation_of
-
         self.folder = folder
         self.header = header
         self.representation: Representation = representation_of(header)
@@ -177,31 +134,6 @@ class Run:
             t3 = time.perf_counter()
         timings = {"segment_s": t1 - t0, "search_s": t2 - t1, "generate_s": t3 - t2, "per_object_s": (t2 - t1) / len(prompts)}
         return Result(trajectory, perceived, found.reconstruction, found.masks, found.latents, found.errors, timings)
-
-
-def generate_from_scan(run: Run, scan: Scan, seed: int = 0) -> VolumeResult:
-    """Trajectory for a scanned scene (a :class:`~langcompo.sim.scan.Scan` on the task's grid).
-
-    The scan's slot boxes, where it has them (a simulator scan), only order the search.
-    """
-    from langcompo.scene.volume import search_volume
-
-    if not run.volume:
-        raise LangcompoError(f"{run.folder} is a 2-D (image) model: generate from an image, not a scan")
-    shape = tuple(run.header["grid"]["shape"])
-    if tuple(scan.distance.shape) != shape:
-        raise LangcompoError(f"the scan's grid is {tuple(scan.distance.shape)}, the model's {shape}")
-    boxes = np.asarray(scan.slot_boxes)
-    hint = scan.box_masks() if len(boxes) == len(run.spec.slots) and not np.isnan(boxes).any() else None
-    with torch_threads():
-        t0 = time.perf_counter()
-        found = search_volume(run.scene, scan.occupancy(), run.corners, run.config.search, masks_hint=hint, seed=seed)
-        t1 = time.perf_counter()
-        trajectory = run.motion.generate(found.latents[0])
-        t2 = time.perf_counter()
-    n = len(run.spec.slots)
-    return VolumeResult(trajectory, scan, found.reconstruction, found.masks, found.latents, found.errors,
-                        {"search_s": t1 - t0, "generate_s": t2 - t1, "per_object_s": (t1 - t0) / n})
 
 
 def save_relabel(path: Path, corners: list[np.ndarray], latents: Latents) -> None:

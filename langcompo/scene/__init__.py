@@ -9,6 +9,11 @@ Public API::
     image, masks = render(model, z, (H, W))
     write_scene_figure(path, image, result.reconstruction, result.masks)
     search_and_write_figure(path, model, image, corners)           # both, for the CLI
+
+Modules: ``config``, ``data``, ``fields``, ``model`` (the networks), ``train`` (the three stages),
+``targets`` (search targets and their scorers), ``search`` (Algorithm 1, corner sets, relabeling),
+``volume`` (the 3-D occupancy path), ``figure``, ``synthetic`` (the 2-D test scenes).
+May import: the shared modules (``config``, ``errors``, ``io``, ``progress``, ``types``) only.
 """
 
 from langcompo.scene.config import SceneModelConfig, SceneTrainConfig, SearchConfig, StageConfig

@@ -1,9 +1,9 @@
 """Configs of the scene model: architecture, the three training stages, and latent search.
 
 Defaults were chosen by measurement on the synthetic 2-D scenes on a 2-core CPU (see
-``bench/scene.py`` and the scene section of BENCHMARKS.md) and the prototype notes
-(``shared/notes/scene-model-prototype.md``): width 64 x 3 layers suffices, 1500 background steps
-lift the PSNR ceiling, and the search needs full-image, blurred-then-sharpened scoring.
+``bench/scene.py`` and the scene section of BENCHMARKS.md): width 64 x 3 layers suffices, 1500
+background steps lift the PSNR ceiling, and the search needs full-image, blurred-then-sharpened
+scoring.
 """
 
 from __future__ import annotations

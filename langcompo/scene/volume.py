@@ -15,18 +15,17 @@ are the voxel centres normalised to [-1, 1] per axis (x, y, z), so a grid's worl
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import torch
-from scipy import ndimage
 
 from langcompo.scene.config import SceneModelConfig, SearchConfig
 from langcompo.scene.data import PreparedScenes
 from langcompo.scene.model import SceneModel
-from langcompo.scene.search import PointTarget, SearchResult, _order, _search_prepared
+from langcompo.scene.search import SearchResult, search_order, search_target
+from langcompo.scene.targets import surface_band, volume_grid, volume_target
 
 OCCUPANCY_MODEL = SceneModelConfig(coord_dim=3, out_channels=1, output="occupancy")
 
@@ -55,20 +54,6 @@ class VolumeInputs:
     @property
     def shape(self) -> tuple[int, int, int]:
         return tuple(self.occupancy.shape[1:])  # type: ignore[return-value]
-
-
-def volume_grid(shape: tuple[int, int, int]) -> torch.Tensor:
-    """Voxel-centre coordinates [X * Y * Z, 3] (x, y, z) in [-1, 1], row-major over [X, Y, Z]."""
-    axes = [(torch.arange(n, dtype=torch.float32) * 2 + 1) / n - 1 for n in shape]
-    return torch.stack(torch.meshgrid(*axes, indexing="ij"), dim=-1).reshape(-1, 3)
-
-
-def surface_band(occupancy: np.ndarray, band: int) -> np.ndarray:
-    """bool [X, Y, Z]: voxels within ``band`` voxels of the occupied surface, on either side."""
-    occupancy = np.asarray(occupancy, bool)
-    grown = ndimage.binary_dilation(occupancy, iterations=band)
-    shrunk = ndimage.binary_erosion(occupancy, iterations=band, border_value=1)
-    return grown & ~shrunk
 
 
 def box_extents(masks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -100,25 +85,6 @@ def prepare_volume(inputs: VolumeInputs, band: int = 2) -> PreparedScenes:
         half=torch.from_numpy(half),
         surface=torch.from_numpy(np.flatnonzero(surface)),
     )
-
-
-def volume_target(occupancy: np.ndarray, config: SearchConfig, seed: int = 0) -> PointTarget:
-    """The sparse points Algorithm 1 scores a volume on (deterministic for ``seed``).
-
-    ``config.surface_points`` voxel centres within ``config.surface_band`` voxels of the occupied
-    surfaces and ``config.free_points`` uniform ones, with their occupancy (0 or 1).
-    """
-    occupancy = np.asarray(occupancy, bool)
-    rng = np.random.default_rng(seed)
-    band = np.flatnonzero(surface_band(occupancy, config.surface_band))
-    if band.size == 0:
-        band = np.arange(occupancy.size)
-    picks = [rng.choice(band, min(config.surface_points, band.size), replace=False)]
-    if config.free_points:
-        picks.append(rng.choice(occupancy.size, min(config.free_points, occupancy.size), replace=False))
-    idx = torch.from_numpy(np.concatenate(picks))
-    grid = volume_grid(occupancy.shape)
-    return PointTarget(grid[idx], torch.from_numpy(occupancy.reshape(-1)[idx.numpy()].astype(np.float32))[:, None])
 
 
 def render_volume(model: SceneModel, z: np.ndarray, shape: tuple[int, int, int]) -> tuple[np.ndarray, np.ndarray]:
@@ -165,8 +131,8 @@ def search_volume(
     config = config or SearchConfig()
     occupancy = np.asarray(occupancy, bool)
     target = volume_target(occupancy, config, seed)
-    order = _order(model, masks_hint)
-    z, errors, weights, seconds = _search_prepared(model, target, corners, config, order, np.random.default_rng(seed))
+    order = search_order(model, masks_hint)
+    z, errors, weights, seconds = search_target(model, target, corners, config, order, np.random.default_rng(seed))
     recon, masks = render_volume(model, z[0], occupancy.shape)
     return SearchResult(z, errors, weights, recon, masks, seconds, order)
 
@@ -239,10 +205,3 @@ def write_mesh_figure(
         fig.savefig(tmp, format="png", dpi=90)
     plt.close(fig)
     return path
-
-
-def timed_search(*args, **kwargs) -> tuple[SearchResult, float]:
-    """:func:`search_volume` and its wall time in seconds."""
-    began = time.perf_counter()
-    result = search_volume(*args, **kwargs)
-    return result, time.perf_counter() - began

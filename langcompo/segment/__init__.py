@@ -5,6 +5,9 @@ Backends behind one :class:`Segmenter` protocol, built by :func:`build_segmenter
 ``grounded-sam`` (Grounding DINO + SAM through transformers, local weights only) and ``oracle``
 (ground-truth actor masks). :func:`colorize` and :func:`write_segmentation_outputs` turn masks into
 the colorized images the scene model learns from (paper Sec. V, Tasks 2-3).
+
+May import: the shared modules (``config``, ``errors``, ``io``, ``progress``, ``types``); only
+``recipe`` (the training recipe on ManiSkill renders) imports ``sim``, inside its functions.
 """
 
 from langcompo.segment.base import (

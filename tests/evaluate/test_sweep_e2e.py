@@ -63,10 +63,14 @@ def test_every_method_is_trained_measured_and_executed(sweep):
         else:
             assert list(job["med_cm"]) == segmenters
             med = job["med_cm"][segmenters[0]]
-            assert len(med["per_demo"]) == config.heldout and np.isfinite(med["mean"]) and 0 < med["mean"] < 100
-        episodes = job["success"][segmenters[0]]["episodes"]
+            assert len(med["per_demo"]) == config.heldout and min(med["per_demo"]) > 0
+            assert med["mean"] == pytest.approx(np.mean(med["per_demo"])) and med["n"] == config.heldout
+        success = job["success"][segmenters[0]]
+        episodes = success["episodes"]
         assert [e["seed"] for e in episodes] == list(range(config.episode_seed, config.episode_seed + config.episodes))
-        assert all(isinstance(e["success"], bool) for e in episodes)
+        # every episode was executed (the slot prompts always resolve) and the rate is their mean
+        assert all("not_found" not in e and e["seconds"] > 0 for e in episodes)
+        assert success["rate"] == pytest.approx(np.mean([e["success"] for e in episodes]))
     text = (report / "report.md").read_text()
     for label in ("Ours (oracle)", "Ours w/o gating (oracle)", "CNN-FiLM", "CNN-CNMP", "Diffusion Policy", "DINO-FiLM"):
         assert f"| {label} |" in text
@@ -192,7 +196,7 @@ def test_embedded_numbers_are_measured_again_for_other_segmenter_weights(sweep, 
     assert result["embedded_before"] == [{"embedded_weights_sha256": "0" * 64, "med_cm": {"mean": -1.0}, "success": {"rate": -1.0}}]
     assert result["med_cm"]["oracle"] == old["med_cm"]["oracle"]  # the oracle's numbers stay
     med = result["med_cm"]["embedded"]
-    assert len(med["per_demo"]) == config.heldout and 0 < med["mean"] < 100
+    assert len(med["per_demo"]) == config.heldout and med["mean"] == pytest.approx(np.mean(med["per_demo"]))
     assert len(result["success"]["embedded"]["episodes"]) == config.episodes
     assert read_json(folder / "result.json") == jobs.read_json_roundtrip(result)
     monkeypatch.setattr(jobs, "_measure", lambda *a, **k: pytest.fail("measured again with the same weights"))

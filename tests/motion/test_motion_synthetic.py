@@ -1,4 +1,4 @@
-"""Must-shows of issue 4 on the synthetic task: held-out MED under 1 cm and gating that follows the phases.
+"""The motion model on the synthetic task: held-out MED under 1 cm and gating that follows the phases.
 
 One training run with the default config (20 demonstrations x 8 candidates, the benchmark's size)
 is shared by the tests; the "w/o gating" ablation is marked slow.

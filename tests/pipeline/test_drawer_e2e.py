@@ -116,7 +116,8 @@ def test_execute_scans_and_tracks_the_trajectory(trained):
     finally:
         env.close()
     assert layout.slots[0].x not in (-0.04, 0.02)  # a novel (uniform) configuration, not a range corner
-    assert isinstance(ep.success, bool) and set(ep.info) >= {"success", "is_grasped", "is_placed"}
+    assert set(ep.info) >= {"success", "is_grasped", "is_placed"} and ep.success == bool(ep.info["success"])
+    assert ep.not_found is None and ep.seconds > 0
     pos, _, _ = ep.result.poses()
     # A tiny model's targets may lie inside the cabinet or outside the workspace, where the arm
     # cannot follow (feasible ones, replayed demonstrations, succeed: tests/sim/test_drawer.py). The whole

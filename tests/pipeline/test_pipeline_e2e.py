@@ -74,7 +74,8 @@ def test_execute_tracks_the_generated_trajectory(trained):
         ep = run_episode(env, run.spec, RunPlanner(run, "oracle"), observe_scene(env, run.spec, layout))
     finally:
         env.close()
-    assert isinstance(ep.success, bool) and set(ep.info) >= {"success", "is_grasped"}
+    assert set(ep.info) >= {"success", "is_grasped"} and ep.success == bool(ep.info["success"])
+    assert ep.not_found is None and ep.seconds > 0 and ep.row()["success"] == ep.success
     pos, _, _ = ep.result.poses()
     # the robot went where the trajectory said: every predicted point lies near the executed path
     gaps = np.linalg.norm(pos[:, None, :] - ep.tcp_pos[None, :, :], axis=-1).min(axis=1)  # [T]

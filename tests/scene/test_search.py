@@ -21,8 +21,9 @@ from langcompo.scene import (
     write_scene_figure,
 )
 from langcompo.scene.data import prepare
-from langcompo.scene.search import convex_weights, gaussian_blur, project_simplex
+from langcompo.scene.search import convex_weights, project_simplex
 from langcompo.scene.synthetic import scenes_at
+from langcompo.scene.targets import gaussian_blur
 from langcompo.types import SceneInputs
 
 

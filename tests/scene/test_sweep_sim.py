@@ -1,4 +1,4 @@
-"""On ManiSkill renders: the shipped model's convex weights follow the ball along a sweep (issue 3)."""
+"""On ManiSkill renders: the shipped model's convex weights follow the ball along a sweep."""
 
 from pathlib import Path
 

@@ -66,8 +66,7 @@ def test_covers_the_sim_instances(vocab):
     from langcompo.segment.vocabulary import DEFAULT_VOCABULARY
 
     path = DEFAULT_VOCABULARY.parents[1] / "tasks" / "instances.yaml"
-    if not path.is_file():
-        pytest.skip("no tasks/instances.yaml")
+    assert path.is_file(), f"{path} is tracked and ships beside prompts/"
     entries = [e for e in yaml.safe_load(path.read_text())["instances"] if e["category"] != "mesh"]
     assert {e["category"] for e in entries} <= set(vocab.categories)
     assert {e["color_name"] for e in entries} <= set(vocab.colours)

@@ -81,7 +81,8 @@ def test_shell_session_over_a_pty_saves_a_trial_that_replays_the_same(tiny, tmp_
     script = load_trial_script(saved)
     assert [list(s.prompts) for s in script.scenes[0].steps] == [r["prompts"] for r in shell_rows]
     # replay with `langcompo trial`: the same per-step results on the same seeds
-    assert trial_command(saved, None, out_dir=tmp_path / "replay") in (0, 1)
+    # exit 1: the second step's prompt matched nothing, so not every step succeeded
+    assert trial_command(saved, None, out_dir=tmp_path / "replay") == 1
     replay = json.loads((tmp_path / "replay" / "results.json").read_text())["steps"]
     for a, b in zip(shell_rows, replay):
         assert (a["found"], a["success"], a["seed"]) == (b["found"], b["success"], b["seed"])

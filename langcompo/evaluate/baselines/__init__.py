@@ -11,25 +11,37 @@ images and demonstrations with :func:`train_baseline` and generates
     policy = train_baseline("cnn_film", images, tcp_pos, tcp_quat, gripper, cfg, out_dir=folder, seed=0)
     trajectory = policy.generate(image, seed=0)
     policy = BaselinePolicy.load(folder)
+
+Each baseline is declared once, in :mod:`~langcompo.evaluate.baselines.registry` (its config
+class, network builder and table label). May import: ``motion`` (the FiLM trajectory generator),
+the shared modules; never ``pipeline`` or the rest of ``evaluate``.
 """
 
 from langcompo.evaluate.baselines.config import (
-    BASELINES,
     BaselineConfig,
     CNMPConfig,
     CNNEncoderConfig,
     CNNFiLMConfig,
     DiffusionConfig,
     DINOFiLMConfig,
-    baseline_config,
 )
 from langcompo.evaluate.baselines.policy import BaselinePolicy
+from langcompo.evaluate.baselines.registry import (
+    BASELINES,
+    REGISTRY,
+    BaselineSpec,
+    baseline_config,
+    build_net,
+)
 from langcompo.evaluate.baselines.train import train_baseline
 
 __all__ = [
     "BASELINES",
     "BaselineConfig",
     "BaselinePolicy",
+    "BaselineSpec",
+    "REGISTRY",
+    "build_net",
     "CNMPConfig",
     "CNNEncoderConfig",
     "CNNFiLMConfig",

@@ -256,26 +256,3 @@ class DINOFiLMConfig(BaselineConfig):
         check(self.feature_dim >= 1, f"feature_dim must be >= 1, got {self.feature_dim}")
         _check_film_motion(self.motion)
         _check_beta(self.nll_beta)
-
-
-CONFIGS: dict[str, type[BaselineConfig]] = {
-    cls.METHOD: cls for cls in (CNNFiLMConfig, CNMPConfig, DiffusionConfig, DINOFiLMConfig)
-}
-BASELINES: tuple[str, ...] = ("cnn_film", "cnn_cnmp", "diffusion_policy", "dino_film")
-
-
-def config_class(method: str) -> type[BaselineConfig]:
-    """The config class of ``method``; ``ValueError`` naming the known methods otherwise."""
-    if method not in CONFIGS:
-        raise ValueError(f"unknown baseline {method!r}; expected one of {list(BASELINES)}")
-    return CONFIGS[method]
-
-
-def baseline_config(method: str, **overrides: object) -> BaselineConfig:
-    """The default config of ``method`` with ``overrides`` applied (validated)."""
-    cls = config_class(method)
-    known = set(cls.__dataclass_fields__)
-    unknown = sorted(set(overrides) - known)
-    if unknown:
-        raise ValueError(f"{method}: unknown config fields {unknown}")
-    return cls(**overrides)

@@ -17,11 +17,8 @@ import torch
 from langcompo import io
 from langcompo.errors import CheckpointError
 from langcompo.evaluate.baselines.base import BaselineNet, torch_threads
-from langcompo.evaluate.baselines.cnmp import CNMPNet
-from langcompo.evaluate.baselines.cnn_film import CNNFiLMNet
-from langcompo.evaluate.baselines.config import BASELINES, BaselineConfig, DINOFiLMConfig, config_class
-from langcompo.evaluate.baselines.diffusion import DiffusionNet
-from langcompo.evaluate.baselines.dino_film import DINOFiLMNet, FrozenBackbone
+from langcompo.evaluate.baselines.config import BaselineConfig
+from langcompo.evaluate.baselines.registry import BASELINES, build_net, config_class
 from langcompo.types import Trajectory
 
 KIND_PREFIX = "baseline_"
@@ -29,14 +26,6 @@ KIND_PREFIX = "baseline_"
 
 def checkpoint_kind(method: str) -> str:
     return KIND_PREFIX + method
-
-
-def build_net(config: BaselineConfig, num_steps: int) -> BaselineNet:
-    """The untrained network of ``config.METHOD`` for T = ``num_steps`` (loads DINO for dino_film)."""
-    if isinstance(config, DINOFiLMConfig):
-        return DINOFiLMNet(config, num_steps, FrozenBackbone.load(config))
-    nets = {"cnn_film": CNNFiLMNet, "cnn_cnmp": CNMPNet, "diffusion_policy": DiffusionNet}
-    return nets[config.METHOD](config, num_steps)
 
 
 class BaselinePolicy:

@@ -17,8 +17,9 @@ import numpy as np
 import torch
 
 from langcompo.evaluate.baselines.base import torch_threads
-from langcompo.evaluate.baselines.config import BaselineConfig, baseline_config, config_class
-from langcompo.evaluate.baselines.policy import BaselinePolicy, build_net
+from langcompo.evaluate.baselines.config import BaselineConfig
+from langcompo.evaluate.baselines.policy import BaselinePolicy
+from langcompo.evaluate.baselines.registry import baseline_config, build_net, config_class
 from langcompo.motion.rotations import quat_normalize
 from langcompo.motion.trajectory import encode_states
 from langcompo.progress import progress_bar

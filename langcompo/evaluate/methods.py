@@ -1,0 +1,50 @@
+"""Every evaluated method, declared once: its name, the label the tables print, and its family.
+
+``ours`` and ``ours_no_gating`` train the pipeline (:func:`langcompo.pipeline.train`); the
+baselines come from their own registry (:data:`langcompo.evaluate.baselines.REGISTRY`), in its
+order. The sweep (:mod:`langcompo.evaluate.jobs`), the policies and the report read
+:data:`METHODS`, :data:`OURS` and :data:`METHOD_LABELS` from here.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from langcompo.evaluate.baselines.registry import REGISTRY as BASELINE_REGISTRY
+
+
+@dataclass(frozen=True)
+class Method:
+    """One row of Table I: the method's name, its table label, and whether it is ours (a pipeline run)."""
+
+    name: str
+    label: str
+    ours: bool
+
+
+REGISTRY: dict[str, Method] = {}
+
+
+def register(method: Method) -> Method:
+    """Add ``method``; a second method of the same name is a ``ValueError``."""
+    if method.name in REGISTRY:
+        raise ValueError(f"method {method.name!r} is registered twice")
+    REGISTRY[method.name] = method
+    return method
+
+
+register(Method("ours", "Ours", ours=True))
+register(Method("ours_no_gating", "Ours w/o gating", ours=True))
+for _spec in BASELINE_REGISTRY.values():
+    register(Method(_spec.name, _spec.label, ours=False))
+
+METHODS: tuple[str, ...] = tuple(REGISTRY)
+OURS: tuple[str, ...] = tuple(m.name for m in REGISTRY.values() if m.ours)
+METHOD_LABELS: dict[str, str] = {m.name: m.label for m in REGISTRY.values()}
+
+
+def method(name: str) -> Method:
+    """The method called ``name``; ``KeyError`` naming the known ones otherwise."""
+    if name not in REGISTRY:
+        raise KeyError(f"unknown method {name!r}; known: {list(REGISTRY)}")
+    return REGISTRY[name]

@@ -1,0 +1,207 @@
+"""What Algorithm 1 compares a composition with: search targets and their scorers.
+
+An image is searched on a pixel grid (:class:`ImageTarget`, scored blurred and strided); a volume
+on sparse points near its occupied surfaces (:class:`PointTarget`, scored unblurred). Both give a
+scorer for a stride (:meth:`SearchTarget.scorer`) and the error of full compositions
+(:meth:`SearchTarget.composition_errors`); the search (:mod:`langcompo.scene.search`) and the
+volume path (:mod:`langcompo.scene.volume`) use nothing else of them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Protocol
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+from scipy import ndimage
+
+from langcompo.scene.config import SearchConfig
+from langcompo.scene.data import prepare
+from langcompo.scene.model import SceneModel, pixel_grid
+from langcompo.types import SceneInputs
+
+if TYPE_CHECKING:
+    from langcompo.scene.volume import VolumeInputs
+
+
+class Scorer(Protocol):
+    """Errors of compositions with object ``i`` at candidate latents added to a fixed context."""
+
+    def errors(self, model: SceneModel, i: int, z: torch.Tensor, sigma: float) -> torch.Tensor: ...
+
+
+class SearchTarget(Protocol):
+    """A search target: a scorer per stride and the error of full compositions."""
+
+    def scorer(self, model: SceneModel, stride: int, placed: dict[int, torch.Tensor]) -> Scorer: ...
+
+    def composition_errors(self, model: SceneModel, z: torch.Tensor) -> torch.Tensor: ...
+
+
+def gaussian_blur(images: torch.Tensor, sigma: float) -> torch.Tensor:
+    """Separable Gaussian blur of [B, C, H, W] with reflected borders; identity for sigma < 0.3."""
+    if sigma < 0.3:
+        return images
+    radius = min(int(np.ceil(3 * sigma)), images.shape[-1] - 1, images.shape[-2] - 1)
+    t = torch.arange(-radius, radius + 1, dtype=torch.float32)
+    kernel = torch.exp(-0.5 * (t / sigma) ** 2)
+    kernel = kernel / kernel.sum()
+    c = images.shape[1]
+    out = F.pad(images, (radius, radius, 0, 0), mode="reflect")
+    out = F.conv2d(out, kernel.view(1, 1, 1, -1).expand(c, 1, 1, -1), groups=c)
+    out = F.pad(out, (0, 0, radius, radius), mode="reflect")
+    return F.conv2d(out, kernel.view(1, 1, -1, 1).expand(c, 1, -1, 1), groups=c)
+
+
+class Composition:
+    """The composition at fixed coordinates x [G, D] without the object being searched.
+
+    Background and already-placed objects are evaluated once; :meth:`values` adds object i at
+    P candidate latents. Shared by the pixel-grid and the point scorers.
+    """
+
+    def __init__(self, model: SceneModel, x: torch.Tensor, placed: dict[int, torch.Tensor]) -> None:
+        self.x = x  # [G, D]
+        with torch.no_grad():
+            logits = [model.background_logit.expand(x.shape[0])]
+            colours = [model.background_colour(x)]
+            for j, z in placed.items():
+                colour, logit, _ = model.experts[j](x, z)
+                logits.append(logit)
+                colours.append(colour)
+        self.ctx_logits = torch.stack(logits, dim=-1)  # [G, n + 1]
+        self.ctx_colours = torch.stack(colours, dim=-2)  # [G, n + 1, C]
+
+    def values(self, model: SceneModel, i: int, z: torch.Tensor) -> torch.Tensor:
+        """Composition with object i at each of z [P, d_z] added: values [P, G, C]."""
+        p = z.shape[0]
+        colour, logit, _ = model.experts[i](self.x.expand(p, -1, -1), z)  # [P, G, C], [P, G]
+        logits = torch.cat([self.ctx_logits.expand(p, -1, -1), logit[..., None]], dim=-1)  # [P, G, n + 2]
+        colours = torch.cat([self.ctx_colours.expand(p, -1, -1, -1), colour[:, :, None]], dim=-2)
+        return (torch.softmax(logits, dim=-1)[..., None] * colours).sum(dim=-2)
+
+
+class GridScorer(Composition):
+    """One pixel grid (full or strided) with the target image and the cached composition context."""
+
+    def __init__(self, model: SceneModel, target: torch.Tensor, stride: int, placed: dict[int, torch.Tensor]) -> None:
+        _, h, w = target.shape
+        self.h, self.w = h // stride, w // stride
+        super().__init__(model, pixel_grid(self.h, self.w), placed)
+        self.target = target[None] if stride == 1 else F.adaptive_avg_pool2d(target[None], (self.h, self.w))
+
+    def render(self, model: SceneModel, i: int, z: torch.Tensor) -> torch.Tensor:
+        """Composition with object i at each of z [P, d_z] added: images [P, C, h, w]."""
+        image = self.values(model, i, z)  # [P, G, C]
+        return image.transpose(1, 2).reshape(z.shape[0], -1, self.h, self.w)
+
+    def errors(self, model: SceneModel, i: int, z: torch.Tensor, sigma: float) -> torch.Tensor:
+        """MSE [P] between the blurred target and the blurred compositions (sigma in grid pixels)."""
+        diff = gaussian_blur(self.render(model, i, z), sigma) - gaussian_blur(self.target, sigma)
+        return (diff**2).mean(dim=(1, 2, 3))
+
+
+class PointScorer(Composition):
+    """The :class:`GridScorer` interface on a :class:`PointTarget`: the composition at its points."""
+
+    def __init__(self, model: SceneModel, target: PointTarget, placed: dict[int, torch.Tensor]) -> None:
+        super().__init__(model, target.points, placed)
+        self.target = target.values  # [G, C]
+
+    def errors(self, model: SceneModel, i: int, z: torch.Tensor, sigma: float) -> torch.Tensor:
+        """MSE [P] at the points (``sigma`` is ignored: points are not blurred)."""
+        return ((self.values(model, i, z) - self.target) ** 2).mean(dim=(1, 2))
+
+
+@dataclass
+class ImageTarget:
+    """An image at the model's working resolution: float [C, H, W] in [0, 1]."""
+
+    image: torch.Tensor
+
+    def scorer(self, model: SceneModel, stride: int, placed: dict[int, torch.Tensor]) -> GridScorer:
+        return GridScorer(model, self.image, stride, placed)
+
+    def composition_errors(self, model: SceneModel, z: torch.Tensor) -> torch.Tensor:
+        """MSE [L] of the full composition at latents z [L, N, d_z] against the image."""
+        c, h, w = self.image.shape
+        with torch.no_grad():
+            image, _ = model.compose(pixel_grid(h, w).expand(z.shape[0], -1, -1), z)  # [L, G, C]
+        return ((image - self.image.reshape(c, -1).T) ** 2).mean(dim=(1, 2))
+
+
+@dataclass
+class PointTarget:
+    """A target given at sparse points: coordinates [G, D] in [-1, 1] and values [G, C]."""
+
+    points: torch.Tensor
+    values: torch.Tensor
+
+    def scorer(self, model: SceneModel, stride: int, placed: dict[int, torch.Tensor]) -> PointScorer:
+        """The scorer at the points (points have no stride)."""
+        return PointScorer(model, self, placed)
+
+    def composition_errors(self, model: SceneModel, z: torch.Tensor) -> torch.Tensor:
+        """MSE [L] of the full composition at latents z [L, N, d_z] at the points."""
+        with torch.no_grad():
+            values, _ = model.compose(self.points.expand(z.shape[0], -1, -1), z)  # [L, G, C]
+        return ((values - self.values) ** 2).mean(dim=(1, 2))
+
+
+def volume_grid(shape: tuple[int, int, int]) -> torch.Tensor:
+    """Voxel-centre coordinates [X * Y * Z, 3] (x, y, z) in [-1, 1], row-major over [X, Y, Z]."""
+    axes = [(torch.arange(n, dtype=torch.float32) * 2 + 1) / n - 1 for n in shape]
+    return torch.stack(torch.meshgrid(*axes, indexing="ij"), dim=-1).reshape(-1, 3)
+
+
+def surface_band(occupancy: np.ndarray, band: int) -> np.ndarray:
+    """bool [X, Y, Z]: voxels within ``band`` voxels of the occupied surface, on either side."""
+    occupancy = np.asarray(occupancy, bool)
+    grown = ndimage.binary_dilation(occupancy, iterations=band)
+    shrunk = ndimage.binary_erosion(occupancy, iterations=band, border_value=1)
+    return grown & ~shrunk
+
+
+def volume_target(occupancy: np.ndarray, config: SearchConfig, seed: int = 0) -> PointTarget:
+    """The sparse points Algorithm 1 scores a volume bool [X, Y, Z] on (deterministic for ``seed``).
+
+    ``config.surface_points`` voxel centres within ``config.surface_band`` voxels of the occupied
+    surfaces and ``config.free_points`` uniform ones, with their occupancy (0 or 1).
+    """
+    occupancy = np.asarray(occupancy, bool)
+    rng = np.random.default_rng(seed)
+    band = np.flatnonzero(surface_band(occupancy, config.surface_band))
+    if band.size == 0:
+        band = np.arange(occupancy.size)
+    picks = [rng.choice(band, min(config.surface_points, band.size), replace=False)]
+    if config.free_points:
+        picks.append(rng.choice(occupancy.size, min(config.free_points, occupancy.size), replace=False))
+    idx = torch.from_numpy(np.concatenate(picks))
+    grid = volume_grid(occupancy.shape)
+    return PointTarget(grid[idx], torch.from_numpy(occupancy.reshape(-1)[idx.numpy()].astype(np.float32))[:, None])
+
+
+def image_targets(model: SceneModel, inputs: SceneInputs) -> tuple[list[ImageTarget], list[np.ndarray]]:
+    """Per training image its working-resolution :class:`ImageTarget` and the masks [N, H, W] that
+    order its objects."""
+    data = prepare(inputs, tuple(model.config.image_size))
+    return ([ImageTarget(data.images[j]) for j in range(data.num_demos)],
+            [data.masks[j].numpy() for j in range(data.num_demos)])
+
+
+def training_targets(
+    model: SceneModel, inputs: SceneInputs | VolumeInputs, config: SearchConfig, seed: int
+) -> tuple[list[SearchTarget], list[np.ndarray]]:
+    """Per training instance the search target and the masks that order its objects.
+
+    The model's output says what it was trained on: an occupancy model on volumes
+    (:class:`~langcompo.scene.volume.VolumeInputs`), searched on a :class:`PointTarget` sampled
+    near the occupied surfaces (deterministic for ``seed`` and the instance index); a colour model
+    on images, searched on its working-resolution :class:`ImageTarget`.
+    """
+    if model.config.output == "occupancy":
+        targets = [volume_target(occ, config, seed + j) for j, occ in enumerate(inputs.occupancy)]
+        return targets, [np.asarray(m) for m in inputs.masks]
+    return image_targets(model, inputs)
