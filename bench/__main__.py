@@ -5,7 +5,8 @@ import sys
 from pathlib import Path
 
 if __name__ == "__main__":
-    modules = sorted(p.stem for p in Path(__file__).parent.glob("*.py") if not p.stem.startswith("_") and p.stem != "data")
+    modules = sorted(p.stem for p in Path(__file__).parent.glob("*.py")
+                     if not p.stem.startswith("_") and p.stem != "data")
     failed = []
     for name in modules:
         print(f"== bench.{name}", flush=True)

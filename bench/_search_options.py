@@ -10,7 +10,8 @@ from typing import Any
 
 def add_search_option(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--search", action="append", default=[], metavar="FIELD=VALUE",
-                        help="override a SearchConfig field of the run's search (repeatable), e.g. refine_steps=60")
+                        help="override a SearchConfig field of the run's search (repeatable), e.g. "
+                             "refine_steps=60")
 
 
 def with_search_overrides(run: Any, items: list[str]) -> dict[str, Any]:

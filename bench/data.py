@@ -7,7 +7,8 @@ from pathlib import Path
 from langcompo.evaluate.data import ensure_dataset as collect_missing
 
 
-def ensure_dataset(path: str | Path, task: str, split: str, seed: int, uniform: bool, demos: int = 20) -> Path:
+def ensure_dataset(path: str | Path, task: str, split: str, seed: int, uniform: bool,
+                   demos: int = 20) -> Path:
     """Collect ``demos`` demonstrations into ``path`` unless it exists (resumes a partial one)."""
     if not Path(path).is_file():
         print(f"collecting {path} ({task}, {split}, seed {seed}{', uniform' if uniform else ''})", flush=True)

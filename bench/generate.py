@@ -41,7 +41,8 @@ def main() -> None:
         name, segmenter = "embedded", build_segmenter("embedded")
     else:
         env = make_task_env(run.spec, meta["split"])
-        env.reset(seed=meta["seed"], options={"layout": Layout.from_json(meta["layout"]), "reconfigure": True})
+        env.reset(seed=meta["seed"],
+                  options={"layout": Layout.from_json(meta["layout"]), "reconfigure": True})
         _, seg, _, _ = observe(env, run.spec)
         name, segmenter = "oracle", build_segmenter("oracle", segmentation=seg, resolve=oracle_resolver(env))
         env.close()

@@ -1,6 +1,7 @@
 """Where a 2-D run's execution failures come from: the predicted grasp against the object.
 
-    .venv/bin/python -m bench.grasp_error [--run runs/ptb] [--segmenter embedded] [--seed 100 -n 50] [--split unseen]
+    .venv/bin/python -m bench.grasp_error [--run runs/ptb] [--segmenter embedded] [--seed 100 -n 50]
+        [--split unseen]
 
 The default run is the shipped ball_in_box model on 20 unseen scenes with oracle masks.
 
@@ -22,7 +23,15 @@ from pathlib import Path
 import numpy as np
 
 from bench._search_options import add_search_option, with_search_overrides
-from langcompo.pipeline import SHIPPED, Run, RunPlanner, make_task_env, observe_scene, reset_episode, run_episode
+from langcompo.pipeline import (
+    SHIPPED,
+    Run,
+    RunPlanner,
+    make_task_env,
+    observe_scene,
+    reset_episode,
+    run_episode,
+)
 from langcompo.sim.executor import gripper_state
 
 RESULTS = Path(__file__).parent / "results"
@@ -41,7 +50,8 @@ def measure(run: Run, seeds: list[int], split: str, segmenter: str) -> list[dict
             category = env.unwrapped.slot_instances[pick].category
             episode = run_episode(env, run.spec, planner, observe_scene(env, run.spec, layout), seed)
             if episode.not_found is not None:
-                rows.append({"seed": seed, "category": category, "success": False, "not_found": episode.not_found})
+                rows.append({"seed": seed, "category": category, "success": False,
+                             "not_found": episode.not_found})
                 continue
             pos, _, grip = episode.result.poses()  # [T, 3], [T, 4], [T]
             closed = np.flatnonzero(gripper_state(grip) < 0)
@@ -60,7 +70,8 @@ def summarise(rows: list[dict]) -> dict:
         mine = [r for r in rows if r["category"] == category]
         entry: dict = {"scenes": len(mine), "successes": sum(r["success"] for r in mine)}
         for outcome, name in ((True, "success"), (False, "failure")):
-            offsets = np.array([r["grasp_offset_cm"] for r in mine if r["success"] == outcome and "grasp_offset_cm" in r])
+            offsets = np.array([r["grasp_offset_cm"] for r in mine
+                                if r["success"] == outcome and "grasp_offset_cm" in r])
             if len(offsets):
                 entry[name] = {"n": len(offsets), "mean_cm": offsets.mean(0).round(2).tolist(),
                                "std_cm": offsets.std(0).round(2).tolist(),
@@ -91,7 +102,8 @@ def main() -> None:
         print(line)
     RESULTS.mkdir(exist_ok=True)
     searched = "".join(f"_{k}={v}" for k, v in overrides.items())  # another search is another file
-    out = RESULTS / f"grasp_error_{run.task}_{Path(args.run).name}_{args.segmenter}_{args.split}{searched}.json"
+    name = f"grasp_error_{run.task}_{Path(args.run).name}_{args.segmenter}_{args.split}{searched}.json"
+    out = RESULTS / name
     out.write_text(json.dumps({"run": str(args.run), "segmenter": args.segmenter, "split": args.split,
                                "seeds": [args.seed, args.seed + args.n], "search": overrides,
                                "summary": summary, "scenes": rows}, indent=1))

@@ -1,11 +1,13 @@
 """Where a 2-D run's held-out error comes from: per demonstration, the search against the trajectory.
 
-    .venv/bin/python -m bench.heldout_search [--run runs/sweeps/table1/jobs/stack_cube/ours/none/n50_s0/model] [--segmenter embedded]
+    .venv/bin/python -m bench.heldout_search
+        [--run runs/sweeps/table1/jobs/stack_cube/ours/none/n50_s0/model] [--segmenter embedded]
 
 The default run is the shipped ball_in_box model.
 
 For each unseen-instance held-out demonstration of the run's task (oracle segmentation as
-``heldout_med``, or the embedded segmenter, whose masks' IoU with the truth is then given too): MED, the position error at the pick slot's grasp (the first step of the
+``heldout_med``, or the embedded segmenter, whose masks' IoU with the truth is then given too): MED, the
+position error at the pick slot's grasp (the first step of the
 ``close`` phase) and at the end, the IoU of the scene model's mask M_i with each slot's true mask
 after the search, and the search's reconstruction error. A search that misses an object shows as
 an IoU near 0 with a search error several times the others'. An *outlier* is a demonstration whose
@@ -68,7 +70,8 @@ def measure(run: Run, heldout_file: Path, segmenter: str = "oracle") -> list[dic
                 "grasp_cm": float(err[demo.phases[close]]) if close is not None else None,
                 "end_cm": float(err[-1]),
                 "mask_iou": [mask_iou(result.model_masks[i], truth[i]) for i in range(len(truth))],
-                "segment_iou": [mask_iou(result.perceived.masks[i].astype(np.float32), truth[i]) for i in range(len(truth))],
+                "segment_iou": [mask_iou(result.perceived.masks[i].astype(np.float32),
+                                         truth[i]) for i in range(len(truth))],
                 "search_error": float(np.asarray(result.search_errors)[0]),
                 "object_xy_cm": (np.asarray(demo.object_pos)[:, :2] * 100.0).round(1).tolist(),
             })
@@ -78,7 +81,8 @@ def measure(run: Run, heldout_file: Path, segmenter: str = "oracle") -> list[dic
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--run", type=Path, default=SHIPPED, help="A trained 2-D run folder.")
-    parser.add_argument("--heldout", type=int, default=10, help="Held-out demonstrations (the sweeps' default: 10).")
+    parser.add_argument("--heldout", type=int, default=10,
+                        help="Held-out demonstrations (the sweeps' default: 10).")
     parser.add_argument("--data-dir", type=Path, default=Path("data"))
     parser.add_argument("--segmenter", default="oracle", choices=["oracle", "embedded"])
     add_search_option(parser)
@@ -86,32 +90,42 @@ def main() -> None:
     run = Run.load(args.run)
     overrides = with_search_overrides(run, args.search)
     held = heldout_path(run.spec.name, args.heldout, args.data_dir)
-    ensure_dataset(held, run.spec.name, args.heldout, "unseen", HELDOUT_SEED)  # the sweeps' held-out set; collected if missing
+    # the sweeps' held-out set; collected if missing
+    ensure_dataset(held, run.spec.name, args.heldout, "unseen", HELDOUT_SEED)
     rows = measure(run, held, args.segmenter)
     missing = [r for r in rows if "not_found" in r]
     rows = [r for r in rows if "not_found" not in r]
     med = np.array([r["med_cm"] for r in rows])
-    outliers = [r["demo"] for r in rows if (r["grasp_cm"] if r["grasp_cm"] is not None else r["med_cm"]) > OUTLIER_CM]
+    outliers = [r["demo"] for r in rows
+                if (r["grasp_cm"] if r["grasp_cm"] is not None else r["med_cm"]) > OUTLIER_CM]
     rest = [r["med_cm"] for r in rows if r["demo"] not in outliers]
     summary = {
-        "run": str(args.run), "task": run.spec.name, "segmenter": args.segmenter, "search_overrides": overrides,
+        "run": str(args.run), "task": run.spec.name, "segmenter": args.segmenter,
+        "search_overrides": overrides,
         "med_cm": float(med.mean()) if rows else None, "not_found": missing,
         "med_cm_without_outliers": float(np.mean(rest)) if rest else None,
         "outliers": outliers, "rows": rows,
     }
     RESULTS.mkdir(exist_ok=True)
-    # a sweep job (.../jobs/<task>/<method>/<variant>/n<size>_s<seed>/model): method and size; else the run's folder
-    name = "_".join(p for p in args.run.parts[-4:-1] if p != "none") if args.run.name == "model" else args.run.name
-    suffix = ("" if args.segmenter == "oracle" else f"_{args.segmenter}") + "".join(f"_{k}-{v}" for k, v in overrides.items())
+    # a sweep job (.../jobs/<task>/<method>/<variant>/n<size>_s<seed>/model): method and size; else the run's
+    # folder
+    name = args.run.name
+    if name == "model":
+        name = "_".join(p for p in args.run.parts[-4:-1] if p != "none")
+    suffix = ("" if args.segmenter == "oracle" else f"_{args.segmenter}")
+    suffix += "".join(f"_{k}-{v}" for k, v in overrides.items())
     out = RESULTS / f"heldout_search_{run.spec.name}_{name}{suffix}.json"
     out.write_text(json.dumps(summary, indent=2) + "\n")
     for r in rows:
-        print(f"demo {r['demo']}: MED {r['med_cm']:5.1f} cm  grasp {r['grasp_cm'] or float('nan'):5.1f}  end {r['end_cm']:5.1f}  "
-              f"IoU {' '.join(f'{x:.2f}' for x in r['mask_iou'])} (segmenter {' '.join(f'{x:.2f}' for x in r['segment_iou'])})  "
+        print(f"demo {r['demo']}: MED {r['med_cm']:5.1f} cm  grasp {r['grasp_cm'] or float('nan'):5.1f}  "
+              f"end {r['end_cm']:5.1f}  "
+              f"IoU {' '.join(f'{x:.2f}' for x in r['mask_iou'])} (segmenter "
+              f"{' '.join(f'{x:.2f}' for x in r['segment_iou'])})  "
               f"search error {r['search_error']:.4f}")
     for r in missing:
         print(f"demo {r['demo']}: {r['not_found']}")
-    print(f"MED {summary['med_cm']} cm; grasp over {OUTLIER_CM:.0f} cm off in demos {outliers}; MED without them {summary['med_cm_without_outliers']}")
+    print(f"MED {summary['med_cm']} cm; grasp over {OUTLIER_CM:.0f} cm off in demos {outliers}; MED without "
+          f"them {summary['med_cm_without_outliers']}")
     print(f"wrote {out}")
 
 

@@ -48,7 +48,8 @@ def run(gating: bool, demos: int, candidates: int, num_test: int, seed: int) -> 
     meds = [med_cm(tr.mu[:, :3], pos) for tr, pos in zip(trajectories, test.tcp_pos)]
     w = np.mean([tr.gating for tr in trajectories], axis=0)  # [T, N], mean over held-out scenes
     bounds = [*phase_starts().tolist(), w.shape[0]]
-    per_phase = {name: phase_gating(w, a, b).round(3).tolist() for (name, _), a, b in zip(PHASES, bounds[:-1], bounds[1:])}
+    per_phase = {name: phase_gating(w, a, b).round(3).tolist() for (name, _), a, b in zip(
+        PHASES, bounds[:-1], bounds[1:])}
     starts = dict(zip([n for n, _ in PHASES], phase_starts().tolist()))
 
     z = test.latents.z[0, 0]
@@ -61,7 +62,8 @@ def run(gating: bool, demos: int, candidates: int, num_test: int, seed: int) -> 
         segments(model.generate(z))
     gen_ms = 1000 * (time.perf_counter() - t0) / n
     if gating and seed == 0:
-        write_gating_figure(FIGURE, trajectories[0], SLOT_NAMES, phase_starts(), title="synthetic pick-and-place")
+        write_gating_figure(FIGURE, trajectories[0], SLOT_NAMES, phase_starts(),
+                            title="synthetic pick-and-place")
     return {
         "gating": gating,
         "seed": seed,
@@ -98,15 +100,19 @@ def main() -> None:
     for gating in (True, False):
         sel = [r for r in rows if r["gating"] == gating]
         summary["gating" if gating else "w/o gating"] = {
-            key: [round(float(np.mean([r[key] for r in sel])), 3), round(float(np.std([r[key] for r in sel])), 3)]
-            for key in ("train_s", "generate_ms", "held_out_med_cm", "ball_before_grasp", "box_transport_to_release", "box_lower_release")
+            key: [round(float(np.mean([r[key] for r in sel])), 3),
+                  round(float(np.std([r[key] for r in sel])), 3)]
+            for key in ("train_s", "generate_ms", "held_out_med_cm", "ball_before_grasp",
+                        "box_transport_to_release", "box_lower_release")
         }
     print(json.dumps(summary, indent=2))
     RESULTS.parent.mkdir(exist_ok=True)
     RESULTS.write_text(json.dumps({
         "date": str(date.today()),
-        "machine": f"{platform.processor() or platform.machine()}, 2-core CPU (shared), no GPU, torch threads 1",
-        "command": "python -m bench.motion " + " ".join(f"--{k} {' '.join(map(str, v)) if isinstance(v, list) else v}" for k, v in vars(args).items()),
+        "machine": f"{platform.processor() or platform.machine()}, 2-core CPU (shared), no GPU, torch "
+                   f"threads 1",
+        "command": "python -m bench.motion " + " ".join(
+            f"--{k} {' '.join(map(str, v)) if isinstance(v, list) else v}" for k, v in vars(args).items()),
         "summary_mean_std": summary,
         "rows": rows,
     }, indent=2) + "\n")

@@ -39,10 +39,12 @@ RESULTS = Path(__file__).parent / "results"
 
 
 def ideal_latents(train_z: np.ndarray, train_pos: np.ndarray, pos: np.ndarray) -> np.ndarray:
-    """Per object, the convex mix of train_z [K, N, d_z] whose xy positions train_pos [K, N, 3] give pos [N, 3]."""
+    """Per object, the convex mix of train_z [K, N, d_z] whose xy positions train_pos [K, N, 3] give pos [N,
+    3]."""
     out = []
     for i in range(train_z.shape[1]):
-        a = np.vstack([train_pos[:, i, :2].T * 10, np.ones(len(train_pos))])  # positions in dm, plus sum-to-one
+        # positions in dm, plus sum-to-one
+        a = np.vstack([train_pos[:, i, :2].T * 10, np.ones(len(train_pos))])
         w, _ = nnls(a, np.concatenate([pos[i, :2] * 10, [1.0]]))
         out.append(w @ train_z[:, i])
     return np.stack(out)  # [N, d_z]
@@ -60,11 +62,13 @@ def key_pose_errors(model, latents: np.ndarray, demos, starts: dict[str, int]) -
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--run", type=Path, default=Path("runs/box_in_drawer5"))
     parser.add_argument("--train", type=Path, default=Path("data/box_in_drawer_train4.h5"))
     parser.add_argument("--heldout", type=Path, default=Path("data/box_in_drawer_heldout8.h5"))
-    parser.add_argument("--variants", default="uniform,uniform+ent1.0,uniform+mix64,proximity,proximity+mix64")
+    parser.add_argument("--variants",
+                        default="uniform,uniform+ent1.0,uniform+mix64,proximity,proximity+mix64")
     parser.add_argument("--out", type=Path, default=RESULTS / "motion3d.json")
     args = parser.parse_args()
     torch.set_num_threads(1)
@@ -83,7 +87,8 @@ def main() -> None:
         searched = np.stack(found)  # [8, N, d_z]
         np.save(cache, searched)
     train_pos = np.stack([np.asarray(d.object_pos) for d in train.demos])  # [K, N, 3]
-    ideal = np.stack([ideal_latents(run.latents.z[:, 0], train_pos, np.asarray(d.object_pos)) for d in held.demos])
+    ideal = np.stack([ideal_latents(run.latents.z[:, 0], train_pos,
+                                    np.asarray(d.object_pos)) for d in held.demos])
     demos = (run.latents, train.stack("tcp_pos"), train.stack("tcp_quat"), train.stack("gripper"))
     th = int(held.demos[0].phases[starts["drawer_handle"]])
     rows = []
@@ -105,7 +110,8 @@ def main() -> None:
         model = train_motion_model(*data, cfg, seed=int(seed or 0), initial_scores=scores)
         row = {"variant": variant, "searched_cm": key_pose_errors(model, searched, held.demos, starts),
                "ideal_cm": key_pose_errors(model, ideal, held.demos, starts),
-               "gating_at_handle": model.generate(searched[0]).gating[th].round(3).tolist(), "train_s": time.perf_counter() - t0}
+               "gating_at_handle": model.generate(searched[0]).gating[th].round(3).tolist(),
+               "train_s": time.perf_counter() - t0}
         print(json.dumps(row), flush=True)
         rows.append(row)
     args.out.parent.mkdir(parents=True, exist_ok=True)

@@ -67,10 +67,14 @@ def main() -> None:
     with torch_threads():
         for d in heldout.demos:
             seen = perceive(d.image, run.spec.prompts, "segmenter", demo_oracle(d, run.spec.prompts))
-            latents.append(search(run.scene, seen.image, run.corners, run.config.search, masks_hint=seen.masks, seed=d.seed).latents[0])
+            latents.append(search(run.scene, seen.image, run.corners, run.config.search,
+                                  masks_hint=seen.masks, seed=d.seed).latents[0])
         t0 = time.perf_counter()
-        no_gating_cfg = MotionTrainConfig.from_dict({**run.config.motion.to_dict(), "model": {**run.config.motion.model.to_dict(), "gating": False}})
-        no_gating = train_motion_model(run.latents, train.stack("tcp_pos"), train.stack("tcp_quat"), train.stack("gripper"), no_gating_cfg, None, seed=0)
+        no_gating_cfg = MotionTrainConfig.from_dict({**run.config.motion.to_dict(),
+                                                     "model": {**run.config.motion.model.to_dict(),
+                                                               "gating": False}})
+        no_gating = train_motion_model(run.latents, train.stack("tcp_pos"), train.stack("tcp_quat"),
+                                       train.stack("gripper"), no_gating_cfg, None, seed=0)
         t_no = time.perf_counter() - t0
     out = {
         "date": str(date.today()),

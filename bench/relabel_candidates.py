@@ -39,7 +39,8 @@ RESULTS = Path(__file__).parent / "results"
 
 def training_inputs(run: Run) -> tuple[Dataset, SceneInputs]:
     """The run's training demonstrations (collected if missing) and the scene model's inputs."""
-    data_path = ensure_dataset(run.header["dataset"], run.task, "train", seed=0, uniform=False, demos=run.header["demos"])
+    data_path = ensure_dataset(run.header["dataset"], run.task, "train", seed=0, uniform=False,
+                               demos=run.header["demos"])
     dataset, _ = observable_demos(load_dataset(data_path, task=run.task))
     inputs, _ = scene_inputs(dataset, run.spec, run.config)
     return dataset, inputs
@@ -49,7 +50,8 @@ def relabeled(run: Run, dataset: Dataset, inputs: SceneInputs, candidates: int, 
               motion_seeds: list[int]) -> tuple[list[Run], float]:
     """The run with its latents relabeled at L = ``candidates`` and one motion model per seed
     (held in memory; the run folder is not touched), and the relabeling's seconds."""
-    search = dataclasses.replace(run.config.search, relabel_candidates=candidates, relabel_threshold=threshold)
+    search = dataclasses.replace(run.config.search, relabel_candidates=candidates,
+                                 relabel_threshold=threshold)
     t0 = time.perf_counter()
     latents = relabel(run.scene, inputs, run.corners, search, seed=run.config.seed)
     seconds = time.perf_counter() - t0
@@ -82,14 +84,17 @@ def main() -> None:
             scenes = measure(variant, seeds, "unseen", args.segmenter)
             offsets = np.array([s["grasp_offset_cm"] for s in scenes if "grasp_offset_cm" in s])  # [S, 3]
             row = {"candidates": candidates, "threshold": threshold, "motion_seed": motion_seed,
-                   "relabel_s": round(seconds, 1), "successes": sum(s["success"] for s in scenes), "scenes": len(scenes),
+                   "relabel_s": round(seconds, 1), "successes": sum(s["success"] for s in scenes),
+                   "scenes": len(scenes),
                    "grasp_x_std_cm": round(float(offsets[:, 0].std()), 2), "per_category": summarise(scenes)}
             rows.append(row)
-            print(f"L={candidates} (lambda {threshold}) motion seed {motion_seed}: {row['successes']}/{row['scenes']}, "
+            print(f"L={candidates} (lambda {threshold}) motion seed {motion_seed}: "
+                  f"{row['successes']}/{row['scenes']}, "
                   f"grasp x spread {row['grasp_x_std_cm']} cm, relabeling {seconds:.0f} s", flush=True)
     RESULTS.mkdir(exist_ok=True)
     out = RESULTS / f"relabel_candidates_{run.task}_{Path(args.run).name}.json"
-    out.write_text(json.dumps({"run": str(args.run), "segmenter": args.segmenter, "seeds": [args.seed, args.seed + args.n],
+    out.write_text(json.dumps({"run": str(args.run), "segmenter": args.segmenter,
+                               "seeds": [args.seed, args.seed + args.n],
                                "rows": rows}, indent=1))
     print(f"wrote {out}")
 

@@ -90,7 +90,8 @@ def main() -> None:
     results["train_stage_seconds"] = {k: round(v, 1) for k, v in metrics["seconds"].items()}
     results["train_psnr_own_latents"] = round(metrics["train_psnr_mean"], 2)
     print(
-        f"training: {results['train_seconds']} s {results['train_stage_seconds']}, PSNR {results['train_psnr_own_latents']} dB"
+        f"training: {results['train_seconds']} s {results['train_stage_seconds']}, PSNR "
+        f"{results['train_psnr_own_latents']} dB"
     )
 
     config = SearchConfig()

@@ -1,6 +1,8 @@
-"""3-D scene model benchmark on box_in_drawer: training time, search time per object, key-pose errors, success.
+"""3-D scene model benchmark on box_in_drawer: training time, search time per object, key-pose errors,
+success.
 
-    .venv/bin/python -m bench.scene3d [--episodes 10] [--run runs/box_in_drawer5] [--seed 0] [--search FIELD=VALUE ...]
+    .venv/bin/python -m bench.scene3d [--episodes 10] [--run runs/box_in_drawer5] [--seed 0]
+        [--search FIELD=VALUE ...]
 
 Trains the pipeline (occupancy MoE + motion model) on 4 training demonstrations (collected when
 missing: ``langcompo collect box_in_drawer -n 4 --split train --seed 0``), then on 8 held-out
@@ -44,7 +46,8 @@ KEY_PHASES = {"drawer_handle": "grasp_handle", "box": "grasp"}
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--run", type=Path, default=Path("runs/box_in_drawer5"))
     parser.add_argument("--episodes", type=int, default=10)
     parser.add_argument("--first-seed", type=int, default=100)
@@ -54,8 +57,10 @@ def main() -> None:
     args = parser.parse_args()
     torch.set_num_threads(1)
 
-    train_data = ensure_dataset(DATA / "box_in_drawer_train4.h5", "box_in_drawer", "train", seed=0, uniform=False, demos=4)
-    heldout_data = ensure_dataset(DATA / "box_in_drawer_heldout8.h5", "box_in_drawer", "train", seed=7, uniform=True, demos=8)
+    train_data = ensure_dataset(DATA / "box_in_drawer_train4.h5", "box_in_drawer", "train", seed=0,
+                                uniform=False, demos=4)
+    heldout_data = ensure_dataset(DATA / "box_in_drawer_heldout8.h5", "box_in_drawer", "train", seed=7,
+                                  uniform=True, demos=8)
     began = time.perf_counter()
     run = train("box_in_drawer", train_data, args.run, VolumePipelineConfig(seed=args.seed))
     train_wall = time.perf_counter() - began
@@ -97,7 +102,8 @@ def main() -> None:
         "search_cpu_s_per_object": float(np.mean(cpu_per_object)),
         "heldout_occupancy_iou": {"mean": float(np.mean(ious)), "min": float(np.min(ious))},
         "key_pose_error_cm": {
-            name: {"mean": float(np.mean(v)), "max": float(np.max(v)), "per_demo": [round(x, 3) for x in v]} for name, v in errors.items()
+            name: {"mean": float(np.mean(v)), "max": float(np.max(v)),
+                   "per_demo": [round(x, 3) for x in v]} for name, v in errors.items()
         },
         "threads": 1,
         "train_seed": args.seed,
@@ -106,11 +112,16 @@ def main() -> None:
     if args.episodes:
         seeds = range(args.first_seed, args.first_seed + args.episodes)
         ex = execute_many(run, seeds, "train", uniform=True)
-        report["execute"] = {"command": f"langcompo execute --model {args.run} --seed {args.first_seed} --episodes {args.episodes} --split train --uniform",
-                             "successes": ex["successes"], "episodes": len(ex["episodes"]), "rows": ex["episodes"]}
+        report["execute"] = {"command": f"langcompo execute --model {args.run} --seed {args.first_seed} "
+                                        f"--episodes {args.episodes} --split train --uniform",
+                             "successes": ex["successes"], "episodes": len(ex["episodes"]),
+                             "rows": ex["episodes"]}
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(report, indent=1) + "\n")
-    print(json.dumps({k: v for k, v in report.items() if k != "execute"} | ({"successes": report["execute"]["successes"]} if "execute" in report else {}), indent=1))
+    shown = {k: v for k, v in report.items() if k != "execute"}
+    if "execute" in report:
+        shown["successes"] = report["execute"]["successes"]
+    print(json.dumps(shown, indent=1))
 
 
 if __name__ == "__main__":

@@ -47,11 +47,13 @@ def main() -> None:
     for d in data.demos[: args.limit]:
         with torch_threads():
             seen = perceive(d.image, run.spec.prompts, "segmenter", demo_oracle(d, run.spec.prompts))
-            found = search(run.scene, seen.image, run.corners, run.config.search, masks_hint=seen.masks, seed=d.seed)
+            found = search(run.scene, seen.image, run.corners, run.config.search, masks_hint=seen.masks,
+                           seed=d.seed)
         scores.append(float(psnr(np.mean((found.reconstruction - seen.image) ** 2))))  # native resolution
         working.append(float(psnr(found.errors[0])))  # the search's own error, at the working resolution
         truth = d.true_masks()
-        ious.append([float(np.logical_and(m > 0.5, t).sum() / max(np.logical_or(m > 0.5, t).sum(), 1)) for m, t in zip(found.masks, truth)])
+        ious.append([float(np.logical_and(m > 0.5, t).sum() / max(np.logical_or(m > 0.5, t).sum(),
+                                                                  1)) for m, t in zip(found.masks, truth)])
         seconds.append(found.seconds.tolist())
     scene_metrics = json.loads((Path(args.model) / "scene" / "metrics.json").read_text())
     relabel_psnr = float(np.mean(psnr(np.asarray(run.latents.errors)[:, 0])))

@@ -53,13 +53,15 @@ def sweep(run: Run, dataset: Dataset, slot: int = 0, steps: int = 9) -> dict:
         for x in xs:
             placements = list(base.slots)
             placements[slot] = replace(placements[slot], x=float(x))
-            env.reset(seed=0, options={"layout": Layout(tuple(placements), base.distractors), "reconfigure": True})
+            env.reset(seed=0,
+                      options={"layout": Layout(tuple(placements), base.distractors), "reconfigure": True})
             image, seg, _, ids = observe(env, spec)
             lookup = dict(zip(spec.prompts, ids.tolist()))
             oracle = build_segmenter("oracle", segmentation=seg, resolve=lambda p, lookup=lookup: [lookup[p]])
             with torch_threads():
                 seen = perceive(image, spec.prompts, "segmenter", oracle)
-                found = search(run.scene, seen.image, run.corners, run.config.search, masks_hint=seen.masks, seed=0)
+                found = search(run.scene, seen.image, run.corners, run.config.search,
+                               masks_hint=seen.masks, seed=0)
             alpha = found.weights[slot][0]  # [C]
             implied.append(float(alpha @ corners[:, 0]))
             implied_y.append(float(alpha @ corners[:, 1]))
@@ -88,7 +90,8 @@ def write_figure(result: dict, path: Path) -> None:
     ax.plot(result["true_x"], result["implied_x"], "o-", label="implied by the convex weights")
     ax.plot(result["true_x"], result["true_x"], "k--", lw=0.8, label="identity")
     ax.scatter(result["corner_x"], result["corner_x"], marker="x", c="r", label="corners")
-    ax.set(xlabel=f"true {result['slot']} x (m)", ylabel="sum_j alpha_j x(c_j) (m)", title="ball_in_box: sweep along x")
+    ax.set(xlabel=f"true {result['slot']} x (m)", ylabel="sum_j alpha_j x(c_j) (m)",
+           title="ball_in_box: sweep along x")
     ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
@@ -104,9 +107,11 @@ def main() -> None:
     run = Run.load(args.model)
     from bench.data import ensure_dataset
 
-    data_path = ensure_dataset(run.header["dataset"], run.task, "train", seed=0, uniform=False, demos=run.header["demos"])
+    data_path = ensure_dataset(run.header["dataset"], run.task, "train", seed=0, uniform=False,
+                               demos=run.header["demos"])
     result = sweep(run, load_dataset(data_path, task=run.task), steps=args.steps)
-    out = {"date": str(date.today()), "machine": f"{platform.machine()}, 2-core CPU, no GPU", "model": args.model, **result}
+    out = {"date": str(date.today()), "machine": f"{platform.machine()}, 2-core CPU, no GPU",
+           "model": args.model, **result}
     print(json.dumps(out, indent=1))
     Path(args.out).parent.mkdir(exist_ok=True)
     Path(args.out).write_text(json.dumps(out, indent=2) + "\n")

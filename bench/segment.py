@@ -68,7 +68,8 @@ def main() -> None:
         "ms_encode_new_prompt": 1e3 * encode_s,
     }
     results = {
-        "machine": f"{platform.processor() or platform.machine()}, 2-core CPU, no GPU, torch {torch.__version__}, 1 thread",
+        "machine": f"{platform.processor() or platform.machine()}, 2-core CPU, no GPU, torch "
+                   f"{torch.__version__}, 1 thread",
         "date": time.strftime("%Y-%m-%d"),
         "command": f".venv/bin/python -m bench.segment --steps {args.steps} --scenes {args.scenes}",
         "train_config": cfg.to_dict(),

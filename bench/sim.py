@@ -61,16 +61,21 @@ def main() -> None:
         return
     rows = []
     for task in args.tasks:
-        cmd = [sys.executable, "-m", "bench.sim", "--one", task, "--demos", str(args.demos), "--split", args.split, "--seed", str(args.seed)]
+        cmd = [sys.executable, "-m", "bench.sim", "--one", task, "--demos", str(args.demos), "--split",
+               args.split, "--seed", str(args.seed)]
         out = subprocess.run(cmd, capture_output=True, text=True, check=True)
         row = json.loads(out.stdout.strip().splitlines()[-1])
         rows.append(row)
         print(json.dumps(row))
     RESULTS.parent.mkdir(exist_ok=True)
     previous = json.loads(RESULTS.read_text()) if RESULTS.exists() else {"rows": []}
-    keep = [r for r in previous.get("rows", []) if (r["task"], r["split"]) not in {(x["task"], x["split"]) for x in rows}]
+    keep = [r for r in previous.get("rows", []) if (r["task"],
+                                                    r["split"]) not in {(x["task"],
+                                                                         x["split"]) for x in rows}]
     RESULTS.write_text(
-        json.dumps({"date": str(date.today()), "machine": f"{platform.processor() or platform.machine()}, 2-core CPU, no GPU", "rows": keep + rows}, indent=2)
+        json.dumps({"date": str(date.today()),
+                    "machine": f"{platform.processor() or platform.machine()}, 2-core CPU, no GPU",
+                    "rows": keep + rows}, indent=2)
         + "\n"
     )
 

@@ -38,16 +38,20 @@ def main() -> None:
     total = time.perf_counter() - t0
     seconds = np.array([r["seconds"] for r in report["steps"]])
     out = {
-        "script": str(args.script), "model": str(args.model), "demos": run.header["demos"], "segmenter": report["segmenter"],
+        "script": str(args.script), "model": str(args.model), "demos": run.header["demos"],
+        "segmenter": report["segmenter"],
         "machine": f"{platform.processor() or platform.machine()}, torch threads 1",
-        "per_step": report["summary"]["per_step"], "successes": report["summary"]["successes"], "steps": report["summary"]["steps"],
+        "per_step": report["summary"]["per_step"], "successes": report["summary"]["successes"],
+        "steps": report["summary"]["steps"],
         "success_rate": report["summary"]["success_rate"], "step_seconds_first": float(seconds[0]),
         "step_seconds_median_rest": float(np.median(seconds[1:])), "total_seconds": total,
     }
     for s in out["per_step"]:
         print(f"step {s['step']}: {s['successes']}/{s['trials']}")
-    print(f"all: {out['successes']}/{out['steps']} = {out['success_rate']:.2f}; first step {out['step_seconds_first']:.1f} s "
-          f"(makes the env), then median {out['step_seconds_median_rest']:.2f} s per step; total {total:.1f} s")
+    print(f"all: {out['successes']}/{out['steps']} = {out['success_rate']:.2f}; first step "
+          f"{out['step_seconds_first']:.1f} s "
+          f"(makes the env), then median {out['step_seconds_median_rest']:.2f} s per step; total "
+          f"{total:.1f} s")
     RESULTS.mkdir(exist_ok=True)
     write_json(RESULTS / "trial.json", out)
 

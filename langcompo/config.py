@@ -65,7 +65,8 @@ def deep_update(base: dict[str, Any], overrides: dict[str, Any]) -> dict[str, An
     """``base`` with ``overrides`` applied key by key; a dict meeting a dict is merged, not replaced."""
     merged = dict(base)
     for key, value in overrides.items():
-        merged[key] = deep_update(merged[key], value) if isinstance(value, dict) and isinstance(merged.get(key), dict) else value
+        merged[key] = deep_update(merged[key], value) if isinstance(
+            value, dict) and isinstance(merged.get(key), dict) else value
     return merged
 
 

@@ -32,7 +32,8 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     """Yield a temporary path beside ``path``; rename it onto ``path`` only if the block succeeds."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=f".tmp{path.suffix}", dir=path.parent)  # writers pick formats by suffix
+    # writers pick formats by suffix
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=f".tmp{path.suffix}", dir=path.parent)
     os.close(fd)
     tmp_path = Path(tmp)
     try:
@@ -85,13 +86,16 @@ def save_checkpoint(
     """Write a checkpoint folder atomically (see module docstring for the layout)."""
     folder = Path(folder)
     with atomic_dir(folder) as tmp:
-        save_file({k: v.detach().contiguous().cpu() for k, v in state.items()}, str(tmp / "weights.safetensors"))
+        save_file({k: v.detach().contiguous().cpu() for k, v in state.items()},
+                  str(tmp / "weights.safetensors"))
         (tmp / "config.json").write_text(
-            json.dumps({"kind": kind, "version": version, "config": config, "meta": meta or {}}, indent=2) + "\n"
+            json.dumps({"kind": kind, "version": version, "config": config, "meta": meta or {}},
+                       indent=2) + "\n"
         )
 
 
-def load_checkpoint(folder: str | Path, kind: str, version: int) -> tuple[dict[str, Any], dict[str, torch.Tensor], dict]:
+def load_checkpoint(folder: str | Path, kind: str, version: int) -> tuple[dict[str, Any],
+                                                                          dict[str, torch.Tensor], dict]:
     """Read a checkpoint folder, checking it holds a ``kind`` checkpoint of ``version``.
 
     Returns ``(config, state, meta)``. Raises :class:`CheckpointError` naming what is wrong.
@@ -109,7 +113,8 @@ def load_checkpoint(folder: str | Path, kind: str, version: int) -> tuple[dict[s
     if header.get("kind") != kind:
         raise CheckpointError(f"{folder} holds a {header.get('kind')!r} checkpoint, expected {kind!r}")
     if header.get("version") != version:
-        raise CheckpointError(f"{folder} is {kind} version {header.get('version')}, this langcompo reads {version}")
+        raise CheckpointError(f"{folder} is {kind} version {header.get('version')}, this langcompo reads "
+                              f"{version}")
     try:
         state = load_file(str(weights_file))
     except Exception as exc:  # noqa: BLE001 - safetensors raises several types for corrupt files

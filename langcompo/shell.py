@@ -97,7 +97,8 @@ class Shell:
 
     # -- output ----------------------------------------------------------------------------------
     def error(self, message: str) -> None:
-        self.console.print(f"error: {' '.join(message.split())}", style="red", markup=False, highlight=False, soft_wrap=True)
+        self.console.print(f"error: {' '.join(message.split())}", style="red", markup=False, highlight=False,
+                           soft_wrap=True)
 
     def say(self, message: str) -> None:
         self.console.print(message, highlight=False, soft_wrap=True)
@@ -137,15 +138,18 @@ class Shell:
         return path
 
     def save(self, target: str) -> Path:
-        path = save_trial_script(self.session.script(model=str(self.model.resolve())), Path(target).expanduser())
-        self.say(f"saved {path} ({sum(len(s.steps) for s in self.session.scenes)} steps); replay: langcompo trial {path}")
+        path = save_trial_script(self.session.script(model=str(self.model.resolve())),
+                                 Path(target).expanduser())
+        self.say(f"saved {path} ({sum(len(s.steps) for s in self.session.scenes)} steps); replay: langcompo "
+                 f"trial {path}")
         if any(s.interrupted for s in self.session.scenes):
             self.say("note: an execution was interrupted in this session; its scene's replay may differ")
         return path
 
     def _write_session(self) -> None:
         rows = [r.to_json() for s in self.session.scenes for r in s.steps]
-        write_json(self.out_dir / "session.json", {"task": self.session.spec.name, "model": str(self.model), "steps": rows})
+        write_json(self.out_dir / "session.json",
+                   {"task": self.session.spec.name, "model": str(self.model), "steps": rows})
 
     def handle(self, line: str) -> bool:
         """Run one input line; False when the session should end. Errors print one line."""
@@ -158,7 +162,8 @@ class Shell:
         prompts = [p.strip() for p in line.split(",")]
         n = len(self.session.spec.slots)
         if len(prompts) == 1 and n > 1:
-            self.error(f"unknown command {word!r}; type help (prompts: {n}, comma-separated, e.g. {', '.join(self.prompt_set.defaults)})")
+            self.error(f"unknown command {word!r}; type help (prompts: {n}, comma-separated, e.g. "
+                       f"{', '.join(self.prompt_set.defaults)})")
             return True
         if any(not p for p in prompts):
             self.error("empty prompt between commas")
@@ -264,7 +269,9 @@ def shell_command(
         run = Run.load(model, task=task)
         prompt_set = load_prompt_set(task)
         session = TrialSession(run, segmenter, instances, split)
-        out_dir = Path(out_dir) if out_dir is not None else Path("runs") / "shell" / time.strftime("%Y%m%d-%H%M%S")
+        if out_dir is None:
+            out_dir = Path("runs") / "shell" / time.strftime("%Y%m%d-%H%M%S")
+        out_dir = Path(out_dir)
         out_dir.mkdir(parents=True, exist_ok=True)
         ids = list(load_instances(instances or run.spec.instances_path()).instances)
         shell = Shell(session, prompt_set, Path(model), out_dir, seed, console, video)
@@ -276,7 +283,8 @@ def shell_command(
         return 2
     history = history_file or default_history_file()
     readline = _setup_readline(completion_words(prompt_set, ids), history)
-    console.print(f"{task}: {run.spec.description} Type prompts ({', '.join(run.spec.slot_names)}), or help.", highlight=False)
+    console.print(f"{task}: {run.spec.description} Type prompts ({', '.join(run.spec.slot_names)}), or "
+                  f"help.", highlight=False)
     try:
         shell.loop()
     finally:

@@ -70,8 +70,10 @@ class SceneInputs:
     def __post_init__(self) -> None:
         if self.images.ndim != 4 or self.images.shape[-1] != 3:
             raise ValueError(f"images must be [K, H, W, 3], got {self.images.shape}")
-        if self.masks.ndim != 4 or self.masks.shape[0] != self.images.shape[0] or self.masks.shape[2:] != self.images.shape[1:3]:
-            raise ValueError(f"masks must be [K, N, H, W] matching images {self.images.shape}, got {self.masks.shape}")
+        shape = self.images.shape
+        if self.masks.ndim != 4 or self.masks.shape[0] != shape[0] or self.masks.shape[2:] != shape[1:3]:
+            raise ValueError(f"masks must be [K, N, H, W] matching images {self.images.shape}, got "
+                             f"{self.masks.shape}")
 
     @property
     def num_objects(self) -> int:

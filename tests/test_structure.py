@@ -21,8 +21,9 @@ def modules() -> dict[str, Path]:
 def imports(path: Path, known: dict[str, Path]) -> set[str]:
     """The langcompo modules ``path`` imports, lazily or not, outside ``if TYPE_CHECKING:`` blocks."""
     tree = ast.parse(path.read_text())
-    skip = {id(n) for node in ast.walk(tree) if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test)
-            for n in ast.walk(node)}
+    guarded = [node for node in ast.walk(tree)
+               if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test)]
+    skip = {id(n) for node in guarded for n in ast.walk(node)}
     found = set()
     for node in ast.walk(tree):
         if id(node) in skip:

@@ -26,7 +26,8 @@ TINY = PipelineConfig(
 
 
 def tiny_run(base: Path, task: str = "ball_in_box", demos: int = 3) -> Run:
-    """Collect ``demos`` demonstrations of ``task`` and train into ``base/run``; a finished run there is reloaded."""
+    """Collect ``demos`` demonstrations of ``task`` and train into ``base/run``; a finished run there is
+    reloaded."""
     torch.set_num_threads(1)
     base.mkdir(parents=True, exist_ok=True)
     data = base / ("bib.h5" if task == "ball_in_box" else f"{task}.h5")

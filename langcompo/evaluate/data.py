@@ -41,7 +41,8 @@ def ensure_dataset(path: str | Path, task: str, n: int, split: str, seed: int, u
     return path
 
 
-def ensure_task_data(task: str, train_size: int, heldout: int, data_dir: Path = DATA_DIR) -> tuple[Path, Path]:
+def ensure_task_data(task: str, train_size: int, heldout: int,
+                     data_dir: Path = DATA_DIR) -> tuple[Path, Path]:
     """The training pool and the unseen held-out set of ``task`` (collected if missing)."""
     train = ensure_dataset(train_path(task, train_size, data_dir), task, train_size, "train", TRAIN_SEED)
     held = ensure_dataset(heldout_path(task, heldout, data_dir), task, heldout, "unseen", HELDOUT_SEED)
@@ -51,8 +52,10 @@ def ensure_task_data(task: str, train_size: int, heldout: int, data_dir: Path = 
 def subset(dataset: Dataset, n: int, source: str) -> Dataset:
     """The first ``n`` demonstrations (``source`` names the subset in run folders)."""
     if n > len(dataset):
-        raise LangcompoError(f"a training size of {n} needs {n} demonstrations; {source} holds {len(dataset)}")
-    return replace(dataset, demos=dataset.demos[:n], layouts=dataset.layouts[:n], meta={**dataset.meta, "source": source})
+        raise LangcompoError(f"a training size of {n} needs {n} demonstrations; {source} holds "
+                             f"{len(dataset)}")
+    return replace(dataset, demos=dataset.demos[:n], layouts=dataset.layouts[:n],
+                   meta={**dataset.meta, "source": source})
 
 
 def load_subset(path: Path, task: str, n: int) -> Dataset:

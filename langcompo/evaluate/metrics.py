@@ -37,7 +37,8 @@ def heldout_med(policy: Policy, spec: TaskSpec, heldout: Dataset, seed: int = 0)
                 rows.append(float("nan"))
             advance(1)
     found = [r for r in rows if np.isfinite(r)]
-    return {"per_demo": rows, "not_found": len(rows) - len(found), **(mean_std(found) if found else {"mean": float("nan"), "std": 0.0, "n": 0})}
+    return {"per_demo": rows, "not_found": len(rows) - len(found),
+            **(mean_std(found) if found else {"mean": float("nan"), "std": 0.0, "n": 0})}
 
 
 def success_episodes(policy: Policy, spec: TaskSpec, seeds: list[int], split: str = "unseen") -> dict:

@@ -1,6 +1,7 @@
 """Every evaluated method behind one interface: an observation in, a trajectory out.
 
-The methods (``METHODS``, declared in :mod:`langcompo.evaluate.methods`) are the paper's Table I rows: ours (the spatial and temporal mixtures of
+The methods (``METHODS``, declared in :mod:`langcompo.evaluate.methods`) are the paper's Table I rows: ours
+(the spatial and temporal mixtures of
 experts of :mod:`langcompo.pipeline`), ours without gating, and the end-to-end baselines of
 :mod:`langcompo.evaluate.baselines`. They are trained on the same demonstrations and executed by the
 same episode runner (:func:`langcompo.pipeline.run_episode`); only :meth:`Policy.plan` differs.
@@ -20,7 +21,8 @@ from langcompo.evaluate.methods import METHOD_LABELS, METHODS, OURS, method
 from langcompo.pipeline import Generation, Observation, Planned, Run, RunPlanner
 from langcompo.types import Trajectory
 
-__all__ = ["METHODS", "METHOD_LABELS", "OURS", "BaselineAdapter", "Observation", "OursPolicy", "Policy", "load_policies"]
+__all__ = ["METHODS", "METHOD_LABELS", "OURS", "BaselineAdapter", "Observation", "OursPolicy", "Policy",
+           "load_policies"]
 
 
 class Policy(Protocol):

@@ -26,7 +26,9 @@ from langcompo.io import atomic_path, write_json
 
 def aggregate(results: list[dict]) -> list[dict]:
     """One row per (task, method, segmenter, variant, train_size) with mean/std over seeds."""
-    groups: dict[tuple, dict[str, list]] = defaultdict(lambda: {"med": [], "success": [], "seeds": [], "not_found": 0})
+    groups: dict[tuple,
+                 dict[str, list]] = defaultdict(lambda: {"med": [], "success": [], "seeds": [],
+                                                         "not_found": 0})
     for r in results:
         j = r["job"]
         for segmenter in dict.fromkeys([*r["med_cm"], *r["success"]]):
@@ -40,7 +42,8 @@ def aggregate(results: list[dict]) -> list[dict]:
                 g["success"].append(r["success"][segmenter]["rate"])
     rows = []
     order = {"oracle": 0, "embedded": 1, "grounded-sam": 2, "rgb": 3}
-    for (task, method, segmenter, variant, size), g in sorted(groups.items(), key=lambda kv: (kv[0][0], METHODS.index(kv[0][1]), order[kv[0][2]], *kv[0][3:])):
+    for (task, method, segmenter, variant, size), g in sorted(
+        groups.items(), key=lambda kv: (kv[0][0], METHODS.index(kv[0][1]), order[kv[0][2]], *kv[0][3:])):
         rows.append({
             "task": task, "method": method, "segmenter": segmenter, "variant": variant, "train_size": size,
             "seeds": sorted(g["seeds"]), "med_cm": mean_std(g["med"]) if g["med"] else None,
@@ -60,16 +63,19 @@ def _cell(stat: dict | None, fmt: str) -> str:
 
 def markdown(rows: list[dict], title: str, missing: list[str] | None = None) -> str:
     """The report's Markdown: one Table I block per task, then robustness per task."""
-    lines = [f"# {title}", "", "MED: cm on held-out demonstrations of unseen instances (lower is better); success: rate on",
+    lines = [f"# {title}", "",
+             "MED: cm on held-out demonstrations of unseen instances (lower is better); success: rate on",
              "unseen-instance scenes executed in ManiSkill. Mean ± std over training seeds.", ""]
     if missing:
         per_task = Counter(key.split("/")[0] for key in missing)
-        lines += [f"Not run yet ({len(missing)} jobs, listed in results.json): " + ", ".join(f"{t} {n}" for t, n in per_task.items()), ""]
+        counts = ", ".join(f"{t} {n}" for t, n in per_task.items())
+        lines += [f"Not run yet ({len(missing)} jobs, listed in results.json): " + counts, ""]
     for task in dict.fromkeys(r["task"] for r in rows):
         plain = [r for r in rows if r["task"] == task and r["variant"] == "none"]
         sizes = sorted({r["train_size"] for r in plain})
         if plain:
-            lines += [f"## {task}", "", "| method | " + " | ".join(f"MED @{n} | success @{n}" for n in sizes) + " | seeds |",
+            lines += [f"## {task}", "",
+                      "| method | " + " | ".join(f"MED @{n} | success @{n}" for n in sizes) + " | seeds |",
                       "|---|" + "---|---|" * len(sizes) + "---|"]
             for label in dict.fromkeys(_label(r) for r in plain):
                 cells, seeds = [], []
@@ -85,10 +91,12 @@ def markdown(rows: list[dict], title: str, missing: list[str] | None = None) -> 
             size = robust[0]["train_size"]
             base = {(_label(r)): r for r in plain if r["train_size"] == size}
             lines += [f"### {task}: robustness at {size} demonstrations", "",
-                      "| method | " + " | ".join(f"{v}: MED | {v}: success" for v in ["none", *variants]) + " |",
+                      "| method | " + " | ".join(f"{v}: MED | {v}: success" for v in ["none",
+                                                                                      *variants]) + " |",
                       "|---|" + "---|---|" * (len(variants) + 1)]
             for label in dict.fromkeys(_label(r) for r in robust):
-                cells = [_cell(base[label]["med_cm"], ".2f"), _cell(base[label]["success"], ".2f")] if label in base else ["-", "-"]
+                cells = [_cell(base[label]["med_cm"], ".2f"),
+                         _cell(base[label]["success"], ".2f")] if label in base else ["-", "-"]
                 for v in variants:
                     row = next((r for r in robust if _label(r) == label and r["variant"] == v), None)
                     cells += [_cell(row and row["med_cm"], ".2f"), _cell(row and row["success"], ".2f")]
@@ -116,7 +124,8 @@ def plot_data_efficiency(rows: list[dict], task: str, path: Path) -> None:
         ax_med.errorbar(n, med, yerr=med_s, marker="o", capsize=3, label=label)
         ax_ok.errorbar(n, ok, yerr=ok_s, marker="o", capsize=3, label=label)
     ax_med.set(xlabel="training demonstrations", ylabel="MED (cm)", title=f"{task}: MED")
-    ax_ok.set(xlabel="training demonstrations", ylabel="success rate", ylim=(-0.05, 1.05), title=f"{task}: success")
+    ax_ok.set(xlabel="training demonstrations", ylabel="success rate", ylim=(-0.05, 1.05),
+              title=f"{task}: success")
     ax_ok.legend(fontsize=7, loc="best")
     fig.tight_layout()
     with atomic_path(path) as tmp:
@@ -129,7 +138,8 @@ def write_report(config, results: list[dict], folder: str | Path, missing: list[
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     rows = aggregate(results)
-    write_json(folder / "results.json", {"config": config.to_dict(), "rows": rows, "jobs": results, "missing": missing or []})
+    write_json(folder / "results.json",
+               {"config": config.to_dict(), "rows": rows, "jobs": results, "missing": missing or []})
     with atomic_path(folder / "report.md") as tmp:
         tmp.write_text(markdown(rows, f"Sweep {config.name}", missing))
     for task in dict.fromkeys(r["task"] for r in rows):

@@ -42,8 +42,11 @@ def incomplete_masks(dataset: Dataset, k: int, seed: int) -> Dataset:
     """``k`` randomly chosen demonstrations with one random object's mask cut in half."""
     rng = np.random.default_rng(seed)
     chosen = set(rng.choice(len(dataset), size=min(k, len(dataset)), replace=False).tolist())
-    demos = [_cut_mask(d, int(rng.integers(len(d.slot_ids))), rng) if i in chosen else d for i, d in enumerate(dataset.demos)]
-    return replace(dataset, demos=demos, meta={**dataset.meta, "source": f"{dataset.meta.get('source', '')}+incomplete_masks(k={k},seed={seed})"})
+    demos = [_cut_mask(d, int(rng.integers(len(d.slot_ids))),
+                       rng) if i in chosen else d for i, d in enumerate(dataset.demos)]
+    return replace(dataset, demos=demos,
+                   meta={**dataset.meta,
+                         "source": f"{dataset.meta.get('source', '')}+incomplete_masks(k={k},seed={seed})"})
 
 
 def warp_indices(phases: np.ndarray, T: int, strength: float, rng: np.random.Generator) -> np.ndarray:
@@ -85,11 +88,15 @@ def temporal_warp(dataset: Dataset, strength: float, seed: int) -> Dataset:
         raise ValueError(f"warp strength must be in [0, 1) to stay monotone, got {strength}")
     rng = np.random.default_rng(seed)
     demos = [warp_demo(d, strength, rng) for d in dataset.demos]
-    return replace(dataset, demos=demos, meta={**dataset.meta, "source": f"{dataset.meta.get('source', '')}+temporal_warp({strength},seed={seed})"})
+    return replace(dataset, demos=demos,
+                   meta={**dataset.meta,
+                         "source": f"{dataset.meta.get('source', '')}+temporal_warp({strength},seed={seed})"})
 
 
-def with_distractors(spec: TaskSpec, count: int, categories: tuple[str, ...] = DEFAULT_DISTRACTORS) -> TaskSpec:
+def with_distractors(spec: TaskSpec, count: int,
+                     categories: tuple[str, ...] = DEFAULT_DISTRACTORS) -> TaskSpec:
     """``spec`` with ``count`` distractor objects drawn from ``categories`` (other than the slots')."""
     slot_categories = {c for s in spec.slots for c in s.categories}
     keep = tuple(c for c in categories if c not in slot_categories)
-    return replace(spec, distractors=spec.distractors + count, distractor_categories=tuple(dict.fromkeys((*spec.distractor_categories, *keep))))
+    return replace(spec, distractors=spec.distractors + count,
+                   distractor_categories=tuple(dict.fromkeys((*spec.distractor_categories, *keep))))

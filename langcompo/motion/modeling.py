@@ -72,7 +72,8 @@ class SlotMLP(nn.Module):
         self.b2 = nn.Parameter(torch.empty(num_slots, out_dim))
 
     def reset_parameters(self, generator: torch.Generator) -> None:
-        """Uniform fan-in init (as ``nn.Linear``); the output layer starts small so FiLM starts near identity."""
+        """Uniform fan-in init (as ``nn.Linear``); the output layer starts small so FiLM starts near
+        identity."""
         for w, b, gain in ((self.w1, self.b1, 1.0), (self.w2, self.b2, 0.1)):
             bound = gain / math.sqrt(w.shape[1])
             with torch.no_grad():
@@ -139,15 +140,18 @@ class TemporalMoE(nn.Module):
         # One scale per object, not per dimension: a latent direction the relabeled candidates barely
         # move along (e.g. refinement jitter) must not be blown up to the weight of the real factors.
         scale = np.sqrt(latents.var(0).mean(-1, keepdims=True))  # [N, 1]
-        self.latent_std.copy_(torch.as_tensor(np.maximum(scale, floor), dtype=torch.float32).expand_as(self.latent_std))
+        self.latent_std.copy_(torch.as_tensor(np.maximum(scale, floor),
+                                              dtype=torch.float32).expand_as(self.latent_std))
         self.quat0.copy_(torch.as_tensor(quat0, dtype=torch.float32))
 
     def init_scores(self, scores: np.ndarray) -> None:
         """Start the time-only relevance scores s_i(t) at ``scores`` [T, N] (least squares in the basis)."""
         if not self.config.gating or self.config.latent_scores:
-            raise ValueError("initial relevance scores need the temporal MoE with time-only scores (gating, not latent_scores)")
+            raise ValueError("initial relevance scores need the temporal MoE with time-only scores (gating, "
+                             "not latent_scores)")
         if scores.shape != (self.num_steps, self.num_objects):
-            raise ValueError(f"initial scores must be [{self.num_steps}, {self.num_objects}], got {list(scores.shape)}")
+            raise ValueError(f"initial scores must be [{self.num_steps}, {self.num_objects}], got "
+                             f"{list(scores.shape)}")
         basis = self.basis.double().numpy()  # [T, R]
         coeffs, *_ = np.linalg.lstsq(basis, scores - scores.mean(axis=1, keepdims=True), rcond=None)  # [R, N]
         with torch.no_grad():
@@ -174,7 +178,8 @@ class TemporalMoE(nn.Module):
         T, H, n_layers = self.num_steps, self.config.hidden, self.config.num_layers
         if self.config.gating:
             film = self.film_net(z)  # [B, N, 2 * n_layers * H]
-            coeffs = self.score_net(z) if self.config.latent_scores else self.score_coeffs.expand(B, -1, -1)  # [B, N, R]
+            # [B, N, R]
+            coeffs = self.score_net(z) if self.config.latent_scores else self.score_coeffs.expand(B, -1, -1)
             scores = torch.einsum("tr,bnr->btn", self.basis, coeffs)  # s_i(t), [B, T, N]
             if keep is not None:
                 scores = scores.masked_fill(~keep[:, None, :], float("-inf"))
@@ -263,7 +268,8 @@ class MotionModel:
         """Checkpoint folder: ``config.json`` + ``weights.safetensors`` (+ ``metrics.json``)."""
         folder = Path(folder)
         meta = {"num_objects": self.num_objects, "latent_dim": self.latent_dim, "num_steps": self.num_steps}
-        io.save_checkpoint(folder, CHECKPOINT_KIND, MotionConfig.VERSION, self.config.to_dict(), self.module.state_dict(), meta)
+        io.save_checkpoint(folder, CHECKPOINT_KIND, MotionConfig.VERSION, self.config.to_dict(),
+                           self.module.state_dict(), meta)
         if self.metrics:
             io.write_json(folder / "metrics.json", self.metrics)
 
@@ -274,7 +280,8 @@ class MotionModel:
         config_dict, state, meta = io.load_checkpoint(folder, CHECKPOINT_KIND, MotionConfig.VERSION)
         try:
             config = MotionConfig.from_dict(config_dict)
-            module = TemporalMoE(config, int(meta["num_objects"]), int(meta["latent_dim"]), int(meta["num_steps"]))
+            module = TemporalMoE(config, int(meta["num_objects"]), int(meta["latent_dim"]),
+                                 int(meta["num_steps"]))
             module.load_state_dict(state)
         except (KeyError, ValueError, RuntimeError) as exc:
             raise CheckpointError(f"motion checkpoint {folder} does not match this model: {exc}") from exc

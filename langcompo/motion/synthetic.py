@@ -5,7 +5,8 @@ object's latent is a smooth nonlinear function of its position (a random tanh la
 position) followed by dimensions that carry nothing about the task; the L candidates of a
 demonstration are alternatives of its latent, standing in for the relabeled top-L candidates of
 Algorithm 1: slightly noisy along the relevant dimensions and free along the irrelevant ones (as
-convex combinations that reconstruct the image equally well differ where the image says nothing). The trajectories are time-aligned with fixed phase lengths: approach
+convex combinations that reconstruct the image equally well differ where the image says nothing). The
+trajectories are time-aligned with fixed phase lengths: approach
 above the ball, descend, close the gripper, lift, transport above the box, lower, open, retreat,
 with a top-down orientation whose yaw turns slowly towards object-dependent angles.
 """
@@ -59,7 +60,8 @@ def _yaw_quat(yaw: np.ndarray) -> np.ndarray:
 
 @dataclass
 class SyntheticDemos:
-    """K synthetic demonstrations with L latent candidates each (arrays as ``train_motion_model`` takes them)."""
+    """K synthetic demonstrations with L latent candidates each (arrays as ``train_motion_model`` takes
+    them)."""
 
     latents: Latents  # z [K, L, N, d_z], errors [K, L]
     true_latents: np.ndarray  # [K, N, d_z], the noise-free latents
@@ -87,7 +89,8 @@ class SyntheticTask:
             raise ValueError(f"need 2 <= relevant_dims <= latent_dim, got {relevant_dims}, {latent_dim}")
         rng = np.random.default_rng(seed)
         n = len(SLOT_NAMES)
-        return cls(rng.normal(0, 1.0, (n, 2, relevant_dims)), rng.normal(0, 0.3, (n, relevant_dims)), latent_dim)
+        return cls(rng.normal(0, 1.0, (n, 2, relevant_dims)),
+                   rng.normal(0, 0.3, (n, relevant_dims)), latent_dim)
 
     def encode(self, object_pos: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """Object positions [K, N, 3] -> latents [K, N, d_z]: tanh of normalised xy, then irrelevant dims."""

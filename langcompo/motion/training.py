@@ -25,7 +25,8 @@ from langcompo.progress import progress_bar
 from langcompo.types import GRIPPER_CLOSED, GRIPPER_OPEN, Latents
 
 
-def split_demos(num_demos: int, val_fraction: float, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+def split_demos(num_demos: int, val_fraction: float, rng: np.random.Generator) -> tuple[np.ndarray,
+                                                                                        np.ndarray]:
     """Random (train, val) demonstration indices; at least one of each when K >= 2 and val_fraction > 0."""
     order = rng.permutation(num_demos)
     n_val = 0 if val_fraction == 0 or num_demos < 2 else max(1, round(val_fraction * num_demos))
@@ -127,7 +128,8 @@ def train_motion_model(
     states = encode_states(tcp_pos, tcp_quat, gripper, quat0).astype(np.float32)  # [K, T, D]
     module = TemporalMoE(config.model, N, d_z, T)
     module.reset_parameters(gen)
-    module.set_statistics(states[train_idx].reshape(-1, states.shape[-1]), z_all[train_idx].reshape(-1, N, d_z), quat0)
+    module.set_statistics(states[train_idx].reshape(-1, states.shape[-1]),
+                          z_all[train_idx].reshape(-1, N, d_z), quat0)
     if initial_scores is not None:
         module.init_scores(np.asarray(initial_scores, np.float64))
 
@@ -144,7 +146,8 @@ def train_motion_model(
     optimizer = torch.optim.Adam(module.parameters(), lr=config.lr)
     schedule = torch.optim.lr_scheduler.LambdaLR(
         optimizer,
-        lambda s: config.final_lr_ratio + (1 - config.final_lr_ratio) * 0.5 * (1 + math.cos(math.pi * s / config.max_steps)),
+        lambda s: config.final_lr_ratio
+        + (1 - config.final_lr_ratio) * 0.5 * (1 + math.cos(math.pi * s / config.max_steps)),
     )
     warmup_steps = int(config.dropout_warmup * config.max_steps)
     batch = min(config.batch_size, len(z_train))
@@ -173,11 +176,13 @@ def train_motion_model(
                 optimizer.step()
                 schedule.step()
                 if step % config.eval_every == 0 or step == config.max_steps:
-                    val_nll = _sequence_nll(module, z_val, x_val) if z_val is not None else float(loss.detach())
+                    val_nll = _sequence_nll(module, z_val,
+                                            x_val) if z_val is not None else float(loss.detach())
                     history.append({"step": step, "train_nll": float(loss.detach()), "val_nll": val_nll})
                     if step > warmup_steps:  # dropout changes the objective; compare only after it
                         if val_nll < best["val_nll"]:
-                            best = {"val_nll": val_nll, "step": step, "state": copy.deepcopy(module.state_dict())}
+                            best = {"val_nll": val_nll, "step": step,
+                                    "state": copy.deepcopy(module.state_dict())}
                             stale = 0
                         else:
                             stale += 1
@@ -206,7 +211,8 @@ def train_motion_model(
     if len(val_idx):
         best_candidate = np.argmin(np.asarray(latents.errors)[val_idx], axis=1)  # lowest reconstruction error
         pred = model.generate_batch(z_all[val_idx, best_candidate])[0]
-        model.metrics["val_med_cm"] = float(np.mean([med_cm(p[:, :3], tcp_pos[k]) for p, k in zip(pred, val_idx)]))
+        model.metrics["val_med_cm"] = float(np.mean([med_cm(p[:, :3],
+                                                            tcp_pos[k]) for p, k in zip(pred, val_idx)]))
     if out_dir is not None:
         model.save(out_dir)
     return model

@@ -18,7 +18,8 @@ from langcompo.motion.rotations import quats_to_tangent, tangent_to_quats
 from langcompo.types import GRIPPER_CLOSED, GRIPPER_OPEN, Trajectory, gripper_edges
 
 
-def encode_states(tcp_pos: np.ndarray, tcp_quat: np.ndarray, gripper: np.ndarray, quat0: np.ndarray) -> np.ndarray:
+def encode_states(tcp_pos: np.ndarray, tcp_quat: np.ndarray, gripper: np.ndarray,
+                  quat0: np.ndarray) -> np.ndarray:
     """Demonstrations -> model states: pos [K, T, 3], quat [K, T, 4], gripper [K, T] -> [K, T, 7]."""
     r = quats_to_tangent(tcp_quat, quat0)  # [K, T, 3]
     return np.concatenate([tcp_pos, r, np.asarray(gripper)[..., None]], axis=-1)
@@ -60,7 +61,8 @@ def segments(trajectory: Trajectory, threshold: float = 0.0) -> list[Segment]:
     out = []
     for start, stop in pairwise(bounds):
         after = command[stop] if stop < len(grip) else command[start]
-        out.append(Segment(start, stop, pos[start:stop], quat[start:stop], float(command[start]), float(after)))
+        out.append(Segment(start, stop, pos[start:stop], quat[start:stop], float(command[start]),
+                           float(after)))
     return out
 
 

@@ -8,7 +8,8 @@ Generation::
 
 Modules: ``config`` (the run configs), ``perception`` (images and scans into scene inputs,
 observations, input files), ``run`` (the run folder and its generations), ``results`` (what a
-generation returns), ``representation`` (the 2-D / 3-D difference), ``train`` (one training skeleton), ``outputs`` (files of generations),
+generation returns), ``representation`` (the 2-D / 3-D difference), ``train`` (one training skeleton),
+``outputs`` (files of generations),
 ``rollout`` (the episode runner, ``langcompo execute``), ``demo`` (``langcompo demo``).
 
 May import: every stage package (``sim``, ``segment``, ``scene``, ``motion``) and the shared modules

@@ -66,7 +66,9 @@ class PipelineConfig(Config):
 
     perception: str = "segmenter"
     segmenter: str = "embedded"  # backend that segments the demonstration images
-    scene_model: SceneModelConfig = field(default_factory=lambda: SceneModelConfig(image_size=TASK_IMAGE_SIZE))
+    scene_model: SceneModelConfig = field(
+        default_factory=lambda: SceneModelConfig(image_size=TASK_IMAGE_SIZE)
+    )
     scene_train: SceneTrainConfig = field(default_factory=SceneTrainConfig)
     search: SearchConfig = field(default_factory=_task_search)
     motion: MotionTrainConfig = field(default_factory=MotionTrainConfig)

@@ -16,7 +16,8 @@ SHIPPED = Path(__file__).resolve().parents[2] / "tasks" / "models" / "ball_in_bo
 EXAMPLE = Path(__file__).resolve().parents[2] / "tasks" / "examples" / "ball_in_box"
 
 
-def run_demo(out_dir: Path, model: Path = SHIPPED, example: Path = EXAMPLE, video: bool = False) -> dict[str, Any]:
+def run_demo(out_dir: Path, model: Path = SHIPPED, example: Path = EXAMPLE,
+             video: bool = False) -> dict[str, Any]:
     """The shipped model on the shipped example: segment, generate, write the panel, execute.
 
     ``example`` holds ``scene.png`` (the scene camera image) and ``scene.json`` (task, split, seed
@@ -36,7 +37,8 @@ def run_demo(out_dir: Path, model: Path = SHIPPED, example: Path = EXAMPLE, vide
     name = "embedded" if embedded else "oracle (no shipped embedded weights)"
     env = make_task_env(run.spec, meta["split"])
     try:
-        env.reset(seed=meta["seed"], options={"layout": Layout.from_json(meta["layout"]), "reconfigure": True})
+        env.reset(seed=meta["seed"],
+                  options={"layout": Layout.from_json(meta["layout"]), "reconfigure": True})
         _, seg, coarse, _ = observe(env, run.spec)
         obs = Observation(image, seg, list(meta["prompts"]), oracle_resolver(env), coarse)
         planner = RunPlanner(run, "embedded" if embedded else "oracle")
@@ -48,5 +50,6 @@ def run_demo(out_dir: Path, model: Path = SHIPPED, example: Path = EXAMPLE, vide
     run.representation.write_generation(out_dir, episode.result, run.spec, image, list(meta["prompts"]))
     if video:
         write_video(Path(out_dir) / "rollout.mp4", episode.frames)
-    return {"success": episode.success, "segmenter": name, "per_object_s": episode.result.timings["per_object_s"],
+    return {"success": episode.success, "segmenter": name,
+            "per_object_s": episode.result.timings["per_object_s"],
             "seconds": episode.seconds, "warning": warning}

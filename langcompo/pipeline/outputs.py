@@ -37,13 +37,15 @@ def write_generation(
     with atomic_dir(out_dir) as tmp:
         _write_trajectory(tmp, result, _trajectory_payload(result, spec, prompts))
         cv2.imwrite(str(tmp / "colorized.png"), cv2.cvtColor(result.perceived.colorized, cv2.COLOR_RGB2BGR))
-        cv2.imwrite(str(tmp / "reconstruction.png"), cv2.cvtColor((recon * 255).astype(np.uint8), cv2.COLOR_RGB2BGR))
+        cv2.imwrite(str(tmp / "reconstruction.png"),
+                    cv2.cvtColor((recon * 255).astype(np.uint8), cv2.COLOR_RGB2BGR))
         for i, m in enumerate(result.perceived.masks):
             cv2.imwrite(str(tmp / f"mask_{i}_{spec.slot_names[i]}.png"), m.astype(np.uint8) * 255)
         uv = project(pos, spec.camera) * (image.shape[1] / spec.camera.width)
         write_panel(tmp / "panel.png", image, result.perceived.colorized, recon, result.model_masks,
                     result.trajectory, uv, spec.slot_names, title=f"{spec.name}: " + ", ".join(prompts))
-    names = ("trajectory.json", "trajectory.npz", "panel.png", "colorized.png", "reconstruction.png", "latents.npz")
+    names = ("trajectory.json", "trajectory.npz", "panel.png", "colorized.png", "reconstruction.png",
+             "latents.npz")
     return {name: out_dir / name for name in names}
 
 
@@ -80,7 +82,8 @@ def _trajectory_payload(result: Generation, spec: TaskSpec, prompts: list[str]) 
         "gripper": grip.tolist(),
         "sigma": traj.sigma.tolist(),
         "gating": traj.gating.tolist(),
-        "segments": [{"start": s.start, "stop": s.stop, "gripper": s.gripper, "gripper_after": s.gripper_after}
+        "segments": [{"start": s.start, "stop": s.stop, "gripper": s.gripper,
+                      "gripper_after": s.gripper_after}
                      for s in pieces],
         "timings": result.timings,
     }
@@ -105,7 +108,8 @@ def write_scan_figure(path: Path, rows: list[tuple[str, Any, np.ndarray]], spec:
 
     meshes = []
     for title, scan, recon in rows:
-        meshes.append((title, occupancy_mesh(scan.occupancy().astype(np.float32), scan.grid_origin, scan.voxel_size,
+        meshes.append((title,
+                       occupancy_mesh(scan.occupancy().astype(np.float32), scan.grid_origin, scan.voxel_size,
                                              step_size=2),
                        occupancy_mesh(recon, scan.grid_origin, scan.voxel_size, step_size=2)))
     bounds = (np.asarray(spec.scan.lo, np.float32), np.asarray(spec.scan.hi, np.float32))

@@ -114,7 +114,8 @@ def oracle_resolver(env: Any) -> Resolver:
         parsed = vocab.parse(prompt)
         if parsed is None:
             return []
-        return [int(a.per_scene_id[0]) for inst, a in objects if parsed.matches(inst.category, inst.color_name)]
+        return [int(a.per_scene_id[0]) for inst, a in objects if parsed.matches(inst.category,
+                                                                                inst.color_name)]
 
     return resolve
 
@@ -161,8 +162,10 @@ def volume_inputs(dataset: Dataset) -> VolumeInputs:
     if not dataset.scans or any(s is None for s in dataset.scans):
         raise LangcompoError("the dataset has no 3-D scans (collect it with a task that has a scan spec)")
     if any(np.isnan(s.slot_boxes).any() for s in dataset.scans):
-        raise LangcompoError("a demonstration's scan misses a slot object: every slot must be seen in every scan")
-    return VolumeInputs(np.stack([s.occupancy() for s in dataset.scans]), np.stack([s.box_masks() for s in dataset.scans]))
+        raise LangcompoError("a demonstration's scan misses a slot object: every slot must be seen in every "
+                             "scan")
+    return VolumeInputs(np.stack([s.occupancy() for s in dataset.scans]),
+                        np.stack([s.box_masks() for s in dataset.scans]))
 
 
 @dataclass
@@ -216,7 +219,8 @@ def load_image(path: str | Path, size: tuple[int, int]) -> tuple[np.ndarray, str
     rgb = np.ascontiguousarray(data[..., 2::-1])
     warning = None
     if rgb.shape[:2] != tuple(size):
-        warning = f"{path} is {rgb.shape[1]}x{rgb.shape[0]}, the model's camera is {size[1]}x{size[0]}: resized"
+        warning = (f"{path} is {rgb.shape[1]}x{rgb.shape[0]}, the model's camera is {size[1]}x{size[0]}: "
+                   "resized")
         rgb = cv2.resize(rgb, (size[1], size[0]), interpolation=cv2.INTER_AREA)
     return rgb, warning
 

@@ -61,7 +61,8 @@ class Representation(Protocol):
 
     def header(self, spec: TaskSpec) -> dict[str, Any]: ...
 
-    def training_inputs(self, dataset: Dataset, spec: TaskSpec, config: Any, metrics: dict) -> TrainingInputs: ...
+    def training_inputs(self, dataset: Dataset, spec: TaskSpec, config: Any,
+                        metrics: dict) -> TrainingInputs: ...
 
     def initial_scores(self, dataset: Dataset, config: Any) -> np.ndarray | None: ...
 
@@ -90,7 +91,8 @@ class ImageRepresentation:
     def header(self, spec: TaskSpec) -> dict[str, Any]:
         return {}
 
-    def training_inputs(self, dataset: Dataset, spec: TaskSpec, config: PipelineConfig, metrics: dict) -> TrainingInputs:
+    def training_inputs(self, dataset: Dataset, spec: TaskSpec, config: PipelineConfig,
+                        metrics: dict) -> TrainingInputs:
         dataset, hidden = observable_demos(dataset)
         if hidden:
             metrics["skipped_demos"] = hidden
@@ -158,7 +160,8 @@ class VolumeRepresentation:
             return None
         from langcompo.motion import proximity_scores
 
-        return proximity_scores(dataset.stack("tcp_pos"), dataset.stack("object_pos"), config.proximity_scale)  # [T, N]
+        # [T, N]
+        return proximity_scores(dataset.stack("tcp_pos"), dataset.stack("object_pos"), config.proximity_scale)
 
     def mixes(self, config: VolumePipelineConfig) -> int:
         return config.mix_demos
@@ -217,7 +220,8 @@ def generate_from_scan(run: Run, scan: Scan, seed: int = 0) -> VolumeResult:
     hint = scan.box_masks() if len(boxes) == len(run.spec.slots) and not np.isnan(boxes).any() else None
     with torch_threads():
         t0 = time.perf_counter()
-        found = search_volume(run.scene, scan.occupancy(), run.corners, run.config.search, masks_hint=hint, seed=seed)
+        found = search_volume(run.scene, scan.occupancy(), run.corners, run.config.search,
+                              masks_hint=hint, seed=seed)
         t1 = time.perf_counter()
         trajectory = run.motion.generate(found.latents[0])
         t2 = time.perf_counter()

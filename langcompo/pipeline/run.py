@@ -76,7 +76,8 @@ class Run:
     def load(cls, folder: str | Path, task: str | None = None) -> Run:
         folder = Path(folder)
         if not (folder / "run.json").is_file():
-            raise CheckpointError(f"no trained model at {folder} (run.json missing): train one with `langcompo train`")
+            raise CheckpointError(f"no trained model at {folder} (run.json missing): train one with "
+                                  f"`langcompo train`")
         header = read_json(folder / "run.json")
         if header.get("kind") != RUN_KIND or header.get("version") != RUN_VERSION:
             raise CheckpointError(f"{folder} is not a langcompo run of version {RUN_VERSION}")
@@ -112,7 +113,8 @@ class Run:
         """Trajectory for a new image (uint8 [H, W, 3] at the task camera's size) and prompts."""
         if self.volume:
             raise LangcompoError(
-                f"{self.folder} is a 3-D model of {self.task}: generate from a scan (generate_from_scan, `generate --scan`)"
+                f"{self.folder} is a 3-D model of {self.task}: generate from a scan (generate_from_scan, "
+                f"`generate --scan`)"
             )
         prompts = prompts or self.spec.prompts
         if len(prompts) != len(self.spec.slots):
@@ -128,12 +130,15 @@ class Run:
             t0 = time.perf_counter()
             perceived = perceive(image, prompts, self.config.perception, segmenter, coarse)
             t1 = time.perf_counter()
-            found = search(self.scene, perceived.image, self.corners, self.config.search, masks_hint=perceived.masks, seed=seed)
+            found = search(self.scene, perceived.image, self.corners, self.config.search,
+                           masks_hint=perceived.masks, seed=seed)
             t2 = time.perf_counter()
             trajectory = self.motion.generate(found.latents[0])
             t3 = time.perf_counter()
-        timings = {"segment_s": t1 - t0, "search_s": t2 - t1, "generate_s": t3 - t2, "per_object_s": (t2 - t1) / len(prompts)}
-        return Result(trajectory, perceived, found.reconstruction, found.masks, found.latents, found.errors, timings)
+        timings = {"segment_s": t1 - t0, "search_s": t2 - t1, "generate_s": t3 - t2,
+                   "per_object_s": (t2 - t1) / len(prompts)}
+        return Result(trajectory, perceived, found.reconstruction, found.masks, found.latents,
+                      found.errors, timings)
 
 
 def save_relabel(path: Path, corners: list[np.ndarray], latents: Latents) -> None:

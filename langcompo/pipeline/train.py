@@ -1,4 +1,5 @@
-"""Training: ``train(task, dataset, out) -> Run``, one skeleton for 2-D and 3-D runs, resumable stage by stage::
+"""Training: ``train(task, dataset, out) -> Run``, one skeleton for 2-D and 3-D runs, resumable stage by
+stage::
 
     Dataset --representation--> scene inputs --train_scene_model--> SceneModel
             --find_corner_sets/relabel--> Latents [K, L, N, d_z] --train_motion_model--> MotionModel
@@ -49,7 +50,8 @@ def train(
         return _train(load_task(task), dataset, Path(out), config, resume)
 
 
-def _train(spec: TaskSpec, dataset: str | Path | Dataset, out: Path, config: AnyPipelineConfig | None, resume: bool) -> Run:
+def _train(spec: TaskSpec, dataset: str | Path | Dataset, out: Path, config: AnyPipelineConfig | None,
+           resume: bool) -> Run:
     representation = representation_for(spec)
     config = representation.config(config)
     dataset, source = _resolve_dataset(dataset, spec)
@@ -65,7 +67,8 @@ def _train(spec: TaskSpec, dataset: str | Path | Dataset, out: Path, config: Any
                               seed=config.seed, resume=resume)
     metrics.setdefault("scene_s", time.perf_counter() - t)
     scores = representation.initial_scores(dataset, config)
-    latents, motion = _relabel_and_motion(scene, prepared.inputs, dataset, len(spec.slots), config, out, metrics,
+    latents, motion = _relabel_and_motion(scene, prepared.inputs, dataset, len(spec.slots), config,
+                                          out, metrics,
                                           scores, representation.mixes(config))
     # Figures: the gating over time of the first demonstration's latents, and its reconstruction.
     figures = out / "figures"
@@ -110,7 +113,8 @@ def _relabel_and_motion(
     demos = (latents, dataset.stack("tcp_pos"), dataset.stack("tcp_quat"), dataset.stack("gripper"))
     if mixes:
         demos = convex_mixes(*demos, count=mixes, seed=config.seed)
-    motion = train_motion_model(*demos, config.motion, out / "motion", seed=config.seed, initial_scores=initial_scores)
+    motion = train_motion_model(*demos, config.motion, out / "motion", seed=config.seed,
+                                initial_scores=initial_scores)
     metrics["motion_s"] = time.perf_counter() - t
     return latents, motion
 
@@ -128,7 +132,8 @@ def _resolve_dataset(dataset: str | Path | Dataset, spec: TaskSpec) -> tuple[Dat
 def _run_header(spec: TaskSpec, config: Config, dataset: Dataset, source: str, **extra: Any) -> dict:
     """run.json of a run being trained (``extra``: the representation's fields, e.g. the 3-D grid)."""
     return {"kind": RUN_KIND, "version": RUN_VERSION, "task": spec.name, "spec_digest": spec.digest,
-            "config": config.to_dict(), "dataset": source, "demos": len(dataset), "slot_names": spec.slot_names,
+            "config": config.to_dict(), "dataset": source, "demos": len(dataset),
+            "slot_names": spec.slot_names,
             "prompts": spec.prompts, "image_size": list(dataset.demos[0].image.shape[:2]),
             "phases": dataset.demos[0].phases.tolist(), **extra, "complete": False}
 
@@ -141,7 +146,8 @@ def _open_run(out: Path, header: dict, resume: bool) -> Run | None:
         # JSON turns tuples to lists
         same = all(old.get(k) == json.loads(json.dumps(header.get(k))) for k in RUN_SETTINGS)
         if not same or not resume:
-            raise LangcompoError(f"{out} already holds a run with other settings; choose another --out or delete it")
+            raise LangcompoError(f"{out} already holds a run with other settings; choose another --out or "
+                                 f"delete it")
         if old.get("complete"):
             return Run.load(out)  # finished with the same settings: nothing to do
     out.mkdir(parents=True, exist_ok=True)

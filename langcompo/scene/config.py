@@ -186,9 +186,12 @@ class SearchConfig(_Compact):
 
     def validate(self) -> None:
         check(self.num_samples >= 1, "num_samples must be >= 1")
-        check(self.relabel_candidates is None or self.relabel_candidates >= 1, "relabel_candidates must be >= 1 (or None)")
-        check(self.relabel_threshold is None or self.relabel_threshold >= 1.0, "relabel_threshold must be >= 1 (or None)")
-        check(self.refine_space in ("latents", "weights"), f"refine_space must be latents or weights, got {self.refine_space!r}")
+        check(self.relabel_candidates is None or self.relabel_candidates >= 1,
+              "relabel_candidates must be >= 1 (or None)")
+        check(self.relabel_threshold is None or self.relabel_threshold >= 1.0,
+              "relabel_threshold must be >= 1 (or None)")
+        check(self.refine_space in ("latents", "weights"),
+              f"refine_space must be latents or weights, got {self.refine_space!r}")
         check(1 <= self.preselect <= self.num_samples, "need 1 <= preselect <= num_samples")
         check(1 <= self.max_candidates, "max_candidates must be >= 1")
         check(self.threshold >= 1.0, "threshold (lambda) must be >= 1")

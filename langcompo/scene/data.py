@@ -40,7 +40,8 @@ def resize_masks(masks: np.ndarray, size: tuple[int, int]) -> np.ndarray:
 
 
 def mask_boxes(masks: np.ndarray) -> np.ndarray:
-    """bool [..., H, W] -> float32 [..., 4] bounding boxes (x0, y0, x1, y1) in [-1, 1] pixel-edge coordinates."""
+    """bool [..., H, W] -> float32 [..., 4] bounding boxes (x0, y0, x1, y1) in [-1, 1] pixel-edge
+    coordinates."""
     h, w = masks.shape[-2:]
     flat = masks.reshape(-1, h, w)
     boxes = np.zeros((flat.shape[0], 4), np.float32)

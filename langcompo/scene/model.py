@@ -126,7 +126,8 @@ class SceneModel(nn.Module):
         return image[0].reshape(h, w, -1), masks[0].T.reshape(-1, h, w)
 
     @torch.no_grad()
-    def query(self, x: torch.Tensor, z: torch.Tensor, chunk: int = 16384) -> tuple[torch.Tensor, torch.Tensor]:
+    def query(self, x: torch.Tensor, z: torch.Tensor, chunk: int = 16384) -> tuple[torch.Tensor,
+                                                                                   torch.Tensor]:
         """Eq. (1) at points x [P, D] for latents z [N, d_z], in chunks: values [P, C], masks [P, N]."""
         values, masks = [], []
         for start in range(0, x.shape[0], chunk):

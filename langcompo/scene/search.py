@@ -116,7 +116,8 @@ def latent_search(
     top = torch.argsort(e)[: config.preselect]
     # Line 6: gradient refinement of the latents (or of their convex weights) while the blur anneals to 0.
     on_hull = config.refine_space == "weights"
-    param = (alphas[top].clamp_min(1e-6).log() if on_hull else alphas[top] @ cs).requires_grad_(True)  # [L', |C|] or [L', d_z]
+    # [L', |C|] or [L', d_z]
+    param = (alphas[top].clamp_min(1e-6).log() if on_hull else alphas[top] @ cs).requires_grad_(True)
     latents = (lambda: torch.softmax(param, dim=1) @ cs) if on_hull else (lambda: param)  # noqa: E731
     if config.refine_steps > 0:
         same = config.refine_stride == config.score_stride
@@ -195,10 +196,12 @@ def search(
     """
     config = config or SearchConfig()
     size = tuple(model.config.image_size)
-    target = ImageTarget(torch.from_numpy(resize_image(image, size)).permute(2, 0, 1).contiguous())  # [C, h, w]
+    # [C, h, w]
+    target = ImageTarget(torch.from_numpy(resize_image(image, size)).permute(2, 0, 1).contiguous())
     hint = resize_masks(masks_hint, size) if masks_hint is not None else None
     order = search_order(model, hint)
-    z, errors, weights, seconds = search_target(model, target, corners, config, order, np.random.default_rng(seed))
+    z, errors, weights, seconds = search_target(model, target, corners, config, order,
+                                                np.random.default_rng(seed))
     recon, masks = model.render(torch.as_tensor(z[0]), image.shape[:2])
     return SearchResult(z, errors, weights, recon.numpy(), masks.numpy(), seconds, order)
 
@@ -228,7 +231,8 @@ def find_corner_sets(
     latents = model.latents.detach()  # [K, N, d_z]
     targets, _ = training_targets(model, inputs, config, seed)
     k = len(targets)
-    trained = psnr(np.array([float(t.composition_errors(model, latents[j : j + 1])[0]) for j, t in enumerate(targets)]))
+    own = [float(t.composition_errors(model, latents[j : j + 1])[0]) for j, t in enumerate(targets)]
+    trained = psnr(np.array(own))
     result = []
     for i in range(model.num_objects):
         z = latents[:, i].numpy()  # [K, d_z]

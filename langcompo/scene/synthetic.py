@@ -52,7 +52,8 @@ class SyntheticSceneConfig(Config):
 
 @dataclass
 class SyntheticScenes:
-    """Scene inputs plus ground truth: true_masks bool [K, 2, H, W]; positions [K, 2, 2] (x, y px); sides [K]."""
+    """Scene inputs plus ground truth: true_masks bool [K, 2, H, W]; positions [K, 2, 2] (x, y px); sides
+    [K]."""
 
     inputs: SceneInputs
     true_masks: np.ndarray
@@ -99,7 +100,8 @@ def render_scene(
 
 
 def _grid_1d(lo: float, hi: float, count: int, jitter: float, rng: np.random.Generator) -> np.ndarray:
-    """``count`` points on linspace(lo, hi) jittered by +-``jitter`` spacing, endpoints kept at the range ends."""
+    """``count`` points on linspace(lo, hi) jittered by +-``jitter`` spacing, endpoints kept at the range
+    ends."""
     if count == 1 or hi == lo:
         return np.full(count, (lo + hi) / 2)
     pts = np.linspace(lo, hi, count)

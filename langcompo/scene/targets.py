@@ -86,7 +86,8 @@ class Composition:
 class GridScorer(Composition):
     """One pixel grid (full or strided) with the target image and the cached composition context."""
 
-    def __init__(self, model: SceneModel, target: torch.Tensor, stride: int, placed: dict[int, torch.Tensor]) -> None:
+    def __init__(self, model: SceneModel, target: torch.Tensor, stride: int,
+                 placed: dict[int, torch.Tensor]) -> None:
         _, h, w = target.shape
         self.h, self.w = h // stride, w // stride
         super().__init__(model, pixel_grid(self.h, self.w), placed)
@@ -180,7 +181,8 @@ def volume_target(occupancy: np.ndarray, config: SearchConfig, seed: int = 0) ->
         picks.append(rng.choice(occupancy.size, min(config.free_points, occupancy.size), replace=False))
     idx = torch.from_numpy(np.concatenate(picks))
     grid = volume_grid(occupancy.shape)
-    return PointTarget(grid[idx], torch.from_numpy(occupancy.reshape(-1)[idx.numpy()].astype(np.float32))[:, None])
+    return PointTarget(grid[idx],
+                       torch.from_numpy(occupancy.reshape(-1)[idx.numpy()].astype(np.float32))[:, None])
 
 
 def image_targets(model: SceneModel, inputs: SceneInputs) -> tuple[list[ImageTarget], list[np.ndarray]]:

@@ -106,7 +106,9 @@ def sample_trilinear(volumes: torch.Tensor, k: torch.Tensor, pts: torch.Tensor) 
         for dy in (0, 1):
             for dx in (0, 1):
                 weight = (fz if dz else 1 - fz) * (fy if dy else 1 - fy) * (fx if dx else 1 - fx)
-                zz, yy, xx = (z0 + dz).clamp(max=d - 1), (y0 + dy).clamp(max=h - 1), (x0 + dx).clamp(max=w - 1)
+                zz = (z0 + dz).clamp(max=d - 1)
+                yy = (y0 + dy).clamp(max=h - 1)
+                xx = (x0 + dx).clamp(max=w - 1)
                 out = out + weight * flat[base + (zz * h + yy) * w + xx]
     return out
 
@@ -119,7 +121,8 @@ def sample_linear(images: torch.Tensor, k: torch.Tensor, pts: torch.Tensor) -> t
 def reconstruction_loss(pred: torch.Tensor, target: torch.Tensor, output: str) -> torch.Tensor:
     """MSE for colours; binary cross-entropy for occupancy probabilities (targets in [0, 1])."""
     if output == "occupancy":
-        return F.binary_cross_entropy(pred.clamp(1e-5, 1 - 1e-5), target.clamp(0, 1))  # interpolation may overshoot 1 by an ulp
+        # interpolation may overshoot 1 by an ulp
+        return F.binary_cross_entropy(pred.clamp(1e-5, 1 - 1e-5), target.clamp(0, 1))
     return F.mse_loss(pred, target)
 
 
@@ -216,10 +219,13 @@ class _Trainer:
         n_surface = round(stage.batch_size * self.config.surface_fraction) if self.surface is not None else 0
         if n_surface and self.background_surface.numel() == 0:
             n_surface = 0
-        pick = torch.randint(self.background_pixels.numel(), (stage.batch_size - n_surface,), generator=self.gen)
+        pick = torch.randint(self.background_pixels.numel(), (stage.batch_size - n_surface,),
+                             generator=self.gen)
         flat = self.background_pixels[pick]
         if n_surface:
-            flat = torch.cat([flat, self.background_surface[torch.randint(self.background_surface.numel(), (n_surface,), generator=self.gen)]])
+            flat = torch.cat([flat,
+                              self.background_surface[torch.randint(self.background_surface.numel(),
+                                                                    (n_surface,), generator=self.gen)]])
         k, p = flat // v, flat % v
         target = self.data.images.flatten(2)[k, :, p]  # [B, C]
         return reconstruction_loss(self.model.background_colour(self.grid[p]), target, self.output)
@@ -295,7 +301,8 @@ def _load_state(
     config, state, meta = load_checkpoint(folder, STATE_KIND, STATE_VERSION)
     if config != run:
         raise CheckpointError(
-            f"{folder} was written for other inputs or configs than this run; pass resume=False or another out_dir"
+            f"{folder} was written for other inputs or configs than this run; pass resume=False or another "
+            f"out_dir"
         )
     model.load_state_dict({k[6:]: v for k, v in state.items() if k.startswith("model.")})
     gen.set_state(state["generator"])

@@ -42,8 +42,10 @@ class VolumeInputs:
         self.masks = np.asarray(self.masks, bool)
         if self.occupancy.ndim != 4:
             raise ValueError(f"occupancy must be [K, X, Y, Z], got {self.occupancy.shape}")
-        if self.masks.ndim != 5 or self.masks.shape[0] != self.occupancy.shape[0] or self.masks.shape[2:] != self.occupancy.shape[1:]:
-            raise ValueError(f"masks must be [K, N, X, Y, Z] matching occupancy {self.occupancy.shape}, got {self.masks.shape}")
+        occ = self.occupancy.shape
+        if self.masks.ndim != 5 or self.masks.shape[0] != occ[0] or self.masks.shape[2:] != occ[1:]:
+            raise ValueError(f"masks must be [K, N, X, Y, Z] matching occupancy {self.occupancy.shape}, got "
+                             f"{self.masks.shape}")
         if not self.masks.reshape(*self.masks.shape[:2], -1).any(axis=-1).all():
             raise ValueError("a slot mask is empty: every slot must be marked in every training volume")
 
@@ -57,7 +59,8 @@ class VolumeInputs:
 
 
 def box_extents(masks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Bounding boxes of masks bool [K, N, X, Y, Z]: centres, half-extents [K, N, 3] in (x, y, z) model coordinates."""
+    """Bounding boxes of masks bool [K, N, X, Y, Z]: centres, half-extents [K, N, 3] in (x, y, z) model
+    coordinates."""
     k, n = masks.shape[:2]
     shape = np.asarray(masks.shape[2:], np.float32)
     lo, hi = np.zeros((k, n, 3), np.float32), np.zeros((k, n, 3), np.float32)
@@ -87,7 +90,8 @@ def prepare_volume(inputs: VolumeInputs, band: int = 2) -> PreparedScenes:
     )
 
 
-def render_volume(model: SceneModel, z: np.ndarray, shape: tuple[int, int, int]) -> tuple[np.ndarray, np.ndarray]:
+def render_volume(model: SceneModel, z: np.ndarray, shape: tuple[int, int, int]) -> tuple[np.ndarray,
+                                                                                          np.ndarray]:
     """Latents z [N, d_z] -> occupancy probability float32 [X, Y, Z] and masks float32 [N, X, Y, Z]."""
     values, masks = model.query(volume_grid(shape), torch.as_tensor(np.asarray(z), dtype=torch.float32))
     return values[:, 0].reshape(shape).numpy(), masks.T.reshape(-1, *shape).numpy()
@@ -132,7 +136,8 @@ def search_volume(
     occupancy = np.asarray(occupancy, bool)
     target = volume_target(occupancy, config, seed)
     order = search_order(model, masks_hint)
-    z, errors, weights, seconds = search_target(model, target, corners, config, order, np.random.default_rng(seed))
+    z, errors, weights, seconds = search_target(model, target, corners, config, order,
+                                                np.random.default_rng(seed))
     recon, masks = render_volume(model, z[0], occupancy.shape)
     return SearchResult(z, errors, weights, recon, masks, seconds, order)
 
@@ -142,8 +147,10 @@ def search_volume(
 # ------------------------------------------------------------------------------------------------
 
 
-def occupancy_mesh(values: np.ndarray, origin: np.ndarray, voxel_size: float, level: float = 0.5, step_size: int = 1) -> tuple[np.ndarray, np.ndarray]:
-    """Marching cubes (scikit-image) of a field [X, Y, Z] at ``level``: vertices [V, 3] (world, metres), faces [F, 3].
+def occupancy_mesh(values: np.ndarray, origin: np.ndarray, voxel_size: float, level: float = 0.5,
+                   step_size: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    """Marching cubes (scikit-image) of a field [X, Y, Z] at ``level``: vertices [V, 3] (world, metres),
+    faces [F, 3].
 
     The field is padded with empty space, so surfaces at the grid's border close; ``step_size`` > 1
     gives a coarser mesh (fewer faces, for figures).
@@ -191,7 +198,8 @@ def write_mesh_figure(
                 normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
                 normal /= np.linalg.norm(normal, axis=1, keepdims=True) + 1e-12
                 shade = 0.45 + 0.55 * np.abs(normal @ np.array([0.3, -0.4, 0.87]))
-                ax.add_collection3d(Poly3DCollection(tri, facecolors=np.clip(np.outer(shade, colour), 0, 1), linewidths=0))
+                ax.add_collection3d(Poly3DCollection(tri, facecolors=np.clip(np.outer(shade, colour), 0, 1),
+                                                     linewidths=0))
             lo, hi = bounds if bounds is not None else (verts.min(axis=0), verts.max(axis=0))
             ax.set_xlim(lo[0], hi[0])
             ax.set_ylim(lo[1], hi[1])

@@ -41,7 +41,8 @@ class SegmentationResult:
         if self.scores.shape != (p,) or self.found.shape != (p,):
             raise ValueError(f"scores and found must be [{p}], got {self.scores.shape}, {self.found.shape}")
         if self.probabilities is not None and self.probabilities.shape != self.masks.shape:
-            raise ValueError(f"probabilities must be [P, H, W] like the masks, got {self.probabilities.shape}")
+            raise ValueError(f"probabilities must be [P, H, W] like the masks, got "
+                             f"{self.probabilities.shape}")
 
     def missing(self, prompts: list[str]) -> list[str]:
         """The prompts whose object was not found."""
@@ -85,7 +86,8 @@ class SegmentationSample:
 
     def target(self, category: str, colour: str | None) -> np.ndarray:
         """bool [H, W]: union of the objects a prompt (category, optional colour) refers to."""
-        keep = [c == category and (colour is None or k == colour) for c, k in zip(self.categories, self.colours)]
+        keep = [c == category and (colour is None or k == colour) for c, k in zip(self.categories,
+                                                                                  self.colours)]
         if not any(keep):
             return np.zeros(self.image.shape[:2], bool)
         return self.masks[np.asarray(keep)].any(axis=0)

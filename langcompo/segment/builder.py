@@ -35,7 +35,8 @@ def _build_oracle(segmentation: Any = None, resolve: Any = None) -> Segmenter:
     from langcompo.segment.oracle import OracleSegmenter
 
     if segmentation is None or resolve is None:
-        raise LangcompoError("the oracle segmenter needs the image's ground-truth segmentation and a prompt resolver")
+        raise LangcompoError("the oracle segmenter needs the image's ground-truth segmentation and a prompt "
+                             "resolver")
     return OracleSegmenter(segmentation, resolve)
 
 

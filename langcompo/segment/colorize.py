@@ -56,7 +56,8 @@ def colorize(
     return out
 
 
-def overlay(image: np.ndarray, masks: np.ndarray, colors: np.ndarray | None = None, alpha: float = 0.5) -> np.ndarray:
+def overlay(image: np.ndarray, masks: np.ndarray, colors: np.ndarray | None = None,
+            alpha: float = 0.5) -> np.ndarray:
     """uint8 [H, W, 3]: the image with each mask alpha-blended in its colour and outlined."""
     masks = np.asarray(masks, bool)
     colors = slot_colors(len(masks)) if colors is None else np.asarray(colors, np.uint8)

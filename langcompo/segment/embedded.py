@@ -94,7 +94,8 @@ class ConvBlock(nn.Module):
 
 
 def film(h: torch.Tensor, gamma: torch.Tensor, beta: torch.Tensor) -> torch.Tensor:
-    """Feature-wise linear modulation, ``h * (1 + gamma) + beta`` per channel; h [P, C, S, S], gamma [P, C]."""
+    """Feature-wise linear modulation, ``h * (1 + gamma) + beta`` per channel; h [P, C, S, S], gamma [P,
+    C]."""
     return h * (1.0 + gamma[:, :, None, None]) + beta[:, :, None, None]
 
 
@@ -177,7 +178,8 @@ class EmbeddedSegmenter:
         self.model = model.eval()
         self.config = config
         self.encoder = encoder or shared_encoder()
-        self.colours = colours  # colour names of rendered objects, for instance selection (None: nominal colours)
+        # colour names of rendered objects, for instance selection (None: nominal colours)
+        self.colours = colours
         self.vocabulary = vocabulary  # whose training prompts anchor new wordings (None: the shipped one)
         self._anchors: np.ndarray | None = None  # float32 [K, 384], encoded on first use
 
@@ -215,7 +217,8 @@ class EmbeddedSegmenter:
             probs = np.stack([cv2.resize(p, (w, h), interpolation=cv2.INTER_LINEAR) for p in probs])
         masks = (probs > cfg.threshold) & found[:, None, None]
         scores = np.where(found, presence, 0.0).astype(np.float32)
-        return SegmentationResult(masks=masks, scores=scores, found=found, probabilities=probs.astype(np.float32))
+        return SegmentationResult(masks=masks, scores=scores, found=found,
+                                  probabilities=probs.astype(np.float32))
 
 
 def anchor_embeddings(emb: np.ndarray, anchors: np.ndarray, temperature: float) -> np.ndarray:
@@ -236,10 +239,12 @@ def build_model(config: EmbeddedConfig, seed: int = 0) -> FilmUNet:
     return model
 
 
-def save_embedded(folder: str | Path, model: FilmUNet, config: EmbeddedConfig, meta: dict | None = None) -> None:
+def save_embedded(folder: str | Path, model: FilmUNet, config: EmbeddedConfig,
+                  meta: dict | None = None) -> None:
     """Write the checkpoint folder (config.json + weights.safetensors), atomically."""
     meta = {"encoder_sha256": ENCODER_SHA256, **(meta or {})}
-    save_checkpoint(folder, CHECKPOINT_KIND, EmbeddedConfig.VERSION, config.to_dict(), model.state_dict(), meta)
+    save_checkpoint(folder, CHECKPOINT_KIND, EmbeddedConfig.VERSION, config.to_dict(),
+                    model.state_dict(), meta)
 
 
 def load_embedded(folder: str | Path, encoder: SentenceEncoder | None = None,
@@ -253,7 +258,8 @@ def load_embedded(folder: str | Path, encoder: SentenceEncoder | None = None,
 
     config_dict, state, meta = load_checkpoint(folder, CHECKPOINT_KIND, EmbeddedConfig.VERSION)
     if meta.get("encoder_sha256") != ENCODER_SHA256:
-        raise CheckpointError(f"{folder} was trained with another sentence encoder ({meta.get('encoder_sha256')})")
+        raise CheckpointError(f"{folder} was trained with another sentence encoder "
+                              f"({meta.get('encoder_sha256')})")
     config = EmbeddedConfig.from_dict(config_dict)
     model = FilmUNet(config)
     try:

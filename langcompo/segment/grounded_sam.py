@@ -93,7 +93,8 @@ class GroundedSamSegmenter:
             self.sam = SamModel.from_pretrained(str(sam_dir), local_files_only=True).eval()
         except (OSError, ValueError) as exc:
             first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-            raise LangcompoError(f"grounded-sam: cannot load models from {detector_dir} / {sam_dir}: {first}") from exc
+            raise LangcompoError(f"grounded-sam: cannot load models from {detector_dir} / {sam_dir}: "
+                                 f"{first}") from exc
 
     @staticmethod
     def detector_text(prompt: str) -> str:
@@ -106,7 +107,8 @@ class GroundedSamSegmenter:
         """Per prompt: (boxes float [B_p, 4] xyxy pixels, scores [B_p]) passing both thresholds."""
         h, w = image.shape[:2]
         cfg = self.config
-        inputs = self.detector_processor(images=[image] * len(prompts), text=[self.detector_text(p) for p in prompts],
+        inputs = self.detector_processor(images=[image] * len(prompts),
+                                         text=[self.detector_text(p) for p in prompts],
                                          padding=True, return_tensors="pt")
         outputs = self.detector(**inputs)
         detections = self.detector_processor.post_process_grounded_object_detection(
@@ -120,7 +122,8 @@ class GroundedSamSegmenter:
         """bool [B, H, W]: SAM's single-mask output for each box prompt (one image embedding)."""
         inputs = self.sam_processor(images=image, input_boxes=[boxes.tolist()], return_tensors="pt")
         embeddings = self.sam.get_image_embeddings(inputs["pixel_values"])
-        outputs = self.sam(image_embeddings=embeddings, input_boxes=inputs["input_boxes"], multimask_output=False)
+        outputs = self.sam(image_embeddings=embeddings, input_boxes=inputs["input_boxes"],
+                           multimask_output=False)
         masks = self.sam_processor.image_processor.post_process_masks(
             outputs.pred_masks, inputs["original_sizes"], inputs["reshaped_input_sizes"])
         return masks[0][:, 0].numpy().astype(bool)  # [B, H, W]
@@ -141,4 +144,5 @@ class GroundedSamSegmenter:
             for i, (_, s) in enumerate(detections):
                 scores[i] = float(s.max()) if s.size else 0.0
         found = masks.any(axis=(1, 2))
-        return SegmentationResult(masks=masks, scores=np.where(found, scores, 0.0).astype(np.float32), found=found)
+        return SegmentationResult(masks=masks, scores=np.where(found, scores, 0.0).astype(np.float32),
+                                  found=found)

@@ -10,7 +10,8 @@ wraps a semantic segmenter and keeps one connected component per prompt:
   with its own: the component whose median colour is most probably the prompted one under a
   :class:`ColourModel` (Gaussians over CIELAB fitted on training renders) is kept, if that
   probability reaches ``min_colour_posterior``; touching instances (one component) are split by
-  classifying their pixels; nothing of the colour means the prompt matched nothing. The network's own colour conditioning is weak among
+  classifying their pixels; nothing of the colour means the prompt matched nothing. The network's own colour
+  conditioning is weak among
   instances of one category (measured on the multi-object trials: "red ball" segmented all three
   balls), while the category masks are good, so the attribute is read from the pixels;
 - a prompt without one keeps the component of highest mean probability where the segmenter gives
@@ -63,7 +64,8 @@ def components(mask: np.ndarray, min_pixels: int) -> list[np.ndarray]:
 
 def _lab(rgb: np.ndarray) -> np.ndarray:
     """uint8 [..., 3] RGB -> float CIELAB [..., 3] (L in 0..100)."""
-    lab = cv2.cvtColor(rgb.reshape(-1, 1, 3).astype(np.uint8), cv2.COLOR_RGB2LAB).reshape(-1, 3).astype(np.float32)
+    lab = cv2.cvtColor(rgb.reshape(-1, 1, 3).astype(np.uint8), cv2.COLOR_RGB2LAB).reshape(
+        -1, 3).astype(np.float32)
     lab[:, 0] *= 100.0 / 255.0
     lab[:, 1:] -= 128.0
     return lab.reshape(rgb.shape)
@@ -99,7 +101,8 @@ class ColourModel:
         """Probabilities of each colour name (equal priors): CIELAB [..., 3] -> [..., C]."""
         d = lab[..., None, :] - self.means  # [..., C, 3]
         inv = np.linalg.inv(self.covariances)  # [C, 3, 3]
-        loglik = -0.5 * np.einsum("...ci,cij,...cj->...c", d, inv, d) - 0.5 * np.log(np.linalg.det(self.covariances))
+        loglik = -0.5 * np.einsum("...ci,cij,...cj->...c", d, inv,
+                                  d) - 0.5 * np.log(np.linalg.det(self.covariances))
         p = np.exp(loglik - loglik.max(axis=-1, keepdims=True))
         return p / p.sum(axis=-1, keepdims=True)
 
@@ -108,7 +111,8 @@ class ColourModel:
 
     @classmethod
     def from_json(cls, data: dict) -> ColourModel:
-        return cls(list(data["names"]), np.asarray(data["means"], np.float64), np.asarray(data["covariances"], np.float64))
+        return cls(list(data["names"]), np.asarray(data["means"], np.float64),
+                   np.asarray(data["covariances"], np.float64))
 
     @classmethod
     def nominal(cls, colours: dict[str, tuple[int, int, int]], spread: float = 15.0) -> ColourModel:
@@ -151,7 +155,8 @@ def colour_accuracy(model: ColourModel, samples, erode: int = 1) -> float:
 class InstanceSelector:
     """A :class:`Segmenter` that answers each prompt with one object of a semantic segmenter's mask."""
 
-    def __init__(self, base: Segmenter, vocabulary: Vocabulary | None = None, config: InstanceConfig | None = None):
+    def __init__(self, base: Segmenter, vocabulary: Vocabulary | None = None,
+                 config: InstanceConfig | None = None):
         self.base = base
         self.vocabulary = vocabulary or shared_vocabulary()
         self.config = config or InstanceConfig()
@@ -182,7 +187,8 @@ class InstanceSelector:
             return parts[best]
         pixels = np.zeros_like(region)
         pixels[region] = self.colours.posterior(_lab(image[region]))[:, c] >= least  # [N] per pixel
-        pixels = cv2.morphologyEx(pixels.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)).astype(bool)
+        pixels = cv2.morphologyEx(pixels.astype(np.uint8), cv2.MORPH_OPEN,
+                                  np.ones((3, 3), np.uint8)).astype(bool)
         patches = components(pixels, self.config.min_pixels)
         return patches[0] if patches and patches[0].sum() >= smallest else None
 
@@ -203,11 +209,13 @@ class InstanceSelector:
                 scores[i] = max(scores[i], both.scores[j])
             else:
                 parts = components(masks[i], self.config.min_pixels) if found[i] else []
-                if result.probabilities is not None:  # the object the segmenter is surest of, larger first on ties
+                # the object the segmenter is surest of, larger first on ties
+                if result.probabilities is not None:
                     parts.sort(key=lambda p, prob=result.probabilities[i]: -float(prob[p].mean()))
             found[i] = bool(parts)
             masks[i] = parts[0] if parts else np.zeros_like(masks[i])
-        return SegmentationResult(masks=masks, scores=np.where(found, scores, 0.0).astype(np.float32), found=found,
+        return SegmentationResult(masks=masks, scores=np.where(found, scores, 0.0).astype(np.float32),
+                                  found=found,
                                   probabilities=result.probabilities)
 
 

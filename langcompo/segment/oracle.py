@@ -31,7 +31,8 @@ class OracleSegmenter:
     def segment(self, image: np.ndarray, prompts: list[str]) -> SegmentationResult:
         check_image(image)
         if image.shape[:2] != self.segmentation.shape:
-            raise LangcompoError(f"image {image.shape[:2]} and segmentation {self.segmentation.shape} differ in size")
+            raise LangcompoError(f"image {image.shape[:2]} and segmentation {self.segmentation.shape} "
+                                 f"differ in size")
         h, w = self.segmentation.shape
         masks = np.zeros((len(prompts), h, w), bool)
         for i, prompt in enumerate(prompts):

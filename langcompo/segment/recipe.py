@@ -22,7 +22,8 @@ SEGMENTER_EVAL_TASKS = ("ball_in_box", "cup_on_paper", "pick_to_bowl")
 SEGMENTER_FINETUNE = {"lr": 5e-4, "warmup_steps": 50, "hard_negative_prob": 0.6}
 
 
-def segmenter_eval_scenes(per_task: int, seed: int = 1, cache: Path | None = None) -> list[SegmentationSample]:
+def segmenter_eval_scenes(per_task: int, seed: int = 1,
+                          cache: Path | None = None) -> list[SegmentationSample]:
     """Renders of the tasks' own layouts with *unseen* instances (never trained on)."""
     from itertools import islice
 
@@ -55,7 +56,8 @@ def train_segmenter(
     (also in ``out_dir/evaluation.json``).
 
     Two stages, each reused when finished with the same config: ``steps`` from scratch (into
-    ``work_dir/embedded_<steps>_s<seed>_r<RENDERS_VERSION>``), then ``finetune_steps`` from those weights at a lower
+    ``work_dir/embedded_<steps>_s<seed>_r<RENDERS_VERSION>``), then ``finetune_steps`` from those weights at
+    a lower
     rate with hard negatives, look-alike categories of the present ones (:data:`SEGMENTER_FINETUNE`),
     into ``out_dir``.
     """
@@ -67,13 +69,17 @@ def train_segmenter(
 
     vocab = load_vocabulary()
     v = f"r{RENDERS_VERSION}"  # renders of another geometry are other data
-    samples = cache_scenes(work_dir / f"train_{scenes}_s{seed}_{v}.h5", lambda s: training_scenes(scenes, seed, vocab.colours, start=s), scenes)
-    evaluation = segmenter_eval_scenes(eval_per_task, seed=seed + 1, cache=work_dir / f"eval_unseen_{eval_per_task}_s{seed + 1}_{v}.h5")
+    samples = cache_scenes(work_dir / f"train_{scenes}_s{seed}_{v}.h5",
+                           lambda s: training_scenes(scenes, seed, vocab.colours, start=s), scenes)
+    evaluation = segmenter_eval_scenes(eval_per_task, seed=seed + 1,
+                                       cache=work_dir / f"eval_unseen_{eval_per_task}_s{seed + 1}_{v}.h5")
     first = work_dir / f"embedded_{steps}_s{seed}_{v}"
-    segmenter = train_embedded(samples, TrainConfig(steps=steps, threads=threads), first, seed=seed, resume=True, vocabulary=vocab)
+    segmenter = train_embedded(samples, TrainConfig(steps=steps, threads=threads), first, seed=seed,
+                               resume=True, vocabulary=vocab)
     if finetune_steps:
         cfg = TrainConfig(steps=finetune_steps, threads=threads, **SEGMENTER_FINETUNE)
-        segmenter = train_embedded(samples, cfg, out_dir, seed=seed, resume=True, vocabulary=vocab, init_from=first)
+        segmenter = train_embedded(samples, cfg, out_dir, seed=seed, resume=True, vocabulary=vocab,
+                                   init_from=first)
     else:
         Path(out_dir).mkdir(parents=True, exist_ok=True)
         for name in ("config.json", "weights.safetensors", "metrics.json"):

@@ -114,7 +114,8 @@ def _draw_cup(cv: _Canvas, cx, cy, r, rgb, inst, rng) -> None:
     body = np.array([[cx - top, y0], [cx + top, y0], [cx + bottom, y1], [cx - bottom, y1]], np.int32)
     if inst in (1, 3, 4):  # a mug: handle on one side
         side = 1 if inst != 3 else -1
-        cv.ellipse((cx + side * (top + bottom) / 2, cy), (0.45 * r, 0.5 * r), 0, _shade(rgb, 0.8), thickness=3)
+        cv.ellipse((cx + side * (top + bottom) / 2, cy), (0.45 * r, 0.5 * r), 0, _shade(rgb, 0.8),
+                   thickness=3)
     cv.poly(body, _shade(rgb, 0.85))
     cv.ellipse((cx, y1), (bottom, 0.25 * bottom), 0, _shade(rgb, 0.7), 0, 180)
     cv.ellipse((cx, y0), (top, 0.3 * top), 0, _shade(rgb, 1.05))
@@ -213,16 +214,19 @@ def _clutter(cv: _Canvas, cx, cy, r, rng) -> None:
     else:
         a = rng.uniform(0, np.pi)
         d = np.array([np.cos(a), np.sin(a)]) * r * 1.4
-        cv2.line(cv.rgb, tuple(int(v) for v in (cx - d[0], cy - d[1])), tuple(int(v) for v in (cx + d[0], cy + d[1])),
+        cv2.line(cv.rgb, tuple(int(v) for v in (cx - d[0], cy - d[1])),
+                 tuple(int(v) for v in (cx + d[0], cy + d[1])),
                  rgb, max(2, int(r * 0.25)), lineType=cv2.LINE_AA)
-        cv2.line(cv.mask, tuple(int(v) for v in (cx - d[0], cy - d[1])), tuple(int(v) for v in (cx + d[0], cy + d[1])),
+        cv2.line(cv.mask, tuple(int(v) for v in (cx - d[0], cy - d[1])),
+                 tuple(int(v) for v in (cx + d[0], cy + d[1])),
                  255, max(2, int(r * 0.25)))
 
 
 class SyntheticScenes:
     """``scenes(i) -> SegmentationSample``: scene ``i`` of an endless, seeded procedural stream."""
 
-    def __init__(self, config: SyntheticConfig | None = None, seed: int = 0, vocabulary: Vocabulary | None = None):
+    def __init__(self, config: SyntheticConfig | None = None, seed: int = 0,
+                 vocabulary: Vocabulary | None = None):
         self.config = config or SyntheticConfig()
         self.seed = seed
         self.vocabulary = vocabulary or load_vocabulary()
@@ -252,8 +256,10 @@ class SyntheticScenes:
                 continue
             placed.append((cx, cy, r))
             cv = _Canvas(size)
-            cv2.ellipse(image, (int(cx + 0.2 * r), int(cy + 1.1 * r)), (int(1.0 * r), int(0.3 * r)), 0, 0, 360,
-                        tuple(int(v) for v in image[int(cy), int(cx)] * 0.75), -1, lineType=cv2.LINE_AA)  # shadow
+            cv2.ellipse(image, (int(cx + 0.2 * r), int(cy + 1.1 * r)),
+                        (int(1.0 * r), int(0.3 * r)), 0, 0, 360,
+                        # shadow
+                        tuple(int(v) for v in image[int(cy), int(cx)] * 0.75), -1, lineType=cv2.LINE_AA)
             if k < n_obj:
                 category = categories[int(rng.integers(len(categories)))]
                 colour = colour_names[int(rng.integers(len(colour_names)))]

@@ -7,7 +7,8 @@ vocabulary's *train* phrasings: prompts for objects in the scene (sometimes colo
 restricts the target to that colour) and negatives, prompts for a category or colour absent from
 the scene, whose target is empty; with ``hard_negative_prob`` an absent category is drawn from
 those the vocabulary groups as confusable with a present one (a box's "paper", a ball's "cube"),
-which the fine-tuning stage uses. ``init_from`` starts from another checkpoint's weights. Loss: binary cross-entropy on every prompt plus soft Dice on the
+which the fine-tuning stage uses. ``init_from`` starts from another checkpoint's weights. Loss: binary
+cross-entropy on every prompt plus soft Dice on the
 positive ones, plus BCE on each prompt's presence logit (is the prompted object in the image).
 
 Step ``t`` draws its scenes and prompts from ``np.random.default_rng([seed, t])``, so a run
@@ -200,7 +201,8 @@ def _finished(out_dir: Path, cfg: TrainConfig, seed: int, init: str | None) -> b
         _, _, meta = load_checkpoint(out_dir, CHECKPOINT_KIND, EmbeddedConfig.VERSION)
     except CheckpointError:
         return False
-    return _same_config(meta.get("train_config"), cfg) and meta.get("seed") == seed and meta.get("init_sha256") == init
+    return _same_config(meta.get("train_config"),
+                        cfg) and meta.get("seed") == seed and meta.get("init_sha256") == init
 
 
 def _weights_digest(folder: str | Path | None) -> str | None:
@@ -288,10 +290,12 @@ def train_embedded(
         seconds_per_step = (time.perf_counter() - t0) / max(1, cfg.steps - start)
         model.eval()
         segmenter = EmbeddedSegmenter(model, cfg.model, encoder, vocabulary=vocab)
-        metrics: dict = {"steps": cfg.steps, "seed": seed, "seconds_per_step": seconds_per_step, "history": history}
+        metrics: dict = {"steps": cfg.steps, "seed": seed, "seconds_per_step": seconds_per_step,
+                         "history": history}
         if evaluate_on is not None:
             metrics["evaluation"] = evaluate_segmenter(segmenter, evaluate_on, vocab, seed=seed)
-        save_embedded(out_dir, model, cfg.model, {"train_config": cfg.to_dict(), "seed": seed, "init_sha256": init})
+        save_embedded(out_dir, model, cfg.model,
+                      {"train_config": cfg.to_dict(), "seed": seed, "init_sha256": init})
         write_json(out_dir / "metrics.json", metrics)
         shutil.rmtree(resume_dir, ignore_errors=True)
         return segmenter
@@ -341,7 +345,8 @@ def evaluate_segmenter(
                 specs.append(("held_out", vocab.sample(category, rng, "held_out")))
         if present:
             k = int(rng.integers(len(sample.categories)))
-            specs.append(("colour", PromptSpec(f"{sample.colours[k]} {vocab.default_prompt(sample.categories[k])}",
+            specs.append(("colour",
+                          PromptSpec(f"{sample.colours[k]} {vocab.default_prompt(sample.categories[k])}",
                                                sample.categories[k], sample.colours[k])))
         for j in rng.permutation(len(absent))[:3]:
             specs.append(("absent", PromptSpec(vocab.default_prompt(absent[j]), absent[j])))
@@ -363,7 +368,8 @@ def evaluate_segmenter(
         "absent_rejection": float(np.mean(scores["absent"])) if scores["absent"] else float("nan"),
         "num_scenes": num_scenes,
         "num_prompts": sum(len(v) for v in scores.values()),
-        "per_category": {c: {k: round(float(np.mean(v)), 4) if v else None for k, v in d.items()} for c, d in per_category.items()},
+        "per_category": {c: {k: round(float(np.mean(v)), 4) if v else None for k, v in d.items()}
+                         for c, d in per_category.items()},
         "per_held_out": {p: round(float(np.mean(v)), 4) for p, v in sorted(per_held_out.items())},
     }
 

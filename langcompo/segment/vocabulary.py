@@ -70,7 +70,8 @@ class Vocabulary:
         Used to score held-out phrasings and by callers that map prompts to ground-truth actors.
         """
         text = " ".join(prompt.strip().lower().split())
-        colour = next((c for c in sorted(self.colours, key=len, reverse=True) if text.startswith(c + " ")), None)
+        colour = next((c for c in sorted(self.colours, key=len,
+                                         reverse=True) if text.startswith(c + " ")), None)
         phrase = text[len(colour) + 1:] if colour else text
         for category in self.categories:
             if phrase in self.train[category] or phrase in self.held_out[category]:

@@ -19,13 +19,15 @@ from langcompo.sim.objects import load_instances
 from langcompo.trial.script import TrialScript, load_trial_script
 from langcompo.trial.session import StepResult, TrialSession
 
+
 def step_summary(rows: list[StepResult]) -> dict[str, Any]:
     """Success per step index across scenes (the paper reports 3 executions x 5 trials) and overall."""
     by_step: dict[int, list[bool]] = {}
     for r in rows:
         by_step.setdefault(r.step, []).append(r.success)
     return {
-        "per_step": [{"step": k, "successes": int(sum(v)), "trials": len(v), "success_rate": float(np.mean(v))} for k, v in sorted(by_step.items())],
+        "per_step": [{"step": k, "successes": int(sum(v)), "trials": len(v),
+                      "success_rate": float(np.mean(v))} for k, v in sorted(by_step.items())],
         "successes": int(sum(r.success for r in rows)),
         "steps": len(rows),
         "not_found": int(sum(not r.all_found for r in rows)),
@@ -45,7 +47,8 @@ def run_trial(
     from langcompo.progress import progress_bar
 
     if run.task != script.task:
-        raise LangcompoError(f"{run.folder} is a model of task {run.task}, not {script.task} (the trial script's)")
+        raise LangcompoError(f"{run.folder} is a model of task {run.task}, not {script.task} (the trial "
+                             f"script's)")
     session = TrialSession(run, segmenter or script.segmenter, instances_file, script.split)
     rows: list[StepResult] = []
     total = sum(len(s.steps) for s in script.scenes)
@@ -59,7 +62,8 @@ def run_trial(
                     advance(1, success=float(np.mean([r.success for r in rows])))
     finally:
         session.close()
-    report = {"task": script.task, "script": script.source, "model": str(run.folder), "segmenter": session.segmenter_name,
+    report = {"task": script.task, "script": script.source, "model": str(run.folder),
+              "segmenter": session.segmenter_name,
               "summary": step_summary(rows), "steps": [r.to_json() for r in rows]}
     if out_dir is not None:
         write_json(Path(out_dir) / "results.json", report)
@@ -67,15 +71,18 @@ def run_trial(
 
 
 def results_table(rows: list[dict[str, Any]], title: str) -> Table:
-    """A rich table of step rows (``StepResult.to_json`` dicts): scene, step, prompts, found, success, seconds."""
+    """A rich table of step rows (``StepResult.to_json`` dicts): scene, step, prompts, found, success,
+    seconds."""
     table = Table(title=title)
-    for col, justify in (("scene", "right"), ("step", "right"), ("prompts", "left"), ("found", "left"), ("success", "left"), ("seconds", "right")):
+    for col, justify in (("scene", "right"), ("step", "right"), ("prompts", "left"), ("found", "left"),
+                         ("success", "left"), ("seconds", "right")):
         table.add_column(col, justify=justify)
     for r in rows:
         missing = [p for p, f in zip(r["prompts"], r["found"]) if not f]
         found = "[green]found[/]" if not missing else "[red]not found: " + ", ".join(missing) + "[/]"
         success = "[green]success[/]" if r["success"] else "[red]failure[/]"
-        table.add_row(str(r["scene"]), str(r["step"]), ", ".join(r["prompts"]), found, success, f"{r['seconds']:.1f}")
+        table.add_row(str(r["scene"]), str(r["step"]), ", ".join(r["prompts"]), found, success,
+                      f"{r['seconds']:.1f}")
     return table
 
 
@@ -114,7 +121,8 @@ def trial_command(
     console.print(results_table(report["steps"], f"trial {parsed.task}: {script}"))
     summary = report["summary"]
     per_step = "  ".join(f"step {s['step']}: {s['successes']}/{s['trials']}" for s in summary["per_step"])
-    console.print(f"{per_step}  |  all: {summary['successes']}/{summary['steps']} = {summary['success_rate']:.2f}")
+    console.print(f"{per_step}  |  all: {summary['successes']}/{summary['steps']} = "
+                  f"{summary['success_rate']:.2f}")
     if out_dir is not None:
         console.print(f"wrote {Path(out_dir) / 'results.json'}")
     return 0 if summary["successes"] == summary["steps"] else 1

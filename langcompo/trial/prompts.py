@@ -42,10 +42,13 @@ def load_prompt_set(task: str, path: str | Path | None = None) -> PromptSet:
     if not isinstance(data, dict) or data.get("task") != task or not isinstance(data.get("slots"), dict):
         raise TaskError(f"prompt set {source}: needs 'task: {task}' and a 'slots' mapping")
     if list(data["slots"]) != spec.slot_names:
-        raise TaskError(f"prompt set {source}: slots {list(data['slots'])} are not the task's {spec.slot_names}")
+        raise TaskError(f"prompt set {source}: slots {list(data['slots'])} are not the task's "
+                        f"{spec.slot_names}")
     defaults = tuple(str(data["slots"][n]["default"]) for n in spec.slot_names)
-    alternatives = tuple(tuple(str(p) for p in data["slots"][n].get("alternatives", [])) for n in spec.slot_names)
-    scene = tuple(parse_object(source, f"scene object {k + 1}", o) for k, o in enumerate(data.get("scene") or []))
+    alternatives = tuple(tuple(str(p) for p in data["slots"][n].get("alternatives",
+                                                                    [])) for n in spec.slot_names)
+    scene = tuple(parse_object(source, f"scene object {k + 1}",
+                               o) for k, o in enumerate(data.get("scene") or []))
     if not scene:
         raise TaskError(f"prompt set {source}: 'scene' must list the shell's default objects")
     return PromptSet(task, defaults, alternatives, scene)

@@ -57,7 +57,8 @@ class TrialScript:
             out["segmenter"] = self.segmenter
         out.update(seed=self.seed, split=self.split)
         out["scenes"] = [
-            {"seed": s.seed, "objects": [o.to_yaml() for o in s.objects], "steps": [st.to_yaml() for st in s.steps]}
+            {"seed": s.seed, "objects": [o.to_yaml() for o in s.objects],
+             "steps": [st.to_yaml() for st in s.steps]}
             for s in self.scenes
         ]
         return out
@@ -69,7 +70,8 @@ def _fail(source: str, where: str, message: str) -> TaskError:
 
 def parse_object(source: str, where: str, raw: Any) -> ObjectEntry:
     if not isinstance(raw, dict):
-        raise _fail(source, where, "an object is a mapping {instance: ID[, x, y]} or {category: NAME, count: K}")
+        raise _fail(source, where,
+                    "an object is a mapping {instance: ID[, x, y]} or {category: NAME, count: K}")
     unknown = set(raw) - {"instance", "category", "count", "x", "y"}
     if unknown:
         raise _fail(source, where, f"unknown keys {sorted(unknown)}")
@@ -139,7 +141,8 @@ def parse_trial_script(data: Any, source: str = "<script>") -> TrialScript:
             raise _fail(source, f"{where} seed", f"must be an integer, got {scene_seed!r}")
         scenes.append(SceneScript(
             tuple(parse_object(source, f"{where} object {k + 1}", o) for k, o in enumerate(objects)),
-            tuple(_parse_step(source, f"{where} step {k + 1}", s, len(spec.slots)) for k, s in enumerate(steps)),
+            tuple(_parse_step(source, f"{where} step {k + 1}", s,
+                              len(spec.slots)) for k, s in enumerate(steps)),
             scene_seed,
         ))
     model = None if data.get("model") is None else str(data["model"])
@@ -164,8 +167,10 @@ def save_trial_script(script: TrialScript, path: str | Path) -> Path:
     path = Path(path)
     header = (
         f"# A langcompo trial script ({script.task}), replayed by `langcompo trial {path.name}`.\n"
-        "# Format: see langcompo/trial/__init__.py. Objects are listed with their positions, slot objects first.\n"
+        "# Format: see langcompo/trial/__init__.py. Objects are listed with their positions, slot objects "
+        "first.\n"
     )
     with atomic_path(path) as tmp:
-        tmp.write_text(header + yaml.safe_dump(script.to_yaml(), sort_keys=False, default_flow_style=None, width=120))
+        tmp.write_text(header + yaml.safe_dump(script.to_yaml(), sort_keys=False,
+                                               default_flow_style=None, width=120))
     return path

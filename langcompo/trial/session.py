@@ -58,8 +58,10 @@ class StepResult:
 
     def to_json(self) -> dict[str, Any]:
         return {
-            "scene": self.scene, "step": self.step, "prompts": self.prompts, "segmenter": self.segmenter, "seed": self.seed,
-            "found": self.found, "success": self.success, "seconds": round(self.seconds, 3), "error": self.error,
+            "scene": self.scene, "step": self.step, "prompts": self.prompts, "segmenter": self.segmenter,
+            "seed": self.seed,
+            "found": self.found, "success": self.success, "seconds": round(self.seconds, 3),
+            "error": self.error,
             "poses_before": self.poses_before, "poses_after": self.poses_after, "files": self.files,
         }
 
@@ -93,11 +95,14 @@ class TrialSession:
     """
 
     def __init__(
-        self, run: Run, segmenter: str | None = None, instances_file: str | Path | None = None, split: str = "unseen"
+        self, run: Run, segmenter: str | None = None, instances_file: str | Path | None = None,
+        split: str = "unseen"
     ) -> None:
         if run.config.perception != "segmenter":
-            raise LangcompoError(f"{run.folder} was trained on rgb images with dataset masks; prompted trials need a segmenter-trained run")
-        if not any(s.role == "pick" for s in run.spec.slots) or not any(s.role == "place" for s in run.spec.slots):
+            raise LangcompoError(f"{run.folder} was trained on rgb images with dataset masks; prompted "
+                                 f"trials need a segmenter-trained run")
+        roles = {s.role for s in run.spec.slots}
+        if "pick" not in roles or "place" not in roles:
             raise LangcompoError(f"task {run.task} has no pick and place slots to prompt")
         self.run = run
         self.spec: TaskSpec = run.spec
@@ -147,7 +152,8 @@ class TrialSession:
             env = make_task_env(self.spec, self.split, self.instances_file)
             if not hasattr(env.unwrapped, "placement_success"):
                 env.close()
-                raise LangcompoError(f"task {self.spec.name} has no multi-object scenes (it is a stock ManiSkill task)")
+                raise LangcompoError(f"task {self.spec.name} has no multi-object scenes (it is a stock "
+                                     f"ManiSkill task)")
             self.env = env
         self.env.reset(seed=seed, options={"layout": layout, "reconfigure": True})
         self.scenes.append(SceneRecord(seed, layout))
@@ -156,7 +162,8 @@ class TrialSession:
 
     def object_poses(self) -> dict[str, list[float]]:
         """instance id -> world position [x, y, z] of every object in the scene."""
-        return {inst.id: [round(float(v), 5) for v in actor.pose.p[0].tolist()] for inst, actor in self.env.unwrapped.objects()}
+        return {inst.id: [round(float(v), 5) for v in actor.pose.p[0].tolist()]
+                for inst, actor in self.env.unwrapped.objects()}
 
     def observe(self) -> tuple[np.ndarray, np.ndarray]:
         """The scene camera now (robot hidden): rgb uint8 [H, W, 3], segmentation int32 [H, W]."""
@@ -164,12 +171,14 @@ class TrialSession:
 
         return capture_scene(self.env)
 
-    def segment(self, prompts: list[str], segmenter: str | None = None) -> tuple[np.ndarray, SegmentationResult]:
+    def segment(self, prompts: list[str], segmenter: str | None = None) -> tuple[np.ndarray,
+                                                                                 SegmentationResult]:
         """Segment the current scene image with ``prompts``; remembers the masks for :meth:`scene`."""
         image, seg = self.observe()
         return image, self._segment(image, seg, list(prompts), segmenter or self.segmenter_name)
 
-    def _segment(self, image: np.ndarray, seg: np.ndarray, prompts: list[str], name: str) -> SegmentationResult:
+    def _segment(self, image: np.ndarray, seg: np.ndarray, prompts: list[str],
+                 name: str) -> SegmentationResult:
         result = one_per_prompt(self._segmenter(name, seg)).segment(image, prompts)
         self.last_masks = (prompts, result.masks)
         return result
@@ -213,12 +222,14 @@ class TrialSession:
         before = self.object_poses()
         image, seg = self.observe()
         seg_result = self._segment(image, seg, prompts, name)
-        row = StepResult(len(self.scenes), index, prompts, name, seed, [bool(f) for f in seg_result.found], False, 0.0,
+        row = StepResult(len(self.scenes), index, prompts, name, seed,
+                         [bool(f) for f in seg_result.found], False, 0.0,
                          poses_before=before)
         placed_before = self._placed(prompts)
         obs = Observation(image, seg, prompts, oracle_resolver(self.env))
         try:
-            episode = run_episode(self.env, self.spec, RunPlanner(self.run, name, _Fixed(seg_result)), obs, seed,
+            episode = run_episode(self.env, self.spec,
+                                  RunPlanner(self.run, name, _Fixed(seg_result)), obs, seed,
                                   judge=lambda env, done: bool(self._placed(prompts) - placed_before),
                                   record_video=video and out_dir is not None)
         except ExecutionInterrupted:
@@ -243,7 +254,8 @@ class TrialSession:
     def script(self, model: str | None = None) -> TrialScript:
         """The session so far as a trial script: each scene with its explicit layout and its steps."""
         scenes = tuple(
-            SceneScript(layout_objects(s.layout), tuple(StepScript(tuple(r.prompts), r.segmenter) for r in s.steps), s.seed)
+            SceneScript(layout_objects(s.layout),
+                        tuple(StepScript(tuple(r.prompts), r.segmenter) for r in s.steps), s.seed)
             for s in self.scenes if s.steps
         )
         if not scenes:
@@ -251,7 +263,8 @@ class TrialSession:
         segmenters = {st.segmenter for s in scenes for st in s.steps}
         default = segmenters.pop() if len(segmenters) == 1 else None
         if default is not None:
-            scenes = tuple(SceneScript(s.objects, tuple(StepScript(st.prompts) for st in s.steps), s.seed) for s in scenes)
+            scenes = tuple(SceneScript(s.objects, tuple(StepScript(st.prompts) for st in s.steps),
+                                       s.seed) for s in scenes)
         return TrialScript(self.spec.name, scenes, model, default, scenes[0].seed, self.split)
 
     def close(self) -> None:

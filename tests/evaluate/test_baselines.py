@@ -99,7 +99,8 @@ def trained(request, dino_path) -> BaselinePolicy:
 def test_defaults_are_pinned():
     film = baseline_config("cnn_film")
     assert isinstance(film, CNNFiLMConfig) and film.METHOD == "cnn_film"
-    assert (film.encoder.image_size, film.encoder.shift, film.motion.gating, film.num_threads) == (64, 4, False, 1)
+    assert (film.encoder.image_size, film.encoder.shift, film.motion.gating, film.num_threads) == (
+        64, 4, False, 1)
     assert film.motion.hidden == MotionConfig().hidden  # the proposed method's generator
     cnmp = baseline_config("cnn_cnmp")
     assert isinstance(cnmp, CNMPConfig) and (cnmp.max_context, cnmp.encoder.image_size) == (5, 64)
@@ -107,7 +108,8 @@ def test_defaults_are_pinned():
     assert isinstance(dp, DiffusionConfig)
     assert (dp.num_train_timesteps, dp.beta_schedule, dp.num_inference_steps, dp.num_samples) == (
         100, "squaredcos_cap_v2", 10, 4)
-    assert dp.prediction_type == "sample"  # epsilon-prediction ignored the image on ball_in_box (config docstring)
+    # epsilon-prediction ignored the image on ball_in_box (config docstring)
+    assert dp.prediction_type == "sample"
     dino = baseline_config("dino_film")
     assert isinstance(dino, DINOFiLMConfig) and (dino.dino_path, dino.dino_image_size) == ("", 224)
     assert baseline_config("cnn_film", max_steps=7).max_steps == 7
@@ -198,7 +200,8 @@ def test_save_load_round_trip(trained, tmp_path):
 
 
 def test_out_dir_holds_metrics(tmp_path):
-    policy = train_baseline("cnn_film", *DATA, baseline_config("cnn_film", encoder=TINY_ENCODER, motion=TINY_MOTION,
+    policy = train_baseline("cnn_film", *DATA,
+                            baseline_config("cnn_film", encoder=TINY_ENCODER, motion=TINY_MOTION,
                                                                max_steps=3), out_dir=tmp_path / "run")
     from langcompo import io
 
@@ -216,7 +219,8 @@ def test_load_refuses_missing_and_foreign_folders(tmp_path):
     with pytest.raises(CheckpointError, match="'motion' checkpoint"):
         BaselinePolicy.load(tmp_path / "motion")
     # a cnn_film folder relabelled as cnn_cnmp: the kind reads fine, the config/weights do not match
-    policy = train_baseline("cnn_film", *DATA, baseline_config("cnn_film", encoder=TINY_ENCODER, motion=TINY_MOTION,
+    policy = train_baseline("cnn_film", *DATA,
+                            baseline_config("cnn_film", encoder=TINY_ENCODER, motion=TINY_MOTION,
                                                                max_steps=1))
     policy.save(tmp_path / "film")
     config_file = tmp_path / "film" / "config.json"

@@ -17,19 +17,22 @@ def _result(task, method, size, seed, med, rate, variant="none", segmenter="rgb"
 
 
 def test_rows_are_mean_and_std_over_seeds():
-    results = [_result("ball_in_box", "cnn_film", 20, s, med, ok) for s, med, ok in ((0, 1.0, 0.5), (1, 2.0, 0.7), (2, 3.0, 0.9))]
+    results = [_result("ball_in_box", "cnn_film", 20, s, med, ok) for s, med, ok in (
+        (0, 1.0, 0.5), (1, 2.0, 0.7), (2, 3.0, 0.9))]
     results += [_result("ball_in_box", "ours", 20, 0, 0.4, 1.0, segmenter="oracle")]
     rows = aggregate(results)
     assert [r["method"] for r in rows] == ["ours", "cnn_film"]  # Table I order
     film = rows[1]
     assert film["seeds"] == [0, 1, 2]
-    assert film["med_cm"]["mean"] == pytest.approx(2.0) and film["med_cm"]["std"] == pytest.approx(np.std([1, 2, 3]))
+    assert film["med_cm"]["mean"] == pytest.approx(2.0) and film["med_cm"]["std"] == pytest.approx(np.std([
+        1, 2, 3]))
     assert film["success"]["mean"] == pytest.approx(0.7)
     assert rows[0]["success"]["std"] == 0.0 and rows[0]["segmenter"] == "oracle"
 
 
 def test_markdown_has_one_row_per_method_and_the_robustness_table():
-    results = [_result("cup_on_paper", m, n, 0, 1.0 + n / 100, 0.5) for m in ("ours_no_gating", "diffusion_policy") for n in (20, 50)]
+    results = [_result("cup_on_paper", m, n, 0, 1.0 + n / 100, 0.5) for m in (
+        "ours_no_gating", "diffusion_policy") for n in (20, 50)]
     results += [_result("cup_on_paper", "diffusion_policy", 20, 0, 5.0, 0.1, variant="distractors")]
     text = markdown(aggregate(results), "Sweep t")
     assert "## cup_on_paper" in text
@@ -40,7 +43,8 @@ def test_markdown_has_one_row_per_method_and_the_robustness_table():
 
 
 def test_write_report_writes_markdown_json_and_a_png(tmp_path):
-    results = [_result("ball_in_box", "cnn_cnmp", n, s, 2.0 - n / 50, 0.1 * s) for n in (5, 20) for s in (0, 1)]
+    results = [_result("ball_in_box", "cnn_cnmp", n, s, 2.0 - n / 50, 0.1 * s) for n in (5,
+                                                                                         20) for s in (0, 1)]
     folder = write_report(SweepConfig(name="t"), results, tmp_path / "report")
     data = json.loads((folder / "results.json").read_text())
     assert len(data["rows"]) == 2 and len(data["jobs"]) == 4 and data["config"]["name"] == "t"
@@ -50,7 +54,8 @@ def test_write_report_writes_markdown_json_and_a_png(tmp_path):
 
 
 def test_manifest_covers_the_grid_in_dependency_order():
-    config = SweepConfig(tasks=("ball_in_box", "pick_cube"), methods=("cnn_film", "ours_no_gating", "ours"), train_sizes=(5, 20), seeds=(0, 1),
+    config = SweepConfig(tasks=("ball_in_box", "pick_cube"), methods=("cnn_film", "ours_no_gating", "ours"),
+                         train_sizes=(5, 20), seeds=(0, 1),
                          variants=("none", "distractors"), robustness_size=20)
     jobs = manifest(config)
     assert len(jobs) == 2 * 2 * (2 + 1) * 3 and len(set(jobs)) == len(jobs)
@@ -67,15 +72,18 @@ def test_manifest_covers_the_grid_in_dependency_order():
 def test_dino_jobs_need_local_weights():
     config = SweepConfig(methods=("ours", "dino_film"), train_sizes=(5,), seeds=(0,))
     assert [j.method for j in manifest(config)] == ["ours"]
-    config = SweepConfig(methods=("ours", "dino_film"), train_sizes=(5,), seeds=(0,), dino_path="/models/dinov2")
+    config = SweepConfig(methods=("ours", "dino_film"), train_sizes=(5,), seeds=(0,),
+                         dino_path="/models/dinov2")
     assert [j.method for j in manifest(config)] == ["ours", "dino_film"]
 
 
 def test_sweep_config_defaults_and_validation(tmp_path):
     c = SweepConfig()
-    assert c.train_sizes == (20, 50) and c.seeds == (0, 1, 2) and c.episodes == 20 and c.segmenters == ("oracle",)
+    assert c.train_sizes == (20, 50) and c.seeds == (0, 1,
+                                                     2) and c.episodes == 20 and c.segmenters == ("oracle",)
     assert c.methods == ("ours", "ours_no_gating", "cnn_film", "cnn_cnmp", "diffusion_policy")
-    for bad in ({"methods": ("ours", "gpt")}, {"variants": ("rain",)}, {"train_sizes": (0,)}, {"warp_strength": 1.0}, {"segmenters": ()}):
+    for bad in ({"methods": ("ours", "gpt")}, {"variants": ("rain",)}, {"train_sizes": (0,)},
+                {"warp_strength": 1.0}, {"segmenters": ()}):
         with pytest.raises(ValueError):
             SweepConfig(**bad)
     path = tmp_path / "s.yaml"
@@ -93,9 +101,11 @@ def test_a_partial_sweep_reports_what_is_done_and_lists_the_rest(tmp_path):
     config = SweepConfig(name="p", methods=("cnn_film", "cnn_cnmp"), train_sizes=(20,), seeds=(0, 1))
     done = [j for j in manifest(config) if j.method == "cnn_film"]
     for j in done:
-        write_json(tmp_path / "jobs" / j.key / "result.json", _result(j.task, j.method, j.train_size, j.seed, 1.0 + j.seed, 0.5))
+        write_json(tmp_path / "jobs" / j.key / "result.json",
+                   _result(j.task, j.method, j.train_size, j.seed, 1.0 + j.seed, 0.5))
     report = write_sweep_report(config, tmp_path)
     data = json.loads((report / "results.json").read_text())
     assert sorted(data["missing"]) == sorted(j.key for j in manifest(config) if j.method == "cnn_cnmp")
     text = (report / "report.md").read_text()
-    assert "Not run yet (2 jobs, listed in results.json): ball_in_box 2" in text and "| CNN-FiLM | 1.50 ± 0.50 | 0.50 ± 0.00 | 2 |" in text
+    assert "Not run yet (2 jobs, listed in results.json): ball_in_box 2" in text
+    assert "| CNN-FiLM | 1.50 ± 0.50 | 0.50 ± 0.00 | 2 |" in text

@@ -25,18 +25,22 @@ def _demo(seed: int, T: int = 40) -> Demo:
         image=rng.integers(0, 255, (32, 32, 3), dtype=np.uint8), segmentation=seg,
         coarse_masks=np.stack([seg == 7, seg == 9]), tcp_pos=pos, tcp_quat=quat,
         gripper=np.where((np.arange(T) >= 15) & (np.arange(T) < 30), -1.0, 1.0).astype(np.float32),
-        phases=np.array([0, 15, 30], np.int32), seed=seed, instances=["a", "b"], slot_ids=np.array([7, 9], np.int32),
+        phases=np.array([0, 15, 30], np.int32), seed=seed, instances=["a", "b"],
+        slot_ids=np.array([7, 9], np.int32),
     )
 
 
 @pytest.fixture
 def dataset() -> Dataset:
-    return Dataset("ball_in_box", "digest", "train", [_demo(k) for k in range(6)], [f"layout{k}" for k in range(6)], {"source": "synthetic"})
+    return Dataset("ball_in_box", "digest", "train", [_demo(k) for k in range(6)],
+                   [f"layout{k}" for k in range(6)], {"source": "synthetic"})
 
 
 def test_incomplete_masks_cuts_exactly_k_demos_in_half(dataset):
     out = robustness.incomplete_masks(dataset, k=2, seed=3)
-    changed = [k for k, (a, b) in enumerate(zip(dataset.demos, out.demos)) if not np.array_equal(a.segmentation, b.segmentation)]
+    changed = [k for k, (a,
+                         b) in enumerate(zip(dataset.demos, out.demos)) if not np.array_equal(a.segmentation,
+                                                                                              b.segmentation)]
     assert len(changed) == 2
     for k in changed:
         before, after = dataset.demos[k], out.demos[k]
@@ -46,7 +50,8 @@ def test_incomplete_masks_cuts_exactly_k_demos_in_half(dataset):
         assert not (new & ~old).any(), "a cut mask must be a subset of the original"
         assert 0.25 < new.sum() / old.sum() < 0.75
         assert after.coarse_masks[cut[0]].sum() < before.coarse_masks[cut[0]].sum() or new.sum() < old.sum()
-    assert robustness.incomplete_masks(dataset, k=2, seed=3).demos[changed[0]].segmentation.tolist() == out.demos[changed[0]].segmentation.tolist()
+    again = robustness.incomplete_masks(dataset, k=2, seed=3)
+    assert again.demos[changed[0]].segmentation.tolist() == out.demos[changed[0]].segmentation.tolist()
     assert "incomplete_masks" in out.meta["source"]
 
 
@@ -90,7 +95,8 @@ def test_distractors_are_added_from_categories_other_than_the_slots():
 
 def test_subset_takes_the_first_n_and_refuses_more(dataset):
     sub = subset(dataset, 4, "pool[:4]")
-    assert [d.seed for d in sub.demos] == [0, 1, 2, 3] and sub.layouts == ["layout0", "layout1", "layout2", "layout3"]
+    assert [d.seed for d in sub.demos] == [0, 1, 2, 3] and sub.layouts == ["layout0", "layout1",
+                                                                           "layout2", "layout3"]
     assert sub.meta["source"] == "pool[:4]"
     with pytest.raises(LangcompoError, match="needs 7"):
         subset(dataset, 7, "pool")

@@ -36,7 +36,8 @@ def tiny_dino(tmp_path_factory) -> Path:
     from transformers import Dinov2Config, Dinov2Model
 
     path = tmp_path_factory.mktemp("dino") / "dinov2-tiny"
-    config = Dinov2Config(hidden_size=32, num_hidden_layers=2, num_attention_heads=2, intermediate_size=64, patch_size=8, image_size=32)
+    config = Dinov2Config(hidden_size=32, num_hidden_layers=2, num_attention_heads=2, intermediate_size=64,
+                          patch_size=8, image_size=32)
     Dinov2Model(config).save_pretrained(path)
     return path
 
@@ -55,7 +56,8 @@ def test_every_method_is_trained_measured_and_executed(sweep):
     data = json.loads((report / "results.json").read_text())
     assert data["missing"] == []
     jobs = {(j["job"]["method"], j["job"]["variant"]): j for j in data["jobs"]}
-    assert {m for m, _ in jobs} == {"ours", "ours_no_gating", "cnn_film", "cnn_cnmp", "diffusion_policy", "dino_film"}
+    assert {m for m, _ in jobs} == {"ours", "ours_no_gating", "cnn_film", "cnn_cnmp", "diffusion_policy",
+                                    "dino_film"}
     for (method, variant), job in jobs.items():
         segmenters = ["oracle"] if method.startswith("ours") else ["rgb"]
         if variant == "distractors":
@@ -67,12 +69,14 @@ def test_every_method_is_trained_measured_and_executed(sweep):
             assert med["mean"] == pytest.approx(np.mean(med["per_demo"])) and med["n"] == config.heldout
         success = job["success"][segmenters[0]]
         episodes = success["episodes"]
-        assert [e["seed"] for e in episodes] == list(range(config.episode_seed, config.episode_seed + config.episodes))
+        assert [e["seed"] for e in episodes] == list(range(config.episode_seed,
+                                                           config.episode_seed + config.episodes))
         # every episode was executed (the slot prompts always resolve) and the rate is their mean
         assert all("not_found" not in e and e["seconds"] > 0 for e in episodes)
         assert success["rate"] == pytest.approx(np.mean([e["success"] for e in episodes]))
     text = (report / "report.md").read_text()
-    for label in ("Ours (oracle)", "Ours w/o gating (oracle)", "CNN-FiLM", "CNN-CNMP", "Diffusion Policy", "DINO-FiLM"):
+    for label in ("Ours (oracle)", "Ours w/o gating (oracle)", "CNN-FiLM", "CNN-CNMP", "Diffusion Policy",
+                  "DINO-FiLM"):
         assert f"| {label} |" in text
     assert "robustness at 3 demonstrations" in text
     assert (report / "ball_in_box_data_efficiency.png").stat().st_size > 5000
@@ -82,7 +86,8 @@ def test_no_gating_reuses_the_scene_model_and_distractor_jobs_reuse_models(sweep
     _, root, _ = sweep
     ours = root / "jobs" / "ball_in_box/ours/none/n3_s0/model"
     plain = root / "jobs" / "ball_in_box/ours_no_gating/none/n3_s0/model"
-    assert (ours / "scene" / "weights.safetensors").read_bytes() == (plain / "scene" / "weights.safetensors").read_bytes()
+    weights = "scene/weights.safetensors"
+    assert (ours / weights).read_bytes() == (plain / weights).read_bytes()
     assert json.loads((plain / "run.json").read_text())["config"]["motion"]["model"]["gating"] is False
     assert not (root / "jobs" / "ball_in_box/cnn_film/distractors/n3_s0/model").exists()
 
@@ -104,7 +109,8 @@ def test_another_sweep_adopts_finished_jobs_by_hard_link(sweep, tmp_path):
     data = json.loads((report / "results.json").read_text())
     assert data["missing"] == [] and all(j["adopted_from"].startswith(str(root)) for j in data["jobs"])
     weights = "jobs/ball_in_box/ours/none/n3_s0/model/scene/weights.safetensors"
-    assert (tmp_path / "reuser" / weights).stat().st_ino == (root / weights).stat().st_ino  # linked, not retrained
+    # linked, not retrained
+    assert (tmp_path / "reuser" / weights).stat().st_ino == (root / weights).stat().st_ino
     assert {p: p.read_bytes() for p in root.glob("jobs/**/*.json")} == sources  # the source is untouched
 
 
@@ -122,7 +128,8 @@ def test_pinning_an_older_default_keeps_the_finished_jobs():
     job = next(j for j in manifest(table1) if j.method == "ours")
     pinned = read_json_roundtrip(_job_settings(job, table1))
     assert "relabel_candidates" not in pinned["resolved_config"]["search"]  # L = 2, as before the default
-    unpinned = read_json_roundtrip(_job_settings(job, SweepConfig.from_dict({**table1.to_dict(), "ours": {}})))
+    unpinned = read_json_roundtrip(_job_settings(job,
+                                                 SweepConfig.from_dict({**table1.to_dict(), "ours": {}})))
     assert unpinned["resolved_config"]["search"]["relabel_candidates"] == 8
     assert _same_job({**pinned, "ours": {}}, pinned)  # the override as written is not the job
     assert not _same_job(unpinned, pinned)
@@ -150,7 +157,8 @@ def test_the_ray_backend_dispatches_every_job(sweep, monkeypatch):
             return types.SimpleNamespace(remote=lambda *args: calls.append(args[0]) or Ref(fn(*args)))
         return wrap
 
-    fake = types.SimpleNamespace(init=lambda **_: None, remote=remote, wait=lambda refs, num_returns: (refs[:num_returns], refs[num_returns:]),
+    fake = types.SimpleNamespace(init=lambda **_: None, remote=remote, wait=lambda refs,
+                                 num_returns: (refs[:num_returns], refs[num_returns:]),
                                  get=lambda ref: ref.value)
     monkeypatch.setitem(sys.modules, "ray", fake)
     report = run_sweep(config, root, backend="ray")
@@ -189,11 +197,13 @@ def test_embedded_numbers_are_measured_again_for_other_segmenter_weights(sweep, 
     write_json(folder / "job.json", jobs._job_settings(job, wanted))
     old = read_json(folder / "result.json")
     stale = {**old, "embedded_weights_sha256": "0" * 64,
-             "med_cm": {**old["med_cm"], "embedded": {"mean": -1.0}}, "success": {**old["success"], "embedded": {"rate": -1.0}}}
+             "med_cm": {**old["med_cm"], "embedded": {"mean": -1.0}},
+             "success": {**old["success"], "embedded": {"rate": -1.0}}}
     write_json(folder / "result.json", stale)
     result = run_job(job, wanted, tmp_path)
     assert result["embedded_weights_sha256"] == jobs._embedded_digest()
-    assert result["embedded_before"] == [{"embedded_weights_sha256": "0" * 64, "med_cm": {"mean": -1.0}, "success": {"rate": -1.0}}]
+    assert result["embedded_before"] == [{"embedded_weights_sha256": "0" * 64, "med_cm": {"mean": -1.0},
+                                          "success": {"rate": -1.0}}]
     assert result["med_cm"]["oracle"] == old["med_cm"]["oracle"]  # the oracle's numbers stay
     med = result["med_cm"]["embedded"]
     assert len(med["per_demo"]) == config.heldout and med["mean"] == pytest.approx(np.mean(med["per_demo"]))

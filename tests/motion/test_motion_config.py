@@ -7,7 +7,8 @@ from langcompo.motion.configuration import MotionConfig, MotionTrainConfig
 
 def test_model_defaults_pinned():
     c = MotionConfig()
-    assert (c.hidden, c.num_layers, c.num_frequencies, c.cond_hidden, c.num_score_basis) == (128, 3, 12, 64, 16)
+    assert (c.hidden, c.num_layers, c.num_frequencies, c.cond_hidden, c.num_score_basis) == (128,
+                                                                                             3, 12, 64, 16)
     assert (c.gating, c.latent_scores, c.sigma_floor, c.std_floor) == (True, False, 1e-3, 1e-3)
     assert MotionConfig.VERSION == 1
 
@@ -16,7 +17,8 @@ def test_train_defaults_pinned():
     c = MotionTrainConfig()
     assert (c.max_steps, c.batch_size, c.lr, c.final_lr_ratio, c.grad_clip) == (2000, 16, 3e-3, 0.05, 1.0)
     assert c.gating_entropy == 0.1
-    assert (c.latent_dropout, c.dropout_warmup, c.val_fraction, c.eval_every, c.patience) == (0.3, 0.3, 0.15, 50, 10)
+    assert (c.latent_dropout, c.dropout_warmup, c.val_fraction, c.eval_every, c.patience) == (0.3, 0.3,
+                                                                                              0.15, 50, 10)
     assert c.model == MotionConfig()
 
 

@@ -114,7 +114,8 @@ def test_training_rejects_misaligned_trajectories(data):
 
 def test_save_load_round_trip_gives_identical_outputs(tmp_path, data):
     cfg = MotionTrainConfig(model=SMALL, max_steps=20, eval_every=10)
-    model = train_motion_model(data.latents, data.tcp_pos, data.tcp_quat, data.gripper, cfg, tmp_path / "m", seed=1)
+    model = train_motion_model(data.latents, data.tcp_pos, data.tcp_quat, data.gripper, cfg,
+                               tmp_path / "m", seed=1)
     loaded = MotionModel.load(tmp_path / "m")
     z = data.latents.z[2, 1]
     a, b = model.generate(z), loaded.generate(z)
@@ -133,7 +134,8 @@ def test_load_reports_wrong_or_broken_checkpoints(tmp_path, data):
     (tmp_path / "m" / "config.json").write_text(json.dumps({**header, "kind": "scene"}))
     with pytest.raises(CheckpointError, match="expected 'motion'"):
         MotionModel.load(tmp_path / "m")
-    (tmp_path / "m" / "config.json").write_text(json.dumps({**header, "meta": {**header["meta"], "latent_dim": 5}}))
+    (tmp_path / "m" / "config.json").write_text(json.dumps({**header,
+                                                            "meta": {**header["meta"], "latent_dim": 5}}))
     with pytest.raises(CheckpointError, match="does not match"):
         MotionModel.load(tmp_path / "m")
 
@@ -186,7 +188,8 @@ def test_proximity_prior_breaks_the_tie_when_both_latents_identify_the_demo(data
     few = SyntheticTask.create(0).sample(4, 2, np.random.default_rng(1))
     cfg = MotionTrainConfig(model=SMALL, max_steps=300, val_fraction=0.0)
     prior = proximity_scores(few.tcp_pos, few.object_pos, 0.05)
-    model = train_motion_model(few.latents, few.tcp_pos, few.tcp_quat, few.gripper, cfg, seed=0, initial_scores=prior)
+    model = train_motion_model(few.latents, few.tcp_pos, few.tcp_quat, few.gripper, cfg, seed=0,
+                               initial_scores=prior)
     w = model.generate(few.latents.z[0, 0]).gating  # [T, 2]
     grasp, release = int(few.phases[2]), int(few.phases[6])
     assert w[grasp, 0] > 0.9 and w[release, 1] > 0.9
@@ -195,9 +198,11 @@ def test_proximity_prior_breaks_the_tie_when_both_latents_identify_the_demo(data
 
 
 def test_convex_mixes_keep_the_demos_and_add_convex_combinations(data):
-    lat, pos, quat, grip = convex_mixes(data.latents, data.tcp_pos, data.tcp_quat, data.gripper, count=10, seed=0)
+    lat, pos, quat, grip = convex_mixes(data.latents, data.tcp_pos, data.tcp_quat, data.gripper,
+                                        count=10, seed=0)
     K = len(data.tcp_pos)
-    assert lat.z.shape == (K + 10, *data.latents.z.shape[1:]) and pos.shape == (K + 10, *data.tcp_pos.shape[1:])
+    assert lat.z.shape == (K + 10, *data.latents.z.shape[1:]) and pos.shape == (K + 10,
+                                                                                *data.tcp_pos.shape[1:])
     np.testing.assert_array_equal(lat.z[:K], data.latents.z)
     np.testing.assert_array_equal(pos[:K], data.tcp_pos)
     lo, hi = data.tcp_pos.min(axis=0), data.tcp_pos.max(axis=0)  # [T, 3]

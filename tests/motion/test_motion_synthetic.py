@@ -23,7 +23,8 @@ T = int(sum(n for _, n in PHASES))
 
 
 def held_out_med(model, test) -> float:
-    return float(np.mean([med_cm(model.generate(z).mu[:, :3], pos) for z, pos in zip(test.latents.z[:, 0], test.tcp_pos)]))
+    return float(np.mean([med_cm(model.generate(z).mu[:, :3], pos) for z, pos in zip(test.latents.z[:, 0],
+                                                                                     test.tcp_pos)]))
 
 
 @pytest.fixture(scope="module")
@@ -36,7 +37,8 @@ def task_data():
 @pytest.fixture(scope="module")
 def model(task_data):
     train, _ = task_data
-    return train_motion_model(train.latents, train.tcp_pos, train.tcp_quat, train.gripper, MotionTrainConfig(), seed=0)
+    return train_motion_model(train.latents, train.tcp_pos, train.tcp_quat, train.gripper,
+                              MotionTrainConfig(), seed=0)
 
 
 def test_held_out_med_under_1cm(model, task_data):
@@ -60,13 +62,15 @@ def test_generated_gripper_edges_match_the_demonstration(model, task_data):
     from langcompo.motion import segments
 
     segs = segments(model.generate(test.latents.z[0, 0]))
-    assert [(s.start, s.stop) for s in segs] == [(0, STARTS["grasp"]), (STARTS["grasp"], STARTS["release"]), (STARTS["release"], T)]
+    assert [(s.start, s.stop) for s in segs] == [(0, STARTS["grasp"]), (STARTS["grasp"], STARTS["release"]),
+                                                 (STARTS["release"], T)]
     assert [s.gripper_after for s in segs] == [-1.0, 1.0, 1.0]
 
 
 def test_gating_figure_is_written(model, task_data, tmp_path):
     _, test = task_data
-    path = write_gating_figure(tmp_path / "gating.png", model.generate(test.latents.z[0, 0]), SLOT_NAMES, phase_starts())
+    path = write_gating_figure(tmp_path / "gating.png", model.generate(test.latents.z[0, 0]), SLOT_NAMES,
+                               phase_starts())
     image = matplotlib.image.imread(path)
     assert image.ndim == 3 and image.shape[0] > 100 and image.shape[1] > 300
     assert image[..., :3].std() > 0.05  # not blank

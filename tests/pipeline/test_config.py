@@ -20,7 +20,8 @@ def test_partial_overrides_keep_the_task_defaults_they_do_not_name():
     assert (c.search.score_stride, c.search.relabel_candidates) == (3, 8)  # the task's, not SearchConfig's
     assert c.motion.model.hidden == PipelineConfig().motion.model.hidden
     assert PipelineConfig.from_dict(data).search.score_stride == 2  # what a plain from_dict would have given
-    assert data == {"search": {"refine_steps": 60}, "motion": {"model": {"gating": False}}, "seed": 3}  # not mutated
+    # not mutated
+    assert data == {"search": {"refine_steps": 60}, "motion": {"model": {"gating": False}}, "seed": 3}
 
 
 def test_deep_update_merges_dicts_and_replaces_everything_else():

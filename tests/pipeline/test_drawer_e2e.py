@@ -1,4 +1,5 @@
-"""The 3-D chain at CI size on box_in_drawer: collect, train a tiny occupancy model, generate from a scan file, execute.
+"""The 3-D chain at CI size on box_in_drawer: collect, train a tiny occupancy model, generate from a scan
+file, execute.
 
 Such a model does not succeed at the task: the tests assert what does not depend on a good model.
 """
@@ -14,13 +15,13 @@ import pytest
 from langcompo.errors import LangcompoError
 from langcompo.motion import MotionTrainConfig
 from langcompo.pipeline import (
+    RunPlanner,
     VolumePipelineConfig,
     generate_from_scan,
     load_scan_file,
     make_task_env,
-    reset_episode,
-    RunPlanner,
     observe_scene,
+    reset_episode,
     run_episode,
     train,
     write_volume_generation,
@@ -40,7 +41,8 @@ TINY_3D = VolumePipelineConfig(
         joint=StageConfig(steps=20, batch_size=512),
         surface_fraction=0.5,
     ),
-    search=SearchConfig(num_samples=8, refine_steps=2, min_corners=2, max_corners=2, surface_points=512, free_points=128,
+    search=SearchConfig(num_samples=8, refine_steps=2, min_corners=2, max_corners=2, surface_points=512,
+                        free_points=128,
                         refine_space="weights", refine_lr=0.05),
     motion=MotionTrainConfig(max_steps=30, val_fraction=0.0),
 )
@@ -51,7 +53,8 @@ def test_volume_defaults_are_pinned():
     c = VolumePipelineConfig()
     assert (c.search.min_corners, c.search.num_samples, c.search.refine_steps) == (4, 64, 20)
     assert (c.search.refine_space, c.search.refine_lr) == ("weights", 0.05)
-    assert (c.gating_init, c.proximity_scale, c.mix_demos, c.motion.val_fraction) == ("proximity", 0.05, 64, 0.0)
+    assert (c.gating_init, c.proximity_scale, c.mix_demos, c.motion.val_fraction) == ("proximity",
+                                                                                      0.05, 64, 0.0)
 
 
 @pytest.fixture(scope="module")
@@ -66,9 +69,11 @@ def trained(tmp_path_factory):
 def test_volume_run_folder(trained):
     tmp, data, run = trained
     header = json.loads((tmp / "run" / "run.json").read_text())
-    assert header["complete"] and header["representation"] == "volume" and header["grid"]["shape"] == [63, 55, 25]
+    assert header["complete"] and header["representation"] == "volume" and header["grid"]["shape"] == [63,
+                                                                                                       55, 25]
     assert header["config"]["scene_model"]["output"] == "occupancy" and run.volume
-    for name in ("scene/config.json", "motion/config.json", "relabel.safetensors", "figures/gating.png", "figures/scene.png"):
+    for name in ("scene/config.json", "motion/config.json", "relabel.safetensors", "figures/gating.png",
+                 "figures/scene.png"):
         assert (tmp / "run" / name).is_file(), name
     assert [c.shape for c in run.corners] == [(2, 8), (2, 8)] and run.latents.z.shape[:1] == (2,)
     again = train("box_in_drawer", data, tmp / "run", TINY_3D)  # finished with the same settings: reloaded
@@ -82,7 +87,8 @@ def test_generate_from_a_point_cloud_file(trained, tmp_path):
     stored = load_dataset(data).scans[0]
     np.savez(tmp_path / "scan.npz", points=stored.points)
     scan = load_scan_file(tmp_path / "scan.npz", run.spec)
-    assert occupancy_iou(scan.occupancy(), stored.occupancy()) > 0.99  # the fields are rebuilt from the points alone
+    # the fields are rebuilt from the points alone
+    assert occupancy_iou(scan.occupancy(), stored.occupancy()) > 0.99
     result = generate_from_scan(run, scan)
     assert result.trajectory.mu.shape == (run.spec.T, 7) and result.reconstruction.shape == (63, 55, 25)
     paths = write_volume_generation(tmp_path / "gen", result, run.spec)
@@ -96,12 +102,14 @@ def test_generate_from_a_point_cloud_file(trained, tmp_path):
 def test_cli_generate_scan(trained, tmp_path):
     tmp, data, _ = trained
     np.savez(tmp_path / "scan.npz", points=load_dataset(data).scans[1].points)
-    cmd = [sys.executable, "-c", "import cli; cli.main()", "generate", "--scan", str(tmp_path / "scan.npz"), "--model", str(tmp / "run"),
+    cmd = [sys.executable, "-c", "import cli; cli.main()", "generate", "--scan", str(tmp_path / "scan.npz"),
+           "--model", str(tmp / "run"),
            "--out", str(tmp_path / "out")]
     done = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     assert (tmp_path / "out" / "trajectory.json").is_file() and (tmp_path / "out" / "scene.png").is_file()
-    done = subprocess.run([*cmd[:3], "generate", "--model", str(tmp / "run"), "--out", str(tmp_path / "o2")], cwd=ROOT, capture_output=True,
+    done = subprocess.run([*cmd[:3], "generate", "--model", str(tmp / "run"), "--out", str(tmp_path / "o2")],
+                          cwd=ROOT, capture_output=True,
                           text=True, timeout=300)
     assert done.returncode == 2 and "--scan" in done.stderr
 

@@ -14,12 +14,12 @@ from langcompo.errors import CheckpointError, LangcompoError
 from langcompo.pipeline import (
     PipelineConfig,
     Run,
+    RunPlanner,
     demo_oracle,
     load_image,
     make_task_env,
-    reset_episode,
-    RunPlanner,
     observe_scene,
+    reset_episode,
     run_episode,
     train,
     write_generation,
@@ -44,7 +44,8 @@ def test_run_folder_is_complete_and_reloads(trained):
     folder = tmp / "run"
     header = json.loads((folder / "run.json").read_text())
     assert header["complete"] and header["task"] == "ball_in_box" and header["demos"] == 4
-    for name in ("scene/config.json", "motion/config.json", "relabel.safetensors", "figures/gating.png", "figures/scene.png"):
+    for name in ("scene/config.json", "motion/config.json", "relabel.safetensors", "figures/gating.png",
+                 "figures/scene.png"):
         assert (folder / name).is_file(), name
     again = train("ball_in_box", data, folder, TINY)  # finished with the same settings: reloaded
     assert again.latents.z.shape == run.latents.z.shape and again.latents.z.shape[:1] == (4,)
@@ -112,10 +113,13 @@ def test_generate_cli_bad_input_exit_2_and_no_output(trained, tmp_path):
     out = tmp_path / "out"
     for args, message in [
         (["generate", str(img), "--model", str(tmp_path / "missing"), "--out", str(out)], "no trained model"),
-        (["generate", str(tmp_path / "none.png"), "--model", str(tmp / "run"), "--out", str(out)], "no image at"),
-        (["generate", str(img), "--model", str(tmp / "run"), "--segmenter", "oracle", "--out", str(out)], "oracle"),
+        (["generate", str(tmp_path / "none.png"), "--model", str(tmp / "run"), "--out", str(out)],
+         "no image at"),
+        (["generate", str(img), "--model", str(tmp / "run"), "--segmenter", "oracle", "--out",
+          str(out)], "oracle"),
     ]:
-        r = subprocess.run([sys.executable, str(ROOT / "cli.py"), *args], capture_output=True, text=True, timeout=300)
+        r = subprocess.run([sys.executable, str(ROOT / "cli.py"), *args], capture_output=True, text=True,
+                           timeout=300)
         assert r.returncode == 2, r.stderr
         assert message in r.stderr and r.stderr.strip().count("\n") == 0
         assert not out.exists()
@@ -148,7 +152,8 @@ def test_generate_cli_on_the_shipped_model_uses_the_text_segmenter(tmp_path):
 
     out = tmp_path / "gen"
     r = subprocess.run(
-        [sys.executable, str(ROOT / "cli.py"), "generate", str(EXAMPLE / "scene.png"), "--prompt", "ball", "--prompt", "box",
+        [sys.executable, str(ROOT / "cli.py"), "generate", str(EXAMPLE / "scene.png"), "--prompt", "ball",
+         "--prompt", "box",
          "--model", str(SHIPPED), "--out", str(out), "--json"],
         capture_output=True, text=True, timeout=300,
     )

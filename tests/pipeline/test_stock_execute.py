@@ -47,7 +47,8 @@ def test_execute_runs_one_episode_of_a_stock_task(run, tmp_path):
     payload = json.loads((out / "trajectory.json").read_text())
     assert payload["prompts"] == ["cube", "green sphere"] and len(payload["position"]) == run.spec.T
     # the CLI reports the same episode (the same seed and search seed give the same outcome)
-    done = subprocess.run([sys.executable, str(ROOT / "cli.py"), "execute", "--model", str(run.folder), "--seed", str(seed),
+    done = subprocess.run([sys.executable, str(ROOT / "cli.py"), "execute", "--model", str(run.folder),
+                           "--seed", str(seed),
                            "--segmenter", "oracle"], capture_output=True, text=True, timeout=600, cwd=ROOT)
     assert not done.stderr.strip(), done.stderr
     assert f"pick_cube seed {seed} (unseen): {'success' if row['success'] else 'failure'}" in done.stdout

@@ -1,4 +1,5 @@
-"""Neural-field blocks: encoding, Lipschitz layers, FiLM deformation, the Eq. (1) composition in 2-D and 3-D."""
+"""Neural-field blocks: encoding, Lipschitz layers, FiLM deformation, the Eq. (1) composition in 2-D and
+3-D."""
 
 import torch
 

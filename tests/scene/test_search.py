@@ -133,11 +133,13 @@ def test_refining_the_weights_keeps_the_latent_in_the_hull_and_lowers_the_error(
     _, _, test = scenes
     image, masks = test.inputs.images[0], test.inputs.masks[0]
     sampled = search(trained, image, corners, SearchConfig(refine_steps=0), masks, seed=0)
-    on_hull = search(trained, image, corners, SearchConfig(refine_space="weights", refine_lr=0.05), masks, seed=0)
+    on_hull = search(trained, image, corners, SearchConfig(refine_space="weights", refine_lr=0.05),
+                     masks, seed=0)
     for i in range(2):
         w = on_hull.weights[i][0]
         assert np.all(w >= -1e-6) and abs(w.sum() - 1.0) < 1e-5
-        np.testing.assert_allclose(w @ corners[i], on_hull.latents[0, i], atol=1e-3)  # weights re-fitted by convex_weights
+        # weights re-fitted by convex_weights
+        np.testing.assert_allclose(w @ corners[i], on_hull.latents[0, i], atol=1e-3)
     assert on_hull.errors[0] < sampled.errors[0]
     with pytest.raises(ValueError, match="refine_space"):
         SearchConfig(refine_space="corners")

@@ -16,7 +16,8 @@ MODEL = Path(__file__).resolve().parents[2] / "tasks" / "models" / "ball_in_box"
 @pytest.mark.slow
 def test_convex_weights_follow_the_ball_along_x_on_renders():
     run = Run.load(MODEL)
-    data = load_dataset(ensure_dataset(run.header["dataset"], run.task, "train", seed=0, uniform=False, demos=run.header["demos"]), task=run.task)
+    data = load_dataset(ensure_dataset(run.header["dataset"], run.task, "train", seed=0, uniform=False,
+                                       demos=run.header["demos"]), task=run.task)
     result = sweep(run, data, steps=5)
     assert result["monotone"], result["implied_x"]
     assert result["correlation"] > 0.95

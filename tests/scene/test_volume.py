@@ -33,7 +33,8 @@ SHAPE = (24, 20, 12)
 
 
 def two_boxes(ax: int, by: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """A floor, box a (6 voxels, x at ``ax``) and box b (4 voxels, y at ``by``): occupancy, coarse masks, true masks."""
+    """A floor, box a (6 voxels, x at ``ax``) and box b (4 voxels, y at ``by``): occupancy, coarse masks,
+    true masks."""
     occ = np.zeros(SHAPE, bool)
     occ[:, :, :2] = True
     a = np.zeros(SHAPE, bool)
@@ -84,7 +85,8 @@ def test_volume_grid_matches_the_internal_layout_and_sampling():
 def test_surface_band_and_mesh():
     occ, _, _ = two_boxes(3, 3)
     band = surface_band(occ, 1)
-    assert not band[:, :, 0].any() and band[:, :, 1].mean() > 0.8 and band[:, :, 2].any()  # the floor top, both sides
+    # the floor top, both sides
+    assert not band[:, :, 0].any() and band[:, :, 1].mean() > 0.8 and band[:, :, 2].any()
     verts, faces = occupancy_mesh(occ.astype(np.float32), np.zeros(3), 0.01)
     assert len(faces) > 0 and verts.min() >= -0.011 and verts[:, 2].max() <= 0.08
 
@@ -129,6 +131,8 @@ def test_search_moves_the_latent_towards_a_shifted_object(trained, tmp_path):
     latents = relabel(model, inputs, corners, config)
     assert latents.z.shape == (4, config.max_candidates, 2, 8)
     occ, _, _ = two_boxes(7, 8)
-    path = write_mesh_figure(tmp_path / "m.png", [("t", occupancy_mesh(occ.astype(np.float32), np.zeros(3), 0.01),
-                                                    occupancy_mesh(result.reconstruction, np.zeros(3), 0.01))])
+    path = write_mesh_figure(tmp_path / "m.png",
+                             [("t", occupancy_mesh(occ.astype(np.float32), np.zeros(3), 0.01),
+                                                    occupancy_mesh(result.reconstruction,
+                                                                   np.zeros(3), 0.01))])
     assert path.stat().st_size > 1000

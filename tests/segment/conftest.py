@@ -36,10 +36,12 @@ def build_tiny_grounded_sam(root: Path) -> tuple[Path, Path]:
     with torch.random.fork_rng():
         torch.manual_seed(0)
         detector = GroundingDinoForObjectDetection(GroundingDinoConfig(
-            backbone_config=SwinConfig(embed_dim=16, depths=[1, 1, 1, 1], num_heads=[1, 1, 1, 1], window_size=4,
+            backbone_config=SwinConfig(embed_dim=16, depths=[1, 1, 1, 1], num_heads=[1, 1, 1, 1],
+                                       window_size=4,
                                        image_size=128, out_features=["stage2", "stage3", "stage4"],
                                        out_indices=[2, 3, 4]),
-            text_config=BertConfig(vocab_size=len(WORDS), hidden_size=32, num_hidden_layers=1, num_attention_heads=2,
+            text_config=BertConfig(vocab_size=len(WORDS), hidden_size=32, num_hidden_layers=1,
+                                   num_attention_heads=2,
                                    intermediate_size=37, max_position_embeddings=64),
             d_model=32, encoder_layers=1, decoder_layers=2, encoder_ffn_dim=32, decoder_ffn_dim=32,
             encoder_attention_heads=2, decoder_attention_heads=2, num_queries=10, max_text_len=32,
@@ -60,7 +62,8 @@ def build_tiny_grounded_sam(root: Path) -> tuple[Path, Path]:
         tokenizer=BertTokenizer(vocab_file=str(root / "vocab.txt")),
     ).save_pretrained(detector_dir)
     sam.save_pretrained(sam_dir)
-    SamProcessor(image_processor=SamImageProcessor(size={"longest_edge": 64}, pad_size={"height": 64, "width": 64})
+    SamProcessor(image_processor=SamImageProcessor(size={"longest_edge": 64},
+                                                   pad_size={"height": 64, "width": 64})
                  ).save_pretrained(sam_dir)
     return detector_dir, sam_dir
 

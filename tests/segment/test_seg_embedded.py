@@ -34,10 +34,13 @@ torch.set_num_threads(1)
 
 def test_defaults_are_pinned():
     cfg = EmbeddedConfig()
-    assert (cfg.input_size, cfg.widths, cfg.head_channels, cfg.film_hidden) == (128, (16, 32, 64, 96), 32, 128)
-    assert (cfg.threshold, cfg.presence_threshold, cfg.min_area, cfg.anchor_temperature) == (0.5, 0.5, 0.0015, 0.02)
+    assert (cfg.input_size, cfg.widths, cfg.head_channels, cfg.film_hidden) == (128,
+                                                                                (16, 32, 64, 96), 32, 128)
+    assert (cfg.threshold, cfg.presence_threshold, cfg.min_area, cfg.anchor_temperature) == (0.5, 0.5,
+                                                                                             0.0015, 0.02)
     t = TrainConfig()
-    assert (t.steps, t.batch_images, t.prompts_per_image, t.lr, t.threads, t.bf16) == (3000, 8, 4, 2e-3, 1, True)
+    assert (t.steps, t.batch_images, t.prompts_per_image, t.lr, t.threads, t.bf16) == (3000, 8, 4,
+                                                                                       2e-3, 1, True)
     with pytest.raises(ValueError, match="input_size"):
         EmbeddedConfig(input_size=100)
     with pytest.raises(ValueError, match="negative_fraction"):
@@ -54,7 +57,8 @@ def test_decoder_batches_prompts_over_shared_image_features(tiny_config):
     model = build_model(tiny_config, seed=0)
     torch.nn.init.normal_(model.film[-1].weight, std=0.1, generator=torch.Generator().manual_seed(1))
     images = torch.rand(2, 3, 64, 64, generator=torch.Generator().manual_seed(2))
-    emb = torch.nn.functional.normalize(torch.randn(3, 384, generator=torch.Generator().manual_seed(3)), dim=1)
+    emb = torch.nn.functional.normalize(torch.randn(3, 384,
+                                                    generator=torch.Generator().manual_seed(3)), dim=1)
     with torch.no_grad():
         feats = model.encode(images)
         joint, presence = model.decode(feats, torch.tensor([0, 1, 1]), emb)
@@ -99,9 +103,12 @@ def test_segmenter_anchors_prompts_unless_turned_off(tiny_config):
     image = SyntheticScenes(seed=0)(0).image
     on = EmbeddedSegmenter(model, tiny_config)
     off = EmbeddedSegmenter(model, EmbeddedConfig(**{**tiny_config.to_dict(), "anchor_temperature": 0.0}))
-    np.testing.assert_allclose(on.probabilities(image, ["ball"])[0], off.probabilities(image, ["ball"])[0], atol=1e-3)
-    assert np.abs(on.probabilities(image, ["baseball"])[0] - off.probabilities(image, ["baseball"])[0]).max() > 1e-3
-    np.testing.assert_allclose(on.embed(["baseball"]), anchor_embeddings(on.encoder.encode(["baseball"]), on.anchors(), 0.02))
+    np.testing.assert_allclose(on.probabilities(image, ["ball"])[0],
+                               off.probabilities(image, ["ball"])[0], atol=1e-3)
+    assert np.abs(on.probabilities(image, ["baseball"])[0] - off.probabilities(image,
+                                                                               ["baseball"])[0]).max() > 1e-3
+    np.testing.assert_allclose(on.embed(["baseball"]),
+                               anchor_embeddings(on.encoder.encode(["baseball"]), on.anchors(), 0.02))
     with pytest.raises(ValueError, match="anchor_temperature"):
         EmbeddedConfig(anchor_temperature=-1.0)
 
@@ -132,7 +139,8 @@ def test_checkpoint_round_trip_and_mismatch(tiny_config, tmp_path):
     loaded = load_embedded(tmp_path / "seg")
     image = SyntheticScenes(seed=0)(1).image
     np.testing.assert_allclose(loaded.probabilities(image, ["cup"])[0],
-                               EmbeddedSegmenter(model, tiny_config).probabilities(image, ["cup"])[0], atol=1e-6)
+                               EmbeddedSegmenter(model, tiny_config).probabilities(image,
+                                                                                   ["cup"])[0], atol=1e-6)
     assert isinstance(build_segmenter("embedded", weights=tmp_path / "seg"), EmbeddedSegmenter)
     header = json.loads((tmp_path / "seg" / "config.json").read_text())
     header["meta"]["encoder_sha256"] = "feed"
@@ -177,10 +185,12 @@ def test_hard_negatives_name_look_alikes_of_present_categories():
 
 
 def test_fine_tuning_starts_from_the_given_weights(tiny_config, tmp_path):
-    cfg = TrainConfig(model=tiny_config, steps=2, batch_images=2, prompts_per_image=2, warmup_steps=1, bf16=False)
+    cfg = TrainConfig(model=tiny_config, steps=2, batch_images=2, prompts_per_image=2,
+                      warmup_steps=1, bf16=False)
     scenes = SyntheticScenes(SyntheticConfig(size=64), seed=0)
     base = train_embedded(scenes, cfg, tmp_path / "base", seed=0)
-    tune = TrainConfig(**{**cfg.__dict__, "steps": 1, "lr": 1e-12, "warmup_steps": 0, "hard_negative_prob": 0.5})
+    tune = TrainConfig(**{**cfg.__dict__, "steps": 1, "lr": 1e-12, "warmup_steps": 0,
+                          "hard_negative_prob": 0.5})
     tuned = train_embedded(scenes, tune, tmp_path / "tuned", seed=0, init_from=tmp_path / "base")
     scratch = train_embedded(scenes, tune, tmp_path / "scratch", seed=0)
     torch.testing.assert_close(tuned.model.mask_out.weight, base.model.mask_out.weight)  # lr ~0: kept
@@ -256,10 +266,12 @@ def test_short_training_uses_the_prompt(tiny_config, tmp_path):
                       warmup_steps=10, checkpoint_every=1000, bf16=False)
     data = SyntheticConfig(size=64, min_objects=1, max_objects=3, max_clutter=0, scale=(0.1, 0.14))
     seg = train_embedded(SyntheticScenes(data, seed=0), cfg, tmp_path / "s", seed=0)
-    unseen = SyntheticScenes(SyntheticConfig(size=64, split="unseen", min_objects=1, max_objects=3, max_clutter=0,
+    unseen = SyntheticScenes(SyntheticConfig(size=64, split="unseen", min_objects=1, max_objects=3,
+                                             max_clutter=0,
                                              scale=(0.1, 0.14)), seed=5)
     trained = evaluate_segmenter(seg, unseen, num_scenes=30, seed=0)
-    untrained = evaluate_segmenter(EmbeddedSegmenter(build_model(tiny_config, 0), tiny_config, shared_encoder()),
+    untrained = evaluate_segmenter(EmbeddedSegmenter(build_model(tiny_config, 0), tiny_config,
+                                                     shared_encoder()),
                                    unseen, num_scenes=30, seed=0)
     assert trained["miou_default"] > untrained["miou_default"] + 0.15
     assert trained["miou_default"] > 0.25 and trained["miou_held_out"] > 0.25  # measured 0.33, 0.34

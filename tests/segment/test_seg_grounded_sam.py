@@ -90,7 +90,8 @@ def test_absent_weights_say_how_to_provide_them(tmp_path, monkeypatch):
         build_segmenter("grounded-sam")
     message = str(info.value)
     assert "\n" not in message
-    assert DEFAULT_DETECTOR in message and "--detector-path" in message and "huggingface-cli download" in message
+    assert DEFAULT_DETECTOR in message and "--detector-path" in message
+    assert "huggingface-cli download" in message
 
 
 def test_a_folder_without_config_is_rejected(tmp_path):
@@ -104,9 +105,12 @@ def test_segment_command_writes_outputs_with_grounded_sam(tiny_grounded_sam, tmp
 
     detector, sam = tiny_grounded_sam
     write_png(tmp_path / "scene.png", IMAGE)
-    result, paths = segment_to_dir(tmp_path / "scene.png", ["ball", "box"], tmp_path / "out", backend="grounded-sam",
-                                   allow_missing=True, detector=str(detector), sam=str(sam), box_threshold=0.0,
+    result, paths = segment_to_dir(tmp_path / "scene.png", ["ball", "box"], tmp_path / "out",
+                                   backend="grounded-sam",
+                                   allow_missing=True, detector=str(detector), sam=str(sam),
+                                   box_threshold=0.0,
                                    text_threshold=0.0)
     assert result.masks.shape == (2, 96, 120)
-    assert {p.name for p in paths.values()} == {"colorized.png", "overlay.png", "mask_0_ball.png", "mask_1_box.png"}
+    assert {p.name for p in paths.values()} == {"colorized.png", "overlay.png", "mask_0_ball.png",
+                                                "mask_1_box.png"}
     assert all(p.is_file() for p in paths.values())

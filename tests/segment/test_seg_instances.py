@@ -57,7 +57,8 @@ class SemanticStub:
 
     def segment(self, image: np.ndarray, prompts: list[str]) -> SegmentationResult:
         self.calls.append(list(prompts))
-        masks = np.stack([self.union.get(VOCAB.parse(p).category, np.zeros((SIZE, SIZE), bool)) for p in prompts])
+        masks = np.stack([self.union.get(VOCAB.parse(p).category,
+                                         np.zeros((SIZE, SIZE), bool)) for p in prompts])
         found = masks.any(axis=(1, 2))
         return SegmentationResult(masks, found.astype(np.float32) * 0.9, found)
 
@@ -100,7 +101,8 @@ def test_fitted_colour_model_names_washed_out_colours_the_nominal_one_does_not(c
 
 
 def test_a_colour_word_picks_that_instance_and_an_absent_colour_matches_nothing(colours):
-    image, union = scene([("ball", "red", (12, 12), 6), ("ball", "blue", (40, 20), 8), ("ball", "white", (30, 50), 7),
+    image, union = scene([("ball", "red", (12, 12), 6), ("ball", "blue", (40, 20), 8),
+                          ("ball", "white", (30, 50), 7),
                           ("box", "green", (50, 50), 6)])
     sel = InstanceSelector(SemanticStub(union, colours))
     result = sel.segment(image, ["red ball", "ball", "yellow ball", "box"])
@@ -135,19 +137,22 @@ def test_a_fragment_split_off_an_object_is_not_taken_for_it(colours):
     region = union["box"] | fragment
     result = InstanceSelector(SemanticStub({"box": region}, colours)).segment(image, ["blue box"])
     assert result.found[0] and result.masks[0].sum() == union["box"].sum()
-    assert InstanceSelector(SemanticStub({"box": region}, colours), config=InstanceConfig(min_part_fraction=0.0)).segment(
+    assert InstanceSelector(SemanticStub({"box": region}, colours),
+                            config=InstanceConfig(min_part_fraction=0.0)).segment(
         image, ["blue box"]).masks[0].sum() == fragment.sum()  # the rule is what keeps the box
 
 
 def test_only_semantic_segmenters_are_wrapped_and_perceive_uses_it(colours):
-    image, union = scene([("ball", "red", (12, 12), 6), ("ball", "blue", (40, 20), 8), ("box", "green", (50, 50), 6)])
+    image, union = scene([("ball", "red", (12, 12), 6), ("ball", "blue", (40, 20), 8),
+                          ("box", "green", (50, 50), 6)])
     stub = SemanticStub(union, colours)
     assert isinstance(one_per_prompt(stub), InstanceSelector)
     not_semantic = SemanticStub(union)
     not_semantic.semantic = False
     assert one_per_prompt(not_semantic) is not_semantic
     perceived = perceive(image, ["red ball", "box"], "segmenter", stub)
-    assert perceived.masks[0].sum() == union["ball"][:25, :25].sum()  # only the red ball reaches the scene model
+    # only the red ball reaches the scene model
+    assert perceived.masks[0].sum() == union["ball"][:25, :25].sum()
 
 
 def test_embedded_checkpoint_carries_its_colour_model(tiny_config, tmp_path, colours):

@@ -31,7 +31,8 @@ def test_oracle_masks_are_the_named_actors():
 
 def test_require_found_names_every_missing_prompt_on_one_line():
     image, seg, ids = _scene()
-    result = build_segmenter("oracle", segmentation=seg, resolve=lambda p: ids[p]).segment(image, ["ball", "cup"])
+    result = build_segmenter("oracle", segmentation=seg, resolve=lambda p: ids[p]).segment(image,
+                                                                                           ["ball", "cup"])
     with pytest.raises(PromptNotFoundError) as info:
         result.require_found(["ball", "cup"])
     assert "'cup'" in str(info.value) and "'ball'" not in str(info.value) and "\n" not in str(info.value)
@@ -75,4 +76,5 @@ def test_segment_command_with_the_oracle(tmp_path):
         segment_to_dir(image, ["ball", "cup"], tmp_path / "x", backend="oracle", segmentation=seg,
                        resolve=lambda p: ids[p])
     with pytest.raises(LangcompoError, match="at least one"):
-        segment_to_dir(image, [], tmp_path / "y", backend="oracle", segmentation=seg, resolve=lambda p: ids[p])
+        segment_to_dir(image, [], tmp_path / "y", backend="oracle", segmentation=seg,
+                       resolve=lambda p: ids[p])

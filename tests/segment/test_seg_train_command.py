@@ -12,7 +12,8 @@ from langcompo.segment.embedded import load_embedded
 
 def test_two_stage_training_fine_tunes_the_first_stage(tmp_path):
     out, work = tmp_path / "weights", tmp_path / "work"
-    metrics = train_segmenter(out, work_dir=work, scenes=3, steps=2, seed=0, eval_per_task=1, finetune_steps=1)
+    metrics = train_segmenter(out, work_dir=work, scenes=3, steps=2, seed=0, eval_per_task=1,
+                              finetune_steps=1)
     first = work / "embedded_2_s0_r2"
     meta = json.loads((out / "config.json").read_text())["meta"]
     assert meta["init_sha256"] == hashlib.sha256((first / "weights.safetensors").read_bytes()).hexdigest()

@@ -20,7 +20,8 @@ def test_categories_and_issue_phrasings(vocab):
     assert {"cup", "mug", "glass"} <= set(vocab.train["cup"])
     assert {"box", "container", "carton"} <= set(vocab.train["box"])
     assert {"paper", "sheet of paper", "card"} <= set(vocab.train["paper"])
-    assert {"cube", "block"} <= set(vocab.train["cube"]) and {"cylinder", "can"} <= set(vocab.train["cylinder"])
+    assert {"cube", "block"} <= set(vocab.train["cube"]) and {"cylinder",
+                                                              "can"} <= set(vocab.train["cylinder"])
     assert vocab.default_prompt("ball") == "ball" and vocab.default_prompt("paper") == "paper"
     assert {"red", "blue", "brown", "grey", "cream", "light blue"} <= set(vocab.colours)
 
@@ -77,6 +78,7 @@ def test_confusable_groups_give_look_alikes(vocab, tmp_path):
     assert vocab.confusable_with(["ball", "bowl"]) == {"cube", "cylinder"} | {"cup"}
     assert vocab.confusable_with([]) == set()
     bad = tmp_path / "v.yaml"
-    bad.write_text("categories:\n  a: {train: [thing]}\nconfusable: [[a, zebra]]\ncolours: {red: [1, 2, 3]}\n")
+    bad.write_text("categories:\n  a: {train: [thing]}\nconfusable: [[a, zebra]]\ncolours: {red: [1, 2, "
+                   "3]}\n")
     with pytest.raises(LangcompoError, match="unknown categories"):
         load_vocabulary(bad)

@@ -30,7 +30,8 @@ def test_completer_completes_the_fragment_after_the_last_comma():
 
 
 def test_shell_refuses_to_start_on_a_missing_model(tmp_path, capsys):
-    assert shell_command("ball_in_box", tmp_path / "nothing", out_dir=tmp_path / "o", history_file=tmp_path / "h") == 2
+    assert shell_command("ball_in_box", tmp_path / "nothing", out_dir=tmp_path / "o",
+                         history_file=tmp_path / "h") == 2
     err = capsys.readouterr().err
     assert err.startswith("error: no trained model") and err.count("\n") == 1
 
@@ -39,11 +40,14 @@ def test_shell_refuses_to_start_on_a_missing_model(tmp_path, capsys):
 def test_shell_session_over_a_pty_saves_a_trial_that_replays_the_same(tiny, tmp_path):
     spec = load_task("ball_in_box")
     layout = scene_layout(spec, load_instances(), load_prompt_set("ball_in_box").scene, SEED)
-    ball = [p.instance.replace("_", " ") for p in (*layout.slots, *layout.distractors) if p.instance.endswith("ball")]
-    box = [p.instance.replace("_", " ") for p in (*layout.slots, *layout.distractors) if not p.instance.endswith("ball")]
+    ball = [p.instance.replace("_", " ") for p in (*layout.slots,
+                                                   *layout.distractors) if p.instance.endswith("ball")]
+    box = [p.instance.replace("_", " ") for p in (*layout.slots,
+                                                  *layout.distractors) if not p.instance.endswith("ball")]
     out, history, saved = tmp_path / "shell", tmp_path / "history", tmp_path / "session.yaml"
     env = {**os.environ, "NO_COLOR": "1", "TERM": "xterm", "COLUMNS": "200", "PYTHONPATH": str(ROOT)}
-    child = pexpect.spawn(sys.executable, [str(HERE / "run_shell.py"), str(tiny.folder), str(out), str(history), str(SEED)],
+    child = pexpect.spawn(sys.executable,
+                          [str(HERE / "run_shell.py"), str(tiny.folder), str(out), str(history), str(SEED)],
                           cwd=str(ROOT), env=env, encoding="utf-8", timeout=120, dimensions=(50, 200))
     try:
         child.expect(r"scene 1 \(seed 3\): ")

@@ -42,7 +42,9 @@ def _render(cam: CameraSpec) -> DepthView:
     dirs = (np.linalg.inv(k) @ pix.T).T @ rot  # world ray per unit optical depth
     depth = np.full(len(dirs), np.inf)
     label = np.zeros(len(dirs), np.int32)
-    hit = lambda t: eye + t[:, None] * dirs
+    def hit(t: np.ndarray) -> np.ndarray:
+        return eye + t[:, None] * dirs
+
     # faces of the box: top, then the four sides; the table last
     with np.errstate(divide="ignore", invalid="ignore"):
         for axis, value in [(2, BOX_TOP), (0, BOX_HALF), (0, -BOX_HALF), (1, BOX_HALF), (1, -BOX_HALF)]:

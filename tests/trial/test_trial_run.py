@@ -16,7 +16,8 @@ SCRIPT = {
     "segmenter": "oracle",
     "seed": 5,
     "scenes": [{
-        "objects": [{"instance": "red_ball"}, {"instance": "blue_ball"}, {"instance": "blue_box"}, {"instance": "green_box"}],
+        "objects": [{"instance": "red_ball"}, {"instance": "blue_ball"}, {"instance": "blue_box"},
+                    {"instance": "green_box"}],
         "steps": [["red ball", "blue box"], ["purple ball", "green box"], ["blue ball", "green box"]],
     }],
 }
@@ -38,16 +39,20 @@ def test_trial_records_every_step_and_the_scene_carries_on(tiny, tmp_path):
     assert [r["found"] for r in rows] == [[True, True], [False, True], [True, True]]
     assert "purple ball" in rows[1]["error"] and not rows[1]["success"]
     # the scene carries on: each step starts where the previous one left the objects
-    assert rows[0]["poses_after"] == rows[1]["poses_before"] == rows[1]["poses_after"] == rows[2]["poses_before"]
+    assert rows[0]["poses_after"] == rows[1]["poses_before"]
+    assert rows[1]["poses_before"] == rows[1]["poses_after"] == rows[2]["poses_before"]
     assert set(rows[0]["poses_before"]) == {"red_ball", "blue_ball", "blue_box", "green_box"}
     # a step that matched nothing moved nothing and wrote nothing; executed ones wrote their panel
-    assert (out / "scene_01" / "step_01" / "panel.png").is_file() and (out / "scene_01" / "step_03" / "panel.png").is_file()
+    assert (out / "scene_01" / "step_01" / "panel.png").is_file()
+    assert (out / "scene_01" / "step_03" / "panel.png").is_file()
     assert not (out / "scene_01" / "step_02").exists()
     summary = report["summary"]
     assert summary["steps"] == 3 and summary["not_found"] == 1
-    assert summary["successes"] == sum(r["success"] for r in rows) and code == (0 if summary["successes"] == 3 else 1)
+    assert summary["successes"] == sum(r["success"] for r in rows)
+    assert code == (0 if summary["successes"] == 3 else 1)
     table = buffer.getvalue()
-    assert "not found: purple ball" in table and "red ball, blue box" in table and f"all: {summary['successes']}/3" in table
+    assert "not found: purple ball" in table and "red ball, blue box" in table
+    assert f"all: {summary['successes']}/3" in table
 
 
 def test_bad_input_is_one_line_exit_2_and_writes_nothing(tiny, tmp_path, capsys):
@@ -56,11 +61,13 @@ def test_bad_input_is_one_line_exit_2_and_writes_nothing(tiny, tmp_path, capsys)
         (tmp_path / "missing.yaml", tiny.folder, "no trial script"),
         (_write(tmp_path / "t.yaml", SCRIPT), tmp_path / "nothing", "no trained model"),
         (_write(tmp_path / "cup.yaml", {**SCRIPT, "task": "cup_on_paper", "scenes": [{
-            "objects": [{"instance": "red_mug"}, {"instance": "red_paper"}], "steps": [["red mug", "red paper"]]}]}),
+            "objects": [{"instance": "red_mug"}, {"instance": "red_paper"}],
+            "steps": [["red mug", "red paper"]]}]}),
          tiny.folder, "model of task ball_in_box, not cup_on_paper"),
         (_write(tmp_path / "nomodel.yaml", SCRIPT), None, "names no model"),
         (_write(tmp_path / "crowded.yaml", {**SCRIPT, "scenes": [{
-            "objects": [{"category": "ball", "count": 9}, {"instance": "blue_box"}], "steps": [["ball", "box"]]}]}),
+            "objects": [{"category": "ball", "count": 9}, {"instance": "blue_box"}],
+            "steps": [["ball", "box"]]}]}),
          tiny.folder, "instances of 'ball'"),
     ]
     for script, model, message in cases:

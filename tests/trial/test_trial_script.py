@@ -31,7 +31,9 @@ INSTANCES = load_instances()
 
 def _fake_env(layout):
     """Just enough of an env for oracle_resolver: objects() as (instance, actor with an id)."""
-    objs = [(INSTANCES[p.instance], SimpleNamespace(per_scene_id=[k + 1])) for k, p in enumerate((*layout.slots, *layout.distractors))]
+    objs = [(INSTANCES[p.instance],
+             SimpleNamespace(per_scene_id=[k + 1])) for k, p in enumerate((*layout.slots,
+                                                                           *layout.distractors))]
     return SimpleNamespace(unwrapped=SimpleNamespace(objects=lambda: objs))
 
 
@@ -55,7 +57,8 @@ def test_shipped_trial_scripts_are_5_scenes_of_3_unambiguous_steps_on_unseen_obj
         layout = scene_layout(spec, INSTANCES, scene.objects, scene.seed, script.split)
         ids = [p.instance for p in (*layout.slots, *layout.distractors)]
         assert all(INSTANCES[i].split == "unseen" for i in ids)
-        assert max(sum(INSTANCES[i].category == c for i in ids) for c in {INSTANCES[i].category for i in ids}) >= 3
+        categories = [INSTANCES[i].category for i in ids]
+        assert max(categories.count(c) for c in set(categories)) >= 3
         assert _no_overlap(layout)
         resolve = oracle_resolver(_fake_env(layout))
         by_id = {k + 1: INSTANCES[i] for k, i in enumerate(ids)}
@@ -71,20 +74,23 @@ def test_shipped_trial_scripts_are_5_scenes_of_3_unambiguous_steps_on_unseen_obj
 
 def test_layout_is_deterministic_per_seed_and_assigns_slots_in_order():
     spec = load_task("ball_in_box")
-    objects = [ObjectEntry(category="ball", count=3), ObjectEntry(instance="green_box", x=-0.05, y=0.12), ObjectEntry(category="box", count=1)]
+    objects = [ObjectEntry(category="ball", count=3), ObjectEntry(instance="green_box", x=-0.05, y=0.12),
+               ObjectEntry(category="box", count=1)]
     a = scene_layout(spec, INSTANCES, objects, 3)
     assert a == scene_layout(spec, INSTANCES, objects, 3)
     assert a != scene_layout(spec, INSTANCES, objects, 4)
     assert len(a.slots) == 2 and len(a.distractors) == 3
     assert INSTANCES[a.slots[0].instance].category == "ball"
-    assert (a.slots[1].instance, a.slots[1].x, a.slots[1].y) == ("green_box", -0.05, 0.12)  # first box listed, position kept
+    # first box listed, position kept
+    assert (a.slots[1].instance, a.slots[1].x, a.slots[1].y) == ("green_box", -0.05, 0.12)
     ids = [p.instance for p in (*a.slots, *a.distractors)]
     assert len(set(ids)) == 5 and "green_box" in ids and all(INSTANCES[i].split == "unseen" for i in ids)
     assert _no_overlap(a)
     margin = SceneDrawConfig().margin
     for p in (*a.slots, *a.distractors):
         slot = spec.slots[0] if INSTANCES[p.instance].category == "ball" else spec.slots[1]
-        assert slot.x[0] - margin <= p.x <= slot.x[1] + margin and slot.y[0] - margin <= p.y <= slot.y[1] + margin
+        assert slot.x[0] - margin <= p.x <= slot.x[1] + margin
+        assert slot.y[0] - margin <= p.y <= slot.y[1] + margin
     # the explicit object list of a layout rebuilds the same layout, whatever the seed
     assert scene_layout(spec, INSTANCES, layout_objects(a), 99) == a
 
@@ -92,15 +98,20 @@ def test_layout_is_deterministic_per_seed_and_assigns_slots_in_order():
 def test_layout_errors_are_one_line():
     spec = load_task("ball_in_box")
     with pytest.raises(TaskError, match="needs 5 unseen instances of 'ball'"):
-        scene_layout(spec, INSTANCES, [ObjectEntry(category="ball", count=5), ObjectEntry(instance="blue_box")], 0)
+        scene_layout(spec, INSTANCES,
+                     [ObjectEntry(category="ball", count=5), ObjectEntry(instance="blue_box")], 0)
     with pytest.raises(TaskError, match="no object for slot 'box'"):
         scene_layout(spec, INSTANCES, [ObjectEntry(instance="red_ball")], 0)
     with pytest.raises(TaskError, match="overlaps"):
-        scene_layout(spec, INSTANCES, [ObjectEntry("red_ball", x=0.0, y=-0.1), ObjectEntry("blue_ball", x=0.01, y=-0.1), ObjectEntry("blue_box")], 0)
+        scene_layout(spec, INSTANCES,
+                     [ObjectEntry("red_ball", x=0.0, y=-0.1), ObjectEntry("blue_ball", x=0.01, y=-0.1),
+                      ObjectEntry("blue_box")], 0)
     with pytest.raises(TaskError, match="twice"):
-        scene_layout(spec, INSTANCES, [ObjectEntry("red_ball"), ObjectEntry("red_ball"), ObjectEntry("blue_box")], 0)
+        scene_layout(spec, INSTANCES,
+                     [ObjectEntry("red_ball"), ObjectEntry("red_ball"), ObjectEntry("blue_box")], 0)
     with pytest.raises(TaskError, match="no room"):
-        scene_layout(spec, INSTANCES, [ObjectEntry("red_ball"), ObjectEntry(category="box", count=3)], 0, config=SceneDrawConfig(margin=0.0, restarts=3))
+        scene_layout(spec, INSTANCES, [ObjectEntry("red_ball"), ObjectEntry(category="box", count=3)], 0,
+                     config=SceneDrawConfig(margin=0.0, restarts=3))
 
 
 @pytest.mark.parametrize(
@@ -108,10 +119,17 @@ def test_layout_errors_are_one_line():
     [
         ({"scenes": []}, "missing 'task'"),
         ({"task": "ball_in_box", "scenes": []}, "non-empty list"),
-        ({"task": "ball_in_box", "scenes": [{"objects": [{"instance": "red_ball"}], "steps": [["ball"]]}]}, "needs 2 prompts"),
-        ({"task": "ball_in_box", "scenes": [{"objects": [{"instance": "red_ball", "category": "ball"}], "steps": [["a", "b"]]}]}, "either 'instance' or 'category'"),
-        ({"task": "ball_in_box", "scenes": [{"objects": [{"instance": "red_ball", "x": 0.1}], "steps": [["a", "b"]]}]}, "both x and y"),
-        ({"task": "ball_in_box", "scenes": [{"objects": [{"category": "ball", "count": 0}], "steps": [["a", "b"]]}]}, "positive integer"),
+        ({"task": "ball_in_box", "scenes": [{"objects": [{"instance": "red_ball"}], "steps": [["ball"]]}]},
+         "needs 2 prompts"),
+        ({"task": "ball_in_box",
+          "scenes": [{"objects": [{"instance": "red_ball", "category": "ball"}], "steps": [["a", "b"]]}]},
+          "either 'instance' or 'category'"),
+        ({"task": "ball_in_box",
+          "scenes": [{"objects": [{"instance": "red_ball", "x": 0.1}], "steps": [["a", "b"]]}]},
+          "both x and y"),
+        ({"task": "ball_in_box",
+          "scenes": [{"objects": [{"category": "ball", "count": 0}], "steps": [["a", "b"]]}]},
+          "positive integer"),
         ({"task": "ball_in_box", "colour": "red", "scenes": []}, "unknown keys"),
         ({"task": "nope", "scenes": []}, "unknown task"),
     ],
@@ -125,17 +143,22 @@ def test_bad_scripts_name_the_problem(data, message):
 def test_save_then_load_round_trips(tmp_path):
     data = {
         "task": "ball_in_box", "model": "runs/x", "segmenter": "oracle", "seed": 4,
-        "scenes": [{"seed": 9, "objects": [{"instance": "red_ball", "x": -0.0123456789, "y": -0.1}, {"category": "box", "count": 2}],
-                    "steps": [["red ball", "blue box"], {"prompts": ["red ball", "green box"], "segmenter": "embedded"}]}],
+        "scenes": [{"seed": 9,
+                    "objects": [{"instance": "red_ball", "x": -0.0123456789, "y": -0.1},
+                                {"category": "box", "count": 2}],
+                    "steps": [["red ball", "blue box"],
+                              {"prompts": ["red ball", "green box"], "segmenter": "embedded"}]}],
     }
     script = parse_trial_script(data)
     path = save_trial_script(script, tmp_path / "s.yaml")
     again = load_trial_script(path)
-    assert again.scenes == script.scenes and (again.task, again.model, again.segmenter, again.seed) == ("ball_in_box", "runs/x", "oracle", 4)
+    assert again.scenes == script.scenes and (again.task, again.model, again.segmenter,
+                                              again.seed) == ("ball_in_box", "runs/x", "oracle", 4)
     assert again.scenes[0].objects[0].x == -0.0123456789  # positions survive YAML exactly
     assert again.scenes[0].steps[1].segmenter == "embedded" and again.scenes[0].steps[0].segmenter is None
     assert path.read_text().startswith("# A langcompo trial script")
-    assert parse_trial_script({**data, "scenes": [{k: v for k, v in data["scenes"][0].items() if k != "seed"}]}).scenes[0].seed == 4
+    unseeded = [{k: v for k, v in data["scenes"][0].items() if k != "seed"}]
+    assert parse_trial_script({**data, "scenes": unseeded}).scenes[0].seed == 4
 
 
 def test_step_seeds_differ_per_scene_and_step():
@@ -147,9 +170,11 @@ def test_step_summary_counts_per_step_index():
     def row(scene, step, success, found=True):
         return StepResult(scene, step, ["a", "b"], "oracle", 0, [found, True], success, 1.0)
 
-    summary = step_summary([row(1, 1, True), row(1, 2, False, found=False), row(2, 1, False), row(2, 2, True)])
+    summary = step_summary([row(1, 1, True), row(1, 2, False, found=False), row(2, 1, False),
+                            row(2, 2, True)])
     assert [(s["step"], s["successes"], s["trials"]) for s in summary["per_step"]] == [(1, 1, 2), (2, 1, 2)]
-    assert (summary["successes"], summary["steps"], summary["not_found"], summary["success_rate"]) == (2, 4, 1, 0.5)
+    assert (summary["successes"], summary["steps"], summary["not_found"],
+            summary["success_rate"]) == (2, 4, 1, 0.5)
 
 
 @pytest.mark.parametrize("task", ["ball_in_box", "cup_on_paper", "pick_to_bowl"])

@@ -57,11 +57,14 @@ class CNMPNet(BaselineNet):
     def decode(
         self, feature: torch.Tensor, ctx_idx: torch.Tensor, y_ctx: torch.Tensor, query_idx: torch.Tensor
     ) -> tuple[torch.Tensor, torch.Tensor]:
-        """feature [B, F], context steps [B, C] and states y [B, C, D], query steps [B, Q] -> mu, sigma [B, Q, D]."""
+        """feature [B, F], context steps [B, C] and states y [B, C, D], query steps [B, Q] -> mu, sigma [B,
+        Q, D]."""
         C, Q = ctx_idx.shape[1], query_idx.shape[1]
-        ctx = torch.cat([self.time_features[ctx_idx], y_ctx, feature[:, None].expand(-1, C, -1)], dim=-1)  # [B, C, t_dim + D + F]
+        # [B, C, t_dim + D + F]
+        ctx = torch.cat([self.time_features[ctx_idx], y_ctx, feature[:, None].expand(-1, C, -1)], dim=-1)
         r = self.context_net(ctx).mean(dim=1)  # [B, rep]
-        query = torch.cat([r[:, None].expand(-1, Q, -1), feature[:, None].expand(-1, Q, -1), self.time_features[query_idx]], dim=-1)
+        query = torch.cat([r[:, None].expand(-1, Q, -1), feature[:, None].expand(-1, Q, -1),
+                           self.time_features[query_idx]], dim=-1)
         out = self.decoder(query)  # [B, Q, 2D]
         return out[..., :STATE_DIM], F.softplus(out[..., STATE_DIM:]) + self.config.sigma_floor
 
@@ -69,8 +72,10 @@ class CNMPNet(BaselineNet):
         B, T = y.shape[:2]
         feature = self.encoder(x)  # [B, F]
         extra = int(torch.randint(0, min(self.config.max_context, T), (1,), generator=generator))
-        others = torch.rand(B, T - 1, generator=generator).argsort(dim=1)[:, :extra] + 1  # [B, extra], steps >= 1
-        ctx_idx = torch.cat([torch.zeros(B, 1, dtype=torch.long), others], dim=1)  # [B, 1 + extra], start first
+        # [B, extra], steps >= 1
+        others = torch.rand(B, T - 1, generator=generator).argsort(dim=1)[:, :extra] + 1
+        # [B, 1 + extra], start first
+        ctx_idx = torch.cat([torch.zeros(B, 1, dtype=torch.long), others], dim=1)
         tgt_idx = torch.rand(B, T, generator=generator).argsort(dim=1)[:, : self.config.num_targets]  # [B, Q]
         mu, sigma = self.decode(feature, ctx_idx, _gather(y, ctx_idx), tgt_idx)
         return beta_nll(_gather(y, tgt_idx), mu, sigma, self.config.nll_beta)

@@ -53,7 +53,8 @@ class CNNEncoderConfig(Config):
 
     def validate(self) -> None:
         check(self.image_size >= 8, f"image_size must be >= 8, got {self.image_size}")
-        check(0 <= self.shift < self.image_size // 2, f"shift must be in [0, image_size / 2), got {self.shift}")
+        check(0 <= self.shift < self.image_size // 2,
+              f"shift must be in [0, image_size / 2), got {self.shift}")
         check(len(self.channels) >= 1, "channels must name at least one conv block")
         check(all(c >= 1 for c in self.channels), f"channels must be >= 1, got {self.channels}")
         check(
@@ -204,11 +205,15 @@ class DiffusionConfig(BaselineConfig):
     def validate(self) -> None:
         super().validate()
         check(len(self.unet_channels) >= 1, "unet_channels must name at least one level")
-        check(all(c >= 1 for c in self.unet_channels), f"unet_channels must be >= 1, got {self.unet_channels}")
-        check(self.kernel_size >= 1 and self.kernel_size % 2 == 1, f"kernel_size must be odd, got {self.kernel_size}")
+        check(all(c >= 1 for c in self.unet_channels),
+              f"unet_channels must be >= 1, got {self.unet_channels}")
+        check(self.kernel_size >= 1 and self.kernel_size % 2 == 1,
+              f"kernel_size must be odd, got {self.kernel_size}")
         check(self.groups >= 1, f"groups must be >= 1, got {self.groups}")
-        check(self.step_embed_dim >= 2 and self.step_embed_dim % 2 == 0, f"step_embed_dim must be even, got {self.step_embed_dim}")
-        check(self.num_train_timesteps >= 2, f"num_train_timesteps must be >= 2, got {self.num_train_timesteps}")
+        check(self.step_embed_dim >= 2 and self.step_embed_dim % 2 == 0,
+              f"step_embed_dim must be even, got {self.step_embed_dim}")
+        check(self.num_train_timesteps >= 2,
+              f"num_train_timesteps must be >= 2, got {self.num_train_timesteps}")
         check(
             self.beta_schedule in ("linear", "scaled_linear", "squaredcos_cap_v2"),
             f"beta_schedule must be linear, scaled_linear or squaredcos_cap_v2, got {self.beta_schedule!r}",
@@ -217,8 +222,10 @@ class DiffusionConfig(BaselineConfig):
             1 <= self.num_inference_steps <= self.num_train_timesteps,
             f"num_inference_steps must be in [1, num_train_timesteps], got {self.num_inference_steps}",
         )
-        check(self.prediction_type in ("sample", "epsilon"), f"prediction_type must be sample or epsilon, got {self.prediction_type!r}")
-        check(self.num_samples >= 2, f"num_samples must be >= 2 (sigma is their spread), got {self.num_samples}")
+        check(self.prediction_type in ("sample", "epsilon"),
+              f"prediction_type must be sample or epsilon, got {self.prediction_type!r}")
+        check(self.num_samples >= 2,
+              f"num_samples must be >= 2 (sigma is their spread), got {self.num_samples}")
         check(self.sigma_floor > 0, f"sigma_floor must be > 0, got {self.sigma_floor}")
 
 

@@ -31,7 +31,8 @@ from langcompo.motion.modeling import STATE_DIM
 def step_embedding(steps: torch.Tensor, dim: int) -> torch.Tensor:
     """Sinusoidal embedding of diffusion steps [B] -> [B, dim] (transformer positional form)."""
     half = dim // 2
-    freqs = torch.exp(-math.log(10000.0) * torch.arange(half, dtype=torch.float32) / max(half - 1, 1))  # [half]
+    # [half]
+    freqs = torch.exp(-math.log(10000.0) * torch.arange(half, dtype=torch.float32) / max(half - 1, 1))
     angles = steps.float()[:, None] * freqs[None]  # [B, half]
     return torch.cat([torch.sin(angles), torch.cos(angles)], dim=-1)
 
@@ -43,8 +44,10 @@ class ResBlock1D(nn.Module):
         super().__init__()
         pad = kernel_size // 2
         g = math.gcd(groups, c_out)
-        self.conv1 = nn.Sequential(nn.Conv1d(c_in, c_out, kernel_size, padding=pad), nn.GroupNorm(g, c_out), nn.Mish())
-        self.conv2 = nn.Sequential(nn.Conv1d(c_out, c_out, kernel_size, padding=pad), nn.GroupNorm(g, c_out), nn.Mish())
+        self.conv1 = nn.Sequential(nn.Conv1d(c_in, c_out, kernel_size, padding=pad),
+                                   nn.GroupNorm(g, c_out), nn.Mish())
+        self.conv2 = nn.Sequential(nn.Conv1d(c_out, c_out, kernel_size, padding=pad),
+                                   nn.GroupNorm(g, c_out), nn.Mish())
         self.film = nn.Sequential(nn.Mish(), nn.Linear(cond_dim, 2 * c_out))
         self.skip = nn.Conv1d(c_in, c_out, 1) if c_in != c_out else nn.Identity()
 
@@ -58,15 +61,19 @@ class ResBlock1D(nn.Module):
 class TemporalUNet(nn.Module):
     """Conditional 1-D U-Net: x [B, C_in, L] (L a multiple of 2^(levels - 1)), cond -> [B, C_out, L]."""
 
-    def __init__(self, c_in: int, c_out: int, channels: tuple[int, ...], cond_dim: int, kernel_size: int, groups: int) -> None:
+    def __init__(self, c_in: int, c_out: int, channels: tuple[int, ...], cond_dim: int, kernel_size: int,
+                 groups: int) -> None:
         super().__init__()
         block = partial(ResBlock1D, cond_dim=cond_dim, kernel_size=kernel_size, groups=groups)
         levels = len(channels)
-        self.down = nn.ModuleList([block(c_in if i == 0 else channels[i - 1], c) for i, c in enumerate(channels)])
+        self.down = nn.ModuleList([block(c_in if i == 0 else channels[i - 1],
+                                         c) for i, c in enumerate(channels)])
         self.downsample = nn.ModuleList([nn.Conv1d(c, c, 3, stride=2, padding=1) for c in channels[:-1]])
         self.mid = block(channels[-1], channels[-1])
-        self.upsample = nn.ModuleList([nn.ConvTranspose1d(c, c, 4, stride=2, padding=1) for c in channels[1:]])
-        self.up = nn.ModuleList([block(channels[i + 1] + channels[i], channels[i]) for i in range(levels - 1)])
+        self.upsample = nn.ModuleList([nn.ConvTranspose1d(c, c, 4, stride=2,
+                                                          padding=1) for c in channels[1:]])
+        self.up = nn.ModuleList([block(channels[i + 1] + channels[i],
+                                       channels[i]) for i in range(levels - 1)])
         self.out = nn.Conv1d(channels[0], c_out, 1)
 
     def forward(self, x: torch.Tensor, cond: torch.Tensor) -> torch.Tensor:
@@ -93,7 +100,8 @@ class DiffusionNet(BaselineNet):
         self.encoder = ConvEncoder(config.encoder)
         self.step_mlp = nn.Sequential(nn.Linear(d, 4 * d), nn.Mish(), nn.Linear(4 * d, d))
         self.unet = TemporalUNet(
-            STATE_DIM + 1, STATE_DIM, config.unet_channels, d + config.encoder.feature_dim, config.kernel_size, config.groups
+            STATE_DIM + 1, STATE_DIM, config.unet_channels, d + config.encoder.feature_dim,
+            config.kernel_size, config.groups
         )
         self.train_scheduler = DDPMScheduler(
             num_train_timesteps=config.num_train_timesteps,

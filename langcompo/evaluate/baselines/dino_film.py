@@ -52,7 +52,8 @@ class DINOFiLMNet(BaselineNet):
         super().__init__(num_steps)
         self.config = config
         self.backbone = backbone
-        self.head = nn.Sequential(mlp(backbone.dim, config.head_hidden, 1, config.feature_dim), nn.LayerNorm(config.feature_dim))
+        self.head = nn.Sequential(mlp(backbone.dim, config.head_hidden, 1, config.feature_dim),
+                                  nn.LayerNorm(config.feature_dim))
         self.register_buffer("feature_mean", torch.zeros(backbone.dim))
         self.register_buffer("feature_std", torch.ones(backbone.dim))
         self.generator = FiLMGenerator(config.motion, config.feature_dim, num_steps)

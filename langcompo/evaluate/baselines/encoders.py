@@ -42,7 +42,8 @@ def init_uniform(module: nn.Module, generator: torch.Generator) -> None:
                     m.bias.uniform_(-bound, bound, generator=generator)
 
 
-def image_tensor(images: np.ndarray, size: int, mean: tuple[float, ...], std: tuple[float, ...]) -> torch.Tensor:
+def image_tensor(images: np.ndarray, size: int, mean: tuple[float, ...],
+                 std: tuple[float, ...]) -> torch.Tensor:
     """uint8 [B, H, W, 3] -> float32 [B, 3, size, size], antialiased resize, (x / 255 - mean) / std."""
     images = np.asarray(images)
     if images.ndim != 4 or images.shape[-1] != 3 or images.dtype != np.uint8:
@@ -67,7 +68,8 @@ def random_shift(x: torch.Tensor, shift: int, generator: torch.Generator) -> tor
     B, _, H, W = x.shape
     padded = F.pad(x, (shift, shift, shift, shift), mode="replicate")  # [B, C, H + 2s, W + 2s]
     offsets = torch.randint(0, 2 * shift + 1, (B, 2), generator=generator)  # [B, (dy, dx)]
-    return torch.stack([padded[i, :, dy : dy + H, dx : dx + W] for i, (dy, dx) in enumerate(offsets.tolist())])
+    return torch.stack([padded[i, :, dy : dy + H, dx : dx + W] for i, (dy,
+                                                                       dx) in enumerate(offsets.tolist())])
 
 
 class SpatialSoftmax(nn.Module):
@@ -94,7 +96,8 @@ class ConvEncoder(nn.Module):
         blocks, c_in = [], 3
         for i, c in enumerate(config.channels):
             stride = 1 if i == len(config.channels) - 1 else 2
-            blocks += [nn.Conv2d(c_in, c, 3, stride=stride, padding=1), nn.GroupNorm(math.gcd(config.groups, c), c), nn.SiLU()]
+            blocks += [nn.Conv2d(c_in, c, 3, stride=stride, padding=1),
+                       nn.GroupNorm(math.gcd(config.groups, c), c), nn.SiLU()]
             c_in = c
         self.blocks = nn.Sequential(*blocks)
         self.keypoints = SpatialSoftmax()
@@ -127,10 +130,13 @@ def load_dino(path: str | Path) -> nn.Module:
     path = str(path)
     folder = Path(path)
     if not path:
-        raise LangcompoError(f"dino_film needs DINO weights in a local folder (dino_path is empty): {_dino_help(path)}")
-    has_weights = any((folder / name).is_file() for name in ("model.safetensors", "pytorch_model.bin", "model.safetensors.index.json"))
+        raise LangcompoError(f"dino_film needs DINO weights in a local folder (dino_path is empty): "
+                             f"{_dino_help(path)}")
+    has_weights = any((folder / name).is_file() for name in ("model.safetensors", "pytorch_model.bin",
+                                                             "model.safetensors.index.json"))
     if not folder.is_dir() or not (folder / "config.json").is_file() or not has_weights:
-        raise LangcompoError(f"no DINO weights at {folder} (needs config.json and model.safetensors): {_dino_help(path)}")
+        raise LangcompoError(f"no DINO weights at {folder} (needs config.json and model.safetensors): "
+                             f"{_dino_help(path)}")
     try:
         model = AutoModel.from_pretrained(folder, local_files_only=True)
     except (OSError, ValueError) as exc:
@@ -147,7 +153,8 @@ def dino_dim(model: nn.Module) -> int:
 @torch.no_grad()
 def dino_features(model: nn.Module, images: np.ndarray, size: int, batch: int) -> torch.Tensor:
     """uint8 [B, H, W, 3] -> [CLS, mean patch token] of the last layer, float32 [B, 2 x hidden]."""
-    skip = 1 + int(getattr(model.config, "num_register_tokens", 0) or 0)  # CLS (+ registers) precede the patches
+    # CLS (+ registers) precede the patches
+    skip = 1 + int(getattr(model.config, "num_register_tokens", 0) or 0)
     out = []
     for start in range(0, len(images), batch):
         x = image_tensor(images[start : start + batch], size, IMAGENET_MEAN, IMAGENET_STD)  # [b, 3, S, S]

@@ -60,7 +60,8 @@ class BaselinePolicy:
         t = self.net.t.numpy().astype(np.float64)
         quat0 = self.net.quat0.numpy().astype(np.float64)
         return [
-            Trajectory(t=t.copy(), mu=m.astype(np.float64), sigma=s.astype(np.float64), gating=np.ones((len(t), 1)), quat0=quat0.copy())
+            Trajectory(t=t.copy(), mu=m.astype(np.float64), sigma=s.astype(np.float64),
+                       gating=np.ones((len(t), 1)), quat0=quat0.copy())
             for m, s in zip(mu.numpy(), sigma.numpy())
         ]
 
@@ -75,7 +76,8 @@ class BaselinePolicy:
         """Checkpoint folder: ``config.json`` + ``weights.safetensors`` (+ ``metrics.json``)."""
         folder = Path(folder)
         meta = {"num_steps": self.num_steps}
-        io.save_checkpoint(folder, checkpoint_kind(self.name), self.config.VERSION, self.config.to_dict(), self.net.state_dict(), meta)
+        io.save_checkpoint(folder, checkpoint_kind(self.name), self.config.VERSION, self.config.to_dict(),
+                           self.net.state_dict(), meta)
         if self.metrics:
             io.write_json(folder / "metrics.json", self.metrics)
 
