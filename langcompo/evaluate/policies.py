@@ -1,10 +1,10 @@
 """Every evaluated method behind one interface: an observation in, a trajectory out.
 
-The methods (``METHODS``, declared in :mod:`langcompo.evaluate.methods`) are the paper's Table I rows: ours
-(the spatial and temporal mixtures of
-experts of :mod:`langcompo.pipeline`), ours without gating, and the end-to-end baselines of
-:mod:`langcompo.evaluate.baselines`. They are trained on the same demonstrations and executed by the
-same episode runner (:func:`langcompo.pipeline.run_episode`); only :meth:`Policy.plan` differs.
+The methods (``METHODS``, declared in :mod:`langcompo.evaluate.methods`) are the paper's Table I
+rows: ours (the spatial and temporal mixtures of experts of :mod:`langcompo.pipeline`), ours without
+gating, and the end-to-end baselines of :mod:`langcompo.evaluate.baselines`. They are trained on the
+same demonstrations and executed by the same episode runner (:func:`langcompo.pipeline.run_episode`);
+only :meth:`Policy.plan` differs.
 
 An :class:`Observation` carries what each method may use: the scene image for all of them, plus,
 for ours, the prompts and a resolver of prompts to ground-truth actor ids (used only when the test

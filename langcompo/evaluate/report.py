@@ -26,9 +26,9 @@ from langcompo.io import atomic_path, write_json
 
 def aggregate(results: list[dict]) -> list[dict]:
     """One row per (task, method, segmenter, variant, train_size) with mean/std over seeds."""
-    groups: dict[tuple,
-                 dict[str, list]] = defaultdict(lambda: {"med": [], "success": [], "seeds": [],
-                                                         "not_found": 0})
+    groups: dict[tuple, dict[str, list]] = defaultdict(
+        lambda: {"med": [], "success": [], "seeds": [], "not_found": 0}
+    )
     for r in results:
         j = r["job"]
         for segmenter in dict.fromkeys([*r["med_cm"], *r["success"]]):

@@ -64,8 +64,9 @@ class RunPlanner:
 
         self.run = run
         self.segmenter = segmenter or run.config.segmenter
-        segmenting = run.config.perception == "segmenter" and self.segmenter != "oracle"
-        self._shared = shared if shared is not None or not segmenting else build_segmenter(self.segmenter)
+        if shared is None and run.config.perception == "segmenter" and self.segmenter != "oracle":
+            shared = build_segmenter(self.segmenter)
+        self._shared = shared
 
     def segmenter_for(self, obs: Observation) -> Segmenter | None:
         """The segmenter of this observation (None for rgb runs)."""
@@ -178,9 +179,8 @@ def run_episode(
     except KeyboardInterrupt as exc:
         raise ExecutionInterrupted() from exc
     success = bool(done.success) if judge is None else bool(judge(env, done))
-    return Episode(seed, list(obs.prompts), success, time.perf_counter() - t0, done.info, None, result,
-                   obs.image,
-                   done.frames, done.tcp_pos)
+    return Episode(seed, list(obs.prompts), success, time.perf_counter() - t0, info=done.info, result=result,
+                   image=obs.image, frames=done.frames, tcp_pos=done.tcp_pos)
 
 
 def reset_episode(
