@@ -221,7 +221,9 @@ def half_extent(inst: ObjectInstance) -> tuple[float, float]:
     return inst.footprint, inst.footprint
 
 
-def _overlaps(a: ObjectInstance, pa: tuple[float, float], b: ObjectInstance, pb: tuple[float, float], gap: float) -> bool:
+def _overlaps(
+    a: ObjectInstance, pa: tuple[float, float], b: ObjectInstance, pb: tuple[float, float], gap: float
+) -> bool:
     (ax, ay), (bx, by) = half_extent(a), half_extent(b)
     return abs(pa[0] - pb[0]) < ax + bx + gap and abs(pa[1] - pb[1]) < ay + by + gap
 
@@ -259,7 +261,8 @@ def scene_layout(
         taken = named | {inst.id for inst, _ in chosen}
         pool = [i for i in instances.select([entry.category], split) if i.id not in taken]
         if len(pool) < entry.count:
-            raise TaskError(f"scene needs {entry.count} {split} instances of {entry.category!r}, {instances.source} has {len(pool)} left")
+            raise TaskError(f"scene needs {entry.count} {split} instances of {entry.category!r}, "
+                            f"{instances.source} has {len(pool)} left")
         for k in rng.permutation(len(pool))[: entry.count]:
             chosen.append((pool[int(k)], None))
     ids = [inst.id for inst, _ in chosen]
@@ -276,7 +279,8 @@ def scene_layout(
     where = {inst.id: p for inst, p in placed}
     slots: list[Placement] = []
     for k, slot in enumerate(spec.slots):
-        inst = next((i for i, _ in chosen if i.category in slot.categories and i.id not in {s.instance for s in slots}), None)
+        taken = {s.instance for s in slots}
+        inst = next((i for i, _ in chosen if i.category in slot.categories and i.id not in taken), None)
         if inst is None:
             raise TaskError(f"scene has no object for slot {slot.name!r} ({'/'.join(slot.categories)})")
         slots.append(Placement(inst.id, *where[inst.id]))
@@ -310,7 +314,8 @@ def _draw_positions(
         else:
             return placed
     names = ", ".join(i.id for i in drawn)
-    raise TaskError(f"scene: no room for {names} without overlap in the task's slot ranges (seed {seed}); give x, y or fewer objects")
+    raise TaskError(f"scene: no room for {names} without overlap in the task's slot ranges (seed {seed}); "
+                    "give x, y or fewer objects")
 
 
 def layout_objects(layout: Layout) -> tuple[ObjectEntry, ...]:
