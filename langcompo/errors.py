@@ -1,9 +1,16 @@
-"""User-facing errors.
+"""User-facing errors and the one function that prints them.
 
 Anything a user can cause (a bad file, an unknown task, a prompt that matches nothing) raises a
-:class:`LangcompoError`; the CLI prints its message on one line and exits with code 2. Other
-exceptions are bugs and keep their traceback.
+:class:`LangcompoError`; the CLI, trial scripts and the shell print its message on one line with
+:func:`print_error` and the CLI exits with code 2. Other exceptions are bugs and keep their traceback.
 """
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from rich.console import Console
 
 
 class LangcompoError(Exception):
@@ -20,3 +27,21 @@ class CheckpointError(LangcompoError):
 
 class TaskError(LangcompoError):
     """An unknown task or an invalid task spec or instance file."""
+
+
+class InstructionError(LangcompoError):
+    """A plain-English instruction names no object, or one the task's slots cannot take unambiguously."""
+
+
+def error_line(error: BaseException | str) -> str:
+    """``error: <message>`` on one line (newlines and runs of spaces in the message collapsed)."""
+    return "error: " + " ".join(str(error).split())
+
+
+def print_error(error: BaseException | str, console: Console | None = None) -> None:
+    """Print :func:`error_line` on ``console`` (default: a stderr console), red where it is a terminal."""
+    if console is None:
+        from rich.console import Console
+
+        console = Console(stderr=True)
+    console.print(error_line(error), style="red", markup=False, highlight=False, soft_wrap=True)

@@ -70,6 +70,33 @@ def overlay(image: np.ndarray, masks: np.ndarray, colors: np.ndarray | None = No
     return out
 
 
+VIEW_SIZE = 512  # the long side, in pixels, of pictures meant for a person (the scene camera renders 128)
+
+
+def overlay_view(image: np.ndarray, masks: np.ndarray, labels: list[str] | None = None,
+                 colors: np.ndarray | None = None, size: int = VIEW_SIZE) -> np.ndarray:
+    """uint8 [H', W', 3], long side >= ``size``: :func:`overlay` drawn on the image scaled up (bicubic,
+    masks nearest), outlines 2 px, each mask labelled with its prompt just above it when ``labels``."""
+    masks = np.asarray(masks, bool)  # [P, H, W]
+    h, w = image.shape[:2]
+    scale = max(1, int(np.ceil(size / max(h, w))))
+    big = cv2.resize(image, (w * scale, h * scale), interpolation=cv2.INTER_CUBIC)
+    big_masks = np.stack([cv2.resize(m.astype(np.uint8), (w * scale, h * scale), interpolation=cv2.INTER_NEAREST)
+                          for m in masks]).astype(bool) if len(masks) else np.zeros((0, h * scale, w * scale), bool)
+    colors = slot_colors(len(masks)) if colors is None else np.asarray(colors, np.uint8)
+    out = overlay(big, big_masks, colors)
+    for mask, color in zip(big_masks, colors):
+        contours, _ = cv2.findContours(mask.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+        cv2.drawContours(out, contours, -1, tuple(int(c) for c in color), 2)
+    for label, mask in zip(labels or [], big_masks):
+        if mask.any():
+            ys, xs = np.nonzero(mask)
+            org = (max(2, int(xs.mean()) - 5 * len(label)), max(14, int(ys.min()) - 6))  # just above the mask
+            cv2.putText(out, label, org, cv2.FONT_HERSHEY_SIMPLEX, 0.6, (0, 0, 0), 3, cv2.LINE_AA)
+            cv2.putText(out, label, org, cv2.FONT_HERSHEY_SIMPLEX, 0.6, (255, 255, 255), 1, cv2.LINE_AA)
+    return out
+
+
 def _slug(prompt: str) -> str:
     return re.sub(r"[^a-z0-9]+", "_", prompt.lower()).strip("_") or "prompt"
 
@@ -92,7 +119,8 @@ def write_segmentation_outputs(
     colors: np.ndarray | None = None,
     keep_background: bool = False,
 ) -> dict[str, Path]:
-    """Write ``colorized.png``, ``mask_<i>_<prompt>.png`` (0/255) per prompt and ``overlay.png``.
+    """Write ``colorized.png``, ``mask_<i>_<prompt>.png`` (0/255) per prompt and ``overlay.png``
+    (:func:`overlay_view`: at least 512 px, labelled, for a person to look at).
 
     Returns the written paths by role (``colorized``, ``overlay``, ``mask_<i>``). Every file is
     written atomically. Prompts that were not found get an all-black mask file.
@@ -103,7 +131,7 @@ def write_segmentation_outputs(
     colors = slot_colors(len(prompts)) if colors is None else np.asarray(colors, np.uint8)
     paths = {"colorized": out_dir / "colorized.png", "overlay": out_dir / "overlay.png"}
     write_png(paths["colorized"], colorize(image, result.masks, colors, keep_background))
-    write_png(paths["overlay"], overlay(image, result.masks, colors))
+    write_png(paths["overlay"], overlay_view(image, result.masks, prompts, colors))
     for i, (prompt, mask) in enumerate(zip(prompts, result.masks)):
         paths[f"mask_{i}"] = out_dir / f"mask_{i}_{_slug(prompt)}.png"
         write_png(paths[f"mask_{i}"], mask.astype(np.uint8) * 255)

@@ -82,15 +82,18 @@ class GroundedSamSegmenter:
     def __init__(self, config: GroundedSamConfig | None = None):
         from transformers import AutoModelForZeroShotObjectDetection, AutoProcessor, SamModel
 
+        from langcompo.segment.text_encoder import quiet_transformers
+
         self.config = cfg = config or GroundedSamConfig()
         detector_dir = resolve_model_dir(cfg.detector, cfg.cache_dir, "--detector-path")
         sam_dir = resolve_model_dir(cfg.sam, cfg.cache_dir, "--sam-path")
         try:
-            self.detector_processor = AutoProcessor.from_pretrained(str(detector_dir), local_files_only=True)
-            self.detector = AutoModelForZeroShotObjectDetection.from_pretrained(
-                str(detector_dir), local_files_only=True).eval()
-            self.sam_processor = AutoProcessor.from_pretrained(str(sam_dir), local_files_only=True)
-            self.sam = SamModel.from_pretrained(str(sam_dir), local_files_only=True).eval()
+            with quiet_transformers():
+                self.detector_processor = AutoProcessor.from_pretrained(str(detector_dir), local_files_only=True)
+                self.detector = AutoModelForZeroShotObjectDetection.from_pretrained(
+                    str(detector_dir), local_files_only=True).eval()
+                self.sam_processor = AutoProcessor.from_pretrained(str(sam_dir), local_files_only=True)
+                self.sam = SamModel.from_pretrained(str(sam_dir), local_files_only=True).eval()
         except (OSError, ValueError) as exc:
             first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
             raise LangcompoError(f"grounded-sam: cannot load models from {detector_dir} / {sam_dir}: {first}") from exc

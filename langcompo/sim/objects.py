@@ -183,6 +183,10 @@ def load_instances(path: str | Path | None = None) -> InstanceSet:
             )
         except KeyError as exc:
             raise TaskError(f"instance {iid!r} in {path}: missing field {exc.args[0]!r}") from None
+        except (TypeError, ValueError):
+            raise TaskError(f"instance {iid!r} in {path}: color must be three numbers in [0, 1]") from None
+        except TaskError as exc:
+            raise TaskError(f"{path}: {exc}") from None
         instances[iid] = inst
     return InstanceSet(instances, str(path), hashlib.sha256(text.encode()).hexdigest()[:16])
 

@@ -10,6 +10,7 @@ from langcompo.segment import (
     SegmentationResult,
     colorize,
     overlay,
+    overlay_view,
     slot_colors,
     write_segmentation_outputs,
 )
@@ -63,4 +64,20 @@ def test_written_outputs_round_trip(tmp_path):
     assert names == ["colorized.png", "mask_0_ball.png", "mask_1_red_box.png", "overlay.png"]
     np.testing.assert_array_equal(read_mask_png(paths["mask_1"]), masks[1])
     np.testing.assert_array_equal(read_image(paths["colorized"]), colorize(image, masks))
-    assert cv2.imread(str(paths["overlay"])).shape == (20, 30, 3)
+    view = read_image(paths["overlay"])
+    assert view.shape == (20 * 18, 30 * 18, 3) and max(view.shape) >= 512  # 512 px on the long side at least
+    # the masks are drawn over the scaled-up image: a masked pixel is tinted, one far from any mask is the image's
+    ys, xs = np.nonzero(masks[0])
+    y, x = int(ys.mean()), int(xs.mean())
+    assert (view[y * 18 + 9, x * 18 + 9].astype(int) - cv2.resize(image, (540, 360), interpolation=cv2.INTER_CUBIC)[
+        y * 18 + 9, x * 18 + 9]).any()
+
+
+def test_overlay_view_keeps_unmasked_pixels_and_labels_masks():
+    image = np.full((16, 16, 3), 100, np.uint8)
+    masks = np.zeros((1, 16, 16), bool)
+    masks[0, 4:12, 4:12] = True
+    plain = overlay_view(image, masks)
+    labelled = overlay_view(image, masks, ["ball"])
+    assert plain.shape == (512, 512, 3) and (plain[:100, :100] == 100).all()
+    assert (labelled != plain).any() and (labelled[:100, :100] == 100).all()

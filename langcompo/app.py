@@ -1,0 +1,397 @@
+"""The ``langcompo`` command line (the Typer app): parse, check, call ``langcompo.pipeline`` / the stage packages, print.
+
+Errors a user can cause are :class:`~langcompo.errors.LangcompoError`: one line on stderr, exit 2;
+usage errors (a missing or unknown option, a bad value) get Typer's short usage message, exit 2.
+Inputs are checked (:mod:`langcompo.checks`) before a command writes anything.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from langcompo import checks
+from langcompo.errors import LangcompoError, print_error
+
+app = typer.Typer(add_completion=False, no_args_is_help=True, help="Compositional motion generation from a few demonstrations.")
+out = Console()
+err = Console(stderr=True)
+
+InstancesOpt = typer.Option(None, "--instances", help="A user's instance YAML in place of tasks/instances.yaml.")
+InstructionOpt = typer.Option(None, "--instruction", "-i",
+                              help='A plain-English instruction, e.g. "put the red ball in the green box" (in place of --prompt).')
+
+
+def _prompts(spec, prompt: list[str] | None, instruction: str | None) -> list[str] | None:
+    """The prompts of ``--prompt`` or ``--instruction`` (one per slot), or None for the task's defaults."""
+    if instruction is not None and prompt:
+        raise LangcompoError("give --prompt or --instruction, not both")
+    if instruction is not None:
+        from langcompo.segment.instruction import instruction_prompts
+
+        return instruction_prompts(spec, instruction)
+    if prompt and len(prompt) != len(spec.slots):
+        raise LangcompoError(f"{spec.name} has {len(spec.slots)} slots ({', '.join(spec.slot_names)}): "
+                             f"give one --prompt each, not {len(prompt)}")
+    return list(prompt) if prompt else None
+
+
+@app.command()
+def doctor(render: bool = typer.Option(True, help="Also run a test render.")) -> None:
+    """Python, torch, ManiSkill, the Vulkan device, and a test render, with the fix when one fails."""
+    from langcompo.doctor import run_checks
+
+    checks = run_checks(render=render)
+    table = Table("check", "ok", "detail")
+    for c in checks:
+        table.add_row(c.name, "[green]yes[/]" if c.ok else "[red]no[/]", c.detail + (f"\n[yellow]fix:[/] {c.fix}" if c.fix else ""))
+    out.print(table)
+    if not all(c.ok for c in checks):
+        raise typer.Exit(1)
+
+
+@app.command()
+def tasks() -> None:
+    """List the tasks under tasks/ with their slots and trajectory length."""
+    from langcompo.sim.spec import available_tasks, load_task
+
+    table = Table("task", "env", "slots (prompt)", "T", "demonstrator")
+    for name in available_tasks():
+        s = load_task(name)
+        table.add_row(name, s.env_id, ", ".join(f"{x.name} ({x.prompt})" for x in s.slots), str(s.T), s.demonstrator)
+    out.print(table)
+
+
+@app.command()
+def collect(
+    task: str = typer.Argument(..., help="Task name (see `langcompo tasks`)."),
+    demos: int = typer.Option(20, "--demos", "-n", help="Number of successful demonstrations."),
+    split: str = typer.Option("train", help="train (boundary-covering layouts) or unseen (uniform, unseen instances)."),
+    seed: int = typer.Option(0, help="Seed of the layouts and episodes."),
+    out_path: Path = typer.Option(..., "--out", help="HDF5 file to write."),
+    overwrite: bool = typer.Option(False, help="Replace an existing file."),
+    uniform: bool = typer.Option(False, help="Uniform positions even for the train split (held-out scenes of training objects)."),
+    instances: Path | None = InstancesOpt,
+) -> None:
+    """Record demonstrations into one HDF5 file (resumable; refuses to overwrite unless asked)."""
+    from langcompo.sim.collect import collect as run
+
+    checks.instances_file(instances)
+    report = run(task, demos, split, seed, out_path, overwrite, instances, uniform)
+    resumed = f", resumed after {report.resumed_from}" if report.resumed_from else ""
+    out.print(f"wrote {report.demos} {task} demonstrations to {report.path} (dropped: {report.dropped or 'none'}{resumed})")
+
+
+@app.command()
+def replay(
+    dataset: Path = typer.Argument(..., help="A dataset written by `langcompo collect`."),
+    limit: int | None = typer.Option(None, help="Replay only the first N demonstrations."),
+    instances: Path | None = InstancesOpt,
+) -> None:
+    """Run recorded TCP trajectories through the common executor and report ManiSkill's success."""
+    from langcompo.sim.collect import replay as run
+
+    checks.instances_file(instances)
+    report = run(dataset, limit, instances)
+    out.print(f"replayed {len(report.successes)} demonstrations: success {sum(report.successes)}/{len(report.successes)} ({report.rate:.2f})")
+
+
+@app.command()
+def demo(
+    out_dir: Path = typer.Option(Path("runs/demo"), "--out", help="Where the demo writes its files."),
+    video: bool = typer.Option(False, help="Also write an mp4 of the rollout."),
+) -> None:
+    """The main job of `make demo`: the shipped ball_in_box model on the shipped example image.
+
+    Segments the image with the prompts "ball" and "box", generates the trajectory, writes the
+    panel and trajectory, executes it in the example's ManiSkill scene and prints the success.
+    """
+    from langcompo.pipeline import run_demo
+
+    report = run_demo(out_dir, video=video)
+    out.print(f"segmenter: {report['segmenter']}; search {report['per_object_s']:.2f} s per object")
+    out.print(f"wrote {out_dir}/ (panel.png, trajectory.json, trajectory.npz{', rollout.mp4' if video else ''})")
+    out.print(f"execution in ManiSkill: {'[green]success[/]' if report['success'] else '[red]failure[/]'} ({report['seconds']:.1f} s)")
+    if not report["success"]:
+        raise typer.Exit(1)
+
+
+@app.command()
+def train(
+    task: str = typer.Argument(..., help="Task name."),
+    data: Path = typer.Option(..., "--data", help="Training dataset from `langcompo collect`."),
+    out_dir: Path = typer.Option(..., "--out", help="Run folder (resumed if it holds an unfinished run with the same settings)."),
+    perception: str = typer.Option("segmenter", help="segmenter (prompts -> colorized images) or rgb (images + coarse masks)."),
+    segmenter: str = typer.Option("embedded", help="Backend that segments the demonstration images: embedded, grounded-sam, oracle."),
+    seed: int = typer.Option(0, help="Training seed."),
+    config: Path | None = typer.Option(None, help="A JSON PipelineConfig, possibly partial: fields it does not name (nested ones too) keep the task's defaults."),
+    instances: Path | None = typer.Option(None, "--instances", help="Instance YAML of the dataset's objects (default: the definitions the dataset carries)."),
+) -> None:
+    """Segment the demonstrations, train the scene model, relabel the latents, train the motion model."""
+    from langcompo.pipeline import train as run_train
+
+    cfg = checks.train_config(task, data, config, perception, segmenter, seed)  # 3-D tasks drop perception and segmenter
+    checks.instances_file(instances)
+    run = run_train(task, data, out_dir, cfg)
+    out.print(f"trained {task} on {run.header['demos']} demonstrations into {out_dir}")
+
+
+@app.command()
+def generate(
+    image: Path | None = typer.Argument(None, help="Scene image (PNG/JPEG), the task camera's view (2-D models)."),
+    scan: Path | None = typer.Option(None, "--scan", help="A fused point cloud (.ply, or .npz with points [P, 3]) in place of an image (3-D models)."),
+    prompt: list[str] = typer.Option(None, "--prompt", "-p", help="One prompt per object slot, in the task's slot order."),
+    instruction: str | None = InstructionOpt,
+    model: Path = typer.Option(..., "--model", help="A run folder from `langcompo train`."),
+    segmenter: str | None = typer.Option(None, help="embedded, grounded-sam (oracle needs a live scene: use execute)."),
+    out_dir: Path = typer.Option(..., "--out", help="Folder for the trajectory, images and panel."),
+    as_json: bool = typer.Option(False, "--json", help="Print the trajectory JSON on stdout."),
+) -> None:
+    """A prompt and an image in, a trajectory out (JSON + npz, colorized image, masks, panel); or a scan in (3-D models)."""
+    from langcompo.pipeline import Run, load_image, write_generation
+    from langcompo.segment import build_segmenter
+
+    if (image is None) == (scan is None):
+        raise LangcompoError("give a scene image or --scan FILE, not both" if image else "give a scene image or --scan FILE")
+    checks.existing_file(image or scan, "scene image" if image else "scan")
+    run = Run.load(model)
+    prompts = _prompts(run.spec, prompt, instruction)
+    if scan is not None or run.volume:
+        from langcompo.pipeline import generate_from_scan, load_scan_file, write_volume_generation
+
+        if scan is None:
+            raise LangcompoError(f"{model} is a 3-D model of {run.task}: generate from a scan with --scan FILE")
+        result = generate_from_scan(run, load_scan_file(scan, run.spec))
+        paths = write_volume_generation(out_dir, result, run.spec)
+        if as_json:
+            print(paths["trajectory.json"].read_text())
+        else:
+            out.print(f"wrote {out_dir}/ (trajectory.json, trajectory.npz, scene.png); search {result.timings['per_object_s']:.2f} s per object")
+        return
+    rgb, warning = load_image(image, tuple(run.header["image_size"]))
+    if warning:
+        err.print(f"warning: {warning}", markup=False)
+    if run.config.perception == "rgb":
+        raise LangcompoError(f"{model} was trained on rgb images with dataset masks; generate from images needs a segmenter-trained run")
+    # A run whose demonstrations were segmented by the simulator's ground truth segments a plain image with text.
+    name = segmenter or ("embedded" if run.config.segmenter == "oracle" else run.config.segmenter)
+    if name == "oracle":
+        raise LangcompoError("the oracle segmenter needs the simulator's ground truth: use `langcompo execute --segmenter oracle`")
+    seg = build_segmenter(name)
+    prompts = prompts or run.spec.prompts
+    result = run.generate(rgb, prompts, seg)
+    paths = write_generation(out_dir, result, run.spec, rgb, prompts)
+    if as_json:
+        print(paths["trajectory.json"].read_text())
+    else:
+        t = result.timings
+        out.print(f"wrote {out_dir}/ (trajectory.json, trajectory.npz, panel.png); search {t['per_object_s']:.2f} s per object")
+
+
+@app.command()
+def execute(
+    model: Path = typer.Option(..., "--model", help="A run folder from `langcompo train`."),
+    seed: int = typer.Option(0, help="Scene seed (the first of --episodes consecutive seeds)."),
+    episodes: int = typer.Option(1, help="Run this many consecutive seeds and report the success rate."),
+    split: str = typer.Option("unseen", help="Instances to build the scene from: train or unseen."),
+    prompt: list[str] = typer.Option(None, "--prompt", "-p", help="Prompts (default: the task's)."),
+    instruction: str | None = InstructionOpt,
+    segmenter: str | None = typer.Option(None, help="embedded, grounded-sam or oracle."),
+    video: Path | None = typer.Option(None, help="Write an mp4 of the rollout (single episode)."),
+    out_dir: Path | None = typer.Option(None, "--out", help="Also write the generation's files (single episode) or results.json."),
+    instances: Path | None = InstancesOpt,
+    uniform: bool = typer.Option(False, help="Uniform positions even for the train split (novel configurations of the training objects)."),
+) -> None:
+    """Generate for simulated scenes (photographed; scanned for 3-D models) and run them in ManiSkill; report success."""
+    from langcompo.pipeline import Run, execute_many
+
+    checks.execute_options(episodes, split)
+    if segmenter is not None:
+        checks.segmenter_name(segmenter)
+    if episodes > 1 and video is not None:
+        raise LangcompoError("--video records a single episode; drop --episodes or --video")
+    checks.instances_file(instances)
+    run = Run.load(model)
+    prompts = _prompts(run.spec, prompt, instruction)
+    report = execute_many(run, range(seed, seed + episodes), split, prompts, segmenter, instances, video, out_dir, uniform=uniform or None)
+    for row in report["episodes"]:
+        mark = "[green]success[/]" if row["success"] else ("[red]failure[/] (" + row["not_found"] + ")" if "not_found" in row else "[red]failure[/]")
+        out.print(f"{run.task} seed {row['seed']} ({split}): {mark} in {row['seconds']:.1f} s")
+    if episodes > 1:
+        out.print(f"success {report['successes']}/{episodes} = {report['success_rate']:.2f}")
+    if report["successes"] < episodes:
+        raise typer.Exit(1)
+
+
+@app.command("segment")
+def segment_cmd(
+    image: Path = typer.Argument(..., help="RGB image."),
+    prompt: list[str] = typer.Option(..., "--prompt", "-p", help="One prompt per object."),
+    out_dir: Path = typer.Option(..., "--out", help="Folder for colorized.png, mask_*.png and overlay.png."),
+    segmenter: str = typer.Option("embedded", help="embedded or grounded-sam."),
+    keep_background: bool = typer.Option(False, help="Colorize on the original image instead of a plain background."),
+    weights: Path | None = typer.Option(None, help="Embedded segmenter checkpoint folder (default: the shipped one)."),
+    model_path: Path | None = typer.Option(None, "--model-path", help="grounded-sam: folder holding grounding-dino and sam model folders."),
+) -> None:
+    """Segment an image with text prompts; write the colorized image, the masks and an overlay."""
+    from langcompo.segment.command import segment_to_dir
+
+    checks.existing_file(image, "image")
+    options = {}
+    if weights is not None:
+        options["weights"] = weights
+    if model_path is not None:
+        options["detector"] = str(model_path / "grounding-dino")
+        options["sam"] = str(model_path / "sam")
+    result, paths = segment_to_dir(image, list(prompt), out_dir, segmenter, keep_background, **options)
+    for p, score in zip(prompt, result.scores):
+        out.print(f"{p!r}: found (score {score:.2f})")
+    out.print(f"wrote {out_dir}/")
+
+
+@app.command()
+def trial(
+    script: Path = typer.Argument(..., help="A trial script (prompts/trials/*.yaml)."),
+    model: Path | None = typer.Option(None, "--model", help="Run folder (default: the script's)."),
+    segmenter: str | None = typer.Option(None, help="embedded, grounded-sam or oracle."),
+    out_dir: Path | None = typer.Option(None, "--out", help="Folder for results.json and per-step panels."),
+    video: bool = typer.Option(False, help="Write an mp4 per step."),
+    instances: Path | None = InstancesOpt,
+) -> None:
+    """Scripted multi-object trials: per step segment the current scene, generate, execute; a table at the end."""
+    from langcompo.trial import trial_command
+
+    raise typer.Exit(trial_command(script, model, segmenter, out_dir, instances, video))
+
+
+@app.command()
+def shell(
+    task: str = typer.Argument(..., help="Task name."),
+    model: Path = typer.Option(..., "--model", help="Run folder from `langcompo train`."),
+    seed: int = typer.Option(0, help="Scene seed."),
+    segmenter: str | None = typer.Option(None, help="embedded, grounded-sam or oracle."),
+    out_dir: Path | None = typer.Option(None, "--out", help="Folder for per-step files (default runs/shell/<time>)."),
+    video: bool = typer.Option(True, help="Write an mp4 per execution."),
+    instances: Path | None = InstancesOpt,
+) -> None:
+    """Interactive prompting of a live multi-object scene (type `help` inside)."""
+    from langcompo.shell import shell_command
+
+    raise typer.Exit(shell_command(task, model, instances, seed, segmenter, out_dir, video=video))
+
+
+@app.command()
+def evaluate(
+    task: str = typer.Argument(..., help="Task name (see `langcompo tasks`)."),
+    method: str = typer.Option("ours", help="ours, ours_no_gating, cnn_film, cnn_cnmp, diffusion_policy, dino_film."),
+    demos: int = typer.Option(20, help="Training demonstrations (the first N of the task's training pool)."),
+    seed: int = typer.Option(0, help="Training seed."),
+    episodes: int = typer.Option(20, help="Unseen-instance scenes to execute."),
+    heldout: int = typer.Option(10, help="Unseen-instance demonstrations MED is measured on."),
+    segmenter: list[str] = typer.Option(["oracle"], help="Test-time segmenter(s) for ours (repeatable)."),
+    dino: Path | None = typer.Option(None, help="Local DINOv2 weights (for dino_film)."),
+    out_dir: Path = typer.Option(Path("runs/evaluate"), "--out", help="Folder of the job (idempotent)."),
+) -> None:
+    """Train one method on one task and measure MED and success on unseen instances."""
+    from langcompo.evaluate.data import ensure_task_data
+    from langcompo.evaluate.jobs import Job, SweepConfig, run_job
+
+    try:
+        config = SweepConfig(name="evaluate", tasks=(task,), methods=(method,), train_sizes=(demos,), seeds=(seed,), episodes=episodes,
+                             heldout=heldout, segmenters=tuple(segmenter), dino_path=str(dino or ""), pool=max(50, demos))
+    except ValueError as exc:
+        raise LangcompoError(str(exc)) from exc
+    ensure_task_data(task, config.pool_size, heldout)
+    result = run_job(Job(task, method, demos, seed), config, out_dir)
+    for seg, med in result["med_cm"].items():
+        ok = result["success"].get(seg)
+        out.print(f"{task} {method} ({seg}): MED {med['mean']:.2f} ± {med['std']:.2f} cm"
+                  + (f", success {ok['rate']:.2f} on {len(ok['episodes'])} unseen scenes" if ok else ""))
+
+
+@app.command()
+def sweep(
+    manifest: Path = typer.Argument(..., help="Sweep manifest (tasks/sweeps/*.yaml)."),
+    out_dir: Path | None = typer.Option(None, "--out", help="Sweep folder (default: runs/sweeps/<name>)."),
+    backend: str = typer.Option("local", help="local (process pool) or ray."),
+    workers: int = typer.Option(1, help="Local worker processes (one torch thread each)."),
+    dino: Path | None = typer.Option(None, help="Local DINOv2 weights: adds the dino_film jobs."),
+    task: list[str] = typer.Option([], "--task", help="Run only these of the manifest's tasks (repeatable)."),
+    report_only: bool = typer.Option(False, "--report-only", help="Only write the report of the jobs finished so far."),
+) -> None:
+    """Run a sweep's jobs (idempotent, resumable) and write its report: Table I, JSON, plots."""
+    from dataclasses import replace
+
+    from langcompo.evaluate.jobs import SweepConfig
+    from langcompo.evaluate.sweep import run_sweep, write_sweep_report
+
+    config = SweepConfig.load(manifest)
+    if dino is not None:
+        config = replace(config, dino_path=str(dino), methods=tuple(dict.fromkeys((*config.methods, "dino_film"))))
+    root = out_dir or Path("runs/sweeps") / config.name
+    if report_only:
+        report = write_sweep_report(config, root)
+    else:
+        report = run_sweep(config, root, backend=backend, workers=workers, tasks=tuple(task) or None)
+    out.print((report / "report.md").read_text(), markup=False, highlight=False)
+    out.print(f"report: {report}")
+
+
+segmenter_app = typer.Typer(no_args_is_help=True, help="The embedded text-grounded segmenter.")
+app.add_typer(segmenter_app, name="segmenter")
+
+
+@segmenter_app.command("train")
+def segmenter_train(
+    out_dir: Path | None = typer.Option(None, "--out", help="Checkpoint folder (default: the shipped weights' folder)."),
+    scenes: int = typer.Option(2000, help="ManiSkill training scenes to render (cached under runs/segmenter)."),
+    steps: int = typer.Option(2500, help="Training steps from scratch (the shipped weights: 2500)."),
+    finetune_steps: int = typer.Option(1000, help="Fine-tuning steps with hard negatives after them (the shipped weights: 1000; 0: none)."),
+    seed: int = typer.Option(0),
+    threads: int = typer.Option(2, help="Torch threads: 2 take about 45 min on a quiet 2-core machine, 1 about twice as long (but less slowed by other jobs)."),
+) -> None:
+    """Reproduce the shipped embedded segmenter: render scenes, train, fine-tune, evaluate on unseen instances."""
+    from langcompo.pipeline import train_segmenter
+    from langcompo.segment.builder import DEFAULT_EMBEDDED_WEIGHTS
+
+    metrics = train_segmenter(out_dir or DEFAULT_EMBEDDED_WEIGHTS, scenes=scenes, steps=steps, seed=seed, finetune_steps=finetune_steps, threads=threads)
+    out.print({k: round(v, 3) if isinstance(v, float) else v for k, v in metrics.items()})
+
+
+@segmenter_app.command("evaluate")
+def segmenter_evaluate(
+    weights: Path | None = typer.Option(None, help="Checkpoint folder (default: the shipped weights)."),
+    per_task: int = typer.Option(30, help="Unseen-instance scenes per task."),
+    seed: int = typer.Option(1),
+    anchor_temperature: float | None = typer.Option(None, help="Override the weights' vocabulary-anchoring temperature (0: raw sentence embeddings)."),
+) -> None:
+    """mIoU (default and held-out phrasings, colour prompts) and absent-object rejection on unseen instances."""
+    from dataclasses import replace
+
+    from langcompo.pipeline import segmenter_eval_scenes
+    from langcompo.segment import build_segmenter
+    from langcompo.segment.train import evaluate_segmenter
+
+    seg = build_segmenter("embedded", **({"weights": weights} if weights else {}))
+    if anchor_temperature is not None:
+        seg.config = replace(seg.config, anchor_temperature=anchor_temperature)
+    metrics = evaluate_segmenter(seg, segmenter_eval_scenes(per_task, seed), num_scenes=per_task * 3, seed=seed)
+    out.print({k: round(v, 3) if isinstance(v, float) else v for k, v in metrics.items()})
+
+
+def main(args: list[str] | None = None) -> None:
+    """Console-script entry point. Typer's standalone mode prints usage errors as its short usage
+    message (exit 2), turns ``typer.Exit`` into the exit code and Ctrl-C into 130; user errors
+    raised by a command become one line and exit code 2."""
+    from langcompo.sim.runtime import prepare_environment
+
+    prepare_environment()
+    try:
+        app(args=args, prog_name="langcompo")
+    except LangcompoError as exc:
+        print_error(exc, err)
+        sys.exit(2)

@@ -1,0 +1,134 @@
+"""Every command answers a usage error (missing, unknown or mistyped option) with Typer's short usage
+message and exit 2, and a user error with one ``error:`` line and exit 2; never a traceback."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from langcompo.app import app, main
+
+ROOT = Path(__file__).resolve().parents[2]
+
+# Per command: its arguments with a required one left out (None: it has none), and the required ones present.
+COMMANDS: dict[str, tuple[list[str] | None, list[str]]] = {
+    "doctor": (None, []),
+    "tasks": (None, []),
+    "collect": (["ball_in_box"], ["ball_in_box", "--out", "x.h5"]),
+    "replay": ([], ["d.h5"]),
+    "demo": (None, []),
+    "train": (["ball_in_box", "--out", "r"], ["ball_in_box", "--data", "d.h5", "--out", "r"]),
+    "generate": (["scene.png", "--prompt", "ball", "--out", "o"], ["scene.png", "--model", "m", "--out", "o"]),
+    "execute": ([], ["--model", "m"]),
+    "segment": (["img.png", "--out", "o"], ["img.png", "--prompt", "ball", "--out", "o"]),
+    "trial": ([], ["script.yaml"]),
+    "shell": (["ball_in_box"], ["ball_in_box", "--model", "m"]),
+    "evaluate": ([], ["ball_in_box"]),
+    "sweep": ([], ["manifest.yaml"]),
+    "segmenter train": (None, []),
+    "segmenter evaluate": (None, []),
+}
+
+
+def test_every_command_of_the_app_is_in_the_table() -> None:
+    import typer
+
+    group = typer.main.get_command(app)
+    names = {n for n, c in group.commands.items() if not hasattr(c, "commands")}
+    names |= {f"{n} {sub}" for n, c in group.commands.items() if hasattr(c, "commands") for sub in c.commands}
+    assert names == set(COMMANDS)
+
+
+def _run(args: list[str], capsys) -> tuple[int, str]:
+    with pytest.raises(SystemExit) as info:
+        main(args)
+    captured = capsys.readouterr()
+    return info.value.code, captured.out + captured.err
+
+
+@pytest.mark.parametrize("command", sorted(COMMANDS))
+def test_usage_errors_are_short_and_exit_2(command: str, capsys, tmp_path, monkeypatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    missing, present = COMMANDS[command]
+    cases = [[*command.split(), *present, "--no-such-option", "1"]]
+    if missing is not None:
+        cases.append([*command.split(), *missing])
+    for args in cases:
+        code, output = _run(args, capsys)
+        assert code == 2, (args, output)
+        assert "Traceback" not in output and len(output.splitlines()) <= 12, output
+        assert "Usage: langcompo" in output and ("No such option" in output or "Missing" in output), output
+    assert not any(tmp_path.iterdir())  # nothing written
+
+
+def test_a_mistyped_value_is_a_usage_error(capsys) -> None:
+    code, output = _run(["collect", "ball_in_box", "--out", "x.h5", "--demos", "many"], capsys)
+    assert code == 2 and "Invalid value" in output and "Traceback" not in output
+
+
+def test_the_console_script_prints_the_usage_message_not_a_traceback(tmp_path) -> None:
+    result = subprocess.run([sys.executable, str(ROOT / "cli.py"), "collect", "ball_in_box", "--demoz", "3"],
+                            capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    assert result.returncode == 2 and "Traceback" not in result.stderr and "No such option" in result.stderr
+    assert len(result.stderr.splitlines()) <= 12
+
+
+def test_train_checks_every_input_before_writing(tmp_path, capsys, monkeypatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    data = tmp_path / "d.h5"
+    data.write_bytes(b"not checked before the config")
+    (tmp_path / "bad.json").write_text('{"seed": 1,')
+    (tmp_path / "keys.json").write_text(json.dumps({"no_such_key": 1}))
+    (tmp_path / "list.json").write_text("[1, 2]")
+    cases = {
+        ("--config", "bad.json"): "bad.json is not valid JSON",
+        ("--config", "keys.json"): "unknown config keys ['no_such_key']",
+        ("--config", "list.json"): "must hold a JSON object",
+        ("--config", "missing.json"): "config file missing.json not found",
+        ("--segmenter", "nosuch"): "unknown segmenter 'nosuch'",
+        ("--perception", "eyes"): "unknown --perception 'eyes'",
+    }
+    for extra, message in cases.items():
+        code, output = _run(["train", "ball_in_box", "--data", "d.h5", "--out", "run", *extra], capsys)
+        assert code == 2 and output.startswith("error: ") and message in output, output
+        assert len(output.strip().splitlines()) == 1
+    code, output = _run(["train", "ball_in_box", "--data", "nope.h5", "--out", "run"], capsys)
+    assert code == 2 and "dataset nope.h5 not found" in output
+    assert not (tmp_path / "run").exists()
+
+
+def test_execute_refuses_no_episodes_and_an_unknown_split(capsys) -> None:
+    code, output = _run(["execute", "--model", "m", "--episodes", "0"], capsys)
+    assert code == 2 and "--episodes must be at least 1" in output
+    code, output = _run(["execute", "--model", "m", "--split", "test"], capsys)
+    assert code == 2 and "unknown --split 'test'" in output
+
+
+def test_a_bad_instance_file_is_one_line_naming_it(tmp_path, capsys) -> None:
+    bad = tmp_path / "mine.yaml"
+    for text, problem in [("instances: [", "not valid YAML"), ("- 1", "top-level 'instances:' list"),
+                          ("instances:\n  - {id: m, category: spoon, split: train, color: [1, 0, 0], color_name: red}",
+                           "unknown category 'spoon'"),
+                          ("instances:\n  - {id: m, category: ball, split: train, color: red, color_name: red, radius: 0.02}",
+                           "color")]:
+        bad.write_text(text)
+        code, output = _run(["collect", "ball_in_box", "--out", str(tmp_path / "x.h5"), "--instances", str(bad)], capsys)
+        assert code == 2 and str(bad) in output and problem in output, output
+        assert len(output.strip().splitlines()) == 1 and "Traceback" not in output
+    assert not (tmp_path / "x.h5").exists()
+
+
+def test_instruction_and_prompt_together_are_refused(tmp_path, capsys) -> None:
+    image = tmp_path / "scene.png"
+    image.write_bytes(b"")
+    code, output = _run(["generate", str(image), "--model", str(ROOT / "tasks" / "models" / "ball_in_box"), "--out",
+                         str(tmp_path / "o"), "-p", "ball", "-p", "box", "-i", "put the ball in the box"], capsys)
+    assert code == 2 and "--prompt or --instruction, not both" in output
+    code, output = _run(["generate", str(image), "--model", str(ROOT / "tasks" / "models" / "ball_in_box"), "--out",
+                         str(tmp_path / "o"), "-i", "put the banana in the box"], capsys)
+    assert code == 2 and output.startswith("error: understood 'banana'")
+    assert not (tmp_path / "o").exists()
