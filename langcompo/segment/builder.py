@@ -6,11 +6,12 @@ from pathlib import Path
 from typing import Any
 
 from langcompo.errors import LangcompoError
+from langcompo.resources import embedded_weights
 from langcompo.segment.base import Segmenter
 
 BACKENDS = ("embedded", "grounded-sam", "oracle")
 # Where the shipped embedded weights live (trained on ManiSkill renders by `langcompo segmenter train`).
-DEFAULT_EMBEDDED_WEIGHTS = Path(__file__).resolve().parent / "weights" / "embedded"
+DEFAULT_EMBEDDED_WEIGHTS = embedded_weights()
 
 
 def _build_embedded(weights: str | Path | None = None) -> Segmenter:

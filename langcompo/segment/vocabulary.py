@@ -16,8 +16,9 @@ import numpy as np
 import yaml
 
 from langcompo.errors import LangcompoError
+from langcompo.resources import vocabulary_file
 
-DEFAULT_VOCABULARY = Path(__file__).resolve().parents[2] / "prompts" / "vocabulary.yaml"
+DEFAULT_VOCABULARY = vocabulary_file()
 
 
 @dataclass(frozen=True)

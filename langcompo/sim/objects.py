@@ -25,6 +25,7 @@ import numpy as np
 import yaml
 
 from langcompo.errors import TaskError
+from langcompo.resources import default_instances
 
 CATEGORIES = ("ball", "box", "cup", "paper", "bowl", "cube", "cylinder")
 # Categories of one task's own instance file (``tasks/instances_drawer.yaml``): a closed carton
@@ -146,7 +147,7 @@ class InstanceSet:
             raise TaskError(f"unknown object instance {instance_id!r} in {self.source}") from None
 
 
-DEFAULT_INSTANCES = Path(__file__).resolve().parents[2] / "tasks" / "instances.yaml"
+DEFAULT_INSTANCES = default_instances()
 
 
 def load_instances(path: str | Path | None = None) -> InstanceSet:

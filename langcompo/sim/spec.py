@@ -19,8 +19,9 @@ from pathlib import Path
 import yaml
 
 from langcompo.errors import TaskError
+from langcompo.resources import tasks_dir
 
-TASKS_DIR = Path(__file__).resolve().parents[2] / "tasks"
+TASKS_DIR = tasks_dir()
 
 
 @dataclass(frozen=True)

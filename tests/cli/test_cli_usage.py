@@ -71,7 +71,7 @@ def test_a_mistyped_value_is_a_usage_error(capsys) -> None:
 
 
 def test_the_console_script_prints_the_usage_message_not_a_traceback(tmp_path) -> None:
-    result = subprocess.run([sys.executable, str(ROOT / "cli.py"), "collect", "ball_in_box", "--demoz", "3"],
+    result = subprocess.run([sys.executable, str(ROOT / "cli.py"), "collect", "ball_in_box", "--demoz", "3"], check=False,
                             capture_output=True, text=True, timeout=120, cwd=tmp_path)
     assert result.returncode == 2 and "Traceback" not in result.stderr and "No such option" in result.stderr
     assert len(result.stderr.splitlines()) <= 12
