@@ -135,7 +135,7 @@ def train(
     from langcompo.pipeline import train as run_train
 
     cfg = checks.train_config(task, data, config, perception, segmenter, seed)  # 3-D tasks drop perception and segmenter
-    checks.instances_file(instances)
+    checks.dataset_instances(task, data, checks.instances_file(instances))
     run = run_train(task, data, out_dir, cfg)
     out.print(f"trained {task} on {run.header['demos']} demonstrations into {out_dir}")
 

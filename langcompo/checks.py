@@ -88,3 +88,20 @@ def instances_file(path: Path | None):
 
     existing_file(path, "instance file")
     return load_instances(path)
+
+
+def dataset_instances(task: str, data: Path, override=None):
+    """The instance set the dataset at ``data`` is used with: ``override`` (a loaded ``--instances``
+    file), else the definitions the dataset carries, else the task's instance file; every instance
+    id its demonstrations name must be in it (one line naming the first missing one)."""
+    from langcompo.sim.dataset import dataset_instances as recorded
+    from langcompo.sim.dataset import used_instance_ids
+    from langcompo.sim.objects import load_instances
+    from langcompo.sim.spec import load_task
+
+    instances = override or recorded(data) or load_instances(load_task(task).instances_path())
+    missing = [i for i in used_instance_ids(data) if i not in instances.instances]
+    if missing:
+        hint = "" if override else "; pass the instance file it was collected with as --instances FILE"
+        raise LangcompoError(f"{data} names instance {missing[0]!r}, which {instances.source} does not define{hint}")
+    return instances

@@ -66,8 +66,9 @@ def test_the_wheel_holds_the_data_and_runs_installed_from_another_directory(tmp_
         return subprocess.run([str(venv / "bin" / "langcompo"), *args], cwd=elsewhere, env=env, check=False,
                               capture_output=True, text=True, timeout=300)
 
-    where = subprocess.run([str(venv / "bin" / "python"), "-c", "import langcompo.resources as r; print(r.__file__); "
-                            "print(r.example_dir())"], cwd=elsewhere, env=env, check=True, capture_output=True, text=True)
+    code = "import langcompo.resources as r; print(r.__file__); print(r.example_dir())"
+    where = subprocess.run([str(venv / "bin" / "python"), "-c", code], cwd=elsewhere, env=env, check=True,
+                           capture_output=True, text=True)
     module, example = where.stdout.split()
     assert module.startswith(str(site)) and example.startswith(str(site))
     tasks = run("tasks")

@@ -113,6 +113,16 @@ def instruction_prompts(spec: TaskSpec, text: str) -> list[str]:
     return prompts
 
 
+def line_prompts(spec: TaskSpec, line: str) -> list[str]:
+    """A typed line (shell, trial script): one comma-separated prompt per slot in slot order, as
+    before ("red cube, green cube"), when every part is a bare noun phrase; else a sentence."""
+    parts = [p.strip() for p in line.split(",")]
+    verbs = VERBS | PLACE_PREPS | SOURCE_PREPS | PRONOUNS
+    if len(parts) == len(spec.slots) and all(p and not set(_tokens(p)) & verbs for p in parts):
+        return parts
+    return instruction_prompts(spec, line)
+
+
 def parse_phrases(text: str) -> list[Phrase]:
     """The sentence's noun phrases with their roles, in sentence order (duplicates merged)."""
     tokens = _tokens(text)

@@ -20,6 +20,7 @@ from langcompo.sim.dataset import Dataset, append_demo, finish, load_dataset, op
 from langcompo.sim.demos import record_mplib, record_scripted
 from langcompo.sim.executor import ExecutorConfig, execute, executor_config
 from langcompo.sim.layout import Layout, sample_layouts
+from langcompo.sim.instance_record import instance_record
 from langcompo.sim.objects import load_instances
 from langcompo.sim.runtime import make_task_env
 from langcompo.sim.spec import TaskSpec, load_task
@@ -59,6 +60,7 @@ def collect(
         "task": spec.name,
         "spec_digest": spec.digest,
         "instances_digest": instances.digest,
+        "instances": instance_record(instances),
         "split": split,
         "seed": seed,
         "requested": n,

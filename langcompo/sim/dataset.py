@@ -4,7 +4,8 @@ Layout (``FORMAT = "langcompo-demos"``, ``VERSION = 1``)::
 
     /                     attrs: format, version, task, spec_digest, instances_digest, split,
                                  seed, requested, dropped (JSON {reason: count}), camera (JSON),
-                                 slot_names (JSON), prompts (JSON), complete (bool)
+                                 slot_names (JSON), prompts (JSON), complete (bool),
+                                 instances (JSON, optional; below)
     /demos/demo_00000     attrs: seed, layout (JSON), instances (JSON list)
         image             uint8   [H, W, 3]   scene camera before the robot moves, robot hidden
         segmentation      int32   [H, W]      ManiSkill per-actor ids
@@ -28,6 +29,19 @@ Layout (``FORMAT = "langcompo-demos"``, ``VERSION = 1``)::
 Datasets without ``scan/`` groups (all earlier ones) load unchanged; ``Dataset.scans`` is then a
 list of None.
 
+The root ``instances`` attribute holds the definitions of the whole instance set the dataset was
+recorded with (:mod:`langcompo.sim.instance_record`), so commands that need an instance's
+category or rebuild its scenes do not need the user's ``--instances`` file again::
+
+    {"version": 1, "source": "<the instance file>", "digest": "<its instances_digest>",
+     "definitions": [{"id", "category", "split", "color": [r, g, b], "color_name",
+                      "params": {shape parameters; mesh instances add "mesh": <absolute path>,
+                                 "scale", "mesh_offset"},
+                      "mesh_sha256": <hex, mesh instances only>}, ...]}
+
+Datasets without it (collected before it existed) load unchanged; :func:`dataset_instances` then
+answers None and callers use the task's instance file as before.
+
 A file being collected has ``complete = False`` and lives under ``<path>.partial`` until the last
 demonstration is written, so an interrupted collection resumes and a finished file is never
 half-written.
@@ -43,6 +57,7 @@ import h5py
 import numpy as np
 
 from langcompo.errors import DatasetError
+from langcompo.sim.objects import InstanceSet
 from langcompo.sim.scan import Scan
 from langcompo.types import Demo
 
@@ -226,3 +241,34 @@ def _validate_scans(path: Path, demos: list[Demo], scans: list[Scan | None]) -> 
         )
         if not ok:
             raise DatasetError(f"{path}: demonstration {k} has an inconsistent 3-D scan")
+
+
+def dataset_instances(dataset: Dataset | str | Path) -> InstanceSet | None:
+    """The instance set a dataset was recorded with (None for datasets that predate the record).
+
+    A mesh that moved or changed since collection raises a one-line :class:`~langcompo.errors.TaskError`.
+    """
+    from langcompo.sim.instance_record import instances_from_record
+
+    if not isinstance(dataset, Dataset):
+        path = Path(dataset)
+        try:
+            with h5py.File(path, "r") as f:
+                record = _attr(f, "instances")
+        except OSError as exc:
+            raise DatasetError(f"{path} is not a readable HDF5 dataset: {exc}") from exc
+        where = str(path)
+    else:
+        record, where = dataset.meta.get("instances"), str(dataset.meta.get("source", f"the {dataset.task} dataset"))
+    return None if record is None else instances_from_record(record, where)
+
+
+def used_instance_ids(path: str | Path) -> list[str]:
+    """The instance ids the demonstrations of the dataset at ``path`` name, in first-use order (arrays not read)."""
+    path = Path(path)
+    try:
+        with h5py.File(path, "r") as f:
+            ids = [i for name in sorted(f["demos"]) for i in json.loads(f["demos"][name].attrs["instances"])]
+    except (OSError, KeyError, ValueError) as exc:
+        raise DatasetError(f"{path} is not a readable langcompo dataset: {exc}") from exc
+    return list(dict.fromkeys(ids))

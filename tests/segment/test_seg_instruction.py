@@ -53,3 +53,14 @@ def test_colour_and_kind_words_stay_and_roles_follow_the_prepositions() -> None:
 def test_slot_order_is_the_tasks_not_the_sentences() -> None:
     assert instruction_prompts(load_task("box_in_drawer"), "put the box in the drawer") == ["drawer", "box"]
     assert instruction_prompts(load_task("ball_in_box"), "into the box, the ball") == ["ball", "box"]
+
+
+def test_a_typed_line_is_the_comma_form_or_a_sentence() -> None:
+    from langcompo.segment.instruction import line_prompts
+
+    stack = load_task("stack_cube")
+    assert line_prompts(stack, "red cube, green cube") == ["red cube", "green cube"]  # slot order, as typed
+    assert line_prompts(stack, "put the red cube on the green cube") == ["red cube", "green cube"]
+    assert line_prompts(load_task("ball_in_box"), "into the box, put the red ball") == ["red ball", "box"]
+    with pytest.raises(InstructionError, match="understood no object"):
+        line_prompts(load_task("ball_in_box"), "put it there")

@@ -103,6 +103,14 @@ def test_mesh_instance_from_a_user_file_is_decomposed_and_demonstrated(tmp_path,
     collect("cup_on_paper", 1, "train", 0, path, instances_file=tmp_path / "mine.yaml")
     assert list((tmp_path / "cache").glob("*.glb")), "the convex decomposition is cached"
     assert load_dataset(path).demos[0].instances == ["my_cup", "my_paper"]
+    # the dataset carries the definitions: no --instances needed to read it back
+    from langcompo.sim.dataset import dataset_instances
+
+    carried = dataset_instances(path)
+    assert carried["my_cup"].params["mesh"] == str((tmp_path / "cup.obj").resolve()) and carried["my_paper"].category == "paper"
+    from langcompo.checks import dataset_instances as checked  # what `train` runs before writing
+
+    assert checked("cup_on_paper", path)["my_cup"].is_mesh
 
 
 def test_unreadable_mesh_is_a_task_error(tmp_path):
