@@ -92,3 +92,23 @@ def _plain(value: Any) -> Any:
     if hasattr(value, "item"):
         return value.item()
     return value
+
+
+# A run trained on a dataset that carries its instances keeps a copy as an instance file, so the
+# commands that rebuild its scenes (execute --split train, trial, shell) need no --instances.
+RUN_INSTANCES = "instances.yaml"
+
+
+def save_run_instances(dataset, run_dir: str | Path, instances_file: str | Path | None = None) -> Path | None:
+    """Write ``<run_dir>/instances.yaml`` from ``instances_file`` or the dataset's record; None if it has neither."""
+    from langcompo.sim.dataset import dataset_instances
+    from langcompo.sim.objects import load_instances
+
+    instances = load_instances(instances_file) if instances_file is not None else dataset_instances(dataset)
+    return None if instances is None else write_instance_file(instances, Path(run_dir) / RUN_INSTANCES)
+
+
+def run_instances_file(run_dir: str | Path) -> Path | None:
+    """The run's own instance file written by :func:`save_run_instances`, if it has one."""
+    path = Path(run_dir) / RUN_INSTANCES
+    return path if path.is_file() else None

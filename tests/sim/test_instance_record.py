@@ -84,3 +84,15 @@ def test_a_moved_or_changed_mesh_is_one_line(tmp_path) -> None:
     mesh.rename(tmp_path / "elsewhere.obj")
     with pytest.raises(TaskError, match="mesh of instance 'my_mug' moved: .*mug.obj not found"):
         dataset_instances(path)
+
+
+def test_a_run_keeps_the_datasets_instances_as_a_file(tmp_path) -> None:
+    from langcompo.sim.instance_record import run_instances_file, save_run_instances
+
+    carrying = _dataset(tmp_path, instance_record(load_instances(_user_file(tmp_path))))
+    run = tmp_path / "run"
+    assert run_instances_file(run) is None
+    written = save_run_instances(load_dataset(carrying), run)
+    assert written == run_instances_file(run) and load_instances(written)["my_mug"].is_mesh
+    assert save_run_instances(load_dataset(_dataset(tmp_path, None)), tmp_path / "old_run") is None
+    assert run_instances_file(tmp_path / "old_run") is None
