@@ -65,7 +65,7 @@ FUNCTION_WORDS = VERBS | DETERMINERS | PRONOUNS | CONJUNCTIONS | PLACE_PREPS | S
 # Nouns per category beyond the vocabulary's phrasings (which are the segmenter's training set):
 # the carton and cabinet of box_in_drawer have no vocabulary entry of their own.
 EXTRA_NOUNS: dict[str, tuple[str, ...]] = {
-    "ball": ("orb", "globe", "marble"),
+    "ball": ("marble",),
     "box": ("basket", "bin", "tray", "crate", "container", "case"),
     "cup": ("mug", "glass", "tumbler", "beaker"),
     "paper": ("sheet", "card", "page", "note", "mat", "napkin"),
