@@ -37,14 +37,22 @@ def _expected_files() -> set[str]:
     return names | {"cli.py"}
 
 
-@pytest.mark.slow
-def test_the_wheel_holds_the_data_and_runs_installed_from_another_directory(tmp_path: Path) -> None:
-    wheel = _build_wheel(tmp_path)
+@pytest.fixture(scope="module")
+def wheel(tmp_path_factory) -> Path:
+    return _build_wheel(tmp_path_factory.mktemp("wheel"))
+
+
+def test_the_wheel_holds_every_module_the_data_and_the_entry_point(wheel: Path) -> None:
     contents = set(zipfile.ZipFile(wheel).namelist())
     missing = _expected_files() - contents
     assert not missing, sorted(missing)
+    assert not [n for n in contents if "__pycache__" in n or n.startswith(("tests/", "bench/", "build/"))]
     entry = zipfile.ZipFile(wheel).read(next(n for n in contents if n.endswith("entry_points.txt"))).decode()
     assert "langcompo = langcompo.app:main" in entry
+
+
+@pytest.mark.slow
+def test_the_installed_wheel_runs_from_another_directory(wheel: Path, tmp_path: Path) -> None:
 
     # A fresh virtualenv that sees the shared venv's dependencies (torch, ManiSkill) through a .pth
     # line, which adds the folder without running its .pth files (so not the editable langcompo).
