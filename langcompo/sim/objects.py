@@ -171,7 +171,10 @@ def load_instances(path: str | Path | None = None) -> InstanceSet:
         if iid in instances:
             raise TaskError(f"instance file {path}: duplicate id {iid!r}")
         if "mesh" in entry:
-            entry = _mesh_params(iid, path.parent, entry)
+            try:
+                entry = _mesh_params(iid, path.parent, entry)
+            except TaskError as exc:
+                raise TaskError(f"{path}: {exc}") from None
         try:
             color = tuple(float(c) for c in entry.pop("color"))
             inst = ObjectInstance(

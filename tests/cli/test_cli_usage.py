@@ -114,7 +114,9 @@ def test_a_bad_instance_file_is_one_line_naming_it(tmp_path, capsys) -> None:
                           ("instances:\n  - {id: m, category: spoon, split: train, color: [1, 0, 0], color_name: red}",
                            "unknown category 'spoon'"),
                           ("instances:\n  - {id: m, category: ball, split: train, color: red, color_name: red, radius: 0.02}",
-                           "color")]:
+                           "color"),
+                          ("instances:\n  - {id: m, category: cup, split: train, color: [1, 0, 0], color_name: red, mesh: gone.obj}",
+                           "mesh file")]:
         bad.write_text(text)
         code, output = _run(["collect", "ball_in_box", "--out", str(tmp_path / "x.h5"), "--instances", str(bad)], capsys)
         assert code == 2 and str(bad) in output and problem in output, output
