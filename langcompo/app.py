@@ -157,7 +157,6 @@ def generate(
 
     if (image is None) == (scan is None):
         raise LangcompoError("give a scene image or --scan FILE, not both" if image else "give a scene image or --scan FILE")
-    checks.existing_file(image or scan, "scene image" if image else "scan")
     run = Run.load(model)
     prompts = _prompts(run.spec, prompt, instruction)
     if scan is not None or run.volume:
@@ -240,7 +239,6 @@ def segment_cmd(
     """Segment an image with text prompts; write the colorized image, the masks and an overlay."""
     from langcompo.segment.command import segment_to_dir
 
-    checks.existing_file(image, "image")
     options = {}
     if weights is not None:
         options["weights"] = weights

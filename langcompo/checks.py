@@ -51,7 +51,11 @@ def train_config(task: str, data: Path, config: Path | None, perception: str, se
     from langcompo.sim.spec import load_task
 
     load_task(task)
-    existing_file(data, "dataset")
+    if not data.is_file():
+        from langcompo.sim.dataset import partial_path
+
+        hint = " (collection unfinished: rerun collect to resume)" if partial_path(data).exists() else ""
+        raise LangcompoError(f"no dataset at {data}{hint}")
     base = read_config_file(config) if config is not None else {}
     if perception not in PERCEPTIONS:
         raise LangcompoError(f"unknown --perception {perception!r}; choose one of {', '.join(PERCEPTIONS)}")

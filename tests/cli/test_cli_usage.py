@@ -97,7 +97,7 @@ def test_train_checks_every_input_before_writing(tmp_path, capsys, monkeypatch) 
         assert code == 2 and output.startswith("error: ") and message in output, output
         assert len(output.strip().splitlines()) == 1
     code, output = _run(["train", "ball_in_box", "--data", "nope.h5", "--out", "run"], capsys)
-    assert code == 2 and "dataset nope.h5 not found" in output
+    assert code == 2 and "no dataset at nope.h5" in output
     assert not (tmp_path / "run").exists()
 
 
