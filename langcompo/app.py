@@ -133,10 +133,14 @@ def train(
 ) -> None:
     """Segment the demonstrations, train the scene model, relabel the latents, train the motion model."""
     from langcompo.pipeline import train as run_train
+    from langcompo.sim.instance_record import save_run_instances
+    from langcompo.sim.objects import load_instances
 
     cfg = checks.train_config(task, data, config, perception, segmenter, seed)  # 3-D tasks drop perception and segmenter
     checks.dataset_instances(task, data, checks.instances_file(instances))
     run = run_train(task, data, out_dir, cfg)
+    # <run>/instances.yaml (a user's instances only): execute, trial and shell rebuild scenes from it
+    save_run_instances(data, out_dir, instances, load_instances(run.spec.instances_path()))
     out.print(f"trained {task} on {run.header['demos']} demonstrations into {out_dir}")
 
 
@@ -207,6 +211,7 @@ def execute(
 ) -> None:
     """Generate for simulated scenes (photographed; scanned for 3-D models) and run them in ManiSkill; report success."""
     from langcompo.pipeline import Run, execute_many
+    from langcompo.sim.instance_record import run_instances_file
 
     checks.execute_options(episodes, split)
     if segmenter is not None:
@@ -216,6 +221,7 @@ def execute(
     checks.instances_file(instances)
     run = Run.load(model)
     prompts = _prompts(run.spec, prompt, instruction)
+    instances = instances or run_instances_file(model)
     report = execute_many(run, range(seed, seed + episodes), split, prompts, segmenter, instances, video, out_dir, uniform=uniform or None)
     for row in report["episodes"]:
         mark = "[green]success[/]" if row["success"] else ("[red]failure[/] (" + row["not_found"] + ")" if "not_found" in row else "[red]failure[/]")
@@ -263,6 +269,9 @@ def trial(
     """Scripted multi-object trials: per step segment the current scene, generate, execute; a table at the end."""
     from langcompo.trial import trial_command
 
+    from langcompo.sim.instance_record import run_instances_file
+
+    instances = instances or (run_instances_file(model) if model is not None else None)
     raise typer.Exit(trial_command(script, model, segmenter, out_dir, instances, video))
 
 
@@ -279,7 +288,9 @@ def shell(
     """Interactive prompting of a live multi-object scene (type `help` inside)."""
     from langcompo.shell import shell_command
 
-    raise typer.Exit(shell_command(task, model, instances, seed, segmenter, out_dir, video=video))
+    from langcompo.sim.instance_record import run_instances_file
+
+    raise typer.Exit(shell_command(task, model, instances or run_instances_file(model), seed, segmenter, out_dir, video=video))
 
 
 @app.command()

@@ -99,13 +99,20 @@ def _plain(value: Any) -> Any:
 RUN_INSTANCES = "instances.yaml"
 
 
-def save_run_instances(dataset, run_dir: str | Path, instances_file: str | Path | None = None) -> Path | None:
-    """Write ``<run_dir>/instances.yaml`` from ``instances_file`` or the dataset's record; None if it has neither."""
+def save_run_instances(dataset, run_dir: str | Path, instances_file: str | Path | None = None,
+                       task_instances: InstanceSet | None = None) -> Path | None:
+    """Write ``<run_dir>/instances.yaml`` from ``instances_file`` or the dataset's record.
+
+    Nothing is written (None) when there is neither, or when the record is the task's own instance
+    file unchanged (``task_instances``' digest): such a run keeps following the task's file.
+    """
     from langcompo.sim.dataset import dataset_instances
     from langcompo.sim.objects import load_instances
 
     instances = load_instances(instances_file) if instances_file is not None else dataset_instances(dataset)
-    return None if instances is None else write_instance_file(instances, Path(run_dir) / RUN_INSTANCES)
+    if instances is None or (instances_file is None and task_instances is not None and instances.digest == task_instances.digest):
+        return None
+    return write_instance_file(instances, Path(run_dir) / RUN_INSTANCES)
 
 
 def run_instances_file(run_dir: str | Path) -> Path | None:
