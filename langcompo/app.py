@@ -267,9 +267,8 @@ def trial(
     instances: Path | None = InstancesOpt,
 ) -> None:
     """Scripted multi-object trials: per step segment the current scene, generate, execute; a table at the end."""
-    from langcompo.trial import trial_command
-
     from langcompo.sim.instance_record import run_instances_file
+    from langcompo.trial import trial_command
 
     instances = instances or (run_instances_file(model) if model is not None else None)
     raise typer.Exit(trial_command(script, model, segmenter, out_dir, instances, video))
@@ -287,7 +286,6 @@ def shell(
 ) -> None:
     """Interactive prompting of a live multi-object scene (type `help` inside)."""
     from langcompo.shell import shell_command
-
     from langcompo.sim.instance_record import run_instances_file
 
     raise typer.Exit(shell_command(task, model, instances or run_instances_file(model), seed, segmenter, out_dir, video=video))
