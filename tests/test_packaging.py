@@ -8,6 +8,7 @@ import subprocess
 import sys
 import sysconfig
 import zipfile
+from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
@@ -51,12 +52,26 @@ def test_the_wheel_holds_every_module_the_data_and_the_entry_point(wheel: Path) 
     assert "langcompo = langcompo.app:main" in entry
 
 
-@pytest.mark.slow
-def test_the_installed_wheel_runs_from_another_directory(wheel: Path, tmp_path: Path) -> None:
+@dataclass
+class Installed:
+    """A fresh virtualenv holding the wheel, and a directory outside the checkout to run it from."""
 
-    # A fresh virtualenv that sees the shared venv's dependencies (torch, ManiSkill) through a .pth
-    # line, which adds the folder without running its .pth files (so not the editable langcompo).
-    venv = tmp_path / "venv"
+    venv: Path
+    site: Path
+    elsewhere: Path
+    env: dict
+
+    def run(self, *args: str) -> subprocess.CompletedProcess:
+        return subprocess.run([str(self.venv / "bin" / "langcompo"), *args], cwd=self.elsewhere, env=self.env, check=False,
+                              capture_output=True, text=True, timeout=300)
+
+
+@pytest.fixture(scope="module")
+def installed(wheel: Path, tmp_path_factory) -> Installed:
+    # The virtualenv sees the shared venv's dependencies (torch, ManiSkill) through a .pth line,
+    # which adds the folder without running its .pth files (so not the editable langcompo).
+    tmp = tmp_path_factory.mktemp("installed")
+    venv = tmp / "venv"
     subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(venv)], check=True, timeout=120)
     site = Path(subprocess.run([str(venv / "bin" / "python"), "-c", "import sysconfig; print(sysconfig.get_path('purelib'))"],
                                check=True, capture_output=True, text=True).stdout.strip())
@@ -64,28 +79,34 @@ def test_the_installed_wheel_runs_from_another_directory(wheel: Path, tmp_path: 
     # --ignore-installed: the shared venv's editable langcompo is visible, and must neither count as installed
     # nor be uninstalled.
     subprocess.run([str(venv / "bin" / "python"), "-m", "pip", "install", "--no-deps", "--no-index", "--ignore-installed", "-q",
-                    "--prefix", str(venv), str(wheel)],
-                   check=True, capture_output=True, timeout=300)
+                    "--prefix", str(venv), str(wheel)], check=True, capture_output=True, timeout=300)
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
-    elsewhere = tmp_path / "elsewhere"
-    elsewhere.mkdir()
+    (tmp / "elsewhere").mkdir()
+    return Installed(venv, site, tmp / "elsewhere", env)
 
-    def run(*args: str) -> subprocess.CompletedProcess:
-        return subprocess.run([str(venv / "bin" / "langcompo"), *args], cwd=elsewhere, env=env, check=False,
-                              capture_output=True, text=True, timeout=300)
 
+@pytest.mark.slow
+def test_the_installed_wheel_runs_from_another_directory(installed: Installed) -> None:
     code = "import langcompo.resources as r; print(r.__file__); print(r.example_dir())"
-    where = subprocess.run([str(venv / "bin" / "python"), "-c", code], cwd=elsewhere, env=env, check=True,
-                           capture_output=True, text=True)
+    where = subprocess.run([str(installed.venv / "bin" / "python"), "-c", code], cwd=installed.elsewhere, env=installed.env,
+                           check=True, capture_output=True, text=True)
     module, example = where.stdout.split()
-    assert module.startswith(str(site)) and example.startswith(str(site))
-    tasks = run("tasks")
+    assert module.startswith(str(installed.site)) and example.startswith(str(installed.site))
+    tasks = installed.run("tasks")
     assert tasks.returncode == 0, tasks.stderr
     assert all(t in tasks.stdout for t in ("ball_in_box", "pick_to_bowl", "box_in_drawer"))
-    seg = run("segment", str(Path(example) / "scene.png"), "-p", "ball", "-p", "box", "--out", "seg")
+    seg = installed.run("segment", str(Path(example) / "scene.png"), "-p", "ball", "-p", "box", "--out", "seg")
     assert seg.returncode == 0 and seg.stderr == "", seg.stderr  # the shipped weights, the vocabulary; quiet
-    assert (elsewhere / "seg" / "overlay.png").is_file()
-    gen = run("generate", str(Path(example) / "scene.png"), "--model", str(Path(example).parents[1] / "models" / "ball_in_box"),
-              "-i", "put the ball in the box", "--out", "gen")
+    assert (installed.elsewhere / "seg" / "overlay.png").is_file()
+    gen = installed.run("generate", str(Path(example) / "scene.png"), "--model", str(Path(example).parents[1] / "models" / "ball_in_box"),
+                        "-i", "put the ball in the box", "--out", "gen")
     assert gen.returncode == 0, gen.stderr
-    assert (elsewhere / "gen" / "trajectory.json").is_file()
+    assert (installed.elsewhere / "gen" / "trajectory.json").is_file()
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="needs the merge wiring: the pipeline's SHIPPED/EXAMPLE from langcompo.resources")
+def test_the_demo_runs_from_the_installed_wheel(installed: Installed) -> None:
+    demo = installed.run("demo", "--out", "demo")
+    assert demo.returncode == 0 and "success" in demo.stdout, demo.stdout + demo.stderr
+    assert (installed.elsewhere / "demo" / "panel.png").is_file()
