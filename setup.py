@@ -5,5 +5,7 @@ to the top-level tasks/ and prompts/ folders."""
 
 from setuptools import find_namespace_packages, setup
 
-packages = find_namespace_packages(include=["langcompo*"], exclude=["*__pycache__", "langcompo.segment.weights*"])
+packages = find_namespace_packages(
+    include=["langcompo*"], exclude=["*__pycache__", "langcompo.segment.weights*"]
+)
 setup(packages=[*packages, "langcompo.tasks", "langcompo.prompts"])

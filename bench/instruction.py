@@ -36,8 +36,15 @@ def measure(entries: list[dict]) -> dict:
         except InstructionError as exc:
             got = f"refused: {exc}"
         ok = isinstance(got, str) if entry.get("refuse") else got == entry["prompts"]
-        rows.append({"task": entry["task"], "text": entry["text"], "expected": entry.get("prompts", "refused"),
-                     "got": got, "ok": ok})
+        rows.append(
+            {
+                "task": entry["task"],
+                "text": entry["text"],
+                "expected": entry.get("prompts", "refused"),
+                "got": got,
+                "ok": ok,
+            }
+        )
         if not entry.get("refuse"):
             per_task[entry["task"]][0] += ok
             per_task[entry["task"]][1] += 1
@@ -45,8 +52,10 @@ def measure(entries: list[dict]) -> dict:
     mapped = [r for r in rows if r["expected"] != "refused"]
     refused = [r for r in rows if r["expected"] == "refused"]
     return {
-        "sentences": len(mapped), "mapped_exactly": sum(r["ok"] for r in mapped) / len(mapped),
-        "refusals": len(refused), "refused": sum(r["ok"] for r in refused) / max(len(refused), 1),
+        "sentences": len(mapped),
+        "mapped_exactly": sum(r["ok"] for r in mapped) / len(mapped),
+        "refusals": len(refused),
+        "refused": sum(r["ok"] for r in refused) / max(len(refused), 1),
         "per_task": {t: round(ok / n, 3) for t, (ok, n) in sorted(per_task.items())},
         "ms_per_sentence": round(1000 * seconds / len(rows), 2),
         "misses": [r for r in rows if not r["ok"]],
@@ -60,9 +69,12 @@ def main() -> None:
     report = measure(yaml.safe_load(args.set.read_text())["sentences"])
     RESULTS.mkdir(exist_ok=True)
     (RESULTS / "instruction.json").write_text(json.dumps(report, indent=1) + "\n")
-    print(f"mapped exactly: {report['mapped_exactly']:.3f} of {report['sentences']} sentences; "
-          f"refusals refused: {report['refused']:.2f} of {report['refusals']}; {report['ms_per_sentence']} ms each "
-          f"(encoder load included)")
+    print(
+        f"mapped exactly: {report['mapped_exactly']:.3f} of {report['sentences']} sentences; "
+        f"refusals refused: {report['refused']:.2f} of {report['refusals']}; "
+        f"{report['ms_per_sentence']} ms each "
+        f"(encoder load included)"
+    )
     for task, share in report["per_task"].items():
         print(f"  {task}: {share:.3f}")
     for miss in report["misses"]:

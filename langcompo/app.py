@@ -1,4 +1,4 @@
-"""The ``langcompo`` command line (the Typer app): parse, check, call ``langcompo.pipeline`` / the stage packages, print.
+"""The ``langcompo`` command line (the Typer app): parse, check, call the pipeline / stage packages, print.
 
 Errors a user can cause are :class:`~langcompo.errors.LangcompoError`: one line on stderr, exit 2;
 usage errors (a missing or unknown option, a bad value) get Typer's short usage message, exit 2.
@@ -23,7 +23,7 @@ err = Console(stderr=True)
 
 InstancesOpt = typer.Option(None, "--instances", help="A user's instance YAML in place of tasks/instances.yaml.")
 InstructionOpt = typer.Option(None, "--instruction", "-i",
-                              help='A plain-English instruction, e.g. "put the red ball in the green box" (in place of --prompt).')
+                              help='Plain English in place of --prompt, e.g. "put the red ball in the green box".')
 
 
 def _prompts(spec, prompt: list[str] | None, instruction: str | None) -> list[str] | None:
@@ -129,14 +129,15 @@ def train(
     segmenter: str = typer.Option("embedded", help="Backend that segments the demonstration images: embedded, grounded-sam, oracle."),
     seed: int = typer.Option(0, help="Training seed."),
     config: Path | None = typer.Option(None, help="A JSON PipelineConfig, possibly partial: fields it does not name (nested ones too) keep the task's defaults."),
-    instances: Path | None = typer.Option(None, "--instances", help="Instance YAML of the dataset's objects (default: the definitions the dataset carries)."),
+    instances: Path | None = typer.Option(
+        None, "--instances", help="Instance YAML of the dataset's objects (default: the definitions it carries)."),
 ) -> None:
     """Segment the demonstrations, train the scene model, relabel the latents, train the motion model."""
     from langcompo.pipeline import train as run_train
     from langcompo.sim.instance_record import save_run_instances
     from langcompo.sim.objects import load_instances
 
-    cfg = checks.train_config(task, data, config, perception, segmenter, seed)  # 3-D tasks drop perception and segmenter
+    cfg = checks.train_config(task, data, config, perception, segmenter, seed)  # 3-D: no perception, segmenter
     checks.dataset_instances(task, data, checks.instances_file(instances))
     run = run_train(task, data, out_dir, cfg)
     # <run>/instances.yaml (a user's instances only): execute, trial and shell rebuild scenes from it
@@ -222,7 +223,8 @@ def execute(
     run = Run.load(model)
     prompts = _prompts(run.spec, prompt, instruction)
     instances = instances or run_instances_file(model)
-    report = execute_many(run, range(seed, seed + episodes), split, prompts, segmenter, instances, video, out_dir, uniform=uniform or None)
+    report = execute_many(run, range(seed, seed + episodes), split, prompts, segmenter, instances, video, out_dir,
+                          uniform=uniform or None)
     for row in report["episodes"]:
         mark = "[green]success[/]" if row["success"] else ("[red]failure[/] (" + row["not_found"] + ")" if "not_found" in row else "[red]failure[/]")
         out.print(f"{run.task} seed {row['seed']} ({split}): {mark} in {row['seconds']:.1f} s")
@@ -288,7 +290,8 @@ def shell(
     from langcompo.shell import shell_command
     from langcompo.sim.instance_record import run_instances_file
 
-    raise typer.Exit(shell_command(task, model, instances or run_instances_file(model), seed, segmenter, out_dir, video=video))
+    instances = instances or run_instances_file(model)
+    raise typer.Exit(shell_command(task, model, instances, seed, segmenter, out_dir, video=video))
 
 
 @app.command()

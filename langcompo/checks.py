@@ -29,11 +29,15 @@ def read_config_file(path: Path) -> dict[str, Any]:
     try:
         data = json.loads(path.read_text())
     except json.JSONDecodeError as exc:
-        raise LangcompoError(f"config file {path} is not valid JSON: {exc.msg} at line {exc.lineno} column {exc.colno}") from None
+        raise LangcompoError(
+            f"config file {path} is not valid JSON: {exc.msg} at line {exc.lineno} column {exc.colno}"
+        ) from None
     except (OSError, UnicodeDecodeError) as exc:
         raise LangcompoError(f"cannot read config file {path}: {exc}") from None
     if not isinstance(data, dict):
-        raise LangcompoError(f"config file {path} must hold a JSON object of PipelineConfig fields, not {type(data).__name__}")
+        raise LangcompoError(
+            f"config file {path} must hold a JSON object of PipelineConfig fields, not {type(data).__name__}"
+        )
     return data
 
 
@@ -62,12 +66,15 @@ def train_config(task: str, data: Path, config: Path | None, perception: str, se
     segmenter_name(segmenter)
     if "segmenter" in base:
         segmenter_name(str(base["segmenter"]))
-    return pipeline_config(task, {**base, "perception": perception, "segmenter": segmenter, "seed": seed},
-                           str(config) if config else "the options")
+    return pipeline_config(
+        task,
+        {**base, "perception": perception, "segmenter": segmenter, "seed": seed},
+        str(config) if config else "the options",
+    )
 
 
 def pipeline_config(task: str, overrides: dict[str, Any], source: str):
-    """``langcompo.pipeline.pipeline_config`` with its ValueError/TypeError (unknown or mistyped keys) as one line."""
+    """``langcompo.pipeline.pipeline_config``; a ValueError/TypeError (unknown, mistyped keys): one line."""
     from langcompo.pipeline import pipeline_config as build
 
     try:
@@ -85,7 +92,7 @@ def execute_options(episodes: int, split: str) -> None:
 
 
 def instances_file(path: Path | None):
-    """A user's ``--instances`` YAML loaded (and so checked) up front: one line naming the file and the problem."""
+    """A user's ``--instances`` YAML loaded (so checked) up front: one line naming file and problem."""
     if path is None:
         return None
     from langcompo.sim.objects import load_instances
@@ -107,5 +114,7 @@ def dataset_instances(task: str, data: Path, override=None):
     missing = [i for i in used_instance_ids(data) if i not in instances.instances]
     if missing:
         hint = "" if override else "; pass the instance file it was collected with as --instances FILE"
-        raise LangcompoError(f"{data} names instance {missing[0]!r}, which {instances.source} does not define{hint}")
+        raise LangcompoError(
+            f"{data} names instance {missing[0]!r}, which {instances.source} does not define{hint}"
+        )
     return instances

@@ -25,7 +25,9 @@ def _data_dir(name: str) -> Path:
     for folder in (package / name, package.parent / name):
         if folder.is_dir():
             return folder
-    raise LangcompoError(f"the langcompo installation at {package} has no {name}/ folder: reinstall the package")
+    raise LangcompoError(
+        f"the langcompo installation at {package} has no {name}/ folder: reinstall the package"
+    )
 
 
 def tasks_dir() -> Path:

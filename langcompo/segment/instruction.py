@@ -38,28 +38,33 @@ from langcompo.sim.spec import SlotSpec, TaskSpec
 
 # Filler removed before parsing: longest phrases first so "would you mind" wins over "would you".
 FILLER = (
-    "would you please", "could you please", "can you please", "would you mind", "do you mind", "i want you to",
-    "i would like you to", "i'd like you to", "id like you to", "i need you to", "go ahead and", "make sure to",
-    "be so kind as to", "if you would", "if you could", "if you can", "thank you", "hey robot", "for me", "could you",
-    "can you", "would you", "will you", "you should", "you can", "let's", "lets", "needs to", "need to", "has to",
-    "have to", "ought to", "is to", "please", "kindly", "thanks", "now", "just", "carefully", "gently",
-    "quickly", "slowly", "then", "hey", "ok", "okay", "robot", "cheers", "finally", "first",
+    "would you please", "could you please", "can you please", "would you mind", "do you mind",
+    "i want you to", "i would like you to", "i'd like you to", "id like you to", "i need you to",
+    "go ahead and", "make sure to", "be so kind as to", "if you would", "if you could", "if you can",
+    "thank you", "hey robot", "for me", "could you", "can you", "would you", "will you", "you should",
+    "you can", "let's", "lets", "needs to", "need to", "has to", "have to", "ought to", "is to", "please",
+    "kindly", "thanks", "now", "just", "carefully", "gently", "quickly", "slowly", "then", "hey", "ok",
+    "okay", "robot", "cheers", "finally", "first",
 )
 VERBS = {
     "put", "place", "drop", "move", "set", "toss", "throw", "stick", "lay", "carry", "bring", "transfer",
-    "take", "grab", "pick", "lift", "get", "stack", "insert", "position", "slide", "deposit", "load",
-    "go", "goes", "should", "must", "belongs", "belong", "be", "is", "are", "will", "up", "down", "back",
-    "over", "away", "there", "gets", "placed", "placing", "putting", "moving", "dropping", "setting", "tossing",
+    "take", "grab", "pick", "lift", "get", "stack", "insert", "position", "slide", "deposit", "load", "go",
+    "goes", "should", "must", "belongs", "belong", "be", "is", "are", "will", "up", "down", "back", "over",
+    "away", "there", "gets", "placed", "placing", "putting", "moving", "dropping", "setting", "tossing",
     "picking", "stacking", "taking", "dropped", "moved", "lowered", "lower", "pop", "open", "pull",
 }
 DETERMINERS = {"the", "a", "an", "this", "that", "my", "your", "its", "some"}
 PRONOUNS = {"it", "them", "him", "her"}
 CONJUNCTIONS = {"and", "so", "after", "before", "while", ","}
 # Multi-word prepositions are joined to one token (see _tokens) before the single-word ones apply.
-PLACE_PREPS = {"in", "into", "on", "onto", "inside", "to", "atop", "within", "on_top_of", "inside_of", "in_to",
-               "on_to", "into_the_inside_of", "on_the_top_of"}
+PLACE_PREPS = {
+    "in", "into", "on", "onto", "inside", "to", "atop", "within", "on_top_of", "inside_of", "in_to", "on_to",
+    "into_the_inside_of", "on_the_top_of",
+}
 SOURCE_PREPS = {"from", "off", "out_of", "off_of", "with"}
-JOINED = ("into the inside of", "on the top of", "on top of", "inside of", "out of", "off of", "in to", "on to")
+JOINED = (
+    "into the inside of", "on the top of", "on top of", "inside of", "out of", "off of", "in to", "on to",
+)
 FUNCTION_WORDS = VERBS | DETERMINERS | PRONOUNS | CONJUNCTIONS | PLACE_PREPS | SOURCE_PREPS
 
 # Nouns per category beyond the vocabulary's phrasings (which are the segmenter's training set):
@@ -92,7 +97,7 @@ class Phrase:
 
 
 def instruction_prompts(spec: TaskSpec, text: str) -> list[str]:
-    """One prompt per slot of ``spec`` (slot order) for the sentence ``text``; refusals raise InstructionError."""
+    """One prompt per slot of ``spec`` (slot order) for the sentence ``text``; refusals: InstructionError."""
     phrases = parse_phrases(text)
     if not phrases:
         raise InstructionError(f"understood no object in {text.strip()!r}: name what to move and where, "
@@ -105,7 +110,8 @@ def instruction_prompts(spec: TaskSpec, text: str) -> list[str]:
         if phrase is None:
             if slot.role == "pick":
                 named = ", ".join(repr(p.text) for p in phrases)
-                raise InstructionError(f"understood {named} in {text.strip()!r} but not which {_kinds(slot)} to move "
+                raise InstructionError(f"understood {named} in {text.strip()!r} but not which {_kinds(slot)} "
+                                       f"to move "
                                        f"(the {slot.name} slot of {spec.name})")
             prompts.append(slot.prompt)
             continue
@@ -128,7 +134,7 @@ def parse_phrases(text: str) -> list[Phrase]:
     tokens = _tokens(text)
     phrases: list[Phrase] = []
     words: list[str] = []
-    role = pending = "pick"  # pending: the role a phrase starting now gets  # the role a phrase starting now gets
+    role = pending = "pick"  # pending: the role a phrase starting now gets
     for token in tokens + [","]:
         if token not in FUNCTION_WORDS:
             if not words:
@@ -183,7 +189,8 @@ def _assign_by_role(spec: TaskSpec, phrases: list[Phrase], text: str) -> dict[st
             fits = [s for s in taking if s.name not in assigned]
             if taking and not fits:
                 raise InstructionError(f"understood {assigned[taking[0].name].text!r} and {phrase.text!r} in "
-                                       f"{text.strip()!r} for the one {taking[0].name} slot of {spec.name}: name one")
+                                       f"{text.strip()!r} for the one {taking[0].name} slot of {spec.name}: "
+                                       f"name one")
             if not fits:
                 raise InstructionError(_misfit(spec, phrase, role, text))
             if len(fits) > 1 and len({s.categories for s in fits}) > 1:
@@ -199,10 +206,12 @@ def _assign_by_category(spec: TaskSpec, phrases: list[Phrase], text: str) -> dic
     for phrase in phrases:
         fits = [s for s in spec.slots if s.name not in assigned and _fits(spec, s, phrase)]
         if not fits:
-            raise InstructionError(f"understood {phrase.text!r} in {text.strip()!r}, which is none of {spec.name}'s "
+            raise InstructionError(f"understood {phrase.text!r} in {text.strip()!r}, which is none of "
+                                   f"{spec.name}'s "
                                    f"objects ({', '.join(_kinds(s) for s in spec.slots)})")
         if len(fits) > 1:
-            raise InstructionError(f"understood {phrase.text!r} in {text.strip()!r} but not whether it is moved or "
+            raise InstructionError(f"understood {phrase.text!r} in {text.strip()!r} but not whether it is "
+                                   f"moved or "
                                    f"the target: say e.g. {_example(spec)!r}")
         assigned[fits[0].name] = phrase
     return assigned
@@ -213,7 +222,8 @@ def _misfit(spec: TaskSpec, phrase: Phrase, role: str, text: str) -> str:
     what = "the object to move" if role == "pick" else "where it goes"
     other = [s for s in spec.slots if s.role != role and _fits(spec, s, phrase)]
     if other:
-        return (f"understood {phrase.text!r} in {text.strip()!r} as {what}, but in {spec.name} the {_kinds(other[0])} "
+        return (f"understood {phrase.text!r} in {text.strip()!r} as {what}, but in {spec.name} the "
+                f"{_kinds(other[0])} "
                 f"is {'the target' if role == 'pick' else 'what is moved'}: say e.g. {_example(spec)!r}")
     slots = [s for s in spec.slots if s.role == role]
     return (f"understood {phrase.text!r} in {text.strip()!r} as {what}, which is not a "
@@ -232,7 +242,8 @@ def _nouns(category: str) -> set[str]:
 
     vocabulary = shared_vocabulary()
     known = set(vocabulary.train.get(category, ())) | set(vocabulary.held_out.get(category, ()))
-    return known | set(EXTRA_NOUNS.get(category, ())) | ({category} if category in vocabulary.train else set())
+    own = {category} if category in vocabulary.train else set()
+    return known | set(EXTRA_NOUNS.get(category, ())) | own
 
 
 def _slot_nouns(slot: SlotSpec) -> set[str]:
@@ -270,13 +281,15 @@ def _encoder_category(spec: TaskSpec, head: str) -> str | None:
     ranked = sorted(best.items(), key=lambda kv: -kv[1])
     top, score = ranked[0]
     margin = score - (ranked[1][1] if len(ranked) > 1 else -1.0)
-    return top if score >= ENCODER_MIN_SIMILARITY and margin >= ENCODER_MIN_MARGIN and np.isfinite(score) else None
+    clear = score >= ENCODER_MIN_SIMILARITY and margin >= ENCODER_MIN_MARGIN and np.isfinite(score)
+    return top if clear else None
 
 
 def _prompt(spec: TaskSpec, slot: SlotSpec, phrase: Phrase) -> str:
     """The phrase itself, or the slot's default prompt when the phrase only names the slot ("the goal")."""
     head = _head(phrase)
-    nouns = {n for c in slot.categories for n in _nouns(c)} | {_head(Phrase(tuple(slot.prompt.split()), "any"))}
+    nouns = {n for c in slot.categories for n in _nouns(c)}
+    nouns |= {_head(Phrase(tuple(slot.prompt.split()), "any"))}
     if head == slot.name.replace("_", " ") and not _known(head, nouns):
         return slot.prompt
     return phrase.text

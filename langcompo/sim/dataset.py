@@ -259,12 +259,13 @@ def dataset_instances(dataset: Dataset | str | Path) -> InstanceSet | None:
             raise DatasetError(f"{path} is not a readable HDF5 dataset: {exc}") from exc
         where = str(path)
     else:
-        record, where = dataset.meta.get("instances"), str(dataset.meta.get("source", f"the {dataset.task} dataset"))
+        record = dataset.meta.get("instances")
+        where = str(dataset.meta.get("source", f"the {dataset.task} dataset"))
     return None if record is None else instances_from_record(record, where)
 
 
 def used_instance_ids(path: str | Path) -> list[str]:
-    """The instance ids the demonstrations of the dataset at ``path`` name, in first-use order (arrays not read)."""
+    """The instance ids the demonstrations at ``path`` name, in first-use order (arrays are not read)."""
     path = Path(path)
     try:
         with h5py.File(path, "r") as f:

@@ -34,13 +34,23 @@ def instance_record(instances: InstanceSet) -> dict[str, Any]:
     """The JSON-able definitions of every instance of ``instances`` (meshes by path and SHA256)."""
     definitions = []
     for inst in instances.instances.values():
-        entry: dict[str, Any] = {"id": inst.id, "category": inst.category, "split": inst.split,
-                                 "color": [float(c) for c in inst.color], "color_name": inst.color_name,
-                                 "params": {k: _plain(v) for k, v in inst.params.items()}}
+        entry: dict[str, Any] = {
+            "id": inst.id,
+            "category": inst.category,
+            "split": inst.split,
+            "color": [float(c) for c in inst.color],
+            "color_name": inst.color_name,
+            "params": {k: _plain(v) for k, v in inst.params.items()},
+        }
         if inst.is_mesh:
             entry["mesh_sha256"] = file_sha256(inst.params["mesh"])
         definitions.append(entry)
-    return {"version": RECORD_VERSION, "source": instances.source, "digest": instances.digest, "definitions": definitions}
+    return {
+        "version": RECORD_VERSION,
+        "source": instances.source,
+        "digest": instances.digest,
+        "definitions": definitions,
+    }
 
 
 def instances_from_record(record: dict[str, Any], where: str) -> InstanceSet:
@@ -49,24 +59,37 @@ def instances_from_record(record: dict[str, Any], where: str) -> InstanceSet:
     Each mesh must still be at its recorded path with its recorded content.
     """
     if not isinstance(record, dict) or record.get("version") != RECORD_VERSION:
-        raise TaskError(f"{where}: unreadable instance record (version {record.get('version') if isinstance(record, dict) else None!r})")
+        raise TaskError(
+            f"{where}: unreadable instance record (version "
+            f"{record.get('version') if isinstance(record, dict) else None!r})"
+        )
     instances: dict[str, ObjectInstance] = {}
     for entry in record["definitions"]:
         params = dict(entry["params"])
         if "mesh" in params:
             _check_mesh(where, entry["id"], Path(params["mesh"]), entry.get("mesh_sha256"))
-        instances[entry["id"]] = ObjectInstance(id=entry["id"], category=entry["category"], split=entry["split"],
-                                                color=tuple(entry["color"]), color_name=entry["color_name"], params=params)
+        instances[entry["id"]] = ObjectInstance(
+            id=entry["id"],
+            category=entry["category"],
+            split=entry["split"],
+            color=tuple(entry["color"]),
+            color_name=entry["color_name"],
+            params=params,
+        )
     return InstanceSet(instances, f"{where} (recorded from {record['source']})", str(record["digest"]))
 
 
 def _check_mesh(where: str, iid: str, path: Path, sha256: str | None) -> None:
     if not path.is_file():
-        raise TaskError(f"{where}: the mesh of instance {iid!r} moved: {path} not found "
-                        f"(put it back, or pass --instances FILE naming its new place)")
+        raise TaskError(
+            f"{where}: the mesh of instance {iid!r} moved: {path} not found "
+            f"(put it back, or pass --instances FILE naming its new place)"
+        )
     if sha256 is not None and file_sha256(path) != sha256:
-        raise TaskError(f"{where}: the mesh of instance {iid!r} ({path}) changed since the dataset was collected "
-                        f"(SHA256 {sha256[:12]}... recorded); restore it or recollect")
+        raise TaskError(
+            f"{where}: the mesh of instance {iid!r} ({path}) changed since the dataset was collected "
+            f"(SHA256 {sha256[:12]}... recorded); restore it or recollect"
+        )
 
 
 def write_instance_file(instances: InstanceSet, path: str | Path) -> Path:
@@ -77,8 +100,16 @@ def write_instance_file(instances: InstanceSet, path: str | Path) -> Path:
     rows = []
     for inst in instances.instances.values():
         params = {k: _plain(v) for k, v in inst.params.items() if k != "mesh_offset"}
-        rows.append({"id": inst.id, "category": inst.category, "split": inst.split, "color": [float(c) for c in inst.color],
-                     "color_name": inst.color_name, **params})
+        rows.append(
+            {
+                "id": inst.id,
+                "category": inst.category,
+                "split": inst.split,
+                "color": [float(c) for c in inst.color],
+                "color_name": inst.color_name,
+                **params,
+            }
+        )
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(yaml.safe_dump({"instances": rows}, sort_keys=False))
@@ -99,8 +130,12 @@ def _plain(value: Any) -> Any:
 RUN_INSTANCES = "instances.yaml"
 
 
-def save_run_instances(dataset, run_dir: str | Path, instances_file: str | Path | None = None,
-                       task_instances: InstanceSet | None = None) -> Path | None:
+def save_run_instances(
+    dataset,
+    run_dir: str | Path,
+    instances_file: str | Path | None = None,
+    task_instances: InstanceSet | None = None,
+) -> Path | None:
     """Write ``<run_dir>/instances.yaml`` from ``instances_file`` or the dataset's record.
 
     Nothing is written (None) when there is neither, or when the record is the task's own instance
@@ -110,7 +145,9 @@ def save_run_instances(dataset, run_dir: str | Path, instances_file: str | Path 
     from langcompo.sim.objects import load_instances
 
     instances = load_instances(instances_file) if instances_file is not None else dataset_instances(dataset)
-    if instances is None or (instances_file is None and task_instances is not None and instances.digest == task_instances.digest):
+    if instances is None or (
+        instances_file is None and task_instances is not None and instances.digest == task_instances.digest
+    ):
         return None
     return write_instance_file(instances, Path(run_dir) / RUN_INSTANCES)
 

@@ -22,7 +22,10 @@ COMMANDS: dict[str, tuple[list[str] | None, list[str]]] = {
     "replay": ([], ["d.h5"]),
     "demo": (None, []),
     "train": (["ball_in_box", "--out", "r"], ["ball_in_box", "--data", "d.h5", "--out", "r"]),
-    "generate": (["scene.png", "--prompt", "ball", "--out", "o"], ["scene.png", "--model", "m", "--out", "o"]),
+    "generate": (
+        ["scene.png", "--prompt", "ball", "--out", "o"],
+        ["scene.png", "--model", "m", "--out", "o"],
+    ),
     "execute": ([], ["--model", "m"]),
     "segment": (["img.png", "--out", "o"], ["img.png", "--prompt", "ball", "--out", "o"]),
     "trial": ([], ["script.yaml"]),
@@ -71,8 +74,14 @@ def test_a_mistyped_value_is_a_usage_error(capsys) -> None:
 
 
 def test_the_console_script_prints_the_usage_message_not_a_traceback(tmp_path) -> None:
-    result = subprocess.run([sys.executable, str(ROOT / "cli.py"), "collect", "ball_in_box", "--demoz", "3"], check=False,
-                            capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    result = subprocess.run(
+        [sys.executable, str(ROOT / "cli.py"), "collect", "ball_in_box", "--demoz", "3"],
+        check=False,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=tmp_path,
+    )
     assert result.returncode == 2 and "Traceback" not in result.stderr and "No such option" in result.stderr
     assert len(result.stderr.splitlines()) <= 12
 
@@ -110,15 +119,28 @@ def test_execute_refuses_no_episodes_and_an_unknown_split(capsys) -> None:
 
 def test_a_bad_instance_file_is_one_line_naming_it(tmp_path, capsys) -> None:
     bad = tmp_path / "mine.yaml"
-    for text, problem in [("instances: [", "not valid YAML"), ("- 1", "top-level 'instances:' list"),
-                          ("instances:\n  - {id: m, category: spoon, split: train, color: [1, 0, 0], color_name: red}",
-                           "unknown category 'spoon'"),
-                          ("instances:\n  - {id: m, category: ball, split: train, color: red, color_name: red, radius: 0.02}",
-                           "color"),
-                          ("instances:\n  - {id: m, category: cup, split: train, color: [1, 0, 0], color_name: red, mesh: gone.obj}",
-                           "mesh file")]:
+    for text, problem in [
+        ("instances: [", "not valid YAML"),
+        ("- 1", "top-level 'instances:' list"),
+        (
+            "instances:\n  - {id: m, category: spoon, split: train, color: [1, 0, 0], color_name: red}",
+            "unknown category 'spoon'",
+        ),
+        (
+            ("instances:\n  - {id: m, category: ball, split: train, color: red, color_name: red, "
+            "radius: 0.02}"),
+            "color",
+        ),
+        (
+            ("instances:\n  - {id: m, category: cup, split: train, color: [1, 0, 0], color_name: red, "
+            "mesh: gone.obj}"),
+            "mesh file",
+        ),
+    ]:
         bad.write_text(text)
-        code, output = _run(["collect", "ball_in_box", "--out", str(tmp_path / "x.h5"), "--instances", str(bad)], capsys)
+        code, output = _run(
+            ["collect", "ball_in_box", "--out", str(tmp_path / "x.h5"), "--instances", str(bad)], capsys
+        )
         assert code == 2 and str(bad) in output and problem in output, output
         assert len(output.strip().splitlines()) == 1 and "Traceback" not in output
     assert not (tmp_path / "x.h5").exists()
@@ -127,10 +149,36 @@ def test_a_bad_instance_file_is_one_line_naming_it(tmp_path, capsys) -> None:
 def test_instruction_and_prompt_together_are_refused(tmp_path, capsys) -> None:
     image = tmp_path / "scene.png"
     image.write_bytes(b"")
-    code, output = _run(["generate", str(image), "--model", str(ROOT / "tasks" / "models" / "ball_in_box"), "--out",
-                         str(tmp_path / "o"), "-p", "ball", "-p", "box", "-i", "put the ball in the box"], capsys)
+    code, output = _run(
+        [
+            "generate",
+            str(image),
+            "--model",
+            str(ROOT / "tasks" / "models" / "ball_in_box"),
+            "--out",
+            str(tmp_path / "o"),
+            "-p",
+            "ball",
+            "-p",
+            "box",
+            "-i",
+            "put the ball in the box",
+        ],
+        capsys,
+    )
     assert code == 2 and "--prompt or --instruction, not both" in output
-    code, output = _run(["generate", str(image), "--model", str(ROOT / "tasks" / "models" / "ball_in_box"), "--out",
-                         str(tmp_path / "o"), "-i", "put the banana in the box"], capsys)
+    code, output = _run(
+        [
+            "generate",
+            str(image),
+            "--model",
+            str(ROOT / "tasks" / "models" / "ball_in_box"),
+            "--out",
+            str(tmp_path / "o"),
+            "-i",
+            "put the banana in the box",
+        ],
+        capsys,
+    )
     assert code == 2 and output.startswith("error: understood 'banana'")
     assert not (tmp_path / "o").exists()

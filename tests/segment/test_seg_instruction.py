@@ -25,7 +25,13 @@ def _outcome(entry: dict) -> list[str] | str:
 
 def test_the_set_is_large_and_covers_every_pick_and_place_task() -> None:
     assert len(MAPPED) >= 60
-    assert {s["task"] for s in MAPPED} >= {"ball_in_box", "cup_on_paper", "pick_to_bowl", "stack_cube", "box_in_drawer"}
+    assert {s["task"] for s in MAPPED} >= {
+        "ball_in_box",
+        "cup_on_paper",
+        "pick_to_bowl",
+        "stack_cube",
+        "box_in_drawer",
+    }
 
 
 def test_at_least_95_percent_of_the_sentences_map_exactly() -> None:
@@ -46,8 +52,9 @@ def test_refusals_are_one_line_and_say_what_was_understood(entry: dict) -> None:
 def test_colour_and_kind_words_stay_and_roles_follow_the_prepositions() -> None:
     phrases = parse_phrases("Into the light blue bin, please toss the tennis ball")
     assert [(p.text, p.role) for p in phrases] == [("light blue bin", "place"), ("tennis ball", "pick")]
-    assert [p.text for p in parse_phrases("pick up the red mug from the table and put it on the playing card")] == [
-        "red mug", "playing card"]
+    assert [
+        p.text for p in parse_phrases("pick up the red mug from the table and put it on the playing card")
+    ] == ["red mug", "playing card"]
 
 
 def test_slot_order_is_the_tasks_not_the_sentences() -> None:

@@ -22,19 +22,30 @@ def _user_file(tmp_path):
     path = tmp_path / "mine.yaml"
     path.write_text(
         "instances:\n"
-        "  - {id: my_mug, category: cup, split: train, color: [0.2, 0.8, 0.2], color_name: green, mesh: mug.obj, scale: 1.0}\n"
-        "  - {id: my_paper, category: paper, split: train, color: [1, 1, 1], color_name: white, half_x: 0.05, half_y: 0.07}\n")
+        "  - {id: my_mug, category: cup, split: train, color: [0.2, 0.8, 0.2], color_name: green, "
+        "mesh: mug.obj, scale: 1.0}\n"
+        "  - {id: my_paper, category: paper, split: train, color: [1, 1, 1], color_name: white, "
+        "half_x: 0.05, half_y: 0.07}\n"
+    )
     return path
 
 
 def _demo(instances: list[str]) -> Demo:
     rng = np.random.default_rng(0)
     T = 8
-    return Demo(image=rng.integers(0, 255, (8, 8, 3), dtype=np.uint8), segmentation=np.zeros((8, 8), np.int32),
-                coarse_masks=np.zeros((2, 8, 8), bool), tcp_pos=np.zeros((T, 3), np.float32),
-                tcp_quat=np.tile(np.array([1, 0, 0, 0], np.float32), (T, 1)), gripper=np.ones(T, np.float32),
-                phases=np.array([0, 4], np.int32), seed=0, instances=instances, slot_ids=np.array([1, 2], np.int32),
-                object_pos=np.zeros((2, 3), np.float32))
+    return Demo(
+        image=rng.integers(0, 255, (8, 8, 3), dtype=np.uint8),
+        segmentation=np.zeros((8, 8), np.int32),
+        coarse_masks=np.zeros((2, 8, 8), bool),
+        tcp_pos=np.zeros((T, 3), np.float32),
+        tcp_quat=np.tile(np.array([1, 0, 0, 0], np.float32), (T, 1)),
+        gripper=np.ones(T, np.float32),
+        phases=np.array([0, 4], np.int32),
+        seed=0,
+        instances=instances,
+        slot_ids=np.array([1, 2], np.int32),
+        object_pos=np.zeros((2, 3), np.float32),
+    )
 
 
 def _dataset(tmp_path, record: dict | None, instances=("my_mug", "my_paper")):
@@ -69,7 +80,9 @@ def test_a_dataset_carries_its_instances_and_old_ones_still_load(tmp_path) -> No
     assert checks.dataset_instances("cup_on_paper", path)["my_mug"].is_mesh
     old = _dataset(tmp_path, None)
     assert dataset_instances(old) is None and len(load_dataset(old)) == 1
-    with pytest.raises(LangcompoError, match="names instance 'my_mug', which .*instances.yaml does not define; pass"):
+    with pytest.raises(
+        LangcompoError, match="names instance 'my_mug', which .*instances.yaml does not define; pass"
+    ):
         checks.dataset_instances("cup_on_paper", old)
     assert checks.dataset_instances("cup_on_paper", old, load_instances(tmp_path / "mine.yaml"))["my_mug"]
 
@@ -78,7 +91,9 @@ def test_a_moved_or_changed_mesh_is_one_line(tmp_path) -> None:
     path = _dataset(tmp_path, instance_record(load_instances(_user_file(tmp_path))))
     mesh = tmp_path / "mug.obj"
     mesh.write_text(mesh.read_text() + "# edited\n")
-    with pytest.raises(TaskError, match="mesh of instance 'my_mug' .* changed since the dataset was collected") as info:
+    with pytest.raises(
+        TaskError, match="mesh of instance 'my_mug' .* changed since the dataset was collected"
+    ) as info:
         dataset_instances(path)
     assert "\n" not in str(info.value)
     mesh.rename(tmp_path / "elsewhere.obj")
@@ -95,7 +110,9 @@ def test_a_run_keeps_the_datasets_instances_as_a_file(tmp_path) -> None:
     written = save_run_instances(load_dataset(carrying), run)
     assert written == run_instances_file(run) and load_instances(written)["my_mug"].is_mesh
     assert save_run_instances(load_dataset(_dataset(tmp_path, None)), tmp_path / "old_run") is None
-    own = load_instances(tmp_path / "mine.yaml")  # the record is the task's own file unchanged: nothing to keep
+    own = load_instances(
+        tmp_path / "mine.yaml"
+    )  # the record is the task's own file unchanged: nothing to keep
     assert save_run_instances(carrying, tmp_path / "plain_run", task_instances=own) is None
     assert save_run_instances(carrying, tmp_path / "given", tmp_path / "mine.yaml", task_instances=own)
     assert run_instances_file(tmp_path / "old_run") is None
