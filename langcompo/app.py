@@ -70,11 +70,13 @@ def tasks() -> None:
 def collect(
     task: str = typer.Argument(..., help="Task name (see `langcompo tasks`)."),
     demos: int = typer.Option(20, "--demos", "-n", help="Number of successful demonstrations."),
-    split: str = typer.Option("train", help="train (boundary-covering layouts) or unseen (uniform, unseen instances)."),
+    split: str = typer.Option(
+        "train", help="train (boundary-covering layouts) or unseen (uniform, unseen instances)."),
     seed: int = typer.Option(0, help="Seed of the layouts and episodes."),
     out_path: Path = typer.Option(..., "--out", help="HDF5 file to write."),
     overwrite: bool = typer.Option(False, help="Replace an existing file."),
-    uniform: bool = typer.Option(False, help="Uniform positions even for the train split (held-out scenes of training objects)."),
+    uniform: bool = typer.Option(
+        False, help="Uniform positions even for the train split (held-out scenes of training objects)."),
     instances: Path | None = InstancesOpt,
 ) -> None:
     """Record demonstrations into one HDF5 file (resumable; refuses to overwrite unless asked)."""
@@ -124,11 +126,16 @@ def demo(
 def train(
     task: str = typer.Argument(..., help="Task name."),
     data: Path = typer.Option(..., "--data", help="Training dataset from `langcompo collect`."),
-    out_dir: Path = typer.Option(..., "--out", help="Run folder (resumed if it holds an unfinished run with the same settings)."),
-    perception: str = typer.Option("segmenter", help="segmenter (prompts -> colorized images) or rgb (images + coarse masks)."),
-    segmenter: str = typer.Option("embedded", help="Backend that segments the demonstration images: embedded, grounded-sam, oracle."),
+    out_dir: Path = typer.Option(
+        ..., "--out", help="Run folder (resumed if it holds an unfinished run with the same settings)."),
+    perception: str = typer.Option(
+        "segmenter", help="segmenter (prompts -> colorized images) or rgb (images + coarse masks)."),
+    segmenter: str = typer.Option(
+        "embedded", help="Backend that segments the demonstration images: embedded, grounded-sam, oracle."),
     seed: int = typer.Option(0, help="Training seed."),
-    config: Path | None = typer.Option(None, help="A JSON PipelineConfig, possibly partial: fields it does not name (nested ones too) keep the task's defaults."),
+    config: Path | None = typer.Option(
+        None, help="A JSON PipelineConfig, possibly partial: fields it does not name (nested ones too) keep "
+             "the task's defaults."),
     instances: Path | None = typer.Option(
         None, "--instances", help="Instance YAML of the dataset's objects (default: the definitions it carries)."),
 ) -> None:
@@ -147,12 +154,17 @@ def train(
 
 @app.command()
 def generate(
-    image: Path | None = typer.Argument(None, help="Scene image (PNG/JPEG), the task camera's view (2-D models)."),
-    scan: Path | None = typer.Option(None, "--scan", help="A fused point cloud (.ply, or .npz with points [P, 3]) in place of an image (3-D models)."),
-    prompt: list[str] = typer.Option(None, "--prompt", "-p", help="One prompt per object slot, in the task's slot order."),
+    image: Path | None = typer.Argument(
+        None, help="Scene image (PNG/JPEG), the task camera's view (2-D models)."),
+    scan: Path | None = typer.Option(
+        None, "--scan", help="A fused point cloud (.ply, or .npz with points [P, 3]) in place of an image "
+             "(3-D models)."),
+    prompt: list[str] = typer.Option(
+        None, "--prompt", "-p", help="One prompt per object slot, in the task's slot order."),
     instruction: str | None = InstructionOpt,
     model: Path = typer.Option(..., "--model", help="A run folder from `langcompo train`."),
-    segmenter: str | None = typer.Option(None, help="embedded, grounded-sam (oracle needs a live scene: use execute)."),
+    segmenter: str | None = typer.Option(
+        None, help="embedded, grounded-sam (oracle needs a live scene: use execute)."),
     out_dir: Path = typer.Option(..., "--out", help="Folder for the trajectory, images and panel."),
     as_json: bool = typer.Option(False, "--json", help="Print the trajectory JSON on stdout."),
 ) -> None:
@@ -206,9 +218,12 @@ def execute(
     instruction: str | None = InstructionOpt,
     segmenter: str | None = typer.Option(None, help="embedded, grounded-sam or oracle."),
     video: Path | None = typer.Option(None, help="Write an mp4 of the rollout (single episode)."),
-    out_dir: Path | None = typer.Option(None, "--out", help="Also write the generation's files (single episode) or results.json."),
+    out_dir: Path | None = typer.Option(
+        None, "--out", help="Also write the generation's files (single episode) or results.json."),
     instances: Path | None = InstancesOpt,
-    uniform: bool = typer.Option(False, help="Uniform positions even for the train split (novel configurations of the training objects)."),
+    uniform: bool = typer.Option(
+        False, help="Uniform positions even for the train split (novel configurations of the training "
+             "objects)."),
 ) -> None:
     """Generate for simulated scenes (photographed; scanned for 3-D models) and run them in ManiSkill; report success."""
     from langcompo.pipeline import Run, execute_many
@@ -240,9 +255,12 @@ def segment_cmd(
     prompt: list[str] = typer.Option(..., "--prompt", "-p", help="One prompt per object."),
     out_dir: Path = typer.Option(..., "--out", help="Folder for colorized.png, mask_*.png and overlay.png."),
     segmenter: str = typer.Option("embedded", help="embedded or grounded-sam."),
-    keep_background: bool = typer.Option(False, help="Colorize on the original image instead of a plain background."),
-    weights: Path | None = typer.Option(None, help="Embedded segmenter checkpoint folder (default: the shipped one)."),
-    model_path: Path | None = typer.Option(None, "--model-path", help="grounded-sam: folder holding grounding-dino and sam model folders."),
+    keep_background: bool = typer.Option(
+        False, help="Colorize on the original image instead of a plain background."),
+    weights: Path | None = typer.Option(
+        None, help="Embedded segmenter checkpoint folder (default: the shipped one)."),
+    model_path: Path | None = typer.Option(
+        None, "--model-path", help="grounded-sam: folder holding grounding-dino and sam model folders."),
 ) -> None:
     """Segment an image with text prompts; write the colorized image, the masks and an overlay."""
     from langcompo.segment.command import segment_to_dir
@@ -282,7 +300,8 @@ def shell(
     model: Path = typer.Option(..., "--model", help="Run folder from `langcompo train`."),
     seed: int = typer.Option(0, help="Scene seed."),
     segmenter: str | None = typer.Option(None, help="embedded, grounded-sam or oracle."),
-    out_dir: Path | None = typer.Option(None, "--out", help="Folder for per-step files (default runs/shell/<time>)."),
+    out_dir: Path | None = typer.Option(
+        None, "--out", help="Folder for per-step files (default runs/shell/<time>)."),
     video: bool = typer.Option(True, help="Write an mp4 per execution."),
     instances: Path | None = InstancesOpt,
 ) -> None:
@@ -297,7 +316,8 @@ def shell(
 @app.command()
 def evaluate(
     task: str = typer.Argument(..., help="Task name (see `langcompo tasks`)."),
-    method: str = typer.Option("ours", help="ours, ours_no_gating, cnn_film, cnn_cnmp, diffusion_policy, dino_film."),
+    method: str = typer.Option(
+        "ours", help="ours, ours_no_gating, cnn_film, cnn_cnmp, diffusion_policy, dino_film."),
     demos: int = typer.Option(20, help="Training demonstrations (the first N of the task's training pool)."),
     seed: int = typer.Option(0, help="Training seed."),
     episodes: int = typer.Option(20, help="Unseen-instance scenes to execute."),
@@ -331,7 +351,8 @@ def sweep(
     workers: int = typer.Option(1, help="Local worker processes (one torch thread each)."),
     dino: Path | None = typer.Option(None, help="Local DINOv2 weights: adds the dino_film jobs."),
     task: list[str] = typer.Option([], "--task", help="Run only these of the manifest's tasks (repeatable)."),
-    report_only: bool = typer.Option(False, "--report-only", help="Only write the report of the jobs finished so far."),
+    report_only: bool = typer.Option(
+        False, "--report-only", help="Only write the report of the jobs finished so far."),
 ) -> None:
     """Run a sweep's jobs (idempotent, resumable) and write its report: Table I, JSON, plots."""
     from dataclasses import replace
@@ -357,12 +378,17 @@ app.add_typer(segmenter_app, name="segmenter")
 
 @segmenter_app.command("train")
 def segmenter_train(
-    out_dir: Path | None = typer.Option(None, "--out", help="Checkpoint folder (default: the shipped weights' folder)."),
-    scenes: int = typer.Option(2000, help="ManiSkill training scenes to render (cached under runs/segmenter)."),
+    out_dir: Path | None = typer.Option(
+        None, "--out", help="Checkpoint folder (default: the shipped weights' folder)."),
+    scenes: int = typer.Option(
+        2000, help="ManiSkill training scenes to render (cached under runs/segmenter)."),
     steps: int = typer.Option(2500, help="Training steps from scratch (the shipped weights: 2500)."),
-    finetune_steps: int = typer.Option(1000, help="Fine-tuning steps with hard negatives after them (the shipped weights: 1000; 0: none)."),
+    finetune_steps: int = typer.Option(
+        1000, help="Fine-tuning steps with hard negatives after them (the shipped weights: 1000; 0: none)."),
     seed: int = typer.Option(0),
-    threads: int = typer.Option(2, help="Torch threads: 2 take about 45 min on a quiet 2-core machine, 1 about twice as long (but less slowed by other jobs)."),
+    threads: int = typer.Option(
+        2, help="Torch threads: 2 take about 45 min on a quiet 2-core machine, 1 about twice as long (but "
+             "less slowed by other jobs)."),
 ) -> None:
     """Reproduce the shipped embedded segmenter: render scenes, train, fine-tune, evaluate on unseen instances."""
     from langcompo.pipeline import train_segmenter
@@ -377,7 +403,8 @@ def segmenter_evaluate(
     weights: Path | None = typer.Option(None, help="Checkpoint folder (default: the shipped weights)."),
     per_task: int = typer.Option(30, help="Unseen-instance scenes per task."),
     seed: int = typer.Option(1),
-    anchor_temperature: float | None = typer.Option(None, help="Override the weights' vocabulary-anchoring temperature (0: raw sentence embeddings)."),
+    anchor_temperature: float | None = typer.Option(
+        None, help="Override the weights' vocabulary-anchoring temperature (0: raw sentence embeddings)."),
 ) -> None:
     """mIoU (default and held-out phrasings, colour prompts) and absent-object rejection on unseen instances."""
     from dataclasses import replace
