@@ -17,13 +17,15 @@ from rich.table import Table
 from langcompo import checks
 from langcompo.errors import LangcompoError, print_error
 
-app = typer.Typer(add_completion=False, no_args_is_help=True, help="Compositional motion generation from a few demonstrations.")
+app = typer.Typer(add_completion=False, no_args_is_help=True,
+                  help="Compositional motion generation from a few demonstrations.")
 out = Console()
 err = Console(stderr=True)
 
-InstancesOpt = typer.Option(None, "--instances", help="A user's instance YAML in place of tasks/instances.yaml.")
-InstructionOpt = typer.Option(None, "--instruction", "-i",
-                              help='Plain English in place of --prompt, e.g. "put the red ball in the green box".')
+InstancesOpt = typer.Option(None, "--instances",
+                            help="A user's instance YAML in place of tasks/instances.yaml.")
+InstructionOpt = typer.Option(
+    None, "--instruction", "-i", help='Plain English in place of --prompt: "put the red ball in the box".')
 
 
 def _prompts(spec, prompt: list[str] | None, instruction: str | None) -> list[str] | None:
@@ -48,7 +50,8 @@ def doctor(render: bool = typer.Option(True, help="Also run a test render.")) ->
     checks = run_checks(render=render)
     table = Table("check", "ok", "detail")
     for c in checks:
-        table.add_row(c.name, "[green]yes[/]" if c.ok else "[red]no[/]", c.detail + (f"\n[yellow]fix:[/] {c.fix}" if c.fix else ""))
+        fix = f"\n[yellow]fix:[/] {c.fix}" if c.fix else ""
+        table.add_row(c.name, "[green]yes[/]" if c.ok else "[red]no[/]", c.detail + fix)
     out.print(table)
     if not all(c.ok for c in checks):
         raise typer.Exit(1)
@@ -62,7 +65,8 @@ def tasks() -> None:
     table = Table("task", "env", "slots (prompt)", "T", "demonstrator")
     for name in available_tasks():
         s = load_task(name)
-        table.add_row(name, s.env_id, ", ".join(f"{x.name} ({x.prompt})" for x in s.slots), str(s.T), s.demonstrator)
+        slots = ", ".join(f"{x.name} ({x.prompt})" for x in s.slots)
+        table.add_row(name, s.env_id, slots, str(s.T), s.demonstrator)
     out.print(table)
 
 
@@ -85,7 +89,8 @@ def collect(
     checks.instances_file(instances)
     report = run(task, demos, split, seed, out_path, overwrite, instances, uniform)
     resumed = f", resumed after {report.resumed_from}" if report.resumed_from else ""
-    out.print(f"wrote {report.demos} {task} demonstrations to {report.path} (dropped: {report.dropped or 'none'}{resumed})")
+    out.print(f"wrote {report.demos} {task} demonstrations to {report.path} "
+              f"(dropped: {report.dropped or 'none'}{resumed})")
 
 
 @app.command()
@@ -99,7 +104,8 @@ def replay(
 
     checks.instances_file(instances)
     report = run(dataset, limit, instances)
-    out.print(f"replayed {len(report.successes)} demonstrations: success {sum(report.successes)}/{len(report.successes)} ({report.rate:.2f})")
+    n = len(report.successes)
+    out.print(f"replayed {n} demonstrations: success {sum(report.successes)}/{n} ({report.rate:.2f})")
 
 
 @app.command()
@@ -116,8 +122,10 @@ def demo(
 
     report = run_demo(out_dir, video=video)
     out.print(f"segmenter: {report['segmenter']}; search {report['per_object_s']:.2f} s per object")
-    out.print(f"wrote {out_dir}/ (panel.png, trajectory.json, trajectory.npz{', rollout.mp4' if video else ''})")
-    out.print(f"execution in ManiSkill: {'[green]success[/]' if report['success'] else '[red]failure[/]'} ({report['seconds']:.1f} s)")
+    mp4 = ", rollout.mp4" if video else ""
+    out.print(f"wrote {out_dir}/ (panel.png, trajectory.json, trajectory.npz{mp4})")
+    mark = "[green]success[/]" if report["success"] else "[red]failure[/]"
+    out.print(f"execution in ManiSkill: {mark} ({report['seconds']:.1f} s)")
     if not report["success"]:
         raise typer.Exit(1)
 
@@ -137,14 +145,15 @@ def train(
         None, help="A JSON PipelineConfig, possibly partial: fields it does not name (nested ones too) keep "
              "the task's defaults."),
     instances: Path | None = typer.Option(
-        None, "--instances", help="Instance YAML of the dataset's objects (default: the definitions it carries)."),
+        None, "--instances", help="Instance YAML of the dataset's objects (default: the dataset's own)."),
 ) -> None:
     """Segment the demonstrations, train the scene model, relabel the latents, train the motion model."""
     from langcompo.pipeline import train as run_train
     from langcompo.sim.instance_record import save_run_instances
     from langcompo.sim.objects import load_instances
 
-    cfg = checks.train_config(task, data, config, perception, segmenter, seed)  # 3-D: no perception, segmenter
+    # 3-D tasks drop perception and segmenter
+    cfg = checks.train_config(task, data, config, perception, segmenter, seed)
     checks.dataset_instances(task, data, checks.instances_file(instances))
     run = run_train(task, data, out_dir, cfg)
     # <run>/instances.yaml (a user's instances only): execute, trial and shell rebuild scenes from it
@@ -168,35 +177,42 @@ def generate(
     out_dir: Path = typer.Option(..., "--out", help="Folder for the trajectory, images and panel."),
     as_json: bool = typer.Option(False, "--json", help="Print the trajectory JSON on stdout."),
 ) -> None:
-    """A prompt and an image in, a trajectory out (JSON + npz, colorized image, masks, panel); or a scan in (3-D models)."""
+    """A prompt and an image in, a trajectory out (JSON + npz, colorized image, masks, panel); or a scan in
+    (3-D models)."""
     from langcompo.pipeline import Run, load_image, write_generation
     from langcompo.segment import build_segmenter
 
     if (image is None) == (scan is None):
-        raise LangcompoError("give a scene image or --scan FILE, not both" if image else "give a scene image or --scan FILE")
+        both = ", not both" if image else ""
+        raise LangcompoError(f"give a scene image or --scan FILE{both}")
     run = Run.load(model)
     prompts = _prompts(run.spec, prompt, instruction)
     if scan is not None or run.volume:
         from langcompo.pipeline import generate_from_scan, load_scan_file, write_volume_generation
 
         if scan is None:
-            raise LangcompoError(f"{model} is a 3-D model of {run.task}: generate from a scan with --scan FILE")
+            raise LangcompoError(f"{model} is a 3-D model of {run.task}: generate from a scan with "
+                                 "--scan FILE")
         result = generate_from_scan(run, load_scan_file(scan, run.spec))
         paths = write_volume_generation(out_dir, result, run.spec)
         if as_json:
             print(paths["trajectory.json"].read_text())
         else:
-            out.print(f"wrote {out_dir}/ (trajectory.json, trajectory.npz, scene.png); search {result.timings['per_object_s']:.2f} s per object")
+            per_object = result.timings["per_object_s"]
+            out.print(f"wrote {out_dir}/ (trajectory.json, trajectory.npz, scene.png); "
+                      f"search {per_object:.2f} s per object")
         return
     rgb, warning = load_image(image, tuple(run.header["image_size"]))
     if warning:
         err.print(f"warning: {warning}", markup=False)
     if run.config.perception == "rgb":
-        raise LangcompoError(f"{model} was trained on rgb images with dataset masks; generate from images needs a segmenter-trained run")
-    # A run whose demonstrations were segmented by the simulator's ground truth segments a plain image with text.
+        raise LangcompoError(f"{model} was trained on rgb images with dataset masks; generate from images "
+                             "needs a segmenter-trained run")
+    # A run whose demonstrations the simulator's ground truth segmented segments a plain image with text.
     name = segmenter or ("embedded" if run.config.segmenter == "oracle" else run.config.segmenter)
     if name == "oracle":
-        raise LangcompoError("the oracle segmenter needs the simulator's ground truth: use `langcompo execute --segmenter oracle`")
+        raise LangcompoError("the oracle segmenter needs the simulator's ground truth: "
+                             "use `langcompo execute --segmenter oracle`")
     seg = build_segmenter(name)
     prompts = prompts or run.spec.prompts
     result = run.generate(rgb, prompts, seg)
@@ -205,7 +221,8 @@ def generate(
         print(paths["trajectory.json"].read_text())
     else:
         t = result.timings
-        out.print(f"wrote {out_dir}/ (trajectory.json, trajectory.npz, panel.png); search {t['per_object_s']:.2f} s per object")
+        out.print(f"wrote {out_dir}/ (trajectory.json, trajectory.npz, panel.png); "
+                  f"search {t['per_object_s']:.2f} s per object")
 
 
 @app.command()
@@ -225,7 +242,7 @@ def execute(
         False, help="Uniform positions even for the train split (novel configurations of the training "
              "objects)."),
 ) -> None:
-    """Generate for simulated scenes (photographed; scanned for 3-D models) and run them in ManiSkill; report success."""
+    """Generate for simulated scenes (photographed; scanned for 3-D models), run them in ManiSkill, report."""
     from langcompo.pipeline import Run, execute_many
     from langcompo.sim.instance_record import run_instances_file
 
@@ -238,10 +255,13 @@ def execute(
     run = Run.load(model)
     prompts = _prompts(run.spec, prompt, instruction)
     instances = instances or run_instances_file(model)
-    report = execute_many(run, range(seed, seed + episodes), split, prompts, segmenter, instances, video, out_dir,
+    seeds = range(seed, seed + episodes)
+    report = execute_many(run, seeds, split, prompts, segmenter, instances, video, out_dir,
                           uniform=uniform or None)
     for row in report["episodes"]:
-        mark = "[green]success[/]" if row["success"] else ("[red]failure[/] (" + row["not_found"] + ")" if "not_found" in row else "[red]failure[/]")
+        mark = "[green]success[/]" if row["success"] else "[red]failure[/]"
+        if not row["success"] and "not_found" in row:
+            mark += f" ({row['not_found']})"
         out.print(f"{run.task} seed {row['seed']} ({split}): {mark} in {row['seconds']:.1f} s")
     if episodes > 1:
         out.print(f"success {report['successes']}/{episodes} = {report['success_rate']:.2f}")
@@ -286,7 +306,7 @@ def trial(
     video: bool = typer.Option(False, help="Write an mp4 per step."),
     instances: Path | None = InstancesOpt,
 ) -> None:
-    """Scripted multi-object trials: per step segment the current scene, generate, execute; a table at the end."""
+    """Scripted multi-object trials: per step segment the scene, generate, execute; a table at the end."""
     from langcompo.sim.instance_record import run_instances_file
     from langcompo.trial import trial_command
 
@@ -331,8 +351,9 @@ def evaluate(
     from langcompo.evaluate.jobs import Job, SweepConfig, run_job
 
     try:
-        config = SweepConfig(name="evaluate", tasks=(task,), methods=(method,), train_sizes=(demos,), seeds=(seed,), episodes=episodes,
-                             heldout=heldout, segmenters=tuple(segmenter), dino_path=str(dino or ""), pool=max(50, demos))
+        config = SweepConfig(name="evaluate", tasks=(task,), methods=(method,), train_sizes=(demos,),
+                             seeds=(seed,), episodes=episodes, heldout=heldout, segmenters=tuple(segmenter),
+                             dino_path=str(dino or ""), pool=max(50, demos))
     except ValueError as exc:
         raise LangcompoError(str(exc)) from exc
     ensure_task_data(task, config.pool_size, heldout)
@@ -362,7 +383,8 @@ def sweep(
 
     config = SweepConfig.load(manifest)
     if dino is not None:
-        config = replace(config, dino_path=str(dino), methods=tuple(dict.fromkeys((*config.methods, "dino_film"))))
+        methods = tuple(dict.fromkeys((*config.methods, "dino_film")))
+        config = replace(config, dino_path=str(dino), methods=methods)
     root = out_dir or Path("runs/sweeps") / config.name
     if report_only:
         report = write_sweep_report(config, root)
@@ -390,11 +412,12 @@ def segmenter_train(
         2, help="Torch threads: 2 take about 45 min on a quiet 2-core machine, 1 about twice as long (but "
              "less slowed by other jobs)."),
 ) -> None:
-    """Reproduce the shipped embedded segmenter: render scenes, train, fine-tune, evaluate on unseen instances."""
+    """Reproduce the shipped embedded segmenter: render scenes, train, fine-tune, evaluate on unseen ones."""
     from langcompo.pipeline import train_segmenter
     from langcompo.segment.builder import DEFAULT_EMBEDDED_WEIGHTS
 
-    metrics = train_segmenter(out_dir or DEFAULT_EMBEDDED_WEIGHTS, scenes=scenes, steps=steps, seed=seed, finetune_steps=finetune_steps, threads=threads)
+    metrics = train_segmenter(out_dir or DEFAULT_EMBEDDED_WEIGHTS, scenes=scenes, steps=steps, seed=seed,
+                              finetune_steps=finetune_steps, threads=threads)
     out.print({k: round(v, 3) if isinstance(v, float) else v for k, v in metrics.items()})
 
 
@@ -406,7 +429,7 @@ def segmenter_evaluate(
     anchor_temperature: float | None = typer.Option(
         None, help="Override the weights' vocabulary-anchoring temperature (0: raw sentence embeddings)."),
 ) -> None:
-    """mIoU (default and held-out phrasings, colour prompts) and absent-object rejection on unseen instances."""
+    """mIoU (default and held-out phrasings, colour prompts), absent-object rejection, on unseen instances."""
     from dataclasses import replace
 
     from langcompo.pipeline import segmenter_eval_scenes
@@ -416,7 +439,8 @@ def segmenter_evaluate(
     seg = build_segmenter("embedded", **({"weights": weights} if weights else {}))
     if anchor_temperature is not None:
         seg.config = replace(seg.config, anchor_temperature=anchor_temperature)
-    metrics = evaluate_segmenter(seg, segmenter_eval_scenes(per_task, seed), num_scenes=per_task * 3, seed=seed)
+    scenes = segmenter_eval_scenes(per_task, seed)
+    metrics = evaluate_segmenter(seg, scenes, num_scenes=per_task * 3, seed=seed)
     out.print({k: round(v, 3) if isinstance(v, float) else v for k, v in metrics.items()})
 
 
