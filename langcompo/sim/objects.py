@@ -25,6 +25,7 @@ import numpy as np
 import yaml
 
 from langcompo.errors import TaskError
+from langcompo.resources import default_instances
 
 CATEGORIES = ("ball", "box", "cup", "paper", "bowl", "cube", "cylinder")
 # Categories of one task's own instance file (``tasks/instances_drawer.yaml``): a closed carton
@@ -146,7 +147,7 @@ class InstanceSet:
             raise TaskError(f"unknown object instance {instance_id!r} in {self.source}") from None
 
 
-DEFAULT_INSTANCES = Path(__file__).resolve().parents[2] / "tasks" / "instances.yaml"
+DEFAULT_INSTANCES = default_instances()
 
 
 def load_instances(path: str | Path | None = None) -> InstanceSet:
@@ -170,7 +171,10 @@ def load_instances(path: str | Path | None = None) -> InstanceSet:
         if iid in instances:
             raise TaskError(f"instance file {path}: duplicate id {iid!r}")
         if "mesh" in entry:
-            entry = _mesh_params(iid, path.parent, entry)
+            try:
+                entry = _mesh_params(iid, path.parent, entry)
+            except TaskError as exc:
+                raise TaskError(f"{path}: {exc}") from None
         try:
             color = tuple(float(c) for c in entry.pop("color"))
             inst = ObjectInstance(
@@ -183,6 +187,10 @@ def load_instances(path: str | Path | None = None) -> InstanceSet:
             )
         except KeyError as exc:
             raise TaskError(f"instance {iid!r} in {path}: missing field {exc.args[0]!r}") from None
+        except (TypeError, ValueError):
+            raise TaskError(f"instance {iid!r} in {path}: color must be three numbers in [0, 1]") from None
+        except TaskError as exc:
+            raise TaskError(f"{path}: {exc}") from None
         instances[iid] = inst
     return InstanceSet(instances, str(path), hashlib.sha256(text.encode()).hexdigest()[:16])
 
