@@ -109,6 +109,7 @@ def sample_layouts(
     pools: list[list[ObjectInstance]] = []
     for slot in spec.slots:
         pool = instances.select(slot.categories, split)
+        pool = [i for i in pool if not slot.colors or i.color_name in slot.colors]
         if not pool:
             raise TaskError(f"task {spec.name}: no {split} instances of {'/'.join(slot.categories)} in {instances.source}")
         pools.append(pool)
@@ -127,12 +128,17 @@ def sample_layouts(
         designs.append(d)
     for s, axis in lines.items():
         designs[s] = _line_design(n, rng, axis, [d for d in designs if d is not None])
+    # Training instances: slot s takes digit s of k in the mixed radix of the pool sizes, so the
+    # first prod(sizes) demonstrations hold every combination (cup_stacking: both cups' sizes at
+    # both ends); with one multi-instance slot this is k % len(pool).
+    radix = np.cumprod([1, *[len(p) for p in pools[:-1]]])
     layouts = []
     for k in range(n):
         placements: list[Placement] = []
         for s, slot in enumerate(spec.slots):
             u = designs[s][k]
-            inst = pools[s][k % len(pools[s])] if split == "train" else pools[s][rng.integers(len(pools[s]))]
+            pool = pools[s]
+            inst = pool[(k // radix[s]) % len(pool)] if split == "train" else pool[rng.integers(len(pool))]
             for _ in range(max_tries):  # slots whose ranges overlap (stock tasks) must not collide
                 x = float(slot.x[0] + u[0] * (slot.x[1] - slot.x[0]))
                 y = float(slot.y[0] + u[1] * (slot.y[1] - slot.y[0]))

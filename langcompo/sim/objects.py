@@ -30,6 +30,9 @@ CATEGORIES = ("ball", "box", "cup", "paper", "bowl", "cube", "cylinder")
 # Categories of one task's own instance file (``tasks/instances_drawer.yaml``): a closed carton
 # (a dynamic cuboid) and a cabinet with a drawer (an articulation built by langcompo.sim.drawer).
 TASK_CATEGORIES = ("carton", "cabinet")
+# Fixtures of the paper's simulation tasks (``tasks/instances_paper.yaml``, built by
+# langcompo.sim.paper_envs): a wall with one opening, a flat goal marker, a platform.
+PAPER_CATEGORIES = ("wall", "goal", "platform")
 SPLITS = ("train", "unseen")
 
 # Required shape parameters per category (metres); mesh instances derive them from their bounds.
@@ -43,6 +46,9 @@ SHAPE_PARAMS: dict[str, tuple[str, ...]] = {
     "cylinder": ("radius", "half_height"),
     "carton": ("half_x", "half_y", "half_z"),
     "cabinet": ("bay_width", "depth", "height", "max_opening"),
+    "wall": ("half_length", "thickness", "height", "opening"),
+    "goal": ("radius",),
+    "platform": ("half_x", "half_y", "height"),
 }
 
 # Which categories are picked up (dynamic) and which are fixed targets (kinematic).
@@ -61,8 +67,8 @@ class ObjectInstance:
     params: dict[str, Any] = field(default_factory=dict, hash=False, compare=False)
 
     def __post_init__(self) -> None:
-        if self.category not in CATEGORIES + TASK_CATEGORIES:
-            known = ", ".join(CATEGORIES + TASK_CATEGORIES)
+        if self.category not in CATEGORIES + TASK_CATEGORIES + PAPER_CATEGORIES:
+            known = ", ".join(CATEGORIES + TASK_CATEGORIES + PAPER_CATEGORIES)
             raise TaskError(f"instance {self.id!r}: unknown category {self.category!r} (known: {known})")
         if self.split not in SPLITS:
             raise TaskError(f"instance {self.id!r}: split must be one of {SPLITS}, got {self.split!r}")
@@ -84,8 +90,12 @@ class ObjectInstance:
             return float(p["half_size"]) * math.sqrt(2)
         if self.category == "carton":
             return float(math.hypot(p["half_x"], p["half_y"]))
-        if self.category == "cabinet":  # a fixture: its task's slot ranges keep the others clear
+        if self.category in ("cabinet", "wall"):  # fixtures: their task's slot ranges keep the others clear
             return 0.0
+        if self.category == "goal":
+            return float(p["radius"])
+        if self.category == "platform":
+            return float(math.hypot(p["half_x"], p["half_y"]))
         raise AssertionError(self.category)
 
     @property
@@ -123,6 +133,9 @@ class ObjectInstance:
                 "paper": 0.002,
                 "carton": 2 * p.get("half_z", 0),
                 "cabinet": p.get("height", 0),
+                "wall": p.get("height", 0),
+                "goal": 0.002,
+                "platform": p.get("height", 0),
             }[self.category]
         )
 

@@ -40,7 +40,7 @@ def make_env(env_id: str, control_mode: str = "pd_ee_pose", **kwargs):
     import gymnasium as gym
     from mani_skill.utils.logging_utils import logger
 
-    from langcompo.sim import drawer, envs  # noqa: F401 - registers the environments
+    from langcompo.sim import drawer, envs, paper_envs  # noqa: F401 - registers the environments
 
     # "Requested render device sapien_cuda ... falling back to cpu" is expected on CPU machines.
     logger.setLevel(logging.ERROR)

@@ -33,6 +33,9 @@ class SlotSpec:
     role: str  # "pick" (grasped and moved) or "place" (the target)
     x: tuple[float, float]
     y: tuple[float, float]
+    # Colour names the slot's instances are drawn from (empty: any), for slots that share a
+    # category and are told apart by colour (cube_stacking's three cubes).
+    colors: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -106,6 +109,9 @@ class TaskSpec:
         data.pop("hold_steps")  # execution only: datasets and models stay valid when it changes
         if data.get("scan") is None:  # specs without a scan hash as they did before it existed
             data.pop("scan", None)
+        for slot in data["slots"]:  # likewise slots without a colour filter
+            if not slot["colors"]:
+                slot.pop("colors")
         return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16]
 
     def instances_path(self) -> Path:
@@ -131,6 +137,7 @@ def load_task(name: str) -> TaskSpec:
                 role=s["role"],
                 x=tuple(s["x"]),  # type: ignore[arg-type]
                 y=tuple(s["y"]),  # type: ignore[arg-type]
+                colors=tuple(s.get("colors", ())),
             )
             for s in data.pop("slots")
         )
