@@ -1,0 +1,16 @@
+# The paper's Table I, Cup Stacking column: its Low (20) and High (50) demonstration regimes, 3 training
+# seeds, MED on 10 unseen-instance demonstrations, success on 20 unseen-instance scenes.
+# `langcompo sweep tasks/sweeps/paper_table1_cup_stacking.yaml` (resumable; `--report-only` renders it).
+# A manifest's train_sizes and methods hold for all its tasks and methods, so each of the paper's
+# four tasks has its own manifest (their Low / High sizes differ), and ours / ours w/o gating run
+# at High too (the paper reports them at Low only: 6 of this manifest's 30 jobs are extra).
+# NFMP (Grid) and DINO-FiLM (no local weights) are not among the methods.
+name: paper_table1_cup_stacking
+tasks: [cup_stacking]
+methods: [ours, ours_no_gating, cnn_film, cnn_cnmp, diffusion_policy]
+train_sizes: [20, 50]
+pool: 50
+seeds: [0, 1, 2]
+episodes: 20
+heldout: 10
+segmenters: [oracle]
