@@ -17,7 +17,11 @@ from langcompo.types import GRIPPER_CLOSED, GRIPPER_OPEN
 
 REACH_Z = 0.022  # m: TCP height passing the walls and at the goal; the hand's collision bottom is 3.7 cm
 # above the TCP, so it clears a 5 cm wall and only the closed fingers pass through the openings
-WALL_CLEARANCE = 0.05  # m: waypoints this far (in y) on either side of a wall's centre line
+# m: waypoints this far (in y) on either side of a wall's centre line, so that a wall's 1 cm half
+# thickness and the closed fingers' 2 cm half extent in y leave 2 cm before the TCP turns towards
+# the next opening. At half of it, ours (10 demonstrations) touched the first wall's opening edge
+# in 3 of 20 unseen scenes, the TCP 2-3 cm past the wall when it turned (bench/paper_tasks.py).
+WALL_CLEARANCE = 0.05
 WITHDRAW_Z = 0.17  # m: height of the first move, over the first wall
 WALL_PHASES = ("withdraw", "descend", "pass_1", "shift", "pass_2", "reach")
 PICK_PLACE = ("approach", "descend", "grasp", "lift", "transport", "lower", "release", "retreat")
@@ -69,8 +73,8 @@ def wall_plan(
     waypoints = {
         "withdraw": np.array([wall_1[0], before, WITHDRAW_Z]),
         "descend": np.array([wall_1[0], before, REACH_Z]),
-        "pass_1": np.array([wall_1[0], y1 + WALL_CLEARANCE / 2, REACH_Z]),
-        "shift": np.array([wall_2[0], y2 - WALL_CLEARANCE / 2, REACH_Z]),
+        "pass_1": np.array([wall_1[0], y1 + WALL_CLEARANCE, REACH_Z]),
+        "shift": np.array([wall_2[0], y2 - WALL_CLEARANCE, REACH_Z]),
         "pass_2": np.array([wall_2[0], y2 + WALL_CLEARANCE, REACH_Z]),
         "reach": np.array([goal[0], goal[1], REACH_Z]),
     }
