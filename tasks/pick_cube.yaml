@@ -5,8 +5,10 @@ env_id: LangcompoPickCube-v1
 description: ManiSkill PickCube-v1 - pick the red cube and move it to the green goal marker.
 demonstrator: mplib
 slots:
-  - {name: cube, categories: [cube], prompt: cube, role: pick, x: [-0.1, 0.1], y: [-0.1, 0.1]}
-  - {name: goal, categories: [ball], prompt: green sphere, role: place, x: [-0.1, 0.1], y: [-0.1, 0.1]}
+# ManiSkill draws the cube's turn uniformly (a cube repeats every 90 degrees: +-45 covers it) and the
+# goal's centre height in [0.02, 0.32] m; the training layouts cover both ranges' corners.
+  - {name: cube, categories: [cube], prompt: cube, role: pick, x: [-0.1, 0.1], y: [-0.1, 0.1], yaw: [-0.785398, 0.785398]}
+  - {name: goal, categories: [ball], prompt: green sphere, role: place, x: [-0.1, 0.1], y: [-0.1, 0.1], z: [0.02, 0.32]}
 phases: {reach: 20, grasp: 12, close: 6, move: 30}
 settle_steps: 10
 camera: {width: 128, height: 128}

@@ -6,8 +6,9 @@ env_id: LangcompoStackCube-v1
 description: ManiSkill StackCube-v1 - stack the red cube on the green cube.
 demonstrator: mplib
 slots:
-  - {name: cube_a, categories: [cube], prompt: red cube, role: pick, x: [-0.1, 0.1], y: [-0.2, 0.2]}
-  - {name: cube_b, categories: [cube], prompt: green cube, role: place, x: [-0.1, 0.1], y: [-0.2, 0.2]}
+# Both cubes turn uniformly in ManiSkill (every 90 degrees the same cube: +-45 covers it).
+  - {name: cube_a, categories: [cube], prompt: red cube, role: pick, x: [-0.1, 0.1], y: [-0.2, 0.2], yaw: [-0.785398, 0.785398]}
+  - {name: cube_b, categories: [cube], prompt: green cube, role: place, x: [-0.1, 0.1], y: [-0.2, 0.2], yaw: [-0.785398, 0.785398]}
 phases: {reach: 20, grasp: 12, close: 6, lift: 12, align: 24, open: 6}
 settle_steps: 10
 camera: {width: 128, height: 128}

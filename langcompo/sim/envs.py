@@ -235,7 +235,8 @@ class StockTaskMixin(SceneCameraMixin):
         self._apply_layout(options, self.slot_actors)
 
     def _apply_layout(self, options: dict, actors: list[Any]) -> None:
-        """Move the task's objects to the xy of ``options['layout']`` (heights and yaw unchanged)."""
+        """Move the task's objects to the xy of ``options['layout']``, and to its height and yaw
+        where the layout sets them (else ManiSkill's own draw of them stays)."""
         layout = options.get("layout")
         if layout is None:
             return
@@ -243,8 +244,12 @@ class StockTaskMixin(SceneCameraMixin):
             layout = Layout.from_json(layout)
         self.layout = layout
         for actor, place in zip(actors, layout.slots):
-            pose = actor.pose.raw_pose.clone()
+            pose = actor.pose.raw_pose.clone()  # [1, 7]: position, quaternion (w, x, y, z)
             pose[:, 0], pose[:, 1] = place.x, place.y
+            if place.z is not None:
+                pose[:, 2] = place.z
+            if place.yaw is not None:  # a turn about the world z axis, as ManiSkill draws it
+                pose[:, 3:] = torch.tensor([np.cos(place.yaw / 2), 0.0, 0.0, np.sin(place.yaw / 2)])
             actor.set_pose(Pose.create_from_pq(pose[:, :3], pose[:, 3:]))
 
 

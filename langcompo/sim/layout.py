@@ -8,6 +8,12 @@ of training latents cannot reach configurations outside their hull. A slot whose
 (one axis a single point, like the drawer's opening) instead spreads its first four points evenly
 along the line, ends first: its corners would hold only the two ends. The unseen split draws
 uniformly from the whole range.
+
+A slot with ``z`` or ``yaw`` ranges (the stock tasks: PickCube's goal height, the cubes' turn) is
+designed in those dimensions too for the train split: the corners of its whole (x, y, z/yaw) box
+come first, the first four being the xy corners with the extra coordinate balanced against x and
+y, the next four the same xy corners with it flipped. The unseen split leaves them unset
+(``None``): the env then draws them as ManiSkill does, so the test scenes are ManiSkill's own.
 """
 
 from __future__ import annotations
@@ -26,9 +32,18 @@ from langcompo.sim.spec import TaskSpec
 
 @dataclass(frozen=True)
 class Placement:
+    """One object's place: its instance, centre x/y (metres), and optionally its centre height and yaw
+    (radians about z); ``None`` leaves those to the env."""
+
     instance: str
     x: float
     y: float
+    z: float | None = None
+    yaw: float | None = None
+
+    def to_dict(self) -> dict:
+        """The fields, without unset z/yaw (a layout of a task without them reads as it always did)."""
+        return {k: v for k, v in asdict(self).items() if v is not None or k not in ("z", "yaw")}
 
 
 @dataclass(frozen=True)
@@ -39,7 +54,7 @@ class Layout:
     distractors: tuple[Placement, ...] = ()
 
     def to_json(self) -> str:
-        return json.dumps(asdict(self))
+        return json.dumps({"slots": [p.to_dict() for p in self.slots], "distractors": [p.to_dict() for p in self.distractors]})
 
     @classmethod
     def from_json(cls, text: str) -> "Layout":
@@ -47,16 +62,32 @@ class Layout:
         return cls(tuple(Placement(**p) for p in data["slots"]), tuple(Placement(**p) for p in data["distractors"]))
 
 
-def _unit_design(n: int, rng: np.random.Generator, boundary_first: bool) -> np.ndarray:
-    """``n`` points in [0, 1]^2: corners then a jittered grid (train), or uniform (unseen)."""
+XY_CORNERS = np.array([[0.0, 0.0], [1.0, 1.0], [0.0, 1.0], [1.0, 0.0]])
+
+
+def _corners(dims: int) -> np.ndarray:
+    """The 2^dims corners of [0, 1]^dims in blocks of four: each block is :data:`XY_CORNERS` in x/y,
+    and every further coordinate is x XOR y (uncorrelated with x and y within the block), flipped
+    by the block's index bits so that all corners appear."""
+    blocks = []
+    parity = np.logical_xor(XY_CORNERS[:, 0], XY_CORNERS[:, 1]).astype(float)  # [4]
+    for b in range(2 ** (dims - 2)):
+        flips = [(b >> j) & 1 for j in range(dims - 2)]
+        extra = [np.abs(parity - f) for f in flips]
+        blocks.append(np.column_stack([XY_CORNERS, *extra]) if extra else XY_CORNERS)
+    return np.concatenate(blocks)
+
+
+def _unit_design(n: int, rng: np.random.Generator, boundary_first: bool, dims: int = 2) -> np.ndarray:
+    """``n`` points in [0, 1]^dims: corners then a jittered grid (train), or uniform (unseen, x/y only)."""
     if not boundary_first:
         return rng.uniform(0.0, 1.0, size=(n, 2))
-    corners = np.array([[0.0, 0.0], [1.0, 1.0], [0.0, 1.0], [1.0, 0.0]])
-    points = [corners[: min(n, 4)]]
+    corners = _corners(dims)
+    points = [corners[: min(n, len(corners))]]
     rest = n - len(points[0])
     if rest > 0:
-        g = math.ceil(math.sqrt(rest))
-        cells = np.array([(i, j) for i in range(g) for j in range(g)], dtype=float)
+        g = math.ceil(rest ** (1.0 / dims) - 1e-9)
+        cells = np.array(list(itertools.product(range(g), repeat=dims)), dtype=float)
         cells = cells[rng.permutation(len(cells))[:rest]]
         points.append((cells + rng.uniform(0.15, 0.85, size=cells.shape)) / g)
     return np.concatenate(points)
@@ -121,9 +152,10 @@ def sample_layouts(
             lines[s] = flat.index(False)
             designs.append(None)
             continue
-        d = _unit_design(n, rng, boundary_first=boundary_first)
+        d = _unit_design(n, rng, boundary_first=boundary_first, dims=2 + len(slot.extra_ranges))
         if boundary_first:
-            d[: min(n, 4)] = np.roll(d[: min(n, 4)], s, axis=0)
+            for start in range(0, min(n, 2 ** (2 + len(slot.extra_ranges))), 4):  # each block of corners
+                d[start : min(n, start + 4)] = np.roll(d[start : min(n, start + 4)], s, axis=0)
         designs.append(d)
     for s, axis in lines.items():
         designs[s] = _line_design(n, rng, axis, [d for d in designs if d is not None])
@@ -138,8 +170,9 @@ def sample_layouts(
                 y = float(slot.y[0] + u[1] * (slot.y[1] - slot.y[0]))
                 if all(math.hypot(x - p.x, y - p.y) > inst.footprint + instances[p.instance].footprint + 0.02 for p in placements):
                     break
-                u = rng.uniform(0.0, 1.0, size=2)
-            placements.append(Placement(inst.id, x, y))
+                u = np.concatenate([rng.uniform(0.0, 1.0, size=2), u[2:]])  # keep z/yaw: they do not collide
+            extra = {name: float(r[0] + v * (r[1] - r[0])) for (name, r), v in zip(slot.extra_ranges, u[2:])}
+            placements.append(Placement(inst.id, x, y, **extra))
         distractors = _sample_distractors(spec, instances, split, placements, rng, max_tries)
         layouts.append(Layout(tuple(placements), tuple(distractors)))
     return layouts

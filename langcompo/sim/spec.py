@@ -25,7 +25,12 @@ TASKS_DIR = Path(__file__).resolve().parents[2] / "tasks"
 
 @dataclass(frozen=True)
 class SlotSpec:
-    """An object slot. ``x``/``y`` are the world-frame ranges (metres) its centre is drawn from."""
+    """An object slot. ``x``/``y`` are the world-frame ranges (metres) its centre is drawn from.
+
+    ``z`` (metres, the centre's height) and ``yaw`` (radians about the world z axis) are optional
+    ranges for slots whose env lets a layout set them (ManiSkill's stock tasks: PickCube's goal in
+    the air, the cubes' turn); without them the object rests on the table as the env builds it.
+    """
 
     name: str
     categories: tuple[str, ...]
@@ -33,6 +38,13 @@ class SlotSpec:
     role: str  # "pick" (grasped and moved) or "place" (the target)
     x: tuple[float, float]
     y: tuple[float, float]
+    z: tuple[float, float] | None = None
+    yaw: tuple[float, float] | None = None
+
+    @property
+    def extra_ranges(self) -> list[tuple[str, tuple[float, float]]]:
+        """The optional ranges this slot sets beyond x/y, in a fixed order (z, then yaw)."""
+        return [(name, r) for name, r in (("z", self.z), ("yaw", self.yaw)) if r is not None]
 
 
 @dataclass(frozen=True)
@@ -104,6 +116,10 @@ class TaskSpec:
         """A short hash of the spec, stored in datasets and models to detect a changed task."""
         data = asdict(self)
         data.pop("hold_steps")  # execution only: datasets and models stay valid when it changes
+        for slot in data["slots"]:  # slots without z/yaw ranges hash as they did before those existed
+            for key in ("z", "yaw"):
+                if slot[key] is None:
+                    slot.pop(key)
         if data.get("scan") is None:  # specs without a scan hash as they did before it existed
             data.pop("scan", None)
         return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16]
@@ -131,6 +147,8 @@ def load_task(name: str) -> TaskSpec:
                 role=s["role"],
                 x=tuple(s["x"]),  # type: ignore[arg-type]
                 y=tuple(s["y"]),  # type: ignore[arg-type]
+                z=tuple(s["z"]) if "z" in s else None,  # type: ignore[arg-type]
+                yaw=tuple(s["yaw"]) if "yaw" in s else None,  # type: ignore[arg-type]
             )
             for s in data.pop("slots")
         )
@@ -145,8 +163,10 @@ def load_task(name: str) -> TaskSpec:
     for slot in spec.slots:
         if slot.role not in ("pick", "place"):
             raise TaskError(f"task {name}: slot {slot.name!r} has role {slot.role!r}, expected pick or place")
-        if slot.x[0] > slot.x[1] or slot.y[0] > slot.y[1]:
+        if slot.x[0] > slot.x[1] or slot.y[0] > slot.y[1] or any(r[0] > r[1] for _, r in slot.extra_ranges):
             raise TaskError(f"task {name}: slot {slot.name!r} has an empty position range")
+        if slot.extra_ranges and spec.demonstrator != "mplib":
+            raise TaskError(f"task {name}: slot {slot.name!r}: z/yaw ranges are set only by ManiSkill's stock task envs")
     if spec.hold_steps < 0:
         raise TaskError(f"task {name}: hold_steps must be >= 0")
     if spec.demonstrator not in ("scripted", "mplib"):
