@@ -128,6 +128,21 @@ def _resample(pos: np.ndarray, quat: np.ndarray, n: int) -> tuple[np.ndarray, np
     return out_p, out_q
 
 
+def _settled_success(env, hold, steps: int) -> bool:
+    """ManiSkill's success at the solution's end, or after ``steps`` more steps holding its last action.
+
+    PlaceSphere's solution ends the moment the gripper opens, with the sphere still rolling into
+    the bin (``is_obj_static`` false in every one of 6 seeds); the executor settles as long.
+    """
+    if bool(env.unwrapped.evaluate()["success"][0]):
+        return True
+    if hold is None:
+        return False
+    for _ in range(steps):
+        env.step(hold)
+    return bool(env.unwrapped.evaluate()["success"][0])
+
+
 def record_mplib(plan_env, spec: TaskSpec, layout: Layout, seed: int) -> Attempt:
     """Run ManiSkill's motion-planning solution for a stock task and time-align it.
 
@@ -138,9 +153,9 @@ def record_mplib(plan_env, spec: TaskSpec, layout: Layout, seed: int) -> Attempt
     """
     import gymnasium as gym
     from mani_skill.examples.motionplanning.panda import motionplanner as mp
-    from mani_skill.examples.motionplanning.panda.solutions import solvePickCube, solveStackCube
+    from mani_skill.examples.motionplanning.panda.solutions import solvePickCube, solvePlaceSphere, solveStackCube
 
-    solve = {"pick_cube": solvePickCube, "stack_cube": solveStackCube}[spec.name]
+    solve = {"pick_cube": solvePickCube, "stack_cube": solveStackCube, "place_sphere": solvePlaceSphere}[spec.name]
 
     class _LayoutReset(gym.Wrapper):
         def reset(self, *, seed=None, options=None):  # the solutions reset the env themselves
@@ -152,6 +167,7 @@ def record_mplib(plan_env, spec: TaskSpec, layout: Layout, seed: int) -> Attempt
     obj_pos = env.unwrapped.object_positions()
     moves: list[tuple[str, list[np.ndarray], list[np.ndarray], float]] = []
     solver = mp.PandaArmMotionPlanningSolver
+    last_action: list = [None]  # the solution's last action, held while the scene settles
     originals = {name: getattr(solver, name) for name in ("follow_path", "open_gripper", "close_gripper")}
     own = {name for name in originals if name in vars(solver)}
 
@@ -162,6 +178,7 @@ def record_mplib(plan_env, spec: TaskSpec, layout: Layout, seed: int) -> Attempt
             step = self.env.step
 
             def recording_step(action):
+                last_action[0] = action
                 out = step(action)
                 p, q = tcp_pose(self.env)
                 poses[0].append(p)
@@ -192,7 +209,7 @@ def record_mplib(plan_env, spec: TaskSpec, layout: Layout, seed: int) -> Attempt
     expected = ["grip" if n in ("close", "open") else "move" for n in spec.phases]
     if kinds != expected:
         return Attempt(None, "phase structure differs")
-    if not bool(env.unwrapped.evaluate()["success"][0]):
+    if not _settled_success(env, last_action[0], spec.settle_steps):
         return Attempt(None, "failed")
     pos, quat, grip, phases = [], [], [], []
     for (name, ps, qs, g), (phase, n) in zip(moves, spec.phases.items()):

@@ -3,9 +3,9 @@
 ``LangcompoBallInBox-v1``, ``LangcompoCupOnPaper-v1`` and ``LangcompoPickToBowl-v1`` are built
 here from the spec's slots and the instance file; the scene is rebuilt on every reset
 (``reconfiguration_freq=1``) from a :class:`~langcompo.sim.layout.Layout` passed as
-``options={"layout": ...}`` or drawn from the episode seed. ``LangcompoPickCube-v1`` and
-``LangcompoStackCube-v1`` are ManiSkill's own tasks and success criteria, subclassed only to add
-the scene camera (and, for PickCube, to show the goal marker in it, without which no image-based
+``options={"layout": ...}`` or drawn from the episode seed. ``LangcompoPickCube-v1``,
+``LangcompoStackCube-v1`` and ``LangcompoPlaceSphere-v1`` are ManiSkill's own tasks and success
+criteria, subclassed only to add the scene camera (and, for PickCube, to show the goal marker in it, without which no image-based
 method can know the goal).
 
 Every env has a fixed ``scene_camera``; :func:`capture_scene` renders it with the robot hidden
@@ -23,6 +23,7 @@ import sapien
 import torch
 from mani_skill.envs.sapien_env import BaseEnv
 from mani_skill.envs.tasks.tabletop.pick_cube import PickCubeEnv
+from mani_skill.envs.tasks.tabletop.place_sphere import PlaceSphereEnv
 from mani_skill.envs.tasks.tabletop.stack_cube import StackCubeEnv
 from mani_skill.sensors.camera import CameraConfig
 from mani_skill.utils import sapien_utils
@@ -274,6 +275,17 @@ class LangcompoStackCubeEnv(StockTaskMixin, StackCubeEnv):
     def _load_scene(self, options: dict) -> None:
         super()._load_scene(options)
         self.slot_actors = [self.cubeA, self.cubeB]
+
+
+@register_env("LangcompoPlaceSphere-v1", max_episode_steps=50)
+class LangcompoPlaceSphereEnv(StockTaskMixin, PlaceSphereEnv):
+    """ManiSkill's PlaceSphere-v1 (the blue sphere into the shallow bin) with the scene camera."""
+
+    TASK = "place_sphere"
+
+    def _load_scene(self, options: dict) -> None:
+        super()._load_scene(options)
+        self.slot_actors = [self.obj, self.bin]
 
 
 @contextmanager

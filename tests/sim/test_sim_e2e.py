@@ -10,6 +10,7 @@ import pytest
 import langcompo.sim.collect as collect_mod
 from langcompo.sim.collect import collect, replay
 from langcompo.sim.dataset import load_dataset
+from langcompo.sim.layout import Layout
 from langcompo.sim.spec import load_task
 
 pytestmark = pytest.mark.sim
@@ -115,3 +116,20 @@ def test_unreadable_mesh_is_a_task_error(tmp_path):
     )
     with pytest.raises(TaskError, match="unreadable mesh"):
         load_instances(tmp_path / "mine.yaml")
+
+
+def test_place_sphere_demos_come_from_maniskills_own_solution(tmp_path):
+    path = tmp_path / "ps.h5"
+    collect("place_sphere", 2, "train", 0, path)
+    ds = load_dataset(path)
+    spec = load_task("place_sphere")
+    assert len(ds) == 2
+    for d in ds.demos:
+        assert d.T == spec.T and list(d.phases) == [0, 20, 32, 38, 50, 74]
+        assert (d.gripper[:32] > 0).all() and (d.gripper[32:74] < 0).all() and (d.gripper[74:] > 0).all()
+        assert d.true_masks().any(axis=(1, 2)).all()  # the scene camera shows the sphere and the bin
+    # the first layout is a corner of both slots' ranges, and the demo starts there
+    first = Layout.from_json(ds.layouts[0])
+    assert first.slots[0].x in spec.slots[0].x and first.slots[1].x in spec.slots[1].x
+    assert abs(ds.demos[0].object_pos[0, 0] - first.slots[0].x) < 1e-4
+    assert replay(path).successes == [True, True]

@@ -1,0 +1,100 @@
+"""Which scene camera a stock task should have: train ours under one camera and measure it on validation scenes.
+
+    .venv/bin/python -m bench.stock_camera --task pick_cube --camera front [--demos 20 --seed 0] [--episodes 25]
+
+For the named camera (:data:`CAMERAS`, each a ``camera:`` entry of the task spec) the task's spec
+folder is copied under ``runs/stock_camera/<task>/<camera>/tasks`` with that camera, and the task
+is collected, trained and measured there as ``langcompo evaluate`` does (oracle segmenter): MED on
+10 unseen-instance demonstrations, and ManiSkill's own success on the *validation* scenes (seeds
+1000.., never the reported test scenes 100-149). The job folder is idempotent, so a rerun only
+reports. Writes ``bench/results/stock_camera_<task>_<camera>_n<demos>_s<seed>.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+from pathlib import Path
+
+import yaml
+
+from langcompo.sim import spec as spec_module
+
+RESULTS = Path(__file__).parent / "results"
+VALIDATION_SEED = 1000
+# Candidate cameras per task (CameraSpec fields). "front" is the default every task had before.
+CAMERAS: dict[str, dict[str, dict]] = {
+    "pick_cube": {
+        "front": {"width": 128, "height": 128},
+        # raised and pulled back so a goal at the top of its range (0.32 m) stays in view
+        "front_high": {"width": 128, "height": 128, "eye": [0.42, 0.0, 0.52], "target": [-0.02, 0.0, 0.12], "fov": 50.0},
+        # from the robot's left: image x is world x, image y mixes height with y
+        "oblique": {"width": 128, "height": 128, "eye": [0.30, 0.45, 0.45], "target": [0.0, 0.0, 0.12], "fov": 50.0},
+    },
+    "stack_cube": {
+        "front": {"width": 128, "height": 128},
+        # pulled back and widened: the front view cuts cubes at y = +-0.2 (the range's corners) in half
+        "front_wide": {"width": 128, "height": 128, "eye": [0.32, 0.0, 0.55], "target": [-0.03, 0.0, 0.0], "fov": 58.0},
+        # looking down (a slight tilt keeps look-at well defined): the cubes' turn is seen square-on
+        "top": {"width": 128, "height": 128, "eye": [0.06, 0.0, 0.50], "target": [0.0, 0.0, 0.0], "fov": 62.0},
+    },
+}
+
+
+def use_camera(task: str, camera: dict, root: Path) -> None:
+    """Point the spec loader at a copy of ``tasks/`` in ``root`` whose ``task`` has ``camera``."""
+    tasks = root / "tasks"
+    if not tasks.is_dir():
+        shutil.copytree(spec_module.TASKS_DIR, tasks, ignore=shutil.ignore_patterns("models", "sweeps"))
+    path = tasks / f"{task}.yaml"
+    data = yaml.safe_load((spec_module.TASKS_DIR / f"{task}.yaml").read_text())
+    data["camera"] = camera
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    spec_module.TASKS_DIR = tasks
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--task", required=True, choices=sorted(CAMERAS))
+    parser.add_argument("--camera", required=True)
+    parser.add_argument("--demos", type=int, default=20)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--episodes", type=int, default=25)
+    parser.add_argument("--heldout", type=int, default=10)
+    args = parser.parse_args()
+    if args.camera not in CAMERAS[args.task]:
+        parser.error(f"--camera: one of {sorted(CAMERAS[args.task])}")
+    camera = CAMERAS[args.task][args.camera]
+    root = Path("runs/stock_camera") / args.task / args.camera
+    root.mkdir(parents=True, exist_ok=True)
+    use_camera(args.task, camera, root)
+
+    from langcompo.evaluate.data import ensure_task_data
+    from langcompo.evaluate.jobs import Job, SweepConfig, run_job
+
+    config = SweepConfig(name="stock_camera", tasks=(args.task,), methods=("ours",), train_sizes=(args.demos,),
+                         seeds=(args.seed,), episodes=args.episodes, episode_seed=VALIDATION_SEED, heldout=args.heldout,
+                         data_dir=str(root / "data"), pool=args.demos)
+    ensure_task_data(args.task, config.pool_size, args.heldout, root / "data")
+    result = run_job(Job(args.task, "ours", args.demos, args.seed), config, root)
+    med, ok = result["med_cm"]["oracle"], result["success"]["oracle"]
+    metrics = json.loads((root / "jobs" / Job(args.task, "ours", args.demos, args.seed).key / "model" / "metrics.json").read_text())
+    hidden = metrics.get("skipped_demos", [])  # demonstrations whose image misses a slot object
+    print(f"{args.task} {args.camera}: MED {med['mean']:.2f} ± {med['std']:.2f} cm, validation success {ok['rate']:.2f} "
+          f"on {len(ok['episodes'])} scenes (seeds {VALIDATION_SEED}-{VALIDATION_SEED + args.episodes - 1}); "
+          f"{len(hidden)} training demonstrations out of view")
+    RESULTS.mkdir(exist_ok=True)
+    out = RESULTS / f"stock_camera_{args.task}_{args.camera}_n{args.demos}_s{args.seed}.json"
+    out.write_text(json.dumps({"task": args.task, "camera_name": args.camera, "camera": camera, "demos": args.demos,
+                               "seed": args.seed, "validation_seeds": [VALIDATION_SEED, VALIDATION_SEED + args.episodes],
+                               "hidden_demos": hidden, "med_cm": med, "success": ok, "train_s": result.get("train_s"),
+                               "seconds": result.get("seconds")}, indent=1))
+    print(f"wrote {out}")
+
+
+if __name__ == "__main__":
+    from langcompo.sim.runtime import prepare_environment
+
+    prepare_environment()
+    main()
