@@ -7,7 +7,9 @@ folder is copied under ``runs/stock_camera/<task>/<camera>/tasks`` with that cam
 is collected, trained and measured there as ``langcompo evaluate`` does (oracle segmenter): MED on
 10 unseen-instance demonstrations, and ManiSkill's own success on the *validation* scenes (seeds
 1000.., never the reported test scenes 100-149). The job folder is idempotent, so a rerun only
-reports. Writes ``bench/results/stock_camera_<task>_<camera>_n<demos>_s<seed>.json``.
+reports. ``--episodes 0`` trains and measures MED only (then measure success and its failures on
+the same validation scenes with :mod:`bench.stock_failures`, ``--tasks-dir`` the copied spec
+folder). Writes ``bench/results/stock_camera_<task>_<camera>_n<demos>_s<seed>.json``.
 """
 
 from __future__ import annotations
@@ -78,7 +80,7 @@ def main() -> None:
                          data_dir=str(root / "data"), pool=args.demos)
     ensure_task_data(args.task, config.pool_size, args.heldout, root / "data")
     result = run_job(Job(args.task, "ours", args.demos, args.seed), config, root)
-    med, ok = result["med_cm"]["oracle"], result["success"]["oracle"]
+    med, ok = result["med_cm"]["oracle"], result["success"].get("oracle", {"rate": float("nan"), "episodes": []})
     metrics = json.loads((root / "jobs" / Job(args.task, "ours", args.demos, args.seed).key / "model" / "metrics.json").read_text())
     hidden = metrics.get("skipped_demos", [])  # demonstrations whose image misses a slot object
     print(f"{args.task} {args.camera}: MED {med['mean']:.2f} ± {med['std']:.2f} cm, validation success {ok['rate']:.2f} "

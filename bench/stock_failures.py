@@ -1,0 +1,230 @@
+"""Where a stock-task run's failures come from: the search, the grasp (position and yaw), or the goal.
+
+    .venv/bin/python -m bench.stock_failures --run RUN [--seed 1000 -n 25] [--tasks-dir DIR]
+
+For ManiSkill's PickCube-v1, StackCube-v1 and PlaceSphere-v1 runs (oracle segmentation). For each
+scene (drawn as the sweeps draw their unseen scenes; seeds 1000.. are validation scenes, 100..149
+the reported test scenes): generate and execute as the sweeps do, and compare with the scene as
+it was reset:
+
+- search: the IoU of the scene model's mask M_i with each slot's true mask, and the search error;
+- grasp: at the first step whose gripper command is closed, the predicted TCP position against the
+  pick object's centre (cm, world frame: x away from the robot, y to its left, z up), and the grasp
+  yaw against the object's yaw. ManiSkill's solutions close along a face normal of the cube
+  (the TCP's y axis), so the grasp yaw is that axis' angle about z, and both are compared modulo
+  90 degrees (a cube's symmetry). The same is measured on the run's training demonstrations,
+  whose layouts set the yaw: there the error is the demonstrator's, about 0;
+- goal: the predicted TCP at the end against where the demonstrator ends (the place slot's centre
+  raised by :data:`PLACE_ABOVE`), and where the object came to rest against that target.
+
+A failure is put down to the first of: a search miss (a slot's IoU below :data:`MISS_IOU`), a grasp
+off by more than :data:`GRASP_CM` in xy or :data:`YAW_DEG` in yaw, a goal off by more than the
+task's :data:`GOAL_CM`; else "other". Also the correlation of the predicted grasp yaw with the
+cube's (both modulo 90 degrees, as unit vectors of four times the angle): 1 when the grasp turns
+with the cube, about 0 when it ignores it. ``--tasks-dir``: the spec folder the run was trained with
+(a :mod:`bench.stock_camera` candidate's). Writes ``bench/results/stock_failures_<task>_<run name>_s<seed>.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from langcompo.sim import spec as spec_module
+
+RESULTS = Path(__file__).parent / "results"
+# How far above the place slot's centre ManiSkill's solution puts the picked object's centre (m):
+# PickCube at the goal; StackCube one cube (2 x 0.02) above cube B; PlaceSphere twice the bin's
+# bottom block half-height (2 x 0.025) above the bin's origin.
+PLACE_ABOVE = {"pick_cube": 0.0, "stack_cube": 0.04, "place_sphere": 0.05}
+# The place tolerance each task's success allows, roughly (cm): PickCube's goal radius 2.5 cm;
+# StackCube's and PlaceSphere's z within 0.5 cm and xy within about 1-2 cm.
+GOAL_CM = {"pick_cube": 2.5, "stack_cube": 1.0, "place_sphere": 1.0}
+MISS_IOU = 0.3
+GRASP_CM = 1.5
+YAW_DEG = 20.0
+
+
+def wrap90(deg: np.ndarray | float) -> np.ndarray:
+    """An angle (degrees) modulo 90, in [-45, 45)."""
+    return (np.asarray(deg) + 45.0) % 90.0 - 45.0
+
+
+def quat_yaw(q: np.ndarray) -> float:
+    """Yaw (degrees) of a wxyz quaternion that turns about z only (a resting object)."""
+    return math.degrees(2.0 * math.atan2(float(q[3]), float(q[0])))
+
+
+def grasp_yaw(q: np.ndarray) -> float:
+    """Yaw (degrees) of the TCP's closing axis (its y axis) for a wxyz quaternion."""
+    from scipy.spatial.transform import Rotation
+
+    y_axis = Rotation.from_quat([q[1], q[2], q[3], q[0]]).as_matrix()[:, 1]  # [3] world frame
+    return math.degrees(math.atan2(y_axis[1], y_axis[0]))
+
+
+def yaw_correlation(pred: np.ndarray, truth: np.ndarray) -> float:
+    """Circular correlation of two angle sets (degrees, period 90) as unit vectors of 4x the angle."""
+    a, b = np.radians(4.0 * np.asarray(pred)), np.radians(4.0 * np.asarray(truth))
+    sa, sb = np.sin(a - np.angle(np.exp(1j * a).mean())), np.sin(b - np.angle(np.exp(1j * b).mean()))
+    denom = math.sqrt(float((sa**2).sum() * (sb**2).sum()))
+    return float((sa * sb).sum() / denom) if denom > 0 else float("nan")
+
+
+def classify(row: dict, task: str) -> str:
+    """The first cause a failed scene shows (see the module docstring)."""
+    if "not_found" in row or min(row["mask_iou"]) < MISS_IOU:
+        return "search miss"
+    if np.linalg.norm(row["grasp_offset_cm"][:2]) > GRASP_CM or (row["grasp_yaw_err_deg"] is not None and abs(row["grasp_yaw_err_deg"]) > YAW_DEG):
+        return "grasp"
+    if np.linalg.norm(row["goal_offset_cm"]) > GOAL_CM[task]:
+        return "goal"
+    return "other"
+
+
+def measure(run, seeds: list[int]) -> list[dict]:
+    """One row per scene: success, search IoUs, grasp and goal offsets (cm) and yaws (degrees)."""
+    from bench.heldout_search import mask_iou
+    from langcompo.evaluate.policies import Observation
+    from langcompo.pipeline import reset_episode, slot_prompts, torch_threads
+    from langcompo.segment import build_segmenter
+    from langcompo.segment.base import PromptNotFoundError
+    from langcompo.sim.demos import observe
+    from langcompo.sim.executor import execute, executor_config, gripper_state
+    from langcompo.sim.objects import load_instances
+    from langcompo.sim.runtime import make_task_env
+
+    spec = run.spec
+    pick = next(k for k, s in enumerate(spec.slots) if s.role == "pick")
+    place = next(k for k, s in enumerate(spec.slots) if s.role == "place")
+    instances = load_instances(spec.instances_path())
+    env = make_task_env(spec, "unseen")
+    rows = []
+    try:
+        with torch_threads():
+            for seed in seeds:
+                layout = reset_episode(env, spec, seed, "unseen")
+                actors = env.unwrapped.slot_actors
+                start = [(a.pose.p[0].cpu().numpy().copy(), a.pose.q[0].cpu().numpy().copy()) for a in actors]  # world frame
+                target = start[place][0] + np.array([0.0, 0.0, PLACE_ABOVE[spec.name]])
+                image, seg, _, ids = observe(env, spec)
+                prompts = slot_prompts(spec, [instances[p.instance].category for p in layout.slots])
+                lookup = dict(zip(prompts, ids.tolist()))
+                obs = Observation(image, seg, prompts, lambda p, lookup=lookup: [lookup[p]] if p in lookup else [])
+                row: dict = {"seed": seed, "object_xyz_cm": [(100.0 * p).round(2).tolist() for p, _ in start],
+                             "pick_yaw_deg": round(float(wrap90(quat_yaw(start[pick][1]))), 2)}
+                try:
+                    result = run.generate(image, prompts, build_segmenter("oracle", segmentation=seg, resolve=obs.resolve), seed=seed)
+                except PromptNotFoundError as exc:
+                    rows.append({**row, "success": False, "not_found": str(exc)})
+                    continue
+                pos, quat, grip = result.poses()  # [T, 3], [T, 4] wxyz, [T]
+                closed = np.flatnonzero(gripper_state(grip) < 0)
+                k = int(closed[0]) if closed.size else len(pos) - 1
+                done = execute(env, pos, quat, grip, executor_config(spec))
+                final = actors[pick].pose.p[0].cpu().numpy()
+                truth = [seg == i for i in ids]
+                yaw_err = wrap90(grasp_yaw(quat[k]) - quat_yaw(start[pick][1])) if closed.size else None
+                rows.append({
+                    **row, "success": bool(done.success),
+                    "mask_iou": [round(mask_iou(result.model_masks[i], truth[i]), 3) for i in range(len(truth))],
+                    "search_error": float(np.asarray(result.search_errors)[0]),
+                    "grasp_offset_cm": (100.0 * (pos[k] - start[pick][0])).round(2).tolist(),
+                    "grasp_yaw_deg": round(float(wrap90(grasp_yaw(quat[k]))), 2),
+                    "grasp_yaw_err_deg": None if yaw_err is None else round(float(yaw_err), 2),
+                    "goal_offset_cm": (100.0 * (pos[-1] - target)).round(2).tolist(),
+                    "final_offset_cm": (100.0 * (final - target)).round(2).tolist(),
+                })
+    finally:
+        env.close()
+    return rows
+
+
+def demo_yaw_errors(run) -> list[float]:
+    """The grasp-yaw error (degrees, mod 90) of the run's training demonstrations whose layouts set the yaw."""
+    from langcompo.sim.dataset import load_dataset
+    from langcompo.sim.layout import Layout
+
+    source = str(run.header.get("dataset", "")).split("[")[0]  # "<file>[:n]" for a subset
+    if not source or not Path(source).is_file():
+        return []
+    data = load_dataset(source, task=run.spec.name)
+    pick = next(k for k, s in enumerate(run.spec.slots) if s.role == "pick")
+    close = list(run.spec.phases).index("close")
+    out = []
+    for demo, text in zip(data.demos, data.layouts):
+        yaw = Layout.from_json(text).slots[pick].yaw
+        if yaw is not None:
+            out.append(round(float(wrap90(grasp_yaw(demo.tcp_quat[demo.phases[close]]) - math.degrees(yaw))), 2))
+    return out
+
+
+def summarise(rows: list[dict], task: str) -> dict:
+    """Success, failure causes, and the mean errors of successes and failures apart."""
+    fails = [r for r in rows if not r["success"]]
+    out: dict = {"scenes": len(rows), "successes": len(rows) - len(fails), "causes": {}}
+    for r in fails:
+        r["cause"] = classify(r, task)
+        out["causes"][r["cause"]] = out["causes"].get(r["cause"], 0) + 1
+    for name, group in (("success", [r for r in rows if r["success"]]), ("failure", fails)):
+        g = [r for r in group if "mask_iou" in r]
+        if not g:
+            continue
+        grasp = np.array([r["grasp_offset_cm"] for r in g])
+        yaw = np.array([abs(r["grasp_yaw_err_deg"]) for r in g if r["grasp_yaw_err_deg"] is not None])
+        out[name] = {
+            "n": len(g),
+            "grasp_mean_cm": grasp.mean(0).round(2).tolist(), "grasp_std_cm": grasp.std(0).round(2).tolist(),
+            "grasp_xy_cm": round(float(np.linalg.norm(grasp[:, :2], axis=1).mean()), 2),
+            "grasp_yaw_abs_err_deg": round(float(yaw.mean()), 1) if len(yaw) else None,
+            "goal_cm": round(float(np.mean([np.linalg.norm(r["goal_offset_cm"]) for r in g])), 2),
+            "final_cm": round(float(np.mean([np.linalg.norm(r["final_offset_cm"]) for r in g])), 2),
+            "min_iou": round(float(np.mean([min(r["mask_iou"]) for r in g])), 3),
+        }
+    found = [r for r in rows if "grasp_yaw_deg" in r]
+    if len(found) > 2:
+        out["yaw_correlation"] = round(yaw_correlation([r["grasp_yaw_deg"] for r in found], [r["pick_yaw_deg"] for r in found]), 3)
+        # a grasp that ignores the cube's yaw: the mean |error| of always turning to the predictions' circular mean
+        mean = math.degrees(np.angle(np.exp(1j * np.radians(4.0 * np.array([r["grasp_yaw_deg"] for r in found]))).mean())) / 4.0
+        out["yaw_abs_err_deg"] = round(float(np.mean([abs(r["grasp_yaw_err_deg"]) for r in found])), 1)
+        out["yaw_abs_err_constant_deg"] = round(float(np.mean([abs(wrap90(mean - r["pick_yaw_deg"])) for r in found])), 1)
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--run", type=Path, required=True, help="A trained run folder of a stock task.")
+    parser.add_argument("--seed", type=int, default=1000)
+    parser.add_argument("-n", type=int, default=25)
+    parser.add_argument("--tasks-dir", type=Path, default=None, help="The spec folder the run was trained with.")
+    args = parser.parse_args()
+    if args.tasks_dir is not None:
+        spec_module.TASKS_DIR = args.tasks_dir.resolve()
+    from langcompo.pipeline import Run
+
+    run = Run.load(args.run)
+    if run.spec.name not in PLACE_ABOVE:
+        parser.error(f"{run.spec.name} is not a stock task ({', '.join(PLACE_ABOVE)})")
+    rows = measure(run, list(range(args.seed, args.seed + args.n)))
+    summary = summarise(rows, run.spec.name)
+    summary["demo_yaw_abs_err_deg"] = demo_yaw_errors(run)
+    print(json.dumps({k: v for k, v in summary.items() if k != "demo_yaw_abs_err_deg"}, indent=1))
+    if summary["demo_yaw_abs_err_deg"]:
+        print(f"training demonstrations' grasp yaw error (deg): mean |.| {np.abs(summary['demo_yaw_abs_err_deg']).mean():.2f}")
+    name = "_".join(p for p in args.run.parts[-4:-1] if p != "none") if args.run.name == "model" else args.run.name
+    out = RESULTS / f"stock_failures_{run.spec.name}_{name}_s{args.seed}.json"
+    RESULTS.mkdir(exist_ok=True)
+    out.write_text(json.dumps({"run": str(args.run), "tasks_dir": str(args.tasks_dir or ""), "seeds": [args.seed, args.seed + args.n],
+                               "summary": summary, "scenes": rows}, indent=1))
+    print(f"wrote {out}")
+
+
+if __name__ == "__main__":
+    from langcompo.sim.runtime import prepare_environment
+
+    prepare_environment()
+    main()

@@ -1,0 +1,43 @@
+"""bench.stock_failures' angle measures and failure causes."""
+
+import math
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from bench.stock_failures import classify, grasp_yaw, quat_yaw, wrap90, yaw_correlation
+
+
+def _wxyz(r: Rotation) -> np.ndarray:
+    x, y, z, w = r.as_quat()
+    return np.array([w, x, y, z])
+
+
+def test_yaws_of_a_turned_cube_and_a_top_down_grasp_agree_modulo_90():
+    for deg in (-44.0, -10.0, 0.0, 30.0, 44.0):
+        cube = _wxyz(Rotation.from_euler("z", deg, degrees=True))
+        assert abs(quat_yaw(cube) - deg) < 1e-6
+        # a TCP pointing down (x turned by 180) whose closing axis is turned like the cube, or 90 more
+        for extra in (0.0, 90.0, 180.0):
+            tcp = _wxyz(Rotation.from_euler("z", deg + extra, degrees=True) * Rotation.from_euler("x", 180, degrees=True))
+            assert abs(wrap90(grasp_yaw(tcp) - quat_yaw(cube))) < 1e-6
+    assert wrap90(46.0) == -44.0 and wrap90(-45.0) == -45.0 and wrap90(89.0) == -1.0
+
+
+def test_yaw_correlation_tells_a_grasp_that_turns_with_the_cube_from_one_that_does_not():
+    rng = np.random.default_rng(0)
+    cube = rng.uniform(-45, 45, size=40)
+    assert yaw_correlation(wrap90(cube + rng.normal(0, 3, size=40)), cube) > 0.9
+    assert abs(yaw_correlation(rng.uniform(-45, 45, size=40), cube)) < 0.4
+    assert math.isnan(yaw_correlation(np.zeros(5), cube[:5]))  # a constant grasp has no spread
+
+
+def test_a_failure_is_put_down_to_its_first_cause():
+    row = {"mask_iou": [0.8, 0.7], "grasp_offset_cm": [0.2, 0.1, 0.0], "grasp_yaw_err_deg": 2.0, "goal_offset_cm": [0.5, 0, 0]}
+    assert classify(row, "pick_cube") == "other"
+    assert classify({**row, "goal_offset_cm": [3.0, 0, 0]}, "pick_cube") == "goal"
+    assert classify({**row, "goal_offset_cm": [1.5, 0, 0]}, "stack_cube") == "goal"
+    assert classify({**row, "grasp_yaw_err_deg": -30.0, "goal_offset_cm": [3.0, 0, 0]}, "pick_cube") == "grasp"
+    assert classify({**row, "grasp_offset_cm": [2.0, 0, 0]}, "pick_cube") == "grasp"
+    assert classify({**row, "mask_iou": [0.1, 0.7], "grasp_offset_cm": [9.0, 0, 0]}, "pick_cube") == "search miss"
+    assert classify({"not_found": "x"}, "pick_cube") == "search miss"
