@@ -41,6 +41,9 @@ CAMERAS: dict[str, dict[str, dict]] = {
         # looking down (a slight tilt keeps look-at well defined): the cubes' turn is seen square-on
         "top": {"width": 128, "height": 128, "eye": [0.06, 0.0, 0.50], "target": [0.0, 0.0, 0.0], "fov": 62.0},
     },
+    "place_sphere": {
+        "front": {"width": 128, "height": 128},
+    },
 }
 
 

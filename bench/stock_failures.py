@@ -17,12 +17,16 @@ it was reset:
 - goal: the predicted TCP at the end against where the demonstrator ends (the place slot's centre
   raised by :data:`PLACE_ABOVE`), and where the object came to rest against that target.
 
-A failure is put down to the first of: a search miss (a slot's IoU below :data:`MISS_IOU`), a grasp
-off by more than :data:`GRASP_CM` in xy or :data:`YAW_DEG` in yaw, a goal off by more than the
-task's :data:`GOAL_CM`; else "other". Also the correlation of the predicted grasp yaw with the
+The goal offset is also split along the scene camera's ray to the target and across it: an
+offset mostly along the ray is what one image cannot see (its depth). The object was *held* when
+it came to rest within :data:`HELD_CM` of the predicted TCP end (carried there, or released right
+below it). A failure is put down to the first of: a search miss (a slot's IoU below
+:data:`MISS_IOU`), a grasp that did not hold the object, a goal off by more than the task's
+:data:`GOAL_CM`; else "other". Grasp offsets over :data:`GRASP_CM` in xy or :data:`YAW_DEG` in yaw are counted apart. Also the correlation of the predicted grasp yaw with the
 cube's (both modulo 90 degrees, as unit vectors of four times the angle): 1 when the grasp turns
 with the cube, about 0 when it ignores it. ``--tasks-dir``: the spec folder the run was trained with
-(a :mod:`bench.stock_camera` candidate's). Writes ``bench/results/stock_failures_<task>_<run name>_s<seed>.json``.
+(a :mod:`bench.stock_camera` candidate's, whose camera then names the results). Writes
+``bench/results/stock_failures_<task>_[<camera>_]<run name>_s<seed>.json``.
 """
 
 from __future__ import annotations
@@ -47,6 +51,7 @@ GOAL_CM = {"pick_cube": 2.5, "stack_cube": 1.0, "place_sphere": 1.0}
 MISS_IOU = 0.3
 GRASP_CM = 1.5
 YAW_DEG = 20.0
+HELD_CM = 3.0
 
 
 def wrap90(deg: np.ndarray | float) -> np.ndarray:
@@ -75,11 +80,25 @@ def yaw_correlation(pred: np.ndarray, truth: np.ndarray) -> float:
     return float((sa * sb).sum() / denom) if denom > 0 else float("nan")
 
 
+def held(row: dict) -> bool:
+    """Whether the object came to rest within :data:`HELD_CM` of the predicted TCP end."""
+    return float(np.linalg.norm(np.subtract(row["final_offset_cm"], row["goal_offset_cm"]))) < HELD_CM
+
+
+def ray_split(row: dict, place: int, eye: tuple[float, float, float]) -> tuple[float, float]:
+    """The goal offset's length along the camera's ray to the target and across it (cm)."""
+    offset = np.asarray(row["goal_offset_cm"])
+    ray = np.asarray(row["target_cm"]) - 100.0 * np.asarray(eye)
+    ray = ray / np.linalg.norm(ray)
+    along = float(offset @ ray)
+    return abs(along), float(np.linalg.norm(offset - along * ray))
+
+
 def classify(row: dict, task: str) -> str:
     """The first cause a failed scene shows (see the module docstring)."""
     if "not_found" in row or min(row["mask_iou"]) < MISS_IOU:
         return "search miss"
-    if np.linalg.norm(row["grasp_offset_cm"][:2]) > GRASP_CM or (row["grasp_yaw_err_deg"] is not None and abs(row["grasp_yaw_err_deg"]) > YAW_DEG):
+    if not held(row):
         return "grasp"
     if np.linalg.norm(row["goal_offset_cm"]) > GOAL_CM[task]:
         return "goal"
@@ -136,6 +155,7 @@ def measure(run, seeds: list[int]) -> list[dict]:
                     "grasp_offset_cm": (100.0 * (pos[k] - start[pick][0])).round(2).tolist(),
                     "grasp_yaw_deg": round(float(wrap90(grasp_yaw(quat[k]))), 2),
                     "grasp_yaw_err_deg": None if yaw_err is None else round(float(yaw_err), 2),
+                    "target_cm": (100.0 * target).round(2).tolist(),
                     "goal_offset_cm": (100.0 * (pos[-1] - target)).round(2).tolist(),
                     "final_offset_cm": (100.0 * (final - target)).round(2).tolist(),
                 })
@@ -163,13 +183,21 @@ def demo_yaw_errors(run) -> list[float]:
     return out
 
 
-def summarise(rows: list[dict], task: str) -> dict:
-    """Success, failure causes, and the mean errors of successes and failures apart."""
+def summarise(rows: list[dict], task: str, eye: tuple[float, float, float]) -> dict:
+    """Success, failure causes, and the mean errors of successes and failures apart (``eye``: the scene camera's)."""
+    place = next(k for k, s in enumerate(spec_module.load_task(task).slots) if s.role == "place")
     fails = [r for r in rows if not r["success"]]
     out: dict = {"scenes": len(rows), "successes": len(rows) - len(fails), "causes": {}}
     for r in fails:
         r["cause"] = classify(r, task)
         out["causes"][r["cause"]] = out["causes"].get(r["cause"], 0) + 1
+    measured = [r for r in fails if "mask_iou" in r]
+    out["failures_with"] = {
+        "grasp_xy_over": int(sum(np.linalg.norm(r["grasp_offset_cm"][:2]) > GRASP_CM for r in measured)),
+        "grasp_yaw_over": int(sum(r["grasp_yaw_err_deg"] is not None and abs(r["grasp_yaw_err_deg"]) > YAW_DEG for r in measured)),
+        "not_held": int(sum(not held(r) for r in measured)),
+        "goal_over": int(sum(np.linalg.norm(r["goal_offset_cm"]) > GOAL_CM[task] for r in measured)),
+    }
     for name, group in (("success", [r for r in rows if r["success"]]), ("failure", fails)):
         g = [r for r in group if "mask_iou" in r]
         if not g:
@@ -182,6 +210,9 @@ def summarise(rows: list[dict], task: str) -> dict:
             "grasp_xy_cm": round(float(np.linalg.norm(grasp[:, :2], axis=1).mean()), 2),
             "grasp_yaw_abs_err_deg": round(float(yaw.mean()), 1) if len(yaw) else None,
             "goal_cm": round(float(np.mean([np.linalg.norm(r["goal_offset_cm"]) for r in g])), 2),
+            "goal_along_ray_cm": round(float(np.mean([ray_split(r, place, eye)[0] for r in g])), 2),
+            "goal_across_ray_cm": round(float(np.mean([ray_split(r, place, eye)[1] for r in g])), 2),
+            "held": int(sum(held(r) for r in g)),
             "final_cm": round(float(np.mean([np.linalg.norm(r["final_offset_cm"]) for r in g])), 2),
             "min_iou": round(float(np.mean([min(r["mask_iou"]) for r in g])), 3),
         }
@@ -197,28 +228,43 @@ def summarise(rows: list[dict], task: str) -> dict:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--run", type=Path, required=True, help="A trained run folder of a stock task.")
+    parser.add_argument("--run", type=Path, help="A trained run folder of a stock task.")
     parser.add_argument("--seed", type=int, default=1000)
     parser.add_argument("-n", type=int, default=25)
     parser.add_argument("--tasks-dir", type=Path, default=None, help="The spec folder the run was trained with.")
+    parser.add_argument("--resummarise", type=Path, default=None, help="Summarise a results file of this bench again.")
     args = parser.parse_args()
     if args.tasks_dir is not None:
         spec_module.TASKS_DIR = args.tasks_dir.resolve()
+    if args.resummarise is not None:  # the scenes are kept; only the summary is recomputed
+        stored = json.loads(args.resummarise.read_text())
+        if stored.get("tasks_dir"):
+            spec_module.TASKS_DIR = Path(stored["tasks_dir"]).resolve()
+        task = stored["task"]
+        stored["summary"] = {**summarise(stored["scenes"], task, spec_module.load_task(task).camera.eye),
+                             "demo_yaw_abs_err_deg": stored["summary"].get("demo_yaw_abs_err_deg", [])}
+        args.resummarise.write_text(json.dumps(stored, indent=1))
+        print(json.dumps({k: v for k, v in stored["summary"].items() if k != "demo_yaw_abs_err_deg"}))
+        return
+    if args.run is None:
+        parser.error("--run is required")
     from langcompo.pipeline import Run
 
     run = Run.load(args.run)
     if run.spec.name not in PLACE_ABOVE:
         parser.error(f"{run.spec.name} is not a stock task ({', '.join(PLACE_ABOVE)})")
     rows = measure(run, list(range(args.seed, args.seed + args.n)))
-    summary = summarise(rows, run.spec.name)
+    summary = summarise(rows, run.spec.name, run.spec.camera.eye)
     summary["demo_yaw_abs_err_deg"] = demo_yaw_errors(run)
-    print(json.dumps({k: v for k, v in summary.items() if k != "demo_yaw_abs_err_deg"}, indent=1))
+    print(json.dumps({k: v for k, v in summary.items() if k != "demo_yaw_abs_err_deg"}))
     if summary["demo_yaw_abs_err_deg"]:
         print(f"training demonstrations' grasp yaw error (deg): mean |.| {np.abs(summary['demo_yaw_abs_err_deg']).mean():.2f}")
     name = "_".join(p for p in args.run.parts[-4:-1] if p != "none") if args.run.name == "model" else args.run.name
+    if args.tasks_dir is not None:  # a bench.stock_camera candidate: name its camera
+        name = f"{args.tasks_dir.resolve().parent.name}_{name}"
     out = RESULTS / f"stock_failures_{run.spec.name}_{name}_s{args.seed}.json"
     RESULTS.mkdir(exist_ok=True)
-    out.write_text(json.dumps({"run": str(args.run), "tasks_dir": str(args.tasks_dir or ""), "seeds": [args.seed, args.seed + args.n],
+    out.write_text(json.dumps({"run": str(args.run), "task": run.spec.name, "tasks_dir": str(args.tasks_dir or ""), "seeds": [args.seed, args.seed + args.n],
                                "summary": summary, "scenes": rows}, indent=1))
     print(f"wrote {out}")
 

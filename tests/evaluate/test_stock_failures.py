@@ -5,7 +5,7 @@ import math
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from bench.stock_failures import classify, grasp_yaw, quat_yaw, wrap90, yaw_correlation
+from bench.stock_failures import classify, grasp_yaw, held, quat_yaw, ray_split, wrap90, yaw_correlation
 
 
 def _wxyz(r: Rotation) -> np.ndarray:
@@ -33,11 +33,20 @@ def test_yaw_correlation_tells_a_grasp_that_turns_with_the_cube_from_one_that_do
 
 
 def test_a_failure_is_put_down_to_its_first_cause():
-    row = {"mask_iou": [0.8, 0.7], "grasp_offset_cm": [0.2, 0.1, 0.0], "grasp_yaw_err_deg": 2.0, "goal_offset_cm": [0.5, 0, 0]}
-    assert classify(row, "pick_cube") == "other"
-    assert classify({**row, "goal_offset_cm": [3.0, 0, 0]}, "pick_cube") == "goal"
-    assert classify({**row, "goal_offset_cm": [1.5, 0, 0]}, "stack_cube") == "goal"
-    assert classify({**row, "grasp_yaw_err_deg": -30.0, "goal_offset_cm": [3.0, 0, 0]}, "pick_cube") == "grasp"
-    assert classify({**row, "grasp_offset_cm": [2.0, 0, 0]}, "pick_cube") == "grasp"
-    assert classify({**row, "mask_iou": [0.1, 0.7], "grasp_offset_cm": [9.0, 0, 0]}, "pick_cube") == "search miss"
+    row = {"mask_iou": [0.8, 0.7], "grasp_offset_cm": [0.2, 0.1, 0.0], "grasp_yaw_err_deg": 2.0,
+           "goal_offset_cm": [0.5, 0, 0], "final_offset_cm": [0.5, 0, -1.0]}
+    assert held(row) and classify(row, "pick_cube") == "other"
+    assert classify({**row, "goal_offset_cm": [3.0, 0, 0], "final_offset_cm": [3.0, 0, 0]}, "pick_cube") == "goal"
+    assert classify({**row, "goal_offset_cm": [1.5, 0, 0], "final_offset_cm": [1.5, 0, 0]}, "stack_cube") == "goal"
+    dropped = {**row, "goal_offset_cm": [3.0, 0, 0], "final_offset_cm": [-6.0, 0, -20.0]}  # the cube stayed behind
+    assert not held(dropped) and classify(dropped, "pick_cube") == "grasp"
+    assert classify({**dropped, "mask_iou": [0.1, 0.7]}, "pick_cube") == "search miss"
     assert classify({"not_found": "x"}, "pick_cube") == "search miss"
+
+
+def test_goal_offset_splits_along_and_across_the_camera_ray():
+    row = {"target_cm": [0.0, 0.0, 0.0], "goal_offset_cm": [3.0, 0.0, 4.0]}
+    along, across = ray_split(row, 1, (0.0, 0.0, 1.0))  # camera 1 m above: the ray is -z
+    assert abs(along - 4.0) < 1e-9 and abs(across - 3.0) < 1e-9
+    along, across = ray_split(row, 1, (1.0, 0.0, 0.0))  # from +x: the ray is -x
+    assert abs(along - 3.0) < 1e-9 and abs(across - 4.0) < 1e-9
