@@ -11,4 +11,7 @@ slots:
   - {name: goal, categories: [ball], prompt: green sphere, role: place, x: [-0.1, 0.1], y: [-0.1, 0.1], z: [0.02, 0.32]}
 phases: {reach: 20, grasp: 12, close: 6, move: 30}
 settle_steps: 10
-camera: {width: 128, height: 128}
+# Raised and pulled back from the 128x128 front view (eye 0.28, 0, 0.50; fov 48) so a goal at the top of
+# its range stays in view: with the front view 3 of 20 training layouts hid it (bench/stock_camera.py,
+# BENCHMARKS.md "Stock tasks: scene camera").
+camera: {width: 128, height: 128, eye: [0.42, 0.0, 0.52], target: [-0.02, 0.0, 0.12], fov: 50.0}

@@ -82,3 +82,19 @@ def test_stock_envs_apply_goal_height_and_yaw():
             assert abs(abs(q[0]) - 1.0) > 1e-4  # ManiSkill's own draw of the turn stays for unseen scenes
         finally:
             env.close()
+
+
+def test_pick_cube_camera_shows_the_goal_at_every_corner_of_its_range():
+    from langcompo.sim.envs import capture_scene, slot_segmentation_ids
+    from langcompo.sim.runtime import make_task_env
+
+    spec = load_task("pick_cube")
+    env = make_task_env(spec)
+    try:
+        for layout in sample_layouts(spec, load_instances(), 8, "train", seed=0):
+            env.reset(seed=0, options={"layout": layout})
+            _, seg = capture_scene(env)
+            ids = slot_segmentation_ids(env)
+            assert all((seg == i).sum() > 20 for i in ids), layout  # cube and goal both in view
+    finally:
+        env.close()
