@@ -21,7 +21,8 @@ The goal offset is also split along the scene camera's ray to the target and acr
 offset mostly along the ray is what one image cannot see (its depth). The object was *held* when
 it came to rest within :data:`HELD_CM` of the predicted TCP end (carried there, or released right
 below it). A failure is put down to the first of: a search miss (a slot's IoU below
-:data:`MISS_IOU`), a grasp that did not hold the object, a goal off by more than the task's
+:data:`MISS_IOU`), an object placed where ManiSkill wants it but not at rest or not released (its
+``evaluate()`` flag :data:`PLACED_FLAG`), a grasp that did not hold the object, a goal off by more than the task's
 :data:`GOAL_CM`; else "other". Grasp offsets over :data:`GRASP_CM` in xy or :data:`YAW_DEG` in yaw are counted apart. Also the correlation of the predicted grasp yaw with the
 cube's (both modulo 90 degrees, as unit vectors of four times the angle): 1 when the grasp turns
 with the cube, about 0 when it ignores it. ``--tasks-dir``: the spec folder the run was trained with
@@ -45,6 +46,12 @@ RESULTS = Path(__file__).parent / "results"
 # PickCube at the goal; StackCube one cube (2 x 0.02) above cube B; PlaceSphere twice the bin's
 # bottom block half-height (2 x 0.025) above the bin's origin.
 PLACE_ABOVE = {"pick_cube": 0.0, "stack_cube": 0.04, "place_sphere": 0.05}
+# Where the object then rests above the place slot's centre (m): PlaceSphere's sphere drops into the
+# bin, onto its 5 mm bottom block (the bin's origin is that block's centre): 0.0025 + 0.02.
+PLACE_REST = {"pick_cube": 0.0, "stack_cube": 0.04, "place_sphere": 0.0225}
+# ManiSkill's evaluate() flag for "the object is where it should be" (success also needs it at rest
+# and released, or the robot static).
+PLACED_FLAG = {"pick_cube": "is_obj_placed", "stack_cube": "is_cubeA_on_cubeB", "place_sphere": "is_obj_on_bin"}
 # The place tolerance each task's success allows, roughly (cm): PickCube's goal radius 2.5 cm;
 # StackCube's and PlaceSphere's z within 0.5 cm and xy within about 1-2 cm.
 GOAL_CM = {"pick_cube": 2.5, "stack_cube": 1.0, "place_sphere": 1.0}
@@ -80,9 +87,11 @@ def yaw_correlation(pred: np.ndarray, truth: np.ndarray) -> float:
     return float((sa * sb).sum() / denom) if denom > 0 else float("nan")
 
 
-def held(row: dict) -> bool:
-    """Whether the object came to rest within :data:`HELD_CM` of the predicted TCP end."""
-    return float(np.linalg.norm(np.subtract(row["final_offset_cm"], row["goal_offset_cm"]))) < HELD_CM
+def held(row: dict, task: str) -> bool:
+    """Whether the object came to rest within :data:`HELD_CM` of the predicted TCP end (lowered by
+    the task's drop from the release point to the rest point)."""
+    drop = np.array([0.0, 0.0, 100.0 * (PLACE_ABOVE[task] - PLACE_REST[task])])
+    return float(np.linalg.norm(np.subtract(row["final_offset_cm"], row["goal_offset_cm"]) + drop)) < HELD_CM
 
 
 def ray_split(row: dict, place: int, eye: tuple[float, float, float]) -> tuple[float, float]:
@@ -98,7 +107,9 @@ def classify(row: dict, task: str) -> str:
     """The first cause a failed scene shows (see the module docstring)."""
     if "not_found" in row or min(row["mask_iou"]) < MISS_IOU:
         return "search miss"
-    if not held(row):
+    if row.get("info", {}).get(PLACED_FLAG[task]):
+        return "placed, not at rest or not released"
+    if not held(row, task):
         return "grasp"
     if np.linalg.norm(row["goal_offset_cm"]) > GOAL_CM[task]:
         return "goal"
@@ -149,7 +160,7 @@ def measure(run, seeds: list[int]) -> list[dict]:
                 truth = [seg == i for i in ids]
                 yaw_err = wrap90(grasp_yaw(quat[k]) - quat_yaw(start[pick][1])) if closed.size else None
                 rows.append({
-                    **row, "success": bool(done.success),
+                    **row, "success": bool(done.success), "info": done.info,
                     "mask_iou": [round(mask_iou(result.model_masks[i], truth[i]), 3) for i in range(len(truth))],
                     "search_error": float(np.asarray(result.search_errors)[0]),
                     "grasp_offset_cm": (100.0 * (pos[k] - start[pick][0])).round(2).tolist(),
@@ -195,7 +206,7 @@ def summarise(rows: list[dict], task: str, eye: tuple[float, float, float]) -> d
     out["failures_with"] = {
         "grasp_xy_over": int(sum(np.linalg.norm(r["grasp_offset_cm"][:2]) > GRASP_CM for r in measured)),
         "grasp_yaw_over": int(sum(r["grasp_yaw_err_deg"] is not None and abs(r["grasp_yaw_err_deg"]) > YAW_DEG for r in measured)),
-        "not_held": int(sum(not held(r) for r in measured)),
+        "not_held": int(sum(not held(r, task) for r in measured)),
         "goal_over": int(sum(np.linalg.norm(r["goal_offset_cm"]) > GOAL_CM[task] for r in measured)),
     }
     for name, group in (("success", [r for r in rows if r["success"]]), ("failure", fails)):
@@ -212,7 +223,7 @@ def summarise(rows: list[dict], task: str, eye: tuple[float, float, float]) -> d
             "goal_cm": round(float(np.mean([np.linalg.norm(r["goal_offset_cm"]) for r in g])), 2),
             "goal_along_ray_cm": round(float(np.mean([ray_split(r, place, eye)[0] for r in g])), 2),
             "goal_across_ray_cm": round(float(np.mean([ray_split(r, place, eye)[1] for r in g])), 2),
-            "held": int(sum(held(r) for r in g)),
+            "held": int(sum(held(r, task) for r in g)),
             "final_cm": round(float(np.mean([np.linalg.norm(r["final_offset_cm"]) for r in g])), 2),
             "min_iou": round(float(np.mean([min(r["mask_iou"]) for r in g])), 3),
         }

@@ -35,11 +35,15 @@ def test_yaw_correlation_tells_a_grasp_that_turns_with_the_cube_from_one_that_do
 def test_a_failure_is_put_down_to_its_first_cause():
     row = {"mask_iou": [0.8, 0.7], "grasp_offset_cm": [0.2, 0.1, 0.0], "grasp_yaw_err_deg": 2.0,
            "goal_offset_cm": [0.5, 0, 0], "final_offset_cm": [0.5, 0, -1.0]}
-    assert held(row) and classify(row, "pick_cube") == "other"
+    assert held(row, "pick_cube") and classify(row, "pick_cube") == "other"
+    assert classify({**row, "info": {"is_obj_placed": True}}, "pick_cube") == "placed, not at rest or not released"
+    sphere = {**row, "goal_offset_cm": [0.3, 0, 0], "final_offset_cm": [0.3, 0, -2.75]}  # dropped into the bin
+    assert not held({**sphere, "final_offset_cm": [0.3, 0, -6.0]}, "place_sphere")  # left on the table
+    assert held(sphere, "place_sphere")
     assert classify({**row, "goal_offset_cm": [3.0, 0, 0], "final_offset_cm": [3.0, 0, 0]}, "pick_cube") == "goal"
     assert classify({**row, "goal_offset_cm": [1.5, 0, 0], "final_offset_cm": [1.5, 0, 0]}, "stack_cube") == "goal"
     dropped = {**row, "goal_offset_cm": [3.0, 0, 0], "final_offset_cm": [-6.0, 0, -20.0]}  # the cube stayed behind
-    assert not held(dropped) and classify(dropped, "pick_cube") == "grasp"
+    assert not held(dropped, "pick_cube") and classify(dropped, "pick_cube") == "grasp"
     assert classify({**dropped, "mask_iou": [0.1, 0.7]}, "pick_cube") == "search miss"
     assert classify({"not_found": "x"}, "pick_cube") == "search miss"
 
