@@ -25,7 +25,9 @@ below it). A failure is put down to the first of: a search miss (a slot's IoU be
 ``evaluate()`` flag :data:`PLACED_FLAG`), a grasp that did not hold the object, a goal off by more than the task's
 :data:`GOAL_CM`; else "other". Grasp offsets over :data:`GRASP_CM` in xy or :data:`YAW_DEG` in yaw are counted apart. Also the correlation of the predicted grasp yaw with the
 cube's (both modulo 90 degrees, as unit vectors of four times the angle): 1 when the grasp turns
-with the cube, about 0 when it ignores it. ``--tasks-dir``: the spec folder the run was trained with
+with the cube, about 0 when it ignores it; and per axis the slope of the predicted goal (grasp)
+position against the true one over the scenes: 1 when the prediction moves with the object, below 1
+when it keeps towards the training mean. ``--tasks-dir``: the spec folder the run was trained with
 (a :mod:`bench.stock_camera` candidate's, whose camera then names the results). Writes
 ``bench/results/stock_failures_<task>_[<camera>_]<run name>_s<seed>.json``.
 """
@@ -194,9 +196,21 @@ def demo_yaw_errors(run) -> list[float]:
     return out
 
 
+def follow_slopes(truth_cm: list, offset_cm: list) -> list[float]:
+    """Per axis, the least-squares slope of the predicted position (truth + offset) against the truth
+    over the scenes; an axis the scenes do not vary (under 1 cm of spread) gets NaN."""
+    t, o = np.asarray(truth_cm, dtype=float), np.asarray(offset_cm, dtype=float)  # [S, 3]
+    out = []
+    for d in range(t.shape[1]):
+        out.append(round(float(np.polyfit(t[:, d], t[:, d] + o[:, d], 1)[0]), 2) if t[:, d].std() > 1.0 else float("nan"))
+    return out
+
+
 def summarise(rows: list[dict], task: str, eye: tuple[float, float, float]) -> dict:
     """Success, failure causes, and the mean errors of successes and failures apart (``eye``: the scene camera's)."""
-    place = next(k for k, s in enumerate(spec_module.load_task(task).slots) if s.role == "place")
+    slots = spec_module.load_task(task).slots
+    place = next(k for k, s in enumerate(slots) if s.role == "place")
+    pick = next(k for k, s in enumerate(slots) if s.role == "pick")
     fails = [r for r in rows if not r["success"]]
     out: dict = {"scenes": len(rows), "successes": len(rows) - len(fails), "causes": {}}
     for r in fails:
@@ -228,6 +242,9 @@ def summarise(rows: list[dict], task: str, eye: tuple[float, float, float]) -> d
             "min_iou": round(float(np.mean([min(r["mask_iou"]) for r in g])), 3),
         }
     found = [r for r in rows if "grasp_yaw_deg" in r]
+    if len(found) > 2:  # 1 when the prediction moves with the object; towards 0 when it keeps to the mean
+        out["goal_slope"] = follow_slopes([r["target_cm"] for r in found], [r["goal_offset_cm"] for r in found])
+        out["grasp_slope"] = follow_slopes([r["object_xyz_cm"][pick] for r in found], [r["grasp_offset_cm"] for r in found])[:2]
     if len(found) > 2:
         out["yaw_correlation"] = round(yaw_correlation([r["grasp_yaw_deg"] for r in found], [r["pick_yaw_deg"] for r in found]), 3)
         # a grasp that ignores the cube's yaw: the mean |error| of always turning to the predictions' circular mean

@@ -5,7 +5,7 @@ import math
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from bench.stock_failures import classify, grasp_yaw, held, quat_yaw, ray_split, wrap90, yaw_correlation
+from bench.stock_failures import classify, follow_slopes, grasp_yaw, held, quat_yaw, ray_split, wrap90, yaw_correlation
 
 
 def _wxyz(r: Rotation) -> np.ndarray:
@@ -54,3 +54,11 @@ def test_goal_offset_splits_along_and_across_the_camera_ray():
     assert abs(along - 4.0) < 1e-9 and abs(across - 3.0) < 1e-9
     along, across = ray_split(row, 1, (1.0, 0.0, 0.0))  # from +x: the ray is -x
     assert abs(along - 3.0) < 1e-9 and abs(across - 4.0) < 1e-9
+
+
+def test_follow_slopes_are_one_when_the_prediction_moves_with_the_object_and_half_when_it_halves():
+    truth = [[x, 2.0 * x, 0.0] for x in np.linspace(-10, 10, 9)]
+    exact = follow_slopes(truth, [[0.3, -0.2, 0.1]] * 9)  # a constant offset keeps the slope
+    assert exact[:2] == [1.0, 1.0] and math.isnan(exact[2])  # z does not vary
+    half = follow_slopes(truth, [[-0.5 * t[0], -0.5 * t[1], 0.0] for t in truth])
+    assert half[:2] == [0.5, 0.5]
