@@ -1,6 +1,8 @@
-"""Which scene camera a stock task should have: train ours under one camera and measure it on validation scenes.
+"""Which scene camera a stock task should have: train ours under one camera, measure on validation scenes.
 
-    .venv/bin/python -m bench.stock_camera --task pick_cube --camera front [--demos 20 --seed 0] [--episodes 25]
+    .venv/bin/python -m bench.stock_camera --task pick_cube --camera front [--demos 20 --seed 0]
+        [--episodes 25]
+        [--image-size 128]
 
 For the named camera (:data:`CAMERAS`, each a ``camera:`` entry of the task spec) the task's spec
 folder is copied under ``runs/stock_camera/<task>/<camera>/tasks`` with that camera, and the task
@@ -9,7 +11,9 @@ is collected, trained and measured there as ``langcompo evaluate`` does (oracle 
 1000.., never the reported test scenes 100-149). The job folder is idempotent, so a rerun only
 reports. ``--episodes 0`` trains and measures MED only (then measure success and its failures on
 the same validation scenes with :mod:`bench.stock_failures`, ``--tasks-dir`` the copied spec
-folder). Writes ``bench/results/stock_camera_<task>_<camera>_n<demos>_s<seed>.json``.
+folder). ``--image-size N`` also sets the scene model's working resolution to N x N (the folder and
+results are then named ``<camera>_<N>px``). Writes
+``bench/results/stock_camera_<task>_<camera>_n<demos>_s<seed>.json``.
 """
 
 from __future__ import annotations
@@ -30,16 +34,40 @@ CAMERAS: dict[str, dict[str, dict]] = {
     "pick_cube": {
         "front": {"width": 128, "height": 128},
         # raised and pulled back so a goal at the top of its range (0.32 m) stays in view
-        "front_high": {"width": 128, "height": 128, "eye": [0.42, 0.0, 0.52], "target": [-0.02, 0.0, 0.12], "fov": 50.0},
+        "front_high": {
+            "width": 128,
+            "height": 128,
+            "eye": [0.42, 0.0, 0.52],
+            "target": [-0.02, 0.0, 0.12],
+            "fov": 50.0,
+        },
         # from the robot's left: image x is world x, image y mixes height with y
-        "oblique": {"width": 128, "height": 128, "eye": [0.30, 0.45, 0.45], "target": [0.0, 0.0, 0.12], "fov": 50.0},
+        "oblique": {
+            "width": 128,
+            "height": 128,
+            "eye": [0.30, 0.45, 0.45],
+            "target": [0.0, 0.0, 0.12],
+            "fov": 50.0,
+        },
     },
     "stack_cube": {
         "front": {"width": 128, "height": 128},
         # pulled back and widened: the front view cuts cubes at y = +-0.2 (the range's corners) in half
-        "front_wide": {"width": 128, "height": 128, "eye": [0.32, 0.0, 0.55], "target": [-0.03, 0.0, 0.0], "fov": 58.0},
+        "front_wide": {
+            "width": 128,
+            "height": 128,
+            "eye": [0.32, 0.0, 0.55],
+            "target": [-0.03, 0.0, 0.0],
+            "fov": 58.0,
+        },
         # looking down (a slight tilt keeps look-at well defined): the cubes' turn is seen square-on
-        "top": {"width": 128, "height": 128, "eye": [0.06, 0.0, 0.50], "target": [0.0, 0.0, 0.0], "fov": 62.0},
+        "top": {
+            "width": 128,
+            "height": 128,
+            "eye": [0.06, 0.0, 0.50],
+            "target": [0.0, 0.0, 0.0],
+            "fov": 62.0,
+        },
     },
     "place_sphere": {
         "front": {"width": 128, "height": 128},
@@ -67,34 +95,76 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--episodes", type=int, default=25)
     parser.add_argument("--heldout", type=int, default=10)
+    parser.add_argument(
+        "--image-size",
+        type=int,
+        default=0,
+        help="The scene model's working resolution (default: the pipeline's).",
+    )
     args = parser.parse_args()
     if args.camera not in CAMERAS[args.task]:
         parser.error(f"--camera: one of {sorted(CAMERAS[args.task])}")
     camera = CAMERAS[args.task][args.camera]
-    root = Path("runs/stock_camera") / args.task / args.camera
+    name = args.camera + (f"_{args.image_size}px" if args.image_size else "")
+    root = Path("runs/stock_camera") / args.task / name
     root.mkdir(parents=True, exist_ok=True)
     use_camera(args.task, camera, root)
 
     from langcompo.evaluate.data import ensure_task_data
     from langcompo.evaluate.jobs import Job, SweepConfig, run_job
 
-    config = SweepConfig(name="stock_camera", tasks=(args.task,), methods=("ours",), train_sizes=(args.demos,),
-                         seeds=(args.seed,), episodes=args.episodes, episode_seed=VALIDATION_SEED, heldout=args.heldout,
-                         data_dir=str(root / "data"), pool=args.demos)
+    config = SweepConfig(
+        name="stock_camera",
+        tasks=(args.task,),
+        methods=("ours",),
+        train_sizes=(args.demos,),
+        seeds=(args.seed,),
+        episodes=args.episodes,
+        episode_seed=VALIDATION_SEED,
+        heldout=args.heldout,
+        data_dir=str(root / "data"),
+        pool=args.demos,
+        ours={"scene_model": {"image_size": [args.image_size] * 2}} if args.image_size else {},
+    )
     ensure_task_data(args.task, config.pool_size, args.heldout, root / "data")
     result = run_job(Job(args.task, "ours", args.demos, args.seed), config, root)
-    med, ok = result["med_cm"]["oracle"], result["success"].get("oracle", {"rate": float("nan"), "episodes": []})
-    metrics = json.loads((root / "jobs" / Job(args.task, "ours", args.demos, args.seed).key / "model" / "metrics.json").read_text())
+    med, ok = (
+        result["med_cm"]["oracle"],
+        result["success"].get("oracle", {"rate": float("nan"), "episodes": []}),
+    )
+    metrics = json.loads(
+        (
+            root / "jobs" / Job(args.task, "ours", args.demos, args.seed).key / "model" / "metrics.json"
+        ).read_text()
+    )
     hidden = metrics.get("skipped_demos", [])  # demonstrations whose image misses a slot object
-    print(f"{args.task} {args.camera}: MED {med['mean']:.2f} ± {med['std']:.2f} cm, validation success {ok['rate']:.2f} "
-          f"on {len(ok['episodes'])} scenes (seeds {VALIDATION_SEED}-{VALIDATION_SEED + args.episodes - 1}); "
-          f"{len(hidden)} training demonstrations out of view")
+    print(
+        f"{args.task} {name}: MED {med['mean']:.2f} ± {med['std']:.2f} cm, "
+        f"validation success {ok['rate']:.2f} "
+        f"on {len(ok['episodes'])} scenes (seeds {VALIDATION_SEED}-{VALIDATION_SEED + args.episodes - 1}); "
+        f"{len(hidden)} training demonstrations out of view"
+    )
     RESULTS.mkdir(exist_ok=True)
-    out = RESULTS / f"stock_camera_{args.task}_{args.camera}_n{args.demos}_s{args.seed}.json"
-    out.write_text(json.dumps({"task": args.task, "camera_name": args.camera, "camera": camera, "demos": args.demos,
-                               "seed": args.seed, "validation_seeds": [VALIDATION_SEED, VALIDATION_SEED + args.episodes],
-                               "hidden_demos": hidden, "med_cm": med, "success": ok, "train_s": result.get("train_s"),
-                               "seconds": result.get("seconds")}, indent=1))
+    out = RESULTS / f"stock_camera_{args.task}_{name}_n{args.demos}_s{args.seed}.json"
+    out.write_text(
+        json.dumps(
+            {
+                "task": args.task,
+                "camera_name": args.camera,
+                "camera": camera,
+                "image_size": args.image_size or None,
+                "demos": args.demos,
+                "seed": args.seed,
+                "validation_seeds": [VALIDATION_SEED, VALIDATION_SEED + args.episodes],
+                "hidden_demos": hidden,
+                "med_cm": med,
+                "success": ok,
+                "train_s": result.get("train_s"),
+                "seconds": result.get("seconds"),
+            },
+            indent=1,
+        )
+    )
     print(f"wrote {out}")
 
 

@@ -22,8 +22,9 @@ offset mostly along the ray is what one image cannot see (its depth). The object
 it came to rest within :data:`HELD_CM` of the predicted TCP end (carried there, or released right
 below it). A failure is put down to the first of: a search miss (a slot's IoU below
 :data:`MISS_IOU`), an object placed where ManiSkill wants it but not at rest or not released (its
-``evaluate()`` flag :data:`PLACED_FLAG`), a grasp that did not hold the object, a goal off by more than the task's
-:data:`GOAL_CM`; else "other". Grasp offsets over :data:`GRASP_CM` in xy or :data:`YAW_DEG` in yaw are counted apart. Also the correlation of the predicted grasp yaw with the
+``evaluate()`` flag :data:`PLACED_FLAG`), a grasp that did not hold the object, a goal off by more
+than the task's :data:`GOAL_CM`; else "other". Grasp offsets over :data:`GRASP_CM` in xy or
+:data:`YAW_DEG` in yaw are counted apart. Also the correlation of the predicted grasp yaw with the
 cube's (both modulo 90 degrees, as unit vectors of four times the angle): 1 when the grasp turns
 with the cube, about 0 when it ignores it; and per axis the slope of the predicted goal (grasp)
 position against the true one over the scenes: 1 when the prediction moves with the object, below 1
@@ -53,7 +54,11 @@ PLACE_ABOVE = {"pick_cube": 0.0, "stack_cube": 0.04, "place_sphere": 0.05}
 PLACE_REST = {"pick_cube": 0.0, "stack_cube": 0.04, "place_sphere": 0.0225}
 # ManiSkill's evaluate() flag for "the object is where it should be" (success also needs it at rest
 # and released, or the robot static).
-PLACED_FLAG = {"pick_cube": "is_obj_placed", "stack_cube": "is_cubeA_on_cubeB", "place_sphere": "is_obj_on_bin"}
+PLACED_FLAG = {
+    "pick_cube": "is_obj_placed",
+    "stack_cube": "is_cubeA_on_cubeB",
+    "place_sphere": "is_obj_on_bin",
+}
 # The place tolerance each task's success allows, roughly (cm): PickCube's goal radius 2.5 cm;
 # StackCube's and PlaceSphere's z within 0.5 cm and xy within about 1-2 cm.
 GOAL_CM = {"pick_cube": 2.5, "stack_cube": 1.0, "place_sphere": 1.0}
@@ -141,16 +146,28 @@ def measure(run, seeds: list[int]) -> list[dict]:
             for seed in seeds:
                 layout = reset_episode(env, spec, seed, "unseen")
                 actors = env.unwrapped.slot_actors
-                start = [(a.pose.p[0].cpu().numpy().copy(), a.pose.q[0].cpu().numpy().copy()) for a in actors]  # world frame
+                start = [
+                    (a.pose.p[0].cpu().numpy().copy(), a.pose.q[0].cpu().numpy().copy()) for a in actors
+                ]  # world frame
                 target = start[place][0] + np.array([0.0, 0.0, PLACE_ABOVE[spec.name]])
                 image, seg, _, ids = observe(env, spec)
                 prompts = slot_prompts(spec, [instances[p.instance].category for p in layout.slots])
                 lookup = dict(zip(prompts, ids.tolist()))
-                obs = Observation(image, seg, prompts, lambda p, lookup=lookup: [lookup[p]] if p in lookup else [])
-                row: dict = {"seed": seed, "object_xyz_cm": [(100.0 * p).round(2).tolist() for p, _ in start],
-                             "pick_yaw_deg": round(float(wrap90(quat_yaw(start[pick][1]))), 2)}
+                obs = Observation(
+                    image, seg, prompts, lambda p, lookup=lookup: [lookup[p]] if p in lookup else []
+                )
+                row: dict = {
+                    "seed": seed,
+                    "object_xyz_cm": [(100.0 * p).round(2).tolist() for p, _ in start],
+                    "pick_yaw_deg": round(float(wrap90(quat_yaw(start[pick][1]))), 2),
+                }
                 try:
-                    result = run.generate(image, prompts, build_segmenter("oracle", segmentation=seg, resolve=obs.resolve), seed=seed)
+                    result = run.generate(
+                        image,
+                        prompts,
+                        build_segmenter("oracle", segmentation=seg, resolve=obs.resolve),
+                        seed=seed,
+                    )
                 except PromptNotFoundError as exc:
                     rows.append({**row, "success": False, "not_found": str(exc)})
                     continue
@@ -161,24 +178,31 @@ def measure(run, seeds: list[int]) -> list[dict]:
                 final = actors[pick].pose.p[0].cpu().numpy()
                 truth = [seg == i for i in ids]
                 yaw_err = wrap90(grasp_yaw(quat[k]) - quat_yaw(start[pick][1])) if closed.size else None
-                rows.append({
-                    **row, "success": bool(done.success), "info": done.info,
-                    "mask_iou": [round(mask_iou(result.model_masks[i], truth[i]), 3) for i in range(len(truth))],
-                    "search_error": float(np.asarray(result.search_errors)[0]),
-                    "grasp_offset_cm": (100.0 * (pos[k] - start[pick][0])).round(2).tolist(),
-                    "grasp_yaw_deg": round(float(wrap90(grasp_yaw(quat[k]))), 2),
-                    "grasp_yaw_err_deg": None if yaw_err is None else round(float(yaw_err), 2),
-                    "target_cm": (100.0 * target).round(2).tolist(),
-                    "goal_offset_cm": (100.0 * (pos[-1] - target)).round(2).tolist(),
-                    "final_offset_cm": (100.0 * (final - target)).round(2).tolist(),
-                })
+                rows.append(
+                    {
+                        **row,
+                        "success": bool(done.success),
+                        "info": done.info,
+                        "mask_iou": [
+                            round(mask_iou(result.model_masks[i], truth[i]), 3) for i in range(len(truth))
+                        ],
+                        "search_error": float(np.asarray(result.search_errors)[0]),
+                        "grasp_offset_cm": (100.0 * (pos[k] - start[pick][0])).round(2).tolist(),
+                        "grasp_yaw_deg": round(float(wrap90(grasp_yaw(quat[k]))), 2),
+                        "grasp_yaw_err_deg": None if yaw_err is None else round(float(yaw_err), 2),
+                        "target_cm": (100.0 * target).round(2).tolist(),
+                        "goal_offset_cm": (100.0 * (pos[-1] - target)).round(2).tolist(),
+                        "final_offset_cm": (100.0 * (final - target)).round(2).tolist(),
+                    }
+                )
     finally:
         env.close()
     return rows
 
 
 def demo_yaw_errors(run) -> list[float]:
-    """The grasp-yaw error (degrees, mod 90) of the run's training demonstrations whose layouts set the yaw."""
+    """The grasp-yaw error (degrees, mod 90) of the run's training demonstrations whose layouts set
+    the yaw: the demonstrator's own, about 0."""
     from langcompo.sim.dataset import load_dataset
     from langcompo.sim.layout import Layout
 
@@ -192,7 +216,9 @@ def demo_yaw_errors(run) -> list[float]:
     for demo, text in zip(data.demos, data.layouts):
         yaw = Layout.from_json(text).slots[pick].yaw
         if yaw is not None:
-            out.append(round(float(wrap90(grasp_yaw(demo.tcp_quat[demo.phases[close]]) - math.degrees(yaw))), 2))
+            out.append(
+                round(float(wrap90(grasp_yaw(demo.tcp_quat[demo.phases[close]]) - math.degrees(yaw))), 2)
+            )
     return out
 
 
@@ -202,12 +228,17 @@ def follow_slopes(truth_cm: list, offset_cm: list) -> list[float]:
     t, o = np.asarray(truth_cm, dtype=float), np.asarray(offset_cm, dtype=float)  # [S, 3]
     out = []
     for d in range(t.shape[1]):
-        out.append(round(float(np.polyfit(t[:, d], t[:, d] + o[:, d], 1)[0]), 2) if t[:, d].std() > 1.0 else float("nan"))
+        out.append(
+            round(float(np.polyfit(t[:, d], t[:, d] + o[:, d], 1)[0]), 2)
+            if t[:, d].std() > 1.0
+            else float("nan")
+        )
     return out
 
 
 def summarise(rows: list[dict], task: str, eye: tuple[float, float, float]) -> dict:
-    """Success, failure causes, and the mean errors of successes and failures apart (``eye``: the scene camera's)."""
+    """Success, failure causes, and the mean errors of successes and failures apart (``eye``: the
+    scene camera's)."""
     slots = spec_module.load_task(task).slots
     place = next(k for k, s in enumerate(slots) if s.role == "place")
     pick = next(k for k, s in enumerate(slots) if s.role == "pick")
@@ -219,7 +250,11 @@ def summarise(rows: list[dict], task: str, eye: tuple[float, float, float]) -> d
     measured = [r for r in fails if "mask_iou" in r]
     out["failures_with"] = {
         "grasp_xy_over": int(sum(np.linalg.norm(r["grasp_offset_cm"][:2]) > GRASP_CM for r in measured)),
-        "grasp_yaw_over": int(sum(r["grasp_yaw_err_deg"] is not None and abs(r["grasp_yaw_err_deg"]) > YAW_DEG for r in measured)),
+        "grasp_yaw_over": int(
+            sum(
+                r["grasp_yaw_err_deg"] is not None and abs(r["grasp_yaw_err_deg"]) > YAW_DEG for r in measured
+            )
+        ),
         "not_held": int(sum(not held(r, task) for r in measured)),
         "goal_over": int(sum(np.linalg.norm(r["goal_offset_cm"]) > GOAL_CM[task] for r in measured)),
     }
@@ -231,7 +266,8 @@ def summarise(rows: list[dict], task: str, eye: tuple[float, float, float]) -> d
         yaw = np.array([abs(r["grasp_yaw_err_deg"]) for r in g if r["grasp_yaw_err_deg"] is not None])
         out[name] = {
             "n": len(g),
-            "grasp_mean_cm": grasp.mean(0).round(2).tolist(), "grasp_std_cm": grasp.std(0).round(2).tolist(),
+            "grasp_mean_cm": grasp.mean(0).round(2).tolist(),
+            "grasp_std_cm": grasp.std(0).round(2).tolist(),
             "grasp_xy_cm": round(float(np.linalg.norm(grasp[:, :2], axis=1).mean()), 2),
             "grasp_yaw_abs_err_deg": round(float(yaw.mean()), 1) if len(yaw) else None,
             "goal_cm": round(float(np.mean([np.linalg.norm(r["goal_offset_cm"]) for r in g])), 2),
@@ -243,14 +279,28 @@ def summarise(rows: list[dict], task: str, eye: tuple[float, float, float]) -> d
         }
     found = [r for r in rows if "grasp_yaw_deg" in r]
     if len(found) > 2:  # 1 when the prediction moves with the object; towards 0 when it keeps to the mean
-        out["goal_slope"] = follow_slopes([r["target_cm"] for r in found], [r["goal_offset_cm"] for r in found])
-        out["grasp_slope"] = follow_slopes([r["object_xyz_cm"][pick] for r in found], [r["grasp_offset_cm"] for r in found])[:2]
+        out["goal_slope"] = follow_slopes(
+            [r["target_cm"] for r in found], [r["goal_offset_cm"] for r in found]
+        )
+        out["grasp_slope"] = follow_slopes(
+            [r["object_xyz_cm"][pick] for r in found], [r["grasp_offset_cm"] for r in found]
+        )[:2]
     if len(found) > 2:
-        out["yaw_correlation"] = round(yaw_correlation([r["grasp_yaw_deg"] for r in found], [r["pick_yaw_deg"] for r in found]), 3)
-        # a grasp that ignores the cube's yaw: the mean |error| of always turning to the predictions' circular mean
-        mean = math.degrees(np.angle(np.exp(1j * np.radians(4.0 * np.array([r["grasp_yaw_deg"] for r in found]))).mean())) / 4.0
+        out["yaw_correlation"] = round(
+            yaw_correlation([r["grasp_yaw_deg"] for r in found], [r["pick_yaw_deg"] for r in found]), 3
+        )
+        # a grasp that ignores the cube's yaw: the mean |error| of always turning to the
+        # predictions' circular mean
+        mean = (
+            math.degrees(
+                np.angle(np.exp(1j * np.radians(4.0 * np.array([r["grasp_yaw_deg"] for r in found]))).mean())
+            )
+            / 4.0
+        )
         out["yaw_abs_err_deg"] = round(float(np.mean([abs(r["grasp_yaw_err_deg"]) for r in found])), 1)
-        out["yaw_abs_err_constant_deg"] = round(float(np.mean([abs(wrap90(mean - r["pick_yaw_deg"])) for r in found])), 1)
+        out["yaw_abs_err_constant_deg"] = round(
+            float(np.mean([abs(wrap90(mean - r["pick_yaw_deg"])) for r in found])), 1
+        )
     return out
 
 
@@ -259,8 +309,12 @@ def main() -> None:
     parser.add_argument("--run", type=Path, help="A trained run folder of a stock task.")
     parser.add_argument("--seed", type=int, default=1000)
     parser.add_argument("-n", type=int, default=25)
-    parser.add_argument("--tasks-dir", type=Path, default=None, help="The spec folder the run was trained with.")
-    parser.add_argument("--resummarise", type=Path, default=None, help="Summarise a results file of this bench again.")
+    parser.add_argument(
+        "--tasks-dir", type=Path, default=None, help="The spec folder the run was trained with."
+    )
+    parser.add_argument(
+        "--resummarise", type=Path, default=None, help="Summarise a results file of this bench again."
+    )
     args = parser.parse_args()
     if args.tasks_dir is not None:
         spec_module.TASKS_DIR = args.tasks_dir.resolve()
@@ -269,8 +323,10 @@ def main() -> None:
         if stored.get("tasks_dir"):
             spec_module.TASKS_DIR = Path(stored["tasks_dir"]).resolve()
         task = stored["task"]
-        stored["summary"] = {**summarise(stored["scenes"], task, spec_module.load_task(task).camera.eye),
-                             "demo_yaw_abs_err_deg": stored["summary"].get("demo_yaw_abs_err_deg", [])}
+        stored["summary"] = {
+            **summarise(stored["scenes"], task, spec_module.load_task(task).camera.eye),
+            "demo_yaw_abs_err_deg": stored["summary"].get("demo_yaw_abs_err_deg", []),
+        }
         args.resummarise.write_text(json.dumps(stored, indent=1))
         print(json.dumps({k: v for k, v in stored["summary"].items() if k != "demo_yaw_abs_err_deg"}))
         return
@@ -286,14 +342,32 @@ def main() -> None:
     summary["demo_yaw_abs_err_deg"] = demo_yaw_errors(run)
     print(json.dumps({k: v for k, v in summary.items() if k != "demo_yaw_abs_err_deg"}))
     if summary["demo_yaw_abs_err_deg"]:
-        print(f"training demonstrations' grasp yaw error (deg): mean |.| {np.abs(summary['demo_yaw_abs_err_deg']).mean():.2f}")
-    name = "_".join(p for p in args.run.parts[-4:-1] if p != "none") if args.run.name == "model" else args.run.name
+        print(
+            "training demonstrations' grasp yaw error (deg): mean |.| "
+            f"{np.abs(summary['demo_yaw_abs_err_deg']).mean():.2f}"
+        )
+    name = (
+        "_".join(p for p in args.run.parts[-4:-1] if p != "none")
+        if args.run.name == "model"
+        else args.run.name
+    )
     if args.tasks_dir is not None:  # a bench.stock_camera candidate: name its camera
         name = f"{args.tasks_dir.resolve().parent.name}_{name}"
     out = RESULTS / f"stock_failures_{run.spec.name}_{name}_s{args.seed}.json"
     RESULTS.mkdir(exist_ok=True)
-    out.write_text(json.dumps({"run": str(args.run), "task": run.spec.name, "tasks_dir": str(args.tasks_dir or ""), "seeds": [args.seed, args.seed + args.n],
-                               "summary": summary, "scenes": rows}, indent=1))
+    out.write_text(
+        json.dumps(
+            {
+                "run": str(args.run),
+                "task": run.spec.name,
+                "tasks_dir": str(args.tasks_dir or ""),
+                "seeds": [args.seed, args.seed + args.n],
+                "summary": summary,
+                "scenes": rows,
+            },
+            indent=1,
+        )
+    )
     print(f"wrote {out}")
 
 

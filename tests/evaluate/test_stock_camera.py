@@ -18,4 +18,6 @@ def test_a_candidate_camera_changes_only_that_task_and_only_in_the_copy(tmp_path
     assert spec.instances_path().is_file() and str(spec.instances_path()).startswith(str(tmp_path))
     assert (original / "stack_cube.yaml").read_text() != (tmp_path / "tasks" / "stack_cube.yaml").read_text()
     for task, cameras in CAMERAS.items():
-        assert "front" in cameras and load_task(task)  # every candidate set has the old default to compare with
+        assert "front" in cameras and load_task(
+            task
+        )  # every candidate set has the old default to compare with

@@ -5,7 +5,16 @@ import math
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from bench.stock_failures import classify, follow_slopes, grasp_yaw, held, quat_yaw, ray_split, wrap90, yaw_correlation
+from bench.stock_failures import (
+    classify,
+    follow_slopes,
+    grasp_yaw,
+    held,
+    quat_yaw,
+    ray_split,
+    wrap90,
+    yaw_correlation,
+)
 
 
 def _wxyz(r: Rotation) -> np.ndarray:
@@ -19,7 +28,10 @@ def test_yaws_of_a_turned_cube_and_a_top_down_grasp_agree_modulo_90():
         assert abs(quat_yaw(cube) - deg) < 1e-6
         # a TCP pointing down (x turned by 180) whose closing axis is turned like the cube, or 90 more
         for extra in (0.0, 90.0, 180.0):
-            tcp = _wxyz(Rotation.from_euler("z", deg + extra, degrees=True) * Rotation.from_euler("x", 180, degrees=True))
+            tcp = _wxyz(
+                Rotation.from_euler("z", deg + extra, degrees=True)
+                * Rotation.from_euler("x", 180, degrees=True)
+            )
             assert abs(wrap90(grasp_yaw(tcp) - quat_yaw(cube))) < 1e-6
     assert wrap90(46.0) == -44.0 and wrap90(-45.0) == -45.0 and wrap90(89.0) == -1.0
 
@@ -33,16 +45,38 @@ def test_yaw_correlation_tells_a_grasp_that_turns_with_the_cube_from_one_that_do
 
 
 def test_a_failure_is_put_down_to_its_first_cause():
-    row = {"mask_iou": [0.8, 0.7], "grasp_offset_cm": [0.2, 0.1, 0.0], "grasp_yaw_err_deg": 2.0,
-           "goal_offset_cm": [0.5, 0, 0], "final_offset_cm": [0.5, 0, -1.0]}
+    row = {
+        "mask_iou": [0.8, 0.7],
+        "grasp_offset_cm": [0.2, 0.1, 0.0],
+        "grasp_yaw_err_deg": 2.0,
+        "goal_offset_cm": [0.5, 0, 0],
+        "final_offset_cm": [0.5, 0, -1.0],
+    }
     assert held(row, "pick_cube") and classify(row, "pick_cube") == "other"
-    assert classify({**row, "info": {"is_obj_placed": True}}, "pick_cube") == "placed, not at rest or not released"
-    sphere = {**row, "goal_offset_cm": [0.3, 0, 0], "final_offset_cm": [0.3, 0, -2.75]}  # dropped into the bin
+    assert (
+        classify({**row, "info": {"is_obj_placed": True}}, "pick_cube")
+        == "placed, not at rest or not released"
+    )
+    sphere = {
+        **row,
+        "goal_offset_cm": [0.3, 0, 0],
+        "final_offset_cm": [0.3, 0, -2.75],
+    }  # dropped into the bin
     assert not held({**sphere, "final_offset_cm": [0.3, 0, -6.0]}, "place_sphere")  # left on the table
     assert held(sphere, "place_sphere")
-    assert classify({**row, "goal_offset_cm": [3.0, 0, 0], "final_offset_cm": [3.0, 0, 0]}, "pick_cube") == "goal"
-    assert classify({**row, "goal_offset_cm": [1.5, 0, 0], "final_offset_cm": [1.5, 0, 0]}, "stack_cube") == "goal"
-    dropped = {**row, "goal_offset_cm": [3.0, 0, 0], "final_offset_cm": [-6.0, 0, -20.0]}  # the cube stayed behind
+    assert (
+        classify({**row, "goal_offset_cm": [3.0, 0, 0], "final_offset_cm": [3.0, 0, 0]}, "pick_cube")
+        == "goal"
+    )
+    assert (
+        classify({**row, "goal_offset_cm": [1.5, 0, 0], "final_offset_cm": [1.5, 0, 0]}, "stack_cube")
+        == "goal"
+    )
+    dropped = {
+        **row,
+        "goal_offset_cm": [3.0, 0, 0],
+        "final_offset_cm": [-6.0, 0, -20.0],
+    }  # the cube stayed behind
     assert not held(dropped, "pick_cube") and classify(dropped, "pick_cube") == "grasp"
     assert classify({**dropped, "mask_iou": [0.1, 0.7]}, "pick_cube") == "search miss"
     assert classify({"not_found": "x"}, "pick_cube") == "search miss"

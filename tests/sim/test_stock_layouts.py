@@ -36,7 +36,9 @@ def test_train_layouts_start_with_every_corner_of_the_whole_range(task):
         for d in (0, 1):
             assert abs(np.corrcoef(extra, [c[d] for c in first[:4]])[0, 1]) < 1e-9
         rest = np.array([_values(l.slots[s], slot) for l in layouts])
-        assert (rest >= np.array([lo for lo, _ in box]) - 1e-9).all() and (rest <= np.array([hi for _, hi in box]) + 1e-9).all()
+        assert (rest >= np.array([lo for lo, _ in box]) - 1e-9).all() and (
+            rest <= np.array([hi for _, hi in box]) + 1e-9
+        ).all()
     pc = spec.name == "pick_cube" and spec.slots[1].z
     if pc:
         assert pc == (0.02, 0.32)  # ManiSkill's goal: the cube's rest height plus up to 0.3 m
