@@ -252,11 +252,12 @@ def _adopt(job: Job, config: SweepConfig, folder: Path, settings: dict) -> bool:
     return False
 
 
-def run_job(job: Job, config: SweepConfig, root: str | Path) -> dict:
-    """Train and measure one job in its folder, or return its earlier (or adopted) result.
+def finished_result(job: Job, config: SweepConfig, root: str | Path) -> dict | None:
+    """The job's earlier (or adopted) result in ``root``, or None when it has to run.
 
     A finished job of ours measured with embedded segmenter weights other than the shipped ones
-    is measured again for that segmenter only (:func:`_remeasure_embedded`).
+    is measured again for that segmenter only (:func:`_remeasure_embedded`). A folder holding
+    another job's settings is a :class:`LangcompoError`.
     """
     root = Path(root)
     folder = root / "jobs" / job.key
@@ -268,6 +269,18 @@ def run_job(job: Job, config: SweepConfig, root: str | Path) -> dict:
             raise LangcompoError(f"{folder} holds a job with other settings; use another sweep name or delete it")
         if (folder / "result.json").is_file():
             return _remeasure_embedded(job, config, root, read_json(folder / "result.json"))
+    return None
+
+
+def run_job(job: Job, config: SweepConfig, root: str | Path) -> dict:
+    """Train and measure one job in its folder, or return its earlier (or adopted) result
+    (:func:`finished_result`)."""
+    earlier = finished_result(job, config, root)
+    if earlier is not None:
+        return earlier
+    root = Path(root)
+    folder = root / "jobs" / job.key
+    settings = _job_settings(job, config)
     folder.mkdir(parents=True, exist_ok=True)
     write_json(folder / "job.json", settings)
     t0 = time.perf_counter()
@@ -284,6 +297,23 @@ def run_job(job: Job, config: SweepConfig, root: str | Path) -> dict:
     result["seconds"] = time.perf_counter() - t0
     write_json(folder / "result.json", result)
     return result
+
+
+def attempt(job: Job, config: SweepConfig, root: str | Path) -> dict:
+    """:func:`run_job`, with an exception of the job turned into a failure record
+    ``{"job", "error", "traceback", "seconds"}`` so that a sweep records it and goes on."""
+    import traceback
+
+    t0 = time.perf_counter()
+    try:
+        return run_job(job, config, root)
+    except Exception as exc:  # noqa: BLE001 - any error of one job is that job's failure
+        return failure(job, f"{type(exc).__name__}: {exc}", time.perf_counter() - t0, traceback.format_exc())
+
+
+def failure(job: Job, error: str, seconds: float, trace: str = "") -> dict:
+    """The record of a job that failed after ``seconds`` (``failed.json`` in its folder)."""
+    return {"job": asdict(job), "error": error, "seconds": seconds, "traceback": trace}
 
 
 def _model_dir(job: Job, root: Path) -> Path:

@@ -124,14 +124,23 @@ def plot_data_efficiency(rows: list[dict], task: str, path: Path) -> None:
     plt.close(fig)
 
 
-def write_report(config, results: list[dict], folder: str | Path, missing: list[str] | None = None) -> Path:
-    """Write report.md, results.json and the plots into ``folder``; returns it."""
+def write_report(config, results: list[dict], folder: str | Path, missing: list[str] | None = None,
+                 failed: list[dict] | None = None) -> Path:
+    """Write report.md, results.json and the plots into ``folder``; returns it. ``failed``: the
+    failure records (job, error, seconds) of the missing jobs whose last attempt raised."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     rows = aggregate(results)
-    write_json(folder / "results.json", {"config": config.to_dict(), "rows": rows, "jobs": results, "missing": missing or []})
+    failed = [{k: f[k] for k in ("job", "error", "seconds")} for f in failed or []]
+    write_json(folder / "results.json", {"config": config.to_dict(), "rows": rows, "jobs": results, "missing": missing or [],
+                                         "failed": failed})
+    text = markdown(rows, f"Sweep {config.name}", missing)
+    if failed:
+        text += "\n## Failed jobs\n\n" + "".join(
+            f"- {f['job']['task']}/{f['job']['method']}/{f['job']['variant']}/n{f['job']['train_size']}_s{f['job']['seed']}"
+            f" after {f['seconds']:.1f} s: {f['error'].splitlines()[0] if f['error'] else ''}\n" for f in failed)
     with atomic_path(folder / "report.md") as tmp:
-        tmp.write_text(markdown(rows, f"Sweep {config.name}", missing))
+        tmp.write_text(text)
     for task in dict.fromkeys(r["task"] for r in rows):
         plot_data_efficiency(rows, task, folder / f"{task}_data_efficiency.png")
     return folder

@@ -2,86 +2,99 @@
 
 Backends:
 - ``local`` (default): a process pool of ``workers`` processes (spawned, one torch thread each);
-  ``workers=1`` runs the jobs in this process, one after another.
+  ``workers=1`` runs the jobs in this process, one after another. Jobs write into the sweep folder.
 - ``ray``: one Ray task per job on the cluster that ``ray.init()`` connects to (``RAY_ADDRESS``, or a
-  local Ray instance). Ray is not a dependency: ``pip install ray`` on the cluster; every node needs
-  this repository and the sweep's data folder at the same path (a shared file system).
+  local Ray instance; ``pip install 'langcompo[ray]'``). Workers share no file system with this
+  process: inputs and results travel through Ray (:mod:`langcompo.evaluate.ray_backend`).
 
 Data are collected first, in this process (ManiSkill collection is not parallelised here); jobs
-run in two waves so the second reuses the models of the first (see :func:`jobs.waves`).
+run in two waves so the second reuses the models of the first (see :func:`jobs.waves`). Finished
+jobs are found here, before anything is dispatched: an interrupted sweep run again adopts them and
+redoes the jobs whose folders hold no ``result.json``. A job that raises is recorded as failed
+(``failed.json`` in its folder: error, traceback, seconds) and the sweep goes on; the report lists
+it, and the next run of the sweep tries it again.
 """
 
 from __future__ import annotations
 
 import os
+import signal
+import sys
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from contextlib import nullcontext
 from multiprocessing import get_context
 from pathlib import Path
 
 from langcompo.errors import LangcompoError
 from langcompo.evaluate.data import ensure_task_data
-from langcompo.evaluate.jobs import Job, SweepConfig, manifest, run_job, waves
+from langcompo.evaluate.jobs import Job, SweepConfig, attempt, finished_result, manifest, waves
 from langcompo.evaluate.report import write_report
+from langcompo.io import read_json, write_json
 from langcompo.progress import progress_bar
 
 BACKENDS = ("local", "ray")
 
 
 def _worker_init() -> None:
+    """A pool worker: one torch thread, and (Linux) killed with its driver, so that a driver
+    killed outright leaves no worker behind writing into a sweep folder run again."""
     import torch
 
     torch.set_num_threads(1)
     os.environ.setdefault("LANGCOMPO_THREADS", "1")
+    if sys.platform == "linux":
+        import ctypes
+
+        ctypes.CDLL(None).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
 
 
 def _run_local(jobs: list[Job], config: SweepConfig, root: Path, workers: int, done: Callable[[Job, dict], None]) -> None:
     if workers == 1:
         for job in jobs:
-            done(job, run_job(job, config, root))
+            done(job, attempt(job, config, root))
         return
     with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"), initializer=_worker_init) as pool:
-        futures = {pool.submit(run_job, job, config, root): job for job in jobs}
+        futures = {pool.submit(attempt, job, config, root): job for job in jobs}
         for future in as_completed(futures):
             done(futures[future], future.result())
 
 
-def _run_ray(jobs: list[Job], config: SweepConfig, root: Path, done: Callable[[Job, dict], None]) -> None:
-    try:
-        import ray
-    except ImportError as exc:
-        raise LangcompoError("the ray backend needs Ray: pip install ray (and a cluster to connect to via RAY_ADDRESS)") from exc
-    ray.init(ignore_reinit_error=True)
-    remote = ray.remote(num_cpus=1)(run_job)
-    pending = {remote.remote(job, config, str(root.resolve())): job for job in jobs}
-    while pending:
-        ready, _ = ray.wait(list(pending), num_returns=1)
-        for ref in ready:
-            done(pending.pop(ref), ray.get(ref))
-
-
-def finished_results(config: SweepConfig, root: Path) -> tuple[list[dict], list[Job]]:
-    """The results of the manifest's jobs found in ``root`` and the jobs still missing."""
-    from langcompo.io import read_json
-
-    done, missing = [], []
+def finished_results(config: SweepConfig, root: Path) -> tuple[list[dict], list[Job], list[dict]]:
+    """The results of the manifest's jobs found in ``root``, the jobs still missing, and the
+    failure records of those of them whose last attempt failed."""
+    results, missing, failed = [], [], []
     for job in manifest(config):
-        path = root / "jobs" / job.key / "result.json"
-        (done.append(read_json(path)) if path.is_file() else missing.append(job))
-    return done, missing
+        folder = root / "jobs" / job.key
+        if (folder / "result.json").is_file():
+            results.append(read_json(folder / "result.json"))
+            continue
+        missing.append(job)
+        if (folder / "failed.json").is_file():
+            failed.append(read_json(folder / "failed.json"))
+    return results, missing, failed
 
 
 def write_sweep_report(config: SweepConfig, root: str | Path) -> Path:
     """The report of every job of the manifest finished in ``root`` so far (runs nothing)."""
-    results, missing = finished_results(config, Path(root))
-    return write_report(config, results, Path(root) / "report", missing=[j.key for j in missing])
+    results, missing, failed = finished_results(config, Path(root))
+    return write_report(config, results, Path(root) / "report", missing=[j.key for j in missing], failed=failed)
+
+
+def _record(job: Job, outcome: dict, root: Path) -> None:
+    """Keep a failed attempt's record in the job's folder; a finished job drops an earlier one."""
+    path = root / "jobs" / job.key / "failed.json"
+    if "error" in outcome:
+        write_json(path, outcome)
+    else:
+        path.unlink(missing_ok=True)
 
 
 def run_sweep(config: SweepConfig, root: str | Path, backend: str = "local", workers: int = 1, tasks: tuple[str, ...] | None = None) -> Path:
     """Collect the data, run every job not run before, and write the report; returns the report folder.
 
     ``tasks`` restricts this invocation to some of the manifest's tasks; the report covers every
-    job of the manifest finished so far and lists the missing ones.
+    job of the manifest finished so far and lists the missing and failed ones.
     """
     if backend not in BACKENDS:
         raise LangcompoError(f"unknown backend {backend!r}; choose one of {', '.join(BACKENDS)}")
@@ -95,13 +108,26 @@ def run_sweep(config: SweepConfig, root: str | Path, backend: str = "local", wor
     for task in selected:
         ensure_task_data(task, config.pool_size, config.heldout, Path(config.data_dir))
     jobs = [j for j in manifest(config) if j.task in selected]
-    with progress_bar(f"sweep {config.name}", len(jobs)) as advance:
-        def done(job: Job, result: dict) -> None:
+    if backend == "ray":
+        from langcompo.evaluate.ray_backend import ray_session
+
+        session = ray_session(config, root)
+    else:
+        session = nullcontext()
+    with progress_bar(f"sweep {config.name}", len(jobs)) as advance, session as ray:
+        def done(job: Job, outcome: dict) -> None:
+            _record(job, outcome, root)
             advance(1, last=job.key)
 
         for wave in waves(jobs):
-            if backend == "ray":
-                _run_ray(wave, config, root, done)
+            todo = []
+            for job in wave:
+                if finished_result(job, config, root) is None:
+                    todo.append(job)
+                else:
+                    advance(1, last=job.key)
+            if ray is not None:
+                ray.run(todo, done)
             else:
-                _run_local(wave, config, root, workers, done)
+                _run_local(todo, config, root, workers, done)
     return write_sweep_report(config, root)

@@ -8,7 +8,6 @@ test asserts what does not depend on a good model.
 
 import json
 import sys
-import types
 from dataclasses import replace
 from pathlib import Path
 
@@ -27,27 +26,6 @@ from langcompo.evaluate.jobs import (
     run_job,
 )
 from langcompo.evaluate.sweep import run_sweep
-
-CI_MANIFEST = Path(__file__).resolve().parents[2] / "tasks" / "sweeps" / "ci.yaml"
-
-
-@pytest.fixture(scope="module")
-def tiny_dino(tmp_path_factory) -> Path:
-    from transformers import Dinov2Config, Dinov2Model
-
-    path = tmp_path_factory.mktemp("dino") / "dinov2-tiny"
-    config = Dinov2Config(hidden_size=32, num_hidden_layers=2, num_attention_heads=2, intermediate_size=64, patch_size=8, image_size=32)
-    Dinov2Model(config).save_pretrained(path)
-    return path
-
-
-@pytest.fixture(scope="module")
-def sweep(tmp_path_factory, tiny_dino):
-    root = tmp_path_factory.mktemp("sweep")
-    config = SweepConfig.load(CI_MANIFEST)
-    config = replace(config, data_dir=str(root / "data"), dino_path=str(tiny_dino))
-    report = run_sweep(config, root / "out")
-    return config, root / "out", report
 
 
 def test_every_method_is_trained_measured_and_executed(sweep):
@@ -132,28 +110,6 @@ def test_a_baseline_override_keeps_the_defaults_it_does_not_name():
     assert resolved["motion"]["hidden"] == 32 and resolved["motion"]["gating"] is False
 
 
-def test_the_ray_backend_dispatches_every_job(sweep, monkeypatch):
-    """Against a stand-in for ray's API (init/remote/wait/get): every job goes through it once."""
-    config, root, _ = sweep
-    calls = []
-
-    class Ref:
-        def __init__(self, value):
-            self.value = value
-
-    def remote(**_options):
-        def wrap(fn):
-            return types.SimpleNamespace(remote=lambda *args: calls.append(args[0]) or Ref(fn(*args)))
-        return wrap
-
-    fake = types.SimpleNamespace(init=lambda **_: None, remote=remote, wait=lambda refs, num_returns: (refs[:num_returns], refs[num_returns:]),
-                                 get=lambda ref: ref.value)
-    monkeypatch.setitem(sys.modules, "ray", fake)
-    report = run_sweep(config, root, backend="ray")
-    assert sorted(j.key for j in calls) == sorted(j.key for j in manifest(config))
-    assert json.loads((report / "results.json").read_text())["missing"] == []
-
-
 def test_bad_backend_and_unknown_task_are_one_line_errors(sweep):
     config, root, _ = sweep
     with pytest.raises(LangcompoError, match="unknown backend"):
@@ -165,7 +121,7 @@ def test_bad_backend_and_unknown_task_are_one_line_errors(sweep):
 def test_the_ray_backend_without_ray_says_how_to_get_it(sweep, monkeypatch):
     config, root, _ = sweep
     monkeypatch.setitem(sys.modules, "ray", None)  # import ray -> ImportError
-    with pytest.raises(LangcompoError, match="pip install ray"):
+    with pytest.raises(LangcompoError, match="needs Ray: pip install"):
         run_sweep(config, root, backend="ray")
 
 
