@@ -94,7 +94,7 @@ def _demo(observed: tuple, obj_pos: np.ndarray, pos: list, quat: list, grip, pha
         segmentation=seg,
         coarse_masks=masks,
         tcp_pos=np.asarray(pos, np.float32),
-        tcp_quat=_continuous(np.asarray(quat, np.float32)),
+        tcp_quat=sign_continuous(np.asarray(quat, np.float32)),
         gripper=np.asarray(grip, np.float32),
         phases=np.asarray(phases, np.int32),
         seed=seed,
@@ -104,7 +104,7 @@ def _demo(observed: tuple, obj_pos: np.ndarray, pos: list, quat: list, grip, pha
     )
 
 
-def _continuous(quat: np.ndarray) -> np.ndarray:
+def sign_continuous(quat: np.ndarray) -> np.ndarray:
     """Flip quaternion signs so consecutive ones agree (q and -q are the same rotation)."""
     out = quat.copy()
     for t in range(1, len(out)):
@@ -113,7 +113,7 @@ def _continuous(quat: np.ndarray) -> np.ndarray:
     return out
 
 
-def _resample(pos: np.ndarray, quat: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+def resample_move(pos: np.ndarray, quat: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
     """Resample a recorded move (pos [S, 3], quat [S, 4] wxyz) to ``n`` steps, ends kept."""
     from scipy.spatial.transform import Rotation, Slerp
 
@@ -199,7 +199,7 @@ def record_mplib(plan_env, spec: TaskSpec, layout: Layout, seed: int) -> Attempt
         phases.append(len(pos))
         if not ps:
             return Attempt(None, "phase structure differs")
-        rp, rq = _resample(np.asarray(ps), np.asarray(qs), n)
+        rp, rq = resample_move(np.asarray(ps), np.asarray(qs), n)
         pos.extend(rp)
         quat.extend(rq)
         grip.extend([g] * n)

@@ -6,6 +6,6 @@
 May import :mod:`langcompo.sim` and the shared types; nothing above the simulation stage.
 """
 
-from langcompo.sim.importers.maniskill import ImportReport, import_maniskill
+from langcompo.importers.maniskill import ImportReport, import_maniskill
 
 __all__ = ["ImportReport", "import_maniskill"]

@@ -14,8 +14,8 @@ import pytest
 from langcompo.errors import DatasetError
 from langcompo.sim.collect import replay
 from langcompo.sim.dataset import load_dataset
-from langcompo.sim.importers import import_maniskill
-from langcompo.sim.importers.maniskill import split_phases
+from langcompo.importers import import_maniskill
+from langcompo.importers.maniskill import split_phases
 from langcompo.sim.spec import load_task
 
 
@@ -59,6 +59,7 @@ def test_import_then_replay(pick_cube_file: Path, tmp_path: Path) -> None:
     spec = load_task("pick_cube")
     assert all(len(d.tcp_pos) == spec.T for d in dataset.demos)
     assert dataset.meta["source"]["env_id"] == "PickCube-v1"
+    assert all(d.instances == ["red_cube", "tennis_ball"] for d in dataset.demos)  # what collect names
     assert replay(out).successes == [True] * report.demos
 
 

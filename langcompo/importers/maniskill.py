@@ -31,9 +31,9 @@ import numpy as np
 from langcompo.errors import DatasetError, LangcompoError
 from langcompo.progress import progress_bar
 from langcompo.sim.dataset import append_demo, finish, open_for_writing
-from langcompo.sim.demos import Attempt, _continuous, _resample, observe, tcp_pose
+from langcompo.sim.demos import Attempt, sign_continuous, resample_move, observe, tcp_pose
 from langcompo.sim.layout import Layout, Placement
-from langcompo.sim.objects import load_instances
+from langcompo.sim.objects import InstanceSet, load_instances
 from langcompo.sim.runtime import make_task_env
 from langcompo.sim.spec import TaskSpec, load_task
 from langcompo.types import Demo
@@ -179,7 +179,7 @@ def _episode_state(traj: h5py.Group, index: int) -> dict:
     return read(traj["env_states"])
 
 
-def replay_episode(env, spec: TaskSpec, traj: h5py.Group, seed: int) -> tuple[Attempt, Layout | None]:
+def replay_episode(env, spec: TaskSpec, instances: InstanceSet, traj: h5py.Group, seed: int) -> tuple[Attempt, Layout | None]:
     """Replay one recorded episode in ``env``; the demonstration and its layout, or the drop reason."""
     env.reset(seed=seed)
     base = env.unwrapped
@@ -197,22 +197,22 @@ def replay_episode(env, spec: TaskSpec, traj: h5py.Group, seed: int) -> tuple[At
     if ranges is None:
         return Attempt(None, "phase structure differs"), None
     pos_all = np.asarray([p for p, _ in poses])
-    quat_all = _continuous(np.asarray([q for _, q in poses], np.float32))
+    quat_all = sign_continuous(np.asarray([q for _, q in poses], np.float32))
     pos, quat, grip, phases = [], [], [], []
     for (a, b), n in zip(ranges, spec.phases.values()):
         phases.append(len(pos))
-        rp, rq = _resample(pos_all[a:b], quat_all[a:b], n)
+        rp, rq = resample_move(pos_all[a:b], quat_all[a:b], n)
         pos.extend(rp)
         quat.extend(rq)
         grip.extend([1.0 if actions[b - 1, -1] > 0 else -1.0] * n)
-    layout = _layout_of(spec, obj_pos)
+    layout = _layout_of(spec, instances, obj_pos)
     image, seg, masks, ids = observed
     demo = Demo(
         image=image,
         segmentation=seg,
         coarse_masks=masks,
         tcp_pos=np.asarray(pos, np.float32),
-        tcp_quat=_continuous(np.asarray(quat, np.float32)),
+        tcp_quat=sign_continuous(np.asarray(quat, np.float32)),
         gripper=np.asarray(grip, np.float32),
         phases=np.asarray(phases, np.int32),
         seed=seed,
@@ -223,14 +223,15 @@ def replay_episode(env, spec: TaskSpec, traj: h5py.Group, seed: int) -> tuple[At
     return Attempt(demo), layout
 
 
-def _layout_of(spec: TaskSpec, obj_pos: np.ndarray) -> Layout:
+def _layout_of(spec: TaskSpec, instances: InstanceSet, obj_pos: np.ndarray) -> Layout:
     """The layout that puts a stock task's objects where the recorded episode had them.
 
     Stock envs draw heights and yaw from the episode seed and take only xy from a layout, so this
-    layout with the episode's seed rebuilds the recorded scene (``replay`` resets that way). The
-    instance ids are the spec's first category per slot, as stock envs build their own objects.
+    layout with the episode's seed rebuilds the recorded scene (``replay`` resets that way). Stock envs
+    build their own objects; each slot names its first training instance, as ``collect`` does.
     """
-    return Layout(tuple(Placement(s.categories[0], float(p[0]), float(p[1])) for s, p in zip(spec.slots, obj_pos)))
+    ids = [instances.select(s.categories, "train")[0].id for s in spec.slots]
+    return Layout(tuple(Placement(i, float(p[0]), float(p[1])) for i, p in zip(ids, obj_pos)))
 
 
 def import_maniskill(path: Path, task: str, out: Path, overwrite: bool = False, limit: int | None = None) -> ImportReport:
@@ -266,7 +267,7 @@ def import_maniskill(path: Path, task: str, out: Path, overwrite: bool = False, 
                 name = f"traj_{episode['episode_id']}"
                 if name not in h5:
                     raise DatasetError(f"{source.h5} has no group {name} listed in its metadata")
-                attempt, layout = replay_episode(env, spec, h5[name], int(episode.get("episode_seed", episode["episode_id"])))
+                attempt, layout = replay_episode(env, spec, instances, h5[name], int(episode.get("episode_seed", episode["episode_id"])))
                 if attempt.demo is None:
                     dropped[attempt.reason] += 1
                 elif written < done:  # resuming: already in the partial file
