@@ -27,6 +27,7 @@ object positions are unknown without a simulator and are stored as NaN.
 from __future__ import annotations
 
 import csv
+import itertools
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -55,6 +56,8 @@ def gripper_phases(spec: TaskSpec) -> list[int]:
     names = list(spec.phases)
     named = [k for k, n in enumerate(names) if n in GRIP_NAMES]
     return named or [k for k, n in enumerate(names) if n.startswith(GRIP_PREFIXES)]
+
+
 CSV_COLUMNS = ("t", "x", "y", "z", "qw", "qx", "qy", "qz", "gripper")
 
 
@@ -96,7 +99,9 @@ def _read_trajectory(folder: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray, 
             raise DatasetError(f"{npz_path}: {exc}") from exc
         s = len(t)
         if s < 2 or pos.shape != (s, 3) or quat.shape != (s, 4) or grip.shape != (s,):
-            raise DatasetError(f"{npz_path}: t [S], pos [S, 3], quat [S, 4] and gripper [S] must agree (S >= 2)")
+            raise DatasetError(
+                f"{npz_path}: t [S], pos [S, 3], quat [S, 4] and gripper [S] must agree (S >= 2)"
+            )
         return t, pos, quat, grip
     raise DatasetError(f"{folder}: no trajectory.csv or trajectory.npz")
 
@@ -136,8 +141,15 @@ def read_recording(folder: Path, spec: TaskSpec) -> Recording:
             starts = [int(v) for v in json.loads((folder / "phases.json").read_text())["starts"]]
         except (json.JSONDecodeError, KeyError, TypeError, ValueError) as exc:
             raise DatasetError(f"{folder / 'phases.json'}: {exc}") from exc
-        if len(starts) != len(spec.phases) or starts[0] != 0 or any(b <= a for a, b in zip(starts, starts[1:])) or starts[-1] >= len(t):
-            raise DatasetError(f"{folder / 'phases.json'}: need {len(spec.phases)} increasing starts from 0 within {len(t)} steps")
+        if (
+            len(starts) != len(spec.phases)
+            or starts[0] != 0
+            or any(b <= a for a, b in itertools.pairwise(starts))
+            or starts[-1] >= len(t)
+        ):
+            raise DatasetError(
+                f"{folder / 'phases.json'}: need {len(spec.phases)} increasing starts from 0 within {len(t)} steps"
+            )
     meta = {}
     if (folder / "meta.json").is_file():
         try:
@@ -156,7 +168,9 @@ def edge_phase_starts(gripper: np.ndarray, spec: TaskSpec, folder: Path) -> list
     closed = gripper <= 0
     edges = [t for t in range(1, len(gripper)) if closed[t] != closed[t - 1]]
     if len(edges) != len(grips):
-        raise DatasetError(f"{folder}: {len(edges)} gripper edge(s), the {spec.name} spec has {len(grips)} gripper phase(s)")
+        raise DatasetError(
+            f"{folder}: {len(edges)} gripper edge(s), the {spec.name} spec has {len(grips)} gripper phase(s)"
+        )
     bounds = [0, *edges, len(gripper)]  # stretch i runs over phases firsts[i] .. firsts[i + 1] - 1
     firsts = [0, *grips, len(names)]
     starts: list[int] = []
@@ -172,7 +186,9 @@ def edge_phase_starts(gripper: np.ndarray, spec: TaskSpec, folder: Path) -> list
     return [int(s) for s in starts]
 
 
-def _align(rec: Recording, starts: list[int], spec: TaskSpec) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def _align(
+    rec: Recording, starts: list[int], spec: TaskSpec
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Resample each phase to its spec length: pos [T, 3], quat [T, 4], gripper [T], phases [P]."""
     from scipy.spatial.transform import Rotation, Slerp
 
@@ -199,7 +215,9 @@ def _align(rec: Recording, starts: list[int], spec: TaskSpec) -> tuple[np.ndarra
     return np.asarray(pos), np.asarray(quat), np.asarray(grip), np.asarray(phases)
 
 
-def to_demo(rec: Recording, spec: TaskSpec, instances: InstanceSet, index: int, folder: Path, segmenter=None) -> tuple[Demo, Layout]:
+def to_demo(
+    rec: Recording, spec: TaskSpec, instances: InstanceSet, index: int, folder: Path, segmenter=None
+) -> tuple[Demo, Layout]:
     """A time-aligned :class:`Demo` (and a placeholder layout) from one recording."""
     masks = rec.masks
     if masks is None:
@@ -232,7 +250,9 @@ def to_demo(rec: Recording, spec: TaskSpec, instances: InstanceSet, index: int, 
     return demo, layout
 
 
-def import_folder(root: Path, task: str, out: Path, overwrite: bool = False, segmenter_name: str = "embedded") -> int:
+def import_folder(
+    root: Path, task: str, out: Path, overwrite: bool = False, segmenter_name: str = "embedded"
+) -> int:
     """Import every demonstration folder under ``root`` into the dataset ``out``; the number written."""
     root = Path(root)
     if not root.is_dir():
@@ -258,10 +278,18 @@ def import_folder(root: Path, task: str, out: Path, overwrite: bool = False, seg
         "uniform": False,
         "slot_names": spec.slot_names,
         "prompts": spec.prompts,
-        "camera": {"width": spec.camera.width, "height": spec.camera.height, "eye": list(spec.camera.eye), "target": list(spec.camera.target), "fov": spec.camera.fov},
+        "camera": {
+            "width": spec.camera.width,
+            "height": spec.camera.height,
+            "eye": list(spec.camera.eye),
+            "target": list(spec.camera.target),
+            "fov": spec.camera.fov,
+        },
         "source": {"kind": "folder", "folder": root.name},
     }
-    demos = [to_demo(r, spec, instances, k, f, segmenter) for k, (r, f) in enumerate(zip(recordings, folders))]
+    demos = [
+        to_demo(r, spec, instances, k, f, segmenter) for k, (r, f) in enumerate(zip(recordings, folders))
+    ]
     f, _ = open_for_writing(Path(out), header, overwrite)
     try:
         with progress_bar(f"import {spec.name}", len(demos)) as advance:

@@ -31,7 +31,7 @@ import numpy as np
 from langcompo.errors import DatasetError, LangcompoError
 from langcompo.progress import progress_bar
 from langcompo.sim.dataset import append_demo, finish, open_for_writing
-from langcompo.sim.demos import Attempt, sign_continuous, resample_move, observe, tcp_pose
+from langcompo.sim.demos import Attempt, observe, resample_move, sign_continuous, tcp_pose
 from langcompo.sim.layout import Layout, Placement
 from langcompo.sim.objects import InstanceSet, load_instances
 from langcompo.sim.runtime import make_task_env
@@ -100,7 +100,9 @@ def replay_env(spec: TaskSpec, source: ManiSkillFile):
     try:
         return make_task_env(spec, "train", None, source.control_mode)
     except AssertionError as exc:  # ManiSkill asserts the mode is among the agent's controllers
-        raise DatasetError(f"{source.h5}: control mode {source.control_mode!r} cannot be replayed ({exc})") from exc
+        raise DatasetError(
+            f"{source.h5}: control mode {source.control_mode!r} cannot be replayed ({exc})"
+        ) from exc
 
 
 def split_phases(arm: np.ndarray, gripper: np.ndarray, spec: TaskSpec) -> list[tuple[int, int]] | None:
@@ -151,7 +153,9 @@ def split_phases(arm: np.ndarray, gripper: np.ndarray, spec: TaskSpec) -> list[t
     return ranges
 
 
-def _cut_moves(speed: np.ndarray, block: tuple[int, int], n: int, margin: int = 2) -> list[tuple[int, int]] | None:
+def _cut_moves(
+    speed: np.ndarray, block: tuple[int, int], n: int, margin: int = 2
+) -> list[tuple[int, int]] | None:
     """Cut ``block`` into ``n`` moves at its ``n - 1`` slowest interior steps (``margin`` apart)."""
     a, b = block
     if b - a < n * (margin + 1):
@@ -174,12 +178,17 @@ def _episode_state(traj: h5py.Group, index: int) -> dict:
     import torch
 
     def read(g: h5py.Group) -> dict:
-        return {k: read(v) if isinstance(v, h5py.Group) else torch.from_numpy(v[index : index + 1]) for k, v in g.items()}
+        return {
+            k: read(v) if isinstance(v, h5py.Group) else torch.from_numpy(v[index : index + 1])
+            for k, v in g.items()
+        }
 
     return read(traj["env_states"])
 
 
-def replay_episode(env, spec: TaskSpec, instances: InstanceSet, traj: h5py.Group, seed: int) -> tuple[Attempt, Layout | None]:
+def replay_episode(
+    env, spec: TaskSpec, instances: InstanceSet, traj: h5py.Group, seed: int
+) -> tuple[Attempt, Layout | None]:
     """Replay one recorded episode in ``env``; the demonstration and its layout, or the drop reason."""
     env.reset(seed=seed)
     base = env.unwrapped
@@ -234,11 +243,15 @@ def _layout_of(spec: TaskSpec, instances: InstanceSet, obj_pos: np.ndarray) -> L
     return Layout(tuple(Placement(i, float(p[0]), float(p[1])) for i, p in zip(ids, obj_pos)))
 
 
-def import_maniskill(path: Path, task: str, out: Path, overwrite: bool = False, limit: int | None = None) -> ImportReport:
+def import_maniskill(
+    path: Path, task: str, out: Path, overwrite: bool = False, limit: int | None = None
+) -> ImportReport:
     """Import a ManiSkill ``trajectory.h5`` (+ ``.json``) of ``task`` into the dataset ``out`` (resumable)."""
     spec = load_task(task)
     if spec.demonstrator != "mplib":
-        raise LangcompoError(f"task {spec.name} is not a ManiSkill stock task; only those import ManiSkill files")
+        raise LangcompoError(
+            f"task {spec.name} is not a ManiSkill stock task; only those import ManiSkill files"
+        )
     source = read_metadata(Path(path))
     episodes = source.episodes if limit is None else source.episodes[:limit]
     instances = load_instances(spec.instances_path())
@@ -252,8 +265,19 @@ def import_maniskill(path: Path, task: str, out: Path, overwrite: bool = False, 
         "uniform": False,
         "slot_names": spec.slot_names,
         "prompts": spec.prompts,
-        "camera": {"width": spec.camera.width, "height": spec.camera.height, "eye": list(spec.camera.eye), "target": list(spec.camera.target), "fov": spec.camera.fov},
-        "source": {"kind": "maniskill", "file": source.h5.name, "env_id": source.env_id, "control_mode": source.control_mode},
+        "camera": {
+            "width": spec.camera.width,
+            "height": spec.camera.height,
+            "eye": list(spec.camera.eye),
+            "target": list(spec.camera.target),
+            "fov": spec.camera.fov,
+        },
+        "source": {
+            "kind": "maniskill",
+            "file": source.h5.name,
+            "env_id": source.env_id,
+            "control_mode": source.control_mode,
+        },
     }
     check_env(spec, source)
     env = replay_env(spec, source)
@@ -267,7 +291,9 @@ def import_maniskill(path: Path, task: str, out: Path, overwrite: bool = False, 
                 name = f"traj_{episode['episode_id']}"
                 if name not in h5:
                     raise DatasetError(f"{source.h5} has no group {name} listed in its metadata")
-                attempt, layout = replay_episode(env, spec, instances, h5[name], int(episode.get("episode_seed", episode["episode_id"])))
+                attempt, layout = replay_episode(
+                    env, spec, instances, h5[name], int(episode.get("episode_seed", episode["episode_id"]))
+                )
                 if attempt.demo is None:
                     dropped[attempt.reason] += 1
                 elif written < done:  # resuming: already in the partial file

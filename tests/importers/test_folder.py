@@ -98,7 +98,9 @@ def test_bad_folders_name_the_first_bad_file(recorded: Dataset, tmp_path: Path) 
 
 @pytest.mark.sim
 @pytest.mark.slow
-def test_training_on_the_folder_gives_the_same_med(recorded_path: Path, recorded: Dataset, tmp_path: Path) -> None:
+def test_training_on_the_folder_gives_the_same_med(
+    recorded_path: Path, recorded: Dataset, tmp_path: Path
+) -> None:
     from langcompo.evaluate.metrics import heldout_med
     from langcompo.evaluate.policies import OursPolicy
     from langcompo.pipeline import train

@@ -12,16 +12,26 @@ import numpy as np
 import pytest
 
 from langcompo.errors import DatasetError
-from langcompo.sim.collect import replay
-from langcompo.sim.dataset import load_dataset
 from langcompo.importers import import_maniskill
 from langcompo.importers.maniskill import split_phases
+from langcompo.sim.collect import replay
+from langcompo.sim.dataset import load_dataset
 from langcompo.sim.spec import load_task
 
 
 def _record(env_id: str, n: int, out: Path) -> Path:
     """Run ManiSkill's motion-planning demonstration script; the .h5 it wrote."""
-    cmd = [sys.executable, "-m", "mani_skill.examples.motionplanning.panda.run", "-e", env_id, "-n", str(n), "--record-dir", str(out)]
+    cmd = [
+        sys.executable,
+        "-m",
+        "mani_skill.examples.motionplanning.panda.run",
+        "-e",
+        env_id,
+        "-n",
+        str(n),
+        "--record-dir",
+        str(out),
+    ]
     subprocess.run(cmd, check=True, capture_output=True, timeout=300)
     (h5,) = sorted(out.rglob("*.h5"))
     return h5
@@ -35,7 +45,9 @@ def pick_cube_file(tmp_path_factory) -> Path:
 def test_split_phases_cuts_moves_at_rest_and_grips_at_edges() -> None:
     spec = load_task("pick_cube")  # reach, grasp (moves), close (grip), move
     ramp = np.r_[np.linspace(0.1, 1, 10), np.ones(1)]  # a move that accelerates then stops
-    arm = np.concatenate([np.cumsum(np.sin(np.linspace(0, np.pi, 12))), 5 + np.cumsum(np.sin(np.linspace(0, np.pi, 9)))])
+    arm = np.concatenate(
+        [np.cumsum(np.sin(np.linspace(0, np.pi, 12))), 5 + np.cumsum(np.sin(np.linspace(0, np.pi, 9)))]
+    )
     arm = np.concatenate([arm, np.full(6, arm[-1]), arm[-1] + np.cumsum(ramp)])[:, None]
     grip = np.r_[np.ones(21), -np.ones(6 + len(ramp))]
     ranges = split_phases(arm, grip, spec)
