@@ -15,6 +15,7 @@ from rich.console import Console
 from rich.table import Table
 
 from langcompo import checks
+from langcompo.app_data import import_app, med
 from langcompo.errors import LangcompoError, print_error
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
@@ -393,6 +394,9 @@ def sweep(
     out.print((report / "report.md").read_text(), markup=False, highlight=False)
     out.print(f"report: {report}")
 
+
+app.add_typer(import_app, name="import")
+app.command("med")(med)
 
 segmenter_app = typer.Typer(no_args_is_help=True, help="The embedded text-grounded segmenter.")
 app.add_typer(segmenter_app, name="segmenter")

@@ -195,6 +195,7 @@ def replay_episode(
     base.set_state_dict(_episode_state(traj, 0))
     observed = observe(env, spec)
     obj_pos = base.object_positions()
+    layout = _layout_of(spec, instances, env)  # before the robot moves anything
     actions = np.asarray(traj["actions"][()], np.float32)  # [S, A], the gripper last
     poses = []
     for a in actions:
@@ -214,7 +215,6 @@ def replay_episode(
         pos.extend(rp)
         quat.extend(rq)
         grip.extend([1.0 if actions[b - 1, -1] > 0 else -1.0] * n)
-    layout = _layout_of(spec, instances, obj_pos)
     image, seg, masks, ids = observed
     demo = Demo(
         image=image,
@@ -232,15 +232,22 @@ def replay_episode(
     return Attempt(demo), layout
 
 
-def _layout_of(spec: TaskSpec, instances: InstanceSet, obj_pos: np.ndarray) -> Layout:
+def _layout_of(spec: TaskSpec, instances: InstanceSet, env) -> Layout:
     """The layout that puts a stock task's objects where the recorded episode had them.
 
-    Stock envs draw heights and yaw from the episode seed and take only xy from a layout, so this
-    layout with the episode's seed rebuilds the recorded scene (``replay`` resets that way). Stock envs
-    build their own objects; each slot names its first training instance, as ``collect`` does.
+    xy always, and the height and yaw of the slots whose spec sets those ranges (PickCube's goal,
+    the cubes' turn), read from the recorded initial state; with the episode's seed it rebuilds the
+    recorded scene (``replay`` resets that way). Stock envs build their own objects; each slot names
+    its first training instance, as ``collect`` does.
     """
-    ids = [instances.select(s.categories, "train")[0].id for s in spec.slots]
-    return Layout(tuple(Placement(i, float(p[0]), float(p[1])) for i, p in zip(ids, obj_pos)))
+    placements = []
+    for slot, actor in zip(spec.slots, env.unwrapped.slot_actors):
+        raw = actor.pose.raw_pose[0].cpu().numpy().astype(np.float64)  # [7]: xyz, quaternion (w, x, y, z)
+        z = float(raw[2]) if slot.z is not None else None
+        yaw = float(2.0 * np.arctan2(raw[6], raw[3])) if slot.yaw is not None else None
+        inst = instances.select(slot.categories, "train")[0].id
+        placements.append(Placement(inst, float(raw[0]), float(raw[1]), z, yaw))
+    return Layout(tuple(placements))
 
 
 def import_maniskill(
