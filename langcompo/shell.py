@@ -24,8 +24,9 @@ from types import ModuleType
 
 from rich.console import Console
 
-from langcompo.errors import LangcompoError
+from langcompo.errors import LangcompoError, print_error
 from langcompo.io import write_json
+from langcompo.segment.instruction import InstructionError, line_prompts
 from langcompo.trial import (
     PromptSet,
     StepResult,
@@ -97,8 +98,7 @@ class Shell:
 
     # -- output ----------------------------------------------------------------------------------
     def error(self, message: str) -> None:
-        self.console.print(f"error: {' '.join(message.split())}", style="red", markup=False, highlight=False,
-                           soft_wrap=True)
+        print_error(message, self.console)
 
     def say(self, message: str) -> None:
         self.console.print(message, highlight=False, soft_wrap=True)
@@ -125,13 +125,13 @@ class Shell:
 
     def view(self) -> Path:
         """The current camera image with the last prompts' masks (the task's default prompts if none)."""
-        from langcompo.segment.colorize import overlay, write_png
+        from langcompo.segment.colorize import overlay_view, write_png
 
         prompts = self.session.last_masks[0] if self.session.last_masks else list(self.prompt_set.defaults)
         image, result = self.session.segment(prompts)
         self.views += 1
         path = self.out_dir / f"scene_{len(self.session.scenes):02d}_view_{self.views:02d}.png"
-        write_png(path, overlay(image, result.masks))
+        write_png(path, overlay_view(image, result.masks, prompts))
         missing = result.missing(prompts)
         note = f" (not found: {', '.join(missing)})" if missing else ""
         self.say(f"wrote {path}: masks of {', '.join(prompts)}{note}")
@@ -159,14 +159,10 @@ class Shell:
         word, _, rest = line.partition(" ")
         if "," not in line and word in COMMANDS:
             return self.command(word, rest)
-        prompts = [p.strip() for p in line.split(",")]
-        n = len(self.session.spec.slots)
-        if len(prompts) == 1 and n > 1:
-            self.error(f"unknown command {word!r}; type help (prompts: {n}, comma-separated, e.g. "
-                       f"{', '.join(self.prompt_set.defaults)})")
-            return True
-        if any(not p for p in prompts):
-            self.error("empty prompt between commas")
+        try:  # the comma form ("red ball, green box") or a sentence ("put the red ball in the green box")
+            prompts = line_prompts(self.session.spec, line)
+        except InstructionError as exc:
+            self.error(f"{exc} (or type help)")
             return True
         self.execute(prompts)
         return True
@@ -277,7 +273,7 @@ def shell_command(
         shell = Shell(session, prompt_set, Path(model), out_dir, seed, console, video)
         shell.reset(seed)
     except LangcompoError as exc:
-        print(f"error: {' '.join(str(exc).split())}", file=sys.stderr)
+        print_error(exc)
         if session is not None:
             session.close()
         return 2

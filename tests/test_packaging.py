@@ -173,9 +173,6 @@ def test_the_installed_wheel_runs_from_another_directory(installed: Installed) -
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    strict=True, reason="needs the merge wiring: the pipeline's SHIPPED/EXAMPLE from langcompo.resources"
-)
 def test_the_demo_runs_from_the_installed_wheel(installed: Installed) -> None:
     demo = installed.run("demo", "--out", "demo")
     assert demo.returncode == 0 and "success" in demo.stdout, demo.stdout + demo.stderr

@@ -9,11 +9,12 @@ from langcompo.io import read_json
 from langcompo.pipeline.perception import Observation, load_image, oracle_resolver
 from langcompo.pipeline.rollout import RunPlanner, run_episode
 from langcompo.pipeline.run import Run
+from langcompo.resources import example_dir, shipped_model
 from langcompo.segment.base import PromptNotFoundError
 from langcompo.sim.runtime import make_task_env
 
-SHIPPED = Path(__file__).resolve().parents[2] / "tasks" / "models" / "ball_in_box"
-EXAMPLE = Path(__file__).resolve().parents[2] / "tasks" / "examples" / "ball_in_box"
+SHIPPED = shipped_model()
+EXAMPLE = example_dir()
 
 
 def run_demo(out_dir: Path, model: Path = SHIPPED, example: Path = EXAMPLE,

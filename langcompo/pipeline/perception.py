@@ -20,7 +20,7 @@ from langcompo.pipeline.config import PipelineConfig
 from langcompo.segment.base import Segmenter
 from langcompo.segment.colorize import colorize, slot_colors
 from langcompo.segment.instances import one_per_prompt
-from langcompo.sim.dataset import Dataset
+from langcompo.sim.dataset import Dataset, dataset_instances
 from langcompo.sim.masks import coarse_mask
 from langcompo.sim.objects import load_instances
 from langcompo.sim.spec import TaskSpec
@@ -75,8 +75,11 @@ def slot_prompts(spec: TaskSpec, categories: list[str]) -> list[str]:
 
 
 def demo_prompts(spec: TaskSpec, dataset: Dataset) -> list[list[str]]:
-    """Each demonstration's slot prompts (a multi-category slot is named by its object)."""
-    instances = load_instances(spec.instances_path())
+    """Each demonstration's slot prompts (a multi-category slot is named by its object).
+
+    The instances are the ones the dataset was recorded with (a user's own file included), else the task's.
+    """
+    instances = dataset_instances(dataset) or load_instances(spec.instances_path())
     return [slot_prompts(spec, [instances[i].category for i in d.instances]) for d in dataset.demos]
 
 

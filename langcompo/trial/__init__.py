@@ -28,6 +28,7 @@ Trial script format::
         steps:                   # one prompt per task slot, in slot order
           - [red ball, blue box]
           - {prompts: [blue ball, green box], segmenter: embedded}   # a step may switch segmenter
+          - put the white ball into the blue box   # or a plain-English instruction (one prompt per slot)
 
 Drawn positions lie in the range of the task slot whose categories hold the object (objects of
 other categories: the pick slot's range), widened by :attr:`SceneDrawConfig.margin` so that two

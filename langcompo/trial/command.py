@@ -3,7 +3,6 @@ summarise the success per step index, print the table."""
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 from typing import Any
 
@@ -11,7 +10,7 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
-from langcompo.errors import LangcompoError
+from langcompo.errors import LangcompoError, print_error
 from langcompo.io import write_json
 from langcompo.pipeline import Run
 from langcompo.sim.layout import scene_layout
@@ -116,7 +115,7 @@ def trial_command(
             scene_layout(run.spec, instance_set, scene.objects, scene.seed, parsed.split)
         report = run_trial(parsed, run, segmenter, instances, out_dir, video)
     except LangcompoError as exc:
-        print(f"error: {' '.join(str(exc).split())}", file=sys.stderr)
+        print_error(exc)
         return 2
     console.print(results_table(report["steps"], f"trial {parsed.task}: {script}"))
     summary = report["summary"]

@@ -9,11 +9,12 @@ from pathlib import Path
 import yaml
 
 from langcompo.errors import TaskError
+from langcompo.resources import prompts_dir
 from langcompo.sim.layout import ObjectEntry
 from langcompo.sim.spec import load_task
 from langcompo.trial.script import parse_object
 
-PROMPTS_DIR = Path(__file__).resolve().parents[2] / "prompts"
+PROMPTS_DIR = prompts_dir()
 
 
 @dataclass(frozen=True)

@@ -14,7 +14,7 @@ import yaml
 from langcompo.errors import TaskError
 from langcompo.io import atomic_path
 from langcompo.sim.layout import ObjectEntry
-from langcompo.sim.spec import load_task
+from langcompo.sim.spec import TaskSpec, load_task
 
 SPLITS = ("train", "unseen")
 
@@ -92,13 +92,24 @@ def parse_object(source: str, where: str, raw: Any) -> ObjectEntry:
     return ObjectEntry(category=str(raw["category"]), count=count)
 
 
-def _parse_step(source: str, where: str, raw: Any, n_slots: int) -> StepScript:
+def _parse_step(source: str, where: str, raw: Any, spec: TaskSpec) -> StepScript:
+    """A step: a list of prompts, a plain-English instruction, or a mapping of either with a segmenter."""
+    from langcompo.segment.instruction import InstructionError, instruction_prompts
+
+    n_slots = len(spec.slots)
     segmenter = None
     if isinstance(raw, dict):
-        if set(raw) - {"prompts", "segmenter"} or "prompts" not in raw:
-            raise _fail(source, where, "a step is a list of prompts or {prompts: [...], segmenter: NAME}")
+        keys = set(raw) - {"segmenter"}
+        if keys not in ({"prompts"}, {"instruction"}):
+            raise _fail(source, where, "a step is a list of prompts, an instruction, or {prompts: [...] | "
+                                       "instruction: TEXT, segmenter: NAME}")
         segmenter = None if raw.get("segmenter") is None else str(raw["segmenter"])
-        raw = raw["prompts"]
+        raw = raw.get("prompts", raw.get("instruction"))
+    if isinstance(raw, str):
+        try:
+            raw = instruction_prompts(spec, raw)
+        except InstructionError as exc:
+            raise _fail(source, where, str(exc)) from None
     if not isinstance(raw, list) or not all(isinstance(p, str) and p.strip() for p in raw):
         raise _fail(source, where, "prompts must be a list of non-empty strings")
     if len(raw) != n_slots:
@@ -141,8 +152,7 @@ def parse_trial_script(data: Any, source: str = "<script>") -> TrialScript:
             raise _fail(source, f"{where} seed", f"must be an integer, got {scene_seed!r}")
         scenes.append(SceneScript(
             tuple(parse_object(source, f"{where} object {k + 1}", o) for k, o in enumerate(objects)),
-            tuple(_parse_step(source, f"{where} step {k + 1}", s,
-                              len(spec.slots)) for k, s in enumerate(steps)),
+            tuple(_parse_step(source, f"{where} step {k + 1}", s, spec) for k, s in enumerate(steps)),
             scene_seed,
         ))
     model = None if data.get("model") is None else str(data["model"])

@@ -29,9 +29,6 @@ def _cli(*args: str, cwd: Path) -> subprocess.CompletedProcess:
     )
 
 
-@pytest.mark.xfail(
-    strict=True, reason="needs the merge wiring: pipeline demo_prompts reads dataset_instances(dataset)"
-)
 def test_collect_with_a_mesh_instance_then_train_and_execute_without_instances(tmp_path: Path) -> None:
     import trimesh
     from tiny_run import TINY

@@ -195,3 +195,18 @@ def test_prompt_sets_match_the_task_and_every_phrase_names_an_object_of_its_slot
     layout = scene_layout(spec, INSTANCES, ps.scene, 0)
     assert len(layout.slots) + len(layout.distractors) >= 4 and _no_overlap(layout)
     assert yaml.safe_load((ROOT / "prompts" / f"{task}.yaml").read_text())["task"] == task
+
+
+def test_a_step_may_be_a_plain_english_instruction():
+    script = parse_trial_script({"task": "ball_in_box", "scenes": [{
+        "objects": [{"instance": "red_ball"}, {"instance": "blue_box"}],
+        "steps": ["put the red ball in the blue box",
+                  {"instruction": "drop the red ball into the blue box", "segmenter": "oracle"}]}]}, "t.yaml")
+    first, second = script.scenes[0].steps
+    assert first.prompts == ("red ball", "blue box")
+    assert second.prompts == ("red ball", "blue box") and second.segmenter == "oracle"
+    with pytest.raises(TaskError, match="t.yaml: scene 1 step 1.*understood") as info:
+        parse_trial_script({"task": "ball_in_box", "scenes": [{
+            "objects": [{"instance": "red_ball"}, {"instance": "blue_box"}], "steps": ["please do it now"]}]},
+            "t.yaml")
+    assert "\n" not in str(info.value)
