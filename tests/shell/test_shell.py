@@ -52,14 +52,14 @@ def test_shell_session_over_a_pty_saves_a_trial_that_replays_the_same(tiny, tmp_
     try:
         child.expect(r"scene 1 \(seed 3\): ")
         child.expect(PROMPT)
-        child.sendline(f"{ball[0]}, {box[0]}")
+        child.sendline(f"please put the {ball[0]} in the {box[0]}")  # a sentence, one prompt per slot
         child.expect(r"(success|failure) in [0-9.]+ s  panel \S+panel\.png")
         child.expect(PROMPT)
         child.sendline(f"purple ball, {box[1]}")
         child.expect(r"error: no object found for prompt 'purple ball' in the scene")
         child.expect(PROMPT)
         child.sendline("frobnicate")
-        child.expect(r"error: unknown command 'frobnicate'")
+        child.expect(r"error: understood 'frobnicate' .*\(or type help\)")
         child.expect(PROMPT)
         child.send(f"{ball[1][:-1]}\t")  # Tab completes the (unique) ball name
         child.expect(ball[1])
@@ -79,9 +79,10 @@ def test_shell_session_over_a_pty_saves_a_trial_that_replays_the_same(tiny, tmp_
         child.close()
     assert child.exitstatus == 0
     assert view.is_file()
-    assert f"{ball[0]}, {box[0]}" in history.read_text()  # history kept for the next session
+    assert f"please put the {ball[0]} in the {box[0]}" in history.read_text()  # history kept for the next session
     shell_rows = json.loads((out / "session.json").read_text())["steps"]
     assert [r["found"] for r in shell_rows] == [[True, True], [False, True], [True, True]]
+    assert shell_rows[0]["prompts"] == [ball[0], box[0]]
     script = load_trial_script(saved)
     assert [list(s.prompts) for s in script.scenes[0].steps] == [r["prompts"] for r in shell_rows]
     # replay with `langcompo trial`: the same per-step results on the same seeds
