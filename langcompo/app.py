@@ -15,7 +15,7 @@ from rich.console import Console
 from rich.table import Table
 
 from langcompo import checks
-from langcompo.app_data import import_app, med
+from langcompo import app_data
 from langcompo.errors import LangcompoError, print_error
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
@@ -59,13 +59,19 @@ def doctor(render: bool = typer.Option(True, help="Also run a test render.")) ->
 
 
 @app.command()
-def tasks() -> None:
-    """List the tasks under tasks/ with their slots and trajectory length."""
+def tasks(
+    folder: Path | None = typer.Option(None, "--dir", help="Also list the task specs in this folder "
+                                       "(LANGCOMPO_TASKS_PATH's folders are always listed)."),
+) -> None:
+    """List the tasks (tasks/, LANGCOMPO_TASKS_PATH, --dir) with their slots and trajectory length."""
     from langcompo.sim.spec import available_tasks, load_task
 
+    if folder is not None and not folder.is_dir():
+        raise LangcompoError(f"no folder {folder}")
     table = Table("task", "env", "slots (prompt)", "T", "demonstrator")
-    for name in available_tasks():
-        s = load_task(name)
+    for name in available_tasks(folder):
+        path = folder / f"{name}.yaml" if folder is not None else None
+        s = load_task(str(path) if path is not None and path.is_file() else name)
         slots = ", ".join(f"{x.name} ({x.prompt})" for x in s.slots)
         table.add_row(name, s.env_id, slots, str(s.T), s.demonstrator)
     out.print(table)
@@ -395,8 +401,8 @@ def sweep(
     out.print(f"report: {report}")
 
 
-app.add_typer(import_app, name="import")
-app.command("med")(med)
+app.add_typer(app_data.import_app, name="import")
+app.command("med")(app_data.med)
 
 segmenter_app = typer.Typer(no_args_is_help=True, help="The embedded text-grounded segmenter.")
 app.add_typer(segmenter_app, name="segmenter")

@@ -15,14 +15,15 @@ from rich.console import Console
 
 from langcompo import checks
 
-import_app = typer.Typer(no_args_is_help=True, help="Import demonstrations recorded elsewhere into a dataset.")
+import_app = typer.Typer(no_args_is_help=True,
+                         help="Import demonstrations recorded elsewhere into a dataset.")
 out = Console()
 
 
 @import_app.command("maniskill")
 def import_maniskill(
     file: Path = typer.Argument(..., help="ManiSkill's trajectory .h5 (its .json beside it)."),
-    task: str = typer.Option(..., "--task", help="The stock task the episodes are of (pick_cube, stack_cube, ...)."),
+    task: str = typer.Option(..., "--task", help="The stock task of the episodes (pick_cube, stack_cube, ...)."),
     out_path: Path = typer.Option(..., "--out", help="HDF5 dataset to write."),
     overwrite: bool = typer.Option(False, help="Replace an existing file."),
     limit: int | None = typer.Option(None, min=1, help="Import only the first N episodes."),
@@ -37,7 +38,7 @@ def import_maniskill(
 
 @import_app.command("folder")
 def import_folder(
-    folder: Path = typer.Argument(..., help="One sub-folder per demonstration (see langcompo/importers/folder.py)."),
+    folder: Path = typer.Argument(..., help="One sub-folder per demonstration (langcompo/importers/folder.py)."),
     task_spec: str = typer.Option(..., "--task-spec", help="The task the recordings are of."),
     out_path: Path = typer.Option(..., "--out", help="HDF5 dataset to write."),
     overwrite: bool = typer.Option(False, help="Replace an existing file."),

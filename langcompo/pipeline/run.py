@@ -7,6 +7,7 @@ Run folder layout::
     relabel.safetensors    corner_<i> [C_i, d_z] per slot, z [K, L, N, d_z], errors [K, L]
     motion/                the motion model checkpoint
     metrics.json           what training measured; figures/ PNGs
+    task.yaml              only for a user's task spec (not one of tasks/): a copy, so the run loads anywhere
 
 A 3-D run's run.json adds ``"representation": "volume"`` and the scan grid, and its ``config`` is a
 :class:`~langcompo.pipeline.config.VolumePipelineConfig`; the representation
@@ -31,7 +32,7 @@ from langcompo.pipeline.representation import Representation, generate_from_scan
 from langcompo.pipeline.results import Generation, Result, VolumeResult
 from langcompo.scene import SceneModel, search
 from langcompo.segment.base import Segmenter
-from langcompo.sim.spec import load_task
+from langcompo.sim.spec import TASKS_DIR, TaskSpec, load_task, spec_file
 from langcompo.types import Latents
 
 if TYPE_CHECKING:
@@ -39,6 +40,17 @@ if TYPE_CHECKING:
 
 RUN_KIND = "langcompo-run"
 RUN_VERSION = 1
+
+
+USER_SPEC = "task.yaml"  # a copy of a user's task spec (not one of tasks/), so the run loads anywhere
+
+
+def keep_user_spec(spec: TaskSpec, folder: Path) -> None:
+    """Copy ``spec``'s YAML into the run ``folder`` when it is a user's (a path, LANGCOMPO_TASKS_PATH)."""
+    path = spec_file(spec.name)
+    if path is not None and path.resolve().parent != TASKS_DIR.resolve():
+        with atomic_path(folder / USER_SPEC) as tmp:
+            tmp.write_text(path.read_text())
 
 
 class Run:
@@ -83,6 +95,9 @@ class Run:
             raise CheckpointError(f"{folder} is not a langcompo run of version {RUN_VERSION}")
         if task is not None and header["task"] != task:
             raise CheckpointError(f"{folder} is a model of task {header['task']}, not {task}")
+        own = folder / USER_SPEC
+        if own.is_file() and spec_file(header["task"]) is None:  # a user's task, its spec kept in the run
+            load_task(str(own))
         spec = load_task(header["task"])
         if header.get("spec_digest") != spec.digest:
             raise CheckpointError(f"{folder} was trained on another version of the {spec.name} task spec")

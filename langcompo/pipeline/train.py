@@ -23,7 +23,7 @@ from langcompo.io import read_json, write_json
 from langcompo.motion import MotionModel, convex_mixes, train_motion_model, write_gating_figure
 from langcompo.pipeline.config import AnyPipelineConfig, torch_threads
 from langcompo.pipeline.representation import representation_for
-from langcompo.pipeline.run import RUN_KIND, RUN_VERSION, Run, load_relabel, save_relabel
+from langcompo.pipeline.run import RUN_KIND, RUN_VERSION, Run, keep_user_spec, load_relabel, save_relabel
 from langcompo.scene import SceneModel, find_corner_sets, relabel, train_scene_model
 from langcompo.sim.dataset import Dataset, load_dataset
 from langcompo.sim.spec import TaskSpec, load_task
@@ -77,6 +77,7 @@ def _train(spec: TaskSpec, dataset: str | Path | Dataset, out: Path, config: Any
     write_gating_figure(figures / "gating.png", traj0, spec.slot_names, dataset.demos[0].phases)
     representation.write_scene_figure(figures / "scene.png", scene, latents, prepared, spec)
     write_json(out / "metrics.json", metrics)
+    keep_user_spec(spec, out)
     header["complete"] = True
     write_json(out / "run.json", header)
     return Run.load(out)

@@ -31,9 +31,10 @@ from mani_skill.utils.registration import register_env
 from mani_skill.utils.scene_builder.table import TableSceneBuilder
 from mani_skill.utils.structs.pose import Pose
 
+from langcompo.errors import TaskError
 from langcompo.sim.layout import Layout, Placement, sample_layouts
 from langcompo.sim.objects import ObjectInstance, build_instance, load_instances
-from langcompo.sim.spec import CameraSpec, TaskSpec, load_task
+from langcompo.sim.spec import TABLETOP_ENV, CameraSpec, TaskSpec, load_task
 
 SCENE_CAMERA = "scene_camera"
 ROBOT_BASE = (-0.615, 0.0, 0.0)
@@ -56,8 +57,8 @@ class SceneCameraMixin:
     task_spec: TaskSpec
     camera_spec: CameraSpec
 
-    def _init_spec(self, camera: CameraSpec | None) -> None:
-        self.task_spec = load_task(self.TASK)
+    def _init_spec(self, camera: CameraSpec | None, task: str | None = None) -> None:
+        self.task_spec = load_task(task or self.TASK)
         self.camera_spec = camera or self.task_spec.camera
 
     @property
@@ -90,9 +91,10 @@ class LangcompoTabletopEnv(SceneCameraMixin, BaseEnv):
         instances_file: str | None = None,
         camera: CameraSpec | None = None,
         robot_init_qpos_noise: float = 0.0,
+        task: str | None = None,
         **kwargs: Any,
     ) -> None:
-        self._init_spec(camera)
+        self._init_spec(camera, task)
         self.split = split
         self.instance_set = load_instances(instances_file or self.task_spec.instances_path())
         self.robot_init_qpos_noise = robot_init_qpos_noise
@@ -221,6 +223,20 @@ class PickToBowlEnv(LangcompoTabletopEnv):
     """Pick the prompted tabletop object and drop it into the bowl (the paper's task 1)."""
 
     TASK = "pick_to_bowl"
+
+
+@register_env(TABLETOP_ENV, max_episode_steps=200)
+class TabletopTaskEnv(LangcompoTabletopEnv):
+    """Any pick-and-place task of the toolkit's categories from its spec alone (``task=NAME_OR_PATH``).
+
+    The slots, categories, roles and ranges are the spec's; success is the target's category's rule
+    (:meth:`placement_success`: in a box, in a bowl, upright on paper), released and at rest.
+    """
+
+    def __init__(self, *args: Any, task: str | None = None, **kwargs: Any) -> None:
+        if task is None:
+            raise TaskError(f"{TABLETOP_ENV} needs task=<a task name or spec path>")
+        super().__init__(*args, task=task, **kwargs)
 
 
 class StockTaskMixin(SceneCameraMixin):

@@ -55,8 +55,14 @@ def make_env(env_id: str, control_mode: str = "pd_ee_pose", **kwargs):
 
 def make_task_env(spec, split: str = "train", instances_file: str | Path | None = None, control_mode: str = "pd_ee_pose"):
     """The env of a task spec. Our tasks take the instance split (and a user's instance file);
-    ManiSkill's stock tasks build their own objects."""
-    kwargs = {} if spec.demonstrator == "mplib" else {"split": split, **({"instances_file": str(instances_file)} if instances_file else {})}
+    ManiSkill's stock tasks build their own objects; a task given by its spec alone names it."""
+    from langcompo.sim.spec import TABLETOP_ENV
+
+    kwargs: dict = {}
+    if spec.demonstrator != "mplib":
+        kwargs = {"split": split, **({"instances_file": str(instances_file)} if instances_file else {})}
+    if spec.env_id == TABLETOP_ENV:
+        kwargs["task"] = spec.name
     return make_env(spec.env_id, control_mode, **kwargs)
 
 

@@ -6,6 +6,13 @@ sum is the trajectory length T), the number of distractors, and the instance fil
 and ``unseen`` splits the task draws from. A 3-D task adds an optional ``scan:`` block
 (:class:`ScanSpec`): the depth cameras it is scanned with, the workspace bounds and voxel size of
 its distance field, and the occupancy threshold epsilon.
+
+Besides the shipped ``tasks/``, specs are found in the folders of ``LANGCOMPO_TASKS_PATH``
+(``os.pathsep``-separated) and by path: ``load_task("my_tasks/cup_in_box.yaml")`` reads that file and
+remembers it under its ``name`` for the rest of the process. A user's pick-and-place task of the
+toolkit's categories needs no code: ``env_id: LangcompoTabletop-v1`` builds its slots from the
+spec, and its success is the target's category's rule (in a box, in a bowl, upright on paper). A
+user spec's ``instances:`` file is looked up beside the spec first, then in ``tasks/``.
 """
 
 from __future__ import annotations
@@ -13,6 +20,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import os
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -22,6 +30,9 @@ from langcompo.errors import TaskError
 from langcompo.resources import tasks_dir
 
 TASKS_DIR = tasks_dir()
+TASKS_PATH_ENV = "LANGCOMPO_TASKS_PATH"  # extra folders of user task specs
+TABLETOP_ENV = "LangcompoTabletop-v1"  # the env of a task given by its spec alone
+_LOADED_BY_PATH: dict[str, Path] = {}  # user specs read from a path in this process, by name
 
 
 @dataclass(frozen=True)
@@ -132,17 +143,46 @@ class TaskSpec:
         return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16]
 
     def instances_path(self) -> Path:
+        """The spec's instance file: beside a user's spec if it is there, else under ``tasks/``."""
+        path = spec_file(self.name)
+        if path is not None and (path.parent / self.instances).is_file():
+            return (path.parent / self.instances).resolve()
         return (TASKS_DIR / self.instances).resolve()
 
 
-def available_tasks() -> list[str]:
-    return sorted(p.stem for p in TASKS_DIR.glob("*.yaml") if not p.stem.startswith("instances"))
+def task_dirs() -> list[Path]:
+    """The folders searched for ``<name>.yaml``: ``tasks/``, then those of ``LANGCOMPO_TASKS_PATH``."""
+    extra = [Path(d) for d in os.environ.get(TASKS_PATH_ENV, "").split(os.pathsep) if d]
+    return [TASKS_DIR, *extra]
+
+
+def _specs_in(folder: Path) -> list[Path]:
+    return sorted(p for p in folder.glob("*.yaml") if not p.stem.startswith("instances"))
+
+
+def available_tasks(extra: Path | None = None) -> list[str]:
+    """Task names in ``tasks/``, ``LANGCOMPO_TASKS_PATH``'s folders and ``extra``, each once."""
+    folders = [*task_dirs(), *([extra] if extra is not None else [])]
+    return sorted({p.stem for d in folders for p in _specs_in(d)} | set(_LOADED_BY_PATH))
+
+
+def spec_file(name: str) -> Path | None:
+    """The YAML file a task name refers to, or None."""
+    if name in _LOADED_BY_PATH:
+        return _LOADED_BY_PATH[name]
+    if name.startswith("instances"):
+        return None
+    return next((d / f"{name}.yaml" for d in task_dirs() if (d / f"{name}.yaml").is_file()), None)
 
 
 def load_task(name: str) -> TaskSpec:
-    """Load ``tasks/<name>.yaml``; an unknown name or an invalid file raises :class:`TaskError`."""
-    path = TASKS_DIR / f"{name}.yaml"
-    if not path.is_file() or name.startswith("instances"):
+    """Load a task by name (``tasks/<name>.yaml`` or a ``LANGCOMPO_TASKS_PATH`` folder) or by the path
+    of its YAML file; an unknown task or an invalid file raises :class:`TaskError`."""
+    by_path = name.endswith((".yaml", ".yml")) or os.sep in name
+    path = Path(name) if by_path else spec_file(name)
+    if path is None or not path.is_file():
+        if by_path:
+            raise TaskError(f"no task spec at {name}")
         raise TaskError(f"unknown task {name!r} (available: {', '.join(available_tasks())})")
     try:
         data = yaml.safe_load(path.read_text())
@@ -179,6 +219,11 @@ def load_task(name: str) -> TaskSpec:
         raise TaskError(f"task {name}: hold_steps must be >= 0")
     if spec.demonstrator not in ("scripted", "mplib"):
         raise TaskError(f"task {name}: demonstrator must be scripted or mplib")
+    if by_path:
+        known = spec_file(spec.name)
+        if known is not None and known.resolve() != path.resolve():
+            raise TaskError(f"{path}: task name {spec.name!r} is already the spec {known}")
+        _LOADED_BY_PATH[spec.name] = path.resolve()
     return spec
 
 

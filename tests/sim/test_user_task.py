@@ -1,0 +1,68 @@
+"""A new pick-and-place task from YAML alone: a cup into a box, written by the test."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from langcompo.errors import TaskError
+from langcompo.sim.spec import TABLETOP_ENV, available_tasks, load_task
+
+SPEC = """\
+name: cup_in_box_test
+env_id: LangcompoTabletop-v1
+description: Put the cup in the box.
+demonstrator: scripted
+slots:
+  - {name: cup, categories: [cup], prompt: cup, role: pick, x: [-0.08, 0.04], y: [-0.16, -0.06]}
+  - {name: box, categories: [box], prompt: box, role: place, x: [-0.06, 0.04], y: [0.07, 0.14]}
+phases: {approach: 20, descend: 12, grasp: 8, lift: 16, transport: 22, lower: 10, release: 8, retreat: 8}
+settle_steps: 20
+"""
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.fixture()
+def spec_path(tmp_path: Path) -> Path:
+    path = tmp_path / "my_tasks" / "cup_in_box_test.yaml"
+    path.parent.mkdir()
+    path.write_text(SPEC)
+    return path
+
+
+def test_a_spec_loads_by_path_and_by_folder(spec_path: Path, monkeypatch) -> None:
+    spec = load_task(str(spec_path))
+    assert spec.env_id == TABLETOP_ENV and spec.name == "cup_in_box_test"
+    assert load_task("cup_in_box_test") == spec  # remembered by name for the rest of the process
+    assert spec.instances_path() == (ROOT / "tasks" / "instances.yaml").resolve()
+    assert "cup_in_box_test" in available_tasks()
+    monkeypatch.setenv("LANGCOMPO_TASKS_PATH", str(spec_path.parent))
+    assert "cup_in_box_test" in available_tasks()
+    with pytest.raises(TaskError, match="no task spec at"):
+        load_task(str(spec_path.parent / "nope.yaml"))
+
+
+def test_langcompo_tasks_lists_a_folder(spec_path: Path) -> None:
+    out = subprocess.run([sys.executable, str(ROOT / "cli.py"), "tasks", "--dir", str(spec_path.parent)],
+                         capture_output=True, text=True, cwd=ROOT, timeout=120, env={**os.environ, "COLUMNS": "250"})
+    assert out.returncode == 0, out.stderr
+    assert "cup_in_box_test" in out.stdout and TABLETOP_ENV in out.stdout
+
+
+@pytest.mark.sim
+@pytest.mark.slow
+def test_collect_and_replay_a_yaml_only_task(spec_path: Path, tmp_path: Path) -> None:
+    data = tmp_path / "cib.h5"
+    cli = [sys.executable, str(ROOT / "cli.py")]
+    collected = subprocess.run([*cli, "collect", str(spec_path), "-n", "4", "--out", str(data)],
+                               capture_output=True, text=True, cwd=ROOT, timeout=900)
+    assert collected.returncode == 0, collected.stderr
+    replayed = subprocess.run([*cli, "replay", str(data)], capture_output=True, text=True, cwd=ROOT, timeout=900,
+                              env={**os.environ, "LANGCOMPO_TASKS_PATH": str(spec_path.parent)})
+    assert replayed.returncode == 0, replayed.stderr
+    success = int(replayed.stdout.split("success ")[1].split("/")[0])
+    assert success >= 3
