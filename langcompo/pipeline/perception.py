@@ -101,13 +101,17 @@ def oracle_resolver(env: Any) -> Resolver:
     """prompt -> actor ids of the env's visible objects that the prompt names.
 
     An instance's own name ("tennis ball" for ``tennis_ball``) names just it; otherwise the prompt
-    is parsed with the segmentation vocabulary into a category and an optional colour. ``env`` is
-    one of the task envs that list their objects (``objects()``).
+    is parsed with the segmentation vocabulary into a category and an optional colour; a prompt the
+    vocabulary does not know that is a slot's own prompt in the task spec ("grey wall", "platform")
+    names that slot's object. ``env`` is one of the task envs that list their objects (``objects()``).
     """
     from langcompo.segment.vocabulary import load_vocabulary
 
     vocab = load_vocabulary()
-    objects = env.unwrapped.objects()
+    base = env.unwrapped
+    objects = base.objects()
+    by_slot_prompt = {" ".join(s.prompt.lower().split()): int(a.per_scene_id[0])
+                      for s, a in zip(base.task_spec.slots, base.slot_actors)}
 
     def resolve(prompt: str) -> list[int]:
         text = " ".join(prompt.lower().split())
@@ -116,7 +120,7 @@ def oracle_resolver(env: Any) -> Resolver:
             return exact
         parsed = vocab.parse(prompt)
         if parsed is None:
-            return []
+            return [by_slot_prompt[text]] if text in by_slot_prompt else []
         return [int(a.per_scene_id[0]) for inst, a in objects if parsed.matches(inst.category,
                                                                                 inst.color_name)]
 
