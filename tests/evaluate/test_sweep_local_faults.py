@@ -76,8 +76,11 @@ def test_a_driver_stopped_with_sigint_resumes(sweep, tmp_path):
     some, keys = _some_jobs(config, ("cnn_film", "cnn_cnmp"))
     root = tmp_path / "sigint"
     driver = start_driver(some, root, "--workers", "1")
-    code = interrupt_when(driver, lambda: job_states(root, keys) == ([keys[0]], [keys[1]]), signal.SIGINT)
-    assert code in (130, -signal.SIGINT)  # KeyboardInterrupt, or SIGINT's default action
+    interrupt_when(driver, lambda: job_states(root, keys) == ([keys[0]], [keys[1]]), signal.SIGINT)
+    # Stopped before the end. Its exit code is 130 (KeyboardInterrupt) at a Python frame, but 0, with
+    # nothing printed, when the signal meets a handler outside Python (measured: SIGINT a few seconds
+    # into the second job); the sweep folder tells either way.
+    assert job_states(root, keys) == ([keys[0]], [keys[1]]) and not (root / "report").exists()
     _resumes(some, root, keys, local_report, workers=1)
 
 
