@@ -14,8 +14,7 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-from langcompo import checks
-from langcompo import app_data
+from langcompo import app_data, checks
 from langcompo.errors import LangcompoError, print_error
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
@@ -156,6 +155,7 @@ def train(
 ) -> None:
     """Segment the demonstrations, train the scene model, relabel the latents, train the motion model."""
     from langcompo.pipeline import train as run_train
+    from langcompo.sim.dataset import dataset_instances
     from langcompo.sim.instance_record import save_run_instances
     from langcompo.sim.objects import load_instances
 
@@ -164,7 +164,7 @@ def train(
     checks.dataset_instances(task, data, checks.instances_file(instances))
     run = run_train(task, data, out_dir, cfg)
     # <run>/instances.yaml (a user's instances only): execute, trial and shell rebuild scenes from it
-    save_run_instances(data, out_dir, instances, load_instances(run.spec.instances_path()))
+    save_run_instances(dataset_instances(data), out_dir, instances, load_instances(run.spec.instances_path()))
     out.print(f"trained {task} on {run.header['demos']} demonstrations into {out_dir}")
 
 

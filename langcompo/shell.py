@@ -254,7 +254,6 @@ def shell_command(
     ``runs/shell/<time>``). Returns 0, or 2 after a one-line error when the session cannot start
     (missing model, a model of another task, unknown segmenter).
     """
-    import sys
 
     from langcompo.pipeline import Run
     from langcompo.sim.objects import load_instances

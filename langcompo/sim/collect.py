@@ -19,8 +19,8 @@ from langcompo.progress import progress_bar
 from langcompo.sim.dataset import Dataset, append_demo, finish, load_dataset, open_for_writing
 from langcompo.sim.demos import record_mplib, record_scripted
 from langcompo.sim.executor import ExecutorConfig, execute, executor_config
-from langcompo.sim.layout import Layout, sample_layouts
 from langcompo.sim.instance_record import instance_record
+from langcompo.sim.layout import Layout, sample_layouts
 from langcompo.sim.objects import load_instances
 from langcompo.sim.runtime import make_task_env
 from langcompo.sim.spec import TaskSpec, load_task

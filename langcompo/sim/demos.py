@@ -153,7 +153,11 @@ def record_mplib(plan_env, spec: TaskSpec, layout: Layout, seed: int) -> Attempt
     """
     import gymnasium as gym
     from mani_skill.examples.motionplanning.panda import motionplanner as mp
-    from mani_skill.examples.motionplanning.panda.solutions import solvePickCube, solvePlaceSphere, solveStackCube
+    from mani_skill.examples.motionplanning.panda.solutions import (
+        solvePickCube,
+        solvePlaceSphere,
+        solveStackCube,
+    )
 
     solve = {"pick_cube": solvePickCube, "stack_cube": solveStackCube, "place_sphere": solvePlaceSphere}[spec.name]
 

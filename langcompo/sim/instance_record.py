@@ -131,20 +131,20 @@ RUN_INSTANCES = "instances.yaml"
 
 
 def save_run_instances(
-    dataset,
+    recorded: InstanceSet | None,
     run_dir: str | Path,
     instances_file: str | Path | None = None,
     task_instances: InstanceSet | None = None,
 ) -> Path | None:
-    """Write ``<run_dir>/instances.yaml`` from ``instances_file`` or the dataset's record.
+    """Write ``<run_dir>/instances.yaml`` from ``instances_file`` or the dataset's ``recorded`` set
+    (:func:`langcompo.sim.dataset.dataset_instances`).
 
     Nothing is written (None) when there is neither, or when the record is the task's own instance
     file unchanged (``task_instances``' digest): such a run keeps following the task's file.
     """
-    from langcompo.sim.dataset import dataset_instances
     from langcompo.sim.objects import load_instances
 
-    instances = load_instances(instances_file) if instances_file is not None else dataset_instances(dataset)
+    instances = load_instances(instances_file) if instances_file is not None else recorded
     if instances is None or (
         instances_file is None and task_instances is not None and instances.digest == task_instances.digest
     ):

@@ -32,6 +32,9 @@ COMMANDS: dict[str, tuple[list[str] | None, list[str]]] = {
     "shell": (["ball_in_box"], ["ball_in_box", "--model", "m"]),
     "evaluate": ([], ["ball_in_box"]),
     "sweep": ([], ["manifest.yaml"]),
+    "import maniskill": (["t.h5", "--task", "pick_cube"], ["t.h5", "--task", "pick_cube", "--out", "d.h5"]),
+    "import folder": (["recs", "--out", "d.h5"], ["recs", "--task-spec", "cup_on_paper", "--out", "d.h5"]),
+    "med": (["--model", "m"], ["--model", "m", "--data", "d.h5"]),
     "segmenter train": (None, []),
     "segmenter evaluate": (None, []),
 }

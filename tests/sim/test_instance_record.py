@@ -107,12 +107,13 @@ def test_a_run_keeps_the_datasets_instances_as_a_file(tmp_path) -> None:
     carrying = _dataset(tmp_path, instance_record(load_instances(_user_file(tmp_path))))
     run = tmp_path / "run"
     assert run_instances_file(run) is None
-    written = save_run_instances(load_dataset(carrying), run)
+    written = save_run_instances(dataset_instances(load_dataset(carrying)), run)
     assert written == run_instances_file(run) and load_instances(written)["my_mug"].is_mesh
-    assert save_run_instances(load_dataset(_dataset(tmp_path, None)), tmp_path / "old_run") is None
+    assert save_run_instances(dataset_instances(load_dataset(_dataset(tmp_path, None))), tmp_path / "old_run") is None
     own = load_instances(
         tmp_path / "mine.yaml"
     )  # the record is the task's own file unchanged: nothing to keep
-    assert save_run_instances(carrying, tmp_path / "plain_run", task_instances=own) is None
-    assert save_run_instances(carrying, tmp_path / "given", tmp_path / "mine.yaml", task_instances=own)
+    assert save_run_instances(dataset_instances(carrying), tmp_path / "plain_run", task_instances=own) is None
+    assert save_run_instances(dataset_instances(carrying), tmp_path / "given", tmp_path / "mine.yaml",
+                              task_instances=own)
     assert run_instances_file(tmp_path / "old_run") is None

@@ -29,12 +29,15 @@ ROOT = Path(__file__).resolve().parents[2]
 INSTANCES = load_instances()
 
 
-def _fake_env(layout):
-    """Just enough of an env for oracle_resolver: objects() as (instance, actor with an id)."""
+def _fake_env(layout, task: str = "ball_in_box"):
+    """Just enough of an env for oracle_resolver: objects() as (instance, actor with an id), the
+    spec and the slot actors."""
     objs = [(INSTANCES[p.instance],
              SimpleNamespace(per_scene_id=[k + 1])) for k, p in enumerate((*layout.slots,
                                                                            *layout.distractors))]
-    return SimpleNamespace(unwrapped=SimpleNamespace(objects=lambda: objs))
+    slots = [a for _, a in objs[: len(layout.slots)]]
+    return SimpleNamespace(unwrapped=SimpleNamespace(objects=lambda: objs, task_spec=load_task(task),
+                                                     slot_actors=slots))
 
 
 def _no_overlap(layout) -> bool:
@@ -60,7 +63,7 @@ def test_shipped_trial_scripts_are_5_scenes_of_3_unambiguous_steps_on_unseen_obj
         categories = [INSTANCES[i].category for i in ids]
         assert max(categories.count(c) for c in set(categories)) >= 3
         assert _no_overlap(layout)
-        resolve = oracle_resolver(_fake_env(layout))
+        resolve = oracle_resolver(_fake_env(layout, task))
         by_id = {k + 1: INSTANCES[i] for k, i in enumerate(ids)}
         targets = []
         for step in scene.steps:
@@ -210,3 +213,16 @@ def test_a_step_may_be_a_plain_english_instruction():
             "objects": [{"instance": "red_ball"}, {"instance": "blue_box"}], "steps": ["please do it now"]}]},
             "t.yaml")
     assert "\n" not in str(info.value)
+
+
+def test_the_oracle_resolves_a_slot_prompt_the_vocabulary_does_not_know():
+    """wall_avoidance's "grey wall" and "goal" are not segmentation categories: a slot's own spec
+    prompt names that slot's object, anything else unknown names nothing."""
+    spec = load_task("wall_avoidance")
+    objs = [(SimpleNamespace(id=f"obj_{k}", category="wall", color_name="grey"), SimpleNamespace(per_scene_id=[k + 1]))
+            for k in range(len(spec.slots))]
+    env = SimpleNamespace(unwrapped=SimpleNamespace(objects=lambda: objs, task_spec=spec,
+                                                    slot_actors=[a for _, a in objs]))
+    resolve = oracle_resolver(env)
+    assert [resolve(s.prompt) for s in spec.slots] == [[k + 1] for k in range(len(spec.slots))]
+    assert resolve("flying saucer") == []
