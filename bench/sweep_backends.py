@@ -31,7 +31,14 @@ MANIFEST = Path(__file__).parents[1] / "tasks" / "sweeps" / "ci.yaml"
 def tiny_dino(path: Path) -> Path:
     from transformers import Dinov2Config, Dinov2Model
 
-    config = Dinov2Config(hidden_size=32, num_hidden_layers=2, num_attention_heads=2, intermediate_size=64, patch_size=8, image_size=32)
+    config = Dinov2Config(
+        hidden_size=32,
+        num_hidden_layers=2,
+        num_attention_heads=2,
+        intermediate_size=64,
+        patch_size=8,
+        image_size=32,
+    )
     Dinov2Model(config).save_pretrained(path)
     return path
 
@@ -44,7 +51,12 @@ def timed(config: SweepConfig, root: Path, run: str) -> dict:
     if run == "ray2":
         import ray
 
-        ray.init(num_cpus=2, include_dashboard=False, _temp_dir=tempfile.mkdtemp(prefix="ray", dir="/tmp"), log_to_driver=False)
+        ray.init(
+            num_cpus=2,
+            include_dashboard=False,
+            _temp_dir=tempfile.mkdtemp(prefix="ray", dir="/tmp"),
+            log_to_driver=False,
+        )
         ray_start = time.perf_counter() - started
         try:
             run_sweep(config, root, backend="ray")
@@ -53,23 +65,37 @@ def timed(config: SweepConfig, root: Path, run: str) -> dict:
     else:
         run_sweep(config, root, workers=int(run.removeprefix("local")))
     seconds = time.perf_counter() - started
-    return {"run": run, "seconds": seconds, "ray_start_s": ray_start, "load_before": load_before, "load_after": os.getloadavg()}
+    return {
+        "run": run,
+        "seconds": seconds,
+        "ray_start_s": ray_start,
+        "load_before": load_before,
+        "load_after": os.getloadavg(),
+    }
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--runs", nargs="+", default=["local1", "local2", "ray2"], choices=["local1", "local2", "ray2"])
+    parser.add_argument(
+        "--runs", nargs="+", default=["local1", "local2", "ray2"], choices=["local1", "local2", "ray2"]
+    )
     args = parser.parse_args()
     with tempfile.TemporaryDirectory(prefix="sweep-bench-") as tmp:
         tmp = Path(tmp)
-        config = replace(SweepConfig.load(MANIFEST), data_dir=str(tmp / "data"), dino_path=str(tiny_dino(tmp / "dino")))
+        config = replace(
+            SweepConfig.load(MANIFEST), data_dir=str(tmp / "data"), dino_path=str(tiny_dino(tmp / "dino"))
+        )
         ensure_task_data(config.tasks[0], config.pool_size, config.heldout, Path(config.data_dir))
         runs = []
         for run in args.runs:
             runs.append(timed(config, tmp / run, run))
             print(json.dumps(runs[-1]), flush=True)
-    out = {"manifest": "tasks/sweeps/ci.yaml", "date": datetime.now(timezone.utc).isoformat(timespec="minutes"),
-           "cpus": os.cpu_count(), "runs": runs}
+    out = {
+        "manifest": "tasks/sweeps/ci.yaml",
+        "date": datetime.now(timezone.utc).isoformat(timespec="minutes"),
+        "cpus": os.cpu_count(),
+        "runs": runs,
+    }
     RESULTS.mkdir(exist_ok=True)
     (RESULTS / "sweep_backends.json").write_text(json.dumps(out, indent=2) + "\n")
 

@@ -15,15 +15,18 @@ from rich.console import Console
 
 from langcompo import checks
 
-import_app = typer.Typer(no_args_is_help=True,
-                         help="Import demonstrations recorded elsewhere into a dataset.")
+import_app = typer.Typer(
+    no_args_is_help=True, help="Import demonstrations recorded elsewhere into a dataset."
+)
 out = Console()
 
 
 @import_app.command("maniskill")
 def import_maniskill(
     file: Path = typer.Argument(..., help="ManiSkill's trajectory .h5 (its .json beside it)."),
-    task: str = typer.Option(..., "--task", help="The stock task of the episodes (pick_cube, stack_cube, ...)."),
+    task: str = typer.Option(
+        ..., "--task", help="The stock task of the episodes (pick_cube, stack_cube, ...)."
+    ),
     out_path: Path = typer.Option(..., "--out", help="HDF5 dataset to write."),
     overwrite: bool = typer.Option(False, help="Replace an existing file."),
     limit: int | None = typer.Option(None, min=1, help="Import only the first N episodes."),
@@ -32,13 +35,17 @@ def import_maniskill(
     from langcompo.importers import import_maniskill as run
 
     report = run(checks.existing_file(file, "ManiSkill trajectory file"), task, out_path, overwrite, limit)
-    out.print(f"imported {report.demos} of {report.episodes} episodes into {report.path} "
-              f"(dropped: {report.dropped or 'none'})")
+    out.print(
+        f"imported {report.demos} of {report.episodes} episodes into {report.path} "
+        f"(dropped: {report.dropped or 'none'})"
+    )
 
 
 @import_app.command("folder")
 def import_folder(
-    folder: Path = typer.Argument(..., help="One sub-folder per demonstration (langcompo/importers/folder.py)."),
+    folder: Path = typer.Argument(
+        ..., help="One sub-folder per demonstration (langcompo/importers/folder.py)."
+    ),
     task_spec: str = typer.Option(..., "--task-spec", help="The task the recordings are of."),
     out_path: Path = typer.Option(..., "--out", help="HDF5 dataset to write."),
     overwrite: bool = typer.Option(False, help="Replace an existing file."),
@@ -65,5 +72,7 @@ def med(
     run = Run.load(model)
     heldout = load_dataset(checks.existing_file(data, "dataset"), task=run.spec.name)
     result = heldout_med(OursPolicy(run, "ours", checks.segmenter_name(segmenter)), run.spec, heldout)
-    out.print(f"MED {result['mean']:.2f} ± {result['std']:.2f} cm over {result['n']} demonstrations"
-              f" ({result['not_found']} with a prompt that matched nothing)")
+    out.print(
+        f"MED {result['mean']:.2f} ± {result['std']:.2f} cm over {result['n']} demonstrations"
+        f" ({result['not_found']} with a prompt that matched nothing)"
+    )

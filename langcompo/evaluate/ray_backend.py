@@ -110,7 +110,11 @@ def run_remote_job(job: Job, config: SweepConfig, data: dict[str, bytes], models
         if own not in staged and "error" not in outcome:
             relocate(stage / "out" / own, here, there)
             model = pack(stage / "out", [own])
-        return {"outcome": outcome, "model": model, "ran_on": {"host": socket.gethostname(), "pid": os.getpid()}}
+        return {
+            "outcome": outcome,
+            "model": model,
+            "ran_on": {"host": socket.gethostname(), "pid": os.getpid()},
+        }
     finally:
         shutil.rmtree(stage, ignore_errors=True)
 
@@ -157,7 +161,10 @@ class RayRunner:
             try:
                 reply = ray.get(ready[0])
             except ray.exceptions.RayError as exc:  # its worker died TRIES times, or Ray lost it
-                done(job, failure(job, f"{type(exc).__name__}: {exc}".splitlines()[0], time.perf_counter() - t0))
+                done(
+                    job,
+                    failure(job, f"{type(exc).__name__}: {exc}".splitlines()[0], time.perf_counter() - t0),
+                )
                 continue
             outcome = reply["outcome"]
             done(job, outcome if "error" in outcome else _write(job, self.config, self.root, reply))
@@ -170,7 +177,9 @@ def ray_session(config: SweepConfig, root: Path) -> Iterator[RayRunner]:
     try:
         import ray
     except ImportError as exc:
-        raise LangcompoError("the ray backend needs Ray: pip install 'langcompo[ray]' (and RAY_ADDRESS for a cluster)") from exc
+        raise LangcompoError(
+            "the ray backend needs Ray: pip install 'langcompo[ray]' (and RAY_ADDRESS for a cluster)"
+        ) from exc
     connect = not ray.is_initialized()
     if connect:
         ray.init()

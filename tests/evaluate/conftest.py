@@ -21,7 +21,14 @@ def tiny_dino(tmp_path_factory) -> Path:
     from transformers import Dinov2Config, Dinov2Model
 
     path = tmp_path_factory.mktemp("dino") / "dinov2-tiny"
-    config = Dinov2Config(hidden_size=32, num_hidden_layers=2, num_attention_heads=2, intermediate_size=64, patch_size=8, image_size=32)
+    config = Dinov2Config(
+        hidden_size=32,
+        num_hidden_layers=2,
+        num_attention_heads=2,
+        intermediate_size=64,
+        patch_size=8,
+        image_size=32,
+    )
     Dinov2Model(config).save_pretrained(path)
     return path
 
@@ -50,12 +57,18 @@ def numbers(result):
 def weight_digests(root: Path, key: str) -> dict[str, str]:
     """SHA256 of each weights file of the job's model folder (relative path -> digest)."""
     model = root / "jobs" / key / "model"
-    return {str(p.relative_to(model)): hashlib.sha256(p.read_bytes()).hexdigest() for p in sorted(model.rglob("*.safetensors"))}
+    return {
+        str(p.relative_to(model)): hashlib.sha256(p.read_bytes()).hexdigest()
+        for p in sorted(model.rglob("*.safetensors"))
+    }
 
 
 def report_jobs(report: Path) -> dict[str, dict]:
     """The report's jobs by key; fails if a job is reported twice."""
     jobs = read_json(report / "results.json")["jobs"]
-    keys = [f"{j['job']['task']}/{j['job']['method']}/{j['job']['variant']}/n{j['job']['train_size']}_s{j['job']['seed']}" for j in jobs]
+    keys = [
+        f"{j['job']['task']}/{j['job']['method']}/{j['job']['variant']}/n{j['job']['train_size']}_s{j['job']['seed']}"
+        for j in jobs
+    ]
     assert len(keys) == len(set(keys)), f"a job is reported twice: {keys}"
     return dict(zip(keys, jobs, strict=True))

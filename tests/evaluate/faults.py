@@ -43,7 +43,6 @@ class WorkerKiller(threading.Thread):
             time.sleep(0.1)
 
 
-
 @contextmanager
 def killing(name: str, times: int = 1, after: float = 2.0) -> Iterator[WorkerKiller]:
     """A :class:`WorkerKiller` watching while the block runs."""
@@ -64,8 +63,12 @@ def start_driver(config: SweepConfig, root: Path, *args: str, env: dict | None =
     # (there SIGINT is ignored, and a child inherits that)
     entry = "import signal; signal.signal(signal.SIGINT, signal.default_int_handler); import cli; cli.main()"
     command = [sys.executable, "-c", entry, "sweep", str(manifest), "--out", str(root), *args]
-    with open(root.parent / f"{root.name}.log", "wb") as log:  # a file, not a pipe: a full pipe would block the driver
-        return subprocess.Popen(command, env={**os.environ, **(env or {})}, stdout=log, stderr=subprocess.STDOUT)
+    with open(
+        root.parent / f"{root.name}.log", "wb"
+    ) as log:  # a file, not a pipe: a full pipe would block the driver
+        return subprocess.Popen(
+            command, env={**os.environ, **(env or {})}, stdout=log, stderr=subprocess.STDOUT
+        )
 
 
 def _log(driver: subprocess.Popen) -> str:

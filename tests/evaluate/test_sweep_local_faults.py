@@ -45,7 +45,9 @@ def test_a_job_that_raises_is_recorded_and_the_sweep_goes_on(sweep, tmp_path):
     assert sorted(data["missing"]) == sorted(j.key for j in manifest(faulty) if j.method == "dino_film")
     assert [f["job"]["variant"] for f in data["failed"]] == ["none", "distractors"]
     assert all("DINO" in f["error"] and f["seconds"] > 0 for f in data["failed"])
-    failed = read_json(tmp_path / "faulty" / "jobs" / Job("ball_in_box", "dino_film", 3, 0).key / "failed.json")
+    failed = read_json(
+        tmp_path / "faulty" / "jobs" / Job("ball_in_box", "dino_film", 3, 0).key / "failed.json"
+    )
     assert "Traceback" in failed["traceback"]
     # The weights put where the sweep looks, the same sweep again: the failed jobs run, their failure records go.
     shutil.copytree(config.dino_path, tmp_path / "no-dino", dirs_exist_ok=True)

@@ -22,8 +22,16 @@ from tests.evaluate.faults import interrupt_when, job_states, killing, start_dri
 @pytest.fixture(scope="module")
 def cluster():
     """A local Ray instance for this module; yields its address (what RAY_ADDRESS would name)."""
-    with tempfile.TemporaryDirectory(prefix="ray", dir="/tmp") as tmp:  # short: Ray's socket paths are limited
-        ray.init(num_cpus=2, include_dashboard=False, _temp_dir=tmp, object_store_memory=200 * 2**20, log_to_driver=False)
+    with tempfile.TemporaryDirectory(
+        prefix="ray", dir="/tmp"
+    ) as tmp:  # short: Ray's socket paths are limited
+        ray.init(
+            num_cpus=2,
+            include_dashboard=False,
+            _temp_dir=tmp,
+            object_store_memory=200 * 2**20,
+            log_to_driver=False,
+        )
         try:
             yield ray.get_runtime_context().gcs_address
         finally:
@@ -38,11 +46,15 @@ def test_a_ray_sweep_from_nothing_equals_the_local_one(sweep, cluster, tmp_path)
     assert set(remote) == set(local) == {j.key for j in manifest(config)}
     for key, job in remote.items():
         assert job["ran_on"]["pid"] != os.getpid()  # run by a Ray worker, written here by the driver
-        assert read_json(root / "jobs" / key / "job.json") == read_json(local_root / "jobs" / key / "job.json")
+        assert read_json(root / "jobs" / key / "job.json") == read_json(
+            local_root / "jobs" / key / "job.json"
+        )
         # Every method of ci.yaml is deterministic (seeded, one torch thread): same numbers, same weights.
         assert numbers(job) == numbers(local[key]), key
         if job["job"]["variant"] == "none":  # a distractor test measures the plain job's model
-            assert weight_digests(root, key) and weight_digests(root, key) == weight_digests(local_root, key), key
+            assert weight_digests(root, key) and weight_digests(root, key) == weight_digests(
+                local_root, key
+            ), key
     assert read_json(report / "results.json")["rows"] == read_json(local_report / "results.json")["rows"]
 
 
@@ -50,7 +62,9 @@ def test_a_job_that_raises_is_recorded_and_a_killed_worker_is_retried(sweep, clu
     """dino_film with an empty DINO folder raises; cnn_film's worker is killed 2 s into the job."""
     config, _, local_report = sweep
     (tmp_path / "no-dino").mkdir()
-    faulty = replace(config, methods=("cnn_film", "dino_film"), variants=("none",), dino_path=str(tmp_path / "no-dino"))
+    faulty = replace(
+        config, methods=("cnn_film", "dino_film"), variants=("none",), dino_path=str(tmp_path / "no-dino")
+    )
     film, dino = (Job("ball_in_box", m, 3, 0) for m in ("cnn_film", "dino_film"))
     with killing(task_name(film), times=1) as killer:
         report = run_sweep(faulty, tmp_path / "faulty", backend="ray")
@@ -60,7 +74,11 @@ def test_a_job_that_raises_is_recorded_and_a_killed_worker_is_retried(sweep, clu
     assert jobs[film.key]["ran_on"]["pid"] not in killer.killed
     assert numbers(jobs[film.key]) == numbers(report_jobs(local_report)[film.key])
     failed = read_json(report / "results.json")["failed"]
-    assert [f["job"]["method"] for f in failed] == ["dino_film"] and "DINO" in failed[0]["error"] and failed[0]["seconds"] > 0
+    assert (
+        [f["job"]["method"] for f in failed] == ["dino_film"]
+        and "DINO" in failed[0]["error"]
+        and failed[0]["seconds"] > 0
+    )
     assert read_json(report / "results.json")["missing"] == [dino.key]
     assert "## Failed jobs" in (report / "report.md").read_text()
     assert not (tmp_path / "faulty" / "jobs" / dino.key / "result.json").exists()
@@ -76,7 +94,10 @@ def test_a_job_whose_worker_dies_every_time_fails_after_the_bounded_tries(sweep,
     data = read_json(report / "results.json")
     assert data["jobs"] == [] and data["missing"] == [job.key]
     assert [f["job"]["method"] for f in data["failed"]] == ["cnn_cnmp"] and data["failed"][0]["error"]
-    assert read_json(tmp_path / "doomed" / "jobs" / job.key / "failed.json")["error"] == data["failed"][0]["error"]
+    assert (
+        read_json(tmp_path / "doomed" / "jobs" / job.key / "failed.json")["error"]
+        == data["failed"][0]["error"]
+    )
 
 
 def test_a_sigkilled_ray_driver_resumes_without_rerunning_or_duplicating(sweep, cluster, tmp_path):
