@@ -8,7 +8,8 @@ Executes the trained run on the unseen-instance scenes that ``langcompo evaluate
 ``evaluate()`` flags; on wall_avoidance also where the executed TCP crossed each wall: its x
 minus the opening's centre (the opening is 8 cm wide, the closed fingers about 2 cm), the TCP
 where a wall was first touched, the predicted orientation's largest rotation from the
-start's top-down one (the demonstrations keep it), and the final distance (and x, y, z error) to the goal point.
+start's top-down one (the demonstrations keep it), and the final distance (and x, y, z error) to the
+goal point.
 Writes bench/results/paper_tasks_<task>_<method>_<job folder>.json.
 """
 

@@ -141,13 +141,17 @@ def write_report(config, results: list[dict], folder: str | Path, missing: list[
     folder.mkdir(parents=True, exist_ok=True)
     rows = aggregate(results)
     failed = [{k: f[k] for k in ("job", "error", "seconds")} for f in failed or []]
-    write_json(folder / "results.json", {"config": config.to_dict(), "rows": rows, "jobs": results, "missing": missing or [],
-                                         "failed": failed})
+    write_json(folder / "results.json", {"config": config.to_dict(), "rows": rows, "jobs": results,
+                                         "missing": missing or [], "failed": failed})
     text = markdown(rows, f"Sweep {config.name}", missing)
     if failed:
-        text += "\n## Failed jobs\n\n" + "".join(
-            f"- {f['job']['task']}/{f['job']['method']}/{f['job']['variant']}/n{f['job']['train_size']}_s{f['job']['seed']}"
-            f" after {f['seconds']:.1f} s: {f['error'].splitlines()[0] if f['error'] else ''}\n" for f in failed)
+        lines = []
+        for f in failed:
+            j = f["job"]
+            first = f["error"].splitlines()[0] if f["error"] else ""
+            lines.append(f"- {j['task']}/{j['method']}/{j['variant']}/n{j['train_size']}_s{j['seed']}"
+                         f" after {f['seconds']:.1f} s: {first}\n")
+        text += "\n## Failed jobs\n\n" + "".join(lines)
     with atomic_path(folder / "report.md") as tmp:
         tmp.write_text(text)
     for task in dict.fromkeys(r["task"] for r in rows):

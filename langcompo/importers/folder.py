@@ -8,7 +8,8 @@ Folder layout (one sub-folder per demonstration, taken in sorted order)::
         trajectory.csv           header ``t,x,y,z,qw,qx,qy,qz,gripper``: one row per step, time in
                                  seconds (strictly increasing), TCP position (m) and orientation
                                  (w, x, y, z) in the robot's world frame, gripper > 0 open, <= 0 closed
-          or trajectory.npz      arrays ``t [S]``, ``pos [S, 3]``, ``quat [S, 4]`` (w, x, y, z), ``gripper [S]``
+          or trajectory.npz      arrays ``t [S]``, ``pos [S, 3]``, ``quat [S, 4]`` (w, x, y, z),
+                                 ``gripper [S]``
         masks/<slot>.png         optional: one binary mask per spec slot (non-zero = the object); all
                                  slots or none. Without them the segmenter makes them from the prompts.
         phases.json              optional: ``{"starts": [first step of each phase, spec order]}``
@@ -148,7 +149,8 @@ def read_recording(folder: Path, spec: TaskSpec) -> Recording:
             or starts[-1] >= len(t)
         ):
             raise DatasetError(
-                f"{folder / 'phases.json'}: need {len(spec.phases)} increasing starts from 0 within {len(t)} steps"
+                f"{folder / 'phases.json'}: need {len(spec.phases)} increasing starts from 0"
+                f" within {len(t)} steps"
             )
     meta = {}
     if (folder / "meta.json").is_file():

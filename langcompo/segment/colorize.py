@@ -85,7 +85,8 @@ def overlay_view(image: np.ndarray, masks: np.ndarray, labels: list[str] | None 
     big = cv2.resize(image, size_wh, interpolation=cv2.INTER_CUBIC)
     big_masks = np.zeros((0, h * scale, w * scale), bool)  # [P, H', W']
     if len(masks):
-        big_masks = np.stack([cv2.resize(m.astype(np.uint8), size_wh, interpolation=cv2.INTER_NEAREST) for m in masks])
+        big_masks = np.stack([cv2.resize(m.astype(np.uint8), size_wh, interpolation=cv2.INTER_NEAREST)
+                              for m in masks])
         big_masks = big_masks.astype(bool)
     colors = slot_colors(len(masks)) if colors is None else np.asarray(colors, np.uint8)
     out = overlay(big, big_masks, colors)

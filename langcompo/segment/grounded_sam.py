@@ -89,7 +89,8 @@ class GroundedSamSegmenter:
         sam_dir = resolve_model_dir(cfg.sam, cfg.cache_dir, "--sam-path")
         try:
             with quiet_transformers():
-                self.detector_processor = AutoProcessor.from_pretrained(str(detector_dir), local_files_only=True)
+                self.detector_processor = AutoProcessor.from_pretrained(str(detector_dir),
+                                                                        local_files_only=True)
                 self.detector = AutoModelForZeroShotObjectDetection.from_pretrained(
                     str(detector_dir), local_files_only=True).eval()
                 self.sam_processor = AutoProcessor.from_pretrained(str(sam_dir), local_files_only=True)

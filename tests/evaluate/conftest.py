@@ -35,7 +35,8 @@ def tiny_dino(tmp_path_factory) -> Path:
 
 @pytest.fixture(scope="session")
 def ci_config(tmp_path_factory, tiny_dino) -> SweepConfig:
-    """ci.yaml with its data (collected once by the ``sweep`` fixture) and DINO weights in temporary folders."""
+    """ci.yaml with its data (collected once by the ``sweep`` fixture) and DINO weights in temporary
+    folders."""
     data = tmp_path_factory.mktemp("ci-data")
     return replace(SweepConfig.load(CI_MANIFEST), data_dir=str(data), dino_path=str(tiny_dino))
 

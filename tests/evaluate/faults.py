@@ -88,7 +88,8 @@ def interrupt_when(driver: subprocess.Popen, ready, sig: signal.Signals, timeout
 
 
 def job_states(root: Path, keys: list[str]) -> tuple[list[str], list[str]]:
-    """The jobs with a ``result.json`` and those whose folder has a ``job.json`` but no result (half-written)."""
+    """The jobs with a ``result.json`` and those whose folder has a ``job.json`` but no result
+    (half-written)."""
     finished = [k for k in keys if (root / "jobs" / k / "result.json").is_file()]
     half = [k for k in keys if (root / "jobs" / k / "job.json").is_file() and k not in finished]
     return finished, half

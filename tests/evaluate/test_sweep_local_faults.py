@@ -49,7 +49,8 @@ def test_a_job_that_raises_is_recorded_and_the_sweep_goes_on(sweep, tmp_path):
         tmp_path / "faulty" / "jobs" / Job("ball_in_box", "dino_film", 3, 0).key / "failed.json"
     )
     assert "Traceback" in failed["traceback"]
-    # The weights put where the sweep looks, the same sweep again: the failed jobs run, their failure records go.
+    # The weights put where the sweep looks, the same sweep again: the failed jobs run, their failure
+    # records go.
     shutil.copytree(config.dino_path, tmp_path / "no-dino", dirs_exist_ok=True)
     data = read_json(run_sweep(faulty, tmp_path / "faulty", workers=2) / "results.json")
     assert data["missing"] == [] and data["failed"] == []

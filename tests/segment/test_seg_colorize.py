@@ -66,11 +66,12 @@ def test_written_outputs_round_trip(tmp_path):
     np.testing.assert_array_equal(read_image(paths["colorized"]), colorize(image, masks))
     view = read_image(paths["overlay"])
     assert view.shape == (20 * 18, 30 * 18, 3) and max(view.shape) >= 512  # 512 px on the long side at least
-    # the masks are drawn over the scaled-up image: a masked pixel is tinted, one far from any mask is the image's
+    # the masks are drawn over the scaled-up image: a masked pixel is tinted, one far from any mask is
+    # the image's
     ys, xs = np.nonzero(masks[0])
     y, x = int(ys.mean()), int(xs.mean())
-    assert (view[y * 18 + 9, x * 18 + 9].astype(int) - cv2.resize(image, (540, 360), interpolation=cv2.INTER_CUBIC)[
-        y * 18 + 9, x * 18 + 9]).any()
+    scaled = cv2.resize(image, (540, 360), interpolation=cv2.INTER_CUBIC)
+    assert (view[y * 18 + 9, x * 18 + 9].astype(int) - scaled[y * 18 + 9, x * 18 + 9]).any()
 
 
 def test_overlay_view_keeps_unmasked_pixels_and_labels_masks():

@@ -79,7 +79,8 @@ def test_shell_session_over_a_pty_saves_a_trial_that_replays_the_same(tiny, tmp_
         child.close()
     assert child.exitstatus == 0
     assert view.is_file()
-    assert f"please put the {ball[0]} in the {box[0]}" in history.read_text()  # history kept for the next session
+    # history kept for the next session
+    assert f"please put the {ball[0]} in the {box[0]}" in history.read_text()
     shell_rows = json.loads((out / "session.json").read_text())["steps"]
     assert [r["found"] for r in shell_rows] == [[True, True], [False, True], [True, True]]
     assert shell_rows[0]["prompts"] == [ball[0], box[0]]

@@ -219,8 +219,8 @@ def test_the_oracle_resolves_a_slot_prompt_the_vocabulary_does_not_know():
     """wall_avoidance's "grey wall" and "goal" are not segmentation categories: a slot's own spec
     prompt names that slot's object, anything else unknown names nothing."""
     spec = load_task("wall_avoidance")
-    objs = [(SimpleNamespace(id=f"obj_{k}", category="wall", color_name="grey"), SimpleNamespace(per_scene_id=[k + 1]))
-            for k in range(len(spec.slots))]
+    objs = [(SimpleNamespace(id=f"obj_{k}", category="wall", color_name="grey"),
+             SimpleNamespace(per_scene_id=[k + 1])) for k in range(len(spec.slots))]
     env = SimpleNamespace(unwrapped=SimpleNamespace(objects=lambda: objs, task_spec=spec,
                                                     slot_actors=[a for _, a in objs]))
     resolve = oracle_resolver(env)
