@@ -74,9 +74,14 @@ class SweepConfig(Config):
         check(not bad, f"unknown methods {bad}; known: {list(METHODS)}")
         bad = [v for v in self.variants if v not in robustness.VARIANTS]
         check(not bad, f"unknown variants {bad}; known: {list(robustness.VARIANTS)}")
-        check(all(n >= 1 for n in self.train_sizes) and self.robustness_size >= 1, "training sizes must be >= 1")
+        check(
+            all(n >= 1 for n in self.train_sizes) and self.robustness_size >= 1, "training sizes must be >= 1"
+        )
         check(self.episodes >= 0 and self.heldout >= 1, "episodes must be >= 0 and heldout >= 1")
-        check(all(s in ("oracle", "embedded", "grounded-sam") for s in self.segmenters) and self.segmenters, "segmenters: oracle, embedded, grounded-sam")
+        check(
+            all(s in ("oracle", "embedded", "grounded-sam") for s in self.segmenters) and self.segmenters,
+            "segmenters: oracle, embedded, grounded-sam",
+        )
         check(0 <= self.warp_strength < 1, "warp_strength must be in [0, 1)")
         largest = max([*self.train_sizes, self.robustness_size if set(self.variants) - {"none"} else 0])
         check(self.pool >= largest, f"pool ({self.pool}) must hold the largest training size ({largest})")
@@ -113,7 +118,8 @@ class Job:
 
 
 def manifest(config: SweepConfig) -> list[Job]:
-    """Every job of the sweep; ``ours`` comes before ``ours_no_gating`` so the latter reuses its scene model."""
+    """Every job of the sweep; ``ours`` comes before ``ours_no_gating`` so the latter reuses its scene
+    model."""
     methods = [m for m in config.methods if m != "dino_film" or config.dino_path]
     jobs = []
     for task in config.tasks:
@@ -123,7 +129,12 @@ def manifest(config: SweepConfig) -> list[Job]:
             for variant in config.variants:
                 if variant != "none":
                     jobs += [Job(task, m, config.robustness_size, seed, variant) for m in methods]
-    return sorted(jobs, key=lambda j: (j.task, j.seed, robustness.VARIANTS.index(j.variant), j.train_size, METHODS.index(j.method)))
+    return sorted(
+        jobs,
+        key=lambda j: (
+            j.task, j.seed, robustness.VARIANTS.index(j.variant), j.train_size, METHODS.index(j.method)
+        ),
+    )
 
 
 def waves(jobs: list[Job]) -> list[list[Job]]:
@@ -134,7 +145,10 @@ def waves(jobs: list[Job]) -> list[list[Job]]:
 
 def _job_settings(job: Job, config: SweepConfig) -> dict:
     """What a job's result depends on: the job and the sweep fields it reads."""
-    keys = ("episodes", "episode_seed", "heldout", "segmenters", "ours", "data_dir", "pool", "incomplete_k", "warp_strength", "distractors")
+    keys = (
+        "episodes", "episode_seed", "heldout", "segmenters", "ours", "data_dir", "pool", "incomplete_k",
+        "warp_strength", "distractors",
+    )
     settings = {"job": asdict(job), **{k: getattr(config, k) for k in keys}}
     settings["baseline"] = config.baselines.get(job.method, {})
     if job.method == "dino_film":
@@ -168,7 +182,9 @@ def _method_config(job: Job, config: SweepConfig):
 
 
 def _training_data(job: Job, config: SweepConfig) -> Dataset:
-    data = load_subset(train_path(job.task, config.pool_size, Path(config.data_dir)), job.task, job.train_size)
+    data = load_subset(
+        train_path(job.task, config.pool_size, Path(config.data_dir)), job.task, job.train_size
+    )
     if job.variant == "incomplete_masks":
         return robustness.incomplete_masks(data, config.incomplete_k, seed=job.seed)
     if job.variant == "temporal_warp":
@@ -197,8 +213,10 @@ def _train_baseline(job: Job, config: SweepConfig, data: Dataset, model_dir: Pat
     if (model_dir / "config.json").is_file():
         return  # trained before (checkpoints are written atomically)
     data, _ = observable_demos(data)  # as ours: an image that misses a slot object teaches nothing
-    train_baseline(job.method, data.stack("image"), data.stack("tcp_pos"), data.stack("tcp_quat"), data.stack("gripper"),
-                   _method_config(job, config), out_dir=model_dir, seed=job.seed)
+    train_baseline(
+        job.method, data.stack("image"), data.stack("tcp_pos"), data.stack("tcp_quat"), data.stack("gripper"),
+        _method_config(job, config), out_dir=model_dir, seed=job.seed,
+    )
 
 
 # The sweep file's override dicts as written: what they change is in ``resolved_config``, so
@@ -216,7 +234,9 @@ def _same_settings(finished: dict, wanted: dict) -> bool:
     """Whether a finished job's settings give ``wanted``'s result: the same job, except that it
     may have been measured with more test segmenters than asked for."""
     rest = lambda s: {k: v for k, v in s.items() if k != "segmenters"}  # noqa: E731
-    return _same_job(rest(finished), rest(wanted)) and set(wanted["segmenters"]) <= set(finished["segmenters"])
+    return _same_job(rest(finished), rest(wanted)) and set(wanted["segmenters"]) <= set(
+        finished["segmenters"]
+    )
 
 
 def _adopt(job: Job, config: SweepConfig, folder: Path, settings: dict) -> bool:
@@ -267,7 +287,9 @@ def finished_result(job: Job, config: SweepConfig, root: str | Path) -> dict | N
         return _remeasure_embedded(job, config, root, read_json(folder / "result.json"))
     if (folder / "job.json").is_file():
         if not _same_job(read_json(folder / "job.json"), read_json_roundtrip(settings)):
-            raise LangcompoError(f"{folder} holds a job with other settings; use another sweep name or delete it")
+            raise LangcompoError(
+                f"{folder} holds a job with other settings; use another sweep name or delete it"
+            )
         if (folder / "result.json").is_file():
             return _remeasure_embedded(job, config, root, read_json(folder / "result.json"))
     return None
@@ -328,7 +350,9 @@ def _measure(job: Job, config: SweepConfig, model_dir: Path, segmenters, result:
     """Held-out MED and success on unseen scenes for each test segmenter, into ``result``."""
     spec = load_task(job.task)
     heldout = load_dataset(heldout_path(job.task, config.heldout, Path(config.data_dir)), task=job.task)
-    test_spec = robustness.with_distractors(spec, config.distractors) if job.variant == "distractors" else spec
+    test_spec = (
+        robustness.with_distractors(spec, config.distractors) if job.variant == "distractors" else spec
+    )
     seeds = list(range(config.episode_seed, config.episode_seed + config.episodes))
     for segmenter, policy in load_policies(job.method, model_dir, segmenters).items():
         if job.variant != "distractors":  # the held-out demonstrations hold no distractors: MED as without
@@ -347,8 +371,11 @@ def _remeasure_embedded(job: Job, config: SweepConfig, root: Path, result: dict)
     if result.get("embedded_weights_sha256") == digest:
         return result
     t0 = time.perf_counter()
-    before = {"embedded_weights_sha256": result.get("embedded_weights_sha256"),
-              "med_cm": result["med_cm"].pop("embedded", None), "success": result["success"].pop("embedded", None)}
+    before = {
+        "embedded_weights_sha256": result.get("embedded_weights_sha256"),
+        "med_cm": result["med_cm"].pop("embedded", None),
+        "success": result["success"].pop("embedded", None),
+    }
     result.setdefault("embedded_before", []).append(before)
     _measure(job, config, _model_dir(job, root), ["embedded"], result)
     result["embedded_weights_sha256"] = digest

@@ -49,12 +49,16 @@ def _worker_init() -> None:
         ctypes.CDLL(None).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
 
 
-def _run_local(jobs: list[Job], config: SweepConfig, root: Path, workers: int, done: Callable[[Job, dict], None]) -> None:
+def _run_local(
+    jobs: list[Job], config: SweepConfig, root: Path, workers: int, done: Callable[[Job, dict], None]
+) -> None:
     if workers == 1:
         for job in jobs:
             done(job, attempt(job, config, root))
         return
-    with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"), initializer=_worker_init) as pool:
+    with ProcessPoolExecutor(
+        max_workers=workers, mp_context=get_context("spawn"), initializer=_worker_init
+    ) as pool:
         futures = {pool.submit(attempt, job, config, root): job for job in jobs}
         for future in as_completed(futures):
             done(futures[future], future.result())
@@ -78,7 +82,9 @@ def finished_results(config: SweepConfig, root: Path) -> tuple[list[dict], list[
 def write_sweep_report(config: SweepConfig, root: str | Path) -> Path:
     """The report of every job of the manifest finished in ``root`` so far (runs nothing)."""
     results, missing, failed = finished_results(config, Path(root))
-    return write_report(config, results, Path(root) / "report", missing=[j.key for j in missing], failed=failed)
+    return write_report(
+        config, results, Path(root) / "report", missing=[j.key for j in missing], failed=failed
+    )
 
 
 def _record(job: Job, outcome: dict, root: Path) -> None:
@@ -90,8 +96,15 @@ def _record(job: Job, outcome: dict, root: Path) -> None:
         path.unlink(missing_ok=True)
 
 
-def run_sweep(config: SweepConfig, root: str | Path, backend: str = "local", workers: int = 1, tasks: tuple[str, ...] | None = None) -> Path:
-    """Collect the data, run every job not run before, and write the report; returns the report folder.
+def run_sweep(
+    config: SweepConfig,
+    root: str | Path,
+    backend: str = "local",
+    workers: int = 1,
+    tasks: tuple[str, ...] | None = None,
+) -> Path:
+    """Collect the data, run every job not run before, and write the report; returns the report
+    folder.
 
     ``tasks`` restricts this invocation to some of the manifest's tasks; the report covers every
     job of the manifest finished so far and lists the missing and failed ones.
@@ -103,7 +116,9 @@ def run_sweep(config: SweepConfig, root: str | Path, backend: str = "local", wor
     root = Path(root)
     unknown = sorted(set(tasks or ()) - set(config.tasks))
     if unknown:
-        raise LangcompoError(f"tasks {unknown} are not in the sweep {config.name} ({', '.join(config.tasks)})")
+        raise LangcompoError(
+            f"tasks {unknown} are not in the sweep {config.name} ({', '.join(config.tasks)})"
+        )
     selected = tuple(tasks or config.tasks)
     for task in selected:
         ensure_task_data(task, config.pool_size, config.heldout, Path(config.data_dir))

@@ -67,12 +67,27 @@ def collect(
         "uniform": uniform,
         "slot_names": spec.slot_names,
         "prompts": spec.prompts,
-        "camera": {"width": spec.camera.width, "height": spec.camera.height, "eye": list(spec.camera.eye), "target": list(spec.camera.target), "fov": spec.camera.fov},
+        "camera": {
+            "width": spec.camera.width,
+            "height": spec.camera.height,
+            "eye": list(spec.camera.eye),
+            "target": list(spec.camera.target),
+            "fov": spec.camera.fov,
+        },
     }
     if spec.scan is not None:  # 3-D tasks: the scan's cameras and grid, for provenance
         header["scan"] = {
-            "cameras": [{"eye": list(c.eye), "target": list(c.target), "width": c.width, "height": c.height, "fov": c.fov} for c in spec.scan.cameras],
-            "lo": list(spec.scan.lo), "hi": list(spec.scan.hi), "voxel_size": spec.scan.voxel_size, "epsilon": spec.scan.epsilon,
+            "cameras": [
+                {
+                    "eye": list(c.eye), "target": list(c.target),
+                    "width": c.width, "height": c.height, "fov": c.fov,
+                }
+                for c in spec.scan.cameras
+            ],
+            "lo": list(spec.scan.lo),
+            "hi": list(spec.scan.hi),
+            "voxel_size": spec.scan.voxel_size,
+            "epsilon": spec.scan.epsilon,
         }
     f, done = open_for_writing(Path(out), header, overwrite)
     layouts = sample_layouts(spec, instances, n * SPARE_FACTOR, split, seed, uniform=uniform or None)
@@ -102,7 +117,10 @@ def collect(
                 written += 1
                 advance(1, dropped=sum(dropped.values()))
         if written < n:
-            raise LangcompoError(f"only {written} of {n} demonstrations succeeded ({dict(dropped)}); the partial file is kept")
+            raise LangcompoError(
+                f"only {written} of {n} demonstrations succeeded ({dict(dropped)}); "
+                f"the partial file is kept"
+            )
         finish(f, Path(out), dict(dropped))
     finally:
         if f.id.valid:
@@ -116,13 +134,18 @@ def collect(
 def _envs(spec: TaskSpec, split: str, instances_file: Path | None):
     """The env the executor drives and, for mplib demonstrations, the one the planner drives."""
     env = make_task_env(spec, split, instances_file)
-    plan_env = make_task_env(spec, split, instances_file, "pd_joint_pos") if spec.demonstrator == "mplib" else None
+    plan_env = (
+        make_task_env(spec, split, instances_file, "pd_joint_pos") if spec.demonstrator == "mplib" else None
+    )
     return env, plan_env
 
 
 def reset_to(env, dataset: Dataset, k: int) -> None:
     """Reset ``env`` to demonstration ``k``'s scene (its layout and episode seed)."""
-    env.reset(seed=dataset.demos[k].seed, options={"layout": Layout.from_json(dataset.layouts[k]), "reconfigure": True})
+    env.reset(
+        seed=dataset.demos[k].seed,
+        options={"layout": Layout.from_json(dataset.layouts[k]), "reconfigure": True},
+    )
 
 
 @dataclass
@@ -134,7 +157,12 @@ class ReplayReport:
         return float(np.mean(self.successes)) if self.successes else 0.0
 
 
-def replay(dataset_path: Path, limit: int | None = None, instances_file: Path | None = None, config: ExecutorConfig | None = None) -> ReplayReport:
+def replay(
+    dataset_path: Path,
+    limit: int | None = None,
+    instances_file: Path | None = None,
+    config: ExecutorConfig | None = None,
+) -> ReplayReport:
     """Run recorded TCP trajectories through the common executor; report ManiSkill's success."""
     dataset = load_dataset(dataset_path)
     spec = load_task(dataset.task)

@@ -63,8 +63,17 @@ from langcompo.types import Demo
 
 FORMAT = "langcompo-demos"
 VERSION = 1
-_ARRAYS = ("image", "segmentation", "slot_ids", "coarse_masks", "object_pos", "tcp_pos", "tcp_quat", "gripper", "phases")
-_SCAN_ARRAYS = {"points": np.float32, "point_labels": np.int32, "distance": np.float16, "grid_origin": np.float32, "slot_boxes": np.float32}
+_ARRAYS = (
+    "image", "segmentation", "slot_ids", "coarse_masks", "object_pos",
+    "tcp_pos", "tcp_quat", "gripper", "phases",
+)
+_SCAN_ARRAYS = {
+    "points": np.float32,
+    "point_labels": np.int32,
+    "distance": np.float16,
+    "grid_origin": np.float32,
+    "slot_boxes": np.float32,
+}
 
 
 @dataclass
@@ -139,14 +148,23 @@ def append_demo(f: h5py.File, index: int, demo: Demo, layout_json: str, scan: Sc
     g.attrs["layout"] = layout_json
     g.attrs["instances"] = json.dumps(demo.instances)
     for name in _ARRAYS:
-        g.create_dataset(name, data=getattr(demo, name), compression="gzip" if name in ("image", "segmentation", "coarse_masks") else None)
+        g.create_dataset(
+            name,
+            data=getattr(demo, name),
+            compression="gzip" if name in ("image", "segmentation", "coarse_masks") else None,
+        )
     if scan is not None:
         sg = g.create_group("scan")
         sg.attrs["voxel_size"] = float(scan.voxel_size)
         sg.attrs["epsilon"] = float(scan.epsilon)
         for name, dtype in _SCAN_ARRAYS.items():
             data = np.asarray(getattr(scan, name), dtype)
-            sg.create_dataset(name, data=data, compression="gzip" if data.ndim >= 1 and data.size > 64 else None, shuffle=data.size > 64)
+            sg.create_dataset(
+                name,
+                data=data,
+                compression="gzip" if data.ndim >= 1 and data.size > 64 else None,
+                shuffle=data.size > 64,
+            )
     f.flush()
 
 
@@ -180,7 +198,9 @@ def load_dataset(path: str | Path, task: str | None = None, spec_digest: str | N
         if _attr(f, "format") != FORMAT:
             raise DatasetError(f"{path} is not a langcompo demonstration dataset")
         if _attr(f, "version") != VERSION:
-            raise DatasetError(f"{path} is dataset version {_attr(f, 'version')}, this langcompo reads {VERSION}")
+            raise DatasetError(
+                f"{path} is dataset version {_attr(f, 'version')}, this langcompo reads {VERSION}"
+            )
         if not _attr(f, "complete"):
             raise DatasetError(f"{path} is incomplete")
         file_task = _attr(f, "task")
@@ -193,7 +213,9 @@ def load_dataset(path: str | Path, task: str | None = None, spec_digest: str | N
             for name in sorted(f["demos"]):
                 g = f["demos"][name]
                 arrays = {k: g[k][()] for k in _ARRAYS}
-                demos.append(Demo(seed=int(g.attrs["seed"]), instances=json.loads(g.attrs["instances"]), **arrays))
+                demos.append(
+                    Demo(seed=int(g.attrs["seed"]), instances=json.loads(g.attrs["instances"]), **arrays)
+                )
                 layouts.append(str(g.attrs["layout"]))
                 scans.append(_read_scan(g))
         except (KeyError, OSError, ValueError) as exc:
@@ -201,7 +223,9 @@ def load_dataset(path: str | Path, task: str | None = None, spec_digest: str | N
         meta = {k: _attr(f, k) for k in f.attrs}
     _validate(path, demos)
     _validate_scans(path, demos, scans)
-    return Dataset(file_task, str(meta.get("spec_digest")), str(meta.get("split")), demos, layouts, meta, scans)
+    return Dataset(
+        file_task, str(meta.get("spec_digest")), str(meta.get("split")), demos, layouts, meta, scans
+    )
 
 
 def _validate(path: Path, demos: list[Demo]) -> None:

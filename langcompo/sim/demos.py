@@ -47,7 +47,9 @@ def observe(env, spec: TaskSpec) -> tuple[np.ndarray, np.ndarray, np.ndarray, np
     return rgb, seg, coarse_masks(seg, ids), ids
 
 
-def record_scripted(env, spec: TaskSpec, layout: Layout, seed: int, settle: ExecutorConfig | None = None) -> Attempt:
+def record_scripted(
+    env, spec: TaskSpec, layout: Layout, seed: int, settle: ExecutorConfig | None = None
+) -> Attempt:
     """Reset ``env`` to ``layout``, run the scripted demonstrator, and record it.
 
     The top-down one, or the env's own ``scripted_plan`` (6-DoF: per-step orientation targets).
@@ -86,7 +88,9 @@ def record_scripted(env, spec: TaskSpec, layout: Layout, seed: int, settle: Exec
     return Attempt(_demo((image, seg, masks, ids), obj_pos, pos, quat, grip, phases, seed, layout), scan=scan)
 
 
-def _demo(observed: tuple, obj_pos: np.ndarray, pos: list, quat: list, grip, phases, seed: int, layout: Layout) -> Demo:
+def _demo(
+    observed: tuple, obj_pos: np.ndarray, pos: list, quat: list, grip, phases, seed: int, layout: Layout
+) -> Demo:
     """A :class:`Demo` from what :func:`observe` saw and the recorded TCP poses per step."""
     image, seg, masks, ids = observed
     return Demo(
@@ -159,7 +163,9 @@ def record_mplib(plan_env, spec: TaskSpec, layout: Layout, seed: int) -> Attempt
         solveStackCube,
     )
 
-    solve = {"pick_cube": solvePickCube, "stack_cube": solveStackCube, "place_sphere": solvePlaceSphere}[spec.name]
+    solve = {
+        "pick_cube": solvePickCube, "stack_cube": solveStackCube, "place_sphere": solvePlaceSphere
+    }[spec.name]
 
     class _LayoutReset(gym.Wrapper):
         def reset(self, *, seed=None, options=None):  # the solutions reset the env themselves

@@ -16,10 +16,11 @@ of its front panel, at table height: it coincides with the cabinet frame when cl
 Success (from the simulator's state): the box's centre lies inside the drawer's interior (in the
 drawer link's frame), the box is at rest and not grasped.
 
-The scripted demonstrator (:func:`drawer_plan`) withdraws from above the cabinet, turns the gripper from top-down to the front grasp,
-grasps the handle, pulls the drawer to ``open_to``, lets go, backs off, turns back to top-down,
-picks the box and lowers it into the drawer's exposed part. Each phase has the spec's fixed length
-(time alignment by construction); orientation is slerped within a phase and kept sign-continuous.
+The scripted demonstrator (:func:`drawer_plan`) withdraws from above the cabinet, turns the gripper
+from top-down to the front grasp, grasps the handle, pulls the drawer to ``open_to``, lets go, backs
+off, turns back to top-down, picks the box and lowers it into the drawer's exposed part. Each phase
+has the spec's fixed length (time alignment by construction); orientation is slerped within a phase
+and kept sign-continuous.
 """
 
 from __future__ import annotations
@@ -117,17 +118,29 @@ class DrawerGeometry:
     def interior(self) -> tuple[np.ndarray, np.ndarray]:
         """The drawer's interior as (lo, hi) in the drawer link's frame."""
         lo = np.array([0.0, -self.inner_half_width, self.floor_top])
-        hi = np.array([self.drawer_length - self.drawer_wall, self.inner_half_width, self.floor_top + self.drawer_wall_height])
+        hi = np.array(
+            [
+                self.drawer_length - self.drawer_wall,
+                self.inner_half_width,
+                self.floor_top + self.drawer_wall_height,
+            ]
+        )
         return lo, hi
 
 
-def build_cabinet(scene: Any, inst: ObjectInstance, front_xy: tuple[float, float], name: str = "cabinet") -> Any:
+def build_cabinet(
+    scene: Any, inst: ObjectInstance, front_xy: tuple[float, float], name: str = "cabinet"
+) -> Any:
     """Build the cabinet articulation (fixed root ``body``, prismatic ``drawer`` link with its handle)."""
     geo = DrawerGeometry.of(inst)
     p = inst.params
     body_mat = sapien.render.RenderMaterial(base_color=[*inst.color, 1.0], roughness=0.7)
-    drawer_mat = sapien.render.RenderMaterial(base_color=[*p.get("drawer_color", inst.color), 1.0], roughness=0.6)
-    handle_mat = sapien.render.RenderMaterial(base_color=[*p.get("handle_color", (0.15, 0.15, 0.15)), 1.0], roughness=0.4)
+    drawer_mat = sapien.render.RenderMaterial(
+        base_color=[*p.get("drawer_color", inst.color), 1.0], roughness=0.6
+    )
+    handle_mat = sapien.render.RenderMaterial(
+        base_color=[*p.get("handle_color", (0.15, 0.15, 0.15)), 1.0], roughness=0.4
+    )
     physical = sapien.pysapien.physx.PhysxMaterial(static_friction=1.0, dynamic_friction=1.0, restitution=0.0)
 
     builder = scene.create_articulation_builder()
@@ -158,7 +171,14 @@ def build_cabinet(scene: Any, inst: ObjectInstance, front_xy: tuple[float, float
     drawer.set_name("drawer")
     dw, L, z0 = geo.drawer_wall, geo.drawer_length, geo.plinth + 0.003
     iw = hw - 0.004
-    box(drawer, "drawer", [-t - 0.001, -hw - t + 0.002, geo.plinth + 0.002], [-0.001, hw + t - 0.002, h - 0.002], drawer_mat)  # front panel
+    # front panel
+    box(
+        drawer,
+        "drawer",
+        [-t - 0.001, -hw - t + 0.002, geo.plinth + 0.002],
+        [-0.001, hw + t - 0.002, h - 0.002],
+        drawer_mat,
+    )
     box(drawer, "drawer", [0, -iw, z0], [L, iw, z0 + dw], drawer_mat)  # floor
     top = geo.floor_top + geo.drawer_wall_height
     box(drawer, "drawer", [0, iw - dw, z0 + dw], [L, iw, top], drawer_mat)  # sides
@@ -171,15 +191,22 @@ def build_cabinet(scene: Any, inst: ObjectInstance, front_xy: tuple[float, float
     flip = [0.0, 0.0, 0.0, 1.0]  # the joint's x axis points along -x world: positive q opens
     drawer.set_joint_name("drawer_joint")
     drawer.set_joint_properties(
-        type="prismatic", limits=[[0.0, geo.max_opening]], pose_in_parent=sapien.Pose(q=flip), pose_in_child=sapien.Pose(q=flip),
-        friction=0.2, damping=5.0,
+        type="prismatic",
+        limits=[[0.0, geo.max_opening]],
+        pose_in_parent=sapien.Pose(q=flip),
+        pose_in_child=sapien.Pose(q=flip),
+        friction=0.2,
+        damping=5.0,
     )
     cabinet = builder.build(name=name, fix_root_link=True)
     for link in cabinet.get_links():
         key = link.name.split("_")[-1] if link.name.split("_")[-1] in shapes else link.name
         built = len(link._bodies[0].collision_shapes)
         if key in shapes and built < shapes[key]:
-            raise TaskError(f"cabinet {inst.id!r}: {shapes[key] - built} of the {key}'s {shapes[key]} shapes failed to build")
+            raise TaskError(
+                f"cabinet {inst.id!r}: {shapes[key] - built} of the {key}'s {shapes[key]} shapes "
+                f"failed to build"
+            )
     return cabinet
 
 
@@ -198,7 +225,11 @@ class BoxInDrawerEnv(LangcompoTabletopEnv):
         configs = [_scene_camera(self.camera_spec)]
         for k, cam in enumerate(self.task_spec.scan.cameras if self.task_spec.scan else ()):
             pose = sapien_utils.look_at(eye=list(cam.eye), target=list(cam.target))
-            configs.append(CameraConfig(f"{SCAN_PREFIX}{k}", pose, cam.width, cam.height, np.deg2rad(cam.fov), 0.01, 10.0))
+            configs.append(
+                CameraConfig(
+                    f"{SCAN_PREFIX}{k}", pose, cam.width, cam.height, np.deg2rad(cam.fov), 0.01, 10.0
+                )
+            )
         return configs
 
     def _load_scene(self, options: dict) -> None:
@@ -252,8 +283,13 @@ class BoxInDrawerEnv(LangcompoTabletopEnv):
         grasped = self.agent.is_grasping(self.box)
         at_rest = torch.linalg.norm(self.box.linear_velocity, dim=1) < self.SUCCESS_SPEED
         opening = self.cabinet.get_qpos()[:, 0]
-        return {"success": inside & ~grasped & at_rest, "is_placed": inside, "is_grasped": grasped, "at_rest": at_rest,
-                "opening": opening}
+        return {
+            "success": inside & ~grasped & at_rest,
+            "is_placed": inside,
+            "is_grasped": grasped,
+            "at_rest": at_rest,
+            "opening": opening,
+        }
 
     def objects(self) -> list[tuple[ObjectInstance, Any]]:
         return list(zip(self.slot_instances, self.slot_actors))
@@ -323,7 +359,9 @@ def drawer_plan(
     """The scripted 6-DoF demonstration: pos [T, 3], quat [T, 4], gripper [T], phase starts [P]."""
     missing = [p for p in DRAWER_PHASES if p not in spec.phases]
     if missing or list(spec.phases) != list(DRAWER_PHASES):
-        raise ValueError(f"task {spec.name}: drawer demonstrations need the phases {list(DRAWER_PHASES)} in order")
+        raise ValueError(
+            f"task {spec.name}: drawer demonstrations need the phases {list(DRAWER_PHASES)} in order"
+        )
     fx, fy = front_xy
     down = np.asarray(start_quat, float) / np.linalg.norm(start_quat)
     front = front_quat(down)

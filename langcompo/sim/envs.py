@@ -5,8 +5,8 @@ here from the spec's slots and the instance file; the scene is rebuilt on every 
 (``reconfiguration_freq=1``) from a :class:`~langcompo.sim.layout.Layout` passed as
 ``options={"layout": ...}`` or drawn from the episode seed. ``LangcompoPickCube-v1``,
 ``LangcompoStackCube-v1`` and ``LangcompoPlaceSphere-v1`` are ManiSkill's own tasks and success
-criteria, subclassed only to add the scene camera (and, for PickCube, to show the goal marker in it, without which no image-based
-method can know the goal).
+criteria, subclassed only to add the scene camera (and, for PickCube, to show the goal marker in it,
+without which no image-based method can know the goal).
 
 Every env has a fixed ``scene_camera``; :func:`capture_scene` renders it with the robot hidden
 (the paper's images show the scene before the robot moves, without the robot).
@@ -130,7 +130,9 @@ class LangcompoTabletopEnv(SceneCameraMixin, BaseEnv):
             build_instance(self.scene, inst, f"distractor_{k}", self._rest_xyz(inst, p))
             for k, (inst, p) in enumerate(zip(self.distractor_instances, layout.distractors))
         ]
-        for inst, actor in zip([*self.slot_instances, *self.distractor_instances], [*self.slot_actors, *self.distractor_actors]):
+        for inst, actor in zip(
+            [*self.slot_instances, *self.distractor_instances], [*self.slot_actors, *self.distractor_actors]
+        ):
             if inst.category == "ball":  # a ball still rolling counts as failure: damp it
                 for body in actor._bodies:
                     body.angular_damping = 2.0
@@ -141,8 +143,12 @@ class LangcompoTabletopEnv(SceneCameraMixin, BaseEnv):
         """Actor origin resting on the table: centred shapes sit at half their height."""
         if inst.is_mesh:  # mesh instances have their origin at the bottom centre
             return (p.x, p.y, 1e-4)
-        z = {"ball": inst.params.get("radius", 0), "cube": inst.params.get("half_size", 0), "cylinder": inst.params.get("half_height", 0),
-             "carton": inst.params.get("half_z", 0)}
+        z = {
+            "ball": inst.params.get("radius", 0),
+            "cube": inst.params.get("half_size", 0),
+            "cylinder": inst.params.get("half_height", 0),
+            "carton": inst.params.get("half_z", 0),
+        }
         return (p.x, p.y, float(z.get(inst.category, 0.0)) + 1e-4)
 
     def _initialize_episode(self, env_idx: torch.Tensor, options: dict) -> None:
@@ -153,7 +159,9 @@ class LangcompoTabletopEnv(SceneCameraMixin, BaseEnv):
                 [*self.slot_instances, *self.distractor_instances],
                 [*self.layout.slots, *self.layout.distractors],
             ):
-                actor.set_pose(Pose.create_from_pq(torch.tensor([self._rest_xyz(inst, p)], dtype=torch.float32)))
+                actor.set_pose(
+                    Pose.create_from_pq(torch.tensor([self._rest_xyz(inst, p)], dtype=torch.float32))
+                )
 
     # -- success -------------------------------------------------------------------------------
     def _picked(self) -> tuple[Any, ObjectInstance]:
@@ -169,9 +177,13 @@ class LangcompoTabletopEnv(SceneCameraMixin, BaseEnv):
 
     def objects(self) -> list[tuple[ObjectInstance, Any]]:
         """Every object in the scene as (instance, actor): the slots, then the distractors."""
-        return list(zip(self.slot_instances, self.slot_actors)) + list(zip(self.distractor_instances, self.distractor_actors))
+        return list(zip(self.slot_instances, self.slot_actors)) + list(
+            zip(self.distractor_instances, self.distractor_actors)
+        )
 
-    def placement_success(self, obj: Any, obj_inst: ObjectInstance, tgt: Any, tgt_inst: ObjectInstance) -> dict[str, torch.Tensor]:
+    def placement_success(
+        self, obj: Any, obj_inst: ObjectInstance, tgt: Any, tgt_inst: ObjectInstance
+    ) -> dict[str, torch.Tensor]:
         """Whether ``obj`` rests in (box, bowl) or upright on (paper) ``tgt``, released and at rest.
 
         The task's success for its slots; multi-object trials call it for the prompted pair.
@@ -191,7 +203,12 @@ class LangcompoTabletopEnv(SceneCameraMixin, BaseEnv):
             raise NotImplementedError(f"no success test for target category {tgt_inst.category}")
         grasped = self.agent.is_grasping(obj)
         at_rest = torch.linalg.norm(obj.linear_velocity, dim=1) < self.SUCCESS_SPEED
-        return {"success": placed & ~grasped & at_rest, "is_placed": placed, "is_grasped": grasped, "at_rest": at_rest}
+        return {
+            "success": placed & ~grasped & at_rest,
+            "is_placed": placed,
+            "is_grasped": grasped,
+            "at_rest": at_rest,
+        }
 
     def _get_obs_extra(self, info: dict) -> dict:
         return dict(tcp_pose=self.agent.tcp.pose.raw_pose)

@@ -28,7 +28,10 @@ class ExecutorConfig(Config):
     settle_steps: int = 20
 
     def validate(self) -> None:
-        check(self.hold_steps >= 0 and self.gripper_steps >= 1 and self.settle_steps >= 0, "executor steps must be non-negative")
+        check(
+            self.hold_steps >= 0 and self.gripper_steps >= 1 and self.settle_steps >= 0,
+            "executor steps must be non-negative",
+        )
 
 
 def executor_config(spec) -> ExecutorConfig:
@@ -78,7 +81,9 @@ def _pose_action(env, pos: np.ndarray, quat: np.ndarray, grip: float) -> np.ndar
     base = env.unwrapped.agent.robot.pose
     base_p = base.p[0].cpu().numpy()
     # The Panda base is not rotated in our tasks; orientation targets are then world-frame.
-    euler = matrix_to_euler_angles(quaternion_to_matrix(torch.as_tensor(quat, dtype=torch.float32)), "XYZ").numpy()
+    euler = matrix_to_euler_angles(
+        quaternion_to_matrix(torch.as_tensor(quat, dtype=torch.float32)), "XYZ"
+    ).numpy()
     return np.concatenate([pos - base_p, euler, [grip]]).astype(np.float32)
 
 
@@ -121,5 +126,9 @@ def execute(
     final_grip = float(gripper_state(gripper[-1:])[0])
     for _ in range(config.settle_steps):
         step(_pose_action(env, *last, final_grip))
-    info = {k: bool(v[0]) for k, v in env.unwrapped.evaluate().items() if isinstance(v, torch.Tensor) and v.dtype == torch.bool}
+    info = {
+        k: bool(v[0])
+        for k, v in env.unwrapped.evaluate().items()
+        if isinstance(v, torch.Tensor) and v.dtype == torch.bool
+    }
     return ExecutionResult(bool(info["success"]), info, steps, frames, np.asarray(tcp))

@@ -56,12 +56,19 @@ class Layout:
     distractors: tuple[Placement, ...] = ()
 
     def to_json(self) -> str:
-        return json.dumps({"slots": [p.to_dict() for p in self.slots], "distractors": [p.to_dict() for p in self.distractors]})
+        return json.dumps(
+            {
+                "slots": [p.to_dict() for p in self.slots],
+                "distractors": [p.to_dict() for p in self.distractors],
+            }
+        )
 
     @classmethod
     def from_json(cls, text: str) -> "Layout":
         data = json.loads(text)
-        return cls(tuple(Placement(**p) for p in data["slots"]), tuple(Placement(**p) for p in data["distractors"]))
+        return cls(
+            tuple(Placement(**p) for p in data["slots"]), tuple(Placement(**p) for p in data["distractors"])
+        )
 
 
 XY_CORNERS = np.array([[0.0, 0.0], [1.0, 1.0], [0.0, 1.0], [1.0, 0.0]])
@@ -129,7 +136,13 @@ def _line_design(n: int, rng: np.random.Generator, axis: int, others: list[np.nd
 
 
 def sample_layouts(
-    spec: TaskSpec, instances: InstanceSet, n: int, split: str, seed: int, max_tries: int = 200, uniform: bool | None = None
+    spec: TaskSpec,
+    instances: InstanceSet,
+    n: int,
+    split: str,
+    seed: int,
+    max_tries: int = 200,
+    uniform: bool | None = None,
 ) -> list[Layout]:
     """Draw ``n`` layouts of ``spec`` from ``split`` instances, deterministically for ``seed``.
 
@@ -144,7 +157,9 @@ def sample_layouts(
         pool = instances.select(slot.categories, split)
         pool = [i for i in pool if not slot.colors or i.color_name in slot.colors]
         if not pool:
-            raise TaskError(f"task {spec.name}: no {split} instances of {'/'.join(slot.categories)} in {instances.source}")
+            raise TaskError(
+                f"task {spec.name}: no {split} instances of {'/'.join(slot.categories)} in {instances.source}"
+            )
         pools.append(pool)
     # Per slot an independent design; a different corner order per slot pairs the corners differently.
     designs: list[np.ndarray | None] = []
@@ -176,7 +191,10 @@ def sample_layouts(
             for _ in range(max_tries):  # slots whose ranges overlap (stock tasks) must not collide
                 x = float(slot.x[0] + u[0] * (slot.x[1] - slot.x[0]))
                 y = float(slot.y[0] + u[1] * (slot.y[1] - slot.y[0]))
-                if all(math.hypot(x - p.x, y - p.y) > inst.footprint + instances[p.instance].footprint + 0.02 for p in placements):
+                if all(
+                    math.hypot(x - p.x, y - p.y) > inst.footprint + instances[p.instance].footprint + 0.02
+                    for p in placements
+                ):
                     break
                 u = np.concatenate([rng.uniform(0.0, 1.0, size=2), u[2:]])  # keep z/yaw: they do not collide
             extra = {name: float(r[0] + v * (r[1] - r[0])) for (name, r), v in zip(slot.extra_ranges, u[2:])}
@@ -187,7 +205,12 @@ def sample_layouts(
 
 
 def _sample_distractors(
-    spec: TaskSpec, instances: InstanceSet, split: str, placed: list[Placement], rng: np.random.Generator, max_tries: int
+    spec: TaskSpec,
+    instances: InstanceSet,
+    split: str,
+    placed: list[Placement],
+    rng: np.random.Generator,
+    max_tries: int,
 ) -> list[Placement]:
     """Distractors of other categories than the picked one, placed clear of every other object."""
     if spec.distractors == 0:
@@ -205,7 +228,8 @@ def _sample_distractors(
         for _ in range(max_tries):
             x, y = rng.uniform(*x_range), rng.uniform(*y_range)
             clear = all(
-                math.hypot(x - p.x, y - p.y) > inst.footprint + instances[p.instance].footprint + 0.035 for p in [*placed, *out]
+                math.hypot(x - p.x, y - p.y) > inst.footprint + instances[p.instance].footprint + 0.035
+                for p in [*placed, *out]
             )
             if clear:
                 out.append(Placement(inst.id, float(x), float(y)))

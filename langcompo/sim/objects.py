@@ -236,7 +236,9 @@ def _mesh_params(iid: str, base: Path, entry: dict[str, Any]) -> dict[str, Any]:
 # --------------------------------------------------------------------------------------------
 
 
-def _ring_segments(radius: float, height: float, wall: float, n: int, tilt: float = 0.0) -> list[tuple[np.ndarray, np.ndarray, list[float]]]:
+def _ring_segments(
+    radius: float, height: float, wall: float, n: int, tilt: float = 0.0
+) -> list[tuple[np.ndarray, np.ndarray, list[float]]]:
     """Box segments (pose p, quaternion wxyz, half sizes) forming a vertical (or tilted) ring wall."""
     segments = []
     spread = math.tan(tilt) * height  # how much wider the ring is at the top than at the bottom
@@ -266,7 +268,9 @@ def _qmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     )
 
 
-def build_instance(scene: Any, inst: ObjectInstance, name: str, initial_xyz: tuple[float, float, float]) -> Any:
+def build_instance(
+    scene: Any, inst: ObjectInstance, name: str, initial_xyz: tuple[float, float, float]
+) -> Any:
     """Build ``inst`` in a ManiSkill scene as an actor called ``name``; returns the ManiSkill Actor.
 
     Pickable categories are dynamic; containers and targets (box, bowl, paper) are kinematic, as
@@ -293,7 +297,9 @@ def build_instance(scene: Any, inst: ObjectInstance, name: str, initial_xyz: tup
         scale = [float(p["scale"])] * 3
         at = sapien.Pose(p=list(p["mesh_offset"]))
         builder.add_visual_from_file(p["mesh"], pose=at, scale=scale, material=material)
-        builder.add_multiple_convex_collisions_from_file(str(convex_parts(p["mesh"])), pose=at, scale=scale, material=physical)
+        builder.add_multiple_convex_collisions_from_file(
+            str(convex_parts(p["mesh"])), pose=at, scale=scale, material=physical
+        )
         n_shapes = 1
     elif inst.category == "ball":
         builder.add_sphere_collision(radius=p["radius"], material=physical, density=300)
@@ -304,11 +310,18 @@ def build_instance(scene: Any, inst: ObjectInstance, name: str, initial_xyz: tup
     elif inst.category == "carton":
         box(sapien.Pose(), [p["half_x"], p["half_y"], p["half_z"]])
     elif inst.category == "cabinet":
-        raise TaskError(f"instance {inst.id!r}: cabinets are articulations, built by langcompo.sim.drawer.build_cabinet")
+        raise TaskError(
+            f"instance {inst.id!r}: cabinets are articulations, built by langcompo.sim.drawer.build_cabinet"
+        )
     elif inst.category == "cylinder":
-        vertical = sapien.Pose(q=[math.cos(math.pi / 4), 0, math.sin(math.pi / 4), 0])  # PhysX cylinders lie along x
-        builder.add_cylinder_collision(pose=vertical, radius=p["radius"], half_length=p["half_height"], material=physical)
-        builder.add_cylinder_visual(pose=vertical, radius=p["radius"], half_length=p["half_height"], material=material)
+        # PhysX cylinders lie along x
+        vertical = sapien.Pose(q=[math.cos(math.pi / 4), 0, math.sin(math.pi / 4), 0])
+        builder.add_cylinder_collision(
+            pose=vertical, radius=p["radius"], half_length=p["half_height"], material=physical
+        )
+        builder.add_cylinder_visual(
+            pose=vertical, radius=p["radius"], half_length=p["half_height"], material=material
+        )
         n_shapes = 1
     elif inst.category == "paper":
         box(sapien.Pose(p=[0, 0, 0.001]), [p["half_x"], p["half_y"], 0.001])

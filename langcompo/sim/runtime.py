@@ -46,14 +46,18 @@ def make_env(env_id: str, control_mode: str = "pd_ee_pose", **kwargs):
     logger.setLevel(logging.ERROR)
 
     try:
-        return gym.make(env_id, obs_mode="state", control_mode=control_mode, render_mode="rgb_array", **kwargs)
+        return gym.make(
+            env_id, obs_mode="state", control_mode=control_mode, render_mode="rgb_array", **kwargs
+        )
     except RuntimeError as exc:
         if "render" in str(exc).lower() or "vulkan" in str(exc).lower() or "device" in str(exc).lower():
             raise LangcompoError(f"{RENDER_FIX} ({exc})") from exc
         raise
 
 
-def make_task_env(spec, split: str = "train", instances_file: str | Path | None = None, control_mode: str = "pd_ee_pose"):
+def make_task_env(
+    spec, split: str = "train", instances_file: str | Path | None = None, control_mode: str = "pd_ee_pose"
+):
     """The env of a task spec. Our tasks take the instance split (and a user's instance file);
     ManiSkill's stock tasks build their own objects; a task given by its spec alone names it."""
     from langcompo.sim.spec import TABLETOP_ENV
@@ -69,7 +73,12 @@ def make_task_env(spec, split: str = "train", instances_file: str | Path | None 
 def lavapipe_version() -> str | None:
     """The installed Debian ``mesa-vulkan-drivers`` version, if any."""
     try:
-        out = subprocess.run(["dpkg-query", "-W", "-f=${Version}", "mesa-vulkan-drivers"], capture_output=True, text=True, timeout=10)
+        out = subprocess.run(
+            ["dpkg-query", "-W", "-f=${Version}", "mesa-vulkan-drivers"],
+            capture_output=True,
+            text=True,
+            timeout=10,
+        )
     except (OSError, subprocess.TimeoutExpired):
         return None
     return out.stdout.strip() or None

@@ -77,7 +77,9 @@ def grid_of(scan: ScanSpec) -> tuple[np.ndarray, tuple[int, int, int]]:
     return np.asarray(scan.lo, np.float32) + scan.voxel_size / 2, scan.grid_shape
 
 
-def backproject(depth: np.ndarray, intrinsic: np.ndarray, extrinsic: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def backproject(
+    depth: np.ndarray, intrinsic: np.ndarray, extrinsic: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """World points [H * W, 3] of a depth image and which are valid (depth > 0) [H * W]."""
     h, w = depth.shape
     v, u = np.mgrid[0:h, 0:w]
@@ -188,8 +190,14 @@ def scan_camera_views(points: np.ndarray, scan: ScanSpec) -> list[DepthView]:
         depth = np.full(cam.height * cam.width, np.inf)
         np.minimum.at(depth, v[ok] * cam.width + u[ok], z[ok])
         depth[~np.isfinite(depth)] = 0.0
-        views.append(DepthView(depth.reshape(cam.height, cam.width).astype(np.float32), np.zeros((cam.height, cam.width), np.int32),
-                               intrinsic, extrinsic))
+        views.append(
+            DepthView(
+                depth.reshape(cam.height, cam.width).astype(np.float32),
+                np.zeros((cam.height, cam.width), np.int32),
+                intrinsic,
+                extrinsic,
+            )
+        )
     return views
 
 
@@ -203,8 +211,15 @@ def scan_from_points(points: np.ndarray, scan: ScanSpec) -> Scan:
     points = points[(points >= lo).all(axis=1) & (points <= hi).all(axis=1)]
     origin, shape = grid_of(scan)
     dist = distance_field(points, scan_camera_views(points, scan), origin, scan.voxel_size, shape)
-    return Scan(points, np.zeros(len(points), np.int32), dist.astype(np.float16), origin.astype(np.float32), float(scan.voxel_size),
-                np.full((0, 2, 3), np.nan, np.float32), float(scan.epsilon))
+    return Scan(
+        points,
+        np.zeros(len(points), np.int32),
+        dist.astype(np.float16),
+        origin.astype(np.float32),
+        float(scan.voxel_size),
+        np.full((0, 2, 3), np.nan, np.float32),
+        float(scan.epsilon),
+    )
 
 
 # ------------------------------------------------------------------------------------------------

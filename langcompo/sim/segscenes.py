@@ -51,7 +51,9 @@ CHECKPOINT_EVERY = 50  # scenes between cache checkpoints (an interrupted cache 
 RENDERS_VERSION = 2
 
 
-def procedural_instance(category: str, colours: dict[str, tuple[int, int, int]], rng: np.random.Generator, index: int) -> ObjectInstance:
+def procedural_instance(
+    category: str, colours: dict[str, tuple[int, int, int]], rng: np.random.Generator, index: int
+) -> ObjectInstance:
     """A random instance of ``category`` with a colour jittered around a named vocabulary colour."""
     params: dict[str, Any] = {k: float(rng.uniform(*r)) for k, r in RANGES[category].items()}
     if category == "box":
@@ -68,7 +70,10 @@ def procedural_instance(category: str, colours: dict[str, tuple[int, int, int]],
 def _too_close(a: ObjectInstance, unseen: list[ObjectInstance]) -> bool:
     for u in unseen:
         if u.category == a.category and u.color_name == a.color_name:
-            if all(abs(float(a.params[k]) - float(u.params[k])) <= 0.15 * abs(float(u.params[k])) for k in RANGES[a.category]):
+            if all(
+                abs(float(a.params[k]) - float(u.params[k])) <= 0.15 * abs(float(u.params[k]))
+                for k in RANGES[a.category]
+            ):
                 return True
     return False
 
@@ -94,7 +99,8 @@ class SegmentationScenesEnv(SceneCameraMixin, BaseEnv):
         self.table_scene.build()
         self.objects = list(options.get("objects", []))
         self.slot_actors = [
-            build_instance(self.scene, inst, f"obj_{k}", (x, y, self._z(inst))) for k, (inst, x, y) in enumerate(self.objects)
+            build_instance(self.scene, inst, f"obj_{k}", (x, y, self._z(inst)))
+            for k, (inst, x, y) in enumerate(self.objects)
         ]
 
     @staticmethod
@@ -106,7 +112,12 @@ class SegmentationScenesEnv(SceneCameraMixin, BaseEnv):
         self.table_scene.initialize(env_idx)
         for actor, (inst, x, y) in zip(self.slot_actors, self.objects):
             yaw = float(options.get("yaw", 0.0))
-            actor.set_pose(Pose.create_from_pq(torch.tensor([[x, y, self._z(inst)]]), torch.tensor([[math.cos(yaw / 2), 0, 0, math.sin(yaw / 2)]])))
+            actor.set_pose(
+                Pose.create_from_pq(
+                    torch.tensor([[x, y, self._z(inst)]]),
+                    torch.tensor([[math.cos(yaw / 2), 0, 0, math.sin(yaw / 2)]]),
+                )
+            )
 
     def evaluate(self) -> dict:
         return {}
@@ -121,7 +132,9 @@ class SegmentationScenesEnv(SceneCameraMixin, BaseEnv):
         return torch.zeros(1)
 
 
-def _place(instances: list[ObjectInstance], rng: np.random.Generator, x_range=(-0.15, 0.10), y_range=(-0.21, 0.21)) -> list[tuple[ObjectInstance, float, float]]:
+def _place(
+    instances: list[ObjectInstance], rng: np.random.Generator, x_range=(-0.15, 0.10), y_range=(-0.21, 0.21)
+) -> list[tuple[ObjectInstance, float, float]]:
     placed: list[tuple[ObjectInstance, float, float]] = []
     for inst in instances:
         for _ in range(100):
@@ -157,7 +170,13 @@ def _capture_labelled(env, visible: list[int]):
     )
 
 
-def training_scenes(n: int, seed: int, colours: dict[str, tuple[int, int, int]], instances_file: str | None = None, start: int = 0) -> Iterator[Any]:
+def training_scenes(
+    n: int,
+    seed: int,
+    colours: dict[str, tuple[int, int, int]],
+    instances_file: str | None = None,
+    start: int = 0,
+) -> Iterator[Any]:
     """Yield labelled renders of random procedural scenes ``start..n-1`` (2-5 objects each).
 
     Scene k is the same whatever ``start`` is (the random draws of skipped scenes are replayed
@@ -176,12 +195,17 @@ def training_scenes(n: int, seed: int, colours: dict[str, tuple[int, int, int]],
                 pool = []
                 for j in range(POOL_SIZE):
                     while True:
-                        inst = procedural_instance(categories[j % len(categories)], colours, rng, k * POOL_SIZE + j)
+                        inst = procedural_instance(
+                            categories[j % len(categories)], colours, rng, k * POOL_SIZE + j
+                        )
                         if not _too_close(inst, unseen):
                             break
                     pool.append((inst, *PARKED))
                 built = False
-            chosen = sorted(rng.choice(POOL_SIZE, size=int(rng.integers(2, 6)), replace=False).tolist(), key=lambda j: -pool[j][0].footprint)
+            chosen = sorted(
+                rng.choice(POOL_SIZE, size=int(rng.integers(2, 6)), replace=False).tolist(),
+                key=lambda j: -pool[j][0].footprint,
+            )
             placed = _place([pool[j][0] for j in chosen], rng)  # large and flat objects first
             if k < start:
                 continue
@@ -200,7 +224,9 @@ def training_scenes(n: int, seed: int, colours: dict[str, tuple[int, int, int]],
         env.close()
 
 
-def task_scenes(task: str, n: int, split: str, seed: int, instances_file: str | None = None, start: int = 0) -> Iterator[Any]:
+def task_scenes(
+    task: str, n: int, split: str, seed: int, instances_file: str | None = None, start: int = 0
+) -> Iterator[Any]:
     """Yield labelled renders of a task's own layouts (slots and distractors) from ``split``."""
     from langcompo.sim.layout import sample_layouts
     from langcompo.sim.runtime import make_env
@@ -247,15 +273,20 @@ def cache_scenes(path, scenes: Callable[[int], Iterator[Any]], n: int) -> list[A
                     break
                 if "images" not in f:
                     h, w = sample.image.shape[:2]
-                    f.create_dataset("images", (n, h, w, 3), np.uint8, chunks=(1, h, w, 3), compression="gzip")
+                    f.create_dataset(
+                        "images", (n, h, w, 3), np.uint8, chunks=(1, h, w, 3), compression="gzip"
+                    )
                     f.create_dataset("labels", (n, h, w), np.int16, chunks=(1, h, w), compression="gzip")
                 label = np.zeros(sample.image.shape[:2], np.int16)
                 for j, m in enumerate(sample.masks):
                     label[m] = j + 1
                 f["images"][k] = sample.image
                 f["labels"][k] = label
-                meta.append([[c, col, i] for c, col, i in zip(sample.categories, sample.colours, sample.instances)])
-                if (k + 1) % CHECKPOINT_EVERY == 0 or k + 1 == n:  # rewriting a large attribute grows the file
+                meta.append(
+                    [[c, col, i] for c, col, i in zip(sample.categories, sample.colours, sample.instances)]
+                )
+                # rewriting a large attribute grows the file
+                if (k + 1) % CHECKPOINT_EVERY == 0 or k + 1 == n:
                     f.attrs["objects"] = json.dumps(meta)
                     f.attrs["done"] = k + 1
                     f.flush()
@@ -264,6 +295,14 @@ def cache_scenes(path, scenes: Callable[[int], Iterator[Any]], n: int) -> list[A
     out = []
     for k in range(n):
         objs = meta[k]
-        masks = np.stack([labels[k] == j + 1 for j in range(len(objs))]) if objs else np.zeros((0, *labels.shape[1:]), bool)
-        out.append(SegmentationSample(images[k], masks, [o[0] for o in objs], [o[1] for o in objs], [o[2] for o in objs]))
+        masks = (
+            np.stack([labels[k] == j + 1 for j in range(len(objs))])
+            if objs
+            else np.zeros((0, *labels.shape[1:]), bool)
+        )
+        out.append(
+            SegmentationSample(
+                images[k], masks, [o[0] for o in objs], [o[1] for o in objs], [o[2] for o in objs]
+            )
+        )
     return out

@@ -200,7 +200,9 @@ def load_task(name: str) -> TaskSpec:
             )
             for s in data.pop("slots")
         )
-        camera = CameraSpec(**{k: tuple(v) if isinstance(v, list) else v for k, v in data.pop("camera", {}).items()})
+        camera = CameraSpec(
+            **{k: tuple(v) if isinstance(v, list) else v for k, v in data.pop("camera", {}).items()}
+        )
         if "scan" in data:
             data["scan"] = _scan_spec(data.pop("scan"))
         if "distractor_categories" in data:
@@ -214,7 +216,9 @@ def load_task(name: str) -> TaskSpec:
         if slot.x[0] > slot.x[1] or slot.y[0] > slot.y[1] or any(r[0] > r[1] for _, r in slot.extra_ranges):
             raise TaskError(f"task {name}: slot {slot.name!r} has an empty position range")
         if slot.extra_ranges and spec.demonstrator != "mplib":
-            raise TaskError(f"task {name}: slot {slot.name!r}: z/yaw ranges are set only by ManiSkill's stock task envs")
+            raise TaskError(
+                f"task {name}: slot {slot.name!r}: z/yaw ranges are set only by ManiSkill's stock task envs"
+            )
     if spec.hold_steps < 0:
         raise TaskError(f"task {name}: hold_steps must be >= 0")
     if spec.demonstrator not in ("scripted", "mplib"):
@@ -228,10 +232,12 @@ def load_task(name: str) -> TaskSpec:
 
 
 def _scan_spec(data: dict) -> ScanSpec:
-    """A ``scan:`` block: ``cameras`` (eye/target each), shared ``width``/``height``/``fov``, ``lo``/``hi``."""
+    """A ``scan:`` block: ``cameras`` (eye/target each), shared ``width``/``height``/``fov``,
+    ``lo``/``hi``."""
     shared = {k: data.pop(k) for k in ("width", "height", "fov") if k in data}
     cameras = tuple(
-        CameraSpec(**shared, **{k: tuple(v) if isinstance(v, list) else v for k, v in c.items()}) for c in data.pop("cameras")
+        CameraSpec(**shared, **{k: tuple(v) if isinstance(v, list) else v for k, v in c.items()})
+        for c in data.pop("cameras")
     )
     if not cameras:
         raise KeyError("scan.cameras")

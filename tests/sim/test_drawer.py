@@ -34,7 +34,9 @@ def test_spec_and_instances_describe_a_drawer_task():
         assert inst.select(["cabinet"], split) and inst.select(["carton"], split)
     geo = DrawerGeometry.of(inst["white_cabinet"])
     drawer = SPEC.slots[0]
-    assert drawer.x[1] - drawer.x[0] < geo.open_to <= geo.max_opening, "initial openings stay below the pulled one"
+    assert drawer.x[1] - drawer.x[0] < geo.open_to <= geo.max_opening, (
+        "initial openings stay below the pulled one"
+    )
 
 
 def test_articulation_has_one_prismatic_joint_at_the_layout_opening(env):
@@ -50,12 +52,17 @@ def test_articulation_has_one_prismatic_joint_at_the_layout_opening(env):
         # the drawer opens towards the robot (-x): its link sits `opening` in front of the cabinet face
         assert float(base.drawer_link.pose.p[0, 0]) == pytest.approx(SPEC.slots[0].x[1] - expected, abs=1e-5)
         assert np.allclose(base.object_positions()[1, :2], [layout.slots[1].x, layout.slots[1].y], atol=1e-4)
-    assert {round(SPEC.slots[0].x[1] - lay.slots[0].x, 6) for lay in _layouts(2)} == {0.0, round(SPEC.slots[0].x[1] - SPEC.slots[0].x[0], 6)}
+    assert {round(SPEC.slots[0].x[1] - lay.slots[0].x, 6) for lay in _layouts(2)} == {
+        0.0,
+        round(SPEC.slots[0].x[1] - SPEC.slots[0].x[0], 6),
+    }
 
 
 def test_scripted_demo_succeeds_and_the_box_left_outside_fails(env):
     layout = _layouts(1)[0]
-    attempt = record_scripted(env, SPEC, layout, seed=5, settle=ExecutorConfig(settle_steps=SPEC.settle_steps))
+    attempt = record_scripted(
+        env, SPEC, layout, seed=5, settle=ExecutorConfig(settle_steps=SPEC.settle_steps)
+    )
     assert attempt.demo is not None, attempt.reason
     d = attempt.demo
     assert d.T == SPEC.T and list(d.phases) == list(np.cumsum([0, *SPEC.phases.values()])[:-1])
@@ -78,7 +85,9 @@ def test_scripted_demo_succeeds_and_the_box_left_outside_fails(env):
     assert base.opening > 0.12, "the drawer part of the task still ran"
     # and the recorded demo itself replays through the common executor
     env.reset(seed=5, options={"layout": layout, "reconfigure": True})
-    assert execute(env, d.tcp_pos, d.tcp_quat, d.gripper, ExecutorConfig(settle_steps=SPEC.settle_steps)).success
+    assert execute(
+        env, d.tcp_pos, d.tcp_quat, d.gripper, ExecutorConfig(settle_steps=SPEC.settle_steps)
+    ).success
     # its scan: the slots' 3-D boxes contain their points; the box's contains the true box
     scan = attempt.scan
     assert scan is not None and scan.distance.shape == SPEC.scan.grid_shape
@@ -89,25 +98,39 @@ def test_scripted_demo_succeeds_and_the_box_left_outside_fails(env):
     lo, hi = scan.slot_boxes[1]
     assert ((d.object_pos[1] > lo) & (d.object_pos[1] < hi)).all()
     geo = base.geometry
-    handle = np.array([SPEC.slots[0].x[1] - (SPEC.slots[0].x[1] - layout.slots[0].x) + geo.handle_u, layout.slots[0].y, geo.handle_z])
-    assert ((handle > scan.slot_boxes[0, 0]) & (handle < scan.slot_boxes[0, 1])).all(), "the drawer's box holds its handle"
+    handle = np.array(
+        [
+            SPEC.slots[0].x[1] - (SPEC.slots[0].x[1] - layout.slots[0].x) + geo.handle_u,
+            layout.slots[0].y,
+            geo.handle_z,
+        ]
+    )
+    assert ((handle > scan.slot_boxes[0, 0]) & (handle < scan.slot_boxes[0, 1])).all(), (
+        "the drawer's box holds its handle"
+    )
     table = scan.points[~np.isin(scan.point_labels, d.slot_ids) & (np.abs(scan.points[:, 2]) < 0.004)]
     assert len(table) > 1000, "the table top is at z = 0 in the fused cloud"
     occ = scan.occupancy()
     assert 0.1 < occ.mean() < 0.7
-    assert scan.occupancy()[tuple(np.round((d.object_pos[1] - scan.grid_origin) / scan.voxel_size).astype(int))]
+    assert scan.occupancy()[
+        tuple(np.round((d.object_pos[1] - scan.grid_origin) / scan.voxel_size).astype(int))
+    ]
 
 
 def test_demos_are_time_aligned_across_seeds_and_scans_differ(env):
     demos = []
     for k, layout in enumerate(_layouts(4)[2:]):
-        attempt = record_scripted(env, SPEC, layout, seed=k, settle=ExecutorConfig(settle_steps=SPEC.settle_steps))
+        attempt = record_scripted(
+            env, SPEC, layout, seed=k, settle=ExecutorConfig(settle_steps=SPEC.settle_steps)
+        )
         assert attempt.demo is not None, attempt.reason
         demos.append(attempt)
     a, b = (x.demo for x in demos)
     assert np.array_equal(a.phases, b.phases) and a.T == b.T == SPEC.T
     assert np.array_equal(a.gripper, b.gripper)
-    assert not np.allclose(demos[0].scan.slot_boxes[1], demos[1].scan.slot_boxes[1]), "the box moved between scenes"
+    assert not np.allclose(demos[0].scan.slot_boxes[1], demos[1].scan.slot_boxes[1]), (
+        "the box moved between scenes"
+    )
 
 
 def test_unknown_pairing_of_instances_is_refused(env):

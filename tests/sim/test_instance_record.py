@@ -109,7 +109,10 @@ def test_a_run_keeps_the_datasets_instances_as_a_file(tmp_path) -> None:
     assert run_instances_file(run) is None
     written = save_run_instances(dataset_instances(load_dataset(carrying)), run)
     assert written == run_instances_file(run) and load_instances(written)["my_mug"].is_mesh
-    assert save_run_instances(dataset_instances(load_dataset(_dataset(tmp_path, None))), tmp_path / "old_run") is None
+    assert (
+        save_run_instances(dataset_instances(load_dataset(_dataset(tmp_path, None))), tmp_path / "old_run")
+        is None
+    )
     own = load_instances(
         tmp_path / "mine.yaml"
     )  # the record is the task's own file unchanged: nothing to keep

@@ -49,7 +49,10 @@ def test_objects_never_overlap():
             for i in range(len(placed)):
                 for j in range(i + 1, len(placed)):
                     a, b = placed[i], placed[j]
-                    assert math.hypot(a.x - b.x, a.y - b.y) > inst[a.instance].footprint + inst[b.instance].footprint
+                    assert (
+                        math.hypot(a.x - b.x, a.y - b.y)
+                        > inst[a.instance].footprint + inst[b.instance].footprint
+                    )
 
 
 def test_coarse_mask_covers_object_with_one_or_two_rectangles():
@@ -89,13 +92,18 @@ def test_a_line_range_spreads_its_first_four_points_and_leaves_other_tasks_alone
     assert sorted(openings) == pytest.approx([0.0, 0.02, 0.04, 0.06])  # four distinct, evenly spaced
     assert {round(l.slots[0].y, 6) for l in layouts} == {drawer.y[0]}
     corners = {(round(x, 6), round(y, 6)) for x in box.x for y in box.y}
-    assert {(round(l.slots[1].x, 6), round(l.slots[1].y, 6)) for l in layouts[:4]} == corners  # the box still takes the corners
+    # the box still takes the corners
+    assert {(round(l.slots[1].x, 6), round(l.slots[1].y, 6)) for l in layouts[:4]} == corners
     # the openings do not move with the box's y (and are not fully tied to its x)
     o = np.array(openings)
     assert abs(np.corrcoef(o, [l.slots[1].y for l in layouts[:4]])[0, 1]) < 1e-6
     assert abs(np.corrcoef(o, [l.slots[1].x for l in layouts[:4]])[0, 1]) < 0.5
     xs = np.array([l.slots[0].x for l in layouts])
-    assert len(set(np.round(xs, 6))) == 8 and xs.min() >= drawer.x[0] - 1e-9 and xs.max() <= drawer.x[1] + 1e-9
+    assert (
+        len(set(np.round(xs, 6))) == 8 and xs.min() >= drawer.x[0] - 1e-9 and xs.max() <= drawer.x[1] + 1e-9
+    )
     # a 2-D range keeps the corners-first design (the same layouts as before line ranges existed)
     first = sample_layouts(load_task("pick_cube"), load_instances(), 4, "train", seed=0)
-    assert {(round(l.slots[0].x, 6), round(l.slots[0].y, 6)) for l in first} == {(x, y) for x in (-0.1, 0.1) for y in (-0.1, 0.1)}
+    assert {(round(l.slots[0].x, 6), round(l.slots[0].y, 6)) for l in first} == {
+        (x, y) for x in (-0.1, 0.1) for y in (-0.1, 0.1)
+    }

@@ -60,7 +60,9 @@ def _render(cam: CameraSpec) -> DepthView:
         better = (t > 0) & (t < depth)
         depth[better], label[better] = t[better], TABLE_ID
     depth[~np.isfinite(depth)] = 0.0
-    return DepthView(depth.reshape(cam.height, cam.width).astype(np.float32), label.reshape(cam.height, cam.width), k, ext)
+    return DepthView(
+        depth.reshape(cam.height, cam.width).astype(np.float32), label.reshape(cam.height, cam.width), k, ext
+    )
 
 
 CAMS = (
@@ -69,7 +71,14 @@ CAMS = (
     CameraSpec(96, 96, eye=(-0.5, -0.4, 0.45), target=(0.0, 0.0, 0.03), fov=50.0),
 )
 # voxel centres on the table plane and the box's top, boundaries off the box's sides
-SCAN = ScanSpec(cameras=CAMS, lo=(-0.205, -0.205, -0.035), hi=(0.195, 0.195, 0.165), voxel_size=0.01, epsilon=0.02, box_pad=0.01)
+SCAN = ScanSpec(
+    cameras=CAMS,
+    lo=(-0.205, -0.205, -0.035),
+    hi=(0.195, 0.195, 0.165),
+    voxel_size=0.01,
+    epsilon=0.02,
+    box_pad=0.01,
+)
 
 
 def test_backprojection_puts_known_depth_at_the_right_world_points():
@@ -82,7 +91,9 @@ def test_backprojection_puts_known_depth_at_the_right_world_points():
     box = pts[labels == BOX_ID]
     on_top = np.isclose(box[:, 2], BOX_TOP, atol=1e-4)
     assert on_top.sum() > 50 and (np.abs(box[on_top, :2]) <= BOX_HALF + 1e-4).all()
-    on_side = np.isclose(np.abs(box[:, 0]), BOX_HALF, atol=1e-4) | np.isclose(np.abs(box[:, 1]), BOX_HALF, atol=1e-4)
+    on_side = np.isclose(np.abs(box[:, 0]), BOX_HALF, atol=1e-4) | np.isclose(
+        np.abs(box[:, 1]), BOX_HALF, atol=1e-4
+    )
     assert (on_top | on_side).all(), "every box point lies on a face of the box"
     # the points project back to the pixel centres they came from
     v, u = np.mgrid[0 : CAMS[1].height, 0 : CAMS[1].width]
@@ -124,7 +135,14 @@ def test_distance_field_is_zero_on_surfaces_grows_away_and_is_negative_inside():
     occ = scan.occupancy()
     assert occ[idx] and not occ[i, j, -1]
     frac = occ.mean()
-    expect = ((c[..., 2] < 0.02) | ((np.abs(c[..., 0]) < BOX_HALF + 0.02) & (np.abs(c[..., 1]) < BOX_HALF + 0.02) & (c[..., 2] < BOX_TOP + 0.02))).mean()
+    expect = (
+        (c[..., 2] < 0.02)
+        | (
+            (np.abs(c[..., 0]) < BOX_HALF + 0.02)
+            & (np.abs(c[..., 1]) < BOX_HALF + 0.02)
+            & (c[..., 2] < BOX_TOP + 0.02)
+        )
+    ).mean()
     assert abs(frac - expect) < 0.06, (frac, expect)
 
 
@@ -143,13 +161,26 @@ def test_slot_boxes_contain_the_slot_points_and_are_coarse():
     boxes = slot_boxes(pts, labels, np.array([BOX_ID, 99]), pad=0.01)
     mine = pts[labels == BOX_ID]
     assert ((mine >= boxes[0, 0]) & (mine <= boxes[0, 1])).all()
-    assert np.allclose(boxes[0, 0, :2], -BOX_HALF - 0.01, atol=2e-3) and np.allclose(boxes[0, 1, :2], BOX_HALF + 0.01, atol=2e-3)
+    assert np.allclose(boxes[0, 0, :2], -BOX_HALF - 0.01, atol=2e-3) and np.allclose(
+        boxes[0, 1, :2], BOX_HALF + 0.01, atol=2e-3
+    )
     assert np.isclose(boxes[0, 1, 2], BOX_TOP + 0.01, atol=2e-3)
     assert np.isnan(boxes[1]).all(), "an unseen slot has no box"
-    scan = Scan(pts, labels, np.zeros(SCAN.grid_shape, np.float16), np.float32(SCAN.lo) + np.float32(0.005), 0.01, boxes[:1])
+    scan = Scan(
+        pts,
+        labels,
+        np.zeros(SCAN.grid_shape, np.float16),
+        np.float32(SCAN.lo) + np.float32(0.005),
+        0.01,
+        boxes[:1],
+    )
     masks = scan.box_masks()
     cells = grid_centres(scan.grid_origin, 0.01, SCAN.grid_shape)[masks[0]]
-    assert masks.shape == (1, *SCAN.grid_shape) and len(cells) and (np.abs(cells[:, :2]) <= BOX_HALF + 0.01 + 1e-5).all()
+    assert (
+        masks.shape == (1, *SCAN.grid_shape)
+        and len(cells)
+        and (np.abs(cells[:, :2]) <= BOX_HALF + 0.01 + 1e-5).all()
+    )
 
 
 def _demo(k: int) -> Demo:
@@ -177,7 +208,9 @@ def test_dataset_round_trip_of_the_scan_group_and_old_files_still_load(tmp_path)
     assert np.array_equal(back.point_labels, scan.point_labels) and back.distance.dtype == np.float16
     assert np.array_equal(back.distance, scan.distance) and np.allclose(back.grid_origin, scan.grid_origin)
     assert back.voxel_size == scan.voxel_size and back.epsilon == 0.02
-    assert np.array_equal(back.slot_boxes, scan.slot_boxes) and np.array_equal(back.occupancy(), scan.occupancy())
+    assert np.array_equal(back.slot_boxes, scan.slot_boxes) and np.array_equal(
+        back.occupancy(), scan.occupancy()
+    )
     old = tmp_path / "old.h5"  # written without scans, as every dataset before the scan group
     f, _ = open_for_writing(old, {"task": "t", "spec_digest": "x", "split": "train"}, overwrite=False)
     append_demo(f, 0, _demo(0), "{}")

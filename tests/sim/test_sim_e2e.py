@@ -64,7 +64,9 @@ def test_stock_task_demos_come_from_motion_planning(tmp_path):
 
 
 def _cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, str(ROOT / "cli.py"), *args], capture_output=True, text=True, timeout=120)
+    return subprocess.run(
+        [sys.executable, str(ROOT / "cli.py"), *args], capture_output=True, text=True, timeout=120
+    )
 
 
 def test_cli_bad_input_is_one_line_and_exit_2(tmp_path):
@@ -93,8 +95,10 @@ def test_mesh_instance_from_a_user_file_is_decomposed_and_demonstrated(tmp_path,
     cup.export(tmp_path / "cup.obj")
     (tmp_path / "mine.yaml").write_text(
         "instances:\n"
-        "  - {id: my_cup, category: cup, split: train, color: [0.2, 0.8, 0.2], color_name: green, mesh: cup.obj, scale: 1.0}\n"
-        "  - {id: my_paper, category: paper, split: train, color: [1, 1, 1], color_name: white, half_x: 0.05, half_y: 0.07}\n"
+        "  - {id: my_cup, category: cup, split: train, color: [0.2, 0.8, 0.2], color_name: green, "
+        "mesh: cup.obj, scale: 1.0}\n"
+        "  - {id: my_paper, category: paper, split: train, color: [1, 1, 1], color_name: white, "
+        "half_x: 0.05, half_y: 0.07}\n"
     )
     from langcompo.sim.objects import load_instances
 
@@ -108,7 +112,10 @@ def test_mesh_instance_from_a_user_file_is_decomposed_and_demonstrated(tmp_path,
     from langcompo.sim.dataset import dataset_instances
 
     carried = dataset_instances(path)
-    assert carried["my_cup"].params["mesh"] == str((tmp_path / "cup.obj").resolve()) and carried["my_paper"].category == "paper"
+    assert (
+        carried["my_cup"].params["mesh"] == str((tmp_path / "cup.obj").resolve())
+        and carried["my_paper"].category == "paper"
+    )
     from langcompo.checks import dataset_instances as checked  # what `train` runs before writing
 
     assert checked("cup_on_paper", path)["my_cup"].is_mesh
@@ -120,7 +127,9 @@ def test_unreadable_mesh_is_a_task_error(tmp_path):
 
     (tmp_path / "bad.obj").write_text("this is not a mesh\n")
     (tmp_path / "mine.yaml").write_text(
-        "instances:\n  - {id: x, category: cup, split: train, color: [1, 0, 0], color_name: red, mesh: bad.obj, scale: 1}\n"
+        "instances:\n"
+        "  - {id: x, category: cup, split: train, color: [1, 0, 0], color_name: red, "
+        "mesh: bad.obj, scale: 1}\n"
     )
     with pytest.raises(TaskError, match="unreadable mesh"):
         load_instances(tmp_path / "mine.yaml")

@@ -30,7 +30,10 @@ def test_hold_steps_set_execution_and_leave_the_digest_alone():
 
     bib, drawer = load_task("ball_in_box"), load_task("box_in_drawer")
     assert (bib.hold_steps, drawer.hold_steps) == (4, 25)
-    assert executor_config(drawer).hold_steps == 25 and executor_config(drawer).settle_steps == drawer.settle_steps
+    assert (
+        executor_config(drawer).hold_steps == 25
+        and executor_config(drawer).settle_steps == drawer.settle_steps
+    )
     assert replace(bib, hold_steps=12).digest == bib.digest  # datasets and models stay valid
     assert replace(bib, settle_steps=bib.settle_steps + 1).digest != bib.digest
 
@@ -68,17 +71,25 @@ def test_user_instance_file_and_its_errors(tmp_path: Path):
     )
     assert load_instances(good)["big_ball"].params["radius"] == 0.03
     bad_cat = tmp_path / "bad.yaml"
-    bad_cat.write_text("instances:\n  - {id: x, category: teapot, split: train, color: [1, 0, 0], color_name: red}\n")
+    bad_cat.write_text(
+        "instances:\n  - {id: x, category: teapot, split: train, color: [1, 0, 0], color_name: red}\n"
+    )
     with pytest.raises(TaskError, match="unknown category 'teapot'"):
         load_instances(bad_cat)
     missing = tmp_path / "missing.yaml"
-    missing.write_text("instances:\n  - {id: x, category: ball, split: train, color: [1, 0, 0], color_name: red}\n")
+    missing.write_text(
+        "instances:\n  - {id: x, category: ball, split: train, color: [1, 0, 0], color_name: red}\n"
+    )
     with pytest.raises(TaskError, match="missing shape parameters"):
         load_instances(missing)
     with pytest.raises(TaskError, match="cannot read"):
         load_instances(tmp_path / "absent.yaml")
     mesh = tmp_path / "mesh.yaml"
-    mesh.write_text("instances:\n  - {id: m, category: cup, split: train, color: [1, 0, 0], color_name: red, mesh: no.obj, scale: 1}\n")
+    mesh.write_text(
+        "instances:\n"
+        "  - {id: m, category: cup, split: train, color: [1, 0, 0], color_name: red, "
+        "mesh: no.obj, scale: 1}\n"
+    )
     with pytest.raises(TaskError, match="mesh file .* not found"):
         load_instances(mesh)
 
@@ -96,5 +107,7 @@ def test_a_tilted_ring_widens_upwards_like_a_bowl():
         axis = _rotate(q, np.array([0.0, 0.0, half[2]]))  # the segment's half-height axis, world frame
         bottom, top = np.asarray(p) - axis, np.asarray(p) + axis
         assert abs(bottom[2]) < 1e-6 and abs(top[2] - height) < 1e-6
-        assert np.hypot(*top[:2]) - np.hypot(*bottom[:2]) == pytest.approx(height * math.tan(math.radians(25)), abs=1e-4)
+        assert np.hypot(*top[:2]) - np.hypot(*bottom[:2]) == pytest.approx(
+            height * math.tan(math.radians(25)), abs=1e-4
+        )
         assert np.hypot(*bottom[:2]) == pytest.approx(base + 0.0025, abs=1e-4)  # the floor's edge

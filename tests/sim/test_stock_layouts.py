@@ -1,4 +1,5 @@
-"""Stock tasks' training layouts cover the corners of every range (goal height, cube yaw), and the envs apply them."""
+"""Stock tasks' training layouts cover the corners of every range (goal height, cube yaw), and the envs
+apply them."""
 
 import itertools
 import math

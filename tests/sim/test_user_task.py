@@ -47,8 +47,14 @@ def test_a_spec_loads_by_path_and_by_folder(spec_path: Path, monkeypatch) -> Non
 
 
 def test_langcompo_tasks_lists_a_folder(spec_path: Path) -> None:
-    out = subprocess.run([sys.executable, str(ROOT / "cli.py"), "tasks", "--dir", str(spec_path.parent)],
-                         capture_output=True, text=True, cwd=ROOT, timeout=120, env={**os.environ, "COLUMNS": "250"})
+    out = subprocess.run(
+        [sys.executable, str(ROOT / "cli.py"), "tasks", "--dir", str(spec_path.parent)],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=120,
+        env={**os.environ, "COLUMNS": "250"},
+    )
     assert out.returncode == 0, out.stderr
     assert "cup_in_box_test" in out.stdout and TABLETOP_ENV in out.stdout
 
@@ -61,8 +67,14 @@ def test_collect_and_replay_a_yaml_only_task(spec_path: Path, tmp_path: Path) ->
     collected = subprocess.run([*cli, "collect", str(spec_path), "-n", "4", "--out", str(data)],
                                capture_output=True, text=True, cwd=ROOT, timeout=900)
     assert collected.returncode == 0, collected.stderr
-    replayed = subprocess.run([*cli, "replay", str(data)], capture_output=True, text=True, cwd=ROOT, timeout=900,
-                              env={**os.environ, "LANGCOMPO_TASKS_PATH": str(spec_path.parent)})
+    replayed = subprocess.run(
+        [*cli, "replay", str(data)],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=900,
+        env={**os.environ, "LANGCOMPO_TASKS_PATH": str(spec_path.parent)},
+    )
     assert replayed.returncode == 0, replayed.stderr
     success = int(replayed.stdout.split("success ")[1].split("/")[0])
     assert success >= 3
