@@ -37,6 +37,7 @@ import numpy as np
 
 from langcompo.errors import DatasetError
 from langcompo.progress import progress_bar
+from langcompo.sim.collect import dataset_header
 from langcompo.sim.dataset import append_demo, finish, open_for_writing
 from langcompo.sim.demos import sign_continuous
 from langcompo.sim.layout import Layout, Placement
@@ -271,23 +272,8 @@ def import_folder(
 
         segmenter = build_segmenter(segmenter_name)
     header = {
-        "task": spec.name,
-        "spec_digest": spec.digest,
-        "instances_digest": instances.digest,
-        "split": "train",
-        "seed": 0,
-        "requested": len(folders),
-        "uniform": False,
-        "slot_names": spec.slot_names,
-        "prompts": spec.prompts,
-        "camera": {
-            "width": spec.camera.width,
-            "height": spec.camera.height,
-            "eye": list(spec.camera.eye),
-            "target": list(spec.camera.target),
-            "fov": spec.camera.fov,
-        },
-        "source": {"kind": "folder", "folder": root.name},
+        **dataset_header(spec, instances, "train", 0, len(folders), False),
+        "imported_from": {"kind": "folder", "folder": root.name},
     }
     demos = [
         to_demo(r, spec, instances, k, f, segmenter) for k, (r, f) in enumerate(zip(recordings, folders))

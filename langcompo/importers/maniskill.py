@@ -30,6 +30,7 @@ import numpy as np
 
 from langcompo.errors import DatasetError, LangcompoError
 from langcompo.progress import progress_bar
+from langcompo.sim.collect import dataset_header
 from langcompo.sim.dataset import append_demo, finish, open_for_writing
 from langcompo.sim.demos import Attempt, observe, resample_move, sign_continuous, tcp_pose
 from langcompo.sim.layout import Layout, Placement
@@ -263,23 +264,8 @@ def import_maniskill(
     episodes = source.episodes if limit is None else source.episodes[:limit]
     instances = load_instances(spec.instances_path())
     header = {
-        "task": spec.name,
-        "spec_digest": spec.digest,
-        "instances_digest": instances.digest,
-        "split": "train",
-        "seed": 0,
-        "requested": len(episodes),
-        "uniform": False,
-        "slot_names": spec.slot_names,
-        "prompts": spec.prompts,
-        "camera": {
-            "width": spec.camera.width,
-            "height": spec.camera.height,
-            "eye": list(spec.camera.eye),
-            "target": list(spec.camera.target),
-            "fov": spec.camera.fov,
-        },
-        "source": {
+        **dataset_header(spec, instances, "train", 0, len(episodes), False),
+        "imported_from": {
             "kind": "maniskill",
             "file": source.h5.name,
             "env_id": source.env_id,

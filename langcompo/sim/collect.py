@@ -11,6 +11,7 @@ from __future__ import annotations
 from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -21,7 +22,7 @@ from langcompo.sim.demos import record_mplib, record_scripted
 from langcompo.sim.executor import ExecutorConfig, execute, executor_config
 from langcompo.sim.instance_record import instance_record
 from langcompo.sim.layout import Layout, sample_layouts
-from langcompo.sim.objects import load_instances
+from langcompo.sim.objects import InstanceSet, load_instances
 from langcompo.sim.runtime import make_task_env
 from langcompo.sim.spec import TaskSpec, load_task
 
@@ -36,34 +37,19 @@ class CollectReport:
     resumed_from: int
 
 
-def collect(
-    task: str,
-    n: int,
-    split: str,
-    seed: int,
-    out: Path,
-    overwrite: bool = False,
-    instances_file: Path | None = None,
-    uniform: bool = False,
-) -> CollectReport:
-    """Record ``n`` demonstrations of ``task`` into the HDF5 file ``out`` (resumable).
-
-    ``uniform`` draws even training-split layouts uniformly (held-out scenes of the training objects).
-    """
-    if n < 1:
-        raise LangcompoError("--demos must be at least 1")
-    if split not in ("train", "unseen"):
-        raise LangcompoError(f"--split must be train or unseen, got {split!r}")
-    spec = load_task(task)
-    instances = load_instances(instances_file or spec.instances_path())
-    header = {
+def dataset_header(
+    spec: TaskSpec, instances: InstanceSet, split: str, seed: int, requested: int, uniform: bool
+) -> dict[str, Any]:
+    """A dataset's root attributes (layout in :mod:`langcompo.sim.dataset`): the task and its digest,
+    the instances it is recorded with, how it was drawn, the camera, and a 3-D task's scan."""
+    header: dict[str, Any] = {
         "task": spec.name,
         "spec_digest": spec.digest,
         "instances_digest": instances.digest,
         "instances": instance_record(instances),
         "split": split,
         "seed": seed,
-        "requested": n,
+        "requested": requested,
         "uniform": uniform,
         "slot_names": spec.slot_names,
         "prompts": spec.prompts,
@@ -89,6 +75,30 @@ def collect(
             "voxel_size": spec.scan.voxel_size,
             "epsilon": spec.scan.epsilon,
         }
+    return header
+
+
+def collect(
+    task: str,
+    n: int,
+    split: str,
+    seed: int,
+    out: Path,
+    overwrite: bool = False,
+    instances_file: Path | None = None,
+    uniform: bool = False,
+) -> CollectReport:
+    """Record ``n`` demonstrations of ``task`` into the HDF5 file ``out`` (resumable).
+
+    ``uniform`` draws even training-split layouts uniformly (held-out scenes of the training objects).
+    """
+    if n < 1:
+        raise LangcompoError("--demos must be at least 1")
+    if split not in ("train", "unseen"):
+        raise LangcompoError(f"--split must be train or unseen, got {split!r}")
+    spec = load_task(task)
+    instances = load_instances(instances_file or spec.instances_path())
+    header = dataset_header(spec, instances, split, seed, n, uniform)
     f, done = open_for_writing(Path(out), header, overwrite)
     layouts = sample_layouts(spec, instances, n * SPARE_FACTOR, split, seed, uniform=uniform or None)
     dropped: Counter[str] = Counter()

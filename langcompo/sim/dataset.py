@@ -5,7 +5,8 @@ Layout (``FORMAT = "langcompo-demos"``, ``VERSION = 1``)::
     /                     attrs: format, version, task, spec_digest, instances_digest, split,
                                  seed, requested, dropped (JSON {reason: count}), camera (JSON),
                                  slot_names (JSON), prompts (JSON), complete (bool),
-                                 instances (JSON, optional; below)
+                                 instances (JSON, optional; below), imported_from (JSON, optional:
+                                 {"kind": "maniskill" | "folder", ...} for langcompo.importers)
     /demos/demo_00000     attrs: seed, layout (JSON), instances (JSON list)
         image             uint8   [H, W, 3]   scene camera before the robot moves, robot hidden
         segmentation      int32   [H, W]      ManiSkill per-actor ids

@@ -70,7 +70,7 @@ def test_import_then_replay(pick_cube_file: Path, tmp_path: Path) -> None:
     dataset = load_dataset(out, task="pick_cube")
     spec = load_task("pick_cube")
     assert all(len(d.tcp_pos) == spec.T for d in dataset.demos)
-    assert dataset.meta["source"]["env_id"] == "PickCube-v1"
+    assert dataset.meta["imported_from"]["env_id"] == "PickCube-v1"
     assert all(d.instances == ["red_cube", "tennis_ball"] for d in dataset.demos)  # what collect names
     assert replay(out).successes == [True] * report.demos
 
