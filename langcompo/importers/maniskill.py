@@ -32,12 +32,11 @@ from langcompo.errors import DatasetError, LangcompoError
 from langcompo.progress import progress_bar
 from langcompo.sim.collect import dataset_header
 from langcompo.sim.dataset import append_demo, finish, open_for_writing
-from langcompo.sim.demos import Attempt, observe, resample_move, sign_continuous, tcp_pose
+from langcompo.sim.demos import Attempt, observe, recorded_demo, resample_move, sign_continuous, tcp_pose
 from langcompo.sim.layout import Layout, Placement
 from langcompo.sim.objects import InstanceSet, load_instances
 from langcompo.sim.runtime import make_task_env
 from langcompo.sim.spec import TaskSpec, load_task
-from langcompo.types import Demo
 
 GRIP_PHASES = ("close", "open")  # spec phase names that are gripper actions, as in record_mplib
 ARM_STILL = 1e-6  # max |change| of the arm's action during a gripper action (recorded values repeat)
@@ -216,20 +215,7 @@ def replay_episode(
         pos.extend(rp)
         quat.extend(rq)
         grip.extend([1.0 if actions[b - 1, -1] > 0 else -1.0] * n)
-    image, seg, masks, ids = observed
-    demo = Demo(
-        image=image,
-        segmentation=seg,
-        coarse_masks=masks,
-        tcp_pos=np.asarray(pos, np.float32),
-        tcp_quat=sign_continuous(np.asarray(quat, np.float32)),
-        gripper=np.asarray(grip, np.float32),
-        phases=np.asarray(phases, np.int32),
-        seed=seed,
-        instances=[p.instance for p in layout.slots],
-        slot_ids=ids,
-        object_pos=obj_pos,
-    )
+    demo = recorded_demo(observed, obj_pos, pos, quat, grip, phases, seed, layout)
     return Attempt(demo), layout
 
 

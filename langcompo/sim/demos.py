@@ -85,10 +85,11 @@ def record_scripted(
     info = base.evaluate()
     if not bool(info["success"][0]):
         return Attempt(None, "failed")
-    return Attempt(_demo((image, seg, masks, ids), obj_pos, pos, quat, grip, phases, seed, layout), scan=scan)
+    demo = recorded_demo((image, seg, masks, ids), obj_pos, pos, quat, grip, phases, seed, layout)
+    return Attempt(demo, scan=scan)
 
 
-def _demo(
+def recorded_demo(
     observed: tuple, obj_pos: np.ndarray, pos: list, quat: list, grip, phases, seed: int, layout: Layout
 ) -> Demo:
     """A :class:`Demo` from what :func:`observe` saw and the recorded TCP poses per step."""
@@ -230,4 +231,4 @@ def record_mplib(plan_env, spec: TaskSpec, layout: Layout, seed: int) -> Attempt
         pos.extend(rp)
         quat.extend(rq)
         grip.extend([g] * n)
-    return Attempt(_demo((image, seg, masks, ids), obj_pos, pos, quat, grip, phases, seed, layout))
+    return Attempt(recorded_demo((image, seg, masks, ids), obj_pos, pos, quat, grip, phases, seed, layout))
