@@ -84,6 +84,7 @@ def _failure(task: str, spec, demo) -> tuple[np.ndarray, np.ndarray, np.ndarray,
 
 
 @pytest.mark.sim
+@pytest.mark.slow  # about 40 s a task on this CPU: in CI's slow run, keeping `make test` under 15 min
 @pytest.mark.parametrize("task", PAPER_TASKS)
 def test_collect_replay_and_success_rule(task: str, tmp_path: Path):
     from langcompo.sim.runtime import make_task_env
