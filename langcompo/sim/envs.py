@@ -201,6 +201,11 @@ class LangcompoTabletopEnv(SceneCameraMixin, BaseEnv):
             placed = on & up
         else:
             raise NotImplementedError(f"no success test for target category {tgt_inst.category}")
+        return self.placed_outcome(placed, obj)
+
+    def placed_outcome(self, placed: torch.Tensor, obj: Any) -> dict[str, torch.Tensor]:
+        """The success flags of ``obj`` where ``placed`` says it is in place: success needs it also
+        released and at rest."""
         grasped = self.agent.is_grasping(obj)
         at_rest = torch.linalg.norm(obj.linear_velocity, dim=1) < self.SUCCESS_SPEED
         return {

@@ -177,13 +177,7 @@ class InclinePickPlaceEnv(PaperTaskEnv):
         rel = cuboid.pose.p - platform.pose.p  # [1, 3]; the platform's origin is its bottom centre
         over = (rel[:, 0].abs() < pi.params["half_x"]) & (rel[:, 1].abs() < pi.params["half_y"])
         on = over & ((rel[:, 2] - pi.params["height"] - ci.params["half_z"]).abs() < 0.01)
-        released, at_rest = self._released(cuboid), self._at_rest(cuboid)
-        return {
-            "success": on & released & at_rest,
-            "is_placed": on,
-            "is_grasped": ~released,
-            "at_rest": at_rest,
-        }
+        return self.placed_outcome(on, cuboid)
 
 
 @register_env("LangcompoCupStacking-v1", max_episode_steps=200)
@@ -203,14 +197,7 @@ class CupStackingEnv(PaperTaskEnv):
         rel = small.pose.p - large.pose.p  # [1, 3]; cups have their origin at the base centre
         inside = (torch.linalg.norm(rel[:, :2], dim=1) < li.params["radius"]) & (rel[:, 2] < 0.02)
         upright = small.pose.to_transformation_matrix()[:, 2, 2] > 0.9
-        released, at_rest = self._released(small), self._at_rest(small)
-        placed = inside & upright
-        return {
-            "success": placed & released & at_rest,
-            "is_placed": placed,
-            "is_grasped": ~released,
-            "at_rest": at_rest,
-        }
+        return self.placed_outcome(inside & upright, small)
 
 
 @register_env("LangcompoCubeStacking-v1", max_episode_steps=300)
