@@ -126,7 +126,7 @@ def main() -> None:
         pool=args.demos,
         ours={"scene_model": {"image_size": [args.image_size] * 2}} if args.image_size else {},
     )
-    ensure_task_data(args.task, config.pool_size, args.heldout, root / "data")
+    ensure_task_data(args.task, config.pool_for(args.task), args.heldout, root / "data")
     result = run_job(Job(args.task, "ours", args.demos, args.seed), config, root)
     med, ok = (
         result["med_cm"]["oracle"],

@@ -85,7 +85,8 @@ def main() -> None:
         config = replace(
             SweepConfig.load(MANIFEST), data_dir=str(tmp / "data"), dino_path=str(tiny_dino(tmp / "dino"))
         )
-        ensure_task_data(config.tasks[0], config.pool_size, config.heldout, Path(config.data_dir))
+        task = config.tasks[0]
+        ensure_task_data(task, config.pool_for(task), config.heldout, Path(config.data_dir))
         runs = []
         for run in args.runs:
             runs.append(timed(config, tmp / run, run))

@@ -363,7 +363,7 @@ def evaluate(
                              dino_path=str(dino or ""), pool=max(50, demos))
     except ValueError as exc:
         raise LangcompoError(str(exc)) from exc
-    ensure_task_data(task, config.pool_size, heldout)
+    ensure_task_data(task, config.pool_for(task), heldout)
     result = run_job(Job(task, method, demos, seed), config, out_dir)
     for seg, med in result["med_cm"].items():
         ok = result["success"].get(seg)

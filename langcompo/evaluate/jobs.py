@@ -45,12 +45,14 @@ class SweepConfig(Config):
     ``PipelineConfig`` and per baseline method; dino_path: local DINOv2 weights (dino_film jobs are
     skipped without them); reuse: other sweep folders whose finished jobs with the same settings
     are adopted instead of rerun (a job measured with more test segmenters counts as the same).
+    train_sizes and pool hold for every task, or map each task of the sweep to its own (the paper's
+    Low / High sizes differ per task); read them through :meth:`sizes_for` and :meth:`pool_for`.
     """
 
     name: str = "sweep"
     tasks: tuple[str, ...] = ("ball_in_box",)
     methods: tuple[str, ...] = ("ours", "ours_no_gating", "cnn_film", "cnn_cnmp", "diffusion_policy")
-    train_sizes: tuple[int, ...] = (20, 50)
+    train_sizes: tuple[int, ...] | dict[str, tuple[int, ...]] = (20, 50)
     seeds: tuple[int, ...] = (0, 1, 2)
     episodes: int = 20
     episode_seed: int = 100
@@ -65,8 +67,17 @@ class SweepConfig(Config):
     ours: dict = field(default_factory=dict)
     baselines: dict = field(default_factory=dict)
     data_dir: str = "data"
-    pool: int = 50
+    pool: int | dict[str, int] = 50
     reuse: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        # A manifest's lists (YAML, JSON) become tuples, in a mapping too, so both forms compare and
+        # serialise alike.
+        if isinstance(self.train_sizes, dict):
+            self.train_sizes = {t: _sizes(v) for t, v in self.train_sizes.items()}
+        else:
+            self.train_sizes = _sizes(self.train_sizes)
+        super().__post_init__()
 
     def validate(self) -> None:
         check(len(self.tasks) > 0 and len(self.methods) > 0, "a sweep needs tasks and methods")
@@ -74,8 +85,17 @@ class SweepConfig(Config):
         check(not bad, f"unknown methods {bad}; known: {list(METHODS)}")
         bad = [v for v in self.variants if v not in robustness.VARIANTS]
         check(not bad, f"unknown variants {bad}; known: {list(robustness.VARIANTS)}")
+        for name in ("train_sizes", "pool"):
+            value = getattr(self, name)
+            if isinstance(value, dict):
+                extra, lacking = sorted(set(value) - set(self.tasks)), sorted(set(self.tasks) - set(value))
+                check(not extra, f"{name} names tasks {extra} the sweep does not run ({list(self.tasks)})")
+                check(not lacking, f"{name} names no value for the sweep's tasks {lacking}")
+        pools = self.pool.values() if isinstance(self.pool, dict) else [self.pool]
+        check(all(isinstance(p, int) for p in pools), "pool must be an integer or a mapping {task: integer}")
         check(
-            all(n >= 1 for n in self.train_sizes) and self.robustness_size >= 1, "training sizes must be >= 1"
+            all(n >= 1 for t in self.tasks for n in self.sizes_for(t)) and self.robustness_size >= 1,
+            "training sizes must be >= 1",
         )
         check(self.episodes >= 0 and self.heldout >= 1, "episodes must be >= 0 and heldout >= 1")
         check(
@@ -83,13 +103,21 @@ class SweepConfig(Config):
             "segmenters: oracle, embedded, grounded-sam",
         )
         check(0 <= self.warp_strength < 1, "warp_strength must be in [0, 1)")
-        largest = max([*self.train_sizes, self.robustness_size if set(self.variants) - {"none"} else 0])
-        check(self.pool >= largest, f"pool ({self.pool}) must hold the largest training size ({largest})")
+        robust = self.robustness_size if set(self.variants) - {"none"} else 0
+        per_task = isinstance(self.pool, dict) or isinstance(self.train_sizes, dict)
+        for task in self.tasks:
+            largest, pool = max([*self.sizes_for(task), robust]), self.pool_for(task)
+            where = f" of {task}" if per_task else ""
+            check(pool >= largest, f"pool{where} ({pool}) must hold the largest training size ({largest})")
 
-    @property
-    def pool_size(self) -> int:
-        """Demonstrations in each task's training pool (shared by sweeps with the same pool)."""
-        return self.pool
+    def sizes_for(self, task: str) -> tuple[int, ...]:
+        """The training sizes the sweep runs ``task`` at."""
+        return self.train_sizes[task] if isinstance(self.train_sizes, dict) else self.train_sizes
+
+    def pool_for(self, task: str) -> int:
+        """Demonstrations in ``task``'s training pool (shared by sweeps with the same pool); every
+        training set of the task is a prefix of it."""
+        return self.pool[task] if isinstance(self.pool, dict) else self.pool
 
     @classmethod
     def load(cls, path: str | Path) -> SweepConfig:
@@ -102,6 +130,13 @@ class SweepConfig(Config):
             return cls.from_dict(yaml.safe_load(path.read_text()) or {})
         except (ValueError, TypeError) as exc:
             raise LangcompoError(f"{path}: {exc}") from exc
+
+
+def _sizes(value) -> tuple[int, ...]:
+    """A manifest's training sizes as a tuple; a bare number or string is a ``ValueError``."""
+    if not isinstance(value, list | tuple) or not all(isinstance(n, int) for n in value):
+        raise ValueError(f"train_sizes must be a list of integers or a mapping {{task: list}}, not {value!r}")
+    return tuple(value)
 
 
 @dataclass(frozen=True)
@@ -124,7 +159,7 @@ def manifest(config: SweepConfig) -> list[Job]:
     jobs = []
     for task in config.tasks:
         for seed in config.seeds:
-            for size in config.train_sizes:
+            for size in config.sizes_for(task):
                 jobs += [Job(task, m, size, seed) for m in methods]
             for variant in config.variants:
                 if variant != "none":
@@ -149,7 +184,10 @@ def _job_settings(job: Job, config: SweepConfig) -> dict:
         "episodes", "episode_seed", "heldout", "segmenters", "ours", "data_dir", "pool", "incomplete_k",
         "warp_strength", "distractors",
     )
-    settings = {"job": asdict(job), **{k: getattr(config, k) for k in keys}}
+    # "pool" is the job's task's pool, an integer in either manifest form, so a job of a per-task
+    # manifest and the same job of a manifest mapping tasks to pools have the same settings.
+    settings = {"job": asdict(job), **{k: config.pool_for(job.task) if k == "pool" else getattr(
+        config, k) for k in keys}}
     settings["baseline"] = config.baselines.get(job.method, {})
     if job.method == "dino_film":
         settings["dino_path"] = config.dino_path
@@ -183,7 +221,7 @@ def _method_config(job: Job, config: SweepConfig):
 
 def _training_data(job: Job, config: SweepConfig) -> Dataset:
     data = load_subset(
-        train_path(job.task, config.pool_size, Path(config.data_dir)), job.task, job.train_size
+        train_path(job.task, config.pool_for(job.task), Path(config.data_dir)), job.task, job.train_size
     )
     if job.variant == "incomplete_masks":
         return robustness.incomplete_masks(data, config.incomplete_k, seed=job.seed)

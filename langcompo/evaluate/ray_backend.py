@@ -121,7 +121,7 @@ def run_remote_job(job: Job, config: SweepConfig, data: dict[str, bytes], models
 
 def _task_data(config: SweepConfig, task: str) -> dict[str, bytes]:
     data_dir = Path(config.data_dir)
-    paths = (train_path(task, config.pool_size, data_dir), heldout_path(task, config.heldout, data_dir))
+    paths = (train_path(task, config.pool_for(task), data_dir), heldout_path(task, config.heldout, data_dir))
     return {p.name: p.read_bytes() for p in paths}
 
 

@@ -121,7 +121,7 @@ def run_sweep(
         )
     selected = tuple(tasks or config.tasks)
     for task in selected:
-        ensure_task_data(task, config.pool_size, config.heldout, Path(config.data_dir))
+        ensure_task_data(task, config.pool_for(task), config.heldout, Path(config.data_dir))
     jobs = [j for j in manifest(config) if j.task in selected]
     if backend == "ray":
         from langcompo.evaluate.ray_backend import ray_session

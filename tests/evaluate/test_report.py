@@ -64,7 +64,7 @@ def test_manifest_covers_the_grid_in_dependency_order():
     assert {j.variant for j in second} == {"none", "distractors"}
     ours = jobs.index(Job("ball_in_box", "ours", 5, 0))
     assert jobs.index(Job("ball_in_box", "ours_no_gating", 5, 0)) > ours
-    assert config.pool_size == 50
+    assert config.pool_for("ball_in_box") == 50
     with pytest.raises(ValueError, match="pool"):
         SweepConfig(train_sizes=(60,))
 

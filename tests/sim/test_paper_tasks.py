@@ -133,13 +133,11 @@ def test_collect_replay_and_success_rule(task: str, tmp_path: Path):
 def test_table1_manifest_holds_the_papers_regimes(task: str, low: int, high: int):
     from langcompo.evaluate.jobs import SweepConfig, manifest
 
-    config = SweepConfig.load(
-        Path(__file__).resolve().parents[2] / "tasks" / "sweeps" / f"paper_table1_{task}.yaml"
-    )
-    jobs = {(j.task, j.method, j.train_size, j.seed) for j in manifest(config)}
+    config = SweepConfig.load(Path(__file__).resolve().parents[2] / "tasks" / "sweeps" / "paper_table1.yaml")
+    jobs = {(j.task, j.method, j.train_size, j.seed) for j in manifest(config) if j.task == task}
     for seed in (0, 1, 2):
         assert {(task, m, low, seed) for m in ("ours", "ours_no_gating")} <= jobs
         assert {
             (task, m, n, seed) for m in ("cnn_film", "cnn_cnmp", "diffusion_policy") for n in (low, high)
         } <= jobs
-    assert config.pool == high and config.tasks == (task,)
+    assert config.pool_for(task) == high and config.sizes_for(task) == (low, high)

@@ -1,0 +1,26 @@
+# The paper's Table I on its four simulation tasks: each task at its Low and High demonstration
+# regimes (Wall Avoidance 10 / 30, Incline Pick-and-Place 20 / 50, Cup Stacking 20 / 50, Cube
+# Stacking 30 / 100), 3 training seeds, MED on 10 unseen-instance demonstrations, success on 20
+# unseen-instance scenes. `langcompo sweep tasks/sweeps/paper_table1.yaml` (resumable;
+# `--report-only` renders it, with the paper's number beside ours in every cell, and the data
+# efficiency figure of the four tasks, report/paper_data_efficiency.png).
+# Each task's training pool holds its High size. Ours / ours w/o gating run at High too (the paper
+# reports them at Low only: 24 of this manifest's 120 jobs are extra). NFMP (Grid) and DINO-FiLM
+# (no local weights) are not among the methods.
+name: paper_table1
+tasks: [wall_avoidance, incline_pick_place, cup_stacking, cube_stacking]
+methods: [ours, ours_no_gating, cnn_film, cnn_cnmp, diffusion_policy]
+train_sizes:
+  wall_avoidance: [10, 30]
+  incline_pick_place: [20, 50]
+  cup_stacking: [20, 50]
+  cube_stacking: [30, 100]
+pool:
+  wall_avoidance: 30
+  incline_pick_place: 50
+  cup_stacking: 50
+  cube_stacking: 100
+seeds: [0, 1, 2]
+episodes: 20
+heldout: 10
+segmenters: [oracle]

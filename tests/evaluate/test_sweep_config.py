@@ -1,0 +1,112 @@
+"""A sweep manifest's training sizes and pools, for every task or per task, and the job settings
+they give (a finished job is found again only if its settings are byte for byte the same)."""
+
+import json
+from pathlib import Path
+
+import pytest
+
+from langcompo.errors import LangcompoError
+from langcompo.evaluate.jobs import Job, SweepConfig, _job_settings, manifest
+
+SWEEPS = Path(__file__).resolve().parents[2] / "tasks" / "sweeps"
+PAPER = {"wall_avoidance": (10, 30), "incline_pick_place": (20, 50), "cup_stacking": (20, 50),
+         "cube_stacking": (30, 100)}
+
+
+def _settings_json(job: Job, config: SweepConfig) -> str:
+    """The settings as ``job.json`` holds them (key order included)."""
+    return json.dumps(_job_settings(job, config), indent=2)
+
+
+def _load(tmp_path: Path, text: str) -> SweepConfig:
+    path = tmp_path / "s.yaml"
+    path.write_text(text)
+    return SweepConfig.load(path)
+
+
+def test_the_paper_manifest_runs_each_task_at_its_own_sizes_and_pool():
+    config = SweepConfig.load(SWEEPS / "paper_table1.yaml")
+    jobs = manifest(config)
+    assert len(jobs) == 4 * 3 * 2 * 5 and len(set(jobs)) == len(jobs)
+    for task, sizes in PAPER.items():
+        assert config.sizes_for(task) == sizes and config.pool_for(task) == sizes[1]
+        assert {j.train_size for j in jobs if j.task == task} == set(sizes)
+        settings = _job_settings(next(j for j in jobs if j.task == task), config)
+        assert settings["pool"] == sizes[1] and isinstance(settings["pool"], int)
+
+
+@pytest.mark.parametrize("task", list(PAPER))
+def test_a_per_task_manifests_jobs_have_the_single_manifests_settings(tmp_path, task):
+    """The jobs run with one manifest per paper task (sizes and pool as plain values) are the jobs
+    of ``paper_table1.yaml``: their ``job.json`` is the same text, so they are found finished."""
+    low, high = PAPER[task]
+    per_task = _load(tmp_path, f"""name: paper_table1_{task}
+tasks: [{task}]
+methods: [ours, ours_no_gating, cnn_film, cnn_cnmp, diffusion_policy]
+train_sizes: [{low}, {high}]
+pool: {high}
+seeds: [0, 1, 2]
+episodes: 20
+heldout: 10
+segmenters: [oracle]
+""")
+    single = SweepConfig.load(SWEEPS / "paper_table1.yaml")
+    jobs = manifest(per_task)
+    assert jobs == [j for j in manifest(single) if j.task == task]
+    for job in jobs:
+        assert _settings_json(job, per_task) == _settings_json(job, single)
+
+
+def test_list_form_manifests_keep_their_job_settings():
+    """A manifest with one size list and one pool gives the settings it gave before sizes and pools
+    could be per task: the same keys in the same order, the pool an integer, and the same text as
+    the equivalent per-task mapping."""
+    config = SweepConfig.load(SWEEPS / "ci.yaml")
+    job = manifest(config)[-1]
+    settings = _job_settings(job, config)
+    assert list(settings) == ["job", "episodes", "episode_seed", "heldout", "segmenters", "ours", "data_dir",
+                              "pool", "incomplete_k", "warp_strength", "distractors", "baseline",
+                              "resolved_config"]
+    assert {k: v for k, v in settings.items() if k not in ("ours", "baseline", "resolved_config")} == {
+        "job": {"task": "ball_in_box", "method": "diffusion_policy", "train_size": 3, "seed": 0,
+                "variant": "distractors"},
+        "episodes": 1, "episode_seed": 100, "heldout": 2, "segmenters": ("oracle",), "data_dir": "data",
+        "pool": 3, "incomplete_k": 5, "warp_strength": 0.5, "distractors": 2,
+    }
+    for name in ("ci", "table1", "data_efficiency", "robustness", "table1_relabel8"):
+        listed = SweepConfig.load(SWEEPS / f"{name}.yaml")
+        data = listed.to_dict()
+        mapped = SweepConfig.from_dict({**data, "train_sizes": {t: list(listed.sizes_for(t)) for t in
+                                                                 listed.tasks},
+                                        "pool": {t: listed.pool_for(t) for t in listed.tasks}})
+        assert manifest(mapped) == manifest(listed)
+        for job in manifest(listed)[:3]:
+            assert _settings_json(job, listed) == _settings_json(job, mapped)
+
+
+@pytest.mark.parametrize(("body", "message"), [
+    ("train_sizes: {wall_avoidance: [10], stack_cube: [5]}\npool: 30",
+     r"train_sizes names tasks \['stack_cube'\] the sweep does not run"),
+    ("train_sizes: {wall_avoidance: [10]}\npool: 30",
+     r"train_sizes names no value for the sweep's tasks \['cup_stacking'\]"),
+    ("train_sizes: [10]\npool: {wall_avoidance: 30, cup_stacking: 30, pick_cube: 5}",
+     r"pool names tasks \['pick_cube'\] the sweep does not run"),
+    ("train_sizes: {wall_avoidance: [10, 30], cup_stacking: [20, 50]}\n"
+     "pool: {wall_avoidance: 30, cup_stacking: 40}",
+     r"pool of cup_stacking \(40\) must hold the largest training size \(50\)"),
+    ("train_sizes: {wall_avoidance: [10], cup_stacking: [20]}\npool: 20\nvariants: [none, temporal_warp]\n"
+     "robustness_size: 25", r"pool of wall_avoidance \(20\) must hold the largest training size \(25\)"),
+    ("train_sizes: {wall_avoidance: [10], cup_stacking: 20}", "train_sizes must be a list of integers"),
+    ("pool: {wall_avoidance: 50, cup_stacking: many}", "pool must be an integer"),
+])
+def test_per_task_sizes_and_pools_are_checked(tmp_path, body, message):
+    with pytest.raises(LangcompoError, match=message) as caught:
+        _load(tmp_path, f"name: x\ntasks: [wall_avoidance, cup_stacking]\n{body}\n")
+    assert "\n" not in str(caught.value)
+
+
+def test_a_mapping_round_trips_through_the_reports_json():
+    config = SweepConfig.load(SWEEPS / "paper_table1.yaml")
+    again = SweepConfig.from_dict(json.loads(json.dumps(config.to_dict())))
+    assert again == config and again.sizes_for("cube_stacking") == (30, 100)
