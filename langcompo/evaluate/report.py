@@ -6,6 +6,12 @@ Layout::
                              training seeds; a robustness table when the sweep has variants
     report/results.json      {"config", "rows": [aggregated rows], "jobs": [every job's result]}
     report/<task>_data_efficiency.png   MED against training size with success beside it (Fig. 7)
+    report/paper_data_efficiency.png    the paper's simulation tasks the sweep holds, one MED panel
+                                        each (the paper's Fig. 7)
+
+A sweep holding the paper's simulation tasks also gets, first in report.md, Table I laid out like
+the paper's (methods and regimes x tasks) with the paper's number beside ours in every cell
+(:mod:`langcompo.evaluate.paper_table1`).
 
 A row aggregates the jobs of one (task, method, test segmenter, variant, size) over seeds: each
 job gives one MED (the mean over held-out demonstrations) and one success rate; the row reports
@@ -21,6 +27,7 @@ import numpy as np
 
 from langcompo.evaluate.methods import METHOD_LABELS, METHODS
 from langcompo.evaluate.metrics import mean_std
+from langcompo.evaluate.paper_table1 import PAPER_ROWS, PAPER_SIZES, PAPER_TASK_LABELS, PAPER_TASKS, PaperCell
 from langcompo.io import atomic_path, write_json
 
 
@@ -61,8 +68,66 @@ def _cell(stat: dict | None, fmt: str) -> str:
     return "-" if stat is None else f"{stat['mean']:{fmt}} ± {stat['std']:{fmt}}"
 
 
-def markdown(rows: list[dict], title: str, missing: list[str] | None = None) -> str:
-    """The report's Markdown: one Table I block per task, then robustness per task."""
+def _paper_cell(cell: PaperCell | None) -> str:
+    if cell is None:
+        return "NA"
+    (med, med_s), (ok, ok_s) = cell.med_cm, cell.success
+    return f"{med:.2f} ± {med_s:.2f} / {ok:.2f} ± {ok_s:.2f}"
+
+
+def _ours_cell(row: dict | None) -> str:
+    if row is None or (row["med_cm"] is None and row["success"] is None):
+        return "-"
+    return f"{_cell(row['med_cm'], '.2f')} / {_cell(row['success'], '.2f')}"
+
+
+def paper_table(rows: list[dict], config) -> list[str]:
+    """Table I of the paper's simulation tasks that the sweep holds, laid out like the paper's:
+    one row per method and regime, one column per task, each cell "ours vs paper" (MED cm /
+    success, mean ± std over seeds). Ours is measured with the sweep's first test segmenter.
+    Methods and regimes the sweep runs but the paper does not report get extra rows marked †;
+    a cell with no finished job of ours is "-"."""
+    tasks = [t for t in PAPER_TASKS if t in config.tasks]
+    if not tasks:
+        return []
+
+    def ours(method: str | None, regime: str, task: str) -> dict | None:
+        size = PAPER_SIZES[task].get(regime)  # None: NFMP's grid, whatever its size
+        return next((r for r in rows if r["task"] == task and r["method"] == method and r["variant"] == "none"
+                     and size in (None, r["train_size"]) and r["segmenter"] in (config.segmenters[0], "rgb")),
+                    None)
+
+    in_paper = {(r.method, r.regime) for r in PAPER_ROWS}
+    last = {r.method: i for i, r in enumerate(PAPER_ROWS)}  # extra rows in the paper's method order
+    extra = sorted(((m, regime) for m in config.methods for regime in ("Low", "High")
+                    if (m, regime) not in in_paper
+                    and any(PAPER_SIZES[t][regime] in config.sizes_for(t) for t in tasks)),
+                   key=lambda mr: (last.get(mr[0], len(PAPER_ROWS)), METHODS.index(mr[0])))
+    sizes = ", ".join(f"{PAPER_TASK_LABELS[t]} {PAPER_SIZES[t]['Low']} / {PAPER_SIZES[t]['High']}"
+                      for t in tasks)
+    lines = ["## Table I beside the paper's", "",
+             "Each cell: ours vs the paper's, MED cm / success, mean ± std over seeds. Ours with the "
+             f"{config.segmenters[0]} segmenter, the baselines on RGB. Low / High demonstrations: {sizes}. "
+             "NA: not in the paper; -: no finished job of ours.", "",
+             "| method (data regime) | " + " | ".join(PAPER_TASK_LABELS[t] for t in tasks) + " |",
+             "|---|" + "---|" * len(tasks)]
+    for row in PAPER_ROWS:
+        cells = [f"{_ours_cell(ours(row.method, row.regime, t))} vs {_paper_cell(row.cells[t])}"
+                 for t in tasks]
+        lines.append(f"| {row.label} | " + " | ".join(cells) + " |")
+    for method, regime in extra:
+        cells = [_ours_cell(ours(method, regime, t)) for t in tasks]
+        lines.append(f"| {METHOD_LABELS[method]} ({regime}) † | " + " | ".join(cells) + " |")
+    if extra:
+        lines.append("")
+        lines.append("† not in the paper's Table I (ours only; the paper reports ours at Low only).")
+    return [*lines, ""]
+
+
+def markdown(rows: list[dict], title: str, missing: list[str] | None = None,
+             lead: list[str] | None = None) -> str:
+    """The report's Markdown: ``lead`` (the paper's Table I beside ours, when the sweep holds its
+    tasks), one Table I block per task, then robustness per task."""
     lines = [f"# {title}", "",
              "MED: cm on held-out demonstrations of unseen instances (lower is better); success: rate on",
              "unseen-instance scenes executed in ManiSkill. Mean ± std over training seeds.", ""]
@@ -70,6 +135,7 @@ def markdown(rows: list[dict], title: str, missing: list[str] | None = None) -> 
         per_task = Counter(key.split("/")[0] for key in missing)
         counts = ", ".join(f"{t} {n}" for t, n in per_task.items())
         lines += [f"Not run yet ({len(missing)} jobs, listed in results.json): " + counts, ""]
+    lines += lead or []
     for task in dict.fromkeys(r["task"] for r in rows):
         plain = [r for r in rows if r["task"] == task and r["variant"] == "none"]
         sizes = sorted({r["train_size"] for r in plain})
@@ -105,32 +171,61 @@ def markdown(rows: list[dict], title: str, missing: list[str] | None = None) -> 
     return "\n".join(lines) + "\n"
 
 
-def plot_data_efficiency(rows: list[dict], task: str, path: Path) -> None:
-    """MED against training size per method (left) and success (right), with std error bars."""
+def _plot_series(ax, rows: list[dict], task: str, metric: str, colors: dict[str, str] | None = None) -> None:
+    """``metric`` (``med_cm`` / ``success``) of ``task``'s plain rows against training size, one
+    line per method (and test segmenter), std over seeds as error bars; ``colors``: per label."""
+    plain = [r for r in rows if r["task"] == task and r["variant"] == "none"]
+    for label in dict.fromkeys(_label(r) for r in plain):
+        pts = sorted((r for r in plain if _label(r) == label), key=lambda r: r["train_size"])
+        stats = [r[metric] or {"mean": np.nan, "std": 0} for r in pts]
+        ax.errorbar([r["train_size"] for r in pts], [s["mean"] for s in stats],
+                    yerr=[s["std"] for s in stats], marker="o", capsize=3, label=label,
+                    color=(colors or {}).get(label))
+
+
+def _save(fig, path: Path) -> None:
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110, format="png")
+    plt.close(fig)
+
+
+def _pyplot():
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    plain = [r for r in rows if r["task"] == task and r["variant"] == "none"]
-    fig, (ax_med, ax_ok) = plt.subplots(1, 2, figsize=(9, 3.4))
-    for label in dict.fromkeys(_label(r) for r in plain):
-        pts = sorted((r for r in plain if _label(r) == label), key=lambda r: r["train_size"])
-        n = [r["train_size"] for r in pts]
-        med = [(r["med_cm"] or {"mean": np.nan, "std": 0})["mean"] for r in pts]
-        med_s = [(r["med_cm"] or {"std": 0})["std"] for r in pts]
-        ok = [(r["success"] or {"mean": np.nan})["mean"] for r in pts]
-        ok_s = [(r["success"] or {"std": 0})["std"] for r in pts]
-        ax_med.errorbar(n, med, yerr=med_s, marker="o", capsize=3, label=label)
-        ax_ok.errorbar(n, ok, yerr=ok_s, marker="o", capsize=3, label=label)
+    return plt
+
+
+def plot_data_efficiency(rows: list[dict], task: str, path: Path) -> None:
+    """MED against training size per method (left) and success (right), with std error bars."""
+    fig, (ax_med, ax_ok) = _pyplot().subplots(1, 2, figsize=(9, 3.4))
+    _plot_series(ax_med, rows, task, "med_cm")
+    _plot_series(ax_ok, rows, task, "success")
     ax_med.set(xlabel="training demonstrations", ylabel="MED (cm)", title=f"{task}: MED")
     ax_ok.set(xlabel="training demonstrations", ylabel="success rate", ylim=(-0.05, 1.05),
               title=f"{task}: success")
     ax_ok.legend(fontsize=7, loc="best")
-    fig.tight_layout()
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=110, format="png")
-    plt.close(fig)
+    _save(fig, path)
+
+
+def plot_paper_data_efficiency(rows: list[dict], tasks: list[str], path: Path) -> None:
+    """The paper's Fig. 7: one panel per task, MED against training size per method, std over
+    seeds as error bars."""
+    fig, axes = _pyplot().subplots(1, len(tasks), figsize=(3.6 * len(tasks), 3.4), squeeze=False)
+    labels = dict.fromkeys(_label(r) for r in rows if r["task"] in tasks and r["variant"] == "none")
+    colors = {label: f"C{i % 10}" for i, label in enumerate(labels)}  # a method's colour in every panel
+    for ax, task in zip(axes[0], tasks, strict=True):
+        _plot_series(ax, rows, task, "med_cm", colors)
+        ax.set(xlabel="training demonstrations", ylabel="MED (cm)", title=PAPER_TASK_LABELS[task])
+    legend = {label: handle for ax in axes[0] for handle, label in zip(*ax.get_legend_handles_labels())}
+    if legend:  # every method of any panel, once
+        axes[0][-1].legend(list(legend.values()), list(legend), fontsize=7, loc="best")
+    _save(fig, path)
 
 
 def write_report(config, results: list[dict], folder: str | Path, missing: list[str] | None = None,
@@ -143,7 +238,7 @@ def write_report(config, results: list[dict], folder: str | Path, missing: list[
     failed = [{k: f[k] for k in ("job", "error", "seconds")} for f in failed or []]
     write_json(folder / "results.json", {"config": config.to_dict(), "rows": rows, "jobs": results,
                                          "missing": missing or [], "failed": failed})
-    text = markdown(rows, f"Sweep {config.name}", missing)
+    text = markdown(rows, f"Sweep {config.name}", missing, lead=paper_table(rows, config))
     if failed:
         lines = []
         for f in failed:
@@ -156,4 +251,7 @@ def write_report(config, results: list[dict], folder: str | Path, missing: list[
         tmp.write_text(text)
     for task in dict.fromkeys(r["task"] for r in rows):
         plot_data_efficiency(rows, task, folder / f"{task}_data_efficiency.png")
+    paper = [t for t in PAPER_TASKS if t in config.tasks]
+    if paper:
+        plot_paper_data_efficiency(rows, paper, folder / "paper_data_efficiency.png")
     return folder
