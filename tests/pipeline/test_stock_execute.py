@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 
 from langcompo.pipeline import execute_many, make_task_env, reset_episode
+from langcompo.segment.colorize import write_png
 from langcompo.sim.demos import observe
 from tests.tiny_run import tiny_run
 
@@ -52,3 +53,45 @@ def test_execute_runs_one_episode_of_a_stock_task(run, tmp_path):
                            "--segmenter", "oracle"], capture_output=True, text=True, timeout=600, cwd=ROOT)
     assert not done.stderr.strip(), done.stderr
     assert f"pick_cube seed {seed} (unseen): {'success' if row['success'] else 'failure'}" in done.stdout
+
+
+def _cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, str(ROOT / "cli.py"), *args], capture_output=True, text=True,
+                          timeout=900, cwd=ROOT)
+
+
+@pytest.mark.sim
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    ("task", "segmenters"), [("stack_cube", ("oracle", "embedded")), ("place_sphere", ("oracle",))]
+)
+def test_execute_and_generate_on_the_other_stock_tasks(task, segmenters, tmp_path_factory):
+    """One episode of StackCube-v1 and PlaceSphere-v1 through `langcompo execute`, with each segmenter
+    that knows the task's prompts, then `generate` on the image the episode saw."""
+    run = tiny_run(tmp_path_factory.mktemp(task), task, demos=3)
+    for segmenter in segmenters:
+        out = tmp_path_factory.mktemp(f"{task}_{segmenter}")
+        done = _cli("execute", "--model", str(run.folder), "--segmenter", segmenter, "--out", str(out))
+        assert not done.stderr.strip(), done.stderr
+        outcome = done.stdout.split(f"{task} seed 0 (unseen): ")[1].split()[0]
+        assert done.returncode == {"success": 0, "failure": 1}[outcome]  # exit 1: an episode failed
+        payload = json.loads((out / "trajectory.json").read_text())
+        assert payload["task"] == task and len(payload["position"]) == run.spec.T
+        assert payload["prompts"] == [s.prompt for s in run.spec.slots]
+    image = tmp_path_factory.mktemp(f"{task}_image") / "scene.png"
+    env = make_task_env(run.spec, "unseen")
+    try:
+        reset_episode(env, run.spec, 0, "unseen")
+        write_png(image, observe(env, run.spec)[0])
+    finally:
+        env.close()
+    generated = tmp_path_factory.mktemp(f"{task}_generate")
+    done = _cli("generate", str(image), "--model", str(run.folder), "--segmenter", "embedded",
+                "--out", str(generated))
+    if "embedded" in segmenters:
+        assert done.returncode == 0, done.stderr
+        assert len(json.loads((generated / "trajectory.json").read_text())["position"]) == run.spec.T
+    else:  # the shipped segmenter never saw ManiSkill's bin: one line, exit 2, nothing written
+        assert done.returncode == 2 and done.stderr.strip().count("\n") == 0, done.stderr
+        assert "no object found for prompt 'bin'" in done.stderr
+        assert not (generated / "trajectory.json").exists()
