@@ -79,7 +79,8 @@ def tasks(
 @app.command()
 def collect(
     task: str = typer.Argument(..., help="Task name (see `langcompo tasks`)."),
-    demos: int = typer.Option(20, "--demos", "-n", help="Number of successful demonstrations."),
+    demos: int | None = typer.Option(
+        None, "--demos", "-n", help="Number of successful demonstrations (20; with --grid the grid's 3^n)."),
     split: str = typer.Option(
         "train", help="train (boundary-covering layouts) or unseen (uniform, unseen instances)."),
     seed: int = typer.Option(0, help="Seed of the layouts and episodes."),
@@ -87,13 +88,19 @@ def collect(
     overwrite: bool = typer.Option(False, help="Replace an existing file."),
     uniform: bool = typer.Option(
         False, help="Uniform positions even for the train split (held-out scenes of training objects)."),
+    grid: bool = typer.Option(
+        False, help="Every {min, mid, max} combination of the task parameters (NFMP (Grid) training)."),
     instances: Path | None = InstancesOpt,
 ) -> None:
     """Record demonstrations into one HDF5 file (resumable; refuses to overwrite unless asked)."""
     from langcompo.sim.collect import collect as run
+    from langcompo.sim.layout import grid_parameters
+    from langcompo.sim.spec import load_task
 
     checks.instances_file(instances)
-    report = run(task, demos, split, seed, out_path, overwrite, instances, uniform)
+    if demos is None:
+        demos = 3 ** len(grid_parameters(load_task(task))) if grid else 20
+    report = run(task, demos, split, seed, out_path, overwrite, instances, uniform, grid)
     resumed = f", resumed after {report.resumed_from}" if report.resumed_from else ""
     out.print(f"wrote {report.demos} {task} demonstrations to {report.path} "
               f"(dropped: {report.dropped or 'none'}{resumed})")

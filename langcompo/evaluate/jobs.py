@@ -25,8 +25,8 @@ from pathlib import Path
 from langcompo.config import Config, check
 from langcompo.errors import LangcompoError
 from langcompo.evaluate import robustness
-from langcompo.evaluate.data import heldout_path, load_subset, train_path
-from langcompo.evaluate.methods import METHODS, OURS
+from langcompo.evaluate.data import grid_path, grid_size, heldout_path, load_subset, train_path
+from langcompo.evaluate.methods import GRID, METHODS, OURS
 from langcompo.evaluate.metrics import heldout_med, success_episodes
 from langcompo.evaluate.policies import load_policies
 from langcompo.io import read_json, write_json
@@ -119,16 +119,19 @@ class Job:
 
 def manifest(config: SweepConfig) -> list[Job]:
     """Every job of the sweep; ``ours`` comes before ``ours_no_gating`` so the latter reuses its scene
-    model."""
+    model. A grid method (NFMP (Grid)) has one job per task and seed, at the grid's size, and no
+    robustness variants: ``train_sizes`` are sizes of the training pool, which it does not use."""
     methods = [m for m in config.methods if m != "dino_film" or config.dino_path]
+    pooled = [m for m in methods if m not in GRID]
     jobs = []
     for task in config.tasks:
         for seed in config.seeds:
             for size in config.train_sizes:
-                jobs += [Job(task, m, size, seed) for m in methods]
+                jobs += [Job(task, m, size, seed) for m in pooled]
+            jobs += [Job(task, m, grid_size(task), seed) for m in methods if m in GRID]
             for variant in config.variants:
                 if variant != "none":
-                    jobs += [Job(task, m, config.robustness_size, seed, variant) for m in methods]
+                    jobs += [Job(task, m, config.robustness_size, seed, variant) for m in pooled]
     return sorted(
         jobs,
         key=lambda j: (
@@ -181,10 +184,16 @@ def _method_config(job: Job, config: SweepConfig):
     return config_class(job.method)().with_overrides(overrides)
 
 
+def training_pool(job: Job, config: SweepConfig) -> Path:
+    """The dataset whose first ``train_size`` demonstrations a job trains on: the task's grid for a
+    grid method, its corners-first training pool otherwise."""
+    if job.method in GRID:
+        return grid_path(job.task, Path(config.data_dir))
+    return train_path(job.task, config.pool_size, Path(config.data_dir))
+
+
 def _training_data(job: Job, config: SweepConfig) -> Dataset:
-    data = load_subset(
-        train_path(job.task, config.pool_size, Path(config.data_dir)), job.task, job.train_size
-    )
+    data = load_subset(training_pool(job, config), job.task, job.train_size)
     if job.variant == "incomplete_masks":
         return robustness.incomplete_masks(data, config.incomplete_k, seed=job.seed)
     if job.variant == "temporal_warp":

@@ -3,7 +3,7 @@
 ``ours`` and ``ours_no_gating`` train the pipeline (:func:`langcompo.pipeline.train`); the
 baselines come from their own registry (:data:`langcompo.evaluate.baselines.REGISTRY`), in its
 order. The sweep (:mod:`langcompo.evaluate.jobs`), the policies and the report read
-:data:`METHODS`, :data:`OURS` and :data:`METHOD_LABELS` from here.
+:data:`METHODS`, :data:`OURS`, :data:`GRID` and :data:`METHOD_LABELS` from here.
 """
 
 from __future__ import annotations
@@ -15,11 +15,13 @@ from langcompo.evaluate.baselines.registry import REGISTRY as BASELINE_REGISTRY
 
 @dataclass(frozen=True)
 class Method:
-    """One row of Table I: the method's name, its table label, and whether it is ours (a pipeline run)."""
+    """One row of Table I: the method's name, its table label, whether it is ours (a pipeline run),
+    and whether it trains on the grid over the task parameters instead of the training pool."""
 
     name: str
     label: str
     ours: bool
+    grid: bool = False
 
 
 REGISTRY: dict[str, Method] = {}
@@ -36,10 +38,11 @@ def register(method: Method) -> Method:
 register(Method("ours", "Ours", ours=True))
 register(Method("ours_no_gating", "Ours w/o gating", ours=True))
 for _spec in BASELINE_REGISTRY.values():
-    register(Method(_spec.name, _spec.label, ours=False))
+    register(Method(_spec.name, _spec.label, ours=False, grid=_spec.grid))
 
 METHODS: tuple[str, ...] = tuple(REGISTRY)
 OURS: tuple[str, ...] = tuple(m.name for m in REGISTRY.values() if m.ours)
+GRID: tuple[str, ...] = tuple(m.name for m in REGISTRY.values() if m.grid)
 METHOD_LABELS: dict[str, str] = {m.name: m.label for m in REGISTRY.values()}
 
 

@@ -29,8 +29,9 @@ from dataclasses import replace
 from pathlib import Path
 
 from langcompo.errors import LangcompoError
-from langcompo.evaluate.data import heldout_path, train_path
+from langcompo.evaluate.data import grid_path, heldout_path, train_path
 from langcompo.evaluate.jobs import Job, SweepConfig, _job_settings, _model_dir, attempt, failure
+from langcompo.evaluate.methods import GRID
 from langcompo.io import atomic_dir, write_json
 
 TRIES = 3  # attempts of a job whose worker dies; a dead worker is rare, three in a row is a broken node
@@ -120,8 +121,13 @@ def run_remote_job(job: Job, config: SweepConfig, data: dict[str, bytes], models
 
 
 def _task_data(config: SweepConfig, task: str) -> dict[str, bytes]:
+    """The task's datasets the sweep's jobs read: held-out set, training pool and / or grid pool."""
     data_dir = Path(config.data_dir)
-    paths = (train_path(task, config.pool_size, data_dir), heldout_path(task, config.heldout, data_dir))
+    paths = [heldout_path(task, config.heldout, data_dir)]
+    if any(m not in GRID for m in config.methods):
+        paths.append(train_path(task, config.pool_size, data_dir))
+    if any(m in GRID for m in config.methods):
+        paths.append(grid_path(task, data_dir))
     return {p.name: p.read_bytes() for p in paths}
 
 

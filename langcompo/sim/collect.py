@@ -1,9 +1,10 @@
 """``collect`` and ``replay``: recording a dataset of demonstrations and running it back.
 
-Collection draws layouts (boundary-covering for ``train``, uniform for ``unseen``), records each
-with the task's demonstrator, drops and counts failures, and appends to ``<out>.partial`` so an
-interrupted run resumes where it stopped. Extra layouts are drawn beyond ``n`` to replace dropped
-demonstrations.
+Collection draws layouts (boundary-covering for ``train``, uniform for ``unseen``, or the 3^n
+grid over the task parameters with ``grid``), records each with the task's demonstrator, drops and
+counts failures, and appends to ``<out>.partial`` so an interrupted run resumes where it stopped.
+Extra layouts are drawn beyond ``n`` to replace dropped demonstrations; a grid has none to spare,
+so there every layout must succeed.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from langcompo.sim.dataset import Dataset, append_demo, finish, load_dataset, op
 from langcompo.sim.demos import record_mplib, record_scripted
 from langcompo.sim.executor import ExecutorConfig, execute, executor_config
 from langcompo.sim.instance_record import instance_record
-from langcompo.sim.layout import Layout, sample_layouts
+from langcompo.sim.layout import Layout, grid_layouts, grid_parameters, sample_layouts
 from langcompo.sim.objects import InstanceSet, load_instances
 from langcompo.sim.runtime import make_task_env
 from langcompo.sim.spec import TaskSpec, load_task
@@ -38,7 +39,8 @@ class CollectReport:
 
 
 def dataset_header(
-    spec: TaskSpec, instances: InstanceSet, split: str, seed: int, requested: int, uniform: bool
+    spec: TaskSpec, instances: InstanceSet, split: str, seed: int, requested: int, uniform: bool,
+    grid: bool = False,
 ) -> dict[str, Any]:
     """A dataset's root attributes (layout in :mod:`langcompo.sim.dataset`): the task and its digest,
     the instances it is recorded with, how it was drawn, the camera, and a 3-D task's scan."""
@@ -61,6 +63,8 @@ def dataset_header(
             "fov": spec.camera.fov,
         },
     }
+    if grid:  # the NFMP (Grid) pool; older datasets have no such attribute
+        header["layouts"] = "grid"
     if spec.scan is not None:  # 3-D tasks: the scan's cameras and grid, for provenance
         header["scan"] = {
             "cameras": [
@@ -87,10 +91,13 @@ def collect(
     overwrite: bool = False,
     instances_file: Path | None = None,
     uniform: bool = False,
+    grid: bool = False,
 ) -> CollectReport:
     """Record ``n`` demonstrations of ``task`` into the HDF5 file ``out`` (resumable).
 
-    ``uniform`` draws even training-split layouts uniformly (held-out scenes of the training objects).
+    ``uniform`` draws even training-split layouts uniformly (held-out scenes of the training objects);
+    ``grid`` records the 3^n :func:`~langcompo.sim.layout.grid_layouts` (training split, ``n`` the
+    grid's size).
     """
     if n < 1:
         raise LangcompoError("--demos must be at least 1")
@@ -98,9 +105,18 @@ def collect(
         raise LangcompoError(f"--split must be train or unseen, got {split!r}")
     spec = load_task(task)
     instances = load_instances(instances_file or spec.instances_path())
-    header = dataset_header(spec, instances, split, seed, n, uniform)
+    if grid:
+        if split != "train" or uniform:
+            raise LangcompoError("--grid lays out training scenes: use it with --split train, not --uniform")
+        layouts = grid_layouts(spec, instances, seed)
+        if n != len(layouts):
+            n_params = len(grid_parameters(spec))
+            raise LangcompoError(f"the {task} grid has {len(layouts)} layouts (3^{n_params}); "
+                                 f"ask for --demos {len(layouts)}")
+    else:
+        layouts = sample_layouts(spec, instances, n * SPARE_FACTOR, split, seed, uniform=uniform or None)
+    header = dataset_header(spec, instances, split, seed, n, uniform, grid)
     f, done = open_for_writing(Path(out), header, overwrite)
-    layouts = sample_layouts(spec, instances, n * SPARE_FACTOR, split, seed, uniform=uniform or None)
     dropped: Counter[str] = Counter()
     try:
         env, plan_env = _envs(spec, split, instances_file)

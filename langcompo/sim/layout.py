@@ -7,7 +7,9 @@ dataset. For the training split it covers the boundary values of every slot's po
 of training latents cannot reach configurations outside their hull. A slot whose range is a line
 (one axis a single point, like the drawer's opening) instead spreads its first four points evenly
 along the line, ends first: its corners would hold only the two ends. The unseen split draws
-uniformly from the whole range.
+uniformly from the whole range. :func:`grid_layouts` gives the alternative training design of the
+NFMP (Grid) baseline: every combination of {minimum, midpoint, maximum} of the n task parameters
+(each slot coordinate whose range is not a point), 3^n layouts.
 
 A slot with ``z`` or ``yaw`` ranges (the stock tasks: PickCube's goal height, the cubes' turn) is
 designed in those dimensions too for the train split: the corners of its whole (x, y, z/yaw) box
@@ -152,15 +154,7 @@ def sample_layouts(
     """
     boundary_first = split == "train" if uniform is None else not uniform
     rng = np.random.default_rng(seed)
-    pools: list[list[ObjectInstance]] = []
-    for slot in spec.slots:
-        pool = instances.select(slot.categories, split)
-        pool = [i for i in pool if not slot.colors or i.color_name in slot.colors]
-        if not pool:
-            raise TaskError(
-                f"task {spec.name}: no {split} instances of {'/'.join(slot.categories)} in {instances.source}"
-            )
-        pools.append(pool)
+    pools = _pools(spec, instances, split)
     # Per slot an independent design; a different corner order per slot pairs the corners differently.
     designs: list[np.ndarray | None] = []
     lines: dict[int, int] = {}  # slot -> the axis its range varies along, for slots whose range is a line
@@ -177,10 +171,7 @@ def sample_layouts(
         designs.append(d)
     for s, axis in lines.items():
         designs[s] = _line_design(n, rng, axis, [d for d in designs if d is not None])
-    # Training instances: slot s takes digit s of k in the mixed radix of the pool sizes, so the
-    # first prod(sizes) demonstrations hold every combination (cup_stacking: both cups' sizes at
-    # both ends); with one multi-instance slot this is k % len(pool).
-    radix = np.cumprod([1, *[len(p) for p in pools[:-1]]])
+    radix = _radix(pools)
     layouts = []
     for k in range(n):
         placements: list[Placement] = []
@@ -200,6 +191,68 @@ def sample_layouts(
             extra = {name: float(r[0] + v * (r[1] - r[0])) for (name, r), v in zip(slot.extra_ranges, u[2:])}
             placements.append(Placement(inst.id, x, y, **extra))
         distractors = _sample_distractors(spec, instances, split, placements, rng, max_tries)
+        layouts.append(Layout(tuple(placements), tuple(distractors)))
+    return layouts
+
+
+def _pools(spec: TaskSpec, instances: InstanceSet, split: str) -> list[list[ObjectInstance]]:
+    """Per slot, the ``split`` instances of its categories (and colours); ``TaskError`` if one has none."""
+    pools = []
+    for slot in spec.slots:
+        pool = instances.select(slot.categories, split)
+        pool = [i for i in pool if not slot.colors or i.color_name in slot.colors]
+        if not pool:
+            raise TaskError(
+                f"task {spec.name}: no {split} instances of {'/'.join(slot.categories)} in {instances.source}"
+            )
+        pools.append(pool)
+    return pools
+
+
+def _radix(pools: list[list[ObjectInstance]]) -> np.ndarray:
+    """Training instances: slot s takes digit s of k in the mixed radix of the pool sizes, so the
+    first prod(sizes) demonstrations hold every combination (cup_stacking: both cups' sizes at
+    both ends); with one multi-instance slot this is k % len(pool)."""
+    return np.cumprod([1, *[len(p) for p in pools[:-1]]])
+
+
+GRID_LEVELS = (0.0, 0.5, 1.0)  # a grid parameter's range minimum, midpoint and maximum
+
+
+def grid_parameters(spec: TaskSpec) -> list[tuple[str, str]]:
+    """The task parameters a grid spans, as (slot name, coordinate): every x, y (and z / yaw) range
+    of a slot that is not a single point, in slot order (wall_avoidance: both openings' x and the
+    goal's x and y, n = 4)."""
+    return [
+        (slot.name, name)
+        for slot in spec.slots
+        for name, r in (("x", slot.x), ("y", slot.y), *slot.extra_ranges)
+        if r[0] != r[1]
+    ]
+
+
+def grid_layouts(spec: TaskSpec, instances: InstanceSet, seed: int = 0) -> list[Layout]:
+    """The 3^n training layouts of the NFMP (Grid) baseline: every combination of
+    :data:`GRID_LEVELS` of the n :func:`grid_parameters`, the first parameter varying slowest.
+
+    Training instances as :func:`sample_layouts` assigns them (mixed radix over the pools);
+    ``seed`` only places distractors. No collision resampling: the grid points are exact.
+    """
+    pools = _pools(spec, instances, "train")
+    radix = _radix(pools)
+    params = grid_parameters(spec)
+    rng = np.random.default_rng(seed)
+    layouts = []
+    for k, levels in enumerate(itertools.product(GRID_LEVELS, repeat=len(params))):
+        level = dict(zip(params, levels))
+        placements = []
+        for s, slot in enumerate(spec.slots):
+            ranges = {"x": slot.x, "y": slot.y, **dict(slot.extra_ranges)}
+            coords = {c: float(r[0] + level.get((slot.name, c), 0.0) * (r[1] - r[0]))
+                      for c, r in ranges.items()}
+            inst = pools[s][(k // radix[s]) % len(pools[s])]
+            placements.append(Placement(inst.id, **coords))
+        distractors = _sample_distractors(spec, instances, "train", placements, rng, 200)
         layouts.append(Layout(tuple(placements), tuple(distractors)))
     return layouts
 

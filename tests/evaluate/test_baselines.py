@@ -1,5 +1,6 @@
 """The image-conditioned baselines (Sec. V-A): configs, fitting an image-dependent task, checkpoints."""
 
+from dataclasses import replace
 from functools import cache
 
 import numpy as np
@@ -16,9 +17,11 @@ from langcompo.evaluate.baselines import (
     CNNFiLMConfig,
     DiffusionConfig,
     DINOFiLMConfig,
+    NFMPConfig,
     baseline_config,
     train_baseline,
 )
+from langcompo.evaluate.baselines.cnn_film import CNNFiLMNet
 from langcompo.evaluate.baselines.encoders import random_shift
 from langcompo.motion import MotionConfig, MotionModel, TemporalMoE, med_cm, trajectory_poses
 from langcompo.types import Trajectory
@@ -33,6 +36,9 @@ def tiny_config(method: str, dino_path: str = "") -> object:
     """Small, fast configs; enough steps that each method fits the 12 demonstrations below."""
     if method == "cnn_film":
         return baseline_config(method, encoder=TINY_ENCODER, motion=TINY_MOTION, max_steps=250, **COMMON)
+    if method == "nfmp":  # CNN-FiLM's network on the raw scalar t
+        return baseline_config(method, encoder=TINY_ENCODER, motion=replace(TINY_MOTION, num_frequencies=0),
+                               max_steps=250, **COMMON)
     if method == "cnn_cnmp":
         return baseline_config(method, encoder=TINY_ENCODER, hidden=32, num_layers=2, rep_dim=32,
                                num_frequencies=4, max_steps=300, **COMMON)
@@ -110,6 +116,10 @@ def test_defaults_are_pinned():
         100, "squaredcos_cap_v2", 10, 4)
     # epsilon-prediction ignored the image on ball_in_box (config docstring)
     assert dp.prediction_type == "sample"
+    nfmp = baseline_config("nfmp")
+    assert isinstance(nfmp, NFMPConfig) and nfmp.METHOD == "nfmp"
+    assert nfmp.motion == replace(film.motion, num_frequencies=0)  # CNN-FiLM without the encoding of t
+    assert (nfmp.encoder, nfmp.max_steps, nfmp.nll_beta) == (film.encoder, film.max_steps, film.nll_beta)
     dino = baseline_config("dino_film")
     assert isinstance(dino, DINOFiLMConfig) and (dino.dino_path, dino.dino_image_size) == ("", 224)
     assert baseline_config("cnn_film", max_steps=7).max_steps == 7
@@ -120,6 +130,8 @@ def test_defaults_are_pinned():
     [
         ("cnn_film", {"motion": MotionConfig(gating=True)}),
         ("cnn_film", {"max_steps": 0}),
+        ("nfmp", {"motion": MotionConfig(gating=False)}),  # Fourier features of t: not NFMP's field
+        ("nfmp", {"motion": MotionConfig(gating=True, num_frequencies=0)}),
         ("cnn_film", {"lr": 0.0}),
         ("cnn_cnmp", {"max_context": 0}),
         ("cnn_cnmp", {"sigma_floor": 0.0}),
@@ -155,6 +167,17 @@ def test_config_round_trips_through_json_form():
 def test_train_rejects_another_methods_config():
     with pytest.raises(TypeError, match="CNMPConfig"):
         train_baseline("cnn_cnmp", *DATA, tiny_config("cnn_film"))
+    with pytest.raises(TypeError, match="needs a CNNFiLMConfig, got NFMPConfig"):  # a subclass is not it
+        train_baseline("cnn_film", *DATA, tiny_config("nfmp"))
+
+
+def test_nfmp_is_a_field_over_the_raw_time_only():
+    """NFMP (Grid): the CNN-FiLM network whose generator input is t alone ([T, 1], no sin / cos)."""
+    net = _trained("nfmp", "")
+    film = net.net.generator.moe
+    assert isinstance(net.net, CNNFiLMNet) and net.name == "nfmp"
+    assert film.features.shape == (T, 1) and torch.equal(film.features[:, 0], net.net.t)
+    assert film.layers[0].in_features == 1
 
 
 # --- fitting ----------------------------------------------------------------------------------------

@@ -2,8 +2,9 @@
 
 ``cnn_film`` (CNN feature -> FiLM trajectory generator of the proposed method, w/o gating),
 ``cnn_cnmp`` (Conditional Neural Movement Primitives with a CNN), ``diffusion_policy`` (a 1-D
-temporal U-Net diffusion model over the trajectory, DDPM training / DDIM sampling) and
-``dino_film`` (frozen DINO features -> the same FiLM generator). Each trains end-to-end from
+temporal U-Net diffusion model over the trajectory, DDPM training / DDIM sampling), ``nfmp``
+(NFMP (Grid): CNN-FiLM's network over the raw scalar t, trained on the 3^n grid of task
+parameters) and ``dino_film`` (frozen DINO features -> the same FiLM generator). Each trains end-to-end from
 images and demonstrations with :func:`train_baseline` and generates
 :class:`~langcompo.types.Trajectory` objects like the motion model::
 
@@ -24,6 +25,7 @@ from langcompo.evaluate.baselines.config import (
     CNNFiLMConfig,
     DiffusionConfig,
     DINOFiLMConfig,
+    NFMPConfig,
 )
 from langcompo.evaluate.baselines.policy import BaselinePolicy
 from langcompo.evaluate.baselines.registry import (
@@ -47,6 +49,7 @@ __all__ = [
     "CNNFiLMConfig",
     "DINOFiLMConfig",
     "DiffusionConfig",
+    "NFMPConfig",
     "baseline_config",
     "train_baseline",
 ]

@@ -44,7 +44,7 @@ def torch_threads(num_threads: int) -> Iterator[None]:
 
 
 class BaselineNet(nn.Module):
-    """Base of the four baseline networks: state statistics, time grid and the method interface."""
+    """Base of the baseline networks: state statistics, time grid and the method interface."""
 
     def __init__(self, num_steps: int) -> None:
         super().__init__()

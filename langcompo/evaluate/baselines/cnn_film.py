@@ -6,6 +6,11 @@ feature, so the comparison with the proposed method is about the representation 
 feature is already layer-normalised by the encoder, so the module's latent statistics stay the
 identity (mean 0, std 1); the state is normalised by :class:`BaselineNet`, so the module's own
 state statistics stay the identity too. Trained end-to-end with the Gaussian NLL of Eq. (7).
+
+This network is already a neural field over time FiLM-conditioned on a scene encoding, which is
+what the paper's NFMP (Grid) baseline is (NFMP with FiLM in place of its hypernetwork): ``nfmp``
+is :class:`CNNFiLMNet` with an :class:`~langcompo.evaluate.baselines.config.NFMPConfig`, i.e.
+without the Fourier features of t, trained on the grid of task parameters.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Configurations of the four image-conditioned baselines of Sec. V-A (Table I).
+"""Configurations of the five image-conditioned baselines of Sec. V-A (Table I).
 
 One dataclass per method, all deriving :class:`BaselineConfig` (the optimisation settings they
 share); ``METHOD`` names the method a config belongs to, so a checkpoint's config is rebuilt as the
@@ -30,6 +30,10 @@ from langcompo.motion.configuration import MotionConfig
 
 def _film_motion() -> MotionConfig:
     return MotionConfig(gating=False)
+
+
+def _nfmp_motion() -> MotionConfig:
+    return MotionConfig(gating=False, num_frequencies=0)
 
 
 @dataclass
@@ -125,6 +129,29 @@ class CNNFiLMConfig(BaselineConfig):
         super().validate()
         _check_film_motion(self.motion)
         _check_beta(self.nll_beta)
+
+
+@dataclass
+class NFMPConfig(CNNFiLMConfig):
+    """NFMP (Grid): the paper's modified Neural Field Movement Primitive (Tekden et al. 2023).
+
+    A neural field over normalised time, t -> (TCP pose, gripper), whose hidden layers are
+    FiLM-modulated by the scene; the paper replaces NFMP's hypernetwork by FiLM layers and omits
+    the positional encoding of t. That is CNN-FiLM's network (the same CNN encoder and FiLM
+    generator, so the comparison stays one of image-conditioned baselines) with the raw scalar t
+    as the generator's only input (``motion.num_frequencies = 0``); what sets it apart in the
+    table is its training data, the 3^n grid over the task parameters
+    (:func:`~langcompo.sim.layout.grid_layouts`) instead of the corners-first pool.
+    """
+
+    METHOD: ClassVar[str] = "nfmp"
+
+    motion: MotionConfig = field(default_factory=_nfmp_motion)
+
+    def validate(self) -> None:
+        super().validate()
+        check(self.motion.num_frequencies == 0,
+              "NFMP omits the positional encoding of t: motion.num_frequencies must be 0")
 
 
 @dataclass

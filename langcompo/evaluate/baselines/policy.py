@@ -2,7 +2,7 @@
 
 The checkpoint folder is the repo's usual one (``config.json`` with kind ``baseline_<method>``,
 ``weights.safetensors``, ``metrics.json``); the kind names the method, so
-:meth:`BaselinePolicy.load` rebuilds any of the four. DINO-FiLM's frozen backbone is not in the
+:meth:`BaselinePolicy.load` rebuilds any of them. DINO-FiLM's frozen backbone is not in the
 weights: its config holds ``dino_path`` and loading re-reads the backbone from there.
 """
 

@@ -20,6 +20,7 @@ from langcompo.evaluate.baselines.config import (
     CNNFiLMConfig,
     DiffusionConfig,
     DINOFiLMConfig,
+    NFMPConfig,
 )
 from langcompo.evaluate.baselines.diffusion import DiffusionNet
 from langcompo.evaluate.baselines.dino_film import DINOFiLMNet, FrozenBackbone
@@ -27,11 +28,16 @@ from langcompo.evaluate.baselines.dino_film import DINOFiLMNet, FrozenBackbone
 
 @dataclass(frozen=True)
 class BaselineSpec:
-    """A baseline: its config class (whose ``METHOD`` is its name), network builder and table label."""
+    """A baseline: its config class (whose ``METHOD`` is its name), network builder and table label.
+
+    grid: trained on the 3^n grid over the task parameters (one training size, the grid's)
+    instead of the first n demonstrations of the corners-first training pool.
+    """
 
     config: type[BaselineConfig]
     build: Callable[[BaselineConfig, int], BaselineNet]  # (config, T) -> the untrained network
     label: str
+    grid: bool = False
 
     @property
     def name(self) -> str:
@@ -58,6 +64,7 @@ for _spec in (
     BaselineSpec(CNNFiLMConfig, CNNFiLMNet, "CNN-FiLM"),
     BaselineSpec(CNMPConfig, CNMPNet, "CNN-CNMP"),
     BaselineSpec(DiffusionConfig, DiffusionNet, "Diffusion Policy"),
+    BaselineSpec(NFMPConfig, CNNFiLMNet, "NFMP (Grid)", grid=True),  # CNN-FiLM's network on raw t
     BaselineSpec(DINOFiLMConfig, _dino_film, "DINO-FiLM"),
 ):
     register(_spec)

@@ -53,10 +53,10 @@ def train_baseline(
 
     images uint8 [K, H, W, 3] (the task camera, RGB or colorized); tcp_pos [K, T, 3] metres;
     tcp_quat [K, T, 4] (w, x, y, z); gripper [K, T] (+1 open, -1 closed). ``config`` defaults to
-    ``baseline_config(method)`` and must be that method's config class (``TypeError`` otherwise).
+    ``baseline_config(method)`` and must be exactly that method's config class (``TypeError`` otherwise).
     """
     config = config if config is not None else baseline_config(method)
-    if not isinstance(config, config_class(method)):
+    if type(config) is not config_class(method):  # nfmp's config derives cnn_film's: exact class
         raise TypeError(f"{method} needs a {config_class(method).__name__}, got {type(config).__name__}")
     images = np.asarray(images)
     tcp_pos, tcp_quat, gripper = (np.asarray(a, dtype=np.float64) for a in (tcp_pos, tcp_quat, gripper))
