@@ -351,8 +351,9 @@ def shell(
 def evaluate(
     task: str = typer.Argument(..., help="Task name (see `langcompo tasks`)."),
     method: str = typer.Option(
-        "ours", help="ours, ours_no_gating, cnn_film, cnn_cnmp, diffusion_policy, dino_film."),
-    demos: int = typer.Option(20, help="Training demonstrations (the first N of the task's training pool)."),
+        "ours", help="ours, ours_no_gating, cnn_film, cnn_cnmp, diffusion_policy, nfmp, dino_film."),
+    demos: int = typer.Option(
+        20, help="Training demonstrations (the first N of the task's training pool; nfmp: its 3^n grid)."),
     seed: int = typer.Option(0, help="Training seed."),
     episodes: int = typer.Option(20, help="Unseen-instance scenes to execute."),
     heldout: int = typer.Option(10, help="Unseen-instance demonstrations MED is measured on."),
@@ -361,16 +362,22 @@ def evaluate(
     out_dir: Path = typer.Option(Path("runs/evaluate"), "--out", help="Folder of the job (idempotent)."),
 ) -> None:
     """Train one method on one task and measure MED and success on unseen instances."""
-    from langcompo.evaluate.data import ensure_task_data
+    from langcompo.evaluate.data import ensure_grid_data, ensure_task_data, grid_size
     from langcompo.evaluate.jobs import Job, SweepConfig, run_job
+    from langcompo.evaluate.methods import GRID
 
+    gridded = method in GRID
+    if gridded:  # trained on the whole grid over the task parameters, whatever --demos says
+        demos = grid_size(task)
     try:
         config = SweepConfig(name="evaluate", tasks=(task,), methods=(method,), train_sizes=(demos,),
                              seeds=(seed,), episodes=episodes, heldout=heldout, segmenters=tuple(segmenter),
                              dino_path=str(dino or ""), pool=max(50, demos))
     except ValueError as exc:
         raise LangcompoError(str(exc)) from exc
-    ensure_task_data(task, config.pool_size, heldout)
+    ensure_task_data(task, config.pool_size, heldout, pool=not gridded)
+    if gridded:
+        ensure_grid_data(task)
     result = run_job(Job(task, method, demos, seed), config, out_dir)
     for seg, med in result["med_cm"].items():
         ok = result["success"].get(seg)
