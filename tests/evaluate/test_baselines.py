@@ -119,7 +119,7 @@ def test_defaults_are_pinned():
     nfmp = baseline_config("nfmp")
     assert isinstance(nfmp, NFMPConfig) and nfmp.METHOD == "nfmp"
     assert nfmp.motion == replace(film.motion, num_frequencies=0)  # CNN-FiLM without the encoding of t
-    assert (nfmp.encoder, nfmp.max_steps, nfmp.nll_beta) == (film.encoder, film.max_steps, film.nll_beta)
+    assert (nfmp.encoder, nfmp.nll_beta, nfmp.max_steps) == (film.encoder, film.nll_beta, 4000)  # 81 demos
     dino = baseline_config("dino_film")
     assert isinstance(dino, DINOFiLMConfig) and (dino.dino_path, dino.dino_image_size) == ("", 224)
     assert baseline_config("cnn_film", max_steps=7).max_steps == 7

@@ -165,3 +165,33 @@ def test_embedded_numbers_are_measured_again_for_other_segmenter_weights(sweep, 
     assert read_json(folder / "result.json") == jobs.read_json_roundtrip(result)
     monkeypatch.setattr(jobs, "_measure", lambda *a, **k: pytest.fail("measured again with the same weights"))
     assert run_job(job, wanted, tmp_path) == read_json(folder / "result.json")
+
+
+def test_a_grid_method_trains_on_the_grid_pool_and_not_on_the_training_pool(sweep, tmp_path, monkeypatch):
+    """nfmp's job reads ``<task>_grid_s0.h5`` (here a copy of the 3-demonstration pool, the grid's size
+    patched to 3 for CI), at the grid's size; without that file it fails naming it."""
+    import shutil
+
+    from langcompo.evaluate import jobs
+    from langcompo.evaluate.data import grid_path, heldout_path, train_path
+
+    config, _, _ = sweep
+    source, data = Path(config.data_dir), tmp_path / "data"
+    data.mkdir()
+    shutil.copy(heldout_path("ball_in_box", config.heldout, source), data)
+    shutil.copy(train_path("ball_in_box", config.pool, source), data)
+    monkeypatch.setattr(jobs, "grid_size", lambda task: 3)
+    tiny = {"max_steps": 10, "encoder": {"image_size": 32, "channels": [8, 8, 16], "feature_dim": 16}}
+    grid_config = replace(config, methods=("nfmp",), variants=("none",), data_dir=str(data),
+                          baselines={"nfmp": tiny})
+    (job,) = manifest(grid_config)
+    assert job == Job("ball_in_box", "nfmp", 3, 0)
+    with pytest.raises(LangcompoError, match="no dataset at .*ball_in_box_grid_s0.h5"):
+        run_job(job, grid_config, tmp_path / "without")
+    shutil.copy(train_path("ball_in_box", config.pool, source), grid_path("ball_in_box", data))
+    (data / train_path("ball_in_box", config.pool, source).name).unlink()  # the pool is not read
+    result = run_job(job, grid_config, tmp_path / "with")
+    model = tmp_path / "with" / "jobs" / job.key / "model"
+    assert json.loads((model / "metrics.json").read_text())["num_train_demos"] == 3
+    assert json.loads((model / "config.json").read_text())["kind"] == "baseline_nfmp"
+    assert len(result["med_cm"]["rgb"]["per_demo"]) == config.heldout

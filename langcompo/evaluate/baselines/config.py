@@ -142,11 +142,17 @@ class NFMPConfig(CNNFiLMConfig):
     as the generator's only input (``motion.num_frequencies = 0``); what sets it apart in the
     table is its training data, the 3^n grid over the task parameters
     (:func:`~langcompo.sim.layout.grid_layouts`) instead of the corners-first pool.
+
+    max_steps: 4000, not CNN-FiLM's 1500 (sized for 50 demonstrations). On Wall Avoidance's 81-scene
+    grid, seed 0 (``bench/nfmp_grid.py``), 1500 steps left it unable to fit its own training
+    demonstrations (MED 2.07 cm on them, 2.25 cm held out, success 0.00 with 15 of 20 episodes
+    touching a wall); 4000 steps fitted them to 0.51 cm (1.38 cm held out, 2 wall touches).
     """
 
     METHOD: ClassVar[str] = "nfmp"
 
     motion: MotionConfig = field(default_factory=_nfmp_motion)
+    max_steps: int = 4000
 
     def validate(self) -> None:
         super().validate()
