@@ -25,8 +25,8 @@ from pathlib import Path
 from langcompo.config import Config, check
 from langcompo.errors import LangcompoError
 from langcompo.evaluate import robustness
-from langcompo.evaluate.data import heldout_path, load_subset, train_path
-from langcompo.evaluate.methods import METHODS, OURS
+from langcompo.evaluate.data import grid_path, grid_size, heldout_path, load_subset, train_path
+from langcompo.evaluate.methods import GRID, METHODS, OURS
 from langcompo.evaluate.metrics import heldout_med, success_episodes
 from langcompo.evaluate.policies import load_policies
 from langcompo.io import read_json, write_json
@@ -47,6 +47,8 @@ class SweepConfig(Config):
     are adopted instead of rerun (a job measured with more test segmenters counts as the same).
     train_sizes and pool hold for every task, or map each task of the sweep to its own (the paper's
     Low / High sizes differ per task); read them through :meth:`sizes_for` and :meth:`pool_for`.
+    grid_tasks: the tasks a grid method (NFMP) runs on, all of the sweep's when empty (a grid holds
+    3^n demonstrations for n task parameters, so the paper runs NFMP on Wall Avoidance only).
     """
 
     name: str = "sweep"
@@ -69,6 +71,7 @@ class SweepConfig(Config):
     data_dir: str = "data"
     pool: int | dict[str, int] = 50
     reuse: tuple[str, ...] = ()
+    grid_tasks: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         # A manifest's lists (YAML, JSON) become tuples, in a mapping too, so both forms compare and
@@ -82,6 +85,8 @@ class SweepConfig(Config):
     def validate(self) -> None:
         check(len(self.tasks) > 0 and len(self.methods) > 0, "a sweep needs tasks and methods")
         bad = [m for m in self.methods if m not in METHODS]
+        extra = sorted(set(self.grid_tasks) - set(self.tasks))
+        check(not extra, f"grid_tasks {extra} are not among the sweep's tasks")
         check(not bad, f"unknown methods {bad}; known: {list(METHODS)}")
         bad = [v for v in self.variants if v not in robustness.VARIANTS]
         check(not bad, f"unknown variants {bad}; known: {list(robustness.VARIANTS)}")
@@ -154,16 +159,20 @@ class Job:
 
 def manifest(config: SweepConfig) -> list[Job]:
     """Every job of the sweep; ``ours`` comes before ``ours_no_gating`` so the latter reuses its scene
-    model."""
+    model. A grid method (NFMP (Grid)) has one job per task and seed, at the grid's size, and no
+    robustness variants: ``train_sizes`` are sizes of the training pool, which it does not use."""
     methods = [m for m in config.methods if m != "dino_film" or config.dino_path]
+    pooled = [m for m in methods if m not in GRID]
     jobs = []
     for task in config.tasks:
         for seed in config.seeds:
             for size in config.sizes_for(task):
-                jobs += [Job(task, m, size, seed) for m in methods]
+                jobs += [Job(task, m, size, seed) for m in pooled]
+            if task in (config.grid_tasks or config.tasks):
+                jobs += [Job(task, m, grid_size(task), seed) for m in methods if m in GRID]
             for variant in config.variants:
                 if variant != "none":
-                    jobs += [Job(task, m, config.robustness_size, seed, variant) for m in methods]
+                    jobs += [Job(task, m, config.robustness_size, seed, variant) for m in pooled]
     return sorted(
         jobs,
         key=lambda j: (
@@ -219,10 +228,16 @@ def _method_config(job: Job, config: SweepConfig):
     return config_class(job.method)().with_overrides(overrides)
 
 
+def training_pool(job: Job, config: SweepConfig) -> Path:
+    """The dataset whose first ``train_size`` demonstrations a job trains on: the task's grid for a
+    grid method, its corners-first training pool otherwise."""
+    if job.method in GRID:
+        return grid_path(job.task, Path(config.data_dir))
+    return train_path(job.task, config.pool_for(job.task), Path(config.data_dir))
+
+
 def _training_data(job: Job, config: SweepConfig) -> Dataset:
-    data = load_subset(
-        train_path(job.task, config.pool_for(job.task), Path(config.data_dir)), job.task, job.train_size
-    )
+    data = load_subset(training_pool(job, config), job.task, job.train_size)
     if job.variant == "incomplete_masks":
         return robustness.incomplete_masks(data, config.incomplete_k, seed=job.seed)
     if job.variant == "temporal_warp":

@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from langcompo.evaluate.methods import METHOD_LABELS, METHODS
+from langcompo.evaluate.methods import GRID, METHOD_LABELS, METHODS
 from langcompo.evaluate.metrics import mean_std
 from langcompo.evaluate.paper_table1 import PAPER_ROWS, PAPER_SIZES, PAPER_TASK_LABELS, PAPER_TASKS, PaperCell
 from langcompo.io import atomic_path, write_json
@@ -100,7 +100,7 @@ def paper_table(rows: list[dict], config) -> list[str]:
     in_paper = {(r.method, r.regime) for r in PAPER_ROWS}
     last = {r.method: i for i, r in enumerate(PAPER_ROWS)}  # extra rows in the paper's method order
     extra = sorted(((m, regime) for m in config.methods for regime in ("Low", "High")
-                    if (m, regime) not in in_paper
+                    if (m, regime) not in in_paper and m not in GRID
                     and any(PAPER_SIZES[t][regime] in config.sizes_for(t) for t in tasks)),
                    key=lambda mr: (last.get(mr[0], len(PAPER_ROWS)), METHODS.index(mr[0])))
     sizes = ", ".join(f"{PAPER_TASK_LABELS[t]} {PAPER_SIZES[t]['Low']} / {PAPER_SIZES[t]['High']}"

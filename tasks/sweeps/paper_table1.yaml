@@ -5,11 +5,13 @@
 # `--report-only` renders it, with the paper's number beside ours in every cell, and the data
 # efficiency figure of the four tasks, report/paper_data_efficiency.png).
 # Each task's training pool holds its High size. Ours / ours w/o gating run at High too (the paper
-# reports them at Low only: 24 of this manifest's 120 jobs are extra). NFMP (Grid) and DINO-FiLM
-# (no local weights) are not among the methods.
+# reports them at Low only: 24 of this manifest's 123 jobs are extra). NFMP (Grid) trains on the
+# 3^4 = 81 grid of Wall Avoidance's task parameters, on that task only, as in the paper. DINO-FiLM
+# (no local weights) is not among the methods.
 name: paper_table1
 tasks: [wall_avoidance, incline_pick_place, cup_stacking, cube_stacking]
-methods: [ours, ours_no_gating, cnn_film, cnn_cnmp, diffusion_policy]
+methods: [ours, ours_no_gating, cnn_film, cnn_cnmp, diffusion_policy, nfmp]
+grid_tasks: [wall_avoidance]
 train_sizes:
   wall_avoidance: [10, 30]
   incline_pick_place: [20, 50]

@@ -41,7 +41,7 @@ def test_the_papers_table_holds_both_numbers_in_every_cell_and_a_dash_where_ours
     run = CliRunner().invoke(app, ["sweep", str(MANIFEST), "--out", str(tmp_path), "--report-only"])
     assert run.exit_code == 0, run.output
     text = (tmp_path / "report" / "report.md").read_text()
-    assert "Not run yet (112 jobs, listed in results.json)" in text
+    assert "Not run yet (115 jobs, listed in results.json)" in text  # 123 jobs, 8 faked
     start = text.index("## Table I beside the paper's")
     table = text[start:text.index("\n## ", start)]
     rows = {line.split(" | ")[0].lstrip("| "): line.split(" | ")[1:] for line in table.splitlines()

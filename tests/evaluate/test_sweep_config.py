@@ -28,10 +28,11 @@ def _load(tmp_path: Path, text: str) -> SweepConfig:
 def test_the_paper_manifest_runs_each_task_at_its_own_sizes_and_pool():
     config = SweepConfig.load(SWEEPS / "paper_table1.yaml")
     jobs = manifest(config)
-    assert len(jobs) == 4 * 3 * 2 * 5 and len(set(jobs)) == len(jobs)
+    assert len(jobs) == 4 * 3 * 2 * 5 + 3 and len(set(jobs)) == len(jobs)  # + NFMP (Grid): 3 seeds
     for task, sizes in PAPER.items():
         assert config.sizes_for(task) == sizes and config.pool_for(task) == sizes[1]
-        assert {j.train_size for j in jobs if j.task == task} == set(sizes)
+        grid = {81} if task == "wall_avoidance" else set()  # NFMP's 3^4 grid, on Wall Avoidance only
+        assert {j.train_size for j in jobs if j.task == task} == set(sizes) | grid
         settings = _job_settings(next(j for j in jobs if j.task == task), config)
         assert settings["pool"] == sizes[1] and isinstance(settings["pool"], int)
 
@@ -53,7 +54,7 @@ segmenters: [oracle]
 """)
     single = SweepConfig.load(SWEEPS / "paper_table1.yaml")
     jobs = manifest(per_task)
-    assert jobs == [j for j in manifest(single) if j.task == task]
+    assert jobs == [j for j in manifest(single) if j.task == task and j.method != "nfmp"]
     for job in jobs:
         assert _settings_json(job, per_task) == _settings_json(job, single)
 
