@@ -16,7 +16,8 @@ import json
 import os
 import shutil
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
+from concurrent.futures import Future, ThreadPoolExecutor
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
@@ -120,3 +121,50 @@ def load_checkpoint(folder: str | Path, kind: str, version: int) -> tuple[dict[s
     except Exception as exc:  # noqa: BLE001 - safetensors raises several types for corrupt files
         raise CheckpointError(f"corrupted weights in {weights_file}: {exc}") from exc
     return header["config"], state, header.get("meta", {})
+
+
+class BackgroundWriter:
+    """Runs file writers on one worker thread, in the order they were submitted.
+
+    The shell hands a step's panel and video to it so that the result is printed before they are
+    written; every writer still writes atomically (see :func:`atomic_dir`), so a file is either
+    complete or absent. :meth:`flush` waits for everything submitted and raises the first writer's
+    error; :meth:`close` flushes and stops the thread.
+    """
+
+    def __init__(self) -> None:
+        self._pool: ThreadPoolExecutor | None = None
+        self._pending: list[Future] = []
+
+    def submit(self, write: Callable[..., Any], *args: Any, **kwargs: Any) -> None:
+        if self._pool is None:
+            self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="langcompo-writer")
+        self._pending.append(self._pool.submit(write, *args, **kwargs))
+
+    @property
+    def busy(self) -> bool:
+        """True while a submitted writer has not finished."""
+        return any(not f.done() for f in self._pending)
+
+    def check(self) -> None:
+        """Raise the first error of the writers finished so far, without waiting for the others."""
+        done = [f for f in self._pending if f.done()]
+        self._pending = [f for f in self._pending if not f.done()]
+        first = next((f.exception() for f in done if f.exception() is not None), None)
+        if first is not None:
+            raise first
+
+    def flush(self) -> None:
+        pending, self._pending = self._pending, []
+        errors = [f.exception() for f in pending]
+        first = next((e for e in errors if e is not None), None)
+        if first is not None:
+            raise first
+
+    def close(self) -> None:
+        try:
+            self.flush()
+        finally:
+            if self._pool is not None:
+                self._pool.shutdown(wait=True)
+                self._pool = None

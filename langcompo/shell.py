@@ -26,11 +26,13 @@ from rich.console import Console
 
 from langcompo.errors import LangcompoError, print_error
 from langcompo.io import write_json
+from langcompo.pipeline import Generation
 from langcompo.segment.instruction import InstructionError, line_prompts
 from langcompo.trial import (
     PromptSet,
     StepResult,
     TrialSession,
+    VideoConfig,
     load_prompt_set,
     results_table,
     save_trial_script,
@@ -110,10 +112,19 @@ class Shell:
         names = ", ".join(p.instance.replace("_", " ") for p in (*layout.slots, *layout.distractors))
         self.say(f"scene {len(self.session.scenes)} (seed {seed}): {names}")
 
+    def planned(self, row: StepResult, result: Generation) -> None:
+        """The generation's summary, printed before the robot moves: what was found and the panel."""
+        t = result.timings
+        found = ", ".join(p for p, f in zip(row.prompts, row.found) if f)
+        self.say(f"found {found}; trajectory of {len(result.trajectory.t)} steps (segment "
+                 f"{t.get('segment_s', 0.0):.1f} s, search {t.get('search_s', 0.0):.1f} s)  panel "
+                 f"{row.files.get('panel', '-')}")
+
     def execute(self, prompts: list[str]) -> StepResult:
+        self.session.flush(wait=False)  # a failed background write of an earlier step is reported here
         s, k = len(self.session.scenes), len(self.session.scene.steps) + 1
         step_dir = self.out_dir / f"scene_{s:02d}_step_{k:02d}"
-        row = self.session.step(prompts, out_dir=step_dir, video=self.video)
+        row = self.session.step(prompts, out_dir=step_dir, video=self.video, on_plan=self.planned)
         self._write_session()
         if not row.all_found:
             self.error(row.error or "a prompt matched nothing")
@@ -199,9 +210,14 @@ class Shell:
     def loop(self) -> None:
         """Read lines until quit or Ctrl-D; Ctrl-C cancels the line or the running execution."""
         prompt = f"[bold cyan]{self.session.spec.name}>[/] "
+        first = True
         while True:
             try:
-                line = self.console.input(prompt)
+                self.console.print(prompt, end="")
+                if first:  # the one-off costs are paid while the first line is typed
+                    self.session.warm_up()
+                    first = False
+                line = self.console.input()
             except EOFError:
                 self.say("")
                 return
@@ -235,6 +251,39 @@ def _setup_readline(words: list[str], history_file: Path) -> ModuleType | None:
     return readline
 
 
+def open_shell(
+    task: str,
+    model: Path,
+    instances: Path | None = None,
+    seed: int = 0,
+    segmenter: str | None = None,
+    out_dir: Path | None = None,
+    video: bool = True,
+    split: str = "unseen",
+    console: Console | None = None,
+    video_config: VideoConfig | None = None,
+) -> Shell:
+    """The shell's start-up: load the run, make the env (once, for the whole session), reset the
+    first scene. Step files are written in the background (the result is printed first). Raises
+    :class:`LangcompoError` (the session closed) when it cannot start."""
+    from langcompo.pipeline import Run
+
+    run = Run.load(model, task=task)
+    prompt_set = load_prompt_set(task)
+    session = TrialSession(run, segmenter, instances, split, video_config, background=True)
+    try:
+        if out_dir is None:
+            out_dir = Path("runs") / "shell" / time.strftime("%Y%m%d-%H%M%S")
+        out_dir = Path(out_dir)
+        out_dir.mkdir(parents=True, exist_ok=True)
+        shell = Shell(session, prompt_set, Path(model), out_dir, seed, console or Console(), video)
+        shell.reset(seed)
+    except LangcompoError:
+        session.close()
+        raise
+    return shell
+
+
 def shell_command(
     task: str,
     model: Path,
@@ -254,30 +303,18 @@ def shell_command(
     ``runs/shell/<time>``). Returns 0, or 2 after a one-line error when the session cannot start
     (missing model, a model of another task, unknown segmenter).
     """
-
-    from langcompo.pipeline import Run
     from langcompo.sim.objects import load_instances
 
     console = console or Console()
-    session = None
     try:
-        run = Run.load(model, task=task)
-        prompt_set = load_prompt_set(task)
-        session = TrialSession(run, segmenter, instances, split)
-        if out_dir is None:
-            out_dir = Path("runs") / "shell" / time.strftime("%Y%m%d-%H%M%S")
-        out_dir = Path(out_dir)
-        out_dir.mkdir(parents=True, exist_ok=True)
-        ids = list(load_instances(instances or run.spec.instances_path()).instances)
-        shell = Shell(session, prompt_set, Path(model), out_dir, seed, console, video)
-        shell.reset(seed)
+        shell = open_shell(task, model, instances, seed, segmenter, out_dir, video, split, console)
     except LangcompoError as exc:
         print_error(exc)
-        if session is not None:
-            session.close()
         return 2
+    session, run = shell.session, shell.session.run
+    ids = list(load_instances(instances or run.spec.instances_path()).instances)
     history = history_file or default_history_file()
-    readline = _setup_readline(completion_words(prompt_set, ids), history)
+    readline = _setup_readline(completion_words(shell.prompt_set, ids), history)
     console.print(f"{task}: {run.spec.description} Type prompts ({', '.join(run.spec.slot_names)}), or "
                   f"help.", highlight=False)
     try:

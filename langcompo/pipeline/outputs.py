@@ -116,7 +116,7 @@ def write_scan_figure(path: Path, rows: list[tuple[str, Any, np.ndarray]], spec:
     return write_mesh_figure(path, meshes, bounds)
 
 
-def write_video(path: Path, frames: list[np.ndarray], fps: int = 30) -> None:
+def write_video(path: Path, frames: list[np.ndarray], fps: float = 30) -> None:
     """Write rollout frames as an H.264 mp4, atomically."""
     import imageio.v2 as imageio
 

@@ -98,6 +98,8 @@ class Episode:
     image: np.ndarray | None = None  # uint8 [H, W, 3], the image planned from
     frames: list[np.ndarray] = field(default_factory=list)
     tcp_pos: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # [S, 3] positions gone through
+    plan_seconds: float = 0.0  # of ``seconds``: observation to generation (segment, search, generate)
+    render_seconds: float = 0.0  # of ``seconds``: rendering video frames during the execution
 
     def row(self) -> dict[str, Any]:
         """The episode's row of a report: seed, success, seconds, the env's info, and not_found if set."""
@@ -157,12 +159,16 @@ def run_episode(
     seed: int = 0,
     judge: Callable[[Any, Any], bool] | None = None,
     record_video: bool = False,
+    frame_stride: int = 1,
+    on_plan: Callable[[Generation], None] | None = None,
 ) -> Episode:
     """Plan from ``obs`` (the env's current scene), execute on ``env`` and judge the episode.
 
     A prompt that matches nothing ends the episode unexecuted, a failure with ``not_found`` set.
     ``judge(env, executed)`` decides success (default: the task's own ``evaluate()``). Ctrl-C
-    during execution raises :class:`ExecutionInterrupted`.
+    during execution raises :class:`ExecutionInterrupted`. ``on_plan(generation)`` is called
+    between planning and execution (the shell prints the generation's summary there);
+    ``frame_stride``: with ``record_video``, one frame every so many control steps.
     """
     from langcompo.sim.executor import execute, executor_config
 
@@ -173,14 +179,19 @@ def run_episode(
     except PromptNotFoundError as exc:
         return Episode(seed, list(obs.prompts), False, time.perf_counter() - t0, not_found=str(exc),
                        image=obs.image)
+    planned = time.perf_counter() - t0
+    if on_plan is not None:
+        on_plan(result)
     pos, quat, grip = result.poses()
     try:
-        done = execute(env, pos, quat, grip, executor_config(spec), record_video=record_video)
+        done = execute(env, pos, quat, grip, executor_config(spec), record_video=record_video,
+                       frame_stride=frame_stride)
     except KeyboardInterrupt as exc:
         raise ExecutionInterrupted() from exc
     success = bool(done.success) if judge is None else bool(judge(env, done))
     return Episode(seed, list(obs.prompts), success, time.perf_counter() - t0, info=done.info, result=result,
-                   image=obs.image, frames=done.frames, tcp_pos=done.tcp_pos)
+                   image=obs.image, frames=done.frames, tcp_pos=done.tcp_pos, plan_seconds=planned,
+                   render_seconds=done.render_seconds)
 
 
 def reset_episode(

@@ -9,6 +9,7 @@ own success test is read.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -56,6 +57,7 @@ class ExecutionResult:
     steps: int = 0
     frames: list[np.ndarray] = field(default_factory=list)
     tcp_pos: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    render_seconds: float = 0.0  # of the execution's seconds, those spent rendering video frames
 
 
 def gripper_state(g: np.ndarray) -> np.ndarray:
@@ -94,24 +96,32 @@ def execute(
     gripper: np.ndarray,
     config: ExecutorConfig | None = None,
     record_video: bool = False,
+    frame_stride: int = 1,
 ) -> ExecutionResult:
     """Run a trajectory (pos [T, 3], quat [T, 4], gripper [T]) on a reset env; return its success.
 
     ``env`` must use ``control_mode="pd_ee_pose"``. With ``record_video`` the human render camera's
-    frames are returned for an mp4.
+    frames are returned for an mp4, one every ``frame_stride`` control steps (on lavapipe a frame
+    costs about ten control steps, so the stride sets the video's cost). Rendering never touches the
+    physics: the executed motion is the same with and without video.
     """
+    if frame_stride < 1:
+        raise ValueError(f"frame_stride must be >= 1, got {frame_stride}")
     config = config or ExecutorConfig()
     frames: list[np.ndarray] = []
     tcp: list[np.ndarray] = []
     steps = 0
+    render_seconds = 0.0
 
     def step(action: np.ndarray) -> None:
-        nonlocal steps
+        nonlocal steps, render_seconds
         env.step(action)
         steps += 1
         tcp.append(env.unwrapped.agent.tcp.pose.p[0].cpu().numpy().copy())
-        if record_video:
+        if record_video and (steps - 1) % frame_stride == 0:
+            began = time.perf_counter()
             frames.append(env.render()[0].cpu().numpy().astype(np.uint8))
+            render_seconds += time.perf_counter() - began
 
     last = None
     for seg in split_at_gripper_edges(pos, quat, gripper):
@@ -131,4 +141,4 @@ def execute(
         for k, v in env.unwrapped.evaluate().items()
         if isinstance(v, torch.Tensor) and v.dtype == torch.bool
     }
-    return ExecutionResult(bool(info["success"]), info, steps, frames, np.asarray(tcp))
+    return ExecutionResult(bool(info["success"]), info, steps, frames, np.asarray(tcp), render_seconds)

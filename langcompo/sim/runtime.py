@@ -56,15 +56,20 @@ def make_env(env_id: str, control_mode: str = "pd_ee_pose", **kwargs):
 
 
 def make_task_env(
-    spec, split: str = "train", instances_file: str | Path | None = None, control_mode: str = "pd_ee_pose"
+    spec, split: str = "train", instances_file: str | Path | None = None, control_mode: str = "pd_ee_pose",
+    render_size: int | None = None,
 ):
     """The env of a task spec. Our tasks take the instance split (and a user's instance file);
-    ManiSkill's stock tasks build their own objects; a task given by its spec alone names it."""
+    ManiSkill's stock tasks build their own objects; a task given by its spec alone names it.
+    ``render_size``: the square video camera's pixels (default: the env's own); the scene camera
+    that perception sees is the spec's either way."""
     from langcompo.sim.spec import TABLETOP_ENV
 
     kwargs: dict = {}
+    if render_size is not None:
+        kwargs["human_render_camera_configs"] = {"width": render_size, "height": render_size}
     if spec.demonstrator != "mplib":
-        kwargs = {"split": split, **({"instances_file": str(instances_file)} if instances_file else {})}
+        kwargs.update(split=split, **({"instances_file": str(instances_file)} if instances_file else {}))
     if spec.env_id == TABLETOP_ENV:
         kwargs["task"] = spec.name
     return make_env(spec.env_id, control_mode, **kwargs)

@@ -60,7 +60,7 @@ from langcompo.trial.script import (
     parse_trial_script,
     save_trial_script,
 )
-from langcompo.trial.session import SceneRecord, StepResult, TrialSession, step_seed
+from langcompo.trial.session import SceneRecord, StepResult, TrialSession, VideoConfig, step_seed
 
 __all__ = [
     "PROMPTS_DIR",
@@ -74,6 +74,7 @@ __all__ = [
     "StepScript",
     "TrialScript",
     "TrialSession",
+    "VideoConfig",
     "half_extent",
     "layout_objects",
     "load_prompt_set",

@@ -3,16 +3,22 @@
 
 from __future__ import annotations
 
+import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import torch
 
+from langcompo.config import Config, check
 from langcompo.errors import LangcompoError
+from langcompo.io import BackgroundWriter
 from langcompo.pipeline import (
     ExecutionInterrupted,
+    Generation,
     Observation,
     Run,
     RunPlanner,
@@ -36,6 +42,33 @@ def step_seed(scene_seed: int, index: int) -> int:
 
 
 @dataclass
+class VideoConfig(Config):
+    """What a step's rollout.mp4 costs: the session's video camera and frames.
+
+    With lavapipe a 384 px frame of the Panda costs about ten control steps (its visual meshes
+    hold 135k triangles). One frame every ``frame_stride`` steps at ``size`` px, with the robot's
+    render meshes clustered on a ``robot_cell`` grid (metres; 0 keeps the full meshes, see
+    :mod:`langcompo.sim.lowpoly`), keeps the step interactive; the mp4 is written at
+    ``30 / frame_stride`` fps so it plays at the same speed. ``frame_stride=1, size=384,
+    robot_cell=0`` is what ``langcompo execute --video`` records. None of it touches the physics or
+    the scene camera.
+    """
+
+    frame_stride: int = 3
+    size: int = 256
+    robot_cell: float = 0.01
+
+    def validate(self) -> None:
+        check(self.frame_stride >= 1, "video frame_stride must be >= 1")
+        check(16 <= self.size <= 2048, "video size must be in [16, 2048] px")
+        check(0.0 <= self.robot_cell <= 0.05, "video robot_cell must be in [0, 0.05] m")
+
+    @property
+    def fps(self) -> float:
+        return 30.0 / self.frame_stride
+
+
+@dataclass
 class StepResult:
     """One executed (or refused) step of a scene."""
 
@@ -51,6 +84,7 @@ class StepResult:
     poses_before: dict[str, list[float]] = field(default_factory=dict)  # instance id -> [x, y, z]
     poses_after: dict[str, list[float]] = field(default_factory=dict)
     files: dict[str, str] = field(default_factory=dict)
+    timings: dict[str, float] = field(default_factory=dict)  # plan_s, execute_s, render_s of ``seconds``
 
     @property
     def all_found(self) -> bool:
@@ -91,12 +125,14 @@ class TrialSession:
 
     The env is made once; :meth:`reset` rebuilds its scene; :meth:`step` observes the *current*
     scene (the objects where the previous step left them), segments it with the step's prompts,
-    generates (Algorithm 1 search, then the temporal MoE) and executes.
+    generates (Algorithm 1 search, then the temporal MoE) and executes. With ``background`` the
+    step's files (panel, video) are written on a worker thread while the robot moves and after the
+    step returns (:meth:`flush` waits for them; :meth:`close` too).
     """
 
     def __init__(
         self, run: Run, segmenter: str | None = None, instances_file: str | Path | None = None,
-        split: str = "unseen"
+        split: str = "unseen", video: VideoConfig | None = None, background: bool = False,
     ) -> None:
         if run.config.perception != "segmenter":
             raise LangcompoError(f"{run.folder} was trained on rgb images with dataset masks; prompted "
@@ -113,7 +149,10 @@ class TrialSession:
         self.place = next(k for k, s in enumerate(self.spec.slots) if s.role == "place")
         self._segmenters: dict[str, Any] = {}
         self.segmenter_name = self.set_segmenter(segmenter or run.config.segmenter)
-        self.env: Any = None
+        self._env: Any = None
+        self._warming: threading.Thread | None = None
+        self.video = video or VideoConfig()
+        self.writer = BackgroundWriter() if background else None
         self.scenes: list[SceneRecord] = []
         self.last_masks: tuple[list[str], np.ndarray] | None = None  # prompts and bool [N, H, W]
 
@@ -140,6 +179,37 @@ class TrialSession:
 
     # -- scene -----------------------------------------------------------------------------------
     @property
+    def env(self) -> Any:
+        """The live env (made by the first :meth:`reset`); waits for a running :meth:`warm_up`."""
+        if self._warming is not None:
+            self._warming.join()
+            self._warming = None
+        return self._env
+
+    def warm_up(self) -> None:
+        """Pay the process's one-off costs on a thread while the user types the first line.
+
+        SAPIEN computes its BRDF lookup table at a process's first picture (20 s on lavapipe with
+        2 loaded cores, whatever the camera), and torch imports its compiler stack at the first
+        optimizer the search builds (5 s). The thread takes one scene picture and builds a
+        throwaway optimizer; every use of :attr:`env` waits for it, so nothing else touches the
+        renderer meanwhile. The scene, the models and every seed are left as they were.
+        """
+        from langcompo.sim.envs import capture_scene
+
+        env = self.env  # made by reset(); joins an earlier warm-up
+
+        def work() -> None:
+            try:
+                capture_scene(env)
+                torch.optim.Adam([torch.zeros(1, requires_grad=True)])
+            except Exception:  # noqa: BLE001 - the step that needs them raises the same error itself
+                pass
+
+        self._warming = threading.Thread(target=work, name="langcompo-warm-up", daemon=True)
+        self._warming.start()
+
+    @property
     def scene(self) -> SceneRecord:
         if not self.scenes:
             raise LangcompoError("no scene yet: reset one first")
@@ -149,13 +219,17 @@ class TrialSession:
         """Build a new scene from ``objects`` (drawn positions from ``seed``) and start recording it."""
         layout = scene_layout(self.spec, self.instances, objects, seed, self.split)
         if self.env is None:
-            env = make_task_env(self.spec, self.split, self.instances_file)
+            env = make_task_env(self.spec, self.split, self.instances_file, render_size=self.video.size)
             if not hasattr(env.unwrapped, "placement_success"):
                 env.close()
                 raise LangcompoError(f"task {self.spec.name} has no multi-object scenes (it is a stock "
                                      f"ManiSkill task)")
-            self.env = env
+            self._env = env
         self.env.reset(seed=seed, options={"layout": layout, "reconfigure": True})
+        if self.video.robot_cell > 0:  # the rebuilt robot's render meshes, for cheaper video frames
+            from langcompo.sim.lowpoly import simplify_robot_visuals
+
+            simplify_robot_visuals(self.env, self.video.robot_cell)
         self.scenes.append(SceneRecord(seed, layout))
         self.last_masks = None
         return layout
@@ -200,13 +274,16 @@ class TrialSession:
         return pairs
 
     def step(self, prompts: list[str], segmenter: str | None = None, out_dir: Path | None = None,
-             video: bool = False) -> StepResult:
+             video: bool = False,
+             on_plan: Callable[[StepResult, Generation], None] | None = None) -> StepResult:
         """Segment the current scene, generate and execute; the scene carries on from here.
 
         A prompt that matches nothing is answered (``found`` False, ``error`` set) without moving
         the robot. With ``out_dir`` the generation's files (panel.png, trajectory, masks) and, with
-        ``video``, ``rollout.mp4`` are written there. Ctrl-C (KeyboardInterrupt) during execution
-        marks the scene interrupted and propagates.
+        ``video``, ``rollout.mp4`` are written there. ``on_plan(row, generation)`` is called once
+        the trajectory is generated and before the robot moves (``row.files`` already names the
+        panel). Ctrl-C (KeyboardInterrupt) during execution marks the scene interrupted and
+        propagates.
         """
         if len(prompts) != len(self.spec.slots):
             raise LangcompoError(
@@ -227,11 +304,22 @@ class TrialSession:
                          poses_before=before)
         placed_before = self._placed(prompts)
         obs = Observation(image, seg, prompts, oracle_resolver(self.env))
+
+        def planned(result: Generation) -> None:
+            if out_dir is not None:
+                self._write(write_generation, out_dir, result, self.spec, image, prompts)
+                row.files = {"panel": str(Path(out_dir) / "panel.png"),
+                             "trajectory": str(Path(out_dir) / "trajectory.json")}
+            if on_plan is not None:
+                on_plan(row, result)
+
+        record = video and out_dir is not None
         try:
             episode = run_episode(self.env, self.spec,
                                   RunPlanner(self.run, name, _Fixed(seg_result)), obs, seed,
                                   judge=lambda env, done: bool(self._placed(prompts) - placed_before),
-                                  record_video=video and out_dir is not None)
+                                  record_video=record, frame_stride=self.video.frame_stride,
+                                  on_plan=planned)
         except ExecutionInterrupted:
             scene.interrupted = True
             raise
@@ -240,16 +328,29 @@ class TrialSession:
             row.error = f"no object found for prompt {missing} in the scene"
         else:
             row.success = episode.success
-            if out_dir is not None:
-                files = write_generation(out_dir, episode.result, self.spec, image, prompts)
-                row.files = {"panel": str(files["panel.png"]), "trajectory": str(files["trajectory.json"])}
-                if video:
-                    write_video(Path(out_dir) / "rollout.mp4", episode.frames)
-                    row.files["video"] = str(Path(out_dir) / "rollout.mp4")
+            if record:
+                path = Path(out_dir) / "rollout.mp4"
+                self._write(write_video, path, episode.frames, fps=self.video.fps)
+                row.files["video"] = str(path)
         row.poses_after = self.object_poses()
         row.seconds = time.perf_counter() - t0
+        row.timings = {"plan_s": episode.plan_seconds, "execute_s": episode.seconds - episode.plan_seconds,
+                       "render_s": episode.render_seconds}
         scene.steps.append(row)
         return row
+
+    def _write(self, write: Callable[..., Any], *args: Any, **kwargs: Any) -> None:
+        """Run a file writer now, or on the background thread."""
+        if self.writer is None:
+            write(*args, **kwargs)
+        else:
+            self.writer.submit(write, *args, **kwargs)
+
+    def flush(self, wait: bool = True) -> None:
+        """Wait until every file of the steps so far is written and raise a writer's error; with
+        ``wait`` False only raise the error of one already finished."""
+        if self.writer is not None:
+            self.writer.flush() if wait else self.writer.check()
 
     def script(self, model: str | None = None) -> TrialScript:
         """The session so far as a trial script: each scene with its explicit layout and its steps."""
@@ -268,6 +369,11 @@ class TrialSession:
         return TrialScript(self.spec.name, scenes, model, default, scenes[0].seed, self.split)
 
     def close(self) -> None:
-        if self.env is not None:
-            self.env.close()
-            self.env: Any = None
+        """Write what is still pending and close the env."""
+        try:
+            if self.writer is not None:
+                self.writer.close()
+        finally:
+            if self.env is not None:
+                self.env.close()
+                self._env = None
