@@ -94,7 +94,7 @@ def main() -> None:
         began = time.perf_counter()
         shell = open_shell("ball_in_box", args.model, seed=args.seed, out_dir=Path(tmp), console=console)
         startup = time.perf_counter() - began
-        shell.session.warm_up()  # as the shell's loop does at its first prompt; the first line is typed at once
+        shell.session.warm_up()  # as the loop does at its first prompt; the first line follows at once
         try:
             runs = {}
             for video in (True, False):
