@@ -65,7 +65,7 @@ def type_line(shell: Shell, stream: StampedStream, line: str) -> dict:
     row = shell.session.scene.steps[-1]
     summary = first_after(stream, began, "found ")
     result = first_after(stream, began, "success in") or first_after(stream, began, "failure in")
-    return {"line": line, "success": row.success, "found": row.found,
+    return {"line": line, "success": row.success, "found": row.found, "began": began,
             "summary_s": None if summary is None else summary - began,
             "result_s": (result if result is not None else ended) - began,
             "files_after_s": flushed - ended,
@@ -94,7 +94,9 @@ def main() -> None:
         began = time.perf_counter()
         shell = open_shell("ball_in_box", args.model, seed=args.seed, out_dir=Path(tmp), console=console)
         startup = time.perf_counter() - began
-        shell.session.warm_up()  # as the loop does at its first prompt; the first line follows at once
+        typed = time.perf_counter() - stream.mark
+        # as the loop does at its first prompt; the first line follows at once (the worst case)
+        shell.session.warm_up()
         try:
             runs = {}
             for video in (True, False):
@@ -116,6 +118,8 @@ def main() -> None:
     }
     for name, rows in runs.items():
         rest = rows[1:] if name == "video" else rows  # the video run's first step is the shell's first
+        if name == "video":  # from the first prompt shown, the one-off warm-up included
+            rows[0]["result_from_prompt_s"] = rows[0]["result_s"] + rows[0]["began"] - typed
         out[name] = {"first_step": rows[0] if name == "video" else None,
                      **{key: stats(rest, key) for key in ("summary_s", "summary_after_plan_s", "result_s",
                                                           "files_after_s", "plan_s",
@@ -123,7 +127,8 @@ def main() -> None:
                      "steps": rows}
     print(f"start-up {startup:.1f} s; load average {load_before[0]:.2f} -> {os.getloadavg()[0]:.2f}")
     first = out["video"]["first_step"]
-    print(f"first step (one-off costs): summary {first['summary_s']:.1f} s, result {first['result_s']:.1f} s")
+    print(f"first step (one-off costs): summary {first['summary_s']:.1f} s, result {first['result_s']:.1f} "
+          f"s; {first['result_from_prompt_s']:.1f} s from the first prompt shown (the warm-up included)")
     for name in runs:
         r = out[name]
         print(f"{name:>8}: summary median {r['summary_s']['median']:.2f} s "

@@ -5,8 +5,11 @@ scene with several instances per category (the task's prompt set, ``prompts/<tas
 which) stays open; the user types one prompt per object slot ("red ball, blue box"); each line is
 segmented against the *current* camera image, turned into latents by the search of Algorithm 1,
 into a trajectory by the temporal MoE (Sec. IV-D) and executed, and the scene carries on from where
-the execution left it. It is a :class:`~langcompo.trial.TrialSession` driven line by line, so
-``save FILE`` writes exactly the trial script that ``langcompo trial`` replays.
+the execution left it. The generation's summary (objects found, panel path) is printed before the
+robot moves and the result after it; the step's panel and video are written on a background thread
+(``python -m bench.shell`` times each part). It is a :class:`~langcompo.trial.TrialSession`
+driven line by line, so ``save FILE`` writes exactly the trial script that ``langcompo trial``
+replays.
 
 Commands: ``reset [seed]``, ``scene``, ``segmenter NAME``, ``history``, ``save FILE``, ``help``,
 ``quit``. Line editing, Tab completion (commands, the prompt set, the vocabulary, instance names)

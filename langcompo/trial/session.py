@@ -307,7 +307,6 @@ class TrialSession:
 
         def planned(result: Generation) -> None:
             if out_dir is not None:
-                self._write(write_generation, out_dir, result, self.spec, image, prompts)
                 row.files = {"panel": str(Path(out_dir) / "panel.png"),
                              "trajectory": str(Path(out_dir) / "trajectory.json")}
             if on_plan is not None:
@@ -328,6 +327,10 @@ class TrialSession:
             row.error = f"no object found for prompt {missing} in the scene"
         else:
             row.success = episode.success
+            # written once the robot has stopped: drawn during the execution, the panel's 1.5 s of
+            # matplotlib hold the interpreter that steps the simulation (measured by bench.shell)
+            if out_dir is not None:
+                self._write(write_generation, out_dir, episode.result, self.spec, image, prompts)
             if record:
                 path = Path(out_dir) / "rollout.mp4"
                 self._write(write_video, path, episode.frames, fps=self.video.fps)
