@@ -123,7 +123,7 @@ def main() -> None:
         out[name] = {"first_step": rows[0] if name == "video" else None,
                      **{key: stats(rest, key) for key in ("summary_s", "summary_after_plan_s", "result_s",
                                                           "files_after_s", "plan_s",
-                                                          "execute_s", "render_s")},
+                                                          "execute_s", "frames_s")},
                      "steps": rows}
     print(f"start-up {startup:.1f} s; load average {load_before[0]:.2f} -> {os.getloadavg()[0]:.2f}")
     first = out["video"]["first_step"]
@@ -135,7 +135,7 @@ def main() -> None:
               f"(max {r['summary_s']['max']:.2f}), "
               f"result median {r['result_s']['median']:.2f} s (max {r['result_s']['max']:.2f}), files after "
               f"{r['files_after_s']['median']:.2f} s; plan {r['plan_s']['median']:.2f} s, execute "
-              f"{r['execute_s']['median']:.2f} s of which render {r['render_s']['median']:.2f} s")
+              f"{r['execute_s']['median']:.2f} s of which video frames {r['frames_s']['median']:.2f} s")
     args.out.parent.mkdir(parents=True, exist_ok=True)
     write_json(args.out, out)
 

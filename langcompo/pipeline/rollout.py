@@ -161,6 +161,7 @@ def run_episode(
     record_video: bool = False,
     frame_stride: int = 1,
     on_plan: Callable[[Generation], None] | None = None,
+    capture: Callable[[Any], Any] | None = None,
 ) -> Episode:
     """Plan from ``obs`` (the env's current scene), execute on ``env`` and judge the episode.
 
@@ -168,7 +169,8 @@ def run_episode(
     ``judge(env, executed)`` decides success (default: the task's own ``evaluate()``). Ctrl-C
     during execution raises :class:`ExecutionInterrupted`. ``on_plan(generation)`` is called
     between planning and execution (the shell prints the generation's summary there);
-    ``frame_stride``: with ``record_video``, one frame every so many control steps.
+    ``frame_stride``: with ``record_video``, one frame every so many control steps; ``capture(env)``
+    takes the place of each frame (see :func:`~langcompo.sim.executor.execute`).
     """
     from langcompo.sim.executor import execute, executor_config
 
@@ -185,7 +187,7 @@ def run_episode(
     pos, quat, grip = result.poses()
     try:
         done = execute(env, pos, quat, grip, executor_config(spec), record_video=record_video,
-                       frame_stride=frame_stride)
+                       frame_stride=frame_stride, capture=capture)
     except KeyboardInterrupt as exc:
         raise ExecutionInterrupted() from exc
     success = bool(done.success) if judge is None else bool(judge(env, done))

@@ -10,7 +10,9 @@ own success test is read.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import torch
@@ -55,7 +57,7 @@ class ExecutionResult:
     success: bool
     info: dict[str, bool] = field(default_factory=dict)
     steps: int = 0
-    frames: list[np.ndarray] = field(default_factory=list)
+    frames: list[Any] = field(default_factory=list)  # uint8 [H, W, 3] images, or what ``capture`` returned
     tcp_pos: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     render_seconds: float = 0.0  # of the execution's seconds, those spent rendering video frames
 
@@ -97,13 +99,15 @@ def execute(
     config: ExecutorConfig | None = None,
     record_video: bool = False,
     frame_stride: int = 1,
+    capture: Callable[[Any], Any] | None = None,
 ) -> ExecutionResult:
     """Run a trajectory (pos [T, 3], quat [T, 4], gripper [T]) on a reset env; return its success.
 
     ``env`` must use ``control_mode="pd_ee_pose"``. With ``record_video`` the human render camera's
     frames are returned for an mp4, one every ``frame_stride`` control steps (on lavapipe a frame
     costs about ten control steps, so the stride sets the video's cost). Rendering never touches the
-    physics: the executed motion is the same with and without video.
+    physics: the executed motion is the same with and without video. ``capture(env)``, if given,
+    takes the frame's place (the shell keeps the simulation state and renders it later).
     """
     if frame_stride < 1:
         raise ValueError(f"frame_stride must be >= 1, got {frame_stride}")
@@ -118,9 +122,10 @@ def execute(
         env.step(action)
         steps += 1
         tcp.append(env.unwrapped.agent.tcp.pose.p[0].cpu().numpy().copy())
-        if record_video and (steps - 1) % frame_stride == 0:
+        if (record_video or capture is not None) and (steps - 1) % frame_stride == 0:
             began = time.perf_counter()
-            frames.append(env.render()[0].cpu().numpy().astype(np.uint8))
+            frame = capture(env) if capture is not None else env.render()[0].cpu().numpy().astype(np.uint8)
+            frames.append(frame)
             render_seconds += time.perf_counter() - began
 
     last = None

@@ -34,6 +34,7 @@ from langcompo.sim.objects import load_instances
 from langcompo.sim.runtime import make_task_env
 from langcompo.sim.spec import TaskSpec
 from langcompo.trial.script import SceneScript, StepScript, TrialScript
+from langcompo.trial.video import ReplayRenderer, sim_state
 
 
 def step_seed(scene_seed: int, index: int) -> int:
@@ -84,7 +85,8 @@ class StepResult:
     poses_before: dict[str, list[float]] = field(default_factory=dict)  # instance id -> [x, y, z]
     poses_after: dict[str, list[float]] = field(default_factory=dict)
     files: dict[str, str] = field(default_factory=dict)
-    timings: dict[str, float] = field(default_factory=dict)  # plan_s, execute_s, render_s of ``seconds``
+    # of ``seconds``: plan_s, execute_s and, within it, frames_s (video frames rendered or their states kept)
+    timings: dict[str, float] = field(default_factory=dict)
 
     @property
     def all_found(self) -> bool:
@@ -126,8 +128,9 @@ class TrialSession:
     The env is made once; :meth:`reset` rebuilds its scene; :meth:`step` observes the *current*
     scene (the objects where the previous step left them), segments it with the step's prompts,
     generates (Algorithm 1 search, then the temporal MoE) and executes. With ``background`` the
-    step's files (panel, video) are written on a worker thread while the robot moves and after the
-    step returns (:meth:`flush` waits for them; :meth:`close` too).
+    step's files (panel, video) are written on a worker thread after the step returns, the video
+    rendered there from the states recorded during the execution, on a second env of the scene
+    (:mod:`langcompo.trial.video`); :meth:`flush` waits for them, :meth:`close` too.
     """
 
     def __init__(
@@ -153,6 +156,9 @@ class TrialSession:
         self._warming: threading.Thread | None = None
         self.video = video or VideoConfig()
         self.writer = BackgroundWriter() if background else None
+        # with a background writer, videos are rendered after the result on a second env
+        self.renderer = ReplayRenderer(self.spec, split, instances_file, self.video.size,
+                                       self.video.robot_cell) if background else None
         self.scenes: list[SceneRecord] = []
         self.last_masks: tuple[list[str], np.ndarray] | None = None  # prompts and bool [N, H, W]
 
@@ -191,18 +197,22 @@ class TrialSession:
 
         SAPIEN computes its BRDF lookup table at a process's first picture (20 s on lavapipe with
         2 loaded cores, whatever the camera), and torch imports its compiler stack at the first
-        optimizer the search builds (5 s). The thread takes one scene picture and builds a
-        throwaway optimizer; every use of :attr:`env` waits for it, so nothing else touches the
-        renderer meanwhile. The scene, the models and every seed are left as they were.
+        optimizer the search builds (5 s). The thread takes one scene picture, builds a throwaway
+        optimizer and makes the video env; every use of :attr:`env` waits for it, so nothing else
+        touches the renderer meanwhile. The scene, the models and every seed are left as they were.
         """
         from langcompo.sim.envs import capture_scene
 
         env = self.env  # made by reset(); joins an earlier warm-up
 
+        scene = self.scene
+
         def work() -> None:
             try:
                 capture_scene(env)
                 torch.optim.Adam([torch.zeros(1, requires_grad=True)])
+                if self.renderer is not None:  # the video env, made and shown once
+                    self.renderer.show(scene.layout, scene.seed).render()
             except Exception:  # noqa: BLE001 - the step that needs them raises the same error itself
                 pass
 
@@ -226,7 +236,7 @@ class TrialSession:
                                      f"ManiSkill task)")
             self._env = env
         self.env.reset(seed=seed, options={"layout": layout, "reconfigure": True})
-        if self.video.robot_cell > 0:  # the rebuilt robot's render meshes, for cheaper video frames
+        if self.video.robot_cell > 0 and self.renderer is None:  # cheaper frames rendered on this env
             from langcompo.sim.lowpoly import simplify_robot_visuals
 
             simplify_robot_visuals(self.env, self.video.robot_cell)
@@ -313,12 +323,13 @@ class TrialSession:
                 on_plan(row, result)
 
         record = video and out_dir is not None
+        replay = record and self.renderer is not None  # keep the states, render them after the result
         try:
             episode = run_episode(self.env, self.spec,
                                   RunPlanner(self.run, name, _Fixed(seg_result)), obs, seed,
                                   judge=lambda env, done: bool(self._placed(prompts) - placed_before),
-                                  record_video=record, frame_stride=self.video.frame_stride,
-                                  on_plan=planned)
+                                  record_video=record and not replay, frame_stride=self.video.frame_stride,
+                                  on_plan=planned, capture=sim_state if replay else None)
         except ExecutionInterrupted:
             scene.interrupted = True
             raise
@@ -333,12 +344,16 @@ class TrialSession:
                 self._write(write_generation, out_dir, episode.result, self.spec, image, prompts)
             if record:
                 path = Path(out_dir) / "rollout.mp4"
-                self._write(write_video, path, episode.frames, fps=self.video.fps)
+                if replay:
+                    self._write(self.renderer.write, path, scene.layout, scene.seed, episode.frames,
+                                self.video.fps)
+                else:
+                    self._write(write_video, path, episode.frames, fps=self.video.fps)
                 row.files["video"] = str(path)
         row.poses_after = self.object_poses()
         row.seconds = time.perf_counter() - t0
         row.timings = {"plan_s": episode.plan_seconds, "execute_s": episode.seconds - episode.plan_seconds,
-                       "render_s": episode.render_seconds}
+                       "frames_s": episode.render_seconds}
         scene.steps.append(row)
         return row
 
@@ -377,6 +392,8 @@ class TrialSession:
             if self.writer is not None:
                 self.writer.close()
         finally:
+            if self.renderer is not None:
+                self.renderer.close()
             if self.env is not None:
                 self.env.close()
                 self._env = None

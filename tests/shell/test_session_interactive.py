@@ -8,11 +8,13 @@ import numpy as np
 import pytest
 
 import langcompo.trial.session as session_module
+import langcompo.trial.video as video_module
 from langcompo.pipeline import load_image
 from langcompo.segment import build_segmenter
 from langcompo.sim.envs import capture_scene
 from langcompo.sim.lowpoly import simplify_robot_visuals
 from langcompo.trial import TrialSession, VideoConfig, load_prompt_set
+from langcompo.trial.video import sim_state
 
 pytestmark = pytest.mark.sim
 SEED = 3
@@ -32,14 +34,18 @@ def test_one_env_across_steps_and_scenes_and_a_complete_background_video(tiny, t
         return real(*args, **kwargs)
 
     monkeypatch.setattr(session_module, "make_task_env", counting)
+    monkeypatch.setattr(video_module, "make_task_env", counting)
     scene = load_prompt_set("ball_in_box").scene
     session = TrialSession(tiny, "oracle", background=True,
                            video=VideoConfig(frame_stride=4, size=96, robot_cell=0.0))
     try:
         layout = session.reset(scene, SEED)
+        # a recorded state replayed on the video env renders what the live env shows
+        full = session.env.render()[0].cpu().numpy()
+        replayed = session.renderer.frames(layout, SEED, [sim_state(session.env)])[0]
+        assert replayed.shape == full.shape and np.abs(replayed.astype(int) - full).mean() < 1
         # the clustered robot meshes change nothing the scene camera sees (the robot is hidden there)
         rgb, seg = capture_scene(session.env)
-        full = session.env.render()[0].cpu().numpy()
         before, after = simplify_robot_visuals(session.env, 0.01)
         assert after < before / 4
         rgb2, seg2 = capture_scene(session.env)
@@ -59,7 +65,7 @@ def test_one_env_across_steps_and_scenes_and_a_complete_background_video(tiny, t
         row = session.step([balls[0], boxes[0]], out_dir=out, video=True, on_plan=planned)
         assert seen and seen[0][0] and seen[0][1]["panel"] == str(out / "panel.png") and seen[0][2] > 1
         assert row.files["video"] == str(out / "rollout.mp4")
-        assert set(row.timings) == {"plan_s", "execute_s", "render_s"} and row.timings["render_s"] > 0
+        assert set(row.timings) == {"plan_s", "execute_s", "frames_s"}
         session.flush()
         frames = imageio.mimread(out / "rollout.mp4")
         assert len(frames) >= 10 and frames[0].shape == (96, 96, 3)  # complete and readable
@@ -73,7 +79,7 @@ def test_one_env_across_steps_and_scenes_and_a_complete_background_video(tiny, t
         assert not (tmp_path / "step2" / "rollout.mp4").exists()
     finally:
         session.close()
-    assert made == [96]  # one env for three steps on two scenes
+    assert made == [96, 96]  # one live env and one video env for three steps on two scenes
     assert len(session.scenes) == 2 and [len(s.steps) for s in session.scenes] == [2, 1]
 
 
