@@ -218,7 +218,7 @@ class Shell:
             try:
                 self.console.print(prompt, end="")
                 if first:  # the one-off costs are paid while the first line is typed
-                    self.session.warm_up()
+                    self.session.warm_up(self.video)
                     first = False
                 line = self.console.input()
             except EOFError:

@@ -192,13 +192,13 @@ class TrialSession:
             self._warming = None
         return self._env
 
-    def warm_up(self) -> None:
+    def warm_up(self, video: bool = True) -> None:
         """Pay the process's one-off costs on a thread while the user types the first line.
 
         SAPIEN computes its BRDF lookup table at a process's first picture (20 s on lavapipe with
         2 loaded cores, whatever the camera), and torch imports its compiler stack at the first
         optimizer the search builds (5 s). The thread takes one scene picture, builds a throwaway
-        optimizer and makes the video env; every use of :attr:`env` waits for it, so nothing else
+        optimizer and, with ``video``, makes the video env; every use of :attr:`env` waits for it, so nothing else
         touches the renderer meanwhile. The scene, the models and every seed are left as they were.
         """
         from langcompo.sim.envs import capture_scene
@@ -211,7 +211,7 @@ class TrialSession:
             try:
                 capture_scene(env)
                 torch.optim.Adam([torch.zeros(1, requires_grad=True)])
-                if self.renderer is not None:  # the video env, made and shown once
+                if video and self.renderer is not None:  # the video env, made and shown once
                     self.renderer.show(scene.layout, scene.seed).render()
             except Exception:  # noqa: BLE001 - the step that needs them raises the same error itself
                 pass
