@@ -198,8 +198,9 @@ class TrialSession:
         SAPIEN computes its BRDF lookup table at a process's first picture (20 s on lavapipe with
         2 loaded cores, whatever the camera), and torch imports its compiler stack at the first
         optimizer the search builds (5 s). The thread takes one scene picture, builds a throwaway
-        optimizer and, with ``video``, makes the video env; every use of :attr:`env` waits for it, so nothing else
-        touches the renderer meanwhile. The scene, the models and every seed are left as they were.
+        optimizer and, with ``video``, makes the video env; every use of :attr:`env` waits for it,
+        so nothing else touches the renderer meanwhile. The scene, the models and every seed are
+        left as they were.
         """
         from langcompo.sim.envs import capture_scene
 
