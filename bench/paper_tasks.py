@@ -1,16 +1,21 @@
 """Why an episode of one of the paper's simulation tasks fails: the success rule's parts per episode.
 
     .venv/bin/python -m bench.paper_tasks --run runs/evaluate/jobs/wall_avoidance/ours/none/n10_s0/model \
-        [--episodes 20] [--episode-seed 100] [--segmenter oracle]
+        [--episodes 20] [--episode-seed 100] [--segmenter oracle] [--tasks-dir DIR]
 
 Executes the trained run on the unseen-instance scenes that ``langcompo evaluate`` uses (seeds
 ``episode_seed ...``, the oracle resolving prompts by slot) and records per episode the env's
 ``evaluate()`` flags; on wall_avoidance also where the executed TCP crossed each wall: its x
 minus the opening's centre (the opening is 8 cm wide, the closed fingers about 2 cm), the TCP
 where a wall was first touched, the predicted orientation's largest rotation from the
-start's top-down one (the demonstrations keep it), and the final distance (and x, y, z error) to the
-goal point.
-Writes bench/results/paper_tasks_<task>_<method>_<job folder>.json.
+start's top-down one (the demonstrations keep it), the final distance (and x, y, z error) to the
+goal point, and the predicted trajectory's last point minus the goal point (what the executor
+holds at the end; the difference to the executed error is tracking). ``--tasks-dir``: the spec
+folder the run was trained with (a :mod:`bench.stock_camera` candidate's copy, whose camera the
+env then renders; its camera then prefixes the results' name). ``--episode-seed 1000`` gives the
+validation scenes that bench.stock_camera measures success on.
+Writes bench/results/paper_tasks_<task>_<method>_[<camera>_]<job folder>[_s<episode seed>].json
+(the episode seed only where it is not the test scenes' 100).
 """
 
 from __future__ import annotations
@@ -24,6 +29,7 @@ import numpy as np
 from langcompo.evaluate.policies import Observation, load_policies
 from langcompo.motion import trajectory_poses
 from langcompo.pipeline import reset_episode, slot_prompts, torch_threads
+from langcompo.sim import spec as spec_module
 from langcompo.sim.demos import observe
 from langcompo.sim.executor import execute, executor_config
 from langcompo.sim.objects import load_instances
@@ -65,7 +71,12 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=20)
     parser.add_argument("--episode-seed", type=int, default=100)
     parser.add_argument("--segmenter", default="oracle")
+    parser.add_argument(
+        "--tasks-dir", type=Path, default=None, help="The spec folder the run was trained with."
+    )
     args = parser.parse_args()
+    if args.tasks_dir is not None:
+        spec_module.TASKS_DIR = args.tasks_dir.resolve()
     policy = load_policies(args.method, args.run, (args.segmenter,))[args.segmenter]
     spec = policy.run.spec
     env = make_task_env(spec, "unseen")
@@ -103,9 +114,9 @@ def main() -> None:
                 if spec.name == "wall_avoidance":
                     height = float(env.unwrapped.slot_instances[0].params["height"])
                     row["crossing_cm"] = wall_crossings(done.tcp_pos, objects[:2], height)
-                    row["goal_error_cm"] = (
-                        (100 * (done.tcp_pos[-1] - env.unwrapped.goal_point()[0].numpy())).round(2).tolist()
-                    )
+                    goal = env.unwrapped.goal_point()[0].numpy()
+                    row["goal_error_cm"] = (100 * (done.tcp_pos[-1] - goal)).round(2).tolist()
+                    row["predicted_goal_error_cm"] = (100 * (pos[-1] - goal)).round(2).tolist()
                     q0 = start_quat / np.linalg.norm(start_quat)
                     dots = np.abs(quat @ q0) / np.linalg.norm(quat, axis=1)
                     row["max_rotation_deg"] = float(np.degrees(2 * np.arccos(np.clip(dots, 0, 1))).max())
@@ -124,9 +135,16 @@ def main() -> None:
     for key in ("reached", "wall_touched", "is_placed", "middle_on_base", "top_on_middle"):
         if rows and key in rows[0]:
             summary[key] = float(np.mean([r[key] for r in rows]))
+    for key in ("goal_error_cm", "predicted_goal_error_cm"):  # mean x, y, z error and mean |x|, |y|
+        if rows and key in rows[0]:
+            err = np.array([r[key] for r in rows])  # [E, 3]
+            summary[f"mean_{key}"] = err.mean(0).round(2).tolist()
+            summary[f"mean_abs_{key}"] = np.abs(err).mean(0).round(2).tolist()
     print(json.dumps(summary))
     RESULTS.mkdir(exist_ok=True)
-    name = f"paper_tasks_{spec.name}_{args.method}_{args.run.parent.name}.json"
+    camera = f"{args.tasks_dir.resolve().parent.name}_" if args.tasks_dir is not None else ""
+    scenes = f"_s{args.episode_seed}" if args.episode_seed != 100 else ""
+    name = f"paper_tasks_{spec.name}_{args.method}_{camera}{args.run.parent.name}{scenes}.json"
     (RESULTS / name).write_text(json.dumps({"summary": summary, "episodes": rows}, indent=1) + "\n")
 
 

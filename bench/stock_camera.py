@@ -23,6 +23,7 @@ import json
 import shutil
 from pathlib import Path
 
+import numpy as np
 import yaml
 
 from langcompo.sim import spec as spec_module
@@ -72,6 +73,26 @@ CAMERAS: dict[str, dict[str, dict]] = {
     "place_sphere": {
         "front": {"width": 128, "height": 128},
     },
+    "wall_avoidance": {
+        # the task's first default: from the front, so a goal's x lies along the depth axis
+        "front": {
+            "width": 128,
+            "height": 128,
+            "eye": [0.22, 0.0, 0.55],
+            "target": [-0.02, 0.0, 0.0],
+            "fov": 50.0,
+        },
+        # over the workspace's centre looking down (1 cm of tilt keeps look-at defined): x and y at
+        # the same scale; the fov fits y in [-0.08, 0.2] (wall 1 to the farthest goal's rim) with
+        # 1.5 cm to spare; the robot is hidden in the scene image, so it occludes nothing
+        "top": {
+            "width": 128,
+            "height": 128,
+            "eye": [0.0, 0.055, 0.55],
+            "target": [-0.01, 0.055, 0.0],
+            "fov": 32.0,
+        },
+    },
 }
 
 
@@ -85,6 +106,35 @@ def use_camera(task: str, camera: dict, root: Path) -> None:
     data["camera"] = camera
     path.write_text(yaml.safe_dump(data, sort_keys=False))
     spec_module.TASKS_DIR = tasks
+
+
+def render_views(task: str, root: Path, n: int) -> Path:
+    """The scene camera's images of the first ``n`` training layouts (range corners first) and of
+    ``n`` unseen-instance layouts (the held-out set's seeds), two rows, saved as ``views.png``."""
+    from PIL import Image
+
+    from langcompo.evaluate.data import HELDOUT_SEED, TRAIN_SEED
+    from langcompo.sim.envs import capture_scene
+    from langcompo.sim.layout import sample_layouts
+    from langcompo.sim.objects import load_instances
+    from langcompo.sim.runtime import make_task_env
+    from langcompo.sim.spec import load_task
+
+    spec = load_task(task)
+    rows = []
+    for split, seed in (("train", TRAIN_SEED), ("unseen", HELDOUT_SEED)):
+        env = make_task_env(spec, split)
+        try:
+            images = []
+            for layout in sample_layouts(spec, load_instances(spec.instances_path()), n, split, seed):
+                env.reset(seed=seed, options={"layout": layout, "reconfigure": True})
+                images.append(capture_scene(env)[0])
+            rows.append(np.concatenate(images, axis=1))
+        finally:
+            env.close()
+    out = root / "views.png"
+    Image.fromarray(np.concatenate(rows, axis=0)).save(out)
+    return out
 
 
 def main() -> None:
@@ -101,6 +151,12 @@ def main() -> None:
         default=0,
         help="The scene model's working resolution (default: the pipeline's).",
     )
+    parser.add_argument(
+        "--render",
+        type=int,
+        default=0,
+        help="Only save the camera's images of this many training and unseen layouts (views.png).",
+    )
     args = parser.parse_args()
     if args.camera not in CAMERAS[args.task]:
         parser.error(f"--camera: one of {sorted(CAMERAS[args.task])}")
@@ -109,6 +165,9 @@ def main() -> None:
     root = Path("runs/stock_camera") / args.task / name
     root.mkdir(parents=True, exist_ok=True)
     use_camera(args.task, camera, root)
+    if args.render:
+        print(f"wrote {render_views(args.task, root, args.render)}")
+        return
 
     from langcompo.evaluate.data import ensure_task_data
     from langcompo.evaluate.jobs import Job, SweepConfig, run_job
