@@ -1,18 +1,23 @@
-"""Which scene camera a stock task should have: train ours under one camera, measure on validation scenes.
+"""Which scene camera a task should have: train ours under one camera, measure on validation scenes.
 
     .venv/bin/python -m bench.stock_camera --task pick_cube --camera front [--demos 20 --seed 0]
-        [--episodes 25]
-        [--image-size 128]
+        [--episodes 25] [--image-size 128] [--pool 30] [--render 6]
 
-For the named camera (:data:`CAMERAS`, each a ``camera:`` entry of the task spec) the task's spec
-folder is copied under ``runs/stock_camera/<task>/<camera>/tasks`` with that camera, and the task
-is collected, trained and measured there as ``langcompo evaluate`` does (oracle segmenter): MED on
-10 unseen-instance demonstrations, and ManiSkill's own success on the *validation* scenes (seeds
-1000.., never the reported test scenes 100-149). The job folder is idempotent, so a rerun only
-reports. ``--episodes 0`` trains and measures MED only (then measure success and its failures on
-the same validation scenes with :mod:`bench.stock_failures`, ``--tasks-dir`` the copied spec
-folder). ``--image-size N`` also sets the scene model's working resolution to N x N (the folder and
-results are then named ``<camera>_<N>px``). Writes
+Written for ManiSkill's stock tasks and used for the paper's Wall Avoidance too. For the named
+camera (:data:`CAMERAS`, each a ``camera:`` entry of the task spec) the task's spec folder is
+copied under ``runs/stock_camera/<task>/<camera>/tasks`` with that camera, and the task is
+collected, trained and measured there as ``langcompo evaluate`` does (oracle segmenter): MED on
+10 unseen-instance demonstrations, and the env's success (ManiSkill's own ``evaluate()`` on the
+stock tasks) on the *validation* scenes (seeds 1000.., never the reported test scenes 100-149 or
+100-119). The job folder is idempotent, so a rerun only reports. ``--episodes 0`` trains and
+measures MED only (then measure success and its failures on the same validation scenes with
+:mod:`bench.stock_failures` or, for the paper's tasks, :mod:`bench.paper_tasks` with
+``--episode-seed 1000``, ``--tasks-dir`` the copied spec folder). ``--image-size N`` also sets the
+scene model's working resolution to N x N (the folder and results are then named
+``<camera>_<N>px``). ``--pool P`` collects P training demonstrations and trains on the first
+``--demos``, as a sweep with that pool does (named ``..._pool<P>``; the layouts after the range
+corners depend on the pool's size). ``--render N`` only saves the camera's images of N training
+and N unseen layouts (``views.png`` in the candidate's folder), to check what it sees. Writes
 ``bench/results/stock_camera_<task>_<camera>_n<demos>_s<seed>.json``.
 """
 
@@ -146,6 +151,13 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=25)
     parser.add_argument("--heldout", type=int, default=10)
     parser.add_argument(
+        "--pool",
+        type=int,
+        default=0,
+        help="Demonstrations collected, the first --demos trained on (default: --demos). The layouts "
+        "after the corners depend on it: a sweep's pool gives its jobs' data.",
+    )
+    parser.add_argument(
         "--image-size",
         type=int,
         default=0,
@@ -161,7 +173,14 @@ def main() -> None:
     if args.camera not in CAMERAS[args.task]:
         parser.error(f"--camera: one of {sorted(CAMERAS[args.task])}")
     camera = CAMERAS[args.task][args.camera]
-    name = args.camera + (f"_{args.image_size}px" if args.image_size else "")
+    pool = args.pool or args.demos
+    if pool < args.demos:
+        parser.error("--pool must hold --demos")
+    name = (
+        args.camera
+        + (f"_{args.image_size}px" if args.image_size else "")
+        + (f"_pool{pool}" if pool != args.demos else "")
+    )
     root = Path("runs/stock_camera") / args.task / name
     root.mkdir(parents=True, exist_ok=True)
     use_camera(args.task, camera, root)
@@ -182,7 +201,7 @@ def main() -> None:
         episode_seed=VALIDATION_SEED,
         heldout=args.heldout,
         data_dir=str(root / "data"),
-        pool=args.demos,
+        pool=pool,
         ours={"scene_model": {"image_size": [args.image_size] * 2}} if args.image_size else {},
     )
     ensure_task_data(args.task, config.pool_size, args.heldout, root / "data")
@@ -213,6 +232,7 @@ def main() -> None:
                 "camera": camera,
                 "image_size": args.image_size or None,
                 "demos": args.demos,
+                "pool": pool,
                 "seed": args.seed,
                 "validation_seeds": [VALIDATION_SEED, VALIDATION_SEED + args.episodes],
                 "hidden_demos": hidden,
