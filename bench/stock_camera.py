@@ -97,6 +97,16 @@ CAMERAS: dict[str, dict[str, dict]] = {
             "target": [-0.01, 0.055, 0.0],
             "fov": 32.0,
         },
+        # between the two: centred on the workspace, 27 degrees off vertical from the front, so the
+        # walls' sides show (more wall pixels than from above) and x is foreshortened less than
+        # from the first front view; the fov fits the same extent
+        "steep": {
+            "width": 128,
+            "height": 128,
+            "eye": [0.24, 0.055, 0.5],
+            "target": [-0.01, 0.055, 0.0],
+            "fov": 32.0,
+        },
     },
 }
 
