@@ -1,7 +1,7 @@
 """Which scene camera a task should have: train ours under one camera, measure on validation scenes.
 
     .venv/bin/python -m bench.stock_camera --task pick_cube --camera front [--demos 20 --seed 0]
-        [--episodes 25] [--image-size 128] [--pool 30] [--render 6]
+        [--episodes 25] [--image-size 128] [--pool 30] [--label hold] [--render 6]
 
 Written for ManiSkill's stock tasks and used for the paper's Wall Avoidance too. For the named
 camera (:data:`CAMERAS`, each a ``camera:`` entry of the task spec) the task's spec folder is
@@ -16,9 +16,10 @@ measures MED only (then measure success and its failures on the same validation 
 scene model's working resolution to N x N (the folder and results are then named
 ``<camera>_<N>px``). ``--pool P`` collects P training demonstrations and trains on the first
 ``--demos``, as a sweep with that pool does (named ``..._pool<P>``; the layouts after the range
-corners depend on the pool's size). ``--render N`` only saves the camera's images of N training
-and N unseen layouts (``views.png`` in the candidate's folder), to check what it sees. Writes
-``bench/results/stock_camera_<task>_<camera>_n<demos>_s<seed>.json``.
+corners depend on the pool's size). ``--label L`` appends ``_L`` to the name: a change other than
+the camera, measured under it. ``--render N`` only saves the camera's images of N training and N
+unseen layouts (``views.png`` in the candidate's folder), to check what it sees. Writes
+``bench/results/stock_camera_<task>_<name>_n<demos>_s<seed>.json``.
 """
 
 from __future__ import annotations
@@ -179,6 +180,12 @@ def main() -> None:
         default=0,
         help="Only save the camera's images of this many training and unseen layouts (views.png).",
     )
+    parser.add_argument(
+        "--label",
+        default="",
+        help="Suffix of the candidate's folder and results: a change other than the camera measured "
+        "under it (e.g. the demonstrator's; the data are collected with the code as it is).",
+    )
     args = parser.parse_args()
     if args.camera not in CAMERAS[args.task]:
         parser.error(f"--camera: one of {sorted(CAMERAS[args.task])}")
@@ -190,6 +197,7 @@ def main() -> None:
         args.camera
         + (f"_{args.image_size}px" if args.image_size else "")
         + (f"_pool{pool}" if pool != args.demos else "")
+        + (f"_{args.label}" if args.label else "")
     )
     root = Path("runs/stock_camera") / args.task / name
     root.mkdir(parents=True, exist_ok=True)
@@ -243,6 +251,7 @@ def main() -> None:
                 "image_size": args.image_size or None,
                 "demos": args.demos,
                 "pool": pool,
+                "label": args.label or None,
                 "seed": args.seed,
                 "validation_seeds": [VALIDATION_SEED, VALIDATION_SEED + args.episodes],
                 "hidden_demos": hidden,
