@@ -12,4 +12,8 @@ slots:
   - {name: goal, categories: [goal], prompt: goal, role: place, x: [-0.08, 0.06], y: [0.12, 0.17]}
 phases: {withdraw: 18, descend: 12, pass_1: 15, shift: 15, pass_2: 15, reach: 15}
 settle_steps: 10
-camera: {width: 128, height: 128, eye: [0.22, 0.0, 0.55], target: [-0.02, 0.0, 0.0], fov: 50.0}
+# The scene camera: centred on the workspace, 27 degrees off vertical from the front, its fov fitting
+# y in [-0.08, 0.2]. On validation scenes (bench/stock_camera.py, BENCHMARKS.md "The paper's simulation
+# tasks") ours at 10 demonstrations reached 16/20 with it against 11/20 from the first default's
+# front view (eye [0.22, 0, 0.55], fov 50) and 13/20 from straight above.
+camera: {width: 128, height: 128, eye: [0.24, 0.055, 0.5], target: [-0.01, 0.055, 0.0], fov: 32.0}
