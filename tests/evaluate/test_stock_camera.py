@@ -21,3 +21,17 @@ def test_a_candidate_camera_changes_only_that_task_and_only_in_the_copy(tmp_path
         assert "front" in cameras and load_task(
             task
         )  # every candidate set has the old default to compare with
+
+
+def test_wall_avoidance_ships_the_chosen_candidate_camera():
+    """tasks/wall_avoidance.yaml's camera is bench.stock_camera's "steep" (BENCHMARKS.md: 16/20 validation
+    scenes against 11/20 for "front", the first default, which stays a candidate to compare with)."""
+    steep = CAMERAS["wall_avoidance"]["steep"]
+    assert load_task("wall_avoidance").camera == CameraSpec(
+        width=steep["width"],
+        height=steep["height"],
+        eye=tuple(steep["eye"]),
+        target=tuple(steep["target"]),
+        fov=steep["fov"],
+    )
+    assert CAMERAS["wall_avoidance"]["front"]["eye"] != steep["eye"]
