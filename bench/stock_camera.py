@@ -98,9 +98,9 @@ CAMERAS: dict[str, dict[str, dict]] = {
             "target": [-0.01, 0.055, 0.0],
             "fov": 32.0,
         },
-        # between the two: centred on the workspace, 27 degrees off vertical from the front, so the
-        # walls' sides show (more wall pixels than from above) and x is foreshortened less than
-        # from the first front view; the fov fits the same extent
+        # the front view tightened: centred on the workspace (front: on y = 0) with the top view's
+        # fov, about 1.75 times front's pixels per cm; 27 degrees off vertical (front: 24), so the
+        # walls' sides show, which the top view loses (the default since; BENCHMARKS.md)
         "steep": {
             "width": 128,
             "height": 128,
