@@ -1,19 +1,25 @@
-"""Which scene camera a stock task should have: train ours under one camera, measure on validation scenes.
+"""Which scene camera a task should have: train ours under one camera, measure on validation scenes.
 
     .venv/bin/python -m bench.stock_camera --task pick_cube --camera front [--demos 20 --seed 0]
-        [--episodes 25]
-        [--image-size 128]
+        [--episodes 25] [--image-size 128] [--pool 30] [--label hold] [--render 6]
 
-For the named camera (:data:`CAMERAS`, each a ``camera:`` entry of the task spec) the task's spec
-folder is copied under ``runs/stock_camera/<task>/<camera>/tasks`` with that camera, and the task
-is collected, trained and measured there as ``langcompo evaluate`` does (oracle segmenter): MED on
-10 unseen-instance demonstrations, and ManiSkill's own success on the *validation* scenes (seeds
-1000.., never the reported test scenes 100-149). The job folder is idempotent, so a rerun only
-reports. ``--episodes 0`` trains and measures MED only (then measure success and its failures on
-the same validation scenes with :mod:`bench.stock_failures`, ``--tasks-dir`` the copied spec
-folder). ``--image-size N`` also sets the scene model's working resolution to N x N (the folder and
-results are then named ``<camera>_<N>px``). Writes
-``bench/results/stock_camera_<task>_<camera>_n<demos>_s<seed>.json``.
+Written for ManiSkill's stock tasks and used for the paper's Wall Avoidance too. For the named
+camera (:data:`CAMERAS`, each a ``camera:`` entry of the task spec) the task's spec folder is
+copied under ``runs/stock_camera/<task>/<camera>/tasks`` with that camera, and the task is
+collected, trained and measured there as ``langcompo evaluate`` does (oracle segmenter): MED on
+10 unseen-instance demonstrations, and the env's success (ManiSkill's own ``evaluate()`` on the
+stock tasks) on the *validation* scenes (seeds 1000.., never the reported test scenes 100-149 or
+100-119). The job folder is idempotent, so a rerun only reports. ``--episodes 0`` trains and
+measures MED only (then measure success and its failures on the same validation scenes with
+:mod:`bench.stock_failures` or, for the paper's tasks, :mod:`bench.paper_tasks` with
+``--episode-seed 1000``, ``--tasks-dir`` the copied spec folder). ``--image-size N`` also sets the
+scene model's working resolution to N x N (the folder and results are then named
+``<camera>_<N>px``). ``--pool P`` collects P training demonstrations and trains on the first
+``--demos``, as a sweep with that pool does (named ``..._pool<P>``; the layouts after the range
+corners depend on the pool's size). ``--label L`` appends ``_L`` to the name: a change other than
+the camera, measured under it. ``--render N`` only saves the camera's images of N training and N
+unseen layouts (``views.png`` in the candidate's folder), to check what it sees. Writes
+``bench/results/stock_camera_<task>_<name>_n<demos>_s<seed>.json``.
 """
 
 from __future__ import annotations
@@ -23,6 +29,7 @@ import json
 import shutil
 from pathlib import Path
 
+import numpy as np
 import yaml
 
 from langcompo.sim import spec as spec_module
@@ -72,6 +79,36 @@ CAMERAS: dict[str, dict[str, dict]] = {
     "place_sphere": {
         "front": {"width": 128, "height": 128},
     },
+    "wall_avoidance": {
+        # the task's first default: from the front, so a goal's x lies along the depth axis
+        "front": {
+            "width": 128,
+            "height": 128,
+            "eye": [0.22, 0.0, 0.55],
+            "target": [-0.02, 0.0, 0.0],
+            "fov": 50.0,
+        },
+        # over the workspace's centre looking down (1 cm of tilt keeps look-at defined): x and y at
+        # the same scale; the fov fits y in [-0.08, 0.2] (wall 1 to the farthest goal's rim) with
+        # 1.5 cm to spare; the robot is hidden in the scene image, so it occludes nothing
+        "top": {
+            "width": 128,
+            "height": 128,
+            "eye": [0.0, 0.055, 0.55],
+            "target": [-0.01, 0.055, 0.0],
+            "fov": 32.0,
+        },
+        # the front view tightened: centred on the workspace (front: on y = 0) with the top view's
+        # fov, about 1.75 times front's pixels per cm; 27 degrees off vertical (front: 24), so the
+        # walls' sides show, which the top view loses (the default since; BENCHMARKS.md)
+        "steep": {
+            "width": 128,
+            "height": 128,
+            "eye": [0.24, 0.055, 0.5],
+            "target": [-0.01, 0.055, 0.0],
+            "fov": 32.0,
+        },
+    },
 }
 
 
@@ -87,6 +124,35 @@ def use_camera(task: str, camera: dict, root: Path) -> None:
     spec_module.TASKS_DIR = tasks
 
 
+def render_views(task: str, root: Path, n: int) -> Path:
+    """The scene camera's images of the first ``n`` training layouts (range corners first) and of
+    ``n`` unseen-instance layouts (the held-out set's seeds), two rows, saved as ``views.png``."""
+    from PIL import Image
+
+    from langcompo.evaluate.data import HELDOUT_SEED, TRAIN_SEED
+    from langcompo.sim.envs import capture_scene
+    from langcompo.sim.layout import sample_layouts
+    from langcompo.sim.objects import load_instances
+    from langcompo.sim.runtime import make_task_env
+    from langcompo.sim.spec import load_task
+
+    spec = load_task(task)
+    rows = []
+    for split, seed in (("train", TRAIN_SEED), ("unseen", HELDOUT_SEED)):
+        env = make_task_env(spec, split)
+        try:
+            images = []
+            for layout in sample_layouts(spec, load_instances(spec.instances_path()), n, split, seed):
+                env.reset(seed=seed, options={"layout": layout, "reconfigure": True})
+                images.append(capture_scene(env)[0])
+            rows.append(np.concatenate(images, axis=1))
+        finally:
+            env.close()
+    out = root / "views.png"
+    Image.fromarray(np.concatenate(rows, axis=0)).save(out)
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--task", required=True, choices=sorted(CAMERAS))
@@ -96,19 +162,49 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=25)
     parser.add_argument("--heldout", type=int, default=10)
     parser.add_argument(
+        "--pool",
+        type=int,
+        default=0,
+        help="Demonstrations collected, the first --demos trained on (default: --demos). The layouts "
+        "after the corners depend on it: a sweep's pool gives its jobs' data.",
+    )
+    parser.add_argument(
         "--image-size",
         type=int,
         default=0,
         help="The scene model's working resolution (default: the pipeline's).",
     )
+    parser.add_argument(
+        "--render",
+        type=int,
+        default=0,
+        help="Only save the camera's images of this many training and unseen layouts (views.png).",
+    )
+    parser.add_argument(
+        "--label",
+        default="",
+        help="Suffix of the candidate's folder and results: a change other than the camera measured "
+        "under it (e.g. the demonstrator's; the data are collected with the code as it is).",
+    )
     args = parser.parse_args()
     if args.camera not in CAMERAS[args.task]:
         parser.error(f"--camera: one of {sorted(CAMERAS[args.task])}")
     camera = CAMERAS[args.task][args.camera]
-    name = args.camera + (f"_{args.image_size}px" if args.image_size else "")
+    pool = args.pool or args.demos
+    if pool < args.demos:
+        parser.error("--pool must hold --demos")
+    name = (
+        args.camera
+        + (f"_{args.image_size}px" if args.image_size else "")
+        + (f"_pool{pool}" if pool != args.demos else "")
+        + (f"_{args.label}" if args.label else "")
+    )
     root = Path("runs/stock_camera") / args.task / name
     root.mkdir(parents=True, exist_ok=True)
     use_camera(args.task, camera, root)
+    if args.render:
+        print(f"wrote {render_views(args.task, root, args.render)}")
+        return
 
     from langcompo.evaluate.data import ensure_task_data
     from langcompo.evaluate.jobs import Job, SweepConfig, run_job
@@ -123,7 +219,7 @@ def main() -> None:
         episode_seed=VALIDATION_SEED,
         heldout=args.heldout,
         data_dir=str(root / "data"),
-        pool=args.demos,
+        pool=pool,
         ours={"scene_model": {"image_size": [args.image_size] * 2}} if args.image_size else {},
     )
     ensure_task_data(args.task, config.pool_for(args.task), args.heldout, root / "data")
@@ -154,6 +250,8 @@ def main() -> None:
                 "camera": camera,
                 "image_size": args.image_size or None,
                 "demos": args.demos,
+                "pool": pool,
+                "label": args.label or None,
                 "seed": args.seed,
                 "validation_seeds": [VALIDATION_SEED, VALIDATION_SEED + args.episodes],
                 "hidden_demos": hidden,
