@@ -75,10 +75,12 @@ def _paper_cell(cell: PaperCell | None) -> str:
     return f"{med:.2f} ± {med_s:.2f} / {ok:.2f} ± {ok_s:.2f}"
 
 
-def _ours_cell(row: dict | None) -> str:
+def _ours_cell(row: dict | None, seeds: int) -> str:
+    """MED / success of ours; "(n of N seeds)" where fewer than the sweep's ``seeds`` have finished."""
     if row is None or (row["med_cm"] is None and row["success"] is None):
         return "-"
-    return f"{_cell(row['med_cm'], '.2f')} / {_cell(row['success'], '.2f')}"
+    partial = f" ({len(row['seeds'])} of {seeds} seeds)" if len(row["seeds"]) < seeds else ""
+    return f"{_cell(row['med_cm'], '.2f')} / {_cell(row['success'], '.2f')}{partial}"
 
 
 def paper_table(rows: list[dict], config) -> list[str]:
@@ -97,6 +99,7 @@ def paper_table(rows: list[dict], config) -> list[str]:
                      and size in (None, r["train_size"]) and r["segmenter"] in (config.segmenters[0], "rgb")),
                     None)
 
+    n = len(config.seeds)
     in_paper = {(r.method, r.regime) for r in PAPER_ROWS}
     last = {r.method: i for i, r in enumerate(PAPER_ROWS)}  # extra rows in the paper's method order
     extra = sorted(((m, regime) for m in config.methods for regime in ("Low", "High")
@@ -112,11 +115,11 @@ def paper_table(rows: list[dict], config) -> list[str]:
              "| method (data regime) | " + " | ".join(PAPER_TASK_LABELS[t] for t in tasks) + " |",
              "|---|" + "---|" * len(tasks)]
     for row in PAPER_ROWS:
-        cells = [f"{_ours_cell(ours(row.method, row.regime, t))} vs {_paper_cell(row.cells[t])}"
+        cells = [f"{_ours_cell(ours(row.method, row.regime, t), n)} vs {_paper_cell(row.cells[t])}"
                  for t in tasks]
         lines.append(f"| {row.label} | " + " | ".join(cells) + " |")
     for method, regime in extra:
-        cells = [_ours_cell(ours(method, regime, t)) for t in tasks]
+        cells = [_ours_cell(ours(method, regime, t), n) for t in tasks]
         lines.append(f"| {METHOD_LABELS[method]} ({regime}) † | " + " | ".join(cells) + " |")
     if extra:
         lines.append("")

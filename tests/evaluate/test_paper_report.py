@@ -58,7 +58,7 @@ def test_the_papers_table_holds_both_numbers_in_every_cell_and_a_dash_where_ours
     assert "DINO-FiLM (High)" in rows  # the paper's row, though this sweep has no DINO weights
     # Ours at High is not in the paper: its own rows, marked, after the paper's rows of ours.
     assert list(rows)[len(PAPER_ROWS):] == ["Ours w/o gating (High) †", "Ours (High) †"]
-    assert rows["Ours (High) †"] == ["-", "-", "0.40 ± 0.00 / 0.95 ± 0.05", "- |"]
+    assert rows["Ours (High) †"] == ["-", "-", "0.40 ± 0.00 / 0.95 ± 0.05 (2 of 3 seeds)", "- |"]
     assert "† not in the paper's Table I" in text
     assert "| Ours (oracle) | 0.60 ± 0.08 | 1.00 ± 0.00 | 3 |" in text  # the per-task block
     png = (tmp_path / "report" / "paper_data_efficiency.png").read_bytes()

@@ -78,3 +78,31 @@ def test_collect_and_replay_a_yaml_only_task(spec_path: Path, tmp_path: Path) ->
     assert replayed.returncode == 0, replayed.stderr
     success = int(replayed.stdout.split("success ")[1].split("/")[0])
     assert success >= 3
+
+
+@pytest.mark.sim
+@pytest.mark.slow
+def test_train_generate_and_execute_a_yaml_only_task(spec_path: Path, tmp_path: Path) -> None:
+    """A run of a task that exists only as a YAML file: trained (CI size), executed in the generic
+    tabletop env through the CLI, where a later process finds the spec by the copy the run keeps."""
+    from langcompo.pipeline import train
+    from langcompo.sim.collect import collect
+    from tests.tiny_run import TINY
+
+    data = tmp_path / "cib.h5"
+    collect(str(spec_path), 3, "train", 0, data)
+    run = train(str(spec_path), data, tmp_path / "run", TINY)
+    assert (run.folder / "task.yaml").is_file()
+    out = tmp_path / "gen"
+    done = subprocess.run(
+        [sys.executable, str(ROOT / "cli.py"), "execute", "--model", str(run.folder), "--out", str(out)],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=900,
+    )
+    assert not done.stderr.strip(), done.stderr
+    outcome = done.stdout.split("cup_in_box_test seed 0 (unseen): ")[1].split()[0]
+    assert done.returncode == {"success": 0, "failure": 1}[outcome]
+    payload = (out / "trajectory.json").read_text()
+    assert '"task": "cup_in_box_test"' in payload and '"cup"' in payload and '"box"' in payload
