@@ -167,6 +167,7 @@ def test_embedded_numbers_are_measured_again_for_other_segmenter_weights(sweep, 
     assert run_job(job, wanted, tmp_path) == read_json(folder / "result.json")
 
 
+@pytest.mark.slow
 def test_a_grid_method_trains_on_the_grid_pool_and_not_on_the_training_pool(sweep, tmp_path, monkeypatch):
     """nfmp's job reads ``<task>_grid_s0.h5`` (here a copy of the 3-demonstration pool, the grid's size
     patched to 3 for CI), at the grid's size; without that file it fails naming it."""
