@@ -119,6 +119,15 @@ class SweepConfig(Config):
         """The training sizes the sweep runs ``task`` at."""
         return self.train_sizes[task] if isinstance(self.train_sizes, dict) else self.train_sizes
 
+    def runs_pool(self) -> bool:
+        """Whether any listed method trains on the tasks' corners-first training pools."""
+        return any(m not in GRID for m in self.methods)
+
+    def runs_grid(self, task: str) -> bool:
+        """Whether a grid method (NFMP) has jobs on ``task``: one is listed and ``task`` is among
+        ``grid_tasks`` (all of the sweep's tasks when that is empty)."""
+        return any(m in GRID for m in self.methods) and task in (self.grid_tasks or self.tasks)
+
     def pool_for(self, task: str) -> int:
         """Demonstrations in ``task``'s training pool (shared by sweeps with the same pool); every
         training set of the task is a prefix of it."""
@@ -168,7 +177,7 @@ def manifest(config: SweepConfig) -> list[Job]:
         for seed in config.seeds:
             for size in config.sizes_for(task):
                 jobs += [Job(task, m, size, seed) for m in pooled]
-            if task in (config.grid_tasks or config.tasks):
+            if config.runs_grid(task):
                 jobs += [Job(task, m, grid_size(task), seed) for m in methods if m in GRID]
             for variant in config.variants:
                 if variant != "none":

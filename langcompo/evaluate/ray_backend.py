@@ -31,7 +31,6 @@ from pathlib import Path
 from langcompo.errors import LangcompoError
 from langcompo.evaluate.data import grid_path, heldout_path, train_path
 from langcompo.evaluate.jobs import Job, SweepConfig, _job_settings, _model_dir, attempt, failure
-from langcompo.evaluate.methods import GRID
 from langcompo.io import atomic_dir, write_json
 
 TRIES = 3  # attempts of a job whose worker dies; a dead worker is rare, three in a row is a broken node
@@ -124,9 +123,9 @@ def _task_data(config: SweepConfig, task: str) -> dict[str, bytes]:
     """The task's datasets the sweep's jobs read: held-out set, training pool and / or grid pool."""
     data_dir = Path(config.data_dir)
     paths = [heldout_path(task, config.heldout, data_dir)]
-    if any(m not in GRID for m in config.methods):
+    if config.runs_pool():
         paths.append(train_path(task, config.pool_for(task), data_dir))
-    if any(m in GRID for m in config.methods):
+    if config.runs_grid(task):
         paths.append(grid_path(task, data_dir))
     return {p.name: p.read_bytes() for p in paths}
 

@@ -29,7 +29,6 @@ from pathlib import Path
 from langcompo.errors import LangcompoError
 from langcompo.evaluate.data import ensure_grid_data, ensure_task_data
 from langcompo.evaluate.jobs import Job, SweepConfig, attempt, finished_result, manifest, waves
-from langcompo.evaluate.methods import GRID
 from langcompo.evaluate.report import write_report
 from langcompo.io import read_json, write_json
 from langcompo.progress import progress_bar
@@ -123,8 +122,8 @@ def run_sweep(
     selected = tuple(tasks or config.tasks)
     for task in selected:
         ensure_task_data(task, config.pool_for(task), config.heldout, Path(config.data_dir),
-                         pool=any(m not in GRID for m in config.methods))
-        if any(m in GRID for m in config.methods):
+                         pool=config.runs_pool())
+        if config.runs_grid(task):
             ensure_grid_data(task, Path(config.data_dir))
     jobs = [j for j in manifest(config) if j.task in selected]
     if backend == "ray":

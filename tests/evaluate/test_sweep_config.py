@@ -111,3 +111,10 @@ def test_a_mapping_round_trips_through_the_reports_json():
     config = SweepConfig.load(SWEEPS / "paper_table1.yaml")
     again = SweepConfig.from_dict(json.loads(json.dumps(config.to_dict())))
     assert again == config and again.sizes_for("cube_stacking") == (30, 100)
+
+
+def test_the_paper_manifest_needs_the_grid_of_wall_avoidance_only():
+    """NFMP runs on Wall Avoidance alone, so the sweep collects (and Ray ships) no other task's grid."""
+    config = SweepConfig.load(SWEEPS / "paper_table1.yaml")
+    assert config.runs_pool()
+    assert [t for t in config.tasks if config.runs_grid(t)] == ["wall_avoidance"]
