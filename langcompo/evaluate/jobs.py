@@ -223,14 +223,15 @@ def _ours_overrides(job: Job, config: SweepConfig) -> dict:
 
 
 def _method_config(job: Job, config: SweepConfig):
-    """The full config the job trains with: PipelineConfig for ours, the baseline's config
-    otherwise; the sweep's overrides on top of its defaults (nested fields it does not name keep
-    them, e.g. the FiLM baselines' ungated motion head)."""
+    """The full config the job trains with: PipelineConfig for ours (with the task spec's
+    ``training:`` defaults), the baseline's config otherwise; the sweep's overrides on top of its
+    defaults (nested fields it does not name keep them, e.g. the FiLM baselines' ungated motion head)."""
     from langcompo.evaluate.baselines.registry import config_class
     from langcompo.pipeline import PipelineConfig
 
-    if job.method in OURS:
-        return PipelineConfig().with_overrides(_ours_overrides(job, config))
+    if job.method in OURS:  # the task spec's training defaults, then the sweep's overrides
+        return PipelineConfig().with_overrides(load_task(job.task).training).with_overrides(
+            _ours_overrides(job, config))
     overrides = dict(config.baselines.get(job.method, {}))
     if job.method == "dino_film":
         overrides["dino_path"] = config.dino_path

@@ -150,16 +150,17 @@ AnyPipelineConfig = PipelineConfig | VolumePipelineConfig
 
 
 def pipeline_config(task: str, data: dict) -> AnyPipelineConfig:
-    """The config the task trains with: its defaults with a partial JSON dict applied (the CLI's
+    """The config the task trains with: its defaults (the config class's, then the task spec's
+    ``training:`` block) with a partial JSON dict applied (the CLI's
     ``--config`` file and options; fields it does not name, nested ones too, keep the task's
     defaults, e.g. the search strides). For a 3-D task the 2-D options (perception, segmenter) do
     not apply and are dropped.
     """
     spec = load_task(task)
     if spec.scan is None:
-        return PipelineConfig().with_overrides(data)
+        return PipelineConfig().with_overrides(spec.training).with_overrides(data)
     data = {k: v for k, v in data.items() if k not in ("perception", "segmenter")}
-    return VolumePipelineConfig().with_overrides(data)
+    return VolumePipelineConfig().with_overrides(spec.training).with_overrides(data)
 
 
 def volume_config(config: AnyPipelineConfig | None) -> VolumePipelineConfig:

@@ -21,7 +21,7 @@ from langcompo.config import Config
 from langcompo.errors import LangcompoError
 from langcompo.io import read_json, write_json
 from langcompo.motion import MotionModel, convex_mixes, train_motion_model, write_gating_figure
-from langcompo.pipeline.config import AnyPipelineConfig, torch_threads
+from langcompo.pipeline.config import AnyPipelineConfig, pipeline_config, torch_threads
 from langcompo.pipeline.representation import representation_for
 from langcompo.pipeline.run import RUN_KIND, RUN_VERSION, Run, keep_user_spec, load_relabel, save_relabel
 from langcompo.scene import SceneModel, find_corner_sets, relabel, train_scene_model
@@ -53,7 +53,8 @@ def train(
 def _train(spec: TaskSpec, dataset: str | Path | Dataset, out: Path, config: AnyPipelineConfig | None,
            resume: bool) -> Run:
     representation = representation_for(spec)
-    config = representation.config(config)
+    # no config: the task's own defaults (its spec's ``training:`` block)
+    config = representation.config(config if config is not None else pipeline_config(spec.name, {}))
     dataset, source = _resolve_dataset(dataset, spec)
     header = _run_header(spec, config, dataset, source, **representation.header(spec))
     finished = _open_run(out, header, resume)

@@ -112,6 +112,10 @@ class TaskSpec:
     # Executor steps on a piece's last pose before the gripper acts (ExecutorConfig.hold_steps):
     # how a trajectory is executed, not what the data is, so it is left out of the digest.
     hold_steps: int = 4
+    # The task's own training defaults: a partial PipelineConfig (nested mappings) applied before a
+    # run's own overrides (``--config``, a sweep's ``ours:``). How a model is trained, not what the
+    # data is, so it is left out of the digest too.
+    training: dict = field(default_factory=dict, hash=False)
 
     @property
     def T(self) -> int:  # noqa: N802 - the paper's symbol
@@ -131,6 +135,7 @@ class TaskSpec:
         """A short hash of the spec, stored in datasets and models to detect a changed task."""
         data = asdict(self)
         data.pop("hold_steps")  # execution only: datasets and models stay valid when it changes
+        data.pop("training")  # likewise how a model is trained
         for slot in data["slots"]:  # slots without z/yaw ranges hash as they did before those existed
             for key in ("z", "yaw"):
                 if slot[key] is None:
@@ -221,6 +226,8 @@ def load_task(name: str) -> TaskSpec:
             )
     if spec.hold_steps < 0:
         raise TaskError(f"task {name}: hold_steps must be >= 0")
+    if not isinstance(spec.training, dict):
+        raise TaskError(f"task {name}: training must be a mapping of PipelineConfig fields")
     if spec.demonstrator not in ("scripted", "mplib"):
         raise TaskError(f"task {name}: demonstrator must be scripted or mplib")
     if by_path:

@@ -29,3 +29,38 @@ def test_deep_update_merges_dicts_and_replaces_everything_else():
     assert deep_update(base, {"a": {"c": [3]}, "e": None}) == {"a": {"b": 1, "c": [3]}, "d": 4, "e": None}
     assert deep_update(base, {"a": 5}) == {"a": 5, "d": 4}
     assert base == {"a": {"b": 1, "c": [1, 2]}, "d": 4}
+
+
+def test_a_task_spec_training_block_sets_defaults_that_a_run_overrides(tmp_path):
+    """A spec's ``training:`` sits between PipelineConfig's defaults and a run's own overrides, for
+    ``langcompo train`` and a sweep's jobs alike, and leaves the spec's digest (datasets) alone."""
+    from dataclasses import replace
+
+    import pytest
+    import yaml
+
+    from langcompo.errors import TaskError
+    from langcompo.evaluate.jobs import Job, SweepConfig, _method_config
+    from langcompo.resources import tasks_dir
+    from langcompo.sim.spec import load_task
+
+    data = yaml.safe_load((tasks_dir() / "ball_in_box.yaml").read_text())
+    data.update(name="bib_trained_alike", training={"motion": {"val_fraction": 0.0, "max_steps": 300}})
+    path = tmp_path / "bib_trained_alike.yaml"
+    path.write_text(yaml.safe_dump(data))
+    spec = load_task(str(path))
+    assert replace(spec, training={}).digest == spec.digest
+    c = pipeline_config(spec.name, {"motion": {"max_steps": 500}})
+    assert (c.motion.val_fraction, c.motion.max_steps) == (0.0, 500)  # the run's override wins
+    assert c.motion.batch_size == PipelineConfig().motion.batch_size  # fields neither names: defaults
+    sweep = SweepConfig(tasks=(spec.name,), methods=("ours",), ours={"motion": {"batch_size": 8}})
+    job = _method_config(Job(spec.name, "ours", 10, 0), sweep)
+    assert (job.motion.val_fraction, job.motion.max_steps, job.motion.batch_size) == (0.0, 300, 8)
+    assert pipeline_config("ball_in_box", {}).motion.val_fraction == PipelineConfig().motion.val_fraction
+    # Wall Avoidance's 10 demonstrations train the motion model on every one (BENCHMARKS.md)
+    assert pipeline_config("wall_avoidance", {}).motion.val_fraction == 0.0
+
+    data.update(name="bib_bad_training", training=[1, 2])
+    (tmp_path / "bad.yaml").write_text(yaml.safe_dump(data))
+    with pytest.raises(TaskError, match="training must be a mapping"):
+        load_task(str(tmp_path / "bad.yaml"))
