@@ -61,9 +61,11 @@ def executed(run: Path, episodes: int, split: str, seed: int) -> dict:
     return json.loads((out / "results.json").read_text())
 
 
-def replayed(data: Path) -> dict:
-    """``langcompo replay`` of a dataset: {"ok", "of"} from its last line ("replayed 20/20 ...")."""
-    out = subprocess.run([str(a) for a in [*CLI, "replay", data]], capture_output=True, text=True)
+def replayed(data: Path, tasks_path: Path | None = None) -> dict:
+    """``langcompo replay`` of a dataset: {"ok", "of"} from its last line ("replayed 20/20 ...");
+    ``tasks_path``: the folder of a user's spec (``LANGCOMPO_TASKS_PATH``), which the dataset names."""
+    env = {**os.environ, **({"LANGCOMPO_TASKS_PATH": str(tasks_path)} if tasks_path else {})}
+    out = subprocess.run([str(a) for a in [*CLI, "replay", data]], capture_output=True, text=True, env=env)
     line = [ln for ln in out.stdout.splitlines() if "/" in ln][-1:]
     print(out.stdout.strip().splitlines()[-1] if out.stdout.strip() else out.stderr.strip())
     for word in (line[0].split() if line else []):
@@ -71,6 +73,14 @@ def replayed(data: Path) -> dict:
             ok, of = word.split("/")
             return {"ok": int(ok), "of": int(of.rstrip(",;:")), "exit_code": out.returncode}
     return {"ok": None, "of": None, "exit_code": out.returncode}
+
+
+def heldout_med(run: Path, heldout: Path) -> float:
+    """``langcompo med`` of ``run`` on ``heldout``: the MED (cm) its output line reports."""
+    cmd = [*CLI, "med", "--model", run, "--data", heldout]
+    out = subprocess.run([str(a) for a in cmd], capture_output=True, text=True, check=True)
+    print(out.stdout.strip())
+    return float(out.stdout.split("MED ")[1].split()[0])
 
 
 def maniskill(task: str, demos: int, episodes: int, seed: int) -> dict:
@@ -83,6 +93,8 @@ def maniskill(task: str, demos: int, episodes: int, seed: int) -> dict:
     imported, collected = root / "imported.h5", root / "collected.h5"
     t_import = step([*CLI, "import", "maniskill", source, "--task", task, "--out", imported], done=imported)
     t_collect = step([*CLI, "collect", task, "-n", demos, "--out", collected], done=collected)
+    heldout = root / "heldout.h5"  # 10 demonstrations of unseen scenes, which neither model saw
+    step([*CLI, "collect", task, "-n", 10, "--split", "unseen", "--seed", 1, "--out", heldout], done=heldout)
     rows = {}
     for name, data in (("imported", imported), ("collected", collected)):
         run = root / f"run_{name}"
@@ -90,8 +102,12 @@ def maniskill(task: str, demos: int, episodes: int, seed: int) -> dict:
         t_train = step([*CLI, "train", task, "--data", data, "--out", run, "--segmenter", "oracle"])
         result = executed(run, episodes, "unseen", seed)
         rows[name] = {"replay": replayed(data), "train_s": round(t_train, 1),
-                      "successes": result["successes"], "episodes": result["episodes"],
-                      "success_rate": result["success_rate"]}
+                      "successes": result["successes"], "success_rate": result["success_rate"],
+                      "heldout_med_cm": heldout_med(run, heldout),
+                      # ManiSkill's own is_grasped (PickCube) at the episode's end, where the env reports it
+                      "grasped": sum(any(v for k, v in e.items() if "grasped" in k)
+                                     for e in result["episodes"]),
+                      "episodes": result["episodes"]}
     p1, p2, n = rows["imported"]["success_rate"], rows["collected"]["success_rate"], episodes
     sd = math.sqrt(p1 * (1 - p1) / n + p2 * (1 - p2) / n)
     return {"task": task, "demos": demos, "episodes": episodes, "scene_seeds": [seed, seed + episodes],
@@ -109,8 +125,8 @@ def yaml_task(demos: int, episodes: int, seed: int) -> dict:
     result = executed(run, episodes, "unseen", seed)
     return {"task": "cup_in_box", "spec": "tasks/examples/cup_in_box.yaml", "demos": demos,
             "episodes": episodes, "scene_seeds": [seed, seed + episodes], "collect_s": round(t_collect, 1),
-            "train_s": round(t_train, 1), "replay": replayed(data), "successes": result["successes"],
-            "success_rate": result["success_rate"]}
+            "train_s": round(t_train, 1), "replay": replayed(data, USER_SPEC.parent),
+            "successes": result["successes"], "success_rate": result["success_rate"]}
 
 
 def main() -> None:
@@ -125,9 +141,25 @@ def main() -> None:
         result = maniskill(args.task, args.demos, args.episodes, args.seed)
     else:
         result = yaml_task(args.demos, args.episodes, args.seed)
-    print(json.dumps(result, indent=1))
     RESULTS.mkdir(exist_ok=True)
-    (RESULTS / f"your_data_{result['task']}.json").write_text(json.dumps(result, indent=1))
+    out = RESULTS / f"your_data_{result['task']}.json"
+    if out.is_file():  # a resumed run skips the steps done before: keep their times
+        result = with_earlier_times(result, json.loads(out.read_text()))
+    print(json.dumps({k: v for k, v in result.items() if k not in ("imported", "collected")}, indent=1))
+    out.write_text(json.dumps(result, indent=1))
+
+
+def with_earlier_times(result: dict, earlier: dict) -> dict:
+    """``result`` with each ``*_s`` time of a skipped step (0) taken from ``earlier``, nested rows too."""
+    merged = {}
+    for key, value in result.items():
+        old = earlier.get(key)
+        if isinstance(value, dict) and isinstance(old, dict):
+            value = with_earlier_times(value, old)
+        elif key.endswith("_s") and value == 0 and isinstance(old, (int, float)):
+            value = old
+        merged[key] = value
+    return merged
 
 
 if __name__ == "__main__":

@@ -17,6 +17,7 @@ jobs with Table I.
 
 from __future__ import annotations
 
+import math
 import shutil
 import time
 from dataclasses import asdict, dataclass, field
@@ -49,6 +50,11 @@ class SweepConfig(Config):
     Low / High sizes differ per task); read them through :meth:`sizes_for` and :meth:`pool_for`.
     grid_tasks: the tasks a grid method (NFMP) runs on, all of the sweep's when empty (a grid holds
     3^n demonstrations for n task parameters, so the paper runs NFMP on Wall Avoidance only).
+    baseline_passes: the least passes over a baseline job's N training demonstrations: the job
+    trains ``max(max_steps, ceil(baseline_passes N / batch))`` steps, its config's ``max_steps``
+    where that is more (0: ``max_steps`` at every size). The baselines' ``max_steps`` were sized
+    for 50 demonstrations, and at the paper's High sizes a fixed step count trains each
+    demonstration fewer times the more there are (BENCHMARKS.md "The baselines' training budget").
     """
 
     name: str = "sweep"
@@ -72,6 +78,7 @@ class SweepConfig(Config):
     pool: int | dict[str, int] = 50
     reuse: tuple[str, ...] = ()
     grid_tasks: tuple[str, ...] = ()
+    baseline_passes: float = 0.0
 
     def __post_init__(self) -> None:
         # A manifest's lists (YAML, JSON) become tuples, in a mapping too, so both forms compare and
@@ -108,6 +115,7 @@ class SweepConfig(Config):
             "segmenters: oracle, embedded, grounded-sam",
         )
         check(0 <= self.warp_strength < 1, "warp_strength must be in [0, 1)")
+        check(self.baseline_passes >= 0, f"baseline_passes must be >= 0, got {self.baseline_passes}")
         robust = self.robustness_size if set(self.variants) - {"none"} else 0
         per_task = isinstance(self.pool, dict) or isinstance(self.train_sizes, dict)
         for task in self.tasks:
@@ -235,7 +243,13 @@ def _method_config(job: Job, config: SweepConfig):
     overrides = dict(config.baselines.get(job.method, {}))
     if job.method == "dino_film":
         overrides["dino_path"] = config.dino_path
-    return config_class(job.method)().with_overrides(overrides)
+    method_config = config_class(job.method)().with_overrides(overrides)
+    # at least baseline_passes passes over the training set; a job below that keeps its config
+    # as it is, so its settings (and its finished result) stay those of a sweep without the field
+    steps = math.ceil(config.baseline_passes * job.train_size / min(method_config.batch_size, job.train_size))
+    if steps > method_config.max_steps:
+        return method_config.with_overrides({"max_steps": steps})
+    return method_config
 
 
 def training_pool(job: Job, config: SweepConfig) -> Path:

@@ -118,3 +118,24 @@ def test_the_paper_manifest_needs_the_grid_of_wall_avoidance_only():
     config = SweepConfig.load(SWEEPS / "paper_table1.yaml")
     assert config.runs_pool()
     assert [t for t in config.tasks if config.runs_grid(t)] == ["wall_avoidance"]
+
+
+def test_baseline_passes_raise_the_step_count_of_large_training_sets_only():
+    """A baseline job trains at least ``baseline_passes`` passes over its data; a job that
+    ``max_steps`` already covers keeps the settings of a sweep without the field, so its finished
+    result is found again."""
+    plain = SweepConfig(tasks=("cube_stacking",), methods=("cnn_film", "diffusion_policy", "ours"),
+                        train_sizes=(10, 100), pool=100)
+    passes = SweepConfig(tasks=("cube_stacking",), methods=("cnn_film", "diffusion_policy", "ours"),
+                         train_sizes=(10, 100), pool=100, baseline_passes=960)
+    for job in manifest(plain):
+        before, after = _job_settings(job, plain), _job_settings(job, passes)
+        steps = before["resolved_config"].get("max_steps")
+        if job.method == "ours" or job.train_size == 10:  # 960 * 10 / 10 = 960 < max_steps
+            assert before == after
+        else:  # 960 passes over 100 demonstrations in batches of 16: 6000 steps
+            assert (steps, after["resolved_config"]["max_steps"]) in ((1500, 6000), (1000, 6000))
+            assert {k: v for k, v in after["resolved_config"].items() if k != "max_steps"} == {
+                k: v for k, v in before["resolved_config"].items() if k != "max_steps"}
+    with pytest.raises(ValueError, match="baseline_passes must be >= 0"):
+        SweepConfig(baseline_passes=-1)
