@@ -47,6 +47,12 @@ def step(args: list[str], done: Path | None = None) -> float:
     return time.perf_counter() - t
 
 
+def finished_run(run: Path) -> Path | None:
+    """``run``'s run.json when it holds a finished run (then ``train`` is skipped), else None."""
+    header = run / "run.json"
+    return header if header.is_file() and json.loads(header.read_text()).get("complete") else None
+
+
 def executed(run: Path, episodes: int, split: str, seed: int) -> dict:
     """``langcompo execute`` of ``run`` on ``episodes`` scenes; its results.json (exit 1 when an
     episode fails is the CLI's report, not an error here)."""
@@ -98,8 +104,8 @@ def maniskill(task: str, demos: int, episodes: int, seed: int) -> dict:
     rows = {}
     for name, data in (("imported", imported), ("collected", collected)):
         run = root / f"run_{name}"
-        # a finished run with the same settings is returned at once (train resumes stage by stage)
-        t_train = step([*CLI, "train", task, "--data", data, "--out", run, "--segmenter", "oracle"])
+        t_train = step([*CLI, "train", task, "--data", data, "--out", run, "--segmenter", "oracle"],
+                       done=finished_run(run))
         result = executed(run, episodes, "unseen", seed)
         rows[name] = {"replay": replayed(data), "train_s": round(t_train, 1),
                       "successes": result["successes"], "success_rate": result["success_rate"],
@@ -121,7 +127,8 @@ def yaml_task(demos: int, episodes: int, seed: int) -> dict:
     data = root / "train.h5"
     t_collect = step([*CLI, "collect", USER_SPEC, "-n", demos, "--out", data], done=data)
     run = root / "run"
-    t_train = step([*CLI, "train", USER_SPEC, "--data", data, "--out", run, "--segmenter", "oracle"])
+    t_train = step([*CLI, "train", USER_SPEC, "--data", data, "--out", run, "--segmenter", "oracle"],
+                   done=finished_run(run))
     result = executed(run, episodes, "unseen", seed)
     return {"task": "cup_in_box", "spec": "tasks/examples/cup_in_box.yaml", "demos": demos,
             "episodes": episodes, "scene_seeds": [seed, seed + episodes], "collect_s": round(t_collect, 1),
