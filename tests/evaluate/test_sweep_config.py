@@ -43,6 +43,7 @@ def test_a_per_task_manifests_jobs_have_the_single_manifests_settings(tmp_path, 
     of ``paper_table1.yaml``: their ``job.json`` is the same text, so they are found finished."""
     low, high = PAPER[task]
     per_task = _load(tmp_path, f"""name: paper_table1_{task}
+baseline_passes: 960
 tasks: [{task}]
 methods: [ours, ours_no_gating, cnn_film, cnn_cnmp, diffusion_policy]
 train_sizes: [{low}, {high}]
