@@ -1,6 +1,7 @@
 """Where Wall Avoidance's trajectory ends against where it should: scene latents, search, unseen goals.
 
     .venv/bin/python -m bench.wall_goal --candidate runs/stock_camera/wall_avoidance/<name> [--key n10_s0]
+    .venv/bin/python -m bench.wall_goal --candidate runs/sweeps/paper_table1 --data-dir data --method cnn_film
 
 For a :mod:`bench.stock_camera` candidate of wall_avoidance (its spec copy, data and trained job),
 the predicted trajectory's last point minus the goal point (cm, x y z) in three ways:
@@ -40,33 +41,42 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--candidate", type=Path, required=True)
     parser.add_argument("--key", default="n10_s0", help="The job folder (n<demos>_s<seed>).")
+    parser.add_argument("--method", default="ours", help="The job's method: a baseline gets the "
+                        "train and unseen rows (no latents to fit).")
+    parser.add_argument("--data-dir", type=Path, default=None,
+                        help="Where the datasets are (default: the candidate's data/; a sweep's: data).")
     args = parser.parse_args()
-    spec_module.TASKS_DIR = (args.candidate / "tasks").resolve()
+    if (args.candidate / "tasks").is_dir():  # a stock_camera candidate's own copy of tasks/
+        spec_module.TASKS_DIR = (args.candidate / "tasks").resolve()
+    data_dir = args.data_dir or args.candidate / "data"
 
     from langcompo.evaluate.policies import Observation, load_policies
     from langcompo.motion import trajectory_poses
     from langcompo.pipeline import demo_prompts, torch_threads
     from langcompo.sim.dataset import load_dataset
     from langcompo.sim.paper_scripted import REACH_Z
+    from langcompo.sim.spec import load_task
 
-    model = args.candidate / "jobs" / "wall_avoidance" / "ours" / "none" / args.key / "model"
-    policy = load_policies("ours", model, ("oracle",))["oracle"]
-    run, spec = policy.run, policy.run.spec
+    model = args.candidate / "jobs" / "wall_avoidance" / args.method / "none" / args.key / "model"
+    ours = args.method.startswith("ours")
+    policy = next(iter(load_policies(args.method, model, ("oracle",)).values()))  # baselines: "rgb"
+    run, spec = (policy.run, policy.run.spec) if ours else (None, load_task("wall_avoidance"))
     names = list(spec.phases)
-    train = load_dataset(next((args.candidate / "data").glob("wall_avoidance_train*_s0.h5")))
-    unseen = load_dataset(next((args.candidate / "data").glob("wall_avoidance_unseen*_s1.h5")))
-    n = run.latents.z.shape[0]  # the training demonstrations, the first n of the pool
+    train = load_dataset(next(data_dir.glob("wall_avoidance_train*_s0.h5")))
+    unseen = load_dataset(next(data_dir.glob("wall_avoidance_unseen*_s1.h5")))
+    n = int(args.key.split("_")[0][1:])  # the training demonstrations, the first n of the pool
 
     def goal(demo) -> np.ndarray:
         return demo.object_pos[2] + np.array([0.0, 0.0, REACH_Z])
 
-    out: dict = {"candidate": str(args.candidate), "key": args.key}
+    out: dict = {"candidate": str(args.candidate), "key": args.key, "method": args.method}
     with torch_threads():
-        fit = [
-            100 * (trajectory_poses(run.motion.generate(run.latents.z[k, 0]))[0][-1] - goal(demo))
-            for k, demo in enumerate(train.demos[:n])
-        ]
-        out["fit"] = summary(np.array(fit))
+        if ours:
+            fit = [
+                100 * (trajectory_poses(run.motion.generate(run.latents.z[k, 0]))[0][-1] - goal(demo))
+                for k, demo in enumerate(train.demos[:n])
+            ]
+            out["fit"] = summary(np.array(fit))
         for name, data in (("train", train), ("unseen", unseen)):
             rows, phase_med, crossing = [], [], []
             for k, (demo, prompts) in enumerate(list(zip(data.demos, demo_prompts(spec, data)))[:n]):
@@ -94,7 +104,8 @@ def main() -> None:
                 }
     print(json.dumps({k: v for k, v in out.items()}, indent=None))
     RESULTS.mkdir(exist_ok=True)
-    path = RESULTS / f"wall_goal_{args.candidate.name}_{args.key}.json"
+    label = "" if args.method == "ours" else f"_{args.method}"
+    path = RESULTS / f"wall_goal_{args.candidate.name}{label}_{args.key}.json"
     path.write_text(json.dumps(out, indent=1) + "\n")
     print(f"wrote {path}")
 
