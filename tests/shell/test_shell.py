@@ -74,7 +74,8 @@ def test_shell_session_over_a_pty_saves_a_trial_that_replays_the_same(tiny, tmp_
         child.expect(r"saved \S+ \(3 steps\)")
         child.expect(PROMPT)
         child.sendeof()
-        child.expect(pexpect.EOF)
+        # exit first finishes the steps' background videos: over 120 s once at load average 4
+        child.expect(pexpect.EOF, timeout=300)
     finally:
         child.close()
     assert child.exitstatus == 0

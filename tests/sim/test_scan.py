@@ -233,7 +233,8 @@ def test_box_in_drawer_spec_has_a_small_grid_and_other_specs_hash_without_scan()
     import json
     from dataclasses import asdict
 
-    legacy = {k: v for k, v in asdict(other).items() if k not in ("scan", "hold_steps")}  # fields added later
+    added_later = ("scan", "hold_steps", "training")
+    legacy = {k: v for k, v in asdict(other).items() if k not in added_later}
     for slot in legacy["slots"]:  # slot fields added later (colour filter, z/yaw ranges), unset here
         assert not slot.pop("colors") and slot.pop("z") is None and slot.pop("yaw") is None
     assert other.digest == hashlib.sha256(json.dumps(legacy, sort_keys=True).encode()).hexdigest()[:16]
