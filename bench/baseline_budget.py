@@ -18,13 +18,14 @@ import json
 from pathlib import Path
 
 RESULTS = Path(__file__).parent / "results"
+MANIFEST = Path(__file__).resolve().parents[1] / "tasks" / "sweeps" / "paper_table1.yaml"
 VALIDATION_SEED = 1000
-POOLS = {"wall_avoidance": 30, "incline_pick_place": 50, "cup_stacking": 50, "cube_stacking": 100}
+TASKS = ("wall_avoidance", "incline_pick_place", "cup_stacking", "cube_stacking")
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--task", required=True, choices=sorted(POOLS))
+    parser.add_argument("--task", required=True, choices=TASKS)
     parser.add_argument("--method", required=True, choices=["cnn_film", "cnn_cnmp", "diffusion_policy"])
     parser.add_argument("--size", type=int, required=True)
     parser.add_argument("--steps", type=int, nargs="+", required=True)
@@ -34,13 +35,14 @@ def main() -> None:
 
     from langcompo.evaluate.jobs import Job, SweepConfig, run_job
 
+    pool = SweepConfig.load(MANIFEST).pool_for(args.task)  # the sweep's pool, so its data are shared
     rows = []
     for steps in args.steps:
         root = Path("runs/baseline_budget") / f"{args.method}_steps{steps}"
         config = SweepConfig(
             name="baseline_budget", tasks=(args.task,), methods=(args.method,), train_sizes=(args.size,),
             seeds=(args.seed,), episodes=args.episodes, episode_seed=VALIDATION_SEED, heldout=10,
-            pool=POOLS[args.task], baselines={args.method: {"max_steps": steps}},
+            pool=pool, baselines={args.method: {"max_steps": steps}},
         )
         result = run_job(Job(args.task, args.method, args.size, args.seed), config, root)
         med, ok = result["med_cm"]["rgb"], result["success"]["rgb"]

@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 RESULTS = Path(__file__).parent / "results"
+MANIFEST = Path(__file__).resolve().parents[1] / "tasks" / "sweeps" / "paper_table1.yaml"
 SWEEP = Path("runs/sweeps/paper_table1")
 VALIDATION_SEED = 1000
 
@@ -53,7 +54,7 @@ def main() -> None:
         episodes=args.episodes,
         episode_seed=VALIDATION_SEED,
         heldout=10,
-        pool=30,
+        pool=SweepConfig.load(MANIFEST).pool_for("wall_avoidance"),  # the jobs' own pool
         ours=VARIANTS[args.variant],
     )
     rows = []

@@ -25,6 +25,7 @@ import argparse
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 import time
@@ -68,17 +69,14 @@ def executed(run: Path, episodes: int, split: str, seed: int) -> dict:
 
 
 def replayed(data: Path, tasks_path: Path | None = None) -> dict:
-    """``langcompo replay`` of a dataset: {"ok", "of"} from its last line ("replayed 20/20 ...");
+    """``langcompo replay`` of a dataset: {"ok", "of"} from its line "... success 20/20 (1.00)";
     ``tasks_path``: the folder of a user's spec (``LANGCOMPO_TASKS_PATH``), which the dataset names."""
     env = {**os.environ, **({"LANGCOMPO_TASKS_PATH": str(tasks_path)} if tasks_path else {})}
     out = subprocess.run([str(a) for a in [*CLI, "replay", data]], capture_output=True, text=True, env=env)
-    line = [ln for ln in out.stdout.splitlines() if "/" in ln][-1:]
-    print(out.stdout.strip().splitlines()[-1] if out.stdout.strip() else out.stderr.strip())
-    for word in (line[0].split() if line else []):
-        if "/" in word and word.split("/")[0].isdigit():
-            ok, of = word.split("/")
-            return {"ok": int(ok), "of": int(of.rstrip(",;:")), "exit_code": out.returncode}
-    return {"ok": None, "of": None, "exit_code": out.returncode}
+    print(out.stdout.strip() or out.stderr.strip())
+    found = re.search(r"success (\d+)/(\d+)", out.stdout)
+    ok, of = (int(found[1]), int(found[2])) if found else (None, None)
+    return {"ok": ok, "of": of, "exit_code": out.returncode}
 
 
 def heldout_med(run: Path, heldout: Path) -> float:
@@ -119,7 +117,7 @@ def maniskill(task: str, demos: int, episodes: int, seed: int) -> dict:
     return {"task": task, "demos": demos, "episodes": episodes, "scene_seeds": [seed, seed + episodes],
             "record_s": round(t_record, 1), "import_s": round(t_import, 1), "collect_s": round(t_collect, 1),
             **rows, "difference": p1 - p2, "binomial_sd_of_difference": sd,
-            "within_two_sd": abs(p1 - p2) <= 2 * sd or p1 == p2}
+            "within_two_sd": abs(p1 - p2) <= 2 * sd}
 
 
 def yaml_task(demos: int, episodes: int, seed: int) -> dict:

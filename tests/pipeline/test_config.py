@@ -1,7 +1,16 @@
 """The 2-D pipeline's defaults, and partial overrides (``train --config``, a sweep's ``ours:``)."""
 
+from dataclasses import replace
+
+import pytest
+import yaml
+
 from langcompo.config import deep_update
+from langcompo.errors import TaskError
+from langcompo.evaluate.jobs import Job, SweepConfig, _method_config
 from langcompo.pipeline import PipelineConfig, VolumePipelineConfig, pipeline_config
+from langcompo.resources import tasks_dir
+from langcompo.sim.spec import load_task
 
 
 def test_task_defaults_are_pinned():
@@ -34,16 +43,6 @@ def test_deep_update_merges_dicts_and_replaces_everything_else():
 def test_a_task_spec_training_block_sets_defaults_that_a_run_overrides(tmp_path):
     """A spec's ``training:`` sits between PipelineConfig's defaults and a run's own overrides, for
     ``langcompo train`` and a sweep's jobs alike, and leaves the spec's digest (datasets) alone."""
-    from dataclasses import replace
-
-    import pytest
-    import yaml
-
-    from langcompo.errors import TaskError
-    from langcompo.evaluate.jobs import Job, SweepConfig, _method_config
-    from langcompo.resources import tasks_dir
-    from langcompo.sim.spec import load_task
-
     data = yaml.safe_load((tasks_dir() / "ball_in_box.yaml").read_text())
     data.update(name="bib_trained_alike", training={"motion": {"val_fraction": 0.0, "max_steps": 300}})
     path = tmp_path / "bib_trained_alike.yaml"

@@ -1,4 +1,5 @@
-"""A new pick-and-place task from YAML alone: a cup into a box, written by the test."""
+"""A new pick-and-place task from YAML alone: a cup into a box (the shipped example spec, renamed),
+written by the test into a user's folder."""
 
 from __future__ import annotations
 
@@ -12,18 +13,9 @@ import pytest
 from langcompo.errors import TaskError
 from langcompo.sim.spec import TABLETOP_ENV, available_tasks, load_task
 
-SPEC = """\
-name: cup_in_box_test
-env_id: LangcompoTabletop-v1
-description: Put the cup in the box.
-demonstrator: scripted
-slots:
-  - {name: cup, categories: [cup], prompt: cup, role: pick, x: [-0.08, 0.04], y: [-0.16, -0.06]}
-  - {name: box, categories: [box], prompt: box, role: place, x: [-0.06, 0.04], y: [0.07, 0.14]}
-phases: {approach: 20, descend: 12, grasp: 8, lift: 16, transport: 22, lower: 10, release: 8, retreat: 8}
-settle_steps: 20
-"""
 ROOT = Path(__file__).resolve().parents[2]
+SPEC = (ROOT / "tasks" / "examples" / "cup_in_box.yaml").read_text().replace(
+    "name: cup_in_box\n", "name: cup_in_box_test\n")
 
 
 @pytest.fixture()
