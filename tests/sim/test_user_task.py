@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 
 from langcompo.errors import TaskError
+from langcompo.sim import spec as spec_module
 from langcompo.sim.spec import TABLETOP_ENV, available_tasks, load_task
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -19,7 +20,9 @@ SPEC = (ROOT / "tasks" / "examples" / "cup_in_box.yaml").read_text().replace(
 
 
 @pytest.fixture()
-def spec_path(tmp_path: Path) -> Path:
+def spec_path(tmp_path: Path, monkeypatch) -> Path:
+    # each test's spec is another file of the same name: forget the paths earlier tests loaded
+    monkeypatch.setattr(spec_module, "_LOADED_BY_PATH", {})
     path = tmp_path / "my_tasks" / "cup_in_box_test.yaml"
     path.parent.mkdir()
     path.write_text(SPEC)
