@@ -235,10 +235,10 @@ def _method_config(job: Job, config: SweepConfig):
     ``training:`` defaults), the baseline's config otherwise; the sweep's overrides on top of its
     defaults (nested fields it does not name keep them, e.g. the FiLM baselines' ungated motion head)."""
     from langcompo.evaluate.baselines.registry import config_class
-    from langcompo.pipeline import PipelineConfig
+    from langcompo.pipeline import PipelineConfig, with_task_training
 
     if job.method in OURS:  # the task spec's training defaults, then the sweep's overrides
-        return PipelineConfig().with_overrides(load_task(job.task).training).with_overrides(
+        return with_task_training(PipelineConfig(), load_task(job.task)).with_overrides(
             _ours_overrides(job, config))
     overrides = dict(config.baselines.get(job.method, {}))
     if job.method == "dino_film":

@@ -29,6 +29,7 @@ from langcompo.pipeline.config import (
     VolumePipelineConfig,
     pipeline_config,
     torch_threads,
+    with_task_training,
 )
 from langcompo.pipeline.demo import EXAMPLE, SHIPPED, run_demo
 from langcompo.pipeline.outputs import (
@@ -132,6 +133,7 @@ __all__ = [
     "train",
     "train_segmenter",
     "volume_inputs",
+    "with_task_training",
     "write_generation",
     "write_scan_figure",
     "write_video",

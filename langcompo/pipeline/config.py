@@ -11,9 +11,10 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 from langcompo.config import Config, check
+from langcompo.errors import TaskError
 from langcompo.motion.configuration import MotionTrainConfig
 from langcompo.scene.config import SceneModelConfig, SceneTrainConfig, SearchConfig, StageConfig
-from langcompo.sim.spec import load_task
+from langcompo.sim.spec import TaskSpec, load_task
 
 # Torch threads for inference. Latent search is many small operations: on this 2-core machine one
 # thread searched at 0.59 s per object under load where two threads took 3.2 s (bench/generate.py).
@@ -149,6 +150,15 @@ class VolumePipelineConfig(Config):
 AnyPipelineConfig = PipelineConfig | VolumePipelineConfig
 
 
+def with_task_training(base: AnyPipelineConfig, spec: TaskSpec) -> AnyPipelineConfig:
+    """``base`` with the task spec's own ``training:`` defaults applied; a key or value the config
+    does not take is a :class:`TaskError` naming the spec (not the run's options)."""
+    try:
+        return base.with_overrides(spec.training)
+    except (ValueError, TypeError) as exc:
+        raise TaskError(f"task {spec.name}: training: {' '.join(str(exc).split())}") from None
+
+
 def pipeline_config(task: str, data: dict) -> AnyPipelineConfig:
     """The config the task trains with: its defaults (the config class's, then the task spec's
     ``training:`` block) with a partial JSON dict applied (the CLI's
@@ -158,9 +168,9 @@ def pipeline_config(task: str, data: dict) -> AnyPipelineConfig:
     """
     spec = load_task(task)
     if spec.scan is None:
-        return PipelineConfig().with_overrides(spec.training).with_overrides(data)
+        return with_task_training(PipelineConfig(), spec).with_overrides(data)
     data = {k: v for k, v in data.items() if k not in ("perception", "segmenter")}
-    return VolumePipelineConfig().with_overrides(spec.training).with_overrides(data)
+    return with_task_training(VolumePipelineConfig(), spec).with_overrides(data)
 
 
 def volume_config(config: AnyPipelineConfig | None) -> VolumePipelineConfig:

@@ -63,3 +63,8 @@ def test_a_task_spec_training_block_sets_defaults_that_a_run_overrides(tmp_path)
     (tmp_path / "bad.yaml").write_text(yaml.safe_dump(data))
     with pytest.raises(TaskError, match="training must be a mapping"):
         load_task(str(tmp_path / "bad.yaml"))
+    data.update(name="bib_typo_training", training={"motoin": {"val_fraction": 0.0}})
+    (tmp_path / "typo.yaml").write_text(yaml.safe_dump(data))
+    typo = load_task(str(tmp_path / "typo.yaml"))  # its keys are PipelineConfig's to check
+    with pytest.raises(TaskError, match=r"task bib_typo_training: training: .*unknown config keys"):
+        pipeline_config(typo.name, {})
