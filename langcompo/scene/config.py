@@ -39,11 +39,10 @@ class SceneModelConfig(_Compact):
     3 / 1 / occupancy an occupancy-field model over xyz (BCE loss, :mod:`langcompo.scene.volume`).
     ``image_size`` (H, W) is the working resolution images and masks are resized to (area
     interpolation / any-pixel) for training and search; renders may use any size. A volume model
-    works on its inputs' voxel grid and ignores it. ``linear_translation`` adds A_i z_i, linear in
-    the latent, to every expert's deformation Delta_i(x | z_i) (not in the paper).
+    works on its inputs' voxel grid and ignores it.
     """
 
-    ADDED: ClassVar[dict[str, Any]] = {"output": "rgb", "linear_translation": False}
+    ADDED: ClassVar[dict[str, Any]] = {"output": "rgb"}
 
     coord_dim: int = 2
     out_channels: int = 3
@@ -61,7 +60,6 @@ class SceneModelConfig(_Compact):
     latent_init_std: float = 0.1
     image_size: tuple[int, int] = (64, 64)
     output: str = "rgb"
-    linear_translation: bool = False
 
     def validate(self) -> None:
         check(self.coord_dim >= 1, "coord_dim must be >= 1")
@@ -100,11 +98,9 @@ class SceneTrainConfig(_Compact):
     full composition, Eq. (1), all parts trained (the background at ``joint_background_lr_scale``).
     ``surface_fraction`` (volumes only): the share of the uniform points drawn near the inputs'
     occupied surfaces instead (the rest sample free space and interiors).
-    ``mask_outside_weight``: weight of the mean mask M_i at points outside object i's coarse mask,
-    in the object stage after its offset warm-up and in the joint stage (not in the paper).
     """
 
-    ADDED: ClassVar[dict[str, Any]] = {"surface_fraction": 0.0, "mask_outside_weight": 0.0}
+    ADDED: ClassVar[dict[str, Any]] = {"surface_fraction": 0.0}
 
     background: StageConfig = field(default_factory=lambda: StageConfig(steps=1500, lr=2e-3, batch_size=4096))
     objects: StageConfig = field(default_factory=lambda: StageConfig(steps=900, lr=2e-3, batch_size=2048))
@@ -119,10 +115,8 @@ class SceneTrainConfig(_Compact):
     joint_background_lr_scale: float = 0.1
     checkpoint_every: int = 300
     surface_fraction: float = 0.0
-    mask_outside_weight: float = 0.0
 
     def validate(self) -> None:
-        check(self.mask_outside_weight >= 0, "mask_outside_weight must be >= 0")
         check(0.0 <= self.object_fraction <= 1.0, "object_fraction must be in [0, 1]")
         check(0.0 <= self.surface_fraction <= 1.0, "surface_fraction must be in [0, 1]")
         check(0.0 < self.zoom_start <= self.zoom_end, "need 0 < zoom_start <= zoom_end")

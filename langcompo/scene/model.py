@@ -56,15 +56,10 @@ class ObjectExpert(nn.Module):
         self.field = CoordinateMLP(
             c.coord_dim, c.out_channels + 1, c.object_width, c.object_depth, c.object_frequencies, generator
         )
-        self.translation = (
-            nn.Parameter(torch.zeros(c.latent_dim, c.coord_dim)) if c.linear_translation else None
-        )
 
     def forward(self, x: torch.Tensor, z: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """x [..., P, D], z [..., d_z] -> colour [..., P, C] in (0, 1), logit [..., P], offset [..., P, D]."""
         offset = self.deformation(x, z)  # [..., P, D]
-        if self.translation is not None:
-            offset = offset + (z @ self.translation)[..., None, :]  # [..., 1, D] broadcast over P
         out = self.field(x - offset)  # [..., P, C + 1]
         return torch.sigmoid(out[..., :-1]), out[..., -1], offset
 

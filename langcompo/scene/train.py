@@ -255,8 +255,6 @@ class _Trainer:
                 + reconstruction_loss(pred, target, self.output)
                 + c.lipschitz_weight * expert.deformation.lipschitz_bound()
             )
-            if c.mask_outside_weight > 0 and not warmup and not own.all():
-                total = total + c.mask_outside_weight * mask[~own].mean()
             if warmup and own.any():
                 goal = self.data.centres[k[own], i] - self.mean_centre[i]  # [B_own, 2]
                 total = total + c.offset_weight * F.mse_loss(offset[own, 0], goal)
@@ -266,11 +264,8 @@ class _Trainer:
         c, m = self.config, self.model
         objects = torch.randint(m.num_objects, (stage.batch_size,), generator=self.gen)
         k, pts = self._mixed(stage.batch_size, objects, c.zoom_end)
-        image, masks = m.compose(pts[:, None], m.latents[k])  # [B, 1, C], [B, 1, N]
+        image, _ = m.compose(pts[:, None], m.latents[k])  # [B, 1, C]
         loss = reconstruction_loss(image[:, 0], sample_linear(self.data.images, k, pts), self.output)
-        if c.mask_outside_weight > 0:
-            inside = sample_nearest(self.data.masks, k, pts)  # [B, N]
-            loss = loss + c.mask_outside_weight * masks[:, 0][~inside].mean()
         return loss + c.lipschitz_weight * sum(e.deformation.lipschitz_bound() for e in m.experts)
 
 
