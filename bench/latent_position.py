@@ -1,0 +1,124 @@
+"""Does each object's latent encode where the object is? A run's latents against its training scenes.
+
+    .venv/bin/python -m bench.latent_position --run RUN --data TRAIN.h5
+
+For every slot of a 2-D run, on the demonstrations it was trained on (no simulation, seconds):
+
+- latent -> image: leave-one-out R^2 of a linear map from the slot's best relabeled latent z_i to
+  its true mask's image centroid (u, v, pixels) and sqrt(area). The motion model reads position
+  through z_i, and the search moves an object by convex combinations of corner latents, so both
+  need z_i to vary smoothly, close to linearly, with the object's position. 1 is a perfect code;
+  at or below 0 the latent says no more than the mean. Needs K >= 2 (d_z + 1) demonstrations
+  (18 for d_z = 8), else it is reported as None;
+- image -> world: leave-one-out R^2 of a quadratic map from those image descriptors to the
+  object's 3-D position (the dataset's ``object_pos``). Near 1 when one view shows where the object
+  is (its height through its position and apparent size); below 1 on the axes the view cannot see;
+- the motion model's fit of its own training trajectories: the predicted end of the trajectory
+  (TCP position, best latent) against the demonstrated end, its mean error and per-axis slope
+  (1: the prediction moves with the demonstrations; below 1: shrunk towards their mean), and the
+  predicted standard deviation there.
+
+``--data`` may hold more demonstrations than the run was trained on: a sweep job trains on the
+first K of its pool, and so are they taken here. Writes
+``bench/results/latent_position_<task>_<run name, or a sweep job's method_n<size>_s<seed>>.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+from langcompo.pipeline import Run, torch_threads
+from langcompo.sim.dataset import load_dataset
+
+RESULTS = Path(__file__).parent / "results"
+
+
+def loo_r2(features: np.ndarray, targets: np.ndarray) -> list[float] | None:
+    """Leave-one-out R^2 per target column of least squares targets [K, D] ~ features [K, F] (+ 1).
+
+    None unless K >= 2 (F + 1): with fewer points each left-out fit is (nearly) an interpolation.
+    """
+    if len(features) < 2 * (features.shape[1] + 1):
+        return None
+    x = np.c_[features, np.ones(len(features))]
+    pred = np.zeros_like(targets, dtype=np.float64)
+    for k in range(len(x)):
+        keep = np.arange(len(x)) != k
+        w, *_ = np.linalg.lstsq(x[keep], targets[keep], rcond=None)
+        pred[k] = x[k] @ w
+    spread = ((targets - targets.mean(axis=0)) ** 2).sum(axis=0)
+    return np.round(1.0 - ((pred - targets) ** 2).sum(axis=0) / np.maximum(spread, 1e-12), 3).tolist()
+
+
+def image_descriptors(segmentation: np.ndarray, slot_id: int) -> np.ndarray:
+    """(u, v, sqrt(area)) in pixels of one slot's true mask; NaN where the slot is out of view."""
+    ys, xs = np.nonzero(segmentation == slot_id)
+    if len(xs) == 0:
+        return np.full(3, np.nan)
+    return np.array([xs.mean(), ys.mean(), np.sqrt(len(xs))])
+
+
+def quadratic(features: np.ndarray) -> np.ndarray:
+    """Features [K, F] -> [K, F + F (F + 1) / 2]: the features and their pairwise products."""
+    pairs = [features[:, a] * features[:, b] for a in range(features.shape[1]) for b in range(a, features.shape[1])]
+    return np.c_[features, np.stack(pairs, axis=1)]
+
+
+def measure(run: Run, data: Path) -> dict:
+    dataset = load_dataset(data)
+    if dataset.task != run.task:
+        raise SystemExit(f"{data} holds {dataset.task} demonstrations, the run is of {run.task}")
+    z = run.latents.z[:, 0]  # [K, N, d_z], the best candidate per demonstration
+    if len(z) > len(dataset.demos):
+        raise SystemExit(f"the run was trained on {len(z)} demonstrations, {data} holds {len(dataset.demos)}")
+    dataset.demos = dataset.demos[: len(z)]  # a sweep job trains on the first K of its pool
+    objects = dataset.stack("object_pos")  # [K, N, 3]
+    slots = []
+    for i, name in enumerate(run.spec.slot_names):
+        desc = np.stack([image_descriptors(d.segmentation, int(d.slot_ids[i])) for d in dataset.demos])
+        seen = ~np.isnan(desc).any(axis=1)
+        slots.append({
+            "slot": name,
+            "in_view": int(seen.sum()),
+            "image_range_px": np.ptp(desc[seen], axis=0).round(1).tolist(),
+            "latent_to_image_r2": loo_r2(z[seen, i], desc[seen]),
+            "image_to_world_r2": loo_r2(quadratic(desc[seen]), objects[seen, i]),
+        })
+    with torch_threads():
+        mu, sigma, _ = run.motion.generate_batch(z)  # [K, T, D]
+    end_true, end_pred = dataset.stack("tcp_pos")[:, -1], mu[:, -1, :3]
+    fit = {
+        "end_error_cm": round(float(100 * np.linalg.norm(end_pred - end_true, axis=1).mean()), 2),
+        "end_slope_xyz": [round(float(np.polyfit(end_true[:, a], end_pred[:, a], 1)[0]), 3) for a in range(3)],
+        "end_range_cm": np.round(100 * np.ptp(end_true, axis=0).astype(np.float64), 1).tolist(),
+        "end_sigma_cm": np.round(100 * sigma[:, -1, :3].mean(axis=0).astype(np.float64), 2).tolist(),
+    }
+    return {"run": str(run.folder), "task": run.task, "data": str(data), "slots": slots, "motion_fit": fit}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--run", type=Path, required=True, help="A trained 2-D run folder.")
+    parser.add_argument("--data", type=Path, required=True, help="The dataset the run was trained on.")
+    args = parser.parse_args()
+    result = measure(Run.load(args.run), args.data)
+    RESULTS.mkdir(exist_ok=True)
+    # a sweep job (.../jobs/<task>/<method>/<variant>/n<size>_s<seed>/model): method and key; else the run's folder
+    name = f"{args.run.parents[2].name}_{args.run.parent.name}" if args.run.name == "model" else args.run.name
+    out = RESULTS / f"latent_position_{result['task']}_{name}.json"
+    out.write_text(json.dumps(result, indent=1))
+    for s in result["slots"]:
+        print(f"{s['slot']}: latent->image (u, v, sqrt area) R2 {s['latent_to_image_r2']}, "
+              f"image->world xyz R2 {s['image_to_world_r2']}, image range {s['image_range_px']} px")
+    f = result["motion_fit"]
+    print(f"motion fit of the training ends: {f['end_error_cm']} cm, slopes {f['end_slope_xyz']}, "
+          f"sigma {f['end_sigma_cm']} cm")
+    print(f"-> {out}")
+
+
+if __name__ == "__main__":
+    main()
