@@ -64,7 +64,8 @@ def image_descriptors(segmentation: np.ndarray, slot_id: int) -> np.ndarray:
 
 def quadratic(features: np.ndarray) -> np.ndarray:
     """Features [K, F] -> [K, F + F (F + 1) / 2]: the features and their pairwise products."""
-    pairs = [features[:, a] * features[:, b] for a in range(features.shape[1]) for b in range(a, features.shape[1])]
+    f = features.shape[1]
+    pairs = [features[:, a] * features[:, b] for a in range(f) for b in range(a, f)]
     return np.c_[features, np.stack(pairs, axis=1)]
 
 
@@ -93,7 +94,8 @@ def measure(run: Run, data: Path) -> dict:
     end_true, end_pred = dataset.stack("tcp_pos")[:, -1], mu[:, -1, :3]
     fit = {
         "end_error_cm": round(float(100 * np.linalg.norm(end_pred - end_true, axis=1).mean()), 2),
-        "end_slope_xyz": [round(float(np.polyfit(end_true[:, a], end_pred[:, a], 1)[0]), 3) for a in range(3)],
+        "end_slope_xyz": [round(float(np.polyfit(end_true[:, a], end_pred[:, a], 1)[0]), 3)
+                          for a in range(3)],
         "end_range_cm": np.round(100 * np.ptp(end_true, axis=0).astype(np.float64), 1).tolist(),
         "end_sigma_cm": np.round(100 * sigma[:, -1, :3].mean(axis=0).astype(np.float64), 2).tolist(),
     }
@@ -107,7 +109,8 @@ def main() -> None:
     args = parser.parse_args()
     result = measure(Run.load(args.run), args.data)
     RESULTS.mkdir(exist_ok=True)
-    # a sweep job (.../jobs/<task>/<method>/<variant>/n<size>_s<seed>/model): method and key; else the run's folder
+    # a sweep job (.../jobs/<task>/<method>/<variant>/n<size>_s<seed>/model): method and key; else the
+    # run's folder
     name = f"{args.run.parents[2].name}_{args.run.parent.name}" if args.run.name == "model" else args.run.name
     out = RESULTS / f"latent_position_{result['task']}_{name}.json"
     out.write_text(json.dumps(result, indent=1))

@@ -88,8 +88,9 @@ def paper_table(rows: list[dict], config) -> list[str]:
     one row per method and regime, one column per task, each cell "ours vs paper" (MED cm /
     success, mean ± std over seeds). Ours is measured with the sweep's first test segmenter.
     Methods and regimes the sweep runs but the paper does not report get extra rows marked †;
-    a cell with no finished job of ours is "-"."""
-    tasks = [t for t in PAPER_TASKS if t in config.tasks]
+    a cell with no finished job of ours is "-". None for a sweep that trains no plain jobs of the
+    paper's tasks (a robustness sweep whose unperturbed jobs are Table I's own)."""
+    tasks = [t for t in PAPER_TASKS if t in config.tasks and config.sizes_for(t)]
     if not tasks:
         return []
 

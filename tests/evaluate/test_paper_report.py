@@ -86,3 +86,17 @@ def test_the_papers_rows_hold_a_cell_per_task():
     assert [c is None for c in nfmp.cells.values()] == [False, True, True, True]
     dp_high = next(r for r in PAPER_ROWS if r.label == "DP (High)").cells["wall_avoidance"]
     assert dp_high.med_cm == (0.55, 0.03) and dp_high.success == (0.99, 0.0)
+
+
+def test_the_papers_robustness_sweep_has_no_empty_table(tmp_path):
+    """tasks/sweeps/paper_robustness.yaml trains only perturbed jobs (its plain ones are Table I's), so
+    its report holds the robustness table and no Table I of dashes."""
+    from langcompo.evaluate.report import write_report
+
+    config = SweepConfig.load(MANIFEST.with_name("paper_robustness.yaml"))
+    jobs = manifest(config)
+    assert jobs and all(j.variant != "none" for j in jobs)
+    folder = write_report(config, [_result(j, 0.6, 0.95) for j in jobs], tmp_path / "report")
+    text = (folder / "report.md").read_text()
+    assert "beside the paper's" not in text
+    assert "robustness at 30 demonstrations" in text and "0.60 ± 0.00" in text
