@@ -9,7 +9,8 @@ For every slot of a 2-D run, on the demonstrations it was trained on (no simulat
   through z_i, and the search moves an object by convex combinations of corner latents, so both
   need z_i to vary smoothly, close to linearly, with the object's position. 1 is a perfect code;
   at or below 0 the latent says no more than the mean. Needs K >= 2 (d_z + 1) demonstrations
-  (18 for d_z = 8), else it is reported as None;
+  (18 for d_z = 8), else it is reported as None. An anchored run's states [z_i, a_i] are measured by
+  z_i alone (a_i, the mask's box centre, is where the object is by construction);
 - image -> world: leave-one-out R^2 of a quadratic map from those image descriptors to the
   object's 3-D position (the dataset's ``object_pos``). Near 1 when one view shows where the object
   is (its height through its position and apparent size); below 1 on the axes the view cannot see;
@@ -73,8 +74,9 @@ def measure(run: Run, data: Path) -> dict:
     dataset = load_dataset(data)
     if dataset.task != run.task:
         raise SystemExit(f"{data} holds {dataset.task} demonstrations, the run is of {run.task}")
-    z = run.latents.z[:, 0]  # [K, N, d_z], the best candidate per demonstration
-    if len(z) > len(dataset.demos):
+    states = run.latents.z[:, 0]  # [K, N, state_dim], the best candidate per demonstration
+    z = states[..., : run.scene.config.latent_dim]  # [K, N, d_z]: an anchored model's states end in a_i
+    if len(states) > len(dataset.demos):
         raise SystemExit(f"the run was trained on {len(z)} demonstrations, {data} holds {len(dataset.demos)}")
     dataset.demos = dataset.demos[: len(z)]  # a sweep job trains on the first K of its pool
     objects = dataset.stack("object_pos")  # [K, N, 3]
@@ -90,7 +92,7 @@ def measure(run: Run, data: Path) -> dict:
             "image_to_world_r2": loo_r2(quadratic(desc[seen]), objects[seen, i]),
         })
     with torch_threads():
-        mu, sigma, _ = run.motion.generate_batch(z)  # [K, T, D]
+        mu, sigma, _ = run.motion.generate_batch(states)  # [K, T, D]
     end_true, end_pred = dataset.stack("tcp_pos")[:, -1], mu[:, -1, :3]
     fit = {
         "end_error_cm": round(float(100 * np.linalg.norm(end_pred - end_true, axis=1).mean()), 2),

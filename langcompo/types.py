@@ -82,7 +82,12 @@ class SceneInputs:
 
 @dataclass
 class Latents:
-    """Relabeled latents: float32 [K, L, N, d_z] candidates with reconstruction errors [K, L]."""
+    """Relabeled latents: float32 [K, L, N, d_z] candidates with reconstruction errors [K, L].
+
+    They are the scene model's object states, what the motion model reads: for an anchored scene
+    model (``SceneModelConfig.anchored``) each is [z_i, a_i], d_z + 2 numbers, z_i the scene latent
+    and a_i the (x, y) box centre of the object's coarse mask in [-1, 1] image coordinates.
+    """
 
     z: np.ndarray
     errors: np.ndarray

@@ -5,6 +5,7 @@ Run folder layout::
     run.json               {"kind": "langcompo-run", "version", "task", "spec_digest", "config", ...}
     scene/                 the scene model checkpoint (config.json, weights.safetensors, metrics.json)
     relabel.safetensors    corner_<i> [C_i, d_z] per slot, z [K, L, N, d_z], errors [K, L]
+                           (an anchored scene model: z [K, L, N, d_z + 2], each z_i then its anchor a_i)
     motion/                the motion model checkpoint
     metrics.json           what training measured; figures/ PNGs
     task.yaml              only for a user's task spec (not one of tasks/): a copy, so the run loads anywhere

@@ -40,9 +40,13 @@ class SceneModelConfig(_Compact):
     ``image_size`` (H, W) is the working resolution images and masks are resized to (area
     interpolation / any-pixel) for training and search; renders may use any size. A volume model
     works on its inputs' voxel grid and ignores it.
+
+    ``anchored``: each expert works in a frame anchored at its object's coarse-mask box centre in
+    the image (:mod:`langcompo.scene.model`); the search then needs the objects' masks. Image
+    models only.
     """
 
-    ADDED: ClassVar[dict[str, Any]] = {"output": "rgb"}
+    ADDED: ClassVar[dict[str, Any]] = {"output": "rgb", "anchored": False}
 
     coord_dim: int = 2
     out_channels: int = 3
@@ -60,9 +64,12 @@ class SceneModelConfig(_Compact):
     latent_init_std: float = 0.1
     image_size: tuple[int, int] = (64, 64)
     output: str = "rgb"
+    anchored: bool = False
 
     def validate(self) -> None:
         check(self.coord_dim >= 1, "coord_dim must be >= 1")
+        check(not self.anchored or (self.coord_dim == 2 and self.output == "rgb"),
+              "anchored needs an image model (coord_dim 2, output rgb): volumes have no mask box anchors")
         check(self.output in OUTPUTS, f"output must be one of {OUTPUTS}")
         check(self.output != "occupancy" or self.out_channels == 1, "an occupancy model has out_channels 1")
         check(self.out_channels >= 1, "out_channels must be >= 1")

@@ -58,6 +58,12 @@ def mask_boxes(masks: np.ndarray) -> np.ndarray:
     return boxes.reshape(*masks.shape[:-2], 4)
 
 
+def box_centres(masks: np.ndarray) -> np.ndarray:
+    """bool [..., H, W] -> float32 [..., 2]: the (x, y) centres of :func:`mask_boxes` in [-1, 1]."""
+    boxes = mask_boxes(masks)
+    return (boxes[..., :2] + boxes[..., 2:]) / 2
+
+
 @dataclass
 class PreparedScenes:
     """Training tensors at the working resolution.

@@ -7,6 +7,13 @@ Each object expert is one coordinate MLP giving the appearance F_i and the logit
 deformed coordinate, plus a FiLM-conditioned deformation field Delta_i (fields.py). The background
 logit l_bg is a constant buffer, not trained. Per-demonstration latents z_i^(k) are an
 auto-decoder table learned with the networks.
+
+Anchored object frames (``SceneModelConfig.anchored``, off by default): expert i evaluates at
+x - a_i + abar_i, where a_i [D] is the box centre of slot i's coarse mask in the image at hand and
+abar_i its mean over the training images, so z_i only encodes the residual displacement and the
+shape. An object's *state* is then [z_i, a_i] (d_z + D numbers, :attr:`SceneModel.state_dim`):
+every method taking latents takes states, the search returns them, and the motion model reads
+them, so the object's position reaches it through a_i. Without anchoring the state is z_i.
 """
 
 from __future__ import annotations
@@ -18,6 +25,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from langcompo.errors import LangcompoError
 from langcompo.io import load_checkpoint, save_checkpoint, write_json
 from langcompo.scene.config import SceneModelConfig
 from langcompo.scene.fields import CoordinateMLP, FiLMDeformation
@@ -93,6 +101,47 @@ class SceneModel(nn.Module):
         self.register_buffer("background_logit", torch.tensor(float(config.background_logit)))
         # Mean coarse-mask area per slot in the training images: the search handles larger first.
         self.register_buffer("object_area", torch.zeros(num_objects))
+        if config.anchored:  # registered only then, so unanchored checkpoints keep their tensors
+            # [K, N, D] box centres of the training masks (the anchors of the latent table) and their mean
+            self.register_buffer("train_anchors", torch.zeros(num_demos, num_objects, config.coord_dim))
+            self.register_buffer("anchor_mean", torch.zeros(num_objects, config.coord_dim))
+
+    @property
+    def state_dim(self) -> int:
+        """Numbers per object state: d_z, plus the anchor's D for an anchored model."""
+        return self.config.latent_dim + (self.config.coord_dim if self.config.anchored else 0)
+
+    def state(self, z: torch.Tensor, anchors: torch.Tensor | None) -> torch.Tensor:
+        """Latents z [..., d_z] and anchors [..., D] (broadcast) -> states [..., state_dim].
+
+        An unanchored model ignores ``anchors``; an anchored one needs them.
+        """
+        if not self.config.anchored:
+            return z
+        if anchors is None:
+            raise LangcompoError("an anchored scene model needs the objects' masks (their box centres anchor "
+                                 "each expert's frame)")
+        return torch.cat([z, anchors.expand(*z.shape[:-1], anchors.shape[-1])], dim=-1)
+
+    def training_states(self) -> torch.Tensor:
+        """States [K, N, state_dim] of the training images: the latent table (with its anchors)."""
+        return self.state(self.latents, self.train_anchors if self.config.anchored else None)
+
+    def expert(
+        self, i: int, x: torch.Tensor, state: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """Expert i at x [..., P, D] for states [..., state_dim]: colour, logit, offset as ObjectExpert.
+
+        An anchored expert works in its object's frame: it evaluates at x - a_i + abar_i.
+        """
+        d_z = self.config.latent_dim
+        if not self.config.anchored:
+            return self.experts[i](x, state)
+        if state.shape[-1] != self.state_dim:
+            raise ValueError(f"an anchored model's states are [..., {self.state_dim}], got "
+                             f"{tuple(state.shape)}")
+        shift = state[..., d_z:] - self.anchor_mean[i]  # [..., D]
+        return self.experts[i](x - shift[..., None, :], state[..., :d_z])
 
     def background_colour(self, x: torch.Tensor) -> torch.Tensor:
         """F_bg(x): [..., P, D] -> [..., P, C]."""
@@ -101,7 +150,8 @@ class SceneModel(nn.Module):
     def compose(
         self, x: torch.Tensor, z: torch.Tensor, objects: list[int] | None = None
     ) -> tuple[torch.Tensor, torch.Tensor]:
-        """Eq. (1): x [B, P, D], z [B, N, d_z] -> image [B, P, C], masks [B, P, n] of ``objects``.
+        """Eq. (1): x [B, P, D], states z [B, N, state_dim] -> image [B, P, C], masks [B, P, n] of
+        ``objects``.
 
         ``objects`` (default all) selects which experts take part; the others are left out of the
         softmax, as in the sequential search where later objects are not yet placed.
@@ -109,7 +159,7 @@ class SceneModel(nn.Module):
         objects = list(range(self.num_objects)) if objects is None else objects
         colours, logits = [], []
         for i in objects:
-            colour, logit, _ = self.experts[i](x, z[:, i])
+            colour, logit, _ = self.expert(i, x, z[:, i])
             colours.append(colour)
             logits.append(logit)
         colours.append(self.background_colour(x))
@@ -120,7 +170,8 @@ class SceneModel(nn.Module):
 
     @torch.no_grad()
     def render(self, z: torch.Tensor, size: tuple[int, int]) -> tuple[torch.Tensor, torch.Tensor]:
-        """z [N, d_z] -> image [H, W, C], masks [N, H, W] at any ``size`` (the field is continuous)."""
+        """States z [N, state_dim] -> image [H, W, C], masks [N, H, W] at any ``size`` (the field is
+        continuous)."""
         h, w = size
         image, masks = self.compose(pixel_grid(h, w)[None], z[None])
         return image[0].reshape(h, w, -1), masks[0].T.reshape(-1, h, w)
@@ -128,7 +179,7 @@ class SceneModel(nn.Module):
     @torch.no_grad()
     def query(self, x: torch.Tensor, z: torch.Tensor, chunk: int = 16384) -> tuple[torch.Tensor,
                                                                                    torch.Tensor]:
-        """Eq. (1) at points x [P, D] for latents z [N, d_z], in chunks: values [P, C], masks [P, N]."""
+        """Eq. (1) at points x [P, D] for states z [N, state_dim], in chunks: values [P, C], masks [P, N]."""
         values, masks = [], []
         for start in range(0, x.shape[0], chunk):
             v, m = self.compose(x[None, start : start + chunk], z[None])
@@ -160,6 +211,6 @@ def build_scene_model(config: SceneModelConfig, num_objects: int, num_demos: int
 
 
 def render(model: SceneModel, z: np.ndarray, size: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
-    """Render latents z [N, d_z] -> (image float32 [H, W, C] in [0, 1], masks float32 [N, H, W])."""
+    """Render states z [N, state_dim] -> (image float32 [H, W, C] in [0, 1], masks float32 [N, H, W])."""
     image, masks = model.render(torch.as_tensor(z, dtype=torch.float32), size)
     return image.numpy(), masks.numpy()

@@ -22,6 +22,10 @@ Volumes (occupancy models, :mod:`langcompo.scene.volume`) are searched the same 
 :class:`~langcompo.scene.targets.PointTarget`: sparse voxel centres near the target's occupied
 surfaces and in free space with their occupancy, scored unblurred (E: MSE of the occupancy
 probability). The targets and their scorers are in :mod:`langcompo.scene.targets`.
+
+An anchored model (``SceneModelConfig.anchored``) searches only z_i: the anchor a_i of each object is
+the box centre of its mask in the searched image (the training masks in relabeling, the perceived
+masks at inference), and the search returns states [z_i, a_i] (:attr:`SceneModel.state_dim`).
 """
 
 from __future__ import annotations
@@ -34,7 +38,7 @@ import torch
 
 from langcompo.errors import LangcompoError
 from langcompo.scene.config import SearchConfig
-from langcompo.scene.data import resize_image, resize_masks
+from langcompo.scene.data import box_centres, resize_image, resize_masks
 from langcompo.scene.model import SceneModel
 from langcompo.scene.targets import ImageTarget, SearchTarget, training_targets
 from langcompo.types import Latents, SceneInputs
@@ -44,10 +48,11 @@ from langcompo.types import Latents, SceneInputs
 class SearchResult:
     """Search on one image.
 
-    latents [L, N, d_z] best-first; errors [L] (MSE of the full composition at the working
-    resolution); weights: per object [L, C_i] convex weights over its corner set; reconstruction
-    [H, W, C] and masks [N, H, W] of the best candidate at the input size; seconds [N] per object
-    (slot order); order: the slots in the order they were searched.
+    latents [L, N, state_dim] best-first (states: [z_i, a_i] for an anchored model, else z_i);
+    errors [L] (MSE of the full composition at the working resolution); weights: per object [L, C_i]
+    convex weights over its corner set; reconstruction [H, W, C] and masks [N, H, W] of the best
+    candidate at the input size; seconds [N] per object (slot order); order: the slots in the order
+    they were searched.
     """
 
     latents: np.ndarray
@@ -99,11 +104,16 @@ def latent_search(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Algorithm 1 for object ``i`` of ``target`` (an image at the working resolution or points).
 
-    ``placed`` maps already-found objects to their latents [d_z]; they are part of the
-    composition. Returns latents [L_i, d_z], weights [L_i, |C^i|], errors [L_i], best first.
+    ``placed`` maps already-found objects to their states [state_dim]; they are part of the
+    composition. Returns states [L_i, state_dim], weights [L_i, |C^i|], errors [L_i], best first.
     """
     placed = placed or {}
     cs = torch.as_tensor(corners, dtype=torch.float32)  # [C, d_z]
+    anchor = None if target.anchors is None else target.anchors[i]  # [D]: fixed, only z_i is searched
+
+    def state(z: torch.Tensor) -> torch.Tensor:  # [P, d_z] -> [P, state_dim]
+        return model.state(z, anchor)
+
     # Lines 1-4: P Dirichlet weight vectors, scored on the blurred, strided full image.
     alphas = torch.as_tensor(
         rng.dirichlet(np.full(len(cs), config.concentration), config.num_samples), dtype=torch.float32
@@ -111,7 +121,7 @@ def latent_search(
     alphas = torch.cat([torch.eye(len(cs)), alphas])  # the corners themselves are candidates too
     score = target.scorer(model, config.score_stride, placed)
     with torch.no_grad():
-        e = score.errors(model, i, alphas @ cs, config.blur_sigma / config.score_stride)
+        e = score.errors(model, i, state(alphas @ cs), config.blur_sigma / config.score_stride)
     # Line 5: top-L' preselection.
     top = torch.argsort(e)[: config.preselect]
     # Line 6: gradient refinement of the latents (or of their convex weights) while the blur anneals to 0.
@@ -125,18 +135,18 @@ def latent_search(
         opt = torch.optim.Adam([param], lr=config.refine_lr)
         for step in range(config.refine_steps):
             sigma = config.blur_sigma * (1 - step / config.refine_steps) / config.refine_stride
-            loss = refine.errors(model, i, latents(), sigma).sum()
+            loss = refine.errors(model, i, state(latents()), sigma).sum()
             opt.zero_grad(set_to_none=True)
             loss.backward()
             opt.step()
     # Lines 7-8: sharp full-resolution errors, keep E < lambda * E_min, at most L.
     z = latents().detach()
     with torch.no_grad():
-        final = target.scorer(model, 1, placed).errors(model, i, z, 0.0)
+        final = target.scorer(model, 1, placed).errors(model, i, state(z), 0.0)
     order = torch.argsort(final)
     keep = order[final[order] < config.threshold * final[order[0]]][: config.max_candidates]
     keep = order[:1] if keep.numel() == 0 else keep
-    return z[keep].numpy(), convex_weights(z[keep], cs).numpy(), final[keep].numpy()
+    return state(z[keep]).numpy(), convex_weights(z[keep], cs).numpy(), final[keep].numpy()
 
 
 def search_target(
@@ -149,7 +159,7 @@ def search_target(
 ) -> tuple[np.ndarray, np.ndarray, list[np.ndarray], np.ndarray]:
     """Sequential search of every object of ``target`` in ``order``; see :func:`search`.
 
-    Returns latents [L, N, d_z] and errors [L] best first, per object its convex weights [L, C_i]
+    Returns states [L, N, state_dim] and errors [L] best first, per object its convex weights [L, C_i]
     and the seconds [N] each object took.
     """
     placed: dict[int, torch.Tensor] = {}
@@ -191,14 +201,21 @@ def search(
 ) -> SearchResult:
     """Latents of a new image [H, W, 3] in [0, 1] (Sec. IV-F): objects in sequence, larger first.
 
-    ``masks_hint`` bool [N, H, W] (e.g. from the segmenter) only sets the order; scoring always
+    ``masks_hint`` bool [N, H, W] (e.g. from the segmenter) sets the order and, for an anchored
+    model (which requires it), the anchors: its box centres at the working resolution. Scoring always
     uses the whole image. Deterministic for ``seed``.
     """
     config = config or SearchConfig()
     size = tuple(model.config.image_size)
-    # [C, h, w]
-    target = ImageTarget(torch.from_numpy(resize_image(image, size)).permute(2, 0, 1).contiguous())
     hint = resize_masks(masks_hint, size) if masks_hint is not None else None
+    anchors = None
+    if model.config.anchored:
+        if hint is None or not hint.reshape(len(hint), -1).any(axis=1).all():
+            raise LangcompoError("an anchored scene model searches with every object's mask (masks_hint), "
+                                 "and a slot's mask is missing or empty")
+        anchors = torch.from_numpy(box_centres(hint))  # [N, 2]
+    # [C, h, w]
+    target = ImageTarget(torch.from_numpy(resize_image(image, size)).permute(2, 0, 1).contiguous(), anchors)
     order = search_order(model, hint)
     z, errors, weights, seconds = search_target(model, target, corners, config, order,
                                                 np.random.default_rng(seed))
@@ -229,9 +246,10 @@ def find_corner_sets(
         raise LangcompoError("corner sets need at least two training images")
     rng = np.random.default_rng(seed)
     latents = model.latents.detach()  # [K, N, d_z]
+    states = model.training_states().detach()  # [K, N, state_dim]
     targets, _ = training_targets(model, inputs, config, seed)
     k = len(targets)
-    own = [float(t.composition_errors(model, latents[j : j + 1])[0]) for j, t in enumerate(targets)]
+    own = [float(t.composition_errors(model, states[j : j + 1])[0]) for j, t in enumerate(targets)]
     trained = psnr(np.array(own))
     result = []
     for i in range(model.num_objects):
@@ -244,7 +262,7 @@ def find_corner_sets(
         while pending and len(chosen) < min(config.max_corners, k):
             failing = []
             for j in pending:
-                placed = {o: latents[j, o] for o in range(model.num_objects) if o != i}
+                placed = {o: states[j, o] for o in range(model.num_objects) if o != i}
                 _, _, errors = latent_search(model, targets[j], i, z[chosen], config, rng, placed)
                 if psnr(errors[0]) < trained[j] - config.corner_tolerance_db:
                     failing.append(j)
@@ -268,8 +286,9 @@ def relabel(
     """Latent relabeling (Sec. IV-C): the search on every training image, K x L candidates.
 
     The search is ``config.for_relabel()`` (L = ``relabel_candidates``, else ``max_candidates``).
-    Each image gets exactly L candidates [L, N, d_z]: where Algorithm 1 kept fewer, the kept ones
-    repeat (cycled), so the motion model sees each valid alternative.
+    Each image gets exactly L candidates [L, N, state_dim]: where Algorithm 1 kept fewer, the kept
+    ones repeat (cycled), so the motion model sees each valid alternative. An anchored model's states
+    carry the box centres of the image's training masks (the anchors it was trained with).
     """
     config = (config or SearchConfig()).for_relabel()
     rng = np.random.default_rng(seed)

@@ -4,7 +4,9 @@ An image is searched on a pixel grid (:class:`ImageTarget`, scored blurred and s
 on sparse points near its occupied surfaces (:class:`PointTarget`, scored unblurred). Both give a
 scorer for a stride (:meth:`SearchTarget.scorer`) and the error of full compositions
 (:meth:`SearchTarget.composition_errors`); the search (:mod:`langcompo.scene.search`) and the
-volume path (:mod:`langcompo.scene.volume`) use nothing else of them.
+volume path (:mod:`langcompo.scene.volume`) use nothing else of them. Latents here are object states
+(:attr:`SceneModel.state_dim`); a target also holds the anchors [N, D] an anchored model's states
+take for its image (the box centres of the objects' coarse masks), None for an unanchored model.
 """
 
 from __future__ import annotations
@@ -34,6 +36,8 @@ class Scorer(Protocol):
 
 class SearchTarget(Protocol):
     """A search target: a scorer per stride and the error of full compositions."""
+
+    anchors: torch.Tensor | None
 
     def scorer(self, model: SceneModel, stride: int, placed: dict[int, torch.Tensor]) -> Scorer: ...
 
@@ -68,16 +72,16 @@ class Composition:
             logits = [model.background_logit.expand(x.shape[0])]
             colours = [model.background_colour(x)]
             for j, z in placed.items():
-                colour, logit, _ = model.experts[j](x, z)
+                colour, logit, _ = model.expert(j, x, z)
                 logits.append(logit)
                 colours.append(colour)
         self.ctx_logits = torch.stack(logits, dim=-1)  # [G, n + 1]
         self.ctx_colours = torch.stack(colours, dim=-2)  # [G, n + 1, C]
 
     def values(self, model: SceneModel, i: int, z: torch.Tensor) -> torch.Tensor:
-        """Composition with object i at each of z [P, d_z] added: values [P, G, C]."""
+        """Composition with object i at each of the states z [P, state_dim] added: values [P, G, C]."""
         p = z.shape[0]
-        colour, logit, _ = model.experts[i](self.x.expand(p, -1, -1), z)  # [P, G, C], [P, G]
+        colour, logit, _ = model.expert(i, self.x.expand(p, -1, -1), z)  # [P, G, C], [P, G]
         logits = torch.cat([self.ctx_logits.expand(p, -1, -1), logit[..., None]], dim=-1)  # [P, G, n + 2]
         colours = torch.cat([self.ctx_colours.expand(p, -1, -1, -1), colour[:, :, None]], dim=-2)
         return (torch.softmax(logits, dim=-1)[..., None] * colours).sum(dim=-2)
@@ -94,7 +98,7 @@ class GridScorer(Composition):
         self.target = target[None] if stride == 1 else F.adaptive_avg_pool2d(target[None], (self.h, self.w))
 
     def render(self, model: SceneModel, i: int, z: torch.Tensor) -> torch.Tensor:
-        """Composition with object i at each of z [P, d_z] added: images [P, C, h, w]."""
+        """Composition with object i at each of the states z [P, state_dim] added: images [P, C, h, w]."""
         image = self.values(model, i, z)  # [P, G, C]
         return image.transpose(1, 2).reshape(z.shape[0], -1, self.h, self.w)
 
@@ -118,15 +122,16 @@ class PointScorer(Composition):
 
 @dataclass
 class ImageTarget:
-    """An image at the model's working resolution: float [C, H, W] in [0, 1]."""
+    """An image at the model's working resolution: float [C, H, W] in [0, 1], and its anchors [N, D]."""
 
     image: torch.Tensor
+    anchors: torch.Tensor | None = None
 
     def scorer(self, model: SceneModel, stride: int, placed: dict[int, torch.Tensor]) -> GridScorer:
         return GridScorer(model, self.image, stride, placed)
 
     def composition_errors(self, model: SceneModel, z: torch.Tensor) -> torch.Tensor:
-        """MSE [L] of the full composition at latents z [L, N, d_z] against the image."""
+        """MSE [L] of the full composition at states z [L, N, state_dim] against the image."""
         c, h, w = self.image.shape
         with torch.no_grad():
             image, _ = model.compose(pixel_grid(h, w).expand(z.shape[0], -1, -1), z)  # [L, G, C]
@@ -135,17 +140,19 @@ class ImageTarget:
 
 @dataclass
 class PointTarget:
-    """A target given at sparse points: coordinates [G, D] in [-1, 1] and values [G, C]."""
+    """A target given at sparse points: coordinates [G, D] in [-1, 1] and values [G, C] (no anchors:
+    volume models are not anchored)."""
 
     points: torch.Tensor
     values: torch.Tensor
+    anchors: None = None
 
     def scorer(self, model: SceneModel, stride: int, placed: dict[int, torch.Tensor]) -> PointScorer:
         """The scorer at the points (points have no stride)."""
         return PointScorer(model, self, placed)
 
     def composition_errors(self, model: SceneModel, z: torch.Tensor) -> torch.Tensor:
-        """MSE [L] of the full composition at latents z [L, N, d_z] at the points."""
+        """MSE [L] of the full composition at states z [L, N, state_dim] at the points."""
         with torch.no_grad():
             values, _ = model.compose(self.points.expand(z.shape[0], -1, -1), z)  # [L, G, C]
         return ((values - self.values) ** 2).mean(dim=(1, 2))
@@ -186,10 +193,11 @@ def volume_target(occupancy: np.ndarray, config: SearchConfig, seed: int = 0) ->
 
 
 def image_targets(model: SceneModel, inputs: SceneInputs) -> tuple[list[ImageTarget], list[np.ndarray]]:
-    """Per training image its working-resolution :class:`ImageTarget` and the masks [N, H, W] that
-    order its objects."""
+    """Per training image its working-resolution :class:`ImageTarget` (anchored: with the box centres
+    of its masks) and the masks [N, H, W] that order its objects."""
     data = prepare(inputs, tuple(model.config.image_size))
-    return ([ImageTarget(data.images[j]) for j in range(data.num_demos)],
+    anchors = data.centres if model.config.anchored else [None] * data.num_demos
+    return ([ImageTarget(data.images[j], anchors[j]) for j in range(data.num_demos)],
             [data.masks[j].numpy() for j in range(data.num_demos)])
 
 

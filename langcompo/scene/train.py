@@ -8,6 +8,8 @@
    background model's colour as target, so no expert learns another object. During the first
    ``offset_warmup`` of the stage, the offsets inside mask i are pulled towards the box centre
    minus the mean centre: without it the template smears over all positions (prototype note 1).
+   An anchored model's experts already see their object at its mean centre (the frame is shifted
+   by the box centre), so there the warm-up pulls those offsets towards 0.
 3. Joint: the full composition, Eq. (1), all parts trained together.
 Every deformation network carries the Lipschitz regulariser prod_l softplus(c_l).
 
@@ -145,6 +147,9 @@ class _Trainer:
         outside = ~data.masks.any(dim=1).reshape(k, -1)  # [K, H W]
         self.background_pixels = outside.reshape(-1).nonzero().squeeze(1)  # flat (k, p) indices
         self.mean_centre = data.centres.mean(dim=0)  # [N, D], the canonical position of each template
+        # [K, N, D] where the offset warm-up puts each object's box centre: the mean centre, or for an
+        # anchored model the anchor itself (the box centre), which its frame shift already moves there
+        self.reference = data.centres if model.config.anchored else self.mean_centre.expand_as(data.centres)
         # Volumes: the voxels near occupied surfaces (flat (k, p) indices), overall and in the background.
         self.surface = data.surface if data.surface is not None and config.surface_fraction > 0 else None
         if self.surface is not None:
@@ -236,6 +241,7 @@ class _Trainer:
         zoom = c.zoom_start + (c.zoom_end - c.zoom_start) * ramp
         warmup = step < c.offset_warmup * stage.steps
         total = torch.zeros(())
+        states = m.training_states()  # [K, N, state_dim]
         for i, expert in enumerate(m.experts):
             k, pts = self._mixed(stage.batch_size, torch.full((stage.batch_size,), i), zoom)
             inside = sample_nearest(self.data.masks, k, pts)  # [B, N]
@@ -247,7 +253,7 @@ class _Trainer:
             target = torch.where(
                 (other.any(dim=1) & ~own)[:, None], background, sample_linear(self.data.images, k, pts)
             )
-            colour, logit, offset = expert(pts[:, None], m.latents[k, i])  # [B, 1, C], [B, 1], [B, 1, D]
+            colour, logit, offset = m.expert(i, pts[:, None], states[k, i])  # [B, 1, C], [B, 1], [B, 1, D]
             mask = torch.sigmoid(logit - m.background_logit)[..., None]  # [B, 1, 1]
             pred = (mask * colour + (1 - mask) * background[:, None])[:, 0]  # [B, C]
             total = (
@@ -256,7 +262,7 @@ class _Trainer:
                 + c.lipschitz_weight * expert.deformation.lipschitz_bound()
             )
             if warmup and own.any():
-                goal = self.data.centres[k[own], i] - self.mean_centre[i]  # [B_own, 2]
+                goal = self.data.centres[k[own], i] - self.reference[k[own], i]  # [B_own, D]
                 total = total + c.offset_weight * F.mse_loss(offset[own, 0], goal)
         return total
 
@@ -264,7 +270,7 @@ class _Trainer:
         c, m = self.config, self.model
         objects = torch.randint(m.num_objects, (stage.batch_size,), generator=self.gen)
         k, pts = self._mixed(stage.batch_size, objects, c.zoom_end)
-        image, _ = m.compose(pts[:, None], m.latents[k])  # [B, 1, C]
+        image, _ = m.compose(pts[:, None], m.training_states()[k])  # [B, 1, C]
         loss = reconstruction_loss(image[:, 0], sample_linear(self.data.images, k, pts), self.output)
         return loss + c.lipschitz_weight * sum(e.deformation.lipschitz_bound() for e in m.experts)
 
@@ -273,7 +279,7 @@ class _Trainer:
 def training_psnr(model: SceneModel, data: PreparedScenes) -> np.ndarray:
     """PSNR [K] of each training image rendered from its own latents, at the working resolution."""
     k, _, h, w = data.images.shape
-    image, _ = model.compose(pixel_grid(h, w).expand(k, -1, -1), model.latents)  # [K, H W, C]
+    image, _ = model.compose(pixel_grid(h, w).expand(k, -1, -1), model.training_states())  # [K, H W, C]
     target = data.images.permute(0, 2, 3, 1).reshape(k, h * w, -1)
     mse = ((image - target) ** 2).mean(dim=(1, 2)).clamp_min(1e-10)
     return (-10 * torch.log10(mse)).numpy()
@@ -368,6 +374,9 @@ def train_scene_model(
         data = prepare(inputs, model_config.image_size)
     model = build_scene_model(model_config, data.num_objects, data.num_demos, seed)
     model.object_area.copy_(data.masks.float().mean(dim=(0, *range(2, data.masks.dim()))))
+    if model_config.anchored:
+        model.train_anchors.copy_(data.centres)
+        model.anchor_mean.copy_(data.centres.mean(dim=0))
     gen = torch.Generator().manual_seed(seed)
     trainer = _Trainer(model, data, train_config, gen)
     state_dir = out / "train_state" if out is not None else None

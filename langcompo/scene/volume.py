@@ -113,7 +113,7 @@ def training_iou(model: SceneModel, data: PreparedScenes) -> np.ndarray:
     grid = coordinate_grid(shape)
     out = []
     for k in range(data.num_demos):
-        values, _ = model.query(grid, model.latents[k])
+        values, _ = model.query(grid, model.training_states()[k])
         out.append(occupancy_iou(values[:, 0].numpy() > 0.5, data.images[k, 0].reshape(-1).numpy() > 0.5))
     return np.asarray(out)
 
