@@ -158,8 +158,14 @@ def scene_inputs(
     for demo, ps in zip(dataset.demos, per_demo):
         s = demo_oracle(demo, ps) if config.segmenter == "oracle" and segmenting else seg
         perceived.append(perceive(demo.image, ps, config.perception, s, demo.coarse_masks))
-    masks = np.stack([np.stack([coarse_mask(m) for m in p.masks]) for p in perceived])
+    masks = np.stack([training_masks(p.masks) for p in perceived])
     return SceneInputs(np.stack([p.image for p in perceived]), masks), perceived
+
+
+def training_masks(masks: np.ndarray) -> np.ndarray:
+    """Perceived masks bool [N, H, W] -> the coarse masks [N, H, W] the scene model trains with (and an
+    anchored one takes its anchors from, at inference too)."""
+    return np.stack([coarse_mask(m) for m in masks])
 
 
 def volume_inputs(dataset: Dataset) -> VolumeInputs:

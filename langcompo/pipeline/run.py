@@ -28,7 +28,7 @@ from langcompo.errors import CheckpointError, LangcompoError
 from langcompo.io import atomic_path, read_json
 from langcompo.motion import MotionModel
 from langcompo.pipeline.config import AnyPipelineConfig, torch_threads
-from langcompo.pipeline.perception import Observation, perceive
+from langcompo.pipeline.perception import Observation, perceive, training_masks
 from langcompo.pipeline.representation import Representation, generate_from_scan, representation_of
 from langcompo.pipeline.results import Generation, Result, VolumeResult
 from langcompo.scene import SceneModel, search
@@ -146,8 +146,10 @@ class Run:
             t0 = time.perf_counter()
             perceived = perceive(image, prompts, self.config.perception, segmenter, coarse)
             t1 = time.perf_counter()
+            # an anchored model's anchors are box centres of coarse masks, as in training
+            hint = training_masks(perceived.masks) if self.scene.config.anchored else perceived.masks
             found = search(self.scene, perceived.image, self.corners, self.config.search,
-                           masks_hint=perceived.masks, seed=seed)
+                           masks_hint=hint, seed=seed)
             t2 = time.perf_counter()
             trajectory = self.motion.generate(found.latents[0])
             t3 = time.perf_counter()
