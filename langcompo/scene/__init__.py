@@ -4,7 +4,7 @@ Public API::
 
     model = train_scene_model(inputs, SceneModelConfig(), SceneTrainConfig(), out_dir, seed)
     corners = find_corner_sets(model, inputs, SearchConfig())     # per object [C_i, d_z]
-    latents = relabel(model, inputs, corners, SearchConfig())     # Latents [K, L, N, d_z]
+    latents = relabel(model, inputs, corners, SearchConfig())     # Latents [K, L, N, state_dim]
     result = search(model, image, corners, SearchConfig(), masks_hint)  # SearchResult
     image, masks = render(model, z, (H, W))
     write_scene_figure(path, image, result.reconstruction, result.masks)
@@ -13,6 +13,10 @@ Public API::
 Modules: ``config``, ``data``, ``fields``, ``model`` (the networks), ``train`` (the three stages),
 ``targets`` (search targets and their scorers), ``search`` (Algorithm 1, corner sets, relabeling),
 ``volume`` (the 3-D occupancy path), ``figure``, ``synthetic`` (the 2-D test scenes).
+
+Latents leave this package as object states: z_i, or [z_i, a_i] (d_z + 2) for an anchored model
+(``SceneModelConfig.anchored``, whose experts work in frames anchored at their masks' box centres a_i).
+
 May import: the shared modules (``config``, ``errors``, ``io``, ``progress``, ``types``) only.
 """
 
