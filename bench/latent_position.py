@@ -17,7 +17,9 @@ For every slot of a 2-D run, on the demonstrations it was trained on (no simulat
 - the motion model's fit of its own training trajectories: the predicted end of the trajectory
   (TCP position, best latent) against the demonstrated end, its mean error and per-axis slope
   (1: the prediction moves with the demonstrations; below 1: shrunk towards their mean), and the
-  predicted standard deviation there.
+  predicted standard deviation there;
+- with ``--heldout``: the same for held-out demonstrations, their latents found by the run's search
+  on their images (oracle masks), as an execution plans: whether the fit carries to new scenes.
 
 ``--data`` may hold more demonstrations than the run was trained on: a sweep job trains on the
 first K of its pool, and so are they taken here. Writes
@@ -32,7 +34,8 @@ from pathlib import Path
 
 import numpy as np
 
-from langcompo.pipeline import Run, torch_threads
+from langcompo.pipeline import Run, demo_oracle, torch_threads
+from langcompo.pipeline.perception import demo_prompts
 from langcompo.sim.dataset import load_dataset
 
 RESULTS = Path(__file__).parent / "results"
@@ -93,23 +96,45 @@ def measure(run: Run, data: Path) -> dict:
         })
     with torch_threads():
         mu, sigma, _ = run.motion.generate_batch(states)  # [K, T, D]
-    end_true, end_pred = dataset.stack("tcp_pos")[:, -1], mu[:, -1, :3]
-    fit = {
+    fit = end_fit(dataset.stack("tcp_pos")[:, -1], mu[:, -1, :3], sigma[:, -1, :3])
+    return {"run": str(run.folder), "task": run.task, "data": str(data), "slots": slots, "motion_fit": fit}
+
+
+def end_fit(end_true: np.ndarray, end_pred: np.ndarray, sigma: np.ndarray) -> dict:
+    """Predicted trajectory ends [K, 3] (and their sigma [K, 3]) against the demonstrated ones [K, 3]."""
+    return {
         "end_error_cm": round(float(100 * np.linalg.norm(end_pred - end_true, axis=1).mean()), 2),
         "end_slope_xyz": [round(float(np.polyfit(end_true[:, a], end_pred[:, a], 1)[0]), 3)
                           for a in range(3)],
         "end_range_cm": np.round(100 * np.ptp(end_true, axis=0).astype(np.float64), 1).tolist(),
-        "end_sigma_cm": np.round(100 * sigma[:, -1, :3].mean(axis=0).astype(np.float64), 2).tolist(),
+        "end_sigma_cm": np.round(100 * sigma.mean(axis=0).astype(np.float64), 2).tolist(),
     }
-    return {"run": str(run.folder), "task": run.task, "data": str(data), "slots": slots, "motion_fit": fit}
+
+
+def heldout_fit(run: Run, data: Path) -> dict:
+    """The generated trajectories' ends on held-out demonstrations' images (oracle masks, the run's
+    search, as ``langcompo execute`` plans) against the demonstrated ends."""
+    dataset = load_dataset(data, task=run.task)
+    ends, preds, sigmas = [], [], []
+    for demo, prompts in zip(dataset.demos, demo_prompts(run.spec, dataset)):
+        trajectory = run.generate(demo.image, prompts, demo_oracle(demo, prompts), seed=demo.seed).trajectory
+        ends.append(demo.tcp_pos[-1])
+        preds.append(trajectory.mu[-1, :3])
+        sigmas.append(trajectory.sigma[-1, :3])
+    fit = end_fit(np.stack(ends), np.stack(preds), np.stack(sigmas))
+    return {"data": str(data), "demos": len(ends), **fit}
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--run", type=Path, required=True, help="A trained 2-D run folder.")
     parser.add_argument("--data", type=Path, required=True, help="The dataset the run was trained on.")
+    parser.add_argument("--heldout", type=Path, help="Held-out demonstrations: also the fit of their ends.")
     args = parser.parse_args()
-    result = measure(Run.load(args.run), args.data)
+    run = Run.load(args.run)
+    result = measure(run, args.data)
+    if args.heldout is not None:
+        result["heldout_fit"] = heldout_fit(run, args.heldout)
     RESULTS.mkdir(exist_ok=True)
     # a sweep job (.../jobs/<task>/<method>/<variant>/n<size>_s<seed>/model): method and key; else the
     # run's folder
@@ -122,6 +147,10 @@ def main() -> None:
     f = result["motion_fit"]
     print(f"motion fit of the training ends: {f['end_error_cm']} cm, slopes {f['end_slope_xyz']}, "
           f"sigma {f['end_sigma_cm']} cm")
+    if "heldout_fit" in result:
+        h = result["heldout_fit"]
+        print(f"held-out ends ({h['demos']} demos, searched): {h['end_error_cm']} cm, "
+              f"slopes {h['end_slope_xyz']}, sigma {h['end_sigma_cm']} cm")
     print(f"-> {out}")
 
 
