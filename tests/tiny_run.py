@@ -8,9 +8,10 @@ from pathlib import Path
 import torch
 
 from langcompo.motion import MotionTrainConfig
-from langcompo.pipeline import PipelineConfig, Run, train
+from langcompo.pipeline import PipelineConfig, Run, train, with_task_training
 from langcompo.scene import SceneTrainConfig, SearchConfig, StageConfig
 from langcompo.sim.collect import collect
+from langcompo.sim.spec import load_task
 
 TINY = PipelineConfig(
     perception="segmenter",
@@ -26,11 +27,12 @@ TINY = PipelineConfig(
 
 
 def tiny_run(base: Path, task: str = "ball_in_box", demos: int = 3) -> Run:
-    """Collect ``demos`` demonstrations of ``task`` and train into ``base/run``; a finished run there is
-    reloaded."""
+    """Collect ``demos`` demonstrations of ``task`` and train into ``base/run`` with the CI-size config
+    under the task spec's own ``training:`` defaults (anchored frames for pick_cube and stack_cube);
+    a finished run there is reloaded."""
     torch.set_num_threads(1)
     base.mkdir(parents=True, exist_ok=True)
     data = base / ("bib.h5" if task == "ball_in_box" else f"{task}.h5")
     if not data.is_file():
         collect(task, demos, "train", 0, data)
-    return train(task, data, base / "run", TINY)
+    return train(task, data, base / "run", with_task_training(TINY, load_task(task)))
