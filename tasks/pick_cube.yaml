@@ -15,8 +15,3 @@ settle_steps: 10
 # its range stays in view: with the front view 3 of 20 training layouts hid it (bench/stock_camera.py,
 # BENCHMARKS.md "Stock tasks: scene camera").
 camera: {width: 128, height: 128, eye: [0.42, 0.0, 0.52], target: [-0.02, 0.0, 0.12], fov: 50.0}
-# Anchored object frames (each expert in a frame at its mask's box centre; the motion model reads
-# [z_i, box centre]): the goal moves over 74 x 90 px of the image, which an unanchored latent does not
-# code linearly. At 20 demonstrations, seed 0: 6/25 validation scenes against 2/25, the motion model's
-# fit of its training ends 1.46 cm against 8.36 (bench/latent_position.py, BENCHMARKS.md "Stock tasks").
-training: {scene_model: {anchored: true}}

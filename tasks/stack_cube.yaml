@@ -16,7 +16,3 @@ settle_steps: 10
 # (bench/stock_camera.py, BENCHMARKS.md "Stock tasks: scene camera"): MED 7.97 cm, 1/25, cube A lost
 # by the search in 7 scenes, against 8.98 cm, 0/25, 17 for the front view and 9.62 cm for a top view.
 camera: {width: 128, height: 128, eye: [0.32, 0.0, 0.55], target: [-0.03, 0.0, 0.0], fov: 58.0}
-# Anchored object frames, as pick_cube: the cubes move over 82 px (10 of their widths). At 20
-# demonstrations, seed 0: 3/25 validation scenes against 1/25, the fit of the training ends 0.87 cm
-# against 8.16 (bench/latent_position.py, BENCHMARKS.md "Stock tasks").
-training: {scene_model: {anchored: true}}

@@ -28,8 +28,7 @@ TINY = PipelineConfig(
 
 def tiny_run(base: Path, task: str = "ball_in_box", demos: int = 3) -> Run:
     """Collect ``demos`` demonstrations of ``task`` and train into ``base/run`` with the CI-size config
-    under the task spec's own ``training:`` defaults (anchored frames for pick_cube and stack_cube);
-    a finished run there is reloaded."""
+    under the task spec's own ``training:`` defaults; a finished run there is reloaded."""
     torch.set_num_threads(1)
     base.mkdir(parents=True, exist_ok=True)
     data = base / ("bib.h5" if task == "ball_in_box" else f"{task}.h5")

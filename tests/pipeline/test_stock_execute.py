@@ -41,7 +41,6 @@ def test_execute_runs_one_episode_of_a_stock_task(run, tmp_path):
     out = tmp_path / "gen"
     seed = visible_seed(run)
     report = execute_many(run, [seed], "unseen", segmenter_name="oracle", out_dir=out)
-    assert run.scene.config.anchored and run.latents.z.shape[-1] == run.scene.state_dim  # the task's default
     (row,) = report["episodes"]
     assert "not_found" not in row and row["seed"] == seed and row["seconds"] > 0
     assert {"is_grasped", "is_robot_static"} <= set(row)  # PickCube-v1's own evaluate() reached the row
