@@ -74,8 +74,12 @@ def test_shell_session_over_a_pty_saves_a_trial_that_replays_the_same(tiny, tmp_
         child.expect(r"saved \S+ \(3 steps\)")
         child.expect(PROMPT)
         child.sendeof()
-        # exit first finishes the steps' background videos: over 120 s once at load average 4
-        child.expect(pexpect.EOF, timeout=300)
+        # A Ctrl-D sent while the prompt is printed but before the line editor reads is at times
+        # lost (the shell then idles in Console.input, seen under py-spy): then type quit.
+        if child.expect([pexpect.EOF, pexpect.TIMEOUT], timeout=30) == 1:
+            child.sendline("quit")
+            # exit first finishes the steps' background videos: over 120 s once at load average 4
+            child.expect(pexpect.EOF, timeout=300)
     finally:
         child.close()
     assert child.exitstatus == 0
