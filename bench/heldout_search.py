@@ -46,6 +46,14 @@ def mask_iou(model_mask: np.ndarray, truth: np.ndarray) -> float:
 OUTLIER_CM = 10.0
 
 
+def run_label(folder: Path) -> str:
+    """A run's name in result files: a sweep job's (.../jobs/<task>/<method>/<variant>/n<size>_s<seed>/model)
+    method, variant unless none, and key; else the run folder's name."""
+    if folder.name != "model":
+        return folder.name
+    return "_".join(p for p in folder.parts[-4:-1] if p != "none")
+
+
 def measure(run: Run, heldout_file: Path, segmenter: str = "oracle") -> list[dict]:
     spec = run.spec
     shared = None if segmenter == "oracle" else build_segmenter(segmenter)
@@ -107,11 +115,7 @@ def main() -> None:
         "outliers": outliers, "rows": rows,
     }
     RESULTS.mkdir(exist_ok=True)
-    # a sweep job (.../jobs/<task>/<method>/<variant>/n<size>_s<seed>/model): method and size; else the run's
-    # folder
-    name = args.run.name
-    if name == "model":
-        name = "_".join(p for p in args.run.parts[-4:-1] if p != "none")
+    name = run_label(args.run)
     suffix = ("" if args.segmenter == "oracle" else f"_{args.segmenter}")
     suffix += "".join(f"_{k}-{v}" for k, v in overrides.items())
     out = RESULTS / f"heldout_search_{run.spec.name}_{name}{suffix}.json"

@@ -34,6 +34,8 @@ from pathlib import Path
 
 import numpy as np
 
+from bench.heldout_search import run_label
+from langcompo.errors import LangcompoError
 from langcompo.pipeline import Run, demo_oracle, torch_threads
 from langcompo.pipeline.perception import demo_prompts
 from langcompo.sim.dataset import load_dataset
@@ -74,13 +76,12 @@ def quadratic(features: np.ndarray) -> np.ndarray:
 
 
 def measure(run: Run, data: Path) -> dict:
-    dataset = load_dataset(data)
-    if dataset.task != run.task:
-        raise SystemExit(f"{data} holds {dataset.task} demonstrations, the run is of {run.task}")
+    dataset = load_dataset(data, task=run.task)
     states = run.latents.z[:, 0]  # [K, N, state_dim], the best candidate per demonstration
     z = states[..., : run.scene.config.latent_dim]  # [K, N, d_z]: an anchored model's states end in a_i
     if len(states) > len(dataset.demos):
-        raise SystemExit(f"the run was trained on {len(z)} demonstrations, {data} holds {len(dataset.demos)}")
+        raise SystemExit(f"the run was trained on {len(states)} demonstrations, {data} holds "
+                         f"{len(dataset.demos)}")
     dataset.demos = dataset.demos[: len(z)]  # a sweep job trains on the first K of its pool
     objects = dataset.stack("object_pos")  # [K, N, 3]
     slots = []
@@ -131,15 +132,15 @@ def main() -> None:
     parser.add_argument("--data", type=Path, required=True, help="The dataset the run was trained on.")
     parser.add_argument("--heldout", type=Path, help="Held-out demonstrations: also the fit of their ends.")
     args = parser.parse_args()
-    run = Run.load(args.run)
-    result = measure(run, args.data)
-    if args.heldout is not None:
-        result["heldout_fit"] = heldout_fit(run, args.heldout)
+    try:
+        run = Run.load(args.run)
+        result = measure(run, args.data)
+        if args.heldout is not None:
+            result["heldout_fit"] = heldout_fit(run, args.heldout)
+    except LangcompoError as exc:  # a missing run, a dataset of another task: one line
+        raise SystemExit(f"error: {exc}") from None
     RESULTS.mkdir(exist_ok=True)
-    # a sweep job (.../jobs/<task>/<method>/<variant>/n<size>_s<seed>/model): method and key; else the
-    # run's folder
-    name = f"{args.run.parents[2].name}_{args.run.parent.name}" if args.run.name == "model" else args.run.name
-    out = RESULTS / f"latent_position_{result['task']}_{name}.json"
+    out = RESULTS / f"latent_position_{result['task']}_{run_label(args.run)}.json"
     out.write_text(json.dumps(result, indent=1))
     for s in result["slots"]:
         print(f"{s['slot']}: latent->image (u, v, sqrt area) R2 {s['latent_to_image_r2']}, "
