@@ -20,6 +20,10 @@ class Config:
     """Base of all configs. Subclasses override :meth:`validate` and may bump ``VERSION``."""
 
     VERSION: ClassVar[int] = 1
+    # Fields added after a config's JSON form was first written, with their defaults: written only
+    # when they differ, so configs (and the run folders and sweep jobs keyed by them) that do not use
+    # a later field keep the JSON form they had before it.
+    ADDED: ClassVar[dict[str, Any]] = {}
 
     def __post_init__(self) -> None:
         self.validate()
@@ -34,6 +38,9 @@ class Config:
             value = getattr(self, f.name)
             if isinstance(value, Config):
                 data[f.name] = value.to_dict()
+        for name, default in self.ADDED.items():
+            if data.get(name) == default:
+                data.pop(name)
         return data
 
     def with_overrides(self, overrides: dict[str, Any]) -> Self:

@@ -15,3 +15,8 @@ settle_steps: 10
 # its range stays in view: with the front view 3 of 20 training layouts hid it (bench/stock_camera.py,
 # BENCHMARKS.md "Stock tasks: scene camera").
 camera: {width: 128, height: 128, eye: [0.42, 0.0, 0.52], target: [-0.02, 0.0, 0.12], fov: 50.0}
+# Anchored object frames; the motion model reads the cube's anchor (its mask's box centre) alone and
+# the goal's whole state [z_i, a_i], whose latent carries the height the box centre lacks; trained on
+# all 20 demonstrations (no validation split: held-out ends 2.0-2.4 cm against 2.8-4.3 cm). Chosen on
+# 25 validation scenes and held-out demonstrations (BENCHMARKS.md "Stock tasks: what the motion model reads").
+training: {scene_model: {anchored: true}, motion: {val_fraction: 0.0, model: {read_from: [8, 0]}}}

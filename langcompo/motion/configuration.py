@@ -9,6 +9,7 @@ chosen so 20 demonstrations x 8 candidates train in well under two minutes on a 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any, ClassVar
 
 from langcompo.config import Config, check
 
@@ -34,9 +35,17 @@ class MotionConfig(Config):
     sigma_floor: added to softplus(.) so sigma(t) > 0 (Eq. (6)), in normalised units.
     std_floor: lower bound on the normalisation scales (per state dimension, per object latent), so a
         dimension that never varies (e.g. a fixed orientation axis) is not blown up.
+    read_from: where the model starts reading each object's state, per slot (one entry: every
+        slot; empty, the paper: all of every state). An anchored scene model's states are [z_i, a_i];
+        read_from = d_z reads the anchors a_i alone (the box centres of the objects' masks), and z_i
+        then serves the search and the masks, not the motion. On StackCube at 20 demonstrations
+        (seed 0, oracle masks) the searched z_i of held-out scenes put 2.7 cm on the grasp, the
+        anchors alone 0.4 cm; PickCube's goal in the air needs its z_i as well (its height is not
+        in the box centre), so that task reads (d_z, 0) (BENCHMARKS.md, "Stock tasks").
     """
 
     VERSION = 1
+    ADDED: ClassVar[dict[str, Any]] = {"read_from": ()}
 
     hidden: int = 128
     num_layers: int = 3
@@ -47,6 +56,7 @@ class MotionConfig(Config):
     latent_scores: bool = False
     sigma_floor: float = 1e-3
     std_floor: float = 1e-3
+    read_from: tuple[int, ...] = ()
 
     def validate(self) -> None:
         check(self.hidden >= 1, f"hidden must be >= 1, got {self.hidden}")
@@ -56,6 +66,7 @@ class MotionConfig(Config):
         check(self.num_score_basis >= 1, f"num_score_basis must be >= 1, got {self.num_score_basis}")
         check(self.sigma_floor > 0, f"sigma_floor must be > 0, got {self.sigma_floor}")
         check(self.std_floor > 0, f"std_floor must be > 0, got {self.std_floor}")
+        check(all(r >= 0 for r in self.read_from), f"read_from must be >= 0, got {self.read_from}")
 
 
 @dataclass

@@ -14,7 +14,9 @@ The state is D = 7: TCP position (3), orientation as axis-angle in the tangent s
 reference quaternion (3, see :mod:`langcompo.motion.rotations`), gripper command (1). The states
 are z-scored per dimension inside the model, each object's latent is centred and scaled by one
 scalar (keeping the scene model's latent geometry); the statistics live in buffers and so in the
-checkpoint.
+checkpoint. With ``MotionConfig.read_from`` the model conditions on object i's state from index r_i
+on (an anchored scene model's anchors a_i for r_i = d_z): a buffered 0/1 mask zeroes the rest
+after normalisation, and callers still pass whole states.
 
 :class:`TemporalMoE` is the torch module; :class:`MotionModel` is the numpy-facing artefact that the
 pipeline generates from and saves/loads.
@@ -89,13 +91,18 @@ class TemporalMoE(nn.Module):
     """mu(t), sigma(t) = f(t | c(t)) with c(t) pooled from per-object FiLM parameters (Eq. (4)-(9)).
 
     Works in normalised units; :meth:`normalize_latents`, :meth:`normalize_state` and
-    :meth:`denormalize` convert with the buffered statistics.
+    :meth:`denormalize` convert with the buffered statistics; ``read_mask`` [N, d_z] is 1 on the
+    numbers of each object's state the networks read (``config.read_from``), 0 elsewhere.
     """
 
     def __init__(self, config: MotionConfig, num_objects: int, latent_dim: int, num_steps: int) -> None:
         super().__init__()
         self.config = config
         self.num_objects, self.latent_dim, self.num_steps = num_objects, latent_dim, num_steps
+        starts = read_starts(config.read_from, num_objects)
+        if max(starts) >= latent_dim:
+            raise ValueError(f"read_from {list(config.read_from)} leaves nothing of a "
+                             f"{latent_dim}-number state")
         H, n_layers = config.hidden, config.num_layers
         self.film_dim = 2 * n_layers * H  # {gamma^(l), beta^(l)}_{l=1..n_layers}
         in_dim = 1 + 2 * config.num_frequencies
@@ -118,6 +125,12 @@ class TemporalMoE(nn.Module):
         self.register_buffer("state_std", torch.ones(STATE_DIM))
         self.register_buffer("latent_mean", torch.zeros(num_objects, latent_dim))
         self.register_buffer("latent_std", torch.ones(num_objects, latent_dim))
+        read = torch.arange(latent_dim)[None] >= torch.tensor(starts)[:, None]  # [N, d_z]
+        # registered only when some number is skipped, so the paper's checkpoints keep their tensors
+        if bool(read.all()):
+            self.read_mask = None
+        else:
+            self.register_buffer("read_mask", read.float())
         self.register_buffer("quat0", torch.tensor([1.0, 0.0, 0.0, 0.0]))
 
     def reset_parameters(self, generator: torch.Generator) -> None:
@@ -139,7 +152,10 @@ class TemporalMoE(nn.Module):
         self.latent_mean.copy_(torch.as_tensor(latents.mean(0), dtype=torch.float32))
         # One scale per object, not per dimension: a latent direction the relabeled candidates barely
         # move along (e.g. refinement jitter) must not be blown up to the weight of the real factors.
-        scale = np.sqrt(latents.var(0).mean(-1, keepdims=True))  # [N, 1]
+        # Taken over the numbers each object's networks read.
+        read = np.ones(latents.shape[1:]) if self.read_mask is None else self.read_mask.numpy()  # [N, d_z]
+        variance = (latents.var(0) * read).sum(-1, keepdims=True) / read.sum(-1, keepdims=True)  # [N, 1]
+        scale = np.sqrt(variance)
         self.latent_std.copy_(torch.as_tensor(np.maximum(scale, floor),
                                               dtype=torch.float32).expand_as(self.latent_std))
         self.quat0.copy_(torch.as_tensor(quat0, dtype=torch.float32))
@@ -158,7 +174,9 @@ class TemporalMoE(nn.Module):
             self.score_coeffs.copy_(torch.as_tensor(coeffs.T, dtype=torch.float32))
 
     def normalize_latents(self, z: torch.Tensor) -> torch.Tensor:
-        return (z - self.latent_mean) / self.latent_std  # [B, N, d_z]
+        """States [B, N, d_z] -> normalised, the numbers the networks do not read zeroed, [B, N, d_z]."""
+        z = (z - self.latent_mean) / self.latent_std
+        return z if self.read_mask is None else z * self.read_mask
 
     def normalize_state(self, x: torch.Tensor) -> torch.Tensor:
         return (x - self.state_mean) / self.state_std  # [..., D]
@@ -209,6 +227,14 @@ class TemporalMoE(nn.Module):
         mu = out[..., :STATE_DIM]
         sigma = F.softplus(out[..., STATE_DIM:]) + self.config.sigma_floor
         return mu, sigma, w
+
+
+def read_starts(read_from: tuple[int, ...], num_objects: int) -> list[int]:
+    """Per object the index its state is read from: ``read_from`` has 0, 1 or N entries."""
+    if len(read_from) not in (0, 1, num_objects):
+        raise ValueError(f"read_from needs 1 or {num_objects} entries (one per object), got "
+                         f"{list(read_from)}")
+    return list(read_from) * num_objects if len(read_from) == 1 else list(read_from) or [0] * num_objects
 
 
 def gaussian_nll(x: torch.Tensor, mu: torch.Tensor, sigma: torch.Tensor) -> torch.Tensor:

@@ -59,6 +59,15 @@ def _task_search() -> SearchConfig:
     )
 
 
+def check_motion_reads(scene_model: SceneModelConfig, motion: MotionTrainConfig) -> None:
+    """The motion model's ``read_from`` must leave part of every object state the scene model gives
+    (z_i, or [z_i, a_i] for an anchored model)."""
+    state_dim = scene_model.latent_dim + (scene_model.coord_dim if scene_model.anchored else 0)
+    check(max(motion.model.read_from, default=0) < state_dim,
+          f"motion.model.read_from must be below the scene model's state size {state_dim}, got "
+          f"{list(motion.model.read_from)}")
+
+
 @dataclass
 class PipelineConfig(Config):
     """Everything a 2-D (image) training run is made of; stored in ``run.json``."""
@@ -77,6 +86,7 @@ class PipelineConfig(Config):
 
     def validate(self) -> None:
         check(self.perception in PERCEPTIONS, f"perception must be one of {PERCEPTIONS}")
+        check_motion_reads(self.scene_model, self.motion)
 
 
 # Sizes measured on box_in_drawer (4 training scans, 63x55x25 voxels, 1 thread of a loaded 2-core
@@ -143,6 +153,7 @@ class VolumePipelineConfig(Config):
               f"gating_init must be uniform or proximity, got {self.gating_init!r}")
         check(self.proximity_scale > 0, f"proximity_scale must be > 0, got {self.proximity_scale}")
         check(self.mix_demos >= 0, f"mix_demos must be >= 0, got {self.mix_demos}")
+        check_motion_reads(self.scene_model, self.motion)
         check(self.scene_model.coord_dim == 3 and self.scene_model.output == "occupancy",
               "a 3-D run needs an occupancy scene model (coord_dim 3)")
 

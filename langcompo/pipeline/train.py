@@ -55,6 +55,10 @@ def _train(spec: TaskSpec, dataset: str | Path | Dataset, out: Path, config: Any
     representation = representation_for(spec)
     # no config: the task's own defaults (its spec's ``training:`` block)
     config = representation.config(config if config is not None else pipeline_config(spec.name, {}))
+    read_from = config.motion.model.read_from
+    if len(read_from) not in (0, 1, len(spec.slots)):
+        raise LangcompoError(f"motion.model.read_from needs 1 or {len(spec.slots)} entries (one per slot of "
+                             f"{spec.name}), got {list(read_from)}")
     dataset, source = _resolve_dataset(dataset, spec)
     header = _run_header(spec, config, dataset, source, **representation.header(spec))
     finished = _open_run(out, header, resume)

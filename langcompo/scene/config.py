@@ -17,22 +17,8 @@ from langcompo.config import Config, check
 OUTPUTS = ("rgb", "occupancy")
 
 
-class _Compact(Config):
-    """Fields added for the 3-D model (``ADDED``) are written only when they differ from their
-    defaults, so every 2-D config keeps the JSON form (and the run folders) it had before them."""
-
-    ADDED: ClassVar[dict[str, Any]] = {}
-
-    def to_dict(self) -> dict[str, Any]:
-        data = super().to_dict()
-        for name, default in self.ADDED.items():
-            if data.get(name) == default:
-                data.pop(name)
-        return data
-
-
 @dataclass
-class SceneModelConfig(_Compact):
+class SceneModelConfig(Config):
     """Architecture of the spatial MoE, Eq. (1)-(2).
 
     ``coord_dim`` 2 / ``out_channels`` 3 / ``output`` rgb is an RGB image model (MSE loss);
@@ -97,7 +83,7 @@ class StageConfig(Config):
 
 
 @dataclass
-class SceneTrainConfig(_Compact):
+class SceneTrainConfig(Config):
     """The paper's three stages (Sec. IV-B) and their sampling and regularisation.
 
     background: F_bg on pixels outside every mask. objects: each (F_i, l_i, Delta_i) against the
@@ -135,7 +121,7 @@ class SceneTrainConfig(_Compact):
 
 
 @dataclass
-class SearchConfig(_Compact):
+class SearchConfig(Config):
     """Algorithm 1 and the corner-set growth of Sec. IV-C.
 
     num_samples P Dirichlet(``concentration``) weight vectors are scored on a ``score_stride``-

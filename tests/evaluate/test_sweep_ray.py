@@ -38,6 +38,7 @@ def cluster():
             ray.shutdown()
 
 
+@pytest.mark.slow  # minutes: `make test-slow` (CI runs both passes)
 def test_a_ray_sweep_from_nothing_equals_the_local_one(sweep, cluster, tmp_path):
     config, local_root, local_report = sweep
     root = tmp_path / "ray"
@@ -100,6 +101,7 @@ def test_a_job_whose_worker_dies_every_time_fails_after_the_bounded_tries(sweep,
     )
 
 
+@pytest.mark.slow  # minutes: `make test-slow` (CI runs both passes)
 def test_a_sigkilled_ray_driver_resumes_without_rerunning_or_duplicating(sweep, cluster, tmp_path):
     """The driver (its own process, connected through RAY_ADDRESS) is killed once one job is written."""
     config, _, local_report = sweep

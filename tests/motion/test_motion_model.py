@@ -1,6 +1,7 @@
 """The temporal MoE module (Eq. (4)-(9)), training mechanics, and the checkpoint round trip."""
 
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -214,3 +215,45 @@ def test_convex_mixes_keep_the_demos_and_add_convex_combinations(data):
     again = convex_mixes(data.latents, data.tcp_pos, data.tcp_quat, data.gripper, count=10, seed=0)[1]
     other = convex_mixes(data.latents, data.tcp_pos, data.tcp_quat, data.gripper, count=10, seed=1)[1]
     assert np.array_equal(pos, again) and not np.allclose(pos, other)
+
+
+@pytest.mark.parametrize("read_from", [(6,), (6, 0)])
+def test_read_from_ignores_the_skipped_numbers_of_each_state(tmp_path, data, read_from):
+    """With read_from the skipped numbers of a state (an anchored model's z_i) cannot move the
+    trajectory, the read ones do, per slot; the choice survives the checkpoint."""
+    cfg = MotionTrainConfig(model=replace(SMALL, read_from=read_from), max_steps=20, eval_every=10)
+    train_motion_model(data.latents, data.tcp_pos, data.tcp_quat, data.gripper, cfg, tmp_path / "m")
+    model = MotionModel.load(tmp_path / "m")
+    assert model.config.read_from == read_from
+    z = data.latents.z[0, 0]  # [N, 8]
+    base = model.generate(z).mu
+
+    def moved(slot: int, dims: slice) -> float:
+        shifted = z.copy()
+        shifted[slot, dims] += 5.0
+        return float(np.abs(model.generate(shifted).mu - base).max())
+
+    assert moved(0, slice(0, 6)) == 0.0  # slot 0 is read from number 6 on
+    assert moved(0, slice(6, 8)) > 1e-3
+    if read_from == (6, 0):
+        assert moved(1, slice(0, 6)) > 1e-3  # slot 1 is read whole
+    else:
+        assert moved(1, slice(0, 6)) == 0.0
+
+
+def test_read_from_is_checked_and_absent_from_the_papers_config():
+    assert "read_from" not in MotionConfig().to_dict()  # earlier checkpoints' config.json load unchanged
+    assert MotionConfig.from_dict({**MotionConfig().to_dict(), "read_from": [8]}).read_from == (8,)
+    with pytest.raises(ValueError, match="read_from must be >= 0"):
+        MotionConfig(read_from=(-1,))
+    with pytest.raises(ValueError, match="leaves nothing"):
+        TemporalMoE(replace(SMALL, read_from=(8,)), num_objects=2, latent_dim=8, num_steps=20)
+    with pytest.raises(ValueError, match="1 or 2 entries"):
+        TemporalMoE(replace(SMALL, read_from=(1, 2, 3)), num_objects=2, latent_dim=8, num_steps=20)
+    # the normalisation scale of an object comes from the numbers it reads
+    module = TemporalMoE(replace(SMALL, read_from=(6,)), num_objects=2, latent_dim=8, num_steps=20)
+    rng = np.random.default_rng(0)
+    z = rng.normal(size=(50, 2, 8)) * np.r_[100 * np.ones(6), 1, 1]
+    module.set_statistics(rng.normal(size=(100, 7)), z, np.array([1.0, 0, 0, 0]))
+    zn = module.normalize_latents(torch.as_tensor(z, dtype=torch.float32)).numpy()
+    assert np.all(zn[..., :6] == 0) and 0.5 < zn[..., 6:].std() < 1.5

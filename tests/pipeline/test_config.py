@@ -68,3 +68,25 @@ def test_a_task_spec_training_block_sets_defaults_that_a_run_overrides(tmp_path)
     typo = load_task(str(tmp_path / "typo.yaml"))  # its keys are PipelineConfig's to check
     with pytest.raises(TaskError, match=r"task bib_typo_training: training: .*unknown config keys"):
         pipeline_config(typo.name, {})
+
+
+def test_later_fields_stay_out_of_the_json_form_until_used():
+    """Configs that do not use a later field (anchored, read_from) keep the JSON form their run
+    folders and sweep jobs were keyed by; a used one is written and read back."""
+    plain = PipelineConfig().to_dict()
+    assert "read_from" not in plain["motion"]["model"] and "anchored" not in plain["scene_model"]
+    c = PipelineConfig().with_overrides({"motion": {"model": {"read_from": [8]}},
+                                         "scene_model": {"anchored": True}})
+    assert c.to_dict()["motion"]["model"]["read_from"] == (8,) and c.to_dict()["scene_model"]["anchored"]
+    assert PipelineConfig.from_dict(c.to_dict()) == c
+    with pytest.raises(ValueError, match="below the scene model's state size 8"):
+        PipelineConfig().with_overrides({"motion": {"model": {"read_from": [8]}}})  # not anchored: z_i only
+
+
+def test_stack_cube_reads_its_anchors_and_pick_cube_its_goal_whole():
+    """The stock tasks' defaults chosen on validation scenes (BENCHMARKS.md, "Stock tasks")."""
+    stack = pipeline_config("stack_cube", {})
+    assert stack.scene_model.anchored and stack.motion.model.read_from == (8,)
+    pick = pipeline_config("pick_cube", {})
+    assert pick.scene_model.anchored and pick.motion.model.read_from == (8, 0)
+    assert not pipeline_config("ball_in_box", {}).scene_model.anchored

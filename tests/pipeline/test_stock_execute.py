@@ -8,6 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from langcompo.pipeline import execute_many, make_task_env, reset_episode
@@ -35,6 +36,27 @@ def visible_seed(run) -> int:
     finally:
         env.close()
     raise AssertionError("no seed of 20 shows the PickCube goal")
+
+
+def test_pick_cube_trains_anchored_and_reads_the_cube_by_its_anchor_alone(run):
+    """The task's own training defaults at CI size: anchored states [z_i, a_i] whose anchors are the
+    training masks' box centres; the motion model reads the cube's anchor alone (read_from (d_z, 0)),
+    the goal's whole state."""
+    d_z = run.scene.config.latent_dim
+    assert run.scene.config.anchored and run.motion.config.read_from == (d_z, 0)
+    states = run.latents.z[:, 0]  # [K, N, d_z + 2], the best candidate per demonstration
+    assert states.shape[1:] == (2, d_z + 2)
+    assert np.allclose(states[..., d_z:], run.scene.train_anchors.numpy())
+    assert np.all(np.abs(states[..., d_z:]) <= 1.0)  # box centres in the image's [-1, 1] coordinates
+    base = run.motion.generate(states[0]).mu  # [T, 7]
+
+    def moved(slot: int, numbers: slice) -> float:
+        shifted = states[0].copy()
+        shifted[slot, numbers] += 0.5
+        return float(np.abs(run.motion.generate(shifted).mu - base).max())
+
+    assert moved(0, slice(0, d_z)) == 0.0  # the cube's latent does not reach the motion
+    assert moved(0, slice(d_z, None)) > 1e-4 and moved(1, slice(0, d_z)) > 1e-4
 
 
 def test_execute_runs_one_episode_of_a_stock_task(run, tmp_path):

@@ -6,10 +6,13 @@ from __future__ import annotations
 import hashlib
 import json
 
+import pytest
+
 from langcompo.pipeline import train_segmenter
 from langcompo.segment.embedded import load_embedded
 
 
+@pytest.mark.slow  # minutes: `make test-slow` (CI runs both passes)
 def test_two_stage_training_fine_tunes_the_first_stage(tmp_path):
     out, work = tmp_path / "weights", tmp_path / "work"
     metrics = train_segmenter(out, work_dir=work, scenes=3, steps=2, seed=0, eval_per_task=1,

@@ -85,6 +85,7 @@ def test_cli_bad_input_is_one_line_and_exit_2(tmp_path):
     assert existing.read_bytes() == b"precious"
 
 
+@pytest.mark.slow  # minutes: `make test-slow` (CI runs both passes)
 def test_mesh_instance_from_a_user_file_is_decomposed_and_demonstrated(tmp_path, monkeypatch):
     import trimesh
 

@@ -1,0 +1,152 @@
+"""What should the motion model read of an anchored run's object states [z_i, a_i]?
+
+    .venv/bin/python -m bench.motion_inputs --run RUN --data TRAIN.h5 --heldout HELDOUT.h5 \\
+        [--variants whole 8 8,0 noise2] [--motion-seeds 0 1] [--motion '{"val_fraction": 0.0}']
+
+Keeps the run's scene model and relabeled latents and retrains only its motion model (about 25 s
+each on this CPU) for every variant and motion seed:
+
+- ``whole``: the whole states (``motion.model.read_from`` empty, the paper's reading);
+- ``R`` or ``R0,R1,...``: ``read_from`` = (R,) or per slot; R = d_z reads the anchors a_i alone
+  (the box centres of the objects' masks), 0 the whole state;
+- ``mixM``: the whole states, with M convex mixes of the demonstrations added (as the 3-D runs'
+  ``mix_demos``, :func:`~langcompo.motion.convex_mixes`);
+- ``noiseK``: the whole states, with three extra copies of every candidate whose z_i carry Gaussian
+  noise of K times each latent number's spread over the demonstrations (a regulariser that keeps
+  z_i in the motion model's input but lets it trust a_i more).
+
+``--motion``: a partial MotionTrainConfig (JSON) over the run's own, for every variant.
+
+Each model is scored on its own training trajectories and on held-out demonstrations, whose states
+the run's search finds once on their images (oracle masks, as ``langcompo execute`` plans): the
+error of the trajectory's end, of the TCP at the grasp (the first step the demonstrated gripper
+closes) and of the TCP's orientation there (degrees). Writes
+``bench/results/motion_inputs_<task>_<run name>.json``. A variant's success is measured by training
+with it (``--config``, or the task's ``training:``) and ``langcompo execute``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from bench.heldout_search import run_label
+from langcompo.errors import LangcompoError
+from langcompo.motion import MotionModel, convex_mixes, train_motion_model
+from langcompo.motion.rotations import quat_angle, tangent_to_quats
+from langcompo.pipeline import Run, demo_oracle, torch_threads
+from langcompo.pipeline.perception import demo_prompts
+from langcompo.sim.dataset import Dataset, load_dataset
+from langcompo.types import Latents
+
+RESULTS = Path(__file__).parent / "results"
+NOISE_COPIES = 3
+
+
+def closing_step(gripper: np.ndarray) -> int:
+    """The first step whose gripper command is closed (< 0), else the last step; gripper [T]."""
+    closed = np.flatnonzero(gripper < 0)
+    return int(closed[0]) if closed.size else len(gripper) - 1
+
+
+def scores(model: MotionModel, states: np.ndarray, data: Dataset) -> dict:
+    """End, grasp position (cm) and grasp orientation (degrees) errors of states [K, N, d] against
+    the K demonstrations of ``data``."""
+    with torch_threads():
+        mu, _, _ = model.generate_batch(states)  # [K, T, D]
+    quat0 = model.module.quat0.numpy().astype(np.float64)
+    end, grasp, turn = [], [], []
+    for k, demo in enumerate(data.demos):
+        s = closing_step(demo.gripper)
+        end.append(np.linalg.norm(mu[k, -1, :3] - demo.tcp_pos[-1]))
+        grasp.append(np.linalg.norm(mu[k, s, :3] - demo.tcp_pos[s]))
+        turn.append(np.degrees(quat_angle(tangent_to_quats(mu[k, s, 3:6].astype(np.float64), quat0),
+                                          demo.tcp_quat[s])))
+    return {"end_cm": round(100 * float(np.mean(end)), 2), "grasp_cm": round(100 * float(np.mean(grasp)), 2),
+            "grasp_turn_deg": round(float(np.mean(turn)), 1)}
+
+
+def variant_inputs(name: str, latents: Latents, latent_dim: int,
+                   seed: int) -> tuple[tuple[int, ...], Latents]:
+    """A variant's ``read_from`` and the training latents it sees (noise copies added for noiseK)."""
+    if name in ("whole",) or name.startswith("mix"):
+        return (), latents
+    if name.startswith("noise"):
+        scale = float(name[len("noise"):])
+        z = np.asarray(latents.z)  # [K, L, N, d]
+        spread = z[:, 0, :, :latent_dim].std(axis=0)  # [N, d_z]
+        rng = np.random.default_rng([seed, 17])
+        copies = [z]
+        for _ in range(NOISE_COPIES):
+            noisy = z.copy()
+            noisy[..., :latent_dim] += scale * spread * rng.standard_normal(noisy[..., :latent_dim].shape)
+            copies.append(noisy)
+        return (), Latents(np.concatenate(copies, axis=1).astype(np.float32),
+                           np.tile(np.asarray(latents.errors), (1, NOISE_COPIES + 1)).astype(np.float32))
+    return tuple(int(r) for r in name.split(",")), latents
+
+
+def heldout_states(run: Run, held: Dataset) -> np.ndarray:
+    """The run's best searched state per held-out demonstration, [K, N, d] (oracle masks)."""
+    with torch_threads():
+        return np.stack([run.generate(d.image, p, demo_oracle(d, p), seed=d.seed).latents[0]
+                         for d, p in zip(held.demos, demo_prompts(run.spec, held))])
+
+
+def measure(run: Run, train_file: Path, heldout_file: Path, variants: list[str], seeds: list[int],
+            overrides: dict | None = None) -> dict:
+    if not run.scene.config.anchored:
+        raise LangcompoError(f"{run.folder} is not an anchored run: its states hold no anchors to read")
+    train = load_dataset(train_file, task=run.task)
+    train.demos = train.demos[: len(run.latents.z)]  # a sweep job trains on the first K of its pool
+    held = load_dataset(heldout_file, task=run.task)
+    held_z = heldout_states(run, held)
+    rows = []
+    for name in variants:
+        for seed in seeds:
+            read_from, latents = variant_inputs(name, run.latents, run.scene.config.latent_dim, seed)
+            motion = run.config.motion.with_overrides(overrides or {})
+            config = replace(motion, model=replace(motion.model, read_from=read_from))
+            start = time.perf_counter()
+            demos = (latents, train.stack("tcp_pos"), train.stack("tcp_quat"), train.stack("gripper"))
+            if name.startswith("mix"):
+                demos = convex_mixes(*demos, count=int(name[len("mix"):]), seed=run.config.seed)
+            with torch_threads():
+                model = train_motion_model(*demos, config, seed=seed)
+            seconds = round(time.perf_counter() - start, 1)
+            rows.append({"variant": name, "motion_seed": seed, "train_s": seconds,
+                         "training": scores(model, np.asarray(run.latents.z)[:, 0], train),
+                         "heldout": scores(model, held_z, held)})
+            print(json.dumps(rows[-1]), flush=True)
+    return {"run": str(run.folder), "task": run.task, "data": str(train_file), "heldout": str(heldout_file),
+            "heldout_demos": len(held.demos), "motion": overrides or {}, "rows": rows}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--run", type=Path, required=True, help="An anchored 2-D run folder.")
+    parser.add_argument("--data", type=Path, required=True, help="The dataset the run was trained on.")
+    parser.add_argument("--heldout", type=Path, required=True, help="Held-out demonstrations of the task.")
+    parser.add_argument("--variants", nargs="+", default=["whole", "8"])
+    parser.add_argument("--motion-seeds", nargs="+", type=int, default=[0, 1])
+    parser.add_argument("--motion", type=json.loads, default={}, help="Partial MotionTrainConfig, JSON.")
+    args = parser.parse_args()
+    try:
+        result = measure(Run.load(args.run), args.data, args.heldout, args.variants, args.motion_seeds,
+                         args.motion)
+    except LangcompoError as exc:  # a missing or unanchored run, a dataset of another task: one line
+        raise SystemExit(f"error: {exc}") from None
+    RESULTS.mkdir(exist_ok=True)
+    changed = "".join(f"_{k}={v}" for k, v in sorted(args.motion.items()))  # other training, other file
+    out = RESULTS / f"motion_inputs_{result['task']}_{run_label(args.run)}{changed}.json"
+    out.write_text(json.dumps(result, indent=1))
+    print(f"-> {out}")
+
+
+if __name__ == "__main__":
+    main()
