@@ -7,6 +7,9 @@ export HF_HUB_OFFLINE := 1
 export TRANSFORMERS_OFFLINE := 1
 export MS_SKIP_ASSET_DOWNLOAD_PROMPT := 1
 PYTEST_ARGS ?=
+# `make test` spreads the default suite over this many pytest-xdist workers (the CI machine has 2
+# cores; 1 runs it in one process)
+TEST_WORKERS ?= 2
 
 .PHONY: setup test test-slow demo bench doctor clean
 
@@ -23,7 +26,7 @@ setup: $(STAMP)
 
 test: setup
 	$(VENV)/bin/ruff check .
-	$(PY) -m pytest -m "not slow" -q $(PYTEST_ARGS)
+	$(PY) -m pytest -m "not slow" -q -n $(TEST_WORKERS) --dist loadgroup $(PYTEST_ARGS)
 
 test-slow: setup
 	$(PY) -m pytest -m slow -q $(PYTEST_ARGS)
