@@ -12,3 +12,9 @@ distractor_categories: [cube, ball, cylinder]
 phases: {approach: 20, descend: 12, grasp: 8, lift: 14, transport: 22, lower: 8, release: 8, retreat: 8}
 settle_steps: 25
 camera: {width: 128, height: 128}
+# Anchored object frames, the motion model reading both objects by their masks' box centres alone,
+# trained on all 20 demonstrations: with the paper's frames and reading the latents, training seed 1
+# grasped balls about 1 cm short (41/50 on validation scenes 1000-1049); so it scores 49/50, and on
+# the unseen scenes 100-149 (oracle masks) seeds 0 / 1 / 2 succeed 50 / 50 / 50 of 50, against
+# 49 / 36 / 47 (README, Results).
+training: {scene_model: {anchored: true}, motion: {val_fraction: 0.0, model: {read_from: [8]}}}
