@@ -62,10 +62,14 @@ class SceneInputs:
     """What the scene model learns from and searches with; it never sees where they came from.
 
     images: float32 [K, H, W, 3] in [0, 1] (RGB or colorized). masks: bool [K, N, H, W].
+    extents: optional float32 [K, N], each object's extent in its image, log sqrt of its perceived
+    (fine) mask's share of the image (:func:`langcompo.scene.data.mask_extents`); an anchored scene
+    model with ``anchor_extent`` needs them, as the masks given here are coarse rectangles.
     """
 
     images: np.ndarray
     masks: np.ndarray
+    extents: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         if self.images.ndim != 4 or self.images.shape[-1] != 3:
@@ -74,6 +78,9 @@ class SceneInputs:
         if self.masks.ndim != 4 or self.masks.shape[0] != shape[0] or self.masks.shape[2:] != shape[1:3]:
             raise ValueError(f"masks must be [K, N, H, W] matching images {self.images.shape}, got "
                              f"{self.masks.shape}")
+        if self.extents is not None and self.extents.shape != self.masks.shape[:2]:
+            raise ValueError(f"extents must be [K, N] = {list(self.masks.shape[:2])}, got "
+                             f"{list(self.extents.shape)}")
 
     @property
     def num_objects(self) -> int:
@@ -86,7 +93,9 @@ class Latents:
 
     They are the scene model's object states, what the motion model reads: for an anchored scene
     model (``SceneModelConfig.anchored``) each is [z_i, a_i], d_z + 2 numbers, z_i the scene latent
-    and a_i the (x, y) box centre of the object's coarse mask in [-1, 1] image coordinates.
+    and a_i the (x, y) box centre of the object's coarse mask in [-1, 1] image coordinates; with
+    ``anchor_extent`` [z_i, a_i, e_i], d_z + 3 numbers, e_i the object's extent (log sqrt of its
+    perceived mask's share of the image).
     """
 
     z: np.ndarray

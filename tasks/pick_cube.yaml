@@ -15,8 +15,10 @@ settle_steps: 10
 # its range stays in view: with the front view 3 of 20 training layouts hid it (bench/stock_camera.py,
 # BENCHMARKS.md "Stock tasks: scene camera").
 camera: {width: 128, height: 128, eye: [0.42, 0.0, 0.52], target: [-0.02, 0.0, 0.12], fov: 50.0}
-# Anchored object frames; the motion model reads the cube's anchor (its mask's box centre) alone and
-# the goal's whole state [z_i, a_i], whose latent carries the height the box centre lacks; trained on
-# all 20 demonstrations (no validation split: held-out ends 2.0-2.4 cm against 2.8-4.3 cm). Chosen on
-# 25 validation scenes and held-out demonstrations (BENCHMARKS.md "Stock tasks: what the motion model reads").
-training: {scene_model: {anchored: true}, motion: {val_fraction: 0.0, model: {read_from: [8, 0]}}}
+# Anchored object frames whose anchors also hold each object's extent in the image (log sqrt of its
+# mask's area share, which says how far along the camera ray it is: the goal's height); the motion
+# model reads both objects' anchors alone [a_i, e_i], not their latents; trained on all 20
+# demonstrations. Chosen on 25 validation scenes (25/25 against 8/25 for the cube's anchor and the
+# goal's whole state, without extents) and held-out demonstrations (ends 0.95 cm against 2.0-2.9 cm):
+# BENCHMARKS.md "Stock tasks: the object's extent in its anchor".
+training: {scene_model: {anchored: true, anchor_extent: true}, motion: {val_fraction: 0.0, model: {read_from: [8, 8]}}}

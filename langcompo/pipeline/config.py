@@ -61,8 +61,8 @@ def _task_search() -> SearchConfig:
 
 def check_motion_reads(scene_model: SceneModelConfig, motion: MotionTrainConfig) -> None:
     """The motion model's ``read_from`` must leave part of every object state the scene model gives
-    (z_i, or [z_i, a_i] for an anchored model)."""
-    state_dim = scene_model.latent_dim + (scene_model.coord_dim if scene_model.anchored else 0)
+    (z_i, or [z_i, a_i] for an anchored model, [z_i, a_i, e_i] with its extent)."""
+    state_dim = scene_model.state_dim
     check(max(motion.model.read_from, default=0) < state_dim,
           f"motion.model.read_from must be below the scene model's state size {state_dim}, got "
           f"{list(motion.model.read_from)}")

@@ -5,7 +5,8 @@ Run folder layout::
     run.json               {"kind": "langcompo-run", "version", "task", "spec_digest", "config", ...}
     scene/                 the scene model checkpoint (config.json, weights.safetensors, metrics.json)
     relabel.safetensors    corner_<i> [C_i, d_z] per slot, z [K, L, N, d_z], errors [K, L]
-                           (an anchored scene model: z [K, L, N, d_z + 2], each z_i then its anchor a_i)
+                           (an anchored scene model: z [K, L, N, d_z + 2], each z_i then its anchor a_i;
+                           with anchor_extent d_z + 3, the anchor then the object's extent e_i)
     motion/                the motion model checkpoint
     metrics.json           what training measured; figures/ PNGs
     task.yaml              only for a user's task spec (not one of tasks/): a copy, so the run loads anywhere
@@ -32,6 +33,7 @@ from langcompo.pipeline.perception import Observation, perceive, training_masks
 from langcompo.pipeline.representation import Representation, generate_from_scan, representation_of
 from langcompo.pipeline.results import Generation, Result, VolumeResult
 from langcompo.scene import SceneModel, search
+from langcompo.scene.data import mask_extents
 from langcompo.segment.base import Segmenter
 from langcompo.sim.spec import TASKS_DIR, TaskSpec, load_task, spec_file
 from langcompo.types import Latents
@@ -146,10 +148,12 @@ class Run:
             t0 = time.perf_counter()
             perceived = perceive(image, prompts, self.config.perception, segmenter, coarse)
             t1 = time.perf_counter()
-            # an anchored model's anchors are box centres of coarse masks, as in training
+            # an anchored model's anchors are box centres of coarse masks (and the perceived masks'
+            # extents), as in training
             hint = training_masks(perceived.masks) if self.scene.config.anchored else perceived.masks
+            extents = mask_extents(perceived.masks) if self.scene.config.anchor_extent else None
             found = search(self.scene, perceived.image, self.corners, self.config.search,
-                           masks_hint=hint, seed=seed)
+                           masks_hint=hint, seed=seed, extents=extents)
             t2 = time.perf_counter()
             trajectory = self.motion.generate(found.latents[0])
             t3 = time.perf_counter()

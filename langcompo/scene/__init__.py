@@ -15,7 +15,8 @@ Modules: ``config``, ``data``, ``fields``, ``model`` (the networks), ``train`` (
 ``volume`` (the 3-D occupancy path), ``figure``, ``synthetic`` (the 2-D test scenes).
 
 Latents leave this package as object states: z_i, or [z_i, a_i] (d_z + 2) for an anchored model
-(``SceneModelConfig.anchored``, whose experts work in frames anchored at their masks' box centres a_i).
+(``SceneModelConfig.anchored``, whose experts work in frames anchored at their masks' box centres a_i),
+[z_i, a_i, e_i] (d_z + 3) with ``anchor_extent`` (e_i the object's extent in the image, for the motion).
 
 May import: the shared modules (``config``, ``errors``, ``io``, ``progress``, ``types``) only.
 """

@@ -29,10 +29,13 @@ class SceneModelConfig(Config):
 
     ``anchored``: each expert works in a frame anchored at its object's coarse-mask box centre in
     the image (:mod:`langcompo.scene.model`); the search then needs the objects' masks. Image
-    models only.
+    models only. ``anchor_extent`` (anchored models): each state also holds the object's extent
+    (log sqrt of its perceived mask's share of the image, :func:`langcompo.scene.data.mask_extents`),
+    which the experts' frames do not use: it is for the motion model, to which it says how far along
+    the camera ray the object is (PickCube's goal in the air).
     """
 
-    ADDED: ClassVar[dict[str, Any]] = {"output": "rgb", "anchored": False}
+    ADDED: ClassVar[dict[str, Any]] = {"output": "rgb", "anchored": False, "anchor_extent": False}
 
     coord_dim: int = 2
     out_channels: int = 3
@@ -51,11 +54,24 @@ class SceneModelConfig(Config):
     image_size: tuple[int, int] = (64, 64)
     output: str = "rgb"
     anchored: bool = False
+    anchor_extent: bool = False
+
+    @property
+    def anchor_dim(self) -> int:
+        """Numbers of an object's anchor: the box centre's D (and the extent); 0 unanchored."""
+        return (self.coord_dim + int(self.anchor_extent)) if self.anchored else 0
+
+    @property
+    def state_dim(self) -> int:
+        """Numbers per object state: d_z, plus the anchor's for an anchored model."""
+        return self.latent_dim + self.anchor_dim
 
     def validate(self) -> None:
         check(self.coord_dim >= 1, "coord_dim must be >= 1")
         check(not self.anchored or (self.coord_dim == 2 and self.output == "rgb"),
               "anchored needs an image model (coord_dim 2, output rgb): volumes have no mask box anchors")
+        check(self.anchored or not self.anchor_extent,
+              "anchor_extent needs anchored: the extent is part of an anchor")
         check(self.output in OUTPUTS, f"output must be one of {OUTPUTS}")
         check(self.output != "occupancy" or self.out_channels == 1, "an occupancy model has out_channels 1")
         check(self.out_channels >= 1, "out_channels must be >= 1")

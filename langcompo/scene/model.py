@@ -13,7 +13,10 @@ x - a_i + abar_i, where a_i [D] is the box centre of slot i's coarse mask in the
 abar_i its mean over the training images, so z_i only encodes the residual displacement and the
 shape. An object's *state* is then [z_i, a_i] (d_z + D numbers, :attr:`SceneModel.state_dim`):
 every method taking latents takes states, the search returns them, and the motion model reads
-them, so the object's position reaches it through a_i. Without anchoring the state is z_i.
+them, so the object's position reaches it through a_i. With ``anchor_extent`` the anchor is
+[a_i, e_i], e_i the object's extent in the image (log sqrt of its perceived mask's area share),
+which no expert reads: it carries the object's depth to the motion model. Without anchoring the
+state is z_i.
 """
 
 from __future__ import annotations
@@ -102,17 +105,18 @@ class SceneModel(nn.Module):
         # Mean coarse-mask area per slot in the training images: the search handles larger first.
         self.register_buffer("object_area", torch.zeros(num_objects))
         if config.anchored:  # registered only then, so unanchored checkpoints keep their tensors
-            # [K, N, D] box centres of the training masks (the anchors of the latent table) and their mean
-            self.register_buffer("train_anchors", torch.zeros(num_demos, num_objects, config.coord_dim))
+            # [K, N, D (+ 1)] box centres (and extents) of the training masks: the anchors of the latent
+            # table; and the box centres' mean [N, D]
+            self.register_buffer("train_anchors", torch.zeros(num_demos, num_objects, config.anchor_dim))
             self.register_buffer("anchor_mean", torch.zeros(num_objects, config.coord_dim))
 
     @property
     def state_dim(self) -> int:
-        """Numbers per object state: d_z, plus the anchor's D for an anchored model."""
-        return self.config.latent_dim + (self.config.coord_dim if self.config.anchored else 0)
+        """Numbers per object state: d_z, plus the anchor's for an anchored model."""
+        return self.config.state_dim
 
     def state(self, z: torch.Tensor, anchors: torch.Tensor | None) -> torch.Tensor:
-        """Latents z [..., d_z] and anchors [..., D] (broadcast) -> states [..., state_dim].
+        """Latents z [..., d_z] and anchors [..., anchor_dim] (broadcast) -> states [..., state_dim].
 
         An unanchored model ignores ``anchors``; an anchored one needs them.
         """
@@ -140,7 +144,7 @@ class SceneModel(nn.Module):
         if state.shape[-1] != self.state_dim:
             raise ValueError(f"an anchored model's states are [..., {self.state_dim}], got "
                              f"{tuple(state.shape)}")
-        shift = state[..., d_z:] - self.anchor_mean[i]  # [..., D]
+        shift = state[..., d_z : d_z + self.config.coord_dim] - self.anchor_mean[i]  # [..., D]
         return self.experts[i](x - shift[..., None, :], state[..., :d_z])
 
     def background_colour(self, x: torch.Tensor) -> torch.Tensor:

@@ -25,7 +25,8 @@ probability). The targets and their scorers are in :mod:`langcompo.scene.targets
 
 An anchored model (``SceneModelConfig.anchored``) searches only z_i: the anchor a_i of each object is
 the box centre of its mask in the searched image (the training masks in relabeling, the perceived
-masks at inference), and the search returns states [z_i, a_i] (:attr:`SceneModel.state_dim`).
+masks at inference), and the search returns states [z_i, a_i] (:attr:`SceneModel.state_dim`); with
+``anchor_extent`` [z_i, a_i, e_i], the extents given with the image (the training inputs' in relabeling).
 """
 
 from __future__ import annotations
@@ -109,7 +110,7 @@ def latent_search(
     """
     placed = placed or {}
     cs = torch.as_tensor(corners, dtype=torch.float32)  # [C, d_z]
-    anchor = None if target.anchors is None else target.anchors[i]  # [D]: fixed, only z_i is searched
+    anchor = None if target.anchors is None else target.anchors[i]  # [anchor_dim], fixed: z_i is searched
 
     def state(z: torch.Tensor) -> torch.Tensor:  # [P, d_z] -> [P, state_dim]
         return model.state(z, anchor)
@@ -198,12 +199,15 @@ def search(
     config: SearchConfig | None = None,
     masks_hint: np.ndarray | None = None,
     seed: int = 0,
+    extents: np.ndarray | None = None,
 ) -> SearchResult:
     """Latents of a new image [H, W, 3] in [0, 1] (Sec. IV-F): objects in sequence, larger first.
 
     ``masks_hint`` bool [N, H, W] (e.g. from the segmenter) sets the order and, for an anchored
-    model (which requires it), the anchors: its box centres at the working resolution. Scoring always
-    uses the whole image. Deterministic for ``seed``.
+    model (which requires it), the anchors: its box centres at the working resolution. ``extents``
+    [N] are the objects' extents an ``anchor_extent`` model's anchors also hold (as its training
+    inputs', :func:`~langcompo.scene.data.mask_extents` of the perceived masks). Scoring always uses
+    the whole image. Deterministic for ``seed``.
     """
     config = config or SearchConfig()
     size = tuple(model.config.image_size)
@@ -214,6 +218,12 @@ def search(
             raise LangcompoError("an anchored scene model searches with every object's mask (masks_hint), "
                                  "and a slot's mask is missing or empty")
         anchors = torch.from_numpy(box_centres(hint))  # [N, 2]
+        if model.config.anchor_extent:
+            if extents is None or np.shape(extents) != (len(hint),):
+                given = None if extents is None else list(np.shape(extents))
+                raise LangcompoError(f"this scene model's anchors hold each object's extent: the search "
+                                     f"needs {len(hint)} extents, got {given}")
+            anchors = torch.cat([anchors, torch.as_tensor(extents, dtype=torch.float32)[:, None]], dim=-1)
     # [C, h, w]
     target = ImageTarget(torch.from_numpy(resize_image(image, size)).permute(2, 0, 1).contiguous(), anchors)
     order = search_order(model, hint)

@@ -83,12 +83,16 @@ def test_later_fields_stay_out_of_the_json_form_until_used():
         PipelineConfig().with_overrides({"motion": {"model": {"read_from": [8]}}})  # not anchored: z_i only
 
 
-def test_stack_cube_and_pick_to_bowl_read_their_anchors_and_pick_cube_its_goal_whole():
+def test_stock_tasks_read_their_anchors_and_pick_cube_its_extents_too():
     """The stock tasks' defaults chosen on validation scenes (BENCHMARKS.md, "Stock tasks")."""
     stack = pipeline_config("stack_cube", {})
     assert stack.scene_model.anchored and stack.motion.model.read_from == (8,)
+    assert not stack.scene_model.anchor_extent
     pick = pipeline_config("pick_cube", {})
-    assert pick.scene_model.anchored and pick.motion.model.read_from == (8, 0)
+    assert pick.scene_model.anchor_extent and pick.motion.model.read_from == (8, 8)
+    assert pick.scene_model.state_dim == 11
+    with pytest.raises(ValueError, match="below the scene model's state size 11"):
+        pipeline_config("pick_cube", {"motion": {"model": {"read_from": [11]}}})
     bowl = pipeline_config("pick_to_bowl", {})
     assert bowl.scene_model.anchored and bowl.motion.model.read_from == (8,)
     assert bowl.motion.val_fraction == 0.0
