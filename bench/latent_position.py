@@ -14,6 +14,10 @@ For every slot of a 2-D run, on the demonstrations it was trained on (no simulat
 - image -> world: leave-one-out R^2 of a quadratic map from those image descriptors to the
   object's 3-D position (the dataset's ``object_pos``). Near 1 when one view shows where the object
   is (its height through its position and apparent size); below 1 on the axes the view cannot see;
+- anchor -> world: for an anchored run, the leave-one-out error (cm) of a quadratic map from what an
+  anchor can hold, the coarse mask's box centre at the working resolution and an extent (log sqrt
+  of the area share), to the object's 3-D position; the extent taken from the perceived (true) mask
+  (``SceneModelConfig.anchor_extent``'s) or from the coarse mask itself;
 - the motion model's fit of its own training trajectories: the predicted end of the trajectory
   (TCP position, best latent) against the demonstrated end, its mean error and per-axis slope
   (1: the prediction moves with the demonstrations; below 1: shrunk towards their mean), and the
@@ -37,7 +41,8 @@ import numpy as np
 from bench.heldout_search import run_label
 from langcompo.errors import LangcompoError
 from langcompo.pipeline import Run, demo_oracle, torch_threads
-from langcompo.pipeline.perception import demo_prompts
+from langcompo.pipeline.perception import demo_prompts, training_masks
+from langcompo.scene.data import box_centres, mask_extents, resize_masks
 from langcompo.sim.dataset import load_dataset
 
 RESULTS = Path(__file__).parent / "results"
@@ -75,6 +80,33 @@ def quadratic(features: np.ndarray) -> np.ndarray:
     return np.c_[features, np.stack(pairs, axis=1)]
 
 
+def loo_error_cm(features: np.ndarray, targets: np.ndarray) -> float:
+    """Mean leave-one-out error (cm) of least squares targets [K, 3] (metres) ~ features [K, F] (+ 1)."""
+    x = np.c_[features, np.ones(len(features))]
+    errors = []
+    for k in range(len(x)):
+        keep = np.arange(len(x)) != k
+        w, *_ = np.linalg.lstsq(x[keep], targets[keep], rcond=None)
+        errors.append(np.linalg.norm(x[k] @ w - targets[k]))
+    return round(100 * float(np.mean(errors)), 2)
+
+
+def anchor_to_world(run: Run, demos: list, slot: int, objects: np.ndarray) -> dict:
+    """Leave-one-out error (cm) of the slot's 3-D position from its anchor: the coarse box centre
+    with the extent of the true mask, or of the coarse mask."""
+    size = tuple(run.scene.config.image_size)
+    centres, fine, coarse = [], [], []
+    for d in demos:
+        true = d.true_masks()[slot]
+        box = training_masks(true[None])  # [1, H, W], the coarse mask the scene model sees
+        centres.append(box_centres(resize_masks(box, size))[0])
+        fine.append(mask_extents(true[None])[0])
+        coarse.append(mask_extents(box)[0])
+    centres = np.stack(centres)
+    return {kind: loo_error_cm(quadratic(np.c_[centres, np.array(e)]), objects)
+            for kind, e in (("true_mask_extent", fine), ("coarse_mask_extent", coarse))}
+
+
 def measure(run: Run, data: Path) -> dict:
     dataset = load_dataset(data, task=run.task)
     states = run.latents.z[:, 0]  # [K, N, state_dim], the best candidate per demonstration
@@ -95,6 +127,9 @@ def measure(run: Run, data: Path) -> dict:
             "latent_to_image_r2": loo_r2(z[seen, i], desc[seen]),
             "image_to_world_r2": loo_r2(quadratic(desc[seen]), objects[seen, i]),
         })
+        if run.scene.config.anchored:
+            seen_demos = [d for d, v in zip(dataset.demos, seen) if v]
+            slots[-1]["anchor_to_world_cm"] = anchor_to_world(run, seen_demos, i, objects[seen, i])
     with torch_threads():
         mu, sigma, _ = run.motion.generate_batch(states)  # [K, T, D]
     fit = end_fit(dataset.stack("tcp_pos")[:, -1], mu[:, -1, :3], sigma[:, -1, :3])
@@ -144,7 +179,8 @@ def main() -> None:
     out.write_text(json.dumps(result, indent=1))
     for s in result["slots"]:
         print(f"{s['slot']}: latent->image (u, v, sqrt area) R2 {s['latent_to_image_r2']}, "
-              f"image->world xyz R2 {s['image_to_world_r2']}, image range {s['image_range_px']} px")
+              f"image->world xyz R2 {s['image_to_world_r2']}, image range {s['image_range_px']} px"
+              + (f", anchor->world {s['anchor_to_world_cm']} cm" if "anchor_to_world_cm" in s else ""))
     f = result["motion_fit"]
     print(f"motion fit of the training ends: {f['end_error_cm']} cm, slopes {f['end_slope_xyz']}, "
           f"sigma {f['end_sigma_cm']} cm")

@@ -40,8 +40,10 @@ class MotionConfig(Config):
         read_from = d_z reads the anchors a_i alone (the box centres of the objects' masks), and z_i
         then serves the search and the masks, not the motion. On StackCube at 20 demonstrations
         (seed 0, oracle masks) the searched z_i of held-out scenes put 2.7 cm on the grasp, the
-        anchors alone 0.4 cm; PickCube's goal in the air needs its z_i as well (its height is not
-        in the box centre), so that task reads (d_z, 0) (BENCHMARKS.md, "Stock tasks").
+        anchors alone 0.4 cm. PickCube's goal in the air needs its depth, which its box centre
+        lacks: that task's anchors also hold each object's extent (``anchor_extent``) and it reads
+        (d_z, d_z), the held-out ends within 1.0 cm against 2.0-2.9 cm reading the goal's z_i
+        (BENCHMARKS.md, "Stock tasks").
     """
 
     VERSION = 1

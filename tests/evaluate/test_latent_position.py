@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from bench.latent_position import image_descriptors, loo_r2, quadratic
+from bench.latent_position import image_descriptors, loo_error_cm, loo_r2, quadratic
 
 
 def test_loo_r2_is_one_for_a_linear_code_and_low_for_a_scrambled_one():
@@ -28,3 +28,12 @@ def test_image_descriptors_are_centroid_and_sqrt_area():
     seg[2:6, 3:7] = 5  # a 4 x 4 square: centroid (4.5, 3.5), sqrt(area) 4
     assert np.allclose(image_descriptors(seg, 5), [4.5, 3.5, 4.0])
     assert np.isnan(image_descriptors(seg, 9)).all()
+
+
+def test_loo_error_is_zero_for_an_exact_map_and_grows_with_noise():
+    rng = np.random.default_rng(2)
+    x = rng.uniform(-1, 1, size=(20, 3))
+    world = x @ rng.normal(size=(3, 3)) * 0.1  # metres, linear in the features
+    assert loo_error_cm(x, world) < 1e-6
+    noisy = world + rng.normal(scale=0.01, size=world.shape)  # 1 cm per axis
+    assert 0.5 < loo_error_cm(x, noisy) < 5.0
