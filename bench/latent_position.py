@@ -40,10 +40,10 @@ import numpy as np
 
 from bench.heldout_search import run_label
 from langcompo.errors import LangcompoError
-from langcompo.pipeline import Run, demo_oracle, torch_threads
+from langcompo.pipeline import Result, Run, demo_oracle, torch_threads
 from langcompo.pipeline.perception import demo_prompts, training_masks
 from langcompo.scene.data import box_centres, mask_extents, resize_masks
-from langcompo.sim.dataset import load_dataset
+from langcompo.sim.dataset import Dataset, load_dataset
 
 RESULTS = Path(__file__).parent / "results"
 
@@ -147,18 +147,22 @@ def end_fit(end_true: np.ndarray, end_pred: np.ndarray, sigma: np.ndarray) -> di
     }
 
 
+def heldout_generations(run: Run, held: Dataset) -> list[Result]:
+    """The run's generation on each held-out demonstration's image: oracle masks and the run's
+    search, as ``langcompo execute`` plans (the demonstration's seed seeds the search)."""
+    with torch_threads():
+        return [run.generate(d.image, p, demo_oracle(d, p), seed=d.seed)
+                for d, p in zip(held.demos, demo_prompts(run.spec, held))]
+
+
 def heldout_fit(run: Run, data: Path) -> dict:
-    """The generated trajectories' ends on held-out demonstrations' images (oracle masks, the run's
-    search, as ``langcompo execute`` plans) against the demonstrated ends."""
+    """The generated trajectories' ends on held-out demonstrations' images against the demonstrated
+    ends."""
     dataset = load_dataset(data, task=run.task)
-    ends, preds, sigmas = [], [], []
-    for demo, prompts in zip(dataset.demos, demo_prompts(run.spec, dataset)):
-        trajectory = run.generate(demo.image, prompts, demo_oracle(demo, prompts), seed=demo.seed).trajectory
-        ends.append(demo.tcp_pos[-1])
-        preds.append(trajectory.mu[-1, :3])
-        sigmas.append(trajectory.sigma[-1, :3])
-    fit = end_fit(np.stack(ends), np.stack(preds), np.stack(sigmas))
-    return {"data": str(data), "demos": len(ends), **fit}
+    results = heldout_generations(run, dataset)
+    fit = end_fit(dataset.stack("tcp_pos")[:, -1], np.stack([r.trajectory.mu[-1, :3] for r in results]),
+                  np.stack([r.trajectory.sigma[-1, :3] for r in results]))
+    return {"data": str(data), "demos": len(results), **fit}
 
 
 def main() -> None:

@@ -36,11 +36,11 @@ from pathlib import Path
 import numpy as np
 
 from bench.heldout_search import run_label
+from bench.latent_position import heldout_generations
 from langcompo.errors import LangcompoError
 from langcompo.motion import MotionModel, convex_mixes, train_motion_model
 from langcompo.motion.rotations import quat_angle, tangent_to_quats
-from langcompo.pipeline import Run, demo_oracle, torch_threads
-from langcompo.pipeline.perception import demo_prompts
+from langcompo.pipeline import Run, torch_threads
 from langcompo.sim.dataset import Dataset, load_dataset
 from langcompo.types import Latents
 
@@ -93,9 +93,7 @@ def variant_inputs(name: str, latents: Latents, latent_dim: int,
 
 def heldout_states(run: Run, held: Dataset) -> np.ndarray:
     """The run's best searched state per held-out demonstration, [K, N, d] (oracle masks)."""
-    with torch_threads():
-        return np.stack([run.generate(d.image, p, demo_oracle(d, p), seed=d.seed).latents[0]
-                         for d, p in zip(held.demos, demo_prompts(run.spec, held))])
+    return np.stack([r.latents[0] for r in heldout_generations(run, held)])
 
 
 def measure(run: Run, train_file: Path, heldout_file: Path, variants: list[str], seeds: list[int],

@@ -21,6 +21,7 @@ from langcompo.config import Config
 from langcompo.errors import LangcompoError
 from langcompo.io import read_json, write_json
 from langcompo.motion import MotionModel, convex_mixes, train_motion_model, write_gating_figure
+from langcompo.motion.modeling import read_starts
 from langcompo.pipeline.config import AnyPipelineConfig, pipeline_config, torch_threads
 from langcompo.pipeline.representation import representation_for
 from langcompo.pipeline.run import RUN_KIND, RUN_VERSION, Run, keep_user_spec, load_relabel, save_relabel
@@ -55,10 +56,10 @@ def _train(spec: TaskSpec, dataset: str | Path | Dataset, out: Path, config: Any
     representation = representation_for(spec)
     # no config: the task's own defaults (its spec's ``training:`` block)
     config = representation.config(config if config is not None else pipeline_config(spec.name, {}))
-    read_from = config.motion.model.read_from
-    if len(read_from) not in (0, 1, len(spec.slots)):
-        raise LangcompoError(f"motion.model.read_from needs 1 or {len(spec.slots)} entries (one per slot of "
-                             f"{spec.name}), got {list(read_from)}")
+    try:  # the motion model's own check, before any training, as a one-line error naming the task
+        read_starts(config.motion.model.read_from, len(spec.slots))
+    except ValueError as exc:
+        raise LangcompoError(f"motion.model.{exc} ({spec.name} has {len(spec.slots)} slots)") from None
     dataset, source = _resolve_dataset(dataset, spec)
     header = _run_header(spec, config, dataset, source, **representation.header(spec))
     finished = _open_run(out, header, resume)

@@ -6,9 +6,9 @@ import pytest
 import yaml
 
 from langcompo.config import deep_update
-from langcompo.errors import TaskError
+from langcompo.errors import LangcompoError, TaskError
 from langcompo.evaluate.jobs import Job, SweepConfig, _method_config
-from langcompo.pipeline import PipelineConfig, VolumePipelineConfig, pipeline_config
+from langcompo.pipeline import PipelineConfig, VolumePipelineConfig, pipeline_config, train
 from langcompo.resources import tasks_dir
 from langcompo.sim.spec import load_task
 
@@ -97,3 +97,10 @@ def test_stock_tasks_read_their_anchors_and_pick_cube_its_extents_too():
     assert bowl.scene_model.anchored and bowl.motion.model.read_from == (8,)
     assert bowl.motion.val_fraction == 0.0
     assert not pipeline_config("ball_in_box", {}).scene_model.anchored
+
+
+def test_training_refuses_a_read_from_of_another_slot_count_before_it_writes(tmp_path):
+    config = pipeline_config("pick_cube", {"motion": {"model": {"read_from": [8, 8, 8]}}})
+    with pytest.raises(LangcompoError, match=r"read_from needs 1 or 2 entries .*pick_cube has 2 slots"):
+        train("pick_cube", tmp_path / "none.h5", tmp_path / "run", config)
+    assert not (tmp_path / "run").exists()
