@@ -93,6 +93,8 @@ def test_stock_tasks_read_their_anchors_and_pick_cube_its_extents_too():
     assert pick.scene_model.state_dim == 11
     with pytest.raises(ValueError, match="below the scene model's state size 11"):
         pipeline_config("pick_cube", {"motion": {"model": {"read_from": [11]}}})
+    sphere = pipeline_config("place_sphere", {})
+    assert sphere.scene_model.anchored and sphere.motion.model.read_from == (8,)
     bowl = pipeline_config("pick_to_bowl", {})
     assert bowl.scene_model.anchored and bowl.motion.model.read_from == (8,)
     assert bowl.motion.val_fraction == 0.0
