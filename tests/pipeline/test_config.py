@@ -55,7 +55,7 @@ def test_a_task_spec_training_block_sets_defaults_that_a_run_overrides(tmp_path)
     sweep = SweepConfig(tasks=(spec.name,), methods=("ours",), ours={"motion": {"batch_size": 8}})
     job = _method_config(Job(spec.name, "ours", 10, 0), sweep)
     assert (job.motion.val_fraction, job.motion.max_steps, job.motion.batch_size) == (0.0, 300, 8)
-    assert pipeline_config("ball_in_box", {}).motion.val_fraction == PipelineConfig().motion.val_fraction
+    assert pipeline_config("cup_on_paper", {}).motion.val_fraction == PipelineConfig().motion.val_fraction
     # Wall Avoidance's 10 demonstrations train the motion model on every one (BENCHMARKS.md)
     assert pipeline_config("wall_avoidance", {}).motion.val_fraction == 0.0
 
@@ -98,7 +98,9 @@ def test_stock_tasks_read_their_anchors_and_pick_cube_its_extents_too():
     bowl = pipeline_config("pick_to_bowl", {})
     assert bowl.scene_model.anchored and bowl.motion.model.read_from == (8,)
     assert bowl.motion.val_fraction == 0.0
-    assert not pipeline_config("ball_in_box", {}).scene_model.anchored
+    ball = pipeline_config("ball_in_box", {})
+    assert ball.scene_model.anchored and ball.motion.model.read_from == (8,)
+    assert not pipeline_config("cup_on_paper", {}).scene_model.anchored
 
 
 def test_training_refuses_a_read_from_of_another_slot_count_before_it_writes(tmp_path):
