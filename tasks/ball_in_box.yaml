@@ -12,5 +12,5 @@ camera: {width: 128, height: 128}
 # Anchored object frames; the motion model reads both objects' anchors (their masks' box centres)
 # alone; trained on all 20 demonstrations. Chosen on training seed 1 (the paper's reading's weak
 # one): validation scenes 1000-1049 50/50 against 49/50, held-out ends 0.72 against 0.91 cm
-# (BENCHMARKS.md "ball_in_box and PlaceSphere anchored").
+# (BENCHMARKS.md "ball_in_box anchored").
 training: {scene_model: {anchored: true}, motion: {val_fraction: 0.0, model: {read_from: [8]}}}

@@ -20,5 +20,5 @@ camera: {width: 128, height: 128, eye: [0.42, 0.0, 0.52], target: [-0.02, 0.0, 0
 # model reads both objects' anchors alone [a_i, e_i], not their latents; trained on all 20
 # demonstrations. Chosen on 25 validation scenes (25/25 against 8/25 for the cube's anchor and the
 # goal's whole state, without extents) and held-out demonstrations (ends 0.95 cm against 2.0-2.9 cm):
-# BENCHMARKS.md "Stock tasks: the object's extent in its anchor".
+# BENCHMARKS.md "The object's extent in its anchor, PickCube".
 training: {scene_model: {anchored: true, anchor_extent: true}, motion: {val_fraction: 0.0, model: {read_from: [8, 8]}}}

@@ -17,5 +17,5 @@ camera: {width: 128, height: 128}
 # Anchored object frames; the motion model reads both objects' anchors (their masks' box centres)
 # alone; trained on all 20 demonstrations. Chosen on 25 validation scenes (22/25 against 21/25 for
 # the paper's reading) and held-out demonstrations (ends 0.58 cm against 0.78 cm): BENCHMARKS.md
-# "Stock tasks: PlaceSphere-v1".
+# "PlaceSphere-v1 at 20 demonstrations".
 training: {scene_model: {anchored: true}, motion: {val_fraction: 0.0, model: {read_from: [8]}}}
