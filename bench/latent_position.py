@@ -48,6 +48,18 @@ from langcompo.sim.dataset import Dataset, load_dataset
 RESULTS = Path(__file__).parent / "results"
 
 
+def loo_predictions(features: np.ndarray, targets: np.ndarray) -> np.ndarray:
+    """Each row of targets [K, D] predicted by least squares on features [K, F] (+ 1) fitted to the
+    other K - 1 rows: [K, D]."""
+    x = np.c_[features, np.ones(len(features))]
+    pred = np.zeros_like(targets, dtype=np.float64)
+    for k in range(len(x)):
+        keep = np.arange(len(x)) != k
+        w, *_ = np.linalg.lstsq(x[keep], targets[keep], rcond=None)
+        pred[k] = x[k] @ w
+    return pred
+
+
 def loo_r2(features: np.ndarray, targets: np.ndarray) -> list[float] | None:
     """Leave-one-out R^2 per target column of least squares targets [K, D] ~ features [K, F] (+ 1).
 
@@ -55,12 +67,7 @@ def loo_r2(features: np.ndarray, targets: np.ndarray) -> list[float] | None:
     """
     if len(features) < 2 * (features.shape[1] + 1):
         return None
-    x = np.c_[features, np.ones(len(features))]
-    pred = np.zeros_like(targets, dtype=np.float64)
-    for k in range(len(x)):
-        keep = np.arange(len(x)) != k
-        w, *_ = np.linalg.lstsq(x[keep], targets[keep], rcond=None)
-        pred[k] = x[k] @ w
+    pred = loo_predictions(features, targets)
     spread = ((targets - targets.mean(axis=0)) ** 2).sum(axis=0)
     return np.round(1.0 - ((pred - targets) ** 2).sum(axis=0) / np.maximum(spread, 1e-12), 3).tolist()
 
@@ -82,13 +89,8 @@ def quadratic(features: np.ndarray) -> np.ndarray:
 
 def loo_error_cm(features: np.ndarray, targets: np.ndarray) -> float:
     """Mean leave-one-out error (cm) of least squares targets [K, 3] (metres) ~ features [K, F] (+ 1)."""
-    x = np.c_[features, np.ones(len(features))]
-    errors = []
-    for k in range(len(x)):
-        keep = np.arange(len(x)) != k
-        w, *_ = np.linalg.lstsq(x[keep], targets[keep], rcond=None)
-        errors.append(np.linalg.norm(x[k] @ w - targets[k]))
-    return round(100 * float(np.mean(errors)), 2)
+    errors = np.linalg.norm(loo_predictions(features, targets) - targets, axis=1)  # [K]
+    return round(100 * float(errors.mean()), 2)
 
 
 def anchor_to_world(run: Run, demos: list, slot: int, objects: np.ndarray) -> dict:
