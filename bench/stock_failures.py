@@ -24,9 +24,9 @@ below it). A failure is put down to the first of: a search miss (a slot's IoU be
 :data:`MISS_IOU`), an object placed where ManiSkill wants it but not at rest or not released (its
 ``evaluate()`` flag :data:`PLACED_FLAG`), a grasp that did not hold the object, a goal off by more
 than the task's :data:`GOAL_CM`; else "other". Grasp offsets over :data:`GRASP_CM` in xy or
-:data:`YAW_DEG` in yaw are counted apart. Also the correlation of the predicted grasp yaw with the
-cube's (both modulo 90 degrees, as unit vectors of four times the angle): 1 when the grasp turns
-with the cube, about 0 when it ignores it; and per axis the slope of the predicted goal (grasp)
+:data:`YAW_DEG` in yaw are counted apart. Also how the predicted grasp yaw agrees with the cube's
+(:func:`yaw_agreement`, modulo 90 degrees): 1 when the grasp turns with the cube, about
+1 / sqrt(n) when it ignores it; and per axis the slope of the predicted goal (grasp)
 position against the true one over the scenes: 1 when the prediction moves with the object, below 1
 when it keeps towards the training mean. ``--tasks-dir``: the spec folder the run was trained with
 (a :mod:`bench.stock_camera` candidate's, whose camera then names the results). Writes
@@ -86,12 +86,14 @@ def grasp_yaw(q: np.ndarray) -> float:
     return math.degrees(math.atan2(y_axis[1], y_axis[0]))
 
 
-def yaw_correlation(pred: np.ndarray, truth: np.ndarray) -> float:
-    """Circular correlation of two angle sets (degrees, period 90) as unit vectors of 4x the angle."""
-    a, b = np.radians(4.0 * np.asarray(pred)), np.radians(4.0 * np.asarray(truth))
-    sa, sb = np.sin(a - np.angle(np.exp(1j * a).mean())), np.sin(b - np.angle(np.exp(1j * b).mean()))
-    denom = math.sqrt(float((sa**2).sum() * (sb**2).sum()))
-    return float((sa * sb).sum() / denom) if denom > 0 else float("nan")
+def yaw_agreement(pred: np.ndarray, truth: np.ndarray) -> float:
+    """How the predicted grasp yaw turns with the cube's (degrees, period 90): the mean resultant
+    length |mean exp(4i (pred - truth))|, 1 when the grasp keeps a fixed offset to the cube, about
+    1 / sqrt(n) when it ignores a cube turned at random (ManiSkill's draws). A circular correlation
+    of the two sets was used before; it is ill-conditioned for truths spread over the whole circle
+    (a grasp that ignored the cube scored -0.59 on 25 validation scenes)."""
+    diff = np.radians(4.0 * (np.asarray(pred, dtype=float) - np.asarray(truth, dtype=float)))
+    return float(np.abs(np.exp(1j * diff).mean()))
 
 
 def held(row: dict, task: str) -> bool:
@@ -286,8 +288,8 @@ def summarise(rows: list[dict], task: str, eye: tuple[float, float, float]) -> d
             [r["object_xyz_cm"][pick] for r in found], [r["grasp_offset_cm"] for r in found]
         )[:2]
     if len(found) > 2:
-        out["yaw_correlation"] = round(
-            yaw_correlation([r["grasp_yaw_deg"] for r in found], [r["pick_yaw_deg"] for r in found]), 3
+        out["yaw_agreement"] = round(
+            yaw_agreement([r["grasp_yaw_deg"] for r in found], [r["pick_yaw_deg"] for r in found]), 3
         )
         # a grasp that ignores the cube's yaw: the mean |error| of always turning to the
         # predictions' circular mean

@@ -62,14 +62,15 @@ class SceneInputs:
     """What the scene model learns from and searches with; it never sees where they came from.
 
     images: float32 [K, H, W, 3] in [0, 1] (RGB or colorized). masks: bool [K, N, H, W].
-    extents: optional float32 [K, N], each object's extent in its image, log sqrt of its perceived
-    (fine) mask's share of the image (:func:`langcompo.scene.data.mask_extents`); an anchored scene
-    model with ``anchor_extent`` needs them, as the masks given here are coarse rectangles.
+    features: optional float32 [K, N, F], each object's mask features, numbers of its perceived
+    (fine) mask (:func:`langcompo.scene.data.mask_features`: its extent, its shape moments); an
+    anchored scene model whose anchors hold them needs them, as the masks given here are coarse
+    rectangles.
     """
 
     images: np.ndarray
     masks: np.ndarray
-    extents: np.ndarray | None = None
+    features: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         if self.images.ndim != 4 or self.images.shape[-1] != 3:
@@ -78,9 +79,10 @@ class SceneInputs:
         if self.masks.ndim != 4 or self.masks.shape[0] != shape[0] or self.masks.shape[2:] != shape[1:3]:
             raise ValueError(f"masks must be [K, N, H, W] matching images {self.images.shape}, got "
                              f"{self.masks.shape}")
-        if self.extents is not None and self.extents.shape != self.masks.shape[:2]:
-            raise ValueError(f"extents must be [K, N] = {list(self.masks.shape[:2])}, got "
-                             f"{list(self.extents.shape)}")
+        if self.features is not None and (self.features.ndim != 3
+                                          or self.features.shape[:2] != self.masks.shape[:2]):
+            raise ValueError(f"features must be [K, N, F] with [K, N] = {list(self.masks.shape[:2])}, got "
+                             f"{list(self.features.shape)}")
 
     @property
     def num_objects(self) -> int:
@@ -94,8 +96,9 @@ class Latents:
     They are the scene model's object states, what the motion model reads: for an anchored scene
     model (``SceneModelConfig.anchored``) each is [z_i, a_i], d_z + 2 numbers, z_i the scene latent
     and a_i the (x, y) box centre of the object's coarse mask in [-1, 1] image coordinates; with
-    ``anchor_extent`` [z_i, a_i, e_i], d_z + 3 numbers, e_i the object's extent (log sqrt of its
-    perceived mask's share of the image).
+    mask features [z_i, a_i, f_i], f_i the numbers of the object's perceived mask (its extent with
+    ``anchor_extent``, log sqrt of its share of the image; then its four shape moments with
+    ``anchor_shape``).
     """
 
     z: np.ndarray

@@ -15,10 +15,15 @@ settle_steps: 10
 # its range stays in view: with the front view 3 of 20 training layouts hid it (bench/stock_camera.py,
 # BENCHMARKS.md "Stock tasks: scene camera").
 camera: {width: 128, height: 128, eye: [0.42, 0.0, 0.52], target: [-0.02, 0.0, 0.12], fov: 50.0}
-# Anchored object frames whose anchors also hold each object's extent in the image (log sqrt of its
-# mask's area share, which says how far along the camera ray it is: the goal's height); the motion
-# model reads both objects' anchors alone [a_i, e_i], not their latents; trained on all 20
-# demonstrations. Chosen on 25 validation scenes (25/25 against 8/25 for the cube's anchor and the
-# goal's whole state, without extents) and held-out demonstrations (ends 0.95 cm against 2.0-2.9 cm):
-# BENCHMARKS.md "The object's extent in its anchor, PickCube".
-training: {scene_model: {anchored: true, anchor_extent: true}, motion: {val_fraction: 0.0, model: {read_from: [8, 8]}}}
+# Anchored object frames whose anchors also hold each object's mask features: its extent in the
+# image (log sqrt of its mask's area share, which says how far along the camera ray it is: the goal's
+# height) and its mask's four shape moments (which turn with the cube); the motion model reads both
+# objects' anchors alone [a_i, e_i, shape_i], not their latents, with training noise of 0.25 of their
+# spread on the shape moments (numbers 11-14 of each state); trained on all 20 demonstrations.
+# Chosen on 25 validation scenes: without the shape 25/25 with the grasp yaw ignoring the cube's,
+# with it 24/25 and the grasp yaw 11 degrees off the cube's against 24.5 for a constant turn; and
+# held-out demonstrations (ends 1.0 cm): BENCHMARKS.md "The object's extent in its anchor, PickCube"
+# and "The cube's yaw, PickCube".
+training:
+  scene_model: {anchored: true, anchor_extent: true, anchor_shape: true}
+  motion: {val_fraction: 0.0, input_noise: 0.25, noise_from: [11, 11], model: {read_from: [8, 8]}}

@@ -85,6 +85,13 @@ class MotionTrainConfig(Config):
         pre-grasp trajectory by ~5 cm on the synthetic task); 0.1 sharpens w(t) and lowered the
         held-out MED from 0.97 to 0.78 cm (batch 32). Too large (1.0) collapses the gating onto one object.
     dropout_warmup: fraction of ``max_steps`` during which latent dropout is applied.
+    input_noise, noise_from: Gaussian noise of ``input_noise`` times each number's spread over the
+        training pairs, drawn anew every step, on the state numbers from index ``noise_from`` on (per
+        slot, as ``read_from``; empty: none). A regulariser for numbers that should move the
+        trajectory a little, not fit the demonstrations' noise: PickCube's cube mask shape moments
+        (``SceneModelConfig.anchor_shape``) read without it put the held-out trajectory ends 3-5 cm off
+        (against 1.1-1.2 cm without them), with 0.5 at 0.9-1.1 cm while the grasp yaw still followed
+        the cube (BENCHMARKS.md, "The cube's yaw").
     val_fraction: fraction of demonstrations (not candidates) held out for early stopping.
     eval_every: steps between validation NLL evaluations; patience: evaluations without improvement
         (after warm-up) before stopping early.
@@ -92,6 +99,7 @@ class MotionTrainConfig(Config):
     """
 
     VERSION = 1
+    ADDED: ClassVar[dict[str, Any]] = {"input_noise": 0.0, "noise_from": ()}
 
     model: MotionConfig = field(default_factory=MotionConfig)
     max_steps: int = 2000
@@ -102,6 +110,8 @@ class MotionTrainConfig(Config):
     grad_clip: float = 1.0
     latent_dropout: float = 0.3
     dropout_warmup: float = 0.3
+    input_noise: float = 0.0
+    noise_from: tuple[int, ...] = ()
     val_fraction: float = 0.15
     eval_every: int = 50
     patience: int = 10
@@ -116,6 +126,9 @@ class MotionTrainConfig(Config):
         check(self.grad_clip > 0, f"grad_clip must be > 0, got {self.grad_clip}")
         check(0 <= self.latent_dropout < 1, f"latent_dropout must be in [0, 1), got {self.latent_dropout}")
         check(0 <= self.dropout_warmup <= 1, f"dropout_warmup must be in [0, 1], got {self.dropout_warmup}")
+        check(self.input_noise >= 0, f"input_noise must be >= 0, got {self.input_noise}")
+        check(all(r >= 0 for r in self.noise_from), f"noise_from must be >= 0, got {self.noise_from}")
+        check(self.input_noise == 0 or self.noise_from, "input_noise needs noise_from: the state numbers it is added to")
         check(0 <= self.val_fraction < 1, f"val_fraction must be in [0, 1), got {self.val_fraction}")
         check(self.eval_every >= 1, f"eval_every must be >= 1, got {self.eval_every}")
         check(self.patience >= 1, f"patience must be >= 1, got {self.patience}")

@@ -229,10 +229,11 @@ class TemporalMoE(nn.Module):
         return mu, sigma, w
 
 
-def read_starts(read_from: tuple[int, ...], num_objects: int) -> list[int]:
-    """Per object the index its state is read from: ``read_from`` has 0, 1 or N entries."""
+def read_starts(read_from: tuple[int, ...], num_objects: int, name: str = "read_from") -> list[int]:
+    """Per object the index its state is read from: ``read_from`` has 0, 1 or N entries (the same
+    form serves ``MotionTrainConfig.noise_from``, named ``name`` in the error)."""
     if len(read_from) not in (0, 1, num_objects):
-        raise ValueError(f"read_from needs 1 or {num_objects} entries (one per object), got "
+        raise ValueError(f"{name} needs 1 or {num_objects} entries (one per object), got "
                          f"{list(read_from)}")
     return list(read_from) * num_objects if len(read_from) == 1 else list(read_from) or [0] * num_objects
 

@@ -18,7 +18,7 @@ import numpy as np
 import torch
 
 from langcompo.motion.configuration import MotionTrainConfig
-from langcompo.motion.modeling import MotionModel, TemporalMoE, gaussian_nll
+from langcompo.motion.modeling import MotionModel, TemporalMoE, gaussian_nll, read_starts
 from langcompo.motion.rotations import quat_normalize
 from langcompo.motion.trajectory import encode_states, med_cm
 from langcompo.progress import progress_bar
@@ -95,6 +95,19 @@ def _sequence_nll(module: TemporalMoE, z: torch.Tensor, x: torch.Tensor) -> floa
         return float(gaussian_nll(x, mu, sigma))
 
 
+def input_noise_scales(config: MotionTrainConfig, z_train: torch.Tensor) -> torch.Tensor | None:
+    """Per object and state number the std [N, d_z] of the training noise on normalised states
+    z_train [P, N, d_z]: ``input_noise`` times the number's spread over the pairs, on the numbers from
+    ``noise_from`` on (0 elsewhere, and on numbers the model does not read); None without noise."""
+    if config.input_noise == 0:
+        return None
+    _, num_objects, dim = z_train.shape
+    where = torch.zeros(num_objects, dim)
+    for i, start in enumerate(read_starts(config.noise_from, num_objects, "noise_from")):
+        where[i, start:] = 1.0
+    return config.input_noise * z_train.std(dim=0, unbiased=False) * where
+
+
 def train_motion_model(
     latents: Latents,
     tcp_pos: np.ndarray,
@@ -141,6 +154,7 @@ def train_motion_model(
 
     z_train, x_train = pairs(train_idx)
     z_val, x_val = pairs(val_idx) if len(val_idx) else (None, None)
+    noise = input_noise_scales(config, z_train)  # [N, d_z] or None
     initial_nll = _sequence_nll(module, z_train, x_train)
 
     optimizer = torch.optim.Adam(module.parameters(), lr=config.lr)
@@ -166,7 +180,10 @@ def train_motion_model(
                     keep = torch.rand(batch, N, generator=gen) >= config.latent_dropout  # [B, N]
                     rescue = torch.randint(N, (batch,), generator=gen)  # keep >= 1 object per sample
                     keep[torch.arange(batch), rescue] |= ~keep.any(dim=1)
-                mu, sigma, w = module(z_train[pick], keep)
+                z = z_train[pick]
+                if noise is not None:
+                    z = z + noise * torch.randn(z.shape, generator=gen)
+                mu, sigma, w = module(z, keep)
                 loss = gaussian_nll(x_train[pick], mu, sigma)
                 if config.gating_entropy > 0 and config.model.gating:
                     loss = loss + config.gating_entropy * gating_entropy(w)

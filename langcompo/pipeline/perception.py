@@ -17,7 +17,7 @@ import numpy as np
 
 from langcompo.errors import LangcompoError
 from langcompo.pipeline.config import PipelineConfig
-from langcompo.scene.data import mask_extents
+from langcompo.scene.data import mask_features
 from langcompo.segment.base import Segmenter
 from langcompo.segment.colorize import colorize, slot_colors
 from langcompo.segment.instances import one_per_prompt
@@ -160,10 +160,10 @@ def scene_inputs(
         s = demo_oracle(demo, ps) if config.segmenter == "oracle" and segmenting else seg
         perceived.append(perceive(demo.image, ps, config.perception, s, demo.coarse_masks))
     masks = np.stack([training_masks(p.masks) for p in perceived])
-    extents = None
-    if config.scene_model.anchor_extent:  # of the perceived masks, not the coarse ones
-        extents = np.stack([mask_extents(p.masks) for p in perceived])  # [K, N]
-    return SceneInputs(np.stack([p.image for p in perceived]), masks, extents), perceived
+    features = None  # [K, N, F] of the perceived masks, not the coarse ones
+    if mask_features(perceived[0].masks, config.scene_model) is not None:
+        features = np.stack([mask_features(p.masks, config.scene_model) for p in perceived])
+    return SceneInputs(np.stack([p.image for p in perceived]), masks, features), perceived
 
 
 def training_masks(masks: np.ndarray) -> np.ndarray:

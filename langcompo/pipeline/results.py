@@ -32,7 +32,7 @@ class Result:
     perceived: Perceived
     reconstruction: np.ndarray  # float [H, W, 3]
     model_masks: np.ndarray  # float [N, H, W], the scene model's M_i
-    latents: np.ndarray  # [L, N, state_dim] best first: z_i, [z_i, a_i] anchored, [z_i, a_i, e_i] extents
+    latents: np.ndarray  # [L, N, state_dim] best first: z_i, [z_i, a_i] anchored, [z_i, a_i, f_i] mask features
     search_errors: np.ndarray  # [L]
     timings: dict[str, float]
 

@@ -6,7 +6,8 @@ Run folder layout::
     scene/                 the scene model checkpoint (config.json, weights.safetensors, metrics.json)
     relabel.safetensors    corner_<i> [C_i, d_z] per slot, z [K, L, N, d_z], errors [K, L]
                            (an anchored scene model: z [K, L, N, d_z + 2], each z_i then its anchor a_i;
-                           with anchor_extent d_z + 3, the anchor then the object's extent e_i)
+                           with mask features d_z + 2 + F, the anchor then the object's
+                           extent and/or shape moments)
     motion/                the motion model checkpoint
     metrics.json           what training measured; figures/ PNGs
     task.yaml              only for a user's task spec (not one of tasks/): a copy, so the run loads anywhere
@@ -33,7 +34,7 @@ from langcompo.pipeline.perception import Observation, perceive, training_masks
 from langcompo.pipeline.representation import Representation, generate_from_scan, representation_of
 from langcompo.pipeline.results import Generation, Result, VolumeResult
 from langcompo.scene import SceneModel, search
-from langcompo.scene.data import mask_extents
+from langcompo.scene.data import mask_features
 from langcompo.segment.base import Segmenter
 from langcompo.sim.spec import TASKS_DIR, TaskSpec, load_task, spec_file
 from langcompo.types import Latents
@@ -149,11 +150,10 @@ class Run:
             perceived = perceive(image, prompts, self.config.perception, segmenter, coarse)
             t1 = time.perf_counter()
             # an anchored model's anchors are box centres of coarse masks (and the perceived masks'
-            # extents), as in training
+            # features), as in training
             hint = training_masks(perceived.masks) if self.scene.config.anchored else perceived.masks
-            extents = mask_extents(perceived.masks) if self.scene.config.anchor_extent else None
-            found = search(self.scene, perceived.image, self.corners, self.config.search,
-                           masks_hint=hint, seed=seed, extents=extents)
+            found = search(self.scene, perceived.image, self.corners, self.config.search, masks_hint=hint,
+                           seed=seed, features=mask_features(perceived.masks, self.scene.config))
             t2 = time.perf_counter()
             trajectory = self.motion.generate(found.latents[0])
             t3 = time.perf_counter()

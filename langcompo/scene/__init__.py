@@ -16,7 +16,8 @@ Modules: ``config``, ``data``, ``fields``, ``model`` (the networks), ``train`` (
 
 Latents leave this package as object states: z_i, or [z_i, a_i] (d_z + 2) for an anchored model
 (``SceneModelConfig.anchored``, whose experts work in frames anchored at their masks' box centres a_i),
-[z_i, a_i, e_i] (d_z + 3) with ``anchor_extent`` (e_i the object's extent in the image, for the motion).
+[z_i, a_i, f_i] (d_z + 2 + F) with mask features f_i for the motion (``anchor_extent``: the object's
+extent in the image; ``anchor_shape``: its mask's four shape moments).
 
 May import: the shared modules (``config``, ``errors``, ``io``, ``progress``, ``types``) only.
 """

@@ -15,6 +15,7 @@ from typing import Any, ClassVar
 from langcompo.config import Config, check
 
 OUTPUTS = ("rgb", "occupancy")
+SHAPE_DIM = 4  # a mask's second-order (2) and fourth-order (2) angular moments
 
 
 @dataclass
@@ -29,13 +30,17 @@ class SceneModelConfig(Config):
 
     ``anchored``: each expert works in a frame anchored at its object's coarse-mask box centre in
     the image (:mod:`langcompo.scene.model`); the search then needs the objects' masks. Image
-    models only. ``anchor_extent`` (anchored models): each state also holds the object's extent
-    (log sqrt of its perceived mask's share of the image, :func:`langcompo.scene.data.mask_extents`),
-    which the experts' frames do not use: it is for the motion model, to which it says how far along
-    the camera ray the object is (PickCube's goal in the air).
+    models only. The anchor of an anchored model may also hold numbers of the object's perceived
+    (fine) mask, its *mask features* (:func:`langcompo.scene.data.mask_features`), which the
+    experts' frames do not use: they are for the motion model. ``anchor_extent``: the object's extent
+    (log sqrt of the mask's share of the image, :func:`langcompo.scene.data.mask_extents`), which
+    says how far along the camera ray the object is (PickCube's goal in the air). ``anchor_shape``:
+    the mask's second- and fourth-order angular moments (:func:`langcompo.scene.data.mask_shapes`),
+    which turn with the object in the image (a cube's yaw).
     """
 
-    ADDED: ClassVar[dict[str, Any]] = {"output": "rgb", "anchored": False, "anchor_extent": False}
+    ADDED: ClassVar[dict[str, Any]] = {"output": "rgb", "anchored": False, "anchor_extent": False,
+                                       "anchor_shape": False}
 
     coord_dim: int = 2
     out_channels: int = 3
@@ -55,11 +60,17 @@ class SceneModelConfig(Config):
     output: str = "rgb"
     anchored: bool = False
     anchor_extent: bool = False
+    anchor_shape: bool = False
+
+    @property
+    def feature_dim(self) -> int:
+        """Numbers of an object's mask features: the extent (1) and the shape moments (4)."""
+        return int(self.anchor_extent) + SHAPE_DIM * int(self.anchor_shape)
 
     @property
     def anchor_dim(self) -> int:
-        """Numbers of an object's anchor: the box centre's D (and the extent); 0 unanchored."""
-        return (self.coord_dim + int(self.anchor_extent)) if self.anchored else 0
+        """Numbers of an object's anchor: the box centre's D and the mask features; 0 unanchored."""
+        return (self.coord_dim + self.feature_dim) if self.anchored else 0
 
     @property
     def state_dim(self) -> int:
@@ -72,6 +83,8 @@ class SceneModelConfig(Config):
               "anchored needs an image model (coord_dim 2, output rgb): volumes have no mask box anchors")
         check(self.anchored or not self.anchor_extent,
               "anchor_extent needs anchored: the extent is part of an anchor")
+        check(self.anchored or not self.anchor_shape,
+              "anchor_shape needs anchored: the shape moments are part of an anchor")
         check(self.output in OUTPUTS, f"output must be one of {OUTPUTS}")
         check(self.output != "occupancy" or self.out_channels == 1, "an occupancy model has out_channels 1")
         check(self.out_channels >= 1, "out_channels must be >= 1")

@@ -14,6 +14,7 @@ import numpy as np
 import torch
 
 from langcompo.errors import LangcompoError
+from langcompo.scene.config import SceneModelConfig
 from langcompo.types import SceneInputs
 
 
@@ -81,13 +82,78 @@ def mask_extents(masks: np.ndarray) -> np.ndarray:
     return (0.5 * np.log(area / (h * w))).astype(np.float32)
 
 
+def mask_shapes(masks: np.ndarray) -> np.ndarray:
+    """bool [..., H, W] -> float32 [..., 4]: a mask's second- and fourth-order angular moments.
+
+    About the mask's centroid, with pixel offsets r e^{i phi} (x right, y down):
+    (mu20 - mu02, 2 mu11) / (mu20 + mu02), the elongation e (cos 2 theta, sin 2 theta) of the mask's
+    ellipse, and sum r^4 e^{4 i phi} / sum r^4, the four-fold harmonic whose phase turns four times
+    as fast as the object (a square's corners). Both are invariant to the mask's position and size
+    and turn with the object in the image, the fourth order also for four-fold symmetric objects
+    whose second moments are round (a cube seen from above). On PickCube's 20 demonstrations a
+    linear map from the cube's four numbers gives the demonstrated grasp's yaw (mod 90 degrees)
+    within 6 degrees (leave-one-out). A mask of one pixel has no shape (zeros); an empty mask is an
+    error.
+    """
+    masks = np.asarray(masks, dtype=bool)
+    h, w = masks.shape[-2:]
+    flat = masks.reshape(-1, h, w).astype(np.float64)  # [M, H, W]
+    area = flat.sum(axis=(1, 2))  # [M]
+    if (area == 0).any():
+        raise LangcompoError("an object mask is empty: every slot must be marked in every image")
+    ys, xs = np.mgrid[:h, :w].astype(np.float64)
+    cx = (flat * xs).sum(axis=(1, 2)) / area  # [M]
+    cy = (flat * ys).sum(axis=(1, 2)) / area
+    offset = (xs[None] - cx[:, None, None]) + 1j * (ys[None] - cy[:, None, None])  # [M, H, W]
+    r2 = np.abs(offset) ** 2
+    second = (flat * offset**2).sum(axis=(1, 2))  # mu20 - mu02 + 2i mu11
+    fourth = (flat * offset**4).sum(axis=(1, 2))  # sum r^4 e^{4 i phi}
+    m2 = (flat * r2).sum(axis=(1, 2))
+    m4 = (flat * r2**2).sum(axis=(1, 2))
+    second = np.divide(second, m2, out=np.zeros_like(second), where=m2 > 0)
+    fourth = np.divide(fourth, m4, out=np.zeros_like(fourth), where=m4 > 0)
+    out = np.stack([second.real, second.imag, fourth.real, fourth.imag], axis=-1)  # [M, 4]
+    return out.reshape(*masks.shape[:-2], 4).astype(np.float32)
+
+
+def mask_features(masks: np.ndarray, config: SceneModelConfig) -> np.ndarray | None:
+    """Perceived masks bool [..., H, W] -> the mask features [..., F] an anchored model's anchors hold
+    (``config.feature_dim``: the extent, then the shape moments), or None for a model without any."""
+    if not config.anchored or config.feature_dim == 0:
+        return None
+    parts = []
+    if config.anchor_extent:
+        parts.append(mask_extents(masks)[..., None])
+    if config.anchor_shape:
+        parts.append(mask_shapes(masks))
+    return np.concatenate(parts, axis=-1).astype(np.float32)
+
+
+def compose_anchors(centres: torch.Tensor, features: torch.Tensor | np.ndarray | None,
+                    config: SceneModelConfig) -> torch.Tensor:
+    """Box centres [..., D] and mask features [..., F] -> an anchored model's anchors [..., D + F].
+
+    ``features`` must have the model's ``feature_dim`` numbers per object (None when it has none);
+    otherwise a one-line :class:`LangcompoError` naming what the model's anchors hold."""
+    if config.feature_dim == 0:
+        return centres
+    want = (*centres.shape[:-1], config.feature_dim)
+    given = None if features is None else tuple(np.shape(features))
+    if given != want:
+        held = " and ".join(n for n, on in (("extent", config.anchor_extent),
+                                             ("shape moments", config.anchor_shape)) if on)
+        raise LangcompoError(f"this scene model's anchors hold each object's {held}: it needs mask features "
+                             f"{list(want)}, got {None if given is None else list(given)}")
+    return torch.cat([centres, torch.as_tensor(features, dtype=torch.float32)], dim=-1)
+
+
 @dataclass
 class PreparedScenes:
     """Training tensors at the working resolution.
 
     images [K, C, H, W]; masks bool [K, N, H, W]; centres, half [K, N, 2]: coarse box centre and
-    half-extent (x, y) in [-1, 1] coordinates; extents [K, N]: the inputs' object extents
-    (:func:`mask_extents` of the perceived masks; None where the inputs give none). Volumes
+    half-extent (x, y) in [-1, 1] coordinates; features [K, N, F]: the inputs' mask features
+    (:func:`mask_features` of the perceived masks; None where the inputs give none). Volumes
     (:func:`langcompo.scene.volume.prepare_volume`) are stored [K, C, Z, Y, X] / [K, N, Z, Y, X]
     with (x, y, z) boxes, and ``surface`` holds the flat (k, voxel) indices of the voxels near
     occupied surfaces.
@@ -98,16 +164,11 @@ class PreparedScenes:
     centres: torch.Tensor
     half: torch.Tensor
     surface: torch.Tensor | None = None
-    extents: torch.Tensor | None = None
+    features: torch.Tensor | None = None
 
-    def anchors(self, extent: bool) -> torch.Tensor:
-        """The anchors [K, N, 2 (+ 1)] of an anchored model's states: box centres (and extents)."""
-        if not extent:
-            return self.centres
-        if self.extents is None:
-            raise LangcompoError("the scene model's anchors hold each object's extent, and these inputs "
-                                 "give none (SceneInputs.extents)")
-        return torch.cat([self.centres, self.extents[..., None]], dim=-1)
+    def anchors(self, config: SceneModelConfig) -> torch.Tensor:
+        """The anchors [K, N, 2 + F] of an anchored model's states: box centres and mask features."""
+        return compose_anchors(self.centres, self.features, config)
 
     @property
     def num_demos(self) -> int:
@@ -128,5 +189,5 @@ def prepare(inputs: SceneInputs, size: tuple[int, int]) -> PreparedScenes:
         masks=torch.from_numpy(masks),
         centres=(boxes[..., :2] + boxes[..., 2:]) / 2,
         half=(boxes[..., 2:] - boxes[..., :2]) / 2,
-        extents=None if inputs.extents is None else torch.as_tensor(inputs.extents, dtype=torch.float32),
+        features=None if inputs.features is None else torch.as_tensor(inputs.features, dtype=torch.float32),
     )

@@ -13,10 +13,11 @@ x - a_i + abar_i, where a_i [D] is the box centre of slot i's coarse mask in the
 abar_i its mean over the training images, so z_i only encodes the residual displacement and the
 shape. An object's *state* is then [z_i, a_i] (d_z + D numbers, :attr:`SceneModel.state_dim`):
 every method taking latents takes states, the search returns them, and the motion model reads
-them, so the object's position reaches it through a_i. With ``anchor_extent`` the anchor is
-[a_i, e_i], e_i the object's extent in the image (log sqrt of its perceived mask's area share),
-which no expert reads: it carries the object's depth to the motion model. Without anchoring the
-state is z_i.
+them, so the object's position reaches it through a_i. With mask features the anchor is
+[a_i, f_i], f_i numbers of the object's perceived mask that no expert reads
+(:func:`langcompo.scene.data.mask_features`): its extent (``anchor_extent``, log sqrt of its area
+share), which carries the object's depth to the motion model, and its shape moments
+(``anchor_shape``), which carry its turn. Without anchoring the state is z_i.
 """
 
 from __future__ import annotations
@@ -105,7 +106,7 @@ class SceneModel(nn.Module):
         # Mean coarse-mask area per slot in the training images: the search handles larger first.
         self.register_buffer("object_area", torch.zeros(num_objects))
         if config.anchored:  # registered only then, so unanchored checkpoints keep their tensors
-            # [K, N, D (+ 1)] box centres (and extents) of the training masks: the anchors of the latent
+            # [K, N, D + F] box centres (and mask features) of the training masks: the anchors of the latent
             # table; and the box centres' mean [N, D]
             self.register_buffer("train_anchors", torch.zeros(num_demos, num_objects, config.anchor_dim))
             self.register_buffer("anchor_mean", torch.zeros(num_objects, config.coord_dim))

@@ -26,7 +26,8 @@ probability). The targets and their scorers are in :mod:`langcompo.scene.targets
 An anchored model (``SceneModelConfig.anchored``) searches only z_i: the anchor a_i of each object is
 the box centre of its mask in the searched image (the training masks in relabeling, the perceived
 masks at inference), and the search returns states [z_i, a_i] (:attr:`SceneModel.state_dim`); with
-``anchor_extent`` [z_i, a_i, e_i], the extents given with the image (the training inputs' in relabeling).
+mask features (``anchor_extent``, ``anchor_shape``) [z_i, a_i, f_i], the features given with the image
+(the training inputs' in relabeling).
 """
 
 from __future__ import annotations
@@ -39,7 +40,7 @@ import torch
 
 from langcompo.errors import LangcompoError
 from langcompo.scene.config import SearchConfig
-from langcompo.scene.data import box_centres, resize_image, resize_masks
+from langcompo.scene.data import box_centres, compose_anchors, resize_image, resize_masks
 from langcompo.scene.model import SceneModel
 from langcompo.scene.targets import ImageTarget, SearchTarget, training_targets
 from langcompo.types import Latents, SceneInputs
@@ -199,14 +200,15 @@ def search(
     config: SearchConfig | None = None,
     masks_hint: np.ndarray | None = None,
     seed: int = 0,
-    extents: np.ndarray | None = None,
+    features: np.ndarray | None = None,
 ) -> SearchResult:
     """Latents of a new image [H, W, 3] in [0, 1] (Sec. IV-F): objects in sequence, larger first.
 
     ``masks_hint`` bool [N, H, W] (e.g. from the segmenter) sets the order and, for an anchored
-    model (which requires it), the anchors: its box centres at the working resolution. ``extents``
-    [N] are the objects' extents an ``anchor_extent`` model's anchors also hold (as its training
-    inputs', :func:`~langcompo.scene.data.mask_extents` of the perceived masks). Scoring always uses
+    model (which requires it), the anchors: its box centres at the working resolution. ``features``
+    [N, F] are the objects' mask features a model's anchors also hold (``anchor_extent``,
+    ``anchor_shape``: as its training inputs', :func:`~langcompo.scene.data.mask_features` of the
+    perceived masks). Scoring always uses
     the whole image. Deterministic for ``seed``.
     """
     config = config or SearchConfig()
@@ -217,13 +219,7 @@ def search(
         if hint is None or not hint.reshape(len(hint), -1).any(axis=1).all():
             raise LangcompoError("an anchored scene model searches with every object's mask (masks_hint), "
                                  "and a slot's mask is missing or empty")
-        anchors = torch.from_numpy(box_centres(hint))  # [N, 2]
-        if model.config.anchor_extent:
-            if extents is None or np.shape(extents) != (len(hint),):
-                given = None if extents is None else list(np.shape(extents))
-                raise LangcompoError(f"this scene model's anchors hold each object's extent: the search "
-                                     f"needs {len(hint)} extents, got {given}")
-            anchors = torch.cat([anchors, torch.as_tensor(extents, dtype=torch.float32)[:, None]], dim=-1)
+        anchors = compose_anchors(torch.from_numpy(box_centres(hint)), features, model.config)  # [N, 2 + F]
     # [C, h, w]
     target = ImageTarget(torch.from_numpy(resize_image(image, size)).permute(2, 0, 1).contiguous(), anchors)
     order = search_order(model, hint)

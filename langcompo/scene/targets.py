@@ -6,8 +6,8 @@ scorer for a stride (:meth:`SearchTarget.scorer`) and the error of full composit
 (:meth:`SearchTarget.composition_errors`); the search (:mod:`langcompo.scene.search`) and the
 volume path (:mod:`langcompo.scene.volume`) use nothing else of them. Latents here are object states
 (:attr:`SceneModel.state_dim`); a target also holds the anchors [N, anchor_dim] an anchored model's
-states take for its image (the box centres of the objects' coarse masks, and their extents with
-``anchor_extent``), None for an unanchored model.
+states take for its image (the box centres of the objects' coarse masks, and their mask features
+with ``anchor_extent`` / ``anchor_shape``), None for an unanchored model.
 """
 
 from __future__ import annotations
@@ -197,7 +197,7 @@ def image_targets(model: SceneModel, inputs: SceneInputs) -> tuple[list[ImageTar
     """Per training image its working-resolution :class:`ImageTarget` (anchored: with the box centres
     of its masks) and the masks [N, H, W] that order its objects."""
     data = prepare(inputs, tuple(model.config.image_size))
-    anchors = data.anchors(model.config.anchor_extent) if model.config.anchored else [None] * data.num_demos
+    anchors = data.anchors(model.config) if model.config.anchored else [None] * data.num_demos
     return ([ImageTarget(data.images[j], anchors[j]) for j in range(data.num_demos)],
             [data.masks[j].numpy() for j in range(data.num_demos)])
 

@@ -375,7 +375,7 @@ def train_scene_model(
     model = build_scene_model(model_config, data.num_objects, data.num_demos, seed)
     model.object_area.copy_(data.masks.float().mean(dim=(0, *range(2, data.masks.dim()))))
     if model_config.anchored:
-        model.train_anchors.copy_(data.anchors(model_config.anchor_extent))
+        model.train_anchors.copy_(data.anchors(model_config))
         model.anchor_mean.copy_(data.centres.mean(dim=0))
     gen = torch.Generator().manual_seed(seed)
     trainer = _Trainer(model, data, train_config, gen)

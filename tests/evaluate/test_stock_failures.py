@@ -1,10 +1,11 @@
-"""bench.stock_failures' angle measures and failure causes."""
+"""bench.stock_failures' angle measures and failure causes, and bench.mask_yaw's probe."""
 
 import math
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from bench.mask_yaw import fold_error, loo_yaw_errors
 from bench.stock_failures import (
     classify,
     follow_slopes,
@@ -13,7 +14,7 @@ from bench.stock_failures import (
     quat_yaw,
     ray_split,
     wrap90,
-    yaw_correlation,
+    yaw_agreement,
 )
 
 
@@ -36,12 +37,14 @@ def test_yaws_of_a_turned_cube_and_a_top_down_grasp_agree_modulo_90():
     assert wrap90(46.0) == -44.0 and wrap90(-45.0) == -45.0 and wrap90(89.0) == -1.0
 
 
-def test_yaw_correlation_tells_a_grasp_that_turns_with_the_cube_from_one_that_does_not():
+def test_yaw_agreement_tells_a_grasp_that_turns_with_the_cube_from_one_that_does_not():
     rng = np.random.default_rng(0)
     cube = rng.uniform(-45, 45, size=40)
-    assert yaw_correlation(wrap90(cube + rng.normal(0, 3, size=40)), cube) > 0.9
-    assert abs(yaw_correlation(rng.uniform(-45, 45, size=40), cube)) < 0.4
-    assert math.isnan(yaw_correlation(np.zeros(5), cube[:5]))  # a constant grasp has no spread
+    assert yaw_agreement(wrap90(cube + rng.normal(0, 3, size=40)), cube) > 0.9
+    assert yaw_agreement(wrap90(cube + 30.0), cube) > 0.99  # a fixed offset still turns with the cube
+    assert yaw_agreement(rng.uniform(-45, 45, size=40), cube) < 0.4
+    assert yaw_agreement(np.zeros(40), cube) < 0.4  # a constant grasp ignores the cube
+    assert yaw_agreement(wrap90(-cube), cube) < 0.4  # one turning the other way too
 
 
 def test_a_failure_is_put_down_to_its_first_cause():
@@ -96,3 +99,13 @@ def test_follow_slopes_are_one_when_the_prediction_moves_with_the_object_and_hal
     assert exact[:2] == [1.0, 1.0] and math.isnan(exact[2])  # z does not vary
     half = follow_slopes(truth, [[-0.5 * t[0], -0.5 * t[1], 0.0] for t in truth])
     assert half[:2] == [0.5, 0.5]
+
+
+def test_mask_yaw_probe_recovers_a_yaw_its_features_hold_and_not_one_they_miss():
+    rng = np.random.default_rng(0)
+    yaw = np.radians(rng.uniform(-40, 40, size=20))
+    held = np.c_[np.cos(4 * yaw), np.sin(4 * yaw)] + rng.normal(0, 0.02, size=(20, 2))
+    assert loo_yaw_errors(held, yaw).mean() < 2.0
+    assert loo_yaw_errors(rng.normal(size=(20, 2)), yaw).mean() > 10.0
+    np.testing.assert_allclose(fold_error(np.radians([44.0, -10.0]), np.radians([-44.0, 80.0])), [2.0, 0.0],
+                               atol=1e-9)

@@ -19,6 +19,7 @@ from langcompo.motion import (
     train_motion_model,
 )
 from langcompo.motion.synthetic import SyntheticTask
+from langcompo.motion.training import input_noise_scales
 
 SMALL = MotionConfig(hidden=32, num_layers=2, num_frequencies=4, cond_hidden=16, num_score_basis=6)
 
@@ -257,3 +258,35 @@ def test_read_from_is_checked_and_absent_from_the_papers_config():
     module.set_statistics(rng.normal(size=(100, 7)), z, np.array([1.0, 0, 0, 0]))
     zn = module.normalize_latents(torch.as_tensor(z, dtype=torch.float32)).numpy()
     assert np.all(zn[..., :6] == 0) and 0.5 < zn[..., 6:].std() < 1.5
+
+
+def test_input_noise_falls_on_the_numbers_from_noise_from_on():
+    """Its std is input_noise times each noised number's spread over the pairs, per slot."""
+    z = torch.randn(40, 2, 8, generator=torch.Generator().manual_seed(0)) * torch.arange(1.0, 9.0)
+    scales = input_noise_scales(MotionTrainConfig(input_noise=0.5, noise_from=(6, 3)), z)  # [N, d]
+    assert scales.shape == (2, 8)
+    assert torch.all(scales[0, :6] == 0) and torch.all(scales[1, :3] == 0)
+    torch.testing.assert_close(scales[0, 6:], 0.5 * z[:, 0, 6:].std(dim=0, unbiased=False))
+    torch.testing.assert_close(scales[1, 3:], 0.5 * z[:, 1, 3:].std(dim=0, unbiased=False))
+    assert input_noise_scales(MotionTrainConfig(), z) is None
+
+
+def test_input_noise_changes_training_only_when_asked(data):
+    """Without noise a model trains as before (the seed's draws unchanged); with it, differently, and
+    the option is checked and absent from older configs' JSON form."""
+    cfg = MotionTrainConfig(model=SMALL, max_steps=20, eval_every=10, val_fraction=0.0)
+    z = data.latents.z[0, 0]
+
+    def trained(config: MotionTrainConfig) -> np.ndarray:
+        return train_motion_model(data.latents, data.tcp_pos, data.tcp_quat, data.gripper, config).generate(z).mu
+
+    plain = trained(cfg)
+    np.testing.assert_array_equal(trained(replace(cfg, noise_from=(4,))), plain)  # no noise: from unused
+    assert not np.allclose(trained(replace(cfg, input_noise=0.5, noise_from=(4,))), plain)
+    assert "input_noise" not in cfg.to_dict() and "noise_from" not in cfg.to_dict()
+    noisy = replace(cfg, input_noise=0.5, noise_from=(4,))
+    assert MotionTrainConfig.from_dict(noisy.to_dict()) == noisy
+    with pytest.raises(ValueError, match="input_noise needs noise_from"):
+        MotionTrainConfig(input_noise=0.5)
+    with pytest.raises(ValueError, match="input_noise must be >= 0"):
+        MotionTrainConfig(input_noise=-1.0, noise_from=(4,))

@@ -83,16 +83,17 @@ def test_later_fields_stay_out_of_the_json_form_until_used():
         PipelineConfig().with_overrides({"motion": {"model": {"read_from": [8]}}})  # not anchored: z_i only
 
 
-def test_stock_tasks_read_their_anchors_and_pick_cube_its_extents_too():
+def test_stock_tasks_read_their_anchors_and_pick_cube_its_mask_features_too():
     """The stock tasks' defaults chosen on validation scenes (BENCHMARKS.md, "Stock tasks")."""
     stack = pipeline_config("stack_cube", {})
     assert stack.scene_model.anchored and stack.motion.model.read_from == (8,)
     assert not stack.scene_model.anchor_extent
     pick = pipeline_config("pick_cube", {})
     assert pick.scene_model.anchor_extent and pick.motion.model.read_from == (8, 8)
-    assert pick.scene_model.state_dim == 11
-    with pytest.raises(ValueError, match="below the scene model's state size 11"):
-        pipeline_config("pick_cube", {"motion": {"model": {"read_from": [11]}}})
+    assert pick.scene_model.anchor_shape and pick.scene_model.state_dim == 15  # z (8), a (2), e (1), shape (4)
+    assert pick.motion.input_noise == 0.25 and pick.motion.noise_from == (11, 11)  # on the shape moments
+    with pytest.raises(ValueError, match="below the scene model's state size 15"):
+        pipeline_config("pick_cube", {"motion": {"model": {"read_from": [15]}}})
     sphere = pipeline_config("place_sphere", {})
     assert sphere.scene_model.anchored and sphere.motion.model.read_from == (8,)
     bowl = pipeline_config("pick_to_bowl", {})
@@ -103,8 +104,15 @@ def test_stock_tasks_read_their_anchors_and_pick_cube_its_extents_too():
     assert not pipeline_config("cup_on_paper", {}).scene_model.anchored
 
 
-def test_training_refuses_a_read_from_of_another_slot_count_before_it_writes(tmp_path):
-    config = pipeline_config("pick_cube", {"motion": {"model": {"read_from": [8, 8, 8]}}})
-    with pytest.raises(LangcompoError, match=r"read_from needs 1 or 2 entries .*pick_cube has 2 slots"):
+@pytest.mark.parametrize("option", [{"model": {"read_from": [8, 8, 8]}}, {"noise_from": [8, 8, 8]}])
+def test_training_refuses_a_read_from_of_another_slot_count_before_it_writes(tmp_path, option):
+    config = pipeline_config("pick_cube", {"motion": option})
+    name = "read_from" if "model" in option else "noise_from"
+    with pytest.raises(LangcompoError, match=rf"{name} needs 1 or 2 entries .*pick_cube has 2 slots"):
         train("pick_cube", tmp_path / "none.h5", tmp_path / "run", config)
     assert not (tmp_path / "run").exists()
+
+
+def test_noise_from_must_fall_inside_the_states():
+    with pytest.raises(ValueError, match=r"motion.noise_from must be below the scene model's state size 8"):
+        PipelineConfig().with_overrides({"motion": {"input_noise": 0.5, "noise_from": [8]}})

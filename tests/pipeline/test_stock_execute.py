@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from langcompo.pipeline import execute_many, make_task_env, reset_episode
-from langcompo.scene.data import mask_extents
+from langcompo.scene.data import mask_extents, mask_shapes
 from langcompo.segment.colorize import write_png
 from langcompo.sim.dataset import load_dataset
 from langcompo.sim.demos import observe
@@ -40,19 +40,21 @@ def visible_seed(run) -> int:
     raise AssertionError("no seed of 20 shows the PickCube goal")
 
 
-def test_pick_cube_trains_anchored_and_reads_the_anchors_with_their_extents_alone(run):
-    """The task's own training defaults at CI size: anchored states [z_i, a_i, e_i] whose anchors are
-    the training masks' box centres and the perceived masks' extents; the motion model reads each
-    object's anchor alone (read_from d_z), not its latent."""
+def test_pick_cube_trains_anchored_and_reads_the_anchors_with_their_mask_features_alone(run):
+    """The task's own training defaults at CI size: anchored states [z_i, a_i, e_i, shape_i] whose
+    anchors are the training masks' box centres and the perceived masks' extents and shape moments;
+    the motion model reads each object's anchor alone (read_from d_z), not its latent."""
     d_z = run.scene.config.latent_dim
-    assert run.scene.config.anchor_extent and run.motion.config.read_from == (d_z, d_z)
-    states = run.latents.z[:, 0]  # [K, N, d_z + 3], the best candidate per demonstration
-    assert states.shape[1:] == (2, d_z + 3)
+    assert run.scene.config.anchor_extent and run.scene.config.anchor_shape
+    assert run.motion.config.read_from == (d_z, d_z)
+    states = run.latents.z[:, 0]  # [K, N, d_z + 7], the best candidate per demonstration
+    assert states.shape[1:] == (2, d_z + 7)
     assert np.allclose(states[..., d_z:], run.scene.train_anchors.numpy())
     assert np.all(np.abs(states[..., d_z : d_z + 2]) <= 1.0)  # box centres in the image's [-1, 1]
     dataset = load_dataset(run.header["dataset"], task="pick_cube")
     true = np.stack([d.true_masks() for d in dataset.demos[: len(states)]])  # [K, N, H, W]
     np.testing.assert_allclose(states[..., d_z + 2], mask_extents(true), atol=1e-6)  # the fine masks'
+    np.testing.assert_allclose(states[..., d_z + 3 :], mask_shapes(true), atol=1e-6)
     base = run.motion.generate(states[0]).mu  # [T, 7]
 
     def moved(slot: int, numbers: slice) -> float:
@@ -61,7 +63,8 @@ def test_pick_cube_trains_anchored_and_reads_the_anchors_with_their_extents_alon
         return float(np.abs(run.motion.generate(shifted).mu - base).max())
 
     assert moved(0, slice(0, d_z)) == 0.0 and moved(1, slice(0, d_z)) == 0.0  # the latents do not
-    assert moved(1, slice(d_z + 2, None)) > 1e-4  # the goal's extent moves the trajectory
+    assert moved(1, slice(d_z + 2, d_z + 3)) > 1e-4  # the goal's extent moves the trajectory
+    assert moved(0, slice(d_z + 3, None)) > 1e-4  # and the cube's shape moments
     assert moved(0, slice(d_z, d_z + 2)) > 1e-4
 
 
