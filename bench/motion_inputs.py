@@ -140,7 +140,9 @@ def main() -> None:
     except LangcompoError as exc:  # a missing or unanchored run, a dataset of another task: one line
         raise SystemExit(f"error: {exc}") from None
     RESULTS.mkdir(exist_ok=True)
-    changed = "".join(f"_{k}={v}" for k, v in sorted(args.motion.items()))  # other training, other file
+    # other training, other file; lists as 11,11 (a name without spaces or brackets)
+    changed = "".join(f"_{k}={','.join(map(str, v)) if isinstance(v, list) else v}"
+                      for k, v in sorted(args.motion.items()))
     out = RESULTS / f"motion_inputs_{result['task']}_{run_label(args.run)}{changed}.json"
     out.write_text(json.dumps(result, indent=1))
     print(f"-> {out}")

@@ -73,6 +73,8 @@ def wrap90(deg: np.ndarray | float) -> np.ndarray:
     return (np.asarray(deg) + 45.0) % 90.0 - 45.0
 
 
+TURNED = ("pick_cube", "stack_cube")  # tasks whose pick object ManiSkill turns at random
+
 def quat_yaw(q: np.ndarray) -> float:
     """Yaw (degrees) of a wxyz quaternion that turns about z only (a resting object)."""
     return math.degrees(2.0 * math.atan2(float(q[3]), float(q[0])))
@@ -287,7 +289,7 @@ def summarise(rows: list[dict], task: str, eye: tuple[float, float, float]) -> d
         out["grasp_slope"] = follow_slopes(
             [r["object_xyz_cm"][pick] for r in found], [r["grasp_offset_cm"] for r in found]
         )[:2]
-    if len(found) > 2:
+    if len(found) > 2 and task in TURNED:  # a sphere has no yaw to follow
         out["yaw_agreement"] = round(
             yaw_agreement([r["grasp_yaw_deg"] for r in found], [r["pick_yaw_deg"] for r in found]), 3
         )

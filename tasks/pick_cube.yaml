@@ -18,12 +18,12 @@ camera: {width: 128, height: 128, eye: [0.42, 0.0, 0.52], target: [-0.02, 0.0, 0
 # Anchored object frames whose anchors also hold each object's mask features: its extent in the
 # image (log sqrt of its mask's area share, which says how far along the camera ray it is: the goal's
 # height) and its mask's four shape moments (which turn with the cube); the motion model reads both
-# objects' anchors alone [a_i, e_i, shape_i], not their latents, with training noise of 0.25 of their
+# objects' anchors alone [a_i, e_i, shape_i], not their latents, with training noise of 0.5 of their
 # spread on the shape moments (numbers 11-14 of each state); trained on all 20 demonstrations.
-# Chosen on 25 validation scenes: without the shape 25/25 with the grasp yaw ignoring the cube's,
-# with it 24/25 and the grasp yaw 11 degrees off the cube's against 24.5 for a constant turn; and
-# held-out demonstrations (ends 1.0 cm): BENCHMARKS.md "The object's extent in its anchor, PickCube"
-# and "The cube's yaw, PickCube".
+# Chosen on 25 validation scenes: without the shape 25/25 with the grasp yaw ignoring the cube's
+# (21.8 degrees off against 24.5 for a constant turn), with it 24/25 and 13.0 degrees off; and on
+# held-out demonstrations (ends 1.0-1.3 cm): BENCHMARKS.md "The object's extent in its anchor,
+# PickCube" and "The cube's yaw, PickCube".
 training:
   scene_model: {anchored: true, anchor_extent: true, anchor_shape: true}
-  motion: {val_fraction: 0.0, input_noise: 0.25, noise_from: [11, 11], model: {read_from: [8, 8]}}
+  motion: {val_fraction: 0.0, input_noise: 0.5, noise_from: [11, 11], model: {read_from: [8, 8]}}

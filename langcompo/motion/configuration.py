@@ -88,10 +88,10 @@ class MotionTrainConfig(Config):
     input_noise, noise_from: Gaussian noise of ``input_noise`` times each number's spread over the
         training pairs, drawn anew every step, on the state numbers from index ``noise_from`` on (per
         slot, as ``read_from``; empty: none). A regulariser for numbers that should move the
-        trajectory a little, not fit the demonstrations' noise: PickCube's cube mask shape moments
-        (``SceneModelConfig.anchor_shape``) read without it put the held-out trajectory ends 3-5 cm off
-        (against 1.1-1.2 cm without them), with 0.5 at 0.9-1.1 cm while the grasp yaw still followed
-        the cube (BENCHMARKS.md, "The cube's yaw").
+        trajectory a little, not fit the demonstrations' noise: PickCube's mask shape moments
+        (``SceneModelConfig.anchor_shape``) read without it put the held-out trajectory ends 3.4-4.9 cm
+        off (1.0 cm without the moments); with 0.5, 1.0-1.3 cm, while the grasp yaw follows the cube
+        (BENCHMARKS.md, "The cube's yaw").
     val_fraction: fraction of demonstrations (not candidates) held out for early stopping.
     eval_every: steps between validation NLL evaluations; patience: evaluations without improvement
         (after warm-up) before stopping early.
