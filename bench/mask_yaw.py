@@ -55,7 +55,8 @@ def measure(data: Dataset, pick: int) -> dict:
     yaw = np.radians([grasp_yaw(d.tcp_quat[closing_step(d.gripper)]) for d in demos])  # [K]
     shapes = np.stack([mask_shapes(d.true_masks()[pick]) for d in demos])  # [K, 4]
     constant = np.angle(np.exp(4j * yaw).mean()) / 4
-    out = {"demos": len(demos), "constant_deg": round(float(fold_error(np.full_like(yaw, constant), yaw).mean()), 1)}
+    constant_deg = float(fold_error(np.full_like(yaw, constant), yaw).mean())
+    out = {"demos": len(demos), "constant_deg": round(constant_deg, 1)}
     for name, cols in MOMENTS.items():
         errors = loo_yaw_errors(shapes[:, cols], yaw)
         out[f"{name}_deg"] = round(float(errors.mean()), 1)

@@ -128,7 +128,8 @@ class MotionTrainConfig(Config):
         check(0 <= self.dropout_warmup <= 1, f"dropout_warmup must be in [0, 1], got {self.dropout_warmup}")
         check(self.input_noise >= 0, f"input_noise must be >= 0, got {self.input_noise}")
         check(all(r >= 0 for r in self.noise_from), f"noise_from must be >= 0, got {self.noise_from}")
-        check(self.input_noise == 0 or self.noise_from, "input_noise needs noise_from: the state numbers it is added to")
+        check(self.input_noise == 0 or self.noise_from,
+              "input_noise needs noise_from: the state numbers it is added to")
         check(0 <= self.val_fraction < 1, f"val_fraction must be in [0, 1), got {self.val_fraction}")
         check(self.eval_every >= 1, f"eval_every must be >= 1, got {self.eval_every}")
         check(self.patience >= 1, f"patience must be >= 1, got {self.patience}")

@@ -32,7 +32,8 @@ class Result:
     perceived: Perceived
     reconstruction: np.ndarray  # float [H, W, 3]
     model_masks: np.ndarray  # float [N, H, W], the scene model's M_i
-    latents: np.ndarray  # [L, N, state_dim] best first: z_i, [z_i, a_i] anchored, [z_i, a_i, f_i] mask features
+    # [L, N, state_dim] best first: z_i, [z_i, a_i] anchored, [z_i, a_i, f_i] with mask features
+    latents: np.ndarray
     search_errors: np.ndarray  # [L]
     timings: dict[str, float]
 

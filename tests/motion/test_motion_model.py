@@ -278,7 +278,8 @@ def test_input_noise_changes_training_only_when_asked(data):
     z = data.latents.z[0, 0]
 
     def trained(config: MotionTrainConfig) -> np.ndarray:
-        return train_motion_model(data.latents, data.tcp_pos, data.tcp_quat, data.gripper, config).generate(z).mu
+        model = train_motion_model(data.latents, data.tcp_pos, data.tcp_quat, data.gripper, config)
+        return model.generate(z).mu
 
     plain = trained(cfg)
     np.testing.assert_array_equal(trained(replace(cfg, noise_from=(4,))), plain)  # no noise: from unused

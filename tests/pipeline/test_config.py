@@ -90,7 +90,7 @@ def test_stock_tasks_read_their_anchors_and_pick_cube_its_mask_features_too():
     assert not stack.scene_model.anchor_extent
     pick = pipeline_config("pick_cube", {})
     assert pick.scene_model.anchor_extent and pick.motion.model.read_from == (8, 8)
-    assert pick.scene_model.anchor_shape and pick.scene_model.state_dim == 15  # z (8), a (2), e (1), shape (4)
+    assert pick.scene_model.anchor_shape and pick.scene_model.state_dim == 15  # z 8, a 2, e 1, shape 4
     assert pick.motion.input_noise == 0.5 and pick.motion.noise_from == (11, 11)  # on the shape moments
     with pytest.raises(ValueError, match="below the scene model's state size 15"):
         pipeline_config("pick_cube", {"motion": {"model": {"read_from": [15]}}})

@@ -123,7 +123,8 @@ def test_mask_features_are_anchored_options_absent_from_older_configs():
 
 def test_training_needs_the_mask_features(scenes):
     made, inputs = scenes
-    with pytest.raises(LangcompoError, match=r"extent and shape moments: it needs mask features \[8, 2, 5\], got None"):
+    with pytest.raises(LangcompoError,
+                       match=r"extent and shape moments: it needs mask features \[8, 2, 5\], got None"):
         train_scene_model(made.inputs, FEATURES, TRAIN, seed=0)
     with pytest.raises(LangcompoError, match=r"got \[8, 2, 5\]"):  # an extent-only model given all five
         train_scene_model(inputs, EXTENT, TRAIN, seed=0)
