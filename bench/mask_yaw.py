@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from bench.latent_position import loo_predictions
 from bench.motion_inputs import closing_step
 from bench.stock_failures import grasp_yaw
 from langcompo.errors import LangcompoError
@@ -39,15 +40,8 @@ def fold_error(pred: np.ndarray, truth: np.ndarray) -> np.ndarray:
 
 def loo_yaw_errors(features: np.ndarray, yaw: np.ndarray) -> np.ndarray:
     """features [K, F], yaw [K] radians -> per demonstration the leave-one-out error (degrees)."""
-    x = np.c_[features, np.ones(len(features))]  # [K, F + 1]
-    target = np.c_[np.cos(4 * yaw), np.sin(4 * yaw)]  # [K, 2]
-    pred = np.empty(len(yaw))
-    for k in range(len(yaw)):
-        rest = np.arange(len(yaw)) != k
-        weights, *_ = np.linalg.lstsq(x[rest], target[rest], rcond=None)  # [F + 1, 2]
-        c, s = x[k] @ weights
-        pred[k] = np.arctan2(s, c) / 4
-    return fold_error(pred, yaw)
+    unit = loo_predictions(features, np.c_[np.cos(4 * yaw), np.sin(4 * yaw)])  # [K, 2]
+    return fold_error(np.arctan2(unit[:, 1], unit[:, 0]) / 4, yaw)
 
 
 def measure(data: Dataset, pick: int) -> dict:

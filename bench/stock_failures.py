@@ -66,14 +66,13 @@ MISS_IOU = 0.3
 GRASP_CM = 1.5
 YAW_DEG = 20.0
 HELD_CM = 3.0
+TURNED = ("pick_cube", "stack_cube")  # pick objects ManiSkill turns at random (a sphere has no yaw)
 
 
 def wrap90(deg: np.ndarray | float) -> np.ndarray:
     """An angle (degrees) modulo 90, in [-45, 45)."""
     return (np.asarray(deg) + 45.0) % 90.0 - 45.0
 
-
-TURNED = ("pick_cube", "stack_cube")  # tasks whose pick object ManiSkill turns at random
 
 def quat_yaw(q: np.ndarray) -> float:
     """Yaw (degrees) of a wxyz quaternion that turns about z only (a resting object)."""

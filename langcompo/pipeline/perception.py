@@ -161,7 +161,7 @@ def scene_inputs(
         perceived.append(perceive(demo.image, ps, config.perception, s, demo.coarse_masks))
     masks = np.stack([training_masks(p.masks) for p in perceived])
     features = None  # [K, N, F] of the perceived masks, not the coarse ones
-    if config.scene_model.anchored and config.scene_model.feature_dim:
+    if config.scene_model.feature_dim:
         features = np.stack([mask_features(p.masks, config.scene_model) for p in perceived])
     return SceneInputs(np.stack([p.image for p in perceived]), masks, features), perceived
 

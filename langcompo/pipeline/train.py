@@ -56,12 +56,12 @@ def _train(spec: TaskSpec, dataset: str | Path | Dataset, out: Path, config: Any
     representation = representation_for(spec)
     # no config: the task's own defaults (its spec's ``training:`` block)
     config = representation.config(config if config is not None else pipeline_config(spec.name, {}))
-    for prefix, name, starts in (("model.", "read_from", config.motion.model.read_from),
-                                 ("", "noise_from", config.motion.noise_from)):
+    for name, starts in (("motion.model.read_from", config.motion.model.read_from),
+                         ("motion.noise_from", config.motion.noise_from)):
         try:  # the motion model's own check, before any training, as a one-line error naming the task
             read_starts(starts, len(spec.slots), name)
         except ValueError as exc:
-            raise LangcompoError(f"motion.{prefix}{exc} ({spec.name} has {len(spec.slots)} slots)") from None
+            raise LangcompoError(f"{exc} ({spec.name} has {len(spec.slots)} slots)") from None
     dataset, source = _resolve_dataset(dataset, spec)
     header = _run_header(spec, config, dataset, source, **representation.header(spec))
     finished = _open_run(out, header, resume)

@@ -65,6 +65,15 @@ def box_centres(masks: np.ndarray) -> np.ndarray:
     return (boxes[..., :2] + boxes[..., 2:]) / 2
 
 
+def mask_areas(masks: np.ndarray) -> np.ndarray:
+    """bool [..., H, W] -> int [...]: each mask's pixel count; an empty mask is an error."""
+    h, w = masks.shape[-2:]
+    area = np.asarray(masks, dtype=bool).reshape(*masks.shape[:-2], h * w).sum(-1)
+    if (area == 0).any():
+        raise LangcompoError("an object mask is empty: every slot must be marked in every image")
+    return area
+
+
 def mask_extents(masks: np.ndarray) -> np.ndarray:
     """bool [..., H, W] -> float32 [...]: log sqrt of each mask's share of the image.
 
@@ -76,10 +85,7 @@ def mask_extents(masks: np.ndarray) -> np.ndarray:
     area within 1.6 cm. An empty mask is an error, as in :func:`mask_boxes`.
     """
     h, w = masks.shape[-2:]
-    area = np.asarray(masks, dtype=bool).reshape(*masks.shape[:-2], h * w).sum(-1)
-    if (area == 0).any():
-        raise LangcompoError("an object mask is empty: every slot must be marked in every image")
-    return (0.5 * np.log(area / (h * w))).astype(np.float32)
+    return (0.5 * np.log(mask_areas(masks) / (h * w))).astype(np.float32)
 
 
 def mask_shapes(masks: np.ndarray) -> np.ndarray:
@@ -97,10 +103,8 @@ def mask_shapes(masks: np.ndarray) -> np.ndarray:
     """
     masks = np.asarray(masks, dtype=bool)
     h, w = masks.shape[-2:]
+    area = mask_areas(masks).reshape(-1).astype(np.float64)  # [M]
     flat = masks.reshape(-1, h, w).astype(np.float64)  # [M, H, W]
-    area = flat.sum(axis=(1, 2))  # [M]
-    if (area == 0).any():
-        raise LangcompoError("an object mask is empty: every slot must be marked in every image")
     ys, xs = np.mgrid[:h, :w].astype(np.float64)
     cx = (flat * xs).sum(axis=(1, 2)) / area  # [M]
     cy = (flat * ys).sum(axis=(1, 2)) / area
@@ -119,7 +123,7 @@ def mask_shapes(masks: np.ndarray) -> np.ndarray:
 def mask_features(masks: np.ndarray, config: SceneModelConfig) -> np.ndarray | None:
     """Perceived masks bool [..., H, W] -> the mask features [..., F] an anchored model's anchors hold
     (``config.feature_dim``: the extent, then the shape moments), or None for a model without any."""
-    if not config.anchored or config.feature_dim == 0:
+    if config.feature_dim == 0:  # features need an anchored model (SceneModelConfig.validate)
         return None
     parts = []
     if config.anchor_extent:
