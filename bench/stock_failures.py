@@ -15,7 +15,9 @@ it was reset:
   90 degrees (a cube's symmetry). The same is measured on the run's training demonstrations,
   whose layouts set the yaw: there the error is the demonstrator's, about 0;
 - goal: the predicted TCP at the end against where the demonstrator ends (the place slot's centre
-  raised by :data:`PLACE_ABOVE`), and where the object came to rest against that target.
+  raised by :data:`PLACE_ABOVE`), and where the object came to rest against that target;
+- time: ``Run.generate``'s seconds per object (segmentation, search and motion), the summary's over
+  every scene but the first (which warms torch up).
 
 The goal offset is also split along the scene camera's ray to the target and across it: an
 offset mostly along the ray is what one image cannot see (its depth). The object was *held* when
@@ -190,6 +192,10 @@ def measure(run, seeds: list[int]) -> list[dict]:
                             round(mask_iou(result.model_masks[i], truth[i]), 3) for i in range(len(truth))
                         ],
                         "search_error": float(np.asarray(result.search_errors)[0]),
+                        "generate_s_per_object": round(
+                            (result.timings["segment_s"] + result.timings["search_s"]
+                             + result.timings["generate_s"]) / len(prompts), 3
+                        ),
                         "grasp_offset_cm": (100.0 * (pos[k] - start[pick][0])).round(2).tolist(),
                         "grasp_yaw_deg": round(float(wrap90(grasp_yaw(quat[k]))), 2),
                         "grasp_yaw_err_deg": None if yaw_err is None else round(float(yaw_err), 2),
@@ -280,6 +286,10 @@ def summarise(rows: list[dict], task: str, eye: tuple[float, float, float]) -> d
             "final_cm": round(float(np.mean([np.linalg.norm(r["final_offset_cm"]) for r in g])), 2),
             "min_iou": round(float(np.mean([min(r["mask_iou"]) for r in g])), 3),
         }
+    timed = [r["generate_s_per_object"] for r in rows[1:] if "generate_s_per_object" in r]
+    if timed:  # the first scene warms torch up
+        out["generate_s_per_object"] = {"mean": round(float(np.mean(timed)), 3),
+                                        "max": round(float(np.max(timed)), 3)}
     found = [r for r in rows if "grasp_yaw_deg" in r]
     if len(found) > 2:  # 1 when the prediction moves with the object; towards 0 when it keeps to the mean
         out["goal_slope"] = follow_slopes(

@@ -140,3 +140,19 @@ def test_baseline_passes_raise_the_step_count_of_large_training_sets_only():
                 k: v for k, v in before["resolved_config"].items() if k != "max_steps"}
     with pytest.raises(ValueError, match="baseline_passes must be >= 0"):
         SweepConfig(baseline_passes=-1)
+
+
+@pytest.mark.parametrize("path", sorted(SWEEPS.glob("*.yaml")), ids=lambda p: p.stem)
+def test_every_shipped_manifest_loads_and_names_real_tasks_and_methods(path):
+    """A shipped manifest that names a task without a spec, or a method without a registry entry,
+    would fail only when its sweep starts; every one is loaded here, and its jobs enumerated."""
+    from langcompo.evaluate.methods import METHODS
+    from langcompo.sim.spec import load_task
+
+    config = SweepConfig.load(path)
+    assert config.name == path.stem
+    jobs = manifest(config)
+    assert jobs and len(set(jobs)) == len(jobs)
+    for task in config.tasks:
+        assert load_task(task).name == task
+    assert {j.method for j in jobs} <= set(METHODS)
