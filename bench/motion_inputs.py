@@ -56,18 +56,22 @@ def closing_step(gripper: np.ndarray) -> int:
 
 def scores(model: MotionModel, states: np.ndarray, data: Dataset) -> dict:
     """End, grasp position (cm) and grasp orientation (degrees) errors of states [K, N, d] against
-    the K demonstrations of ``data``."""
+    the K demonstrations of ``data``; also the ends' mean signed offset (x, y, z; cm), which a model
+    biased along the camera's ray shows where the mean error does not."""
     with torch_threads():
         mu, _, _ = model.generate_batch(states)  # [K, T, D]
     quat0 = model.module.quat0.numpy().astype(np.float64)
-    end, grasp, turn = [], [], []
+    end, offset, grasp, turn = [], [], [], []
     for k, demo in enumerate(data.demos):
         s = closing_step(demo.gripper)
-        end.append(np.linalg.norm(mu[k, -1, :3] - demo.tcp_pos[-1]))
+        offset.append(mu[k, -1, :3] - demo.tcp_pos[-1])
+        end.append(np.linalg.norm(offset[-1]))
         grasp.append(np.linalg.norm(mu[k, s, :3] - demo.tcp_pos[s]))
         turn.append(np.degrees(quat_angle(tangent_to_quats(mu[k, s, 3:6].astype(np.float64), quat0),
                                           demo.tcp_quat[s])))
-    return {"end_cm": round(100 * float(np.mean(end)), 2), "grasp_cm": round(100 * float(np.mean(grasp)), 2),
+    return {"end_cm": round(100 * float(np.mean(end)), 2),
+            "end_bias_cm": (100 * np.mean(offset, axis=0)).round(2).tolist(),
+            "grasp_cm": round(100 * float(np.mean(grasp)), 2),
             "grasp_turn_deg": round(float(np.mean(turn)), 1)}
 
 

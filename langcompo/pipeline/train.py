@@ -25,7 +25,7 @@ from langcompo.motion.modeling import read_starts
 from langcompo.pipeline.config import AnyPipelineConfig, pipeline_config, torch_threads
 from langcompo.pipeline.representation import representation_for
 from langcompo.pipeline.run import RUN_KIND, RUN_VERSION, Run, keep_user_spec, load_relabel, save_relabel
-from langcompo.scene import SceneModel, find_corner_sets, relabel, train_scene_model
+from langcompo.scene import SceneModel, find_corner_sets, relabel, train_scene_model, trained_latents
 from langcompo.sim.dataset import Dataset, load_dataset
 from langcompo.sim.spec import TaskSpec, load_task
 from langcompo.types import Latents
@@ -105,14 +105,24 @@ def _relabel_and_motion(
     """The stages after the scene model, each resumed from its file: corner sets and relabeled
     latents (``relabel.safetensors``), then the motion model (``motion/``, its relevance scores
     started at ``initial_scores`` [T, N] if given, trained with ``mixes`` convex mixes of the
-    demonstrations added, see :func:`convex_mixes`). ``inputs``: SceneInputs or VolumeInputs."""
+    demonstrations added, see :func:`convex_mixes`). ``inputs``: SceneInputs or VolumeInputs.
+
+    A motion model that reads no latent number of any object (``read_from`` at d_z for every slot)
+    gets each image's trained state as its candidates (:func:`trained_latents`) and relabeling's
+    search is skipped: its candidates would give the same motion inputs. The corner sets, which the
+    inference search needs, are found either way."""
     relabel_path = out / "relabel.safetensors"
     if relabel_path.is_file():
         corners, latents = load_relabel(relabel_path, slots)
     else:
         t = time.perf_counter()
         corners = find_corner_sets(scene, inputs, config.search, seed=config.seed)
-        latents = relabel(scene, inputs, corners, config.search, seed=config.seed)
+        metrics["corners_s"] = time.perf_counter() - t
+        if reads_latents(config, slots):
+            latents = relabel(scene, inputs, corners, config.search, seed=config.seed)
+        else:
+            latents = trained_latents(scene, inputs, config.search, seed=config.seed)
+            metrics["relabel"] = "trained states: the motion model reads no latent number"
         save_relabel(relabel_path, corners, latents)
         metrics["relabel_s"] = time.perf_counter() - t
         metrics["corners"] = [len(c) for c in corners]
@@ -126,6 +136,13 @@ def _relabel_and_motion(
                                 initial_scores=initial_scores)
     metrics["motion_s"] = time.perf_counter() - t
     return latents, motion
+
+
+def reads_latents(config: AnyPipelineConfig, slots: int) -> bool:
+    """Whether the motion model reads any number of some object's latent z_i (a ``read_from`` start
+    below the scene model's d_z; the empty default reads whole states)."""
+    d_z = config.scene_model.latent_dim
+    return any(r < d_z for r in read_starts(config.motion.model.read_from, slots))
 
 
 def _resolve_dataset(dataset: str | Path | Dataset, spec: TaskSpec) -> tuple[Dataset, str]:

@@ -5,6 +5,7 @@ Public API::
     model = train_scene_model(inputs, SceneModelConfig(), SceneTrainConfig(), out_dir, seed)
     corners = find_corner_sets(model, inputs, SearchConfig())     # per object [C_i, d_z]
     latents = relabel(model, inputs, corners, SearchConfig())     # Latents [K, L, N, state_dim]
+    latents = trained_latents(model, inputs, SearchConfig())      # the same shape, without the search
     result = search(model, image, corners, SearchConfig(), masks_hint)  # SearchResult
     image, masks = render(model, z, (H, W))
     write_scene_figure(path, image, result.reconstruction, result.masks)
@@ -25,7 +26,15 @@ May import: the shared modules (``config``, ``errors``, ``io``, ``progress``, ``
 from langcompo.scene.config import SceneModelConfig, SceneTrainConfig, SearchConfig, StageConfig
 from langcompo.scene.figure import search_and_write_figure, write_scene_figure
 from langcompo.scene.model import SceneModel, build_scene_model, render
-from langcompo.scene.search import SearchResult, find_corner_sets, latent_search, psnr, relabel, search
+from langcompo.scene.search import (
+    SearchResult,
+    find_corner_sets,
+    latent_search,
+    psnr,
+    relabel,
+    search,
+    trained_latents,
+)
 from langcompo.scene.train import train_scene_model, training_psnr
 
 __all__ = [
@@ -44,6 +53,7 @@ __all__ = [
     "search",
     "search_and_write_figure",
     "train_scene_model",
+    "trained_latents",
     "training_psnr",
     "write_scene_figure",
 ]

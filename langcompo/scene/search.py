@@ -27,7 +27,8 @@ An anchored model (``SceneModelConfig.anchored``) searches only z_i: the anchor 
 the box centre of its mask in the searched image (the training masks in relabeling, the perceived
 masks at inference), and the search returns states [z_i, a_i] (:attr:`SceneModel.state_dim`); with
 mask features (``anchor_extent``, ``anchor_shape``) [z_i, a_i, f_i], the features given with the image
-(the training inputs' in relabeling).
+(the training inputs' in relabeling). Where the motion model reads only those anchors,
+:func:`trained_latents` stands in for relabeling: every candidate of an image would carry the same.
 """
 
 from __future__ import annotations
@@ -307,3 +308,27 @@ def relabel(
         zs.append(z[take])
         errs.append(errors[take])
     return Latents(z=np.stack(zs).astype(np.float32), errors=np.stack(errs).astype(np.float32))
+
+
+def trained_latents(
+    model: SceneModel, inputs: SceneInputs, config: SearchConfig | None = None, seed: int = 0
+) -> Latents:
+    """The relabeling's output without its search: each training image's trained state
+    (:meth:`SceneModel.training_states`), repeated L times as :func:`relabel` shapes its candidates,
+    with its own composition error.
+
+    For a motion model that reads no latent number of any object (an anchored run's ``read_from``
+    at d_z: it reads the anchors, the training masks' box centres and features, which every
+    relabeled candidate of an image shares), the relabeled latents and these give the same motion
+    inputs, and the search on every training image is skipped.
+    """
+    config = (config or SearchConfig()).for_relabel()
+    targets, _ = training_targets(model, inputs, config, seed)
+    states = model.training_states().detach()  # [K, N, state_dim]
+    with torch.no_grad():
+        errors = np.array([float(t.composition_errors(model, states[j : j + 1])[0])
+                           for j, t in enumerate(targets)])  # [K]
+    z = np.repeat(states.numpy()[:, None], config.max_candidates, axis=1)  # [K, L, N, state_dim]
+    return Latents(z=z.astype(np.float32),
+                   errors=np.repeat(errors[:, None], config.max_candidates, axis=1).astype(np.float32))
+

@@ -68,6 +68,33 @@ def test_pick_cube_trains_anchored_and_reads_the_anchors_with_their_mask_feature
     assert moved(0, slice(d_z, d_z + 2)) > 1e-4
 
 
+def test_a_motion_model_that_reads_no_latent_trains_on_the_trained_states_as_it_would_on_relabeled(run):
+    """PickCube's motion model reads only the anchors, which every relabeled candidate of an image
+    shares, so training skips relabeling's search and takes each image's trained state L times. A
+    motion model trained on the relabeled latents instead (same seed) generates the same trajectories."""
+    from langcompo.motion import train_motion_model
+    from langcompo.pipeline.representation import representation_for
+    from langcompo.scene import relabel
+
+    metrics = json.loads((run.folder / "metrics.json").read_text())
+    assert metrics["relabel"].startswith("trained states")
+    d_z, count = run.scene.config.latent_dim, run.config.search.for_relabel().max_candidates
+    trained = run.scene.training_states().detach().numpy()  # [K, N, state_dim]
+    np.testing.assert_array_equal(run.latents.z, np.repeat(trained[:, None], count, axis=1))
+    dataset = load_dataset(run.header["dataset"], task="pick_cube")
+    prepared = representation_for(run.spec).training_inputs(dataset, run.spec, run.config, {})
+    searched = relabel(run.scene, prepared.inputs, run.corners, run.config.search, seed=run.config.seed)
+    assert searched.z.shape == run.latents.z.shape
+    np.testing.assert_array_equal(searched.z[..., d_z:], run.latents.z[..., d_z:])  # the same anchors
+    assert np.abs(searched.z[..., :d_z] - run.latents.z[..., :d_z]).max() > 1e-3  # other latents
+    demos = [prepared.dataset.stack(k) for k in ("tcp_pos", "tcp_quat", "gripper")]
+    models = [train_motion_model(latents, *demos, run.config.motion, seed=run.config.seed)
+              for latents in (run.latents, searched)]
+    mu = [m.generate_batch(trained)[0] for m in models]  # [K, T, D]
+    np.testing.assert_allclose(mu[0], mu[1], atol=1e-5)
+    np.testing.assert_allclose(mu[0], run.motion.generate_batch(trained)[0], atol=1e-5)
+
+
 def test_execute_runs_one_episode_of_a_stock_task(run, tmp_path):
     out = tmp_path / "gen"
     seed = visible_seed(run)
