@@ -48,6 +48,15 @@ CAMERAS: dict[str, dict[str, dict]] = {
             "target": [-0.02, 0.0, 0.12],
             "fov": 50.0,
         },
+        # the default (front_high) at twice the pixels: the scene model still works at its 96x96,
+        # the masks' extent and shape moments (the goal's depth, the cube's turn) are read at 256x256
+        "front_high_256": {
+            "width": 256,
+            "height": 256,
+            "eye": [0.42, 0.0, 0.52],
+            "target": [-0.02, 0.0, 0.12],
+            "fov": 50.0,
+        },
         # from the robot's left: image x is world x, image y mixes height with y
         "oblique": {
             "width": 128,

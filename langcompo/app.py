@@ -393,6 +393,8 @@ def sweep(
     workers: int = typer.Option(1, help="Local worker processes (one torch thread each)."),
     dino: Path | None = typer.Option(None, help="Local DINOv2 weights: adds the dino_film jobs."),
     task: list[str] = typer.Option([], "--task", help="Run only these of the manifest's tasks (repeatable)."),
+    method: list[str] = typer.Option([], "--method", help="Run only these of its methods (repeatable)."),
+    seed: list[int] = typer.Option([], "--seed", help="Run only these of its training seeds (repeatable)."),
     report_only: bool = typer.Option(
         False, "--report-only", help="Only write the report of the jobs finished so far."),
 ) -> None:
@@ -410,7 +412,8 @@ def sweep(
     if report_only:
         report = write_sweep_report(config, root)
     else:
-        report = run_sweep(config, root, backend=backend, workers=workers, tasks=tuple(task) or None)
+        report = run_sweep(config, root, backend=backend, workers=workers, tasks=tuple(task) or None,
+                           methods=tuple(method) or None, seeds=tuple(seed) or None)
     out.print((report / "report.md").read_text(), markup=False, highlight=False)
     out.print(f"report: {report}")
 

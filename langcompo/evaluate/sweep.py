@@ -102,30 +102,36 @@ def run_sweep(
     backend: str = "local",
     workers: int = 1,
     tasks: tuple[str, ...] | None = None,
+    methods: tuple[str, ...] | None = None,
+    seeds: tuple[int, ...] | None = None,
 ) -> Path:
     """Collect the data, run every job not run before, and write the report; returns the report
     folder.
 
-    ``tasks`` restricts this invocation to some of the manifest's tasks; the report covers every
-    job of the manifest finished so far and lists the missing and failed ones.
+    ``tasks``, ``methods`` and ``seeds`` restrict this invocation to some of the manifest's tasks,
+    methods and training seeds (e.g. one job of a finished sweep, run again to look into it); the
+    report covers every job of the manifest finished so far and lists the missing and failed ones.
     """
     if backend not in BACKENDS:
         raise LangcompoError(f"unknown backend {backend!r}; choose one of {', '.join(BACKENDS)}")
     if workers < 1:
         raise LangcompoError("--workers must be at least 1")
     root = Path(root)
-    unknown = sorted(set(tasks or ()) - set(config.tasks))
-    if unknown:
-        raise LangcompoError(
-            f"tasks {unknown} are not in the sweep {config.name} ({', '.join(config.tasks)})"
-        )
+    jobs = manifest(config)
+    for what, asked, listed in (("tasks", tasks, config.tasks), ("seeds", seeds, config.seeds),
+                                ("methods", methods, {j.method for j in jobs})):
+        unknown = sorted(set(asked or ()) - set(listed))
+        if unknown:
+            raise LangcompoError(f"{what} {unknown} are not in the sweep {config.name} "
+                                 f"({', '.join(map(str, sorted(listed)))})")
     selected = tuple(tasks or config.tasks)
     for task in selected:
         ensure_task_data(task, config.pool_for(task), config.heldout, Path(config.data_dir),
                          pool=config.runs_pool())
         if config.runs_grid(task):
             ensure_grid_data(task, Path(config.data_dir))
-    jobs = [j for j in manifest(config) if j.task in selected]
+    jobs = [j for j in jobs if j.task in selected and (not methods or j.method in methods)
+            and (not seeds or j.seed in seeds)]
     if backend == "ray":
         from langcompo.evaluate.ray_backend import ray_session
 

@@ -126,6 +126,22 @@ def test_bad_backend_and_unknown_task_are_one_line_errors(sweep):
         run_sweep(config, root, backend="slurm")
     with pytest.raises(LangcompoError, match="not in the sweep"):
         run_sweep(config, root, tasks=("stack_cube",))
+    with pytest.raises(LangcompoError, match=r"methods \['nfmp'\] are not in the sweep ci"):
+        run_sweep(config, root, methods=("nfmp",))
+    with pytest.raises(LangcompoError, match=r"seeds \[5\] are not in the sweep ci \(0\)"):
+        run_sweep(config, root, seeds=(5,))
+
+
+def test_a_sweep_invocation_runs_only_the_methods_and_seeds_it_names(sweep, tmp_path):
+    """``--method`` / ``--seed``: one job of a sweep run again on its own, in a fresh folder; the
+    report still lists the manifest's other jobs as missing."""
+    config, _, _ = sweep
+    run_sweep(config, tmp_path, methods=("cnn_film",), seeds=(0,))
+    done = sorted(p.parent.relative_to(tmp_path / "jobs").as_posix()
+                  for p in (tmp_path / "jobs").rglob("result.json"))
+    assert done == sorted(j.key for j in manifest(config) if j.method == "cnn_film" and j.seed == 0)
+    missing = json.loads((tmp_path / "report" / "results.json").read_text())["missing"]
+    assert len(missing) == len(manifest(config)) - len(done)
 
 
 def test_the_ray_backend_without_ray_says_how_to_get_it(sweep, monkeypatch):
