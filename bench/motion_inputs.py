@@ -16,6 +16,8 @@ each on this CPU) for every variant and motion seed:
   z_i in the motion model's input but lets it trust a_i more).
 
 ``--motion``: a partial MotionTrainConfig (JSON) over the run's own, for every variant.
+``--ensemble``: also a row per variant for its motion seeds' models together (an ensemble: the mean
+of their trajectories).
 
 Each model is scored on its own training trajectories and on held-out demonstrations, whose states
 the run's search finds once on their images (oracle masks, as ``langcompo execute`` plans): the
@@ -54,13 +56,14 @@ def closing_step(gripper: np.ndarray) -> int:
     return int(closed[0]) if closed.size else len(gripper) - 1
 
 
-def scores(model: MotionModel, states: np.ndarray, data: Dataset) -> dict:
+def scores(models: list[MotionModel], states: np.ndarray, data: Dataset) -> dict:
     """End, grasp position (cm) and grasp orientation (degrees) errors of states [K, N, d] against
     the K demonstrations of ``data``; also the ends' mean signed offset (x, y, z; cm), which a model
-    biased along the camera's ray shows where the mean error does not."""
+    biased along the camera's ray shows where the mean error does not. Several models (trained on
+    the same data, so with the same reference quaternion) are scored by their mean trajectory."""
     with torch_threads():
-        mu, _, _ = model.generate_batch(states)  # [K, T, D]
-    quat0 = model.module.quat0.numpy().astype(np.float64)
+        mu = np.mean([m.generate_batch(states)[0] for m in models], axis=0)  # [K, T, D]
+    quat0 = models[0].module.quat0.numpy().astype(np.float64)
     end, offset, grasp, turn = [], [], [], []
     for k, demo in enumerate(data.demos):
         s = closing_step(demo.gripper)
@@ -101,7 +104,7 @@ def heldout_states(run: Run, held: Dataset) -> np.ndarray:
 
 
 def measure(run: Run, train_file: Path, heldout_file: Path, variants: list[str], seeds: list[int],
-            overrides: dict | None = None) -> dict:
+            overrides: dict | None = None, ensemble: bool = False) -> dict:
     if not run.scene.config.anchored:
         raise LangcompoError(f"{run.folder} is not an anchored run: its states hold no anchors to read")
     train = load_dataset(train_file, task=run.task)
@@ -110,6 +113,7 @@ def measure(run: Run, train_file: Path, heldout_file: Path, variants: list[str],
     held_z = heldout_states(run, held)
     rows = []
     for name in variants:
+        models = []
         for seed in seeds:
             read_from, latents = variant_inputs(name, run.latents, run.scene.config.latent_dim, seed)
             motion = run.config.motion.with_overrides(overrides or {})
@@ -121,9 +125,15 @@ def measure(run: Run, train_file: Path, heldout_file: Path, variants: list[str],
             with torch_threads():
                 model = train_motion_model(*demos, config, seed=seed)
             seconds = round(time.perf_counter() - start, 1)
+            models.append(model)
             rows.append({"variant": name, "motion_seed": seed, "train_s": seconds,
-                         "training": scores(model, np.asarray(run.latents.z)[:, 0], train),
-                         "heldout": scores(model, held_z, held)})
+                         "training": scores([model], np.asarray(run.latents.z)[:, 0], train),
+                         "heldout": scores([model], held_z, held)})
+            print(json.dumps(rows[-1]), flush=True)
+        if ensemble and len(models) > 1:  # the mean trajectory of the variant's motion seeds
+            rows.append({"variant": name, "motion_seed": f"mean of {seeds}",
+                         "training": scores(models, np.asarray(run.latents.z)[:, 0], train),
+                         "heldout": scores(models, held_z, held)})
             print(json.dumps(rows[-1]), flush=True)
     return {"run": str(run.folder), "task": run.task, "data": str(train_file), "heldout": str(heldout_file),
             "heldout_demos": len(held.demos), "motion": overrides or {}, "rows": rows}
@@ -137,10 +147,12 @@ def main() -> None:
     parser.add_argument("--variants", nargs="+", default=["whole", "8"])
     parser.add_argument("--motion-seeds", nargs="+", type=int, default=[0, 1])
     parser.add_argument("--motion", type=json.loads, default={}, help="Partial MotionTrainConfig, JSON.")
+    parser.add_argument("--ensemble", action="store_true",
+                        help="Also score each variant's motion seeds together, by their mean trajectory.")
     args = parser.parse_args()
     try:
         result = measure(Run.load(args.run), args.data, args.heldout, args.variants, args.motion_seeds,
-                         args.motion)
+                         args.motion, args.ensemble)
     except LangcompoError as exc:  # a missing or unanchored run, a dataset of another task: one line
         raise SystemExit(f"error: {exc}") from None
     RESULTS.mkdir(exist_ok=True)

@@ -13,6 +13,7 @@ from bench.stock_failures import (
     held,
     quat_yaw,
     ray_split,
+    summarise,
     wrap90,
     yaw_agreement,
 )
@@ -109,3 +110,21 @@ def test_mask_yaw_probe_recovers_a_yaw_its_features_hold_and_not_one_they_miss()
     assert loo_yaw_errors(rng.normal(size=(20, 2)), yaw).mean() > 10.0
     np.testing.assert_allclose(fold_error(np.radians([44.0, -10.0]), np.radians([-44.0, 80.0])), [2.0, 0.0],
                                atol=1e-9)
+
+
+def test_the_summary_times_generation_without_the_warm_up_scene_and_splits_successes_from_failures():
+    rng = np.random.default_rng(1)
+
+    def row(seed: int, success: bool, seconds: float) -> dict:
+        cube, goal = rng.uniform(-10, 10, 3), rng.uniform(-10, 10, 3)
+        return {"seed": seed, "success": success, "info": {}, "mask_iou": [0.8, 0.9], "search_error": 0.01,
+                "object_xyz_cm": [cube.tolist(), goal.tolist()], "pick_yaw_deg": float(rng.uniform(-45, 45)),
+                "grasp_offset_cm": [0.1, 0.2, 0.0], "grasp_yaw_deg": 0.0, "grasp_yaw_err_deg": 5.0,
+                "target_cm": goal.tolist(), "goal_offset_cm": [0.3 if success else 4.0, 0.0, 0.0],
+                "final_offset_cm": [0.3 if success else 4.0, 0.0, 0.0], "generate_s_per_object": seconds}
+
+    rows = [row(0, True, 9.0), row(1, True, 0.4), row(2, False, 0.6), row(3, True, 0.5)]
+    out = summarise(rows, "pick_cube", (0.42, 0.0, 0.52))
+    assert out["generate_s_per_object"] == {"mean": 0.5, "max": 0.6}  # scene 0 warmed torch up
+    assert out["successes"] == 3 and out["causes"] == {"goal": 1}
+    assert out["success"]["n"] == 3 and out["failure"]["goal_cm"] == 4.0
