@@ -36,27 +36,18 @@ from langcompo.sim import spec as spec_module
 
 RESULTS = Path(__file__).parent / "results"
 VALIDATION_SEED = 1000
+# PickCube's default camera (tasks/pick_cube.yaml).
+FRONT_HIGH = {"width": 128, "height": 128, "eye": [0.42, 0.0, 0.52], "target": [-0.02, 0.0, 0.12],
+              "fov": 50.0}
 # Candidate cameras per task (CameraSpec fields). "front" is the default every task had before.
 CAMERAS: dict[str, dict[str, dict]] = {
     "pick_cube": {
         "front": {"width": 128, "height": 128},
         # raised and pulled back so a goal at the top of its range (0.32 m) stays in view
-        "front_high": {
-            "width": 128,
-            "height": 128,
-            "eye": [0.42, 0.0, 0.52],
-            "target": [-0.02, 0.0, 0.12],
-            "fov": 50.0,
-        },
+        "front_high": FRONT_HIGH,
         # the default (front_high) at twice the pixels: the scene model still works at its 96x96,
         # the masks' extent and shape moments (the goal's depth, the cube's turn) are read at 256x256
-        "front_high_256": {
-            "width": 256,
-            "height": 256,
-            "eye": [0.42, 0.0, 0.52],
-            "target": [-0.02, 0.0, 0.12],
-            "fov": 50.0,
-        },
+        "front_high_256": {**FRONT_HIGH, "width": 256, "height": 256},
         # from the robot's left: image x is world x, image y mixes height with y
         "oblique": {
             "width": 128,
