@@ -104,6 +104,19 @@ def test_stock_tasks_read_their_anchors_and_pick_cube_its_mask_features_too():
     assert not pipeline_config("cup_on_paper", {}).scene_model.anchored
 
 
+def test_relabeling_is_skipped_only_where_no_slot_reads_its_latent():
+    """``pipeline.train.reads_latents``: the anchored specs read from d_z = 8 on every slot (their
+    relabeling is the trained states); the paper's reading, or one slot read from 0, reads latents."""
+    from langcompo.pipeline.train import reads_latents
+
+    for task in ("pick_cube", "stack_cube", "place_sphere", "pick_to_bowl", "ball_in_box"):
+        assert not reads_latents(pipeline_config(task, {}), 2)
+    assert reads_latents(pipeline_config("cup_on_paper", {}), 2)
+    pick = pipeline_config("pick_cube", {"motion": {"model": {"read_from": [8, 0]}}})
+    assert reads_latents(pick, 2)
+    assert reads_latents(pipeline_config("pick_cube", {"motion": {"model": {"read_from": [7]}}}), 2)
+
+
 @pytest.mark.parametrize("option", [{"model": {"read_from": [8, 8, 8]}}, {"noise_from": [8, 8, 8]}])
 def test_training_refuses_a_read_from_of_another_slot_count_before_it_writes(tmp_path, option):
     config = pipeline_config("pick_cube", {"motion": option})
