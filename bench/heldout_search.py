@@ -9,7 +9,8 @@ For each unseen-instance held-out demonstration of the run's task (oracle segmen
 ``heldout_med``, or the embedded segmenter, whose masks' IoU with the truth is then given too): MED, the
 position error at the pick slot's grasp (the first step of the
 ``close`` phase) and at the end, the IoU of the scene model's mask M_i with each slot's true mask
-after the search, and the search's reconstruction error. A search that misses an object shows as
+after the search, the search's reconstruction error and its seconds per object (the summary's
+without the first demonstration, which warms torch up). A search that misses an object shows as
 an IoU near 0 with a search error several times the others'. An *outlier* is a demonstration whose
 grasp (MED where the task has no ``close`` phase) is over 10 cm off. Seeds as in the sweeps
 (the run's seed + demonstration index), so MED equals the sweep's. Writes
@@ -81,6 +82,7 @@ def measure(run: Run, heldout_file: Path, segmenter: str = "oracle") -> list[dic
                 "segment_iou": [mask_iou(result.perceived.masks[i].astype(np.float32),
                                          truth[i]) for i in range(len(truth))],
                 "search_error": float(np.asarray(result.search_errors)[0]),
+                "search_s_per_object": result.timings["per_object_s"],
                 "object_xy_cm": (np.asarray(demo.object_pos)[:, :2] * 100.0).round(1).tolist(),
             })
     return rows
@@ -112,7 +114,12 @@ def main() -> None:
         "search_overrides": overrides,
         "med_cm": float(med.mean()) if rows else None, "not_found": missing,
         "med_cm_without_outliers": float(np.mean(rest)) if rest else None,
-        "outliers": outliers, "rows": rows,
+        "outliers": outliers,
+        "mask_iou_mean": np.mean([r["mask_iou"] for r in rows], axis=0).round(3).tolist() if rows else None,
+        # the first demonstration warms torch up
+        "search_s_per_object": (float(np.mean([r["search_s_per_object"] for r in rows[1:]]))
+                                if rows[1:] else None),
+        "rows": rows,
     }
     RESULTS.mkdir(exist_ok=True)
     name = run_label(args.run)
@@ -129,7 +136,8 @@ def main() -> None:
     for r in missing:
         print(f"demo {r['demo']}: {r['not_found']}")
     print(f"MED {summary['med_cm']} cm; grasp over {OUTLIER_CM:.0f} cm off in demos {outliers}; MED without "
-          f"them {summary['med_cm_without_outliers']}")
+          f"them {summary['med_cm_without_outliers']}; model-mask IoU {summary['mask_iou_mean']}; search "
+          f"{summary['search_s_per_object']} s per object")
     print(f"wrote {out}")
 
 

@@ -23,7 +23,11 @@ camera: {width: 128, height: 128, eye: [0.42, 0.0, 0.52], target: [-0.02, 0.0, 0
 # Chosen on 25 validation scenes: without the shape 25/25 with the grasp yaw ignoring the cube's
 # (21.8 degrees off against 24.5 for a constant turn), with it 24/25 and 13.0 degrees off; and on
 # held-out demonstrations (ends 1.0-1.3 cm): BENCHMARKS.md "The object's extent in its anchor,
-# PickCube" and "The cube's yaw, PickCube".
+# PickCube" and "The cube's yaw, PickCube". The trajectory does not depend on the search then, only
+# the model masks and the reconstruction do: a lighter search (32 Dirichlet samples, 10 refinement
+# steps) keeps the model masks' IoU within 0.015 at three quarters of the time (BENCHMARKS.md,
+# "A lighter search where the motion reads no latent").
 training:
   scene_model: {anchored: true, anchor_extent: true, anchor_shape: true}
   motion: {val_fraction: 0.0, input_noise: 0.5, noise_from: [11, 11], model: {read_from: [8, 8]}}
+  search: {num_samples: 32, refine_steps: 10}

@@ -12,3 +12,7 @@ seeds: [0, 1, 2]
 episodes: 20
 heldout: 10
 segmenters: [oracle]
+# The search as these jobs ran (PickCube's spec has since lightened its search: its trajectories do
+# not depend on it, so the finished jobs stand).
+ours:
+  search: {num_samples: 64, refine_steps: 20}
