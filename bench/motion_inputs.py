@@ -111,6 +111,7 @@ def measure(run: Run, train_file: Path, heldout_file: Path, variants: list[str],
     train.demos = train.demos[: len(run.latents.z)]  # a sweep job trains on the first K of its pool
     held = load_dataset(heldout_file, task=run.task)
     held_z = heldout_states(run, held)
+    train_z = np.asarray(run.latents.z)[:, 0]  # [K, N, d], each demonstration's best candidate
     rows = []
     for name in variants:
         models = []
@@ -127,12 +128,12 @@ def measure(run: Run, train_file: Path, heldout_file: Path, variants: list[str],
             seconds = round(time.perf_counter() - start, 1)
             models.append(model)
             rows.append({"variant": name, "motion_seed": seed, "train_s": seconds,
-                         "training": scores([model], np.asarray(run.latents.z)[:, 0], train),
+                         "training": scores([model], train_z, train),
                          "heldout": scores([model], held_z, held)})
             print(json.dumps(rows[-1]), flush=True)
         if ensemble and len(models) > 1:  # the mean trajectory of the variant's motion seeds
             rows.append({"variant": name, "motion_seed": f"mean of {seeds}",
-                         "training": scores(models, np.asarray(run.latents.z)[:, 0], train),
+                         "training": scores(models, train_z, train),
                          "heldout": scores(models, held_z, held)})
             print(json.dumps(rows[-1]), flush=True)
     return {"run": str(run.folder), "task": run.task, "data": str(train_file), "heldout": str(heldout_file),

@@ -124,7 +124,7 @@ def _relabel_and_motion(
             latents = trained_latents(scene, inputs, config.search, seed=config.seed)
             metrics["relabel"] = "trained states: the motion model reads no latent number"
         save_relabel(relabel_path, corners, latents)
-        metrics["relabel_s"] = time.perf_counter() - t
+        metrics["relabel_s"] = time.perf_counter() - t  # corner sets and relabeling together
         metrics["corners"] = [len(c) for c in corners]
     if (out / "motion" / "config.json").is_file():
         return latents, MotionModel.load(out / "motion")

@@ -238,6 +238,14 @@ def _hull_samples(
     return np.concatenate([corners, alphas @ corners])
 
 
+def trained_errors(model: SceneModel, targets: list[SearchTarget], states: torch.Tensor) -> np.ndarray:
+    """The composition error [K] of each training target under its trained state, ``states``
+    [K, N, state_dim]: what corner sets measure the search against, and what trained latents carry."""
+    with torch.no_grad():
+        return np.array([float(t.composition_errors(model, states[j : j + 1])[0])
+                         for j, t in enumerate(targets)])
+
+
 def find_corner_sets(
     model: SceneModel, inputs: SceneInputs, config: SearchConfig | None = None, seed: int = 0
 ) -> list[np.ndarray]:
@@ -256,8 +264,7 @@ def find_corner_sets(
     states = model.training_states().detach()  # [K, N, state_dim]
     targets, _ = training_targets(model, inputs, config, seed)
     k = len(targets)
-    own = [float(t.composition_errors(model, states[j : j + 1])[0]) for j, t in enumerate(targets)]
-    trained = psnr(np.array(own))
+    trained = psnr(trained_errors(model, targets, states))
     result = []
     for i in range(model.num_objects):
         z = latents[:, i].numpy()  # [K, d_z]
@@ -325,9 +332,7 @@ def trained_latents(
     config = (config or SearchConfig()).for_relabel()
     targets, _ = training_targets(model, inputs, config, seed)
     states = model.training_states().detach()  # [K, N, state_dim]
-    with torch.no_grad():
-        errors = np.array([float(t.composition_errors(model, states[j : j + 1])[0])
-                           for j, t in enumerate(targets)])  # [K]
+    errors = trained_errors(model, targets, states)  # [K]
     z = np.repeat(states.numpy()[:, None], config.max_candidates, axis=1)  # [K, L, N, state_dim]
     return Latents(z=z.astype(np.float32),
                    errors=np.repeat(errors[:, None], config.max_candidates, axis=1).astype(np.float32))
