@@ -48,6 +48,10 @@ CAMERAS: dict[str, dict[str, dict]] = {
         # the default (front_high) at twice the pixels: the scene model still works at its 96x96,
         # the masks' extent and shape moments (the goal's depth, the cube's turn) are read at 256x256
         "front_high_256": {**FRONT_HIGH, "width": 256, "height": 256},
+        # looking down on the workspace (a slight tilt keeps look-at defined): the goal's x and y, and
+        # the cube's turn square-on; a further view beside front_high (``--view top``)
+        "top": {"width": 128, "height": 128, "eye": [0.12, 0.0, 0.78], "target": [0.0, 0.0, 0.05],
+                "fov": 36.0},
         # from the robot's left: image x is world x, image y mixes height with y
         "oblique": {
             "width": 128,
@@ -112,14 +116,26 @@ CAMERAS: dict[str, dict[str, dict]] = {
 }
 
 
-def use_camera(task: str, camera: dict, root: Path) -> None:
-    """Point the spec loader at a copy of ``tasks/`` in ``root`` whose ``task`` has ``camera``."""
+def use_camera(task: str, camera: dict, root: Path, views: list[dict] | None = None) -> None:
+    """Point the spec loader at a copy of ``tasks/`` in ``root`` whose ``task`` has ``camera`` (and the
+    further scene cameras ``views``).
+
+    With views, the task's ``training.motion.noise_from`` starts are moved past the further views'
+    box centres and extents, so the noise stays on the shape moments (the anchors are every view's
+    box centres, then every view's features: :func:`langcompo.scene.data.compose_anchors`)."""
     tasks = root / "tasks"
     if not tasks.is_dir():
         shutil.copytree(spec_module.TASKS_DIR, tasks, ignore=shutil.ignore_patterns("models", "sweeps"))
     path = tasks / f"{task}.yaml"
     data = yaml.safe_load((spec_module.TASKS_DIR / f"{task}.yaml").read_text())
     data["camera"] = camera
+    if views:
+        data["views"] = views
+        training = data.get("training", {})
+        extent = int(bool(training.get("scene_model", {}).get("anchor_extent")))
+        motion = training.get("motion", {})
+        if motion.get("noise_from"):
+            motion["noise_from"] = [n + len(views) * (2 + extent) for n in motion["noise_from"]]
     path.write_text(yaml.safe_dump(data, sort_keys=False))
     spec_module.TASKS_DIR = tasks
 
@@ -157,6 +173,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--task", required=True, choices=sorted(CAMERAS))
     parser.add_argument("--camera", required=True)
+    parser.add_argument("--view", action="append", default=[],
+                        help="A further scene camera (a --camera name), repeatable: a multi-view run.")
     parser.add_argument("--demos", type=int, default=20)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--episodes", type=int, default=25)
@@ -190,18 +208,22 @@ def main() -> None:
     if args.camera not in CAMERAS[args.task]:
         parser.error(f"--camera: one of {sorted(CAMERAS[args.task])}")
     camera = CAMERAS[args.task][args.camera]
+    if any(v not in CAMERAS[args.task] for v in args.view):
+        parser.error(f"--view: one of {sorted(CAMERAS[args.task])}")
+    views = [CAMERAS[args.task][v] for v in args.view]
     pool = args.pool or args.demos
     if pool < args.demos:
         parser.error("--pool must hold --demos")
     name = (
         args.camera
+        + "".join(f"+{v}" for v in args.view)
         + (f"_{args.image_size}px" if args.image_size else "")
         + (f"_pool{pool}" if pool != args.demos else "")
         + (f"_{args.label}" if args.label else "")
     )
     root = Path("runs/stock_camera") / args.task / name
     root.mkdir(parents=True, exist_ok=True)
-    use_camera(args.task, camera, root)
+    use_camera(args.task, camera, root, views)
     if args.render:
         print(f"wrote {render_views(args.task, root, args.render)}")
         return
@@ -248,6 +270,7 @@ def main() -> None:
                 "task": args.task,
                 "camera_name": args.camera,
                 "camera": camera,
+                "views": views,
                 "image_size": args.image_size or None,
                 "demos": args.demos,
                 "pool": pool,

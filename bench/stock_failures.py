@@ -133,6 +133,7 @@ def measure(run, seeds: list[int]) -> list[dict]:
     from bench.heldout_search import mask_iou
     from langcompo.evaluate.policies import Observation
     from langcompo.pipeline import reset_episode, slot_prompts, torch_threads
+    from langcompo.pipeline.perception import ViewImage
     from langcompo.segment import build_segmenter
     from langcompo.segment.base import PromptNotFoundError
     from langcompo.sim.demos import observe
@@ -155,7 +156,8 @@ def measure(run, seeds: list[int]) -> list[dict]:
                     (a.pose.p[0].cpu().numpy().copy(), a.pose.q[0].cpu().numpy().copy()) for a in actors
                 ]  # world frame
                 target = start[place][0] + np.array([0.0, 0.0, PLACE_ABOVE[spec.name]])
-                image, seg, _, ids = observe(env, spec)
+                observed = observe(env, spec)
+                image, seg, _, ids = observed
                 prompts = slot_prompts(spec, [instances[p.instance].category for p in layout.slots])
                 lookup = dict(zip(prompts, ids.tolist()))
                 obs = Observation(
@@ -172,6 +174,9 @@ def measure(run, seeds: list[int]) -> list[dict]:
                         prompts,
                         build_segmenter("oracle", segmentation=seg, resolve=obs.resolve),
                         seed=seed,
+                        views=[ViewImage(v.image, build_segmenter("oracle", segmentation=v.segmentation,
+                                                                  resolve=obs.resolve))
+                               for v in observed.views],
                     )
                 except PromptNotFoundError as exc:
                     rows.append({**row, "success": False, "not_found": str(exc)})

@@ -182,6 +182,9 @@ def generate(
     scan: Path | None = typer.Option(
         None, "--scan", help="A fused point cloud (.ply, or .npz with points [P, 3]) in place of an image "
              "(3-D models)."),
+    view: list[Path] = typer.Option(
+        None, "--view", help="The image of a further scene camera of the task (its spec's views, in "
+             "order), repeatable: a model trained on several views needs every one."),
     prompt: list[str] = typer.Option(
         None, "--prompt", "-p", help="One prompt per object slot, in the task's slot order."),
     instruction: str | None = InstructionOpt,
@@ -194,6 +197,7 @@ def generate(
     """A prompt and an image in, a trajectory out (JSON + npz, colorized image, masks, panel); or a scan in
     (3-D models)."""
     from langcompo.pipeline import Run, load_image, write_generation
+    from langcompo.pipeline.perception import ViewImage
     from langcompo.segment import build_segmenter
 
     if (image is None) == (scan is None):
@@ -216,9 +220,16 @@ def generate(
             out.print(f"wrote {out_dir}/ (trajectory.json, trajectory.npz, scene.png); "
                       f"search {per_object:.2f} s per object")
         return
+    run.check_views(1 + len(view or []))
     rgb, warning = load_image(image, tuple(run.header["image_size"]))
     if warning:
         err.print(f"warning: {warning}", markup=False)
+    views = []
+    for path, camera in zip(view or [], run.spec.views):
+        extra, warning = load_image(path, (camera.height, camera.width))
+        if warning:
+            err.print(f"warning: {warning}", markup=False)
+        views.append(extra)
     if run.config.perception == "rgb":
         raise LangcompoError(f"{model} was trained on rgb images with dataset masks; generate from images "
                              "needs a segmenter-trained run")
@@ -229,7 +240,7 @@ def generate(
                              "use `langcompo execute --segmenter oracle`")
     seg = build_segmenter(name)
     prompts = prompts or run.spec.prompts
-    result = run.generate(rgb, prompts, seg)
+    result = run.generate(rgb, prompts, seg, views=[ViewImage(v) for v in views])
     paths = write_generation(out_dir, result, run.spec, rgb, prompts)
     if as_json:
         print(paths["trajectory.json"].read_text())

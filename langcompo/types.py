@@ -26,6 +26,19 @@ def gripper_edges(gripper: np.ndarray, threshold: float = 0.0) -> np.ndarray:
 
 
 @dataclass
+class View:
+    """One scene camera's picture of a scene: what view ``v`` of a multi-view task shows.
+
+    image: uint8 [H, W, 3] (robot hidden); segmentation: int32 [H, W], ManiSkill per-actor ids;
+    coarse_masks: bool [N, H, W], the slots' rectangles in this view.
+    """
+
+    image: np.ndarray
+    segmentation: np.ndarray
+    coarse_masks: np.ndarray
+
+
+@dataclass
 class Demo:
     """One time-aligned demonstration.
 
@@ -34,6 +47,9 @@ class Demo:
     coarse_masks: bool [N, H, W], one or two rectangles per object slot (as the paper annotates).
     tcp_pos: float [T, 3], world frame, metres. tcp_quat: float [T, 4] (w, x, y, z).
     gripper: float [T], +1 open, -1 closed. phases: int [P], the step where each phase starts.
+    views: the task's further scene cameras (``TaskSpec.views``), views 1 .. V-1, each a
+    :class:`View` of the same moment; image/segmentation/coarse_masks are view 0. Empty for a
+    single-view task.
     """
 
     image: np.ndarray
@@ -47,14 +63,26 @@ class Demo:
     instances: list[str]
     slot_ids: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int32))
     object_pos: np.ndarray = field(default_factory=lambda: np.zeros((0, 3), np.float32))
+    views: list[View] = field(default_factory=list)
 
     @property
     def T(self) -> int:
         return int(self.tcp_pos.shape[0])
 
-    def true_masks(self) -> np.ndarray:
-        """bool [N, H, W]: exact per-slot masks from the ground-truth segmentation."""
-        return self.segmentation[None] == self.slot_ids[:, None, None]
+    @property
+    def num_views(self) -> int:
+        """Scene cameras this demonstration was recorded with: 1 + len(views)."""
+        return 1 + len(self.views)
+
+    def view(self, v: int) -> View:
+        """View ``v`` (0: image, segmentation and coarse_masks; v >= 1: ``views[v - 1]``)."""
+        if not 0 <= v < self.num_views:
+            raise IndexError(f"view {v} of a demonstration with {self.num_views} view(s)")
+        return View(self.image, self.segmentation, self.coarse_masks) if v == 0 else self.views[v - 1]
+
+    def true_masks(self, view: int = 0) -> np.ndarray:
+        """bool [N, H, W]: exact per-slot masks of ``view`` from its ground-truth segmentation."""
+        return self.view(view).segmentation[None] == self.slot_ids[:, None, None]
 
 
 @dataclass
@@ -65,12 +93,14 @@ class SceneInputs:
     features: optional float32 [K, N, F], each object's mask features, numbers of its perceived
     (fine) mask (:func:`langcompo.scene.data.mask_features`: its extent, its shape moments); an
     anchored scene model whose anchors hold them needs them, as the masks given here are coarse
-    rectangles.
+    rectangles. views: the further scene cameras' inputs (views 1 .. V-1), each a SceneInputs of the
+    same K scenes and N objects without views of its own; these arrays are view 0.
     """
 
     images: np.ndarray
     masks: np.ndarray
     features: np.ndarray | None = None
+    views: tuple[SceneInputs, ...] = ()
 
     def __post_init__(self) -> None:
         if self.images.ndim != 4 or self.images.shape[-1] != 3:
@@ -83,10 +113,25 @@ class SceneInputs:
                                           or self.features.shape[:2] != self.masks.shape[:2]):
             raise ValueError(f"features must be [K, N, F] with [K, N] = {list(self.masks.shape[:2])}, got "
                              f"{list(self.features.shape)}")
+        for v, view in enumerate(self.views, start=1):
+            if view.views or view.masks.shape[:2] != self.masks.shape[:2]:
+                raise ValueError(f"view {v} must hold the same [K, N] = {list(self.masks.shape[:2])} scenes "
+                                 f"and objects and no views of its own, got {list(view.masks.shape[:2])}")
+            if (view.features is None) != (self.features is None):
+                raise ValueError(f"view {v} must have mask features where view 0 has them")
 
     @property
     def num_objects(self) -> int:
         return int(self.masks.shape[1])
+
+    @property
+    def num_views(self) -> int:
+        """Scene cameras: 1 + len(views)."""
+        return 1 + len(self.views)
+
+    def view(self, v: int) -> SceneInputs:
+        """View ``v``'s inputs alone (view 0: these arrays without the views)."""
+        return SceneInputs(self.images, self.masks, self.features) if v == 0 else self.views[v - 1]
 
 
 @dataclass

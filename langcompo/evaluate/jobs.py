@@ -23,6 +23,8 @@ import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 from langcompo.config import Config, check
 from langcompo.errors import LangcompoError
 from langcompo.evaluate import robustness
@@ -285,13 +287,16 @@ def _train_ours(job: Job, config: SweepConfig, data: Dataset, model_dir: Path, r
 
 def _train_baseline(job: Job, config: SweepConfig, data: Dataset, model_dir: Path) -> None:
     from langcompo.evaluate.baselines import train_baseline
+    from langcompo.evaluate.baselines.base import tiled_views
     from langcompo.pipeline import observable_demos
 
     if (model_dir / "config.json").is_file():
         return  # trained before (checkpoints are written atomically)
     data, _ = observable_demos(data)  # as ours: an image that misses a slot object teaches nothing
+    # every scene camera's image, as ours sees them (one view: the image itself)
+    images = np.stack([tiled_views([d.view(v).image for v in range(d.num_views)]) for d in data.demos])
     train_baseline(
-        job.method, data.stack("image"), data.stack("tcp_pos"), data.stack("tcp_quat"), data.stack("gripper"),
+        job.method, images, data.stack("tcp_pos"), data.stack("tcp_quat"), data.stack("gripper"),
         _method_config(job, config), out_dir=model_dir, seed=job.seed,
     )
 

@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Protocol
 
 from langcompo.evaluate.baselines import BaselinePolicy
+from langcompo.evaluate.baselines.base import tiled_views
 from langcompo.evaluate.methods import METHOD_LABELS, METHODS, OURS, method
 from langcompo.pipeline import Generation, Observation, Planned, Run, RunPlanner
 from langcompo.types import Trajectory
@@ -56,7 +57,8 @@ class BaselineAdapter:
         return Planned(self.predict(obs, seed))
 
     def predict(self, obs: Observation, seed: int = 0) -> Trajectory:
-        return self.policy.generate(obs.image, seed=seed)
+        """From every view of ``obs`` side by side (:func:`tiled_views`), as it was trained."""
+        return self.policy.generate(tiled_views(obs.images), seed=seed)
 
 
 def load_policies(name: str, folder: Path, segmenters: tuple[str, ...]) -> dict[str, Policy]:

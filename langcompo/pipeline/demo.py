@@ -40,8 +40,10 @@ def run_demo(out_dir: Path, model: Path = SHIPPED, example: Path = EXAMPLE,
     try:
         env.reset(seed=meta["seed"],
                   options={"layout": Layout.from_json(meta["layout"]), "reconfigure": True})
-        _, seg, coarse, _ = observe(env, run.spec)
-        obs = Observation(image, seg, list(meta["prompts"]), oracle_resolver(env), coarse)
+        observed = observe(env, run.spec)
+        _, seg, coarse, _ = observed
+        obs = Observation(image, seg, list(meta["prompts"]), oracle_resolver(env), coarse,
+                          views=observed.views)
         planner = RunPlanner(run, "embedded" if embedded else "oracle")
         episode = run_episode(env, run.spec, planner, obs, seed=meta["seed"], record_video=video)
     finally:

@@ -4,12 +4,14 @@
 masks -> colorized image, which makes unseen instances of a category look like the demonstrated
 ones. ``rgb``: raw images with the dataset's coarse rectangle masks (the paper's simulation
 setting). The 3-D path's inputs are occupancy grids and slot boxes of the demonstrations' scans.
+A task with several scene cameras is perceived view by view, with the same prompts: each view's
+image gets its own masks (:attr:`SceneInputs.views`, :attr:`Observation.views`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -25,7 +27,7 @@ from langcompo.sim.dataset import Dataset, dataset_instances
 from langcompo.sim.masks import coarse_mask
 from langcompo.sim.objects import load_instances
 from langcompo.sim.spec import TaskSpec
-from langcompo.types import Demo, SceneInputs
+from langcompo.types import Demo, SceneInputs, View
 
 if TYPE_CHECKING:
     from langcompo.scene.volume import VolumeInputs
@@ -41,6 +43,16 @@ class Perceived:
     image: np.ndarray  # float32 [H, W, 3] in [0, 1]
     masks: np.ndarray  # bool [N, H, W], the masks the segmenter found (or coarse ones)
     colorized: np.ndarray  # uint8 [H, W, 3]
+
+
+@dataclass
+class ViewImage:
+    """A further view of a scene to generate from: image uint8 [H, W, 3]; its segmenter (None: view
+    0's, e.g. the embedded one; the oracle's is per view); coarse bool [N, H, W] (rgb perception)."""
+
+    image: np.ndarray
+    segmenter: Segmenter | None = None
+    coarse: np.ndarray | None = None
 
 
 def perceive(
@@ -90,12 +102,13 @@ def slot_resolver(prompts: list[str], ids: np.ndarray) -> Resolver:
     return lambda p: [lookup[p]] if p in lookup else []
 
 
-def demo_oracle(demo: Demo, prompts: list[str]) -> Segmenter:
-    """An oracle segmenter over a demonstration's ground truth: prompt i names slot i's actor."""
+def demo_oracle(demo: Demo, prompts: list[str], view: int = 0) -> Segmenter:
+    """An oracle segmenter over a demonstration's ground truth in ``view``: prompt i names slot i's
+    actor."""
     from langcompo.segment import build_segmenter
 
     ids = dict(zip(prompts, demo.slot_ids.tolist()))
-    return build_segmenter("oracle", segmentation=demo.segmentation, resolve=lambda p: [ids[p]])
+    return build_segmenter("oracle", segmentation=demo.view(view).segmentation, resolve=lambda p: [ids[p]])
 
 
 def oracle_resolver(env: Any) -> Resolver:
@@ -129,12 +142,14 @@ def oracle_resolver(env: Any) -> Resolver:
 
 
 def observable_demos(dataset: Dataset) -> tuple[Dataset, list[int]]:
-    """The demonstrations whose image shows every slot object, and the seeds of those that do not.
+    """The demonstrations whose images (every view) show every slot object, and the seeds of those
+    that do not.
 
     An object outside the camera's view (PickCube's goal drawn high and far) leaves nothing for any
     perception to find: such a demonstration cannot teach the image-to-motion mapping.
     """
-    keep = [k for k, d in enumerate(dataset.demos) if d.true_masks().any(axis=(1, 2)).all()]
+    keep = [k for k, d in enumerate(dataset.demos)
+            if all(d.true_masks(v).any(axis=(1, 2)).all() for v in range(d.num_views))]
     if len(keep) < 2:
         raise LangcompoError(
             f"only {len(keep)} of {len(dataset)} demonstrations show every slot object; at least 2 are needed"
@@ -149,21 +164,27 @@ def observable_demos(dataset: Dataset) -> tuple[Dataset, list[int]]:
 def scene_inputs(
     dataset: Dataset, spec: TaskSpec, config: PipelineConfig, prompts: list[list[str]] | None = None
 ) -> tuple[SceneInputs, list[Perceived]]:
-    """The scene model's training inputs from a dataset's demonstration images."""
+    """The scene model's training inputs from a dataset's demonstration images (every view), and what
+    was perceived of view 0 (the scene figure shows it)."""
     from langcompo.segment import build_segmenter
 
     per_demo = prompts or demo_prompts(spec, dataset)
     segmenting = config.perception == "segmenter"
     seg = build_segmenter(config.segmenter) if segmenting and config.segmenter != "oracle" else None
-    perceived = []
-    for demo, ps in zip(dataset.demos, per_demo):
-        s = demo_oracle(demo, ps) if config.segmenter == "oracle" and segmenting else seg
-        perceived.append(perceive(demo.image, ps, config.perception, s, demo.coarse_masks))
-    masks = np.stack([training_masks(p.masks) for p in perceived])
-    features = None  # [K, N, F] of the perceived masks, not the coarse ones
-    if config.scene_model.feature_dim:
-        features = np.stack([mask_features(p.masks, config.scene_model) for p in perceived])
-    return SceneInputs(np.stack([p.image for p in perceived]), masks, features), perceived
+    views, shown = [], []
+    for v in range(dataset.num_views):
+        perceived = []
+        for demo, ps in zip(dataset.demos, per_demo):
+            s = demo_oracle(demo, ps, v) if config.segmenter == "oracle" and segmenting else seg
+            view = demo.view(v)
+            perceived.append(perceive(view.image, ps, config.perception, s, view.coarse_masks))
+        masks = np.stack([training_masks(p.masks) for p in perceived])
+        features = None  # [K, N, F] of the perceived masks, not the coarse ones
+        if config.scene_model.feature_dim:
+            features = np.stack([mask_features(p.masks, config.scene_model) for p in perceived])
+        views.append(SceneInputs(np.stack([p.image for p in perceived]), masks, features))
+        shown = shown or perceived
+    return replace(views[0], views=tuple(views[1:])), shown
 
 
 def training_masks(masks: np.ndarray) -> np.ndarray:
@@ -192,7 +213,8 @@ class Observation:
     image uint8 [H, W, 3]; segmentation int32 [H, W] (ground truth, for the oracle); prompts, one
     per slot; resolve: prompt -> actor ids in ``segmentation``; coarse: bool [N, H, W] rectangle
     masks of the slots (the rgb perception's); capture_scan: takes the 3-D scan of the scene (a
-    :class:`~langcompo.sim.scan.Scan`) when a 3-D method asks for it.
+    :class:`~langcompo.sim.scan.Scan`) when a 3-D method asks for it; views: the task's further
+    scene cameras (views 1 .. V-1; actor ids are the scene's, so ``resolve`` serves them too).
     """
 
     image: np.ndarray
@@ -201,11 +223,31 @@ class Observation:
     resolve: Resolver
     coarse: np.ndarray | None = None
     capture_scan: Callable[[], Any] | None = None
+    views: list[View] = field(default_factory=list)
 
     @classmethod
     def of_demo(cls, demo: Demo, prompts: list[str]) -> Observation:
-        """A demonstration's first frame, its prompts resolved to the demonstrated slot actors."""
-        return cls(demo.image, demo.segmentation, prompts, slot_resolver(prompts, demo.slot_ids))
+        """A demonstration's first frame (every view), its prompts resolved to the demonstrated slot
+        actors."""
+        return cls(demo.image, demo.segmentation, prompts, slot_resolver(prompts, demo.slot_ids),
+                   views=list(demo.views))
+
+    @property
+    def num_views(self) -> int:
+        return 1 + len(self.views)
+
+    @property
+    def images(self) -> list[np.ndarray]:
+        """Every view's image, view 0 first."""
+        return [self.image, *(v.image for v in self.views)]
+
+    def view(self, v: int) -> Observation:
+        """The observation of view ``v`` alone (view 0: this one without its views)."""
+        if v == 0:
+            return replace(self, views=[])
+        view = self.views[v - 1]
+        return replace(self, image=view.image, segmentation=view.segmentation, coarse=view.coarse_masks,
+                       views=[])
 
     def scan(self) -> Any:
         """The scene's 3-D scan; a one-line error where the observation has none (an image)."""

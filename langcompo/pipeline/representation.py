@@ -28,7 +28,13 @@ from langcompo.pipeline.config import (
     torch_threads,
     volume_config,
 )
-from langcompo.pipeline.perception import Observation, observable_demos, scene_inputs, volume_inputs
+from langcompo.pipeline.perception import (
+    Observation,
+    ViewImage,
+    observable_demos,
+    scene_inputs,
+    volume_inputs,
+)
 from langcompo.pipeline.results import Generation, VolumeResult
 from langcompo.scene import SceneModel
 from langcompo.segment.base import Segmenter
@@ -72,7 +78,8 @@ class Representation(Protocol):
         self, path: Path, scene: SceneModel, latents: Latents, prepared: TrainingInputs, spec: TaskSpec
     ) -> None: ...
 
-    def generate(self, run: Run, obs: Observation, segmenter: Segmenter | None, seed: int) -> Generation: ...
+    def generate(self, run: Run, obs: Observation, segmenter: Segmenter | None, seed: int,
+                 view_segmenters: list[Segmenter | None] | None = None) -> Generation: ...
 
     def write_generation(
         self, out_dir: Path, generation: Any, spec: TaskSpec, image: np.ndarray, prompts: list[str]
@@ -115,8 +122,12 @@ class ImageRepresentation:
         recon, masks = render(scene, latents.z[0, 0], demo0.image.shape[:2])
         write_scene_figure(path, prepared.shown[0].image, recon, masks)
 
-    def generate(self, run: Run, obs: Observation, segmenter: Segmenter | None, seed: int) -> Generation:
-        return run.generate(obs.image, obs.prompts, segmenter, coarse=obs.coarse, seed=seed)
+    def generate(self, run: Run, obs: Observation, segmenter: Segmenter | None, seed: int,
+                 view_segmenters: list[Segmenter | None] | None = None) -> Generation:
+        """From every view of ``obs``, each further one with its segmenter from ``view_segmenters``."""
+        segs = list(view_segmenters or [None] * len(obs.views))
+        views = [ViewImage(v.image, s, v.coarse_masks) for v, s in zip(obs.views, segs, strict=True)]
+        return run.generate(obs.image, obs.prompts, segmenter, coarse=obs.coarse, seed=seed, views=views)
 
     def write_generation(
         self, out_dir: Path, generation: Any, spec: TaskSpec, image: np.ndarray, prompts: list[str]
@@ -179,7 +190,8 @@ class VolumeRepresentation:
             rows.append((f"demo {k}", prepared.shown[k], recon))
         write_scan_figure(path, rows, spec)
 
-    def generate(self, run: Run, obs: Observation, segmenter: Segmenter | None, seed: int) -> Generation:
+    def generate(self, run: Run, obs: Observation, segmenter: Segmenter | None, seed: int,
+                 view_segmenters: list[Segmenter | None] | None = None) -> Generation:
         return generate_from_scan(run, obs.scan(), seed)
 
     def write_generation(

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
@@ -36,6 +36,8 @@ class Result:
     latents: np.ndarray
     search_errors: np.ndarray  # [L]
     timings: dict[str, float]
+    # per further view (views 1 .. V-1): what was perceived, the reconstruction [H, W, 3], the masks [N, H, W]
+    views: list[tuple[Perceived, np.ndarray, np.ndarray]] = field(default_factory=list)
 
     def poses(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         return trajectory_poses(self.trajectory)

@@ -56,13 +56,16 @@ class RunPlanner:
     """A trained :class:`Run` whose test images are segmented by ``segmenter`` (a backend name).
 
     ``oracle`` is built per observation from its ground truth and resolver; any other backend once
-    (or passed in as ``shared``). Runs of the rgb perception use no segmenter.
+    (or passed in as ``shared``). Runs of the rgb perception use no segmenter. ``shared_views``: the
+    further views' segmenters where ``shared`` answers for view 0 alone (a result already computed
+    for its image); otherwise every view is segmented as view 0 is.
     """
 
-    def __init__(self, run: Run, segmenter: str | None = None, shared: Segmenter | None = None) -> None:
+    def __init__(self, run: Run, segmenter: str | None = None, shared: Segmenter | None = None,
+                 shared_views: list[Segmenter] | None = None) -> None:
         from langcompo.segment import build_segmenter
 
-        self.run = run
+        self.run, self._shared_views = run, shared_views
         self.segmenter = segmenter or run.config.segmenter
         if shared is None and run.config.perception == "segmenter" and self.segmenter != "oracle":
             shared = build_segmenter(self.segmenter)
@@ -77,7 +80,8 @@ class RunPlanner:
         return self._shared
 
     def plan(self, obs: Observation, seed: int = 0) -> Generation:
-        return self.run.plan(obs, self.segmenter_for(obs), seed)
+        views = self._shared_views or [self.segmenter_for(obs.view(v)) for v in range(1, obs.num_views)]
+        return self.run.plan(obs, self.segmenter_for(obs), seed, views)
 
 
 class ExecutionInterrupted(KeyboardInterrupt):
@@ -140,7 +144,8 @@ def observe_scene(
     from langcompo.sim.demos import observe
 
     instances = instances or load_instances(spec.instances_path())
-    image, seg, coarse, ids = observe(env, spec)
+    observed = observe(env, spec)
+    image, seg, coarse, ids = observed
     prompts = list(prompts or slot_prompts(spec, [instances[p.instance].category for p in layout.slots]))
     capture = None
     if spec.scan is not None:
@@ -148,7 +153,8 @@ def observe_scene(
 
         def capture() -> Any:
             return capture_scan(env, spec.scan, ids)
-    return Observation(image, seg, prompts, scene_resolver(env, prompts, ids, resolve), coarse, capture)
+    return Observation(image, seg, prompts, scene_resolver(env, prompts, ids, resolve), coarse, capture,
+                       observed.views)
 
 
 def run_episode(

@@ -30,11 +30,12 @@ from langcompo.errors import CheckpointError, LangcompoError
 from langcompo.io import atomic_path, read_json
 from langcompo.motion import MotionModel
 from langcompo.pipeline.config import AnyPipelineConfig, torch_threads
-from langcompo.pipeline.perception import Observation, perceive, training_masks
+from langcompo.pipeline.perception import Observation, ViewImage, perceive, training_masks
 from langcompo.pipeline.representation import Representation, generate_from_scan, representation_of
 from langcompo.pipeline.results import Generation, Result, VolumeResult
 from langcompo.scene import SceneModel, search
 from langcompo.scene.data import mask_features
+from langcompo.scene.search import SceneView
 from langcompo.segment.base import Segmenter
 from langcompo.sim.spec import TASKS_DIR, TaskSpec, load_task, spec_file
 from langcompo.types import Latents
@@ -113,13 +114,23 @@ class Run:
         scene, motion = SceneModel.load(folder / "scene"), MotionModel.load(folder / "motion")
         return cls(folder, header, scene, corners, latents, motion)
 
-    def plan(self, obs: Observation, segmenter: Segmenter | None, seed: int = 0) -> Generation:
-        """Trajectory for an observed scene: from its image (2-D runs) or its scan (3-D runs)."""
-        return self.representation.generate(self, obs, segmenter, seed)
+    def plan(self, obs: Observation, segmenter: Segmenter | None, seed: int = 0,
+             view_segmenters: list[Segmenter | None] | None = None) -> Generation:
+        """Trajectory for an observed scene: from its images (2-D runs) or its scan (3-D runs).
+
+        ``view_segmenters``: the segmenter of each further view of ``obs`` (None: ``segmenter``)."""
+        return self.representation.generate(self, obs, segmenter, seed, view_segmenters)
 
     def generate_scan(self, scan: Scan, seed: int = 0) -> VolumeResult:
         """Trajectory for a scanned scene (3-D runs); see :func:`generate_from_scan`."""
         return generate_from_scan(self, scan, seed)
+
+    def check_views(self, count: int) -> None:
+        """A one-line error unless ``count`` images are what the model sees of a scene: one per scene
+        camera of its task (``camera``, then ``views``)."""
+        if count != self.scene.num_views:
+            raise LangcompoError(f"{self.folder} was trained on {self.scene.num_views} view(s) of each scene "
+                                 f"(task {self.task}'s scene cameras); got {count} image(s)")
 
     def generate(
         self,
@@ -128,8 +139,13 @@ class Run:
         segmenter: Segmenter | None = None,
         coarse: np.ndarray | None = None,
         seed: int = 0,
+        views: list[ViewImage] | None = None,
     ) -> Result:
-        """Trajectory for a new image (uint8 [H, W, 3] at the task camera's size) and prompts."""
+        """Trajectory for a new image (uint8 [H, W, 3] at the task camera's size) and prompts.
+
+        A model of a task with several scene cameras takes the further views' images in ``views``
+        (views 1 .. V-1, the task's ``views`` order); a wrong number of images is a one-line error.
+        """
         if self.volume:
             raise LangcompoError(
                 f"{self.folder} is a 3-D model of {self.task}: generate from a scan (generate_from_scan, "
@@ -141,26 +157,35 @@ class Run:
                 f"task {self.task} has {len(self.spec.slots)} slots ({', '.join(self.spec.slot_names)}); "
                 f"got {len(prompts)} prompts"
             )
+        views = list(views or [])
+        self.check_views(1 + len(views))
         if self.config.perception == "segmenter" and segmenter is None:
             from langcompo.segment import build_segmenter
 
             segmenter = build_segmenter(self.config.segmenter)
+        every = [ViewImage(image, segmenter, coarse), *views]
         with torch_threads():
             t0 = time.perf_counter()
-            perceived = perceive(image, prompts, self.config.perception, segmenter, coarse)
+            perceived = [perceive(v.image, prompts, self.config.perception, v.segmenter or segmenter,
+                                  v.coarse) for v in every]
             t1 = time.perf_counter()
             # an anchored model's anchors are box centres of coarse masks (and the perceived masks'
             # features), as in training
-            hint = training_masks(perceived.masks) if self.scene.config.anchored else perceived.masks
-            found = search(self.scene, perceived.image, self.corners, self.config.search, masks_hint=hint,
-                           seed=seed, features=mask_features(perceived.masks, self.scene.config))
+            anchored = self.scene.config.anchored
+            scene_views = [SceneView(p.image, training_masks(p.masks) if anchored else p.masks,
+                                     mask_features(p.masks, self.scene.config)) for p in perceived]
+            first = scene_views[0]
+            found = search(self.scene, first.image, self.corners, self.config.search,
+                           masks_hint=first.masks_hint, seed=seed, features=first.features,
+                           views=scene_views[1:])
             t2 = time.perf_counter()
             trajectory = self.motion.generate(found.latents[0])
             t3 = time.perf_counter()
         timings = {"segment_s": t1 - t0, "search_s": t2 - t1, "generate_s": t3 - t2,
                    "per_object_s": (t2 - t1) / len(prompts)}
-        return Result(trajectory, perceived, found.reconstruction, found.masks, found.latents,
-                      found.errors, timings)
+        return Result(trajectory, perceived[0], found.reconstruction, found.masks, found.latents,
+                      found.errors, timings,
+                      [(p, recon, masks) for p, (recon, masks) in zip(perceived[1:], found.views)])
 
 
 def save_relabel(path: Path, corners: list[np.ndarray], latents: Latents) -> None:

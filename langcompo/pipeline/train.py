@@ -10,6 +10,7 @@ inputs (images or scans), the motion model's start and the scene figure.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import time
 from pathlib import Path
@@ -63,6 +64,7 @@ def _train(spec: TaskSpec, dataset: str | Path | Dataset, out: Path, config: Any
         except ValueError as exc:
             raise LangcompoError(f"{exc} ({spec.name} has {len(spec.slots)} slots)") from None
     dataset, source = _resolve_dataset(dataset, spec)
+    config = _with_views(config, dataset)
     header = _run_header(spec, config, dataset, source, **representation.header(spec))
     finished = _open_run(out, header, resume)
     if finished is not None:
@@ -143,6 +145,18 @@ def reads_latents(config: AnyPipelineConfig, slots: int) -> bool:
     below the scene model's d_z; the empty default reads whole states)."""
     d_z = config.scene_model.latent_dim
     return any(r < d_z for r in read_starts(config.motion.model.read_from, slots))
+
+
+def _with_views(config: AnyPipelineConfig, dataset: Dataset) -> AnyPipelineConfig:
+    """The config with the scene model seeing the dataset's scene cameras (``num_views``): a task's
+    views come with its data, not with a training config."""
+    if dataset.num_views == config.scene_model.num_views:
+        return config
+    if config.scene_model.coord_dim != 2:
+        raise LangcompoError(f"a 3-D run learns from scans: its dataset must hold one view, not "
+                             f"{dataset.num_views}")
+    return dataclasses.replace(config, scene_model=dataclasses.replace(config.scene_model,
+                                                                       num_views=dataset.num_views))
 
 
 def _resolve_dataset(dataset: str | Path | Dataset, spec: TaskSpec) -> tuple[Dataset, str]:

@@ -37,10 +37,16 @@ class SceneModelConfig(Config):
     says how far along the camera ray the object is (PickCube's goal in the air). ``anchor_shape``:
     the mask's second- and fourth-order angular moments (:func:`langcompo.scene.data.mask_shapes`),
     which turn with the object in the image (a cube's yaw).
+
+    ``num_views``: the scene cameras the model reconstructs (a task's ``camera`` and its ``views``).
+    Each view has its own object experts and background, and every view's experts read the same
+    object latent z_i: one latent per object per scene, which the search scores against every view
+    (:mod:`langcompo.scene.model`). An anchored multi-view model anchors each view's expert at the
+    object's box centre in that view.
     """
 
     ADDED: ClassVar[dict[str, Any]] = {"output": "rgb", "anchored": False, "anchor_extent": False,
-                                       "anchor_shape": False}
+                                       "anchor_shape": False, "num_views": 1}
 
     coord_dim: int = 2
     out_channels: int = 3
@@ -61,16 +67,18 @@ class SceneModelConfig(Config):
     anchored: bool = False
     anchor_extent: bool = False
     anchor_shape: bool = False
+    num_views: int = 1
 
     @property
     def feature_dim(self) -> int:
-        """Numbers of an object's mask features: the extent (1) and the shape moments (4)."""
+        """Numbers of an object's mask features in one view: the extent (1) and the shape moments (4)."""
         return int(self.anchor_extent) + SHAPE_DIM * int(self.anchor_shape)
 
     @property
     def anchor_dim(self) -> int:
-        """Numbers of an object's anchor: the box centre's D and the mask features; 0 unanchored."""
-        return (self.coord_dim + self.feature_dim) if self.anchored else 0
+        """Numbers of an object's anchor: per view the box centre's D, then per view the mask features
+        (:func:`langcompo.scene.data.compose_anchors`); 0 unanchored."""
+        return self.num_views * (self.coord_dim + self.feature_dim) if self.anchored else 0
 
     @property
     def state_dim(self) -> int:
@@ -79,6 +87,9 @@ class SceneModelConfig(Config):
 
     def validate(self) -> None:
         check(self.coord_dim >= 1, "coord_dim must be >= 1")
+        check(self.num_views >= 1, "num_views must be >= 1")
+        check(self.num_views == 1 or (self.coord_dim == 2 and self.output == "rgb"),
+              "num_views > 1 needs an image model (coord_dim 2, output rgb): views are camera images")
         check(not self.anchored or (self.coord_dim == 2 and self.output == "rgb"),
               "anchored needs an image model (coord_dim 2, output rgb): volumes have no mask box anchors")
         check(self.anchored or not self.anchor_extent,

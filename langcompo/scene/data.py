@@ -7,7 +7,7 @@ a mask if any input pixel under it is), so a coarse mask never loses a thin obje
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
@@ -133,22 +133,31 @@ def mask_features(masks: np.ndarray, config: SceneModelConfig) -> np.ndarray | N
     return np.concatenate(parts, axis=-1).astype(np.float32)
 
 
-def compose_anchors(centres: torch.Tensor, features: torch.Tensor | np.ndarray | None,
+def compose_anchors(centres: list[torch.Tensor], features: list[torch.Tensor | np.ndarray | None],
                     config: SceneModelConfig) -> torch.Tensor:
-    """Box centres [..., D] and mask features [..., F] -> an anchored model's anchors [..., D + F].
+    """Per view box centres [..., D] and mask features [..., F] -> an anchored model's anchors
+    [..., V (D + F)]: [a_0 .. a_(V-1), f_0 .. f_(V-1)], the centres first, so the mask features of
+    every view follow them.
 
-    ``features`` must have the model's ``feature_dim`` numbers per object (None when it has none);
-    otherwise a one-line :class:`LangcompoError` naming what the model's anchors hold."""
+    One entry per view of the model (``config.num_views``); each ``features`` entry must have the
+    model's ``feature_dim`` numbers per object (None when it has none); otherwise a one-line
+    :class:`LangcompoError` naming what the model's anchors hold."""
+    if len(centres) != config.num_views or len(features) != config.num_views:
+        raise LangcompoError(f"this scene model sees {config.num_views} view(s): it needs the objects' masks "
+                             f"in each, got {len(centres)}")
     if config.feature_dim == 0:
-        return centres
-    want = (*centres.shape[:-1], config.feature_dim)
-    given = None if features is None else tuple(np.shape(features))
-    if given != want:
-        held = " and ".join(n for n, on in (("extent", config.anchor_extent),
-                                             ("shape moments", config.anchor_shape)) if on)
-        raise LangcompoError(f"this scene model's anchors hold each object's {held}: it needs mask features "
-                             f"{list(want)}, got {None if given is None else list(given)}")
-    return torch.cat([centres, torch.as_tensor(features, dtype=torch.float32)], dim=-1)
+        return torch.cat(centres, dim=-1)
+    parts = []
+    for centre, feature in zip(centres, features):
+        want = (*centre.shape[:-1], config.feature_dim)
+        given = None if feature is None else tuple(np.shape(feature))
+        if given != want:
+            held = " and ".join(n for n, on in (("extent", config.anchor_extent),
+                                                 ("shape moments", config.anchor_shape)) if on)
+            raise LangcompoError(f"this scene model's anchors hold each object's {held}: it needs mask "
+                                 f"features {list(want)}, got {None if given is None else list(given)}")
+        parts.append(torch.as_tensor(feature, dtype=torch.float32))
+    return torch.cat([*centres, *parts], dim=-1)
 
 
 @dataclass
@@ -160,7 +169,8 @@ class PreparedScenes:
     (:func:`mask_features` of the perceived masks; None where the inputs give none). Volumes
     (:func:`langcompo.scene.volume.prepare_volume`) are stored [K, C, Z, Y, X] / [K, N, Z, Y, X]
     with (x, y, z) boxes, and ``surface`` holds the flat (k, voxel) indices of the voxels near
-    occupied surfaces.
+    occupied surfaces. views: the further views' PreparedScenes (views 1 .. V-1) of a multi-view
+    input; these tensors are view 0.
     """
 
     images: torch.Tensor
@@ -169,10 +179,17 @@ class PreparedScenes:
     half: torch.Tensor
     surface: torch.Tensor | None = None
     features: torch.Tensor | None = None
+    views: list[PreparedScenes] = field(default_factory=list)
+
+    def view(self, v: int) -> PreparedScenes:
+        """View ``v``'s tensors (view 0: these)."""
+        return self if v == 0 else self.views[v - 1]
 
     def anchors(self, config: SceneModelConfig) -> torch.Tensor:
-        """The anchors [K, N, 2 + F] of an anchored model's states: box centres and mask features."""
-        return compose_anchors(self.centres, self.features, config)
+        """The anchors [K, N, V (2 + F)] of an anchored model's states: every view's box centres, then
+        every view's mask features."""
+        every = [self, *self.views]
+        return compose_anchors([d.centres for d in every], [d.features for d in every], config)
 
     @property
     def num_demos(self) -> int:
@@ -184,7 +201,13 @@ class PreparedScenes:
 
 
 def prepare(inputs: SceneInputs, size: tuple[int, int]) -> PreparedScenes:
-    """Resize ``inputs`` to ``size`` (H, W) and derive the coarse boxes."""
+    """Resize ``inputs`` (every view) to ``size`` (H, W) and derive the coarse boxes."""
+    prepared = _prepare_view(inputs, size)
+    prepared.views = [_prepare_view(view, size) for view in inputs.views]
+    return prepared
+
+
+def _prepare_view(inputs: SceneInputs, size: tuple[int, int]) -> PreparedScenes:
     images = np.stack([resize_image(im, size) for im in inputs.images])  # [K, H, W, C]
     masks = np.stack([resize_masks(m, size) for m in inputs.masks])  # [K, N, H, W]
     boxes = torch.from_numpy(mask_boxes(masks))  # [K, N, 4]

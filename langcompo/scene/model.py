@@ -18,6 +18,16 @@ them, so the object's position reaches it through a_i. With mask features the an
 (:func:`langcompo.scene.data.mask_features`): its extent (``anchor_extent``, log sqrt of its area
 share), which carries the object's depth to the motion model, and its shape moments
 (``anchor_shape``), which carry its turn. Without anchoring the state is z_i.
+
+More than one view (``SceneModelConfig.num_views`` V, a task's scene cameras): each view v has its
+own experts and background, Eq. (1) per view,
+
+    I^_v(x | {z_i}) = sum_i M_iv(x_iv) F_iv(x_iv) + M_bg,v F_bg,v(x),
+
+and every view's expert i reads the same z_i: an object keeps one latent per scene. An anchored
+multi-view model's anchor is [a_i0 .. a_i(V-1), f_i0 .. f_i(V-1)] (the box centres per view, then
+the mask features per view), and expert (i, v) evaluates at x - a_iv + abar_iv. View 0's experts
+and background keep a single-view model's parameter names.
 """
 
 from __future__ import annotations
@@ -76,8 +86,24 @@ class ObjectExpert(nn.Module):
         return torch.sigmoid(out[..., :-1]), out[..., -1], offset
 
 
+class ViewFields(nn.Module):
+    """The experts and background field of one further view (views 1 .. V-1) of a multi-view model."""
+
+    def __init__(self, config: SceneModelConfig, num_objects: int, generator: torch.Generator | None) -> None:
+        super().__init__()
+        self.experts = nn.ModuleList(ObjectExpert(config, generator) for _ in range(num_objects))
+        self.background = background_field(config, generator)
+
+
+def background_field(config: SceneModelConfig, generator: torch.Generator | None) -> CoordinateMLP:
+    """F_bg: the background colour field of one view."""
+    return CoordinateMLP(config.coord_dim, config.out_channels, config.background_width,
+                         config.background_depth, config.background_frequencies, generator)
+
+
 class SceneModel(nn.Module):
-    """N object experts, a background field and a [K, N, d_z] latent table (auto-decoder)."""
+    """N object experts and a background field per view, and a [K, N, d_z] latent table (auto-decoder)
+    shared by the views."""
 
     def __init__(
         self,
@@ -89,14 +115,10 @@ class SceneModel(nn.Module):
         super().__init__()
         self.config, self.num_objects, self.num_demos = config, num_objects, num_demos
         self.experts = nn.ModuleList(ObjectExpert(config, generator) for _ in range(num_objects))
-        self.background = CoordinateMLP(
-            config.coord_dim,
-            config.out_channels,
-            config.background_width,
-            config.background_depth,
-            config.background_frequencies,
-            generator,
-        )
+        self.background = background_field(config, generator)
+        # views 1 .. V-1; registered only for a multi-view model, so single-view checkpoints keep their names
+        self.views = (nn.ModuleList(ViewFields(config, num_objects, generator)
+                                    for _ in range(config.num_views - 1)) if config.num_views > 1 else None)
         z0 = (
             torch.randn(num_demos, num_objects, config.latent_dim, generator=generator)
             * config.latent_init_std
@@ -106,10 +128,24 @@ class SceneModel(nn.Module):
         # Mean coarse-mask area per slot in the training images: the search handles larger first.
         self.register_buffer("object_area", torch.zeros(num_objects))
         if config.anchored:  # registered only then, so unanchored checkpoints keep their tensors
-            # [K, N, D + F] box centres (and mask features) of the training masks: the anchors of the latent
-            # table; and the box centres' mean [N, D]
+            # [K, N, anchor_dim] box centres (and mask features) of the training masks, every view: the
+            # anchors of the latent table; and the box centres' mean [N, V D]
             self.register_buffer("train_anchors", torch.zeros(num_demos, num_objects, config.anchor_dim))
-            self.register_buffer("anchor_mean", torch.zeros(num_objects, config.coord_dim))
+            self.register_buffer("anchor_mean", torch.zeros(num_objects, config.num_views * config.coord_dim))
+
+    @property
+    def num_views(self) -> int:
+        """The scene cameras this model reconstructs."""
+        return self.config.num_views
+
+    def view_experts(self, view: int) -> nn.ModuleList:
+        """The N object experts of ``view``."""
+        return self.experts if view == 0 else self.views[view - 1].experts
+
+    def view_parameters(self, part: str) -> list[nn.Parameter]:
+        """Every view's parameters of ``part``: "experts" or "background"."""
+        fields = [self, *(self.views or [])]
+        return [p for f in fields for p in getattr(f, part).parameters()]
 
     @property
     def state_dim(self) -> int:
@@ -133,30 +169,34 @@ class SceneModel(nn.Module):
         return self.state(self.latents, self.train_anchors if self.config.anchored else None)
 
     def expert(
-        self, i: int, x: torch.Tensor, state: torch.Tensor
+        self, i: int, x: torch.Tensor, state: torch.Tensor, view: int = 0
     ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-        """Expert i at x [..., P, D] for states [..., state_dim]: colour, logit, offset as ObjectExpert.
+        """Expert i of ``view`` at x [..., P, D] for states [..., state_dim]: colour, logit, offset as
+        ObjectExpert.
 
-        An anchored expert works in its object's frame: it evaluates at x - a_i + abar_i.
+        An anchored expert works in its object's frame: it evaluates at x - a_iv + abar_iv.
         """
-        d_z = self.config.latent_dim
+        d_z, d = self.config.latent_dim, self.config.coord_dim
+        expert = self.view_experts(view)[i]
         if not self.config.anchored:
-            return self.experts[i](x, state)
+            return expert(x, state)
         if state.shape[-1] != self.state_dim:
             raise ValueError(f"an anchored model's states are [..., {self.state_dim}], got "
                              f"{tuple(state.shape)}")
-        shift = state[..., d_z : d_z + self.config.coord_dim] - self.anchor_mean[i]  # [..., D]
-        return self.experts[i](x - shift[..., None, :], state[..., :d_z])
+        at = d_z + view * d
+        shift = state[..., at : at + d] - self.anchor_mean[i, view * d : (view + 1) * d]  # [..., D]
+        return expert(x - shift[..., None, :], state[..., :d_z])
 
-    def background_colour(self, x: torch.Tensor) -> torch.Tensor:
-        """F_bg(x): [..., P, D] -> [..., P, C]."""
-        return torch.sigmoid(self.background(x))
+    def background_colour(self, x: torch.Tensor, view: int = 0) -> torch.Tensor:
+        """F_bg(x) of ``view``: [..., P, D] -> [..., P, C]."""
+        field = self.background if view == 0 else self.views[view - 1].background
+        return torch.sigmoid(field(x))
 
     def compose(
-        self, x: torch.Tensor, z: torch.Tensor, objects: list[int] | None = None
+        self, x: torch.Tensor, z: torch.Tensor, objects: list[int] | None = None, view: int = 0
     ) -> tuple[torch.Tensor, torch.Tensor]:
-        """Eq. (1): x [B, P, D], states z [B, N, state_dim] -> image [B, P, C], masks [B, P, n] of
-        ``objects``.
+        """Eq. (1) in ``view``: x [B, P, D], states z [B, N, state_dim] -> image [B, P, C], masks [B, P, n]
+        of ``objects``.
 
         ``objects`` (default all) selects which experts take part; the others are left out of the
         softmax, as in the sequential search where later objects are not yet placed.
@@ -164,27 +204,30 @@ class SceneModel(nn.Module):
         objects = list(range(self.num_objects)) if objects is None else objects
         colours, logits = [], []
         for i in objects:
-            colour, logit, _ = self.expert(i, x, z[:, i])
+            colour, logit, _ = self.expert(i, x, z[:, i], view)
             colours.append(colour)
             logits.append(logit)
-        colours.append(self.background_colour(x))
+        colours.append(self.background_colour(x, view))
         logits.append(self.background_logit.expand_as(x[..., 0]))
         weights = torch.softmax(torch.stack(logits, dim=-1), dim=-1)  # [B, P, n + 1], Eq. (2)
         image = (weights[..., None] * torch.stack(colours, dim=-2)).sum(dim=-2)  # [B, P, C]
         return image, weights[..., :-1]
 
     @torch.no_grad()
-    def render(self, z: torch.Tensor, size: tuple[int, int]) -> tuple[torch.Tensor, torch.Tensor]:
-        """States z [N, state_dim] -> image [H, W, C], masks [N, H, W] at any ``size`` (the field is
-        continuous)."""
+    def render(
+        self, z: torch.Tensor, size: tuple[int, int], view: int = 0
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """States z [N, state_dim] -> image [H, W, C], masks [N, H, W] of ``view`` at any ``size`` (the
+        field is continuous)."""
         h, w = size
-        image, masks = self.compose(pixel_grid(h, w)[None], z[None])
+        image, masks = self.compose(pixel_grid(h, w)[None], z[None], view=view)
         return image[0].reshape(h, w, -1), masks[0].T.reshape(-1, h, w)
 
     @torch.no_grad()
     def query(self, x: torch.Tensor, z: torch.Tensor, chunk: int = 16384) -> tuple[torch.Tensor,
                                                                                    torch.Tensor]:
-        """Eq. (1) at points x [P, D] for states z [N, state_dim], in chunks: values [P, C], masks [P, N]."""
+        """Eq. (1) at points x [P, D] for states z [N, state_dim], in chunks: values [P, C], masks [P, N]
+        (a volume model's, which has one view)."""
         values, masks = [], []
         for start in range(0, x.shape[0], chunk):
             v, m = self.compose(x[None, start : start + chunk], z[None])
@@ -215,7 +258,9 @@ def build_scene_model(config: SceneModelConfig, num_objects: int, num_demos: int
     return SceneModel(config, num_objects, num_demos, torch.Generator().manual_seed(seed))
 
 
-def render(model: SceneModel, z: np.ndarray, size: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
-    """Render states z [N, state_dim] -> (image float32 [H, W, C] in [0, 1], masks float32 [N, H, W])."""
-    image, masks = model.render(torch.as_tensor(z, dtype=torch.float32), size)
+def render(model: SceneModel, z: np.ndarray, size: tuple[int, int], view: int = 0) -> tuple[np.ndarray,
+                                                                                            np.ndarray]:
+    """Render states z [N, state_dim] in ``view`` -> (image float32 [H, W, C] in [0, 1], masks float32
+    [N, H, W])."""
+    image, masks = model.render(torch.as_tensor(z, dtype=torch.float32), size, view)
     return image.numpy(), masks.numpy()

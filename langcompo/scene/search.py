@@ -34,7 +34,7 @@ mask features (``anchor_extent``, ``anchor_shape``) [z_i, a_i, f_i], the feature
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import torch
@@ -43,7 +43,7 @@ from langcompo.errors import LangcompoError
 from langcompo.scene.config import SearchConfig
 from langcompo.scene.data import box_centres, compose_anchors, resize_image, resize_masks
 from langcompo.scene.model import SceneModel
-from langcompo.scene.targets import ImageTarget, SearchTarget, training_targets
+from langcompo.scene.targets import SearchTarget, scene_target, training_targets
 from langcompo.types import Latents, SceneInputs
 
 
@@ -54,8 +54,9 @@ class SearchResult:
     latents [L, N, state_dim] best-first (states: [z_i, a_i] for an anchored model, else z_i);
     errors [L] (MSE of the full composition at the working resolution); weights: per object [L, C_i]
     convex weights over its corner set; reconstruction [H, W, C] and masks [N, H, W] of the best
-    candidate at the input size; seconds [N] per object (slot order); order: the slots in the order
-    they were searched.
+    candidate at the input size (view 0); seconds [N] per object (slot order); order: the slots in
+    the order they were searched; views: the further views' (reconstruction, masks) of the best
+    candidate, views 1 .. V-1 of a multi-view model.
     """
 
     latents: np.ndarray
@@ -65,6 +66,7 @@ class SearchResult:
     masks: np.ndarray
     seconds: np.ndarray
     order: list[int]
+    views: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list)
 
 
 def psnr(mse: np.ndarray | float) -> np.ndarray:
@@ -194,6 +196,16 @@ def search_order(model: SceneModel, masks_hint: np.ndarray | None) -> list[int]:
     return [int(i) for i in np.argsort(-np.asarray(area), kind="stable")]
 
 
+@dataclass
+class SceneView:
+    """A further view of the searched scene: image [H, W, 3] in [0, 1], masks_hint bool [N, H, W] and
+    features [N, F] as :func:`search` takes them for view 0."""
+
+    image: np.ndarray
+    masks_hint: np.ndarray | None = None
+    features: np.ndarray | None = None
+
+
 def search(
     model: SceneModel,
     image: np.ndarray,
@@ -202,6 +214,7 @@ def search(
     masks_hint: np.ndarray | None = None,
     seed: int = 0,
     features: np.ndarray | None = None,
+    views: list[SceneView] | None = None,
 ) -> SearchResult:
     """Latents of a new image [H, W, 3] in [0, 1] (Sec. IV-F): objects in sequence, larger first.
 
@@ -209,25 +222,33 @@ def search(
     model (which requires it), the anchors: its box centres at the working resolution. ``features``
     [N, F] are the objects' mask features a model's anchors also hold (``anchor_extent``,
     ``anchor_shape``: as its training inputs', :func:`~langcompo.scene.data.mask_features` of the
-    perceived masks). Scoring always uses
-    the whole image. Deterministic for ``seed``.
+    perceived masks). A multi-view model takes its further views in ``views`` (views 1 .. V-1) and
+    scores every view. Scoring always uses the whole image. Deterministic for ``seed``.
     """
     config = config or SearchConfig()
+    every = [SceneView(image, masks_hint, features), *(views or [])]
+    if len(every) != model.num_views:
+        raise LangcompoError(f"this scene model was trained on {model.num_views} view(s) of a scene and is "
+                             f"given {len(every)} image(s)")
     size = tuple(model.config.image_size)
-    hint = resize_masks(masks_hint, size) if masks_hint is not None else None
+    hints = [resize_masks(v.masks_hint, size) if v.masks_hint is not None else None for v in every]
     anchors = None
     if model.config.anchored:
-        if hint is None or not hint.reshape(len(hint), -1).any(axis=1).all():
-            raise LangcompoError("an anchored scene model searches with every object's mask (masks_hint), "
-                                 "and a slot's mask is missing or empty")
-        anchors = compose_anchors(torch.from_numpy(box_centres(hint)), features, model.config)  # [N, 2 + F]
-    # [C, h, w]
-    target = ImageTarget(torch.from_numpy(resize_image(image, size)).permute(2, 0, 1).contiguous(), anchors)
-    order = search_order(model, hint)
+        if any(h is None or not h.reshape(len(h), -1).any(axis=1).all() for h in hints):
+            raise LangcompoError("an anchored scene model searches with every object's mask (masks_hint) in "
+                                 "every view, and a slot's mask is missing or empty")
+        anchors = compose_anchors([torch.from_numpy(box_centres(h)) for h in hints],
+                                  [v.features for v in every], model.config)  # [N, V (2 + F)]
+    # per view [C, h, w]
+    images = [torch.from_numpy(resize_image(v.image, size)).permute(2, 0, 1).contiguous() for v in every]
+    target = scene_target(images, anchors)
+    order = search_order(model, hints[0])
     z, errors, weights, seconds = search_target(model, target, corners, config, order,
                                                 np.random.default_rng(seed))
-    recon, masks = model.render(torch.as_tensor(z[0]), image.shape[:2])
-    return SearchResult(z, errors, weights, recon.numpy(), masks.numpy(), seconds, order)
+    renders = [model.render(torch.as_tensor(z[0]), v.image.shape[:2], view) for view, v in enumerate(every)]
+    recon, masks = renders[0]
+    return SearchResult(z, errors, weights, recon.numpy(), masks.numpy(), seconds, order,
+                        [(r.numpy(), m.numpy()) for r, m in renders[1:]])
 
 
 def _hull_samples(

@@ -7,7 +7,9 @@ scorer for a stride (:meth:`SearchTarget.scorer`) and the error of full composit
 volume path (:mod:`langcompo.scene.volume`) use nothing else of them. Latents here are object states
 (:attr:`SceneModel.state_dim`); a target also holds the anchors [N, anchor_dim] an anchored model's
 states take for its image (the box centres of the objects' coarse masks, and their mask features
-with ``anchor_extent`` / ``anchor_shape``), None for an unanchored model.
+with ``anchor_extent`` / ``anchor_shape``), None for an unanchored model. A scene seen by several
+cameras is a :class:`ViewsTarget`: one :class:`ImageTarget` per view, and its errors are their mean,
+so the search scores every view with the one latent per object.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ import torch
 import torch.nn.functional as F
 from scipy import ndimage
 
+from langcompo.errors import LangcompoError
 from langcompo.scene.config import SearchConfig
 from langcompo.scene.data import prepare
 from langcompo.scene.model import SceneModel, pixel_grid
@@ -67,13 +70,15 @@ class Composition:
     P candidate latents. Shared by the pixel-grid and the point scorers.
     """
 
-    def __init__(self, model: SceneModel, x: torch.Tensor, placed: dict[int, torch.Tensor]) -> None:
-        self.x = x  # [G, D]
+    def __init__(
+        self, model: SceneModel, x: torch.Tensor, placed: dict[int, torch.Tensor], view: int = 0
+    ) -> None:
+        self.x, self.view = x, view  # [G, D], the view the points are in
         with torch.no_grad():
             logits = [model.background_logit.expand(x.shape[0])]
-            colours = [model.background_colour(x)]
+            colours = [model.background_colour(x, view)]
             for j, z in placed.items():
-                colour, logit, _ = model.expert(j, x, z)
+                colour, logit, _ = model.expert(j, x, z, view)
                 logits.append(logit)
                 colours.append(colour)
         self.ctx_logits = torch.stack(logits, dim=-1)  # [G, n + 1]
@@ -82,7 +87,7 @@ class Composition:
     def values(self, model: SceneModel, i: int, z: torch.Tensor) -> torch.Tensor:
         """Composition with object i at each of the states z [P, state_dim] added: values [P, G, C]."""
         p = z.shape[0]
-        colour, logit, _ = model.expert(i, self.x.expand(p, -1, -1), z)  # [P, G, C], [P, G]
+        colour, logit, _ = model.expert(i, self.x.expand(p, -1, -1), z, self.view)  # [P, G, C], [P, G]
         logits = torch.cat([self.ctx_logits.expand(p, -1, -1), logit[..., None]], dim=-1)  # [P, G, n + 2]
         colours = torch.cat([self.ctx_colours.expand(p, -1, -1, -1), colour[:, :, None]], dim=-2)
         return (torch.softmax(logits, dim=-1)[..., None] * colours).sum(dim=-2)
@@ -92,10 +97,10 @@ class GridScorer(Composition):
     """One pixel grid (full or strided) with the target image and the cached composition context."""
 
     def __init__(self, model: SceneModel, target: torch.Tensor, stride: int,
-                 placed: dict[int, torch.Tensor]) -> None:
+                 placed: dict[int, torch.Tensor], view: int = 0) -> None:
         _, h, w = target.shape
         self.h, self.w = h // stride, w // stride
-        super().__init__(model, pixel_grid(self.h, self.w), placed)
+        super().__init__(model, pixel_grid(self.h, self.w), placed, view)
         self.target = target[None] if stride == 1 else F.adaptive_avg_pool2d(target[None], (self.h, self.w))
 
     def render(self, model: SceneModel, i: int, z: torch.Tensor) -> torch.Tensor:
@@ -123,20 +128,61 @@ class PointScorer(Composition):
 
 @dataclass
 class ImageTarget:
-    """An image at the model's working resolution: float [C, H, W] in [0, 1], and its anchors [N, D]."""
+    """An image of ``view`` at the model's working resolution: float [C, H, W] in [0, 1], and its
+    anchors [N, anchor_dim]."""
 
     image: torch.Tensor
     anchors: torch.Tensor | None = None
+    view: int = 0
 
     def scorer(self, model: SceneModel, stride: int, placed: dict[int, torch.Tensor]) -> GridScorer:
-        return GridScorer(model, self.image, stride, placed)
+        return GridScorer(model, self.image, stride, placed, self.view)
 
     def composition_errors(self, model: SceneModel, z: torch.Tensor) -> torch.Tensor:
         """MSE [L] of the full composition at states z [L, N, state_dim] against the image."""
         c, h, w = self.image.shape
         with torch.no_grad():
-            image, _ = model.compose(pixel_grid(h, w).expand(z.shape[0], -1, -1), z)  # [L, G, C]
+            grid = pixel_grid(h, w).expand(z.shape[0], -1, -1)
+            image, _ = model.compose(grid, z, view=self.view)  # [L, G, C]
         return ((image - self.image.reshape(c, -1).T) ** 2).mean(dim=(1, 2))
+
+
+class ViewsScorer:
+    """The mean error over the scorers of a scene's views."""
+
+    def __init__(self, scorers: list[GridScorer]) -> None:
+        self.scorers = scorers
+
+    def errors(self, model: SceneModel, i: int, z: torch.Tensor, sigma: float) -> torch.Tensor:
+        """MSE [P], the mean over the views of each view's :meth:`GridScorer.errors`."""
+        return torch.stack([s.errors(model, i, z, sigma) for s in self.scorers]).mean(dim=0)
+
+
+@dataclass
+class ViewsTarget:
+    """One scene seen by V cameras: an :class:`ImageTarget` per view, all with the scene's anchors
+    (every view's box centres and features). Its errors are the views' mean."""
+
+    views: list[ImageTarget]
+
+    @property
+    def anchors(self) -> torch.Tensor | None:
+        return self.views[0].anchors
+
+    def scorer(self, model: SceneModel, stride: int, placed: dict[int, torch.Tensor]) -> ViewsScorer:
+        return ViewsScorer([t.scorer(model, stride, placed) for t in self.views])
+
+    def composition_errors(self, model: SceneModel, z: torch.Tensor) -> torch.Tensor:
+        """MSE [L], the mean over the views of each view's composition error."""
+        return torch.stack([t.composition_errors(model, z) for t in self.views]).mean(dim=0)
+
+
+def scene_target(images: list[torch.Tensor], anchors: torch.Tensor | None) -> ImageTarget | ViewsTarget:
+    """The search target of one scene from its views' images [C, H, W] (view 0 first): an
+    :class:`ImageTarget` for one view, a :class:`ViewsTarget` for several."""
+    if len(images) == 1:
+        return ImageTarget(images[0], anchors)
+    return ViewsTarget([ImageTarget(image, anchors, v) for v, image in enumerate(images)])
 
 
 @dataclass
@@ -193,12 +239,17 @@ def volume_target(occupancy: np.ndarray, config: SearchConfig, seed: int = 0) ->
                        torch.from_numpy(occupancy.reshape(-1)[idx.numpy()].astype(np.float32))[:, None])
 
 
-def image_targets(model: SceneModel, inputs: SceneInputs) -> tuple[list[ImageTarget], list[np.ndarray]]:
-    """Per training image its working-resolution :class:`ImageTarget` (anchored: with the box centres
-    of its masks) and the masks [N, H, W] that order its objects."""
+def image_targets(model: SceneModel, inputs: SceneInputs) -> tuple[list[ImageTarget | ViewsTarget],
+                                                                    list[np.ndarray]]:
+    """Per training scene its working-resolution target (:func:`scene_target`, every view; anchored:
+    with the box centres of its masks) and the masks [N, H, W] of view 0 that order its objects."""
+    if inputs.num_views != model.num_views:
+        raise LangcompoError(f"this scene model sees {model.num_views} view(s), its inputs hold "
+                             f"{inputs.num_views}")
     data = prepare(inputs, tuple(model.config.image_size))
     anchors = data.anchors(model.config) if model.config.anchored else [None] * data.num_demos
-    return ([ImageTarget(data.images[j], anchors[j]) for j in range(data.num_demos)],
+    every = [data, *data.views]
+    return ([scene_target([d.images[j] for d in every], anchors[j]) for j in range(data.num_demos)],
             [data.masks[j].numpy() for j in range(data.num_demos)])
 
 

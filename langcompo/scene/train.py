@@ -11,7 +11,10 @@
    An anchored model's experts already see their object at its mean centre (the frame is shifted
    by the box centre), so there the warm-up pulls those offsets towards 0.
 3. Joint: the full composition, Eq. (1), all parts trained together.
-Every deformation network carries the Lipschitz regulariser prod_l softplus(c_l).
+Every deformation network carries the Lipschitz regulariser prod_l softplus(c_l). A multi-view
+model (``SceneModelConfig.num_views`` V) trains every view's experts and background on that view's
+images, each stage's batch split evenly over the views; the latent table they share gets the
+gradients of every view.
 
 Points are continuous coordinates with bilinear image targets (masks: nearest). All sampling
 draws from one ``torch.Generator`` seeded by ``seed``; its state is checkpointed with the model
@@ -20,6 +23,7 @@ and Adam state, so a resumed run continues exactly where the interrupted one sto
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import math
@@ -32,7 +36,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from langcompo.errors import CheckpointError
+from langcompo.errors import CheckpointError, LangcompoError
 from langcompo.io import load_checkpoint, read_json, save_checkpoint, write_json
 from langcompo.progress import progress_bar
 from langcompo.scene.config import SceneModelConfig, SceneTrainConfig, StageConfig
@@ -49,9 +53,11 @@ def inputs_digest(inputs) -> str:
     h = hashlib.sha1()
     if hasattr(inputs, "occupancy"):  # VolumeInputs
         h.update(np.ascontiguousarray(inputs.occupancy, dtype=bool).tobytes())
-    else:
-        h.update(np.ascontiguousarray(inputs.images, dtype=np.float32).tobytes())
-    h.update(np.ascontiguousarray(inputs.masks, dtype=bool).tobytes())
+        h.update(np.ascontiguousarray(inputs.masks, dtype=bool).tobytes())
+        return h.hexdigest()[:16]
+    for view in [inputs, *inputs.views]:
+        h.update(np.ascontiguousarray(view.images, dtype=np.float32).tobytes())
+        h.update(np.ascontiguousarray(view.masks, dtype=bool).tobytes())
     return h.hexdigest()[:16]
 
 
@@ -133,12 +139,13 @@ def _cosine(base_lr: float, step: int, total: int) -> float:
 
 
 class _Trainer:
-    """Holds the model, the data and the sampling state of one training run."""
+    """Holds the model, one view's data and the sampling state of one training run."""
 
     def __init__(
-        self, model: SceneModel, data: PreparedScenes, config: SceneTrainConfig, generator: torch.Generator
+        self, model: SceneModel, data: PreparedScenes, config: SceneTrainConfig, generator: torch.Generator,
+        view: int = 0,
     ):
-        self.model, self.data, self.config, self.gen = model, data, config, generator
+        self.model, self.data, self.config, self.gen, self.view = model, data, config, generator, view
         k = data.images.shape[0]
         shape = tuple(data.images.shape[2:])
         self.grid = pixel_grid(*shape) if len(shape) == 2 else coordinate_grid(shape)  # [H W, D]
@@ -159,18 +166,16 @@ class _Trainer:
     # -- optimisers, one per stage -------------------------------------------------------------
     def optimizer(self, stage: str) -> torch.optim.Adam:
         m, c = self.model, self.config
-        experts = [p for e in m.experts for p in e.parameters()]
+        experts, background = m.view_parameters("experts"), m.view_parameters("background")  # every view's
         if stage == "background":
-            groups = [
-                {"params": list(m.background.parameters()), "lr": c.background.lr, "base_lr": c.background.lr}
-            ]
+            groups = [{"params": background, "lr": c.background.lr, "base_lr": c.background.lr}]
         elif stage == "objects":
             groups = [{"params": [*experts, m.latents], "lr": c.objects.lr, "base_lr": c.objects.lr}]
         else:
             bg_lr = c.joint.lr * c.joint_background_lr_scale
             groups = [
                 {"params": [*experts, m.latents], "lr": c.joint.lr, "base_lr": c.joint.lr},
-                {"params": list(m.background.parameters()), "lr": bg_lr, "base_lr": bg_lr},
+                {"params": background, "lr": bg_lr, "base_lr": bg_lr},
             ]
         return torch.optim.Adam(groups)
 
@@ -216,7 +221,7 @@ class _Trainer:
         target = self.data.images[
             k, :, p // self.data.images.shape[-1], p % self.data.images.shape[-1]
         ]  # [B, C]
-        return F.mse_loss(self.model.background_colour(pts), target)
+        return F.mse_loss(self.model.background_colour(pts, self.view), target)
 
     def _background_volume_loss(self, stage: StageConfig) -> torch.Tensor:
         """Voxels outside every box; ``surface_fraction`` of them near occupied surfaces."""
@@ -242,18 +247,19 @@ class _Trainer:
         warmup = step < c.offset_warmup * stage.steps
         total = torch.zeros(())
         states = m.training_states()  # [K, N, state_dim]
-        for i, expert in enumerate(m.experts):
+        for i, expert in enumerate(m.view_experts(self.view)):
             k, pts = self._mixed(stage.batch_size, torch.full((stage.batch_size,), i), zoom)
             inside = sample_nearest(self.data.masks, k, pts)  # [B, N]
             own = inside[:, i]
             other = inside.clone()
             other[:, i] = False
             with torch.no_grad():
-                background = m.background_colour(pts)  # [B, C]
+                background = m.background_colour(pts, self.view)  # [B, C]
             target = torch.where(
                 (other.any(dim=1) & ~own)[:, None], background, sample_linear(self.data.images, k, pts)
             )
-            colour, logit, offset = m.expert(i, pts[:, None], states[k, i])  # [B, 1, C], [B, 1], [B, 1, D]
+            # [B, 1, C], [B, 1], [B, 1, D]
+            colour, logit, offset = m.expert(i, pts[:, None], states[k, i], self.view)
             mask = torch.sigmoid(logit - m.background_logit)[..., None]  # [B, 1, 1]
             pred = (mask * colour + (1 - mask) * background[:, None])[:, 0]  # [B, C]
             total = (
@@ -270,19 +276,44 @@ class _Trainer:
         c, m = self.config, self.model
         objects = torch.randint(m.num_objects, (stage.batch_size,), generator=self.gen)
         k, pts = self._mixed(stage.batch_size, objects, c.zoom_end)
-        image, _ = m.compose(pts[:, None], m.training_states()[k])  # [B, 1, C]
+        image, _ = m.compose(pts[:, None], m.training_states()[k], view=self.view)  # [B, 1, C]
         loss = reconstruction_loss(image[:, 0], sample_linear(self.data.images, k, pts), self.output)
-        return loss + c.lipschitz_weight * sum(e.deformation.lipschitz_bound() for e in m.experts)
+        bound = sum(e.deformation.lipschitz_bound() for e in m.view_experts(self.view))
+        return loss + c.lipschitz_weight * bound
+
+
+class _ViewTrainers:
+    """The trainers of every view of a model; a stage's loss is theirs summed, its batch split over them."""
+
+    def __init__(
+        self, model: SceneModel, data: PreparedScenes, config: SceneTrainConfig, generator: torch.Generator
+    ):
+        self.trainers = [_Trainer(model, data.view(v), config, generator, v) for v in range(model.num_views)]
+
+    def optimizer(self, stage: str) -> torch.optim.Adam:
+        """The stage's Adam over every view's parameters."""
+        return self.trainers[0].optimizer(stage)
+
+    def loss(self, stage_index: int, stage: StageConfig, step: int) -> torch.Tensor:
+        """Stage ``stage_index``'s loss at ``step``, summed over the views."""
+        part = dataclasses.replace(stage, batch_size=max(1, stage.batch_size // len(self.trainers)))
+        name = ("background_loss", "object_loss", "joint_loss")[stage_index]
+        return sum(getattr(t, name)(part, step) for t in self.trainers)
 
 
 @torch.no_grad()
 def training_psnr(model: SceneModel, data: PreparedScenes) -> np.ndarray:
-    """PSNR [K] of each training image rendered from its own latents, at the working resolution."""
-    k, _, h, w = data.images.shape
-    image, _ = model.compose(pixel_grid(h, w).expand(k, -1, -1), model.training_states())  # [K, H W, C]
-    target = data.images.permute(0, 2, 3, 1).reshape(k, h * w, -1)
-    mse = ((image - target) ** 2).mean(dim=(1, 2)).clamp_min(1e-10)
-    return (-10 * torch.log10(mse)).numpy()
+    """PSNR [K] of each training scene rendered from its own latents, at the working resolution (of
+    the mean squared error over every view)."""
+    mse = torch.zeros(data.num_demos)
+    for v in range(model.num_views):
+        view = data.view(v)
+        k, _, h, w = view.images.shape
+        grid = pixel_grid(h, w).expand(k, -1, -1)
+        image, _ = model.compose(grid, model.training_states(), view=v)  # [K, H W, C]
+        target = view.images.permute(0, 2, 3, 1).reshape(k, h * w, -1)
+        mse += ((image - target) ** 2).mean(dim=(1, 2)) / model.num_views
+    return (-10 * torch.log10(mse.clamp_min(1e-10))).numpy()
 
 
 def _save_state(
@@ -301,7 +332,7 @@ def _save_state(
 
 
 def _load_state(
-    folder: Path, run: dict[str, Any], model: SceneModel, gen: torch.Generator, trainer: _Trainer
+    folder: Path, run: dict[str, Any], model: SceneModel, gen: torch.Generator, trainer: _ViewTrainers
 ):
     """Restore model, generator, and the optimiser of the interrupted stage; returns (stage, step, opt)."""
     config, state, meta = load_checkpoint(folder, STATE_KIND, STATE_VERSION)
@@ -374,18 +405,21 @@ def train_scene_model(
         data = prepare(inputs, model_config.image_size)
     model = build_scene_model(model_config, data.num_objects, data.num_demos, seed)
     model.object_area.copy_(data.masks.float().mean(dim=(0, *range(2, data.masks.dim()))))
+    if len(data.views) + 1 != model_config.num_views:
+        raise LangcompoError(f"the scene model is configured for {model_config.num_views} view(s), its "
+                             f"inputs hold {len(data.views) + 1}")
     if model_config.anchored:
         model.train_anchors.copy_(data.anchors(model_config))
-        model.anchor_mean.copy_(data.centres.mean(dim=0))
+        means = [data.view(v).centres.mean(dim=0) for v in range(model.num_views)]  # per view [N, D]
+        model.anchor_mean.copy_(torch.cat(means, dim=-1))
     gen = torch.Generator().manual_seed(seed)
-    trainer = _Trainer(model, data, train_config, gen)
+    trainer = _ViewTrainers(model, data, train_config, gen)
     state_dir = out / "train_state" if out is not None else None
 
     start_stage, start_step, opt = 0, 0, None
     if state_dir is not None and resume and state_dir.is_dir():
         start_stage, start_step, opt = _load_state(state_dir, run, model, gen, trainer)
 
-    losses = (trainer.background_loss, trainer.object_loss, trainer.joint_loss)
     seconds: dict[str, float] = {}
     model.train()
     for stage_index in range(start_stage, len(STAGES)):
@@ -399,7 +433,7 @@ def train_scene_model(
             for step in range(first, stage.steps):
                 for group in opt.param_groups:
                     group["lr"] = _cosine(group["base_lr"], step, stage.steps)
-                loss = losses[stage_index](stage, step)
+                loss = trainer.loss(stage_index, stage, step)
                 opt.zero_grad(set_to_none=True)
                 loss.backward()
                 opt.step()

@@ -25,7 +25,7 @@ from langcompo.sim.instance_record import instance_record
 from langcompo.sim.layout import Layout, grid_layouts, grid_parameters, sample_layouts
 from langcompo.sim.objects import InstanceSet, load_instances
 from langcompo.sim.runtime import make_task_env
-from langcompo.sim.spec import TaskSpec, load_task
+from langcompo.sim.spec import CameraSpec, TaskSpec, load_task
 
 SPARE_FACTOR = 2  # layouts drawn per requested demonstration, to replace dropped ones
 
@@ -38,12 +38,24 @@ class CollectReport:
     resumed_from: int
 
 
+def camera_record(camera: CameraSpec) -> dict[str, Any]:
+    """A scene camera as a dataset attribute stores it (the ``camera`` and ``views`` attributes)."""
+    return {
+        "width": camera.width,
+        "height": camera.height,
+        "eye": list(camera.eye),
+        "target": list(camera.target),
+        "fov": camera.fov,
+    }
+
+
 def dataset_header(
     spec: TaskSpec, instances: InstanceSet, split: str, seed: int, requested: int, uniform: bool,
     grid: bool = False,
 ) -> dict[str, Any]:
     """A dataset's root attributes (layout in :mod:`langcompo.sim.dataset`): the task and its digest,
-    the instances it is recorded with, how it was drawn, the camera, and a 3-D task's scan."""
+    the instances it is recorded with, how it was drawn, the camera, a multi-view task's further
+    cameras, and a 3-D task's scan."""
     header: dict[str, Any] = {
         "task": spec.name,
         "spec_digest": spec.digest,
@@ -55,14 +67,10 @@ def dataset_header(
         "uniform": uniform,
         "slot_names": spec.slot_names,
         "prompts": spec.prompts,
-        "camera": {
-            "width": spec.camera.width,
-            "height": spec.camera.height,
-            "eye": list(spec.camera.eye),
-            "target": list(spec.camera.target),
-            "fov": spec.camera.fov,
-        },
+        "camera": camera_record(spec.camera),
     }
+    if spec.views:  # only multi-view tasks: a single-view partial file resumes with its header
+        header["views"] = [camera_record(c) for c in spec.views]
     if grid:  # the NFMP (Grid) pool; older datasets have no such attribute
         header["layouts"] = "grid"
     if spec.scan is not None:  # 3-D tasks: the scan's cameras and grid, for provenance

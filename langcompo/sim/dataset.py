@@ -6,7 +6,9 @@ Layout (``FORMAT = "langcompo-demos"``, ``VERSION = 1``)::
                                  seed, requested, dropped (JSON {reason: count}), camera (JSON),
                                  slot_names (JSON), prompts (JSON), complete (bool),
                                  instances (JSON, optional; below), imported_from (JSON, optional:
-                                 {"kind": "maniskill" | "folder", ...} for langcompo.importers)
+                                 {"kind": "maniskill" | "folder", ...} for langcompo.importers),
+                                 views (JSON, multi-view datasets only: the further scene cameras,
+                                 views 1 .. V-1, a list of dicts with camera's keys)
     /demos/demo_00000     attrs: seed, layout (JSON), instances (JSON list)
         image             uint8   [H, W, 3]   scene camera before the robot moves, robot hidden
         segmentation      int32   [H, W]      ManiSkill per-actor ids
@@ -26,9 +28,17 @@ Layout (``FORMAT = "langcompo-demos"``, ``VERSION = 1``)::
             grid_origin   float32 [3]         world position of voxel (0, 0, 0)'s centre; voxel
                                               (i, j, k) is at grid_origin + voxel_size * (i, j, k)
             slot_boxes    float32 [N, 2, 3]   per slot the (min, max) corners of its coarse 3-D box
+        views/            optional (tasks with ``views:``): one group per further scene camera,
+                          as many in every demo as the root ``views`` attribute lists
+            view_1/       the root attribute's first camera, at the moment of ``image``
+                image         uint8 [H', W', 3]   robot hidden (H' x W': this view's size)
+                segmentation  int32 [H', W']      ManiSkill per-actor ids (``slot_ids`` name the slots)
+                coarse_masks  bool  [N, H', W']   one or two rectangles per slot, in this view
+            view_2/ ...
 
 Datasets without ``scan/`` groups (all earlier ones) load unchanged; ``Dataset.scans`` is then a
-list of None.
+list of None. Likewise single-view datasets (no ``views`` attribute, no ``views/`` groups): each
+Demo's ``views`` is then empty and ``Dataset.num_views`` 1.
 
 The root ``instances`` attribute holds the definitions of the whole instance set the dataset was
 recorded with (:mod:`langcompo.sim.instance_record`), so commands that need an instance's
@@ -60,7 +70,7 @@ import numpy as np
 from langcompo.errors import DatasetError
 from langcompo.sim.objects import InstanceSet
 from langcompo.sim.scan import Scan
-from langcompo.types import Demo
+from langcompo.types import Demo, View
 
 FORMAT = "langcompo-demos"
 VERSION = 1
@@ -68,6 +78,7 @@ _ARRAYS = (
     "image", "segmentation", "slot_ids", "coarse_masks", "object_pos",
     "tcp_pos", "tcp_quat", "gripper", "phases",
 )
+_VIEW_ARRAYS = ("image", "segmentation", "coarse_masks")  # each gzip-compressed
 _SCAN_ARRAYS = {
     "points": np.float32,
     "point_labels": np.int32,
@@ -91,6 +102,13 @@ class Dataset:
 
     def __len__(self) -> int:
         return len(self.demos)
+
+    @property
+    def num_views(self) -> int:
+        """Scene cameras the demonstrations were recorded with: 1 + the further views."""
+        if self.demos:
+            return self.demos[0].num_views
+        return 1 + len(self.meta.get("views") or ())
 
     def stack(self, name: str) -> np.ndarray:
         """Stack one per-demo array over demonstrations, e.g. ``stack('tcp_pos')`` -> [K, T, 3]."""
@@ -143,7 +161,15 @@ def _attr(f: h5py.File, key: str):
 
 
 def append_demo(f: h5py.File, index: int, demo: Demo, layout_json: str, scan: Scan | None = None) -> None:
-    """Write demo ``index`` (and its 3-D scan, if any) and flush, so a crash after it keeps it."""
+    """Write demo ``index`` (and its further views and 3-D scan, if any) and flush, so a crash after
+    it keeps it. A demo with another number of further views than the file's ``views`` attribute
+    lists (none when absent) raises DatasetError before anything is written."""
+    expected = len(_attr(f, "views") or ())
+    if len(demo.views) != expected:
+        raise DatasetError(
+            f"{f.filename}: demonstration {index} has {len(demo.views)} further views, the dataset's "
+            f"views attribute lists {expected}"
+        )
     g = f["demos"].create_group(f"demo_{index:05d}")
     g.attrs["seed"] = demo.seed
     g.attrs["layout"] = layout_json
@@ -154,6 +180,12 @@ def append_demo(f: h5py.File, index: int, demo: Demo, layout_json: str, scan: Sc
             data=getattr(demo, name),
             compression="gzip" if name in ("image", "segmentation", "coarse_masks") else None,
         )
+    if demo.views:
+        vg = g.create_group("views")
+        for v, view in enumerate(demo.views, start=1):
+            one = vg.create_group(f"view_{v}")
+            for name in _VIEW_ARRAYS:
+                one.create_dataset(name, data=getattr(view, name), compression="gzip")
     if scan is not None:
         sg = g.create_group("scan")
         sg.attrs["voxel_size"] = float(scan.voxel_size)
@@ -167,6 +199,16 @@ def append_demo(f: h5py.File, index: int, demo: Demo, layout_json: str, scan: Sc
                 shuffle=data.size > 64,
             )
     f.flush()
+
+
+def _read_views(g: h5py.Group) -> list[View]:
+    """A demo group's further views, view 1 first ([] for a single-view demo)."""
+    if "views" not in g:
+        return []
+    vg = g["views"]
+    return [
+        View(**{k: vg[f"view_{v}"][k][()] for k in _VIEW_ARRAYS}) for v in range(1, len(vg) + 1)
+    ]
 
 
 def _read_scan(g: h5py.Group) -> Scan | None:
@@ -215,21 +257,26 @@ def load_dataset(path: str | Path, task: str | None = None, spec_digest: str | N
                 g = f["demos"][name]
                 arrays = {k: g[k][()] for k in _ARRAYS}
                 demos.append(
-                    Demo(seed=int(g.attrs["seed"]), instances=json.loads(g.attrs["instances"]), **arrays)
+                    Demo(
+                        seed=int(g.attrs["seed"]), instances=json.loads(g.attrs["instances"]),
+                        views=_read_views(g), **arrays,
+                    )
                 )
                 layouts.append(str(g.attrs["layout"]))
                 scans.append(_read_scan(g))
         except (KeyError, OSError, ValueError) as exc:
             raise DatasetError(f"{path} is corrupted: {exc}") from exc
         meta = {k: _attr(f, k) for k in f.attrs}
-    _validate(path, demos)
+    _validate(path, demos, meta.get("views"))
     _validate_scans(path, demos, scans)
     return Dataset(
         file_task, str(meta.get("spec_digest")), str(meta.get("split")), demos, layouts, meta, scans
     )
 
 
-def _validate(path: Path, demos: list[Demo]) -> None:
+def _validate(path: Path, demos: list[Demo], views: object = None) -> None:
+    """Every demo's arrays are consistent with each other and the first demo's; ``views`` is the root
+    ``views`` attribute (None when absent), the further cameras every demo has a View of."""
     if not demos:
         raise DatasetError(f"{path} holds no demonstrations")
     ref = demos[0]
@@ -248,6 +295,37 @@ def _validate(path: Path, demos: list[Demo]) -> None:
         )
         if not ok:
             raise DatasetError(f"{path}: demonstration {k} has inconsistent shapes or values")
+    _validate_views(path, demos, views)
+
+
+def _validate_views(path: Path, demos: list[Demo], cameras: object) -> None:
+    """Every demo has as many further views as the root ``views`` attribute lists (none when it is
+    absent), each view's arrays agree with its image, and each view's size is its camera's (the same
+    in every demo)."""
+    if cameras is None:
+        cameras = []
+    if not isinstance(cameras, list) or not all(isinstance(c, dict) for c in cameras):
+        raise DatasetError(f"{path}: the views attribute is not a list of cameras")
+    ref = demos[0]
+    for k, d in enumerate(demos):
+        if len(d.views) != len(cameras):
+            raise DatasetError(
+                f"{path}: demonstration {k} has {len(d.views)} further views, the dataset's views "
+                f"attribute lists {len(cameras)}"
+            )
+        n = len(d.slot_ids)
+        for v, view in enumerate(d.views, start=1):
+            image, seg, masks = view.image, view.segmentation, view.coarse_masks
+            ok = (
+                image.ndim == 3 and image.shape[2] == 3 and image.dtype == np.uint8
+                and image.shape == ref.views[v - 1].image.shape
+                and image.shape[:2] == (cameras[v - 1].get("height", image.shape[0]),
+                                        cameras[v - 1].get("width", image.shape[1]))
+                and seg.shape == image.shape[:2] and np.issubdtype(seg.dtype, np.integer)
+                and masks.shape == (n, *image.shape[:2]) and masks.dtype == bool
+            )
+            if not ok:
+                raise DatasetError(f"{path}: demonstration {k} view {v} has inconsistent shapes")
 
 
 def _validate_scans(path: Path, demos: list[Demo], scans: list[Scan | None]) -> None:

@@ -3,10 +3,12 @@
 Either way a demonstration is recorded as the TCP pose actually reached at every control step (world
 frame) with the gripper command, the phase starts, the scene-camera image taken before the robot
 moves (robot hidden), its ground-truth segmentation and the coarse rectangle masks the paper
-annotates. A demonstration that fails the task, or whose phase structure differs from the spec, is
-dropped (the caller counts it). An env with its own 6-DoF demonstrator (a ``scripted_plan`` method,
-e.g. box_in_drawer's) is driven by that instead of the top-down one, and a task with a ``scan:``
-spec is also scanned in 3-D before the robot moves (:mod:`langcompo.sim.scan`).
+annotates; a task with further scene cameras (``TaskSpec.views``) records each of them the same way,
+at the same moment, as the Demo's ``views``. A demonstration that fails the task, or whose phase
+structure differs from the spec, is dropped (the caller counts it). An env with its own 6-DoF
+demonstrator (a ``scripted_plan`` method, e.g. box_in_drawer's) is driven by that instead of the
+top-down one, and a task with a ``scan:`` spec is also scanned in 3-D before the robot moves
+(:mod:`langcompo.sim.scan`).
 """
 
 from __future__ import annotations
@@ -16,13 +18,13 @@ from typing import Any
 
 import numpy as np
 
-from langcompo.sim.envs import capture_scene, slot_segmentation_ids
+from langcompo.sim.envs import capture_views, slot_segmentation_ids
 from langcompo.sim.executor import ExecutorConfig, _pose_action
 from langcompo.sim.layout import Layout
 from langcompo.sim.masks import coarse_masks
 from langcompo.sim.scripted import scripted_targets
 from langcompo.sim.spec import TaskSpec
-from langcompo.types import Demo
+from langcompo.types import Demo, View
 
 
 @dataclass
@@ -40,11 +42,34 @@ def tcp_pose(env) -> tuple[np.ndarray, np.ndarray]:
     return raw[:3], raw[3:]
 
 
-def observe(env, spec: TaskSpec) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Scene image, segmentation, coarse masks [N, H, W] and slot ids of the env's current state."""
-    rgb, seg = capture_scene(env)
+class Observed(tuple):
+    """What :func:`observe` saw: the 4-tuple (image, segmentation, coarse_masks, slot_ids) of view 0,
+    unpacked as such by its callers, and ``views``, a :class:`View` per further scene camera.
+
+    image uint8 [H, W, 3]; segmentation int32 [H, W]; coarse_masks bool [N, H, W]; slot_ids int32 [N].
+    """
+
+    views: list[View]
+
+    def __new__(
+        cls, image: np.ndarray, segmentation: np.ndarray, coarse_masks: np.ndarray, slot_ids: np.ndarray,
+        views: list[View] | tuple[View, ...] = (),
+    ) -> Observed:
+        obs = super().__new__(cls, (image, segmentation, coarse_masks, slot_ids))
+        obs.views = list(views)
+        return obs
+
+    def __getnewargs__(self) -> tuple:  # what copy and pickle rebuild it from
+        return (*self, self.views)
+
+
+def observe(env, spec: TaskSpec) -> Observed:
+    """Scene image, segmentation, coarse masks [N, H, W] and slot ids of the env's current state in
+    view 0, and every further view's (:attr:`Observed.views`), all rendered at the same moment."""
+    (rgb, seg), *others = capture_views(env)
     ids = slot_segmentation_ids(env)
-    return rgb, seg, coarse_masks(seg, ids), ids
+    views = [View(image, vseg, coarse_masks(vseg, ids)) for image, vseg in others]
+    return Observed(rgb, seg, coarse_masks(seg, ids), ids, views)
 
 
 def record_scripted(
@@ -56,7 +81,8 @@ def record_scripted(
     """
     env.reset(seed=seed, options={"layout": layout, "reconfigure": True})
     base = env.unwrapped
-    image, seg, masks, ids = observe(env, spec)
+    observed = observe(env, spec)
+    ids = observed[3]
     scan = None
     if spec.scan is not None:
         from langcompo.sim.scan import capture_scan
@@ -85,14 +111,18 @@ def record_scripted(
     info = base.evaluate()
     if not bool(info["success"][0]):
         return Attempt(None, "failed")
-    demo = recorded_demo((image, seg, masks, ids), obj_pos, pos, quat, grip, phases, seed, layout)
+    demo = recorded_demo(observed, obj_pos, pos, quat, grip, phases, seed, layout)
     return Attempt(demo, scan=scan)
 
 
 def recorded_demo(
     observed: tuple, obj_pos: np.ndarray, pos: list, quat: list, grip, phases, seed: int, layout: Layout
 ) -> Demo:
-    """A :class:`Demo` from what :func:`observe` saw and the recorded TCP poses per step."""
+    """A :class:`Demo` from what :func:`observe` saw and the recorded TCP poses per step.
+
+    ``observed``: an :class:`Observed` (its further views become the Demo's ``views``), or a plain
+    (image, segmentation, coarse_masks, slot_ids) tuple of a single view.
+    """
     image, seg, masks, ids = observed
     return Demo(
         image=image,
@@ -106,6 +136,7 @@ def recorded_demo(
         instances=[p.instance for p in layout.slots],
         slot_ids=ids,
         object_pos=obj_pos,
+        views=list(getattr(observed, "views", [])),
     )
 
 
@@ -164,9 +195,10 @@ def record_mplib(plan_env, spec: TaskSpec, layout: Layout, seed: int) -> Attempt
         solveStackCube,
     )
 
-    solve = {
-        "pick_cube": solvePickCube, "stack_cube": solveStackCube, "place_sphere": solvePlaceSphere
-    }[spec.name]
+    solve = {  # by env, so a variant of a stock task's spec (another camera, views) is solved as it
+        "LangcompoPickCube-v1": solvePickCube, "LangcompoStackCube-v1": solveStackCube,
+        "LangcompoPlaceSphere-v1": solvePlaceSphere,
+    }[spec.env_id]
 
     class _LayoutReset(gym.Wrapper):
         def reset(self, *, seed=None, options=None):  # the solutions reset the env themselves
@@ -174,7 +206,7 @@ def record_mplib(plan_env, spec: TaskSpec, layout: Layout, seed: int) -> Attempt
 
     env = _LayoutReset(plan_env)
     env.reset(seed=seed)
-    image, seg, masks, ids = observe(env, spec)
+    observed = observe(env, spec)
     obj_pos = env.unwrapped.object_positions()
     moves: list[tuple[str, list[np.ndarray], list[np.ndarray], float]] = []
     solver = mp.PandaArmMotionPlanningSolver
@@ -231,4 +263,4 @@ def record_mplib(plan_env, spec: TaskSpec, layout: Layout, seed: int) -> Attempt
         pos.extend(rp)
         quat.extend(rq)
         grip.extend([g] * n)
-    return Attempt(recorded_demo((image, seg, masks, ids), obj_pos, pos, quat, grip, phases, seed, layout))
+    return Attempt(recorded_demo(observed, obj_pos, pos, quat, grip, phases, seed, layout))

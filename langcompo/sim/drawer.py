@@ -39,7 +39,7 @@ from mani_skill.utils.scene_builder.table import TableSceneBuilder
 from mani_skill.utils.structs.pose import Pose
 
 from langcompo.errors import TaskError
-from langcompo.sim.envs import LangcompoTabletopEnv, _scene_camera
+from langcompo.sim.envs import LangcompoTabletopEnv
 from langcompo.sim.layout import Layout
 from langcompo.sim.objects import ObjectInstance
 from langcompo.sim.scripted import min_jerk
@@ -222,7 +222,7 @@ class BoxInDrawerEnv(LangcompoTabletopEnv):
 
     @property
     def _default_sensor_configs(self) -> list[CameraConfig]:
-        configs = [_scene_camera(self.camera_spec)]
+        configs = self._scene_camera_configs()
         for k, cam in enumerate(self.task_spec.scan.cameras if self.task_spec.scan else ()):
             pose = sapien_utils.look_at(eye=list(cam.eye), target=list(cam.target))
             configs.append(

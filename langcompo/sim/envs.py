@@ -8,8 +8,10 @@ here from the spec's slots and the instance file; the scene is rebuilt on every 
 criteria, subclassed only to add the scene camera (and, for PickCube, to show the goal marker in it,
 without which no image-based method can know the goal).
 
-Every env has a fixed ``scene_camera``; :func:`capture_scene` renders it with the robot hidden
-(the paper's images show the scene before the robot moves, without the robot).
+Every env has a fixed ``scene_camera`` (view 0), and one more sensor per further view of its spec
+(``TaskSpec.views``): ``scene_camera_1``, ``scene_camera_2``, ... :func:`capture_scene` renders view
+0 with the robot hidden (the paper's images show the scene before the robot moves, without the
+robot); :func:`capture_views` renders every view at once.
 """
 
 from __future__ import annotations
@@ -40,9 +42,14 @@ SCENE_CAMERA = "scene_camera"
 ROBOT_BASE = (-0.615, 0.0, 0.0)
 
 
-def _scene_camera(camera: CameraSpec) -> CameraConfig:
+def view_camera_name(view: int) -> str:
+    """The sensor name of scene camera ``view``: ``scene_camera`` for view 0, else ``scene_camera_<view>``."""
+    return SCENE_CAMERA if view == 0 else f"{SCENE_CAMERA}_{view}"
+
+
+def _scene_camera(camera: CameraSpec, name: str = SCENE_CAMERA) -> CameraConfig:
     pose = sapien_utils.look_at(eye=list(camera.eye), target=list(camera.target))
-    return CameraConfig(SCENE_CAMERA, pose, camera.width, camera.height, np.deg2rad(camera.fov), 0.01, 10.0)
+    return CameraConfig(name, pose, camera.width, camera.height, np.deg2rad(camera.fov), 0.01, 10.0)
 
 
 def _human_camera() -> CameraConfig:
@@ -51,19 +58,34 @@ def _human_camera() -> CameraConfig:
 
 
 class SceneCameraMixin:
-    """Adds the spec's fixed scene camera; ``camera=CameraSpec(...)`` overrides it."""
+    """Adds the spec's fixed scene cameras: view 0 (``camera=CameraSpec(...)`` overrides it) and the
+    spec's further views (``views=(CameraSpec(...), ...)`` overrides those; ``()`` drops them)."""
 
     TASK: ClassVar[str]
     task_spec: TaskSpec
     camera_spec: CameraSpec
+    view_specs: tuple[CameraSpec, ...]  # views 1 .. V-1
 
-    def _init_spec(self, camera: CameraSpec | None, task: str | None = None) -> None:
+    def _init_spec(
+        self, camera: CameraSpec | None, task: str | None = None,
+        views: tuple[CameraSpec, ...] | None = None,
+    ) -> None:
         self.task_spec = load_task(task or self.TASK)
         self.camera_spec = camera or self.task_spec.camera
+        self.view_specs = self.task_spec.views if views is None else tuple(views)
+
+    @property
+    def scene_cameras(self) -> tuple[CameraSpec, ...]:
+        """Every scene camera this env renders, view 0 first."""
+        return (self.camera_spec, *self.view_specs)
+
+    def _scene_camera_configs(self) -> list[CameraConfig]:
+        """One sensor per scene camera, named by :func:`view_camera_name`."""
+        return [_scene_camera(c, view_camera_name(v)) for v, c in enumerate(self.scene_cameras)]
 
     @property
     def _default_sensor_configs(self) -> list[CameraConfig]:
-        return [_scene_camera(self.camera_spec)]
+        return self._scene_camera_configs()
 
     @property
     def _default_human_render_camera_configs(self) -> CameraConfig:
@@ -78,7 +100,8 @@ class LangcompoTabletopEnv(SceneCameraMixin, BaseEnv):
     """A table, a Panda, and the spec's object slots (plus distractors) built from instances.
 
     Keyword arguments beyond BaseEnv's: ``split`` (which instances a layout drawn from the seed
-    uses), ``instances_file`` (a user's instance YAML), ``camera`` (a :class:`CameraSpec`).
+    uses), ``instances_file`` (a user's instance YAML), ``camera`` (a :class:`CameraSpec`, view 0)
+    and ``views`` (the further scene cameras, default the spec's).
     """
 
     SUPPORTED_ROBOTS = ["panda"]
@@ -92,9 +115,10 @@ class LangcompoTabletopEnv(SceneCameraMixin, BaseEnv):
         camera: CameraSpec | None = None,
         robot_init_qpos_noise: float = 0.0,
         task: str | None = None,
+        views: tuple[CameraSpec, ...] | None = None,
         **kwargs: Any,
     ) -> None:
-        self._init_spec(camera, task)
+        self._init_spec(camera, task, views)
         self.split = split
         self.instance_set = load_instances(instances_file or self.task_spec.instances_path())
         self.robot_init_qpos_noise = robot_init_qpos_noise
@@ -262,10 +286,13 @@ class TabletopTaskEnv(LangcompoTabletopEnv):
 
 
 class StockTaskMixin(SceneCameraMixin):
-    """ManiSkill's own task with the scene camera and an optional layout of its objects."""
+    """ManiSkill's own task with the scene cameras and an optional layout of its objects."""
 
-    def __init__(self, *args: Any, camera: CameraSpec | None = None, **kwargs: Any) -> None:
-        self._init_spec(camera)
+    def __init__(
+        self, *args: Any, camera: CameraSpec | None = None, views: tuple[CameraSpec, ...] | None = None,
+        **kwargs: Any,
+    ) -> None:
+        self._init_spec(camera, views=views)
         self.layout = None
         super().__init__(*args, **kwargs)
 
@@ -344,20 +371,44 @@ def robot_hidden(env: BaseEnv) -> Iterator[None]:
             body.visibility = visibility
 
 
+def _capture(env: BaseEnv, names: list[str]) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Render the named cameras with the robot hidden, after one render update: per camera
+    (rgb uint8 [H, W, 3], segmentation int32 [H, W])."""
+    base = env.unwrapped
+    with robot_hidden(env):
+        base.scene.update_render(update_sensors=True, update_human_render_cameras=False)
+        cameras = [base.scene.sensors[name] for name in names]
+        for camera in cameras:
+            camera.capture()
+        obs = [c.get_obs(rgb=True, depth=False, segmentation=True, position=False) for c in cameras]
+    rgb = [o["rgb"][0].cpu().numpy().astype(np.uint8) for o in obs]  # [H, W, 3] each
+    seg = [o["segmentation"][0, ..., 0].cpu().numpy().astype(np.int32) for o in obs]  # [H, W] each
+    return list(zip(rgb, seg))
+
+
 def capture_scene(env: BaseEnv) -> tuple[np.ndarray, np.ndarray]:
     """Render the scene camera with the robot hidden: (rgb uint8 [H, W, 3], segmentation int32 [H, W]).
 
     The robot's render bodies are made invisible for this one capture; physics is untouched.
     """
+    return _capture(env, [SCENE_CAMERA])[0]
+
+
+def capture_views(env: BaseEnv) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Render every scene camera with the robot hidden, view 0 first: per view (rgb uint8 [H, W, 3],
+    segmentation int32 [H, W]), all of the same moment (one render update, one hiding of the robot).
+
+    An env that was given views but registers no sensor for one (it overrides the sensor configs
+    without :meth:`SceneCameraMixin._scene_camera_configs`) raises a one-line TaskError.
+    """
     base = env.unwrapped
-    with robot_hidden(env):
-        base.scene.update_render(update_sensors=True, update_human_render_cameras=False)
-        camera = base.scene.sensors[SCENE_CAMERA]
-        camera.capture()
-        obs = camera.get_obs(rgb=True, depth=False, segmentation=True, position=False)
-    rgb = obs["rgb"][0].cpu().numpy().astype(np.uint8)
-    seg = obs["segmentation"][0, ..., 0].cpu().numpy().astype(np.int32)
-    return rgb, seg
+    names = [view_camera_name(v) for v in range(1 + len(getattr(base, "view_specs", ())))]
+    missing = [name for name in names if name not in base.scene.sensors]
+    if missing:
+        raise TaskError(
+            f"{type(base).__name__} has no {missing[0]} sensor for its task's view {names.index(missing[0])}"
+        )
+    return _capture(env, names)
 
 
 def slot_segmentation_ids(env: BaseEnv) -> np.ndarray:

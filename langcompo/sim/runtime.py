@@ -61,8 +61,8 @@ def make_task_env(
 ):
     """The env of a task spec. Our tasks take the instance split (and a user's instance file);
     ManiSkill's stock tasks build their own objects; a task given by its spec alone names it.
-    ``render_size``: the square video camera's pixels (default: the env's own); the scene camera
-    that perception sees is the spec's either way."""
+    ``render_size``: the square video camera's pixels (default: the env's own); the scene cameras
+    that perception sees are the spec's either way."""
     from langcompo.sim.spec import TABLETOP_ENV
 
     kwargs: dict = {}
@@ -72,6 +72,8 @@ def make_task_env(
         kwargs.update(split=split, **({"instances_file": str(instances_file)} if instances_file else {}))
     if spec.env_id == TABLETOP_ENV:
         kwargs["task"] = spec.name
+    # the spec's scene cameras, which a variant of a task (a user's copy of its spec) may change
+    kwargs.update(camera=spec.camera, views=spec.views)
     return make_env(spec.env_id, control_mode, **kwargs)
 
 

@@ -1,11 +1,15 @@
 """Task specs: one YAML file per task under ``tasks/`` describes everything a task varies.
 
 A spec names the ManiSkill environment, the object slots (category, default prompt, role and
-position range), the scene camera, the phase lengths that make demonstrations time-aligned (their
-sum is the trajectory length T), the number of distractors, and the instance file whose ``train``
-and ``unseen`` splits the task draws from. A 3-D task adds an optional ``scan:`` block
-(:class:`ScanSpec`): the depth cameras it is scanned with, the workspace bounds and voxel size of
-its distance field, and the occupancy threshold epsilon.
+position range), the scene camera (and optional further scene cameras, ``views:``, so that what one
+camera cannot show, a goal in the air, another can), the phase lengths that make demonstrations
+time-aligned (their sum is the trajectory length T), the number of distractors, and the instance
+file whose ``train`` and ``unseen`` splits the task draws from. A 3-D task adds an optional
+``scan:`` block (:class:`ScanSpec`): the depth cameras it is scanned with, the workspace bounds and
+voxel size of its distance field, and the occupancy threshold epsilon.
+
+``views:`` lists cameras as ``{eye: [x, y, z], target: [x, y, z]}``; the ``width``, ``height`` and
+``fov`` a view leaves out are the ``camera:`` entry's.
 
 Besides the shipped ``tasks/``, specs are found in the folders of ``LANGCOMPO_TASKS_PATH``
 (``os.pathsep``-separated) and by path: ``load_task("my_tasks/cup_in_box.yaml")`` reads that file and
@@ -104,6 +108,9 @@ class TaskSpec:
     slots: tuple[SlotSpec, ...]
     phases: dict[str, int]
     camera: CameraSpec = field(default_factory=CameraSpec)
+    # Further scene cameras, views 1 .. V-1 (``camera`` is view 0); each is rendered with the robot
+    # hidden at the same moment as view 0 and stored as a Demo's ``views``.
+    views: tuple[CameraSpec, ...] = ()
     distractors: int = 0
     distractor_categories: tuple[str, ...] = ()
     settle_steps: int = 20
@@ -121,6 +128,11 @@ class TaskSpec:
     def T(self) -> int:  # noqa: N802 - the paper's symbol
         """Trajectory length: the sum of the phase lengths."""
         return int(sum(self.phases.values()))
+
+    @property
+    def cameras(self) -> tuple[CameraSpec, ...]:
+        """Every scene camera, view 0 (``camera``) first, then ``views``."""
+        return (self.camera, *self.views)
 
     @property
     def slot_names(self) -> list[str]:
@@ -142,6 +154,8 @@ class TaskSpec:
                     slot.pop(key)
         if data.get("scan") is None:  # specs without a scan hash as they did before it existed
             data.pop("scan", None)
+        if not data["views"]:  # likewise single-view specs, before further cameras existed
+            data.pop("views")
         for slot in data["slots"]:  # likewise slots without a colour filter
             if not slot["colors"]:
                 slot.pop("colors")
@@ -208,11 +222,13 @@ def load_task(name: str) -> TaskSpec:
         camera = CameraSpec(
             **{k: tuple(v) if isinstance(v, list) else v for k, v in data.pop("camera", {}).items()}
         )
+        views = data.pop("views", None)  # an empty ``views:`` is no views
+        views = _view_specs([] if views is None else views, camera, f"task {name}")
         if "scan" in data:
             data["scan"] = _scan_spec(data.pop("scan"))
         if "distractor_categories" in data:
             data["distractor_categories"] = tuple(data["distractor_categories"])
-        spec = TaskSpec(slots=slots, camera=camera, **data)
+        spec = TaskSpec(slots=slots, camera=camera, views=views, **data)
     except (KeyError, TypeError, yaml.YAMLError) as exc:
         raise TaskError(f"invalid task spec {path}: {exc}") from exc
     for slot in spec.slots:
@@ -236,6 +252,52 @@ def load_task(name: str) -> TaskSpec:
             raise TaskError(f"{path}: task name {spec.name!r} is already the spec {known}")
         _LOADED_BY_PATH[spec.name] = path.resolve()
     return spec
+
+
+_VIEW_KEYS = ("eye", "target", "width", "height", "fov")
+
+
+def _point(value: object) -> tuple[float, float, float] | None:
+    """A YAML ``[x, y, z]`` as floats, or None when it is not three numbers."""
+    if not isinstance(value, (list, tuple)) or len(value) != 3:
+        return None
+    if not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value):
+        return None
+    return tuple(float(v) for v in value)  # type: ignore[return-value]
+
+
+def _view_specs(raw: object, camera: CameraSpec, where: str) -> tuple[CameraSpec, ...]:
+    """A ``views:`` list: each entry ``{eye, target}`` and optionally ``width``/``height``/``fov``, the
+    ones it leaves out taken from ``camera`` (view 0). Anything malformed raises a one-line TaskError."""
+    if not isinstance(raw, list):
+        raise TaskError(f"{where}: views must be a list of {{eye: [x, y, z], target: [x, y, z]}} cameras")
+    views: list[CameraSpec] = []
+    for k, entry in enumerate(raw):
+        at = f"{where}: views[{k}]"
+        if not isinstance(entry, dict):
+            raise TaskError(f"{at} must be a mapping with eye and target")
+        unknown = sorted(set(entry) - set(_VIEW_KEYS))
+        if unknown:
+            raise TaskError(f"{at} has unknown keys {unknown} (expected {', '.join(_VIEW_KEYS)})")
+        missing = [key for key in ("eye", "target") if key not in entry]
+        if missing:
+            raise TaskError(f"{at} needs {' and '.join(missing)}")
+        eye, target = _point(entry["eye"]), _point(entry["target"])
+        if eye is None or target is None:
+            raise TaskError(f"{at}: eye and target must each be three numbers [x, y, z]")
+        if math.dist(eye, target) < 1e-6:
+            raise TaskError(f"{at}: eye and target are the same point, so the camera has no direction")
+        width, height = entry.get("width", camera.width), entry.get("height", camera.height)
+        if not all(isinstance(v, int) and not isinstance(v, bool) and v > 0 for v in (width, height)):
+            raise TaskError(f"{at}: width and height must be positive whole numbers of pixels")
+        fov = entry.get("fov", camera.fov)
+        if not isinstance(fov, (int, float)) or isinstance(fov, bool) or not 0 < fov < 180:
+            raise TaskError(f"{at}: fov must be an angle in degrees between 0 and 180")
+        view = CameraSpec(width=width, height=height, eye=eye, target=target, fov=fov)
+        if view in (camera, *views):  # the same picture twice adds nothing but storage
+            raise TaskError(f"{at} is the same camera as view {(camera, *views).index(view)}")
+        views.append(view)
+    return tuple(views)
 
 
 def _scan_spec(data: dict) -> ScanSpec:

@@ -28,6 +28,23 @@ from langcompo.evaluate.baselines.encoders import init_uniform
 from langcompo.motion.modeling import STATE_DIM, gaussian_nll, time_grid
 
 
+def tiled_views(images: list[np.ndarray]) -> np.ndarray:
+    """Every view of a scene as one image for the end-to-end baselines: uint8 [H, W_0 + ... , 3], the
+    views side by side, each resized (area) to view 0's height H. One view is returned as it is.
+
+    The baselines see what ours sees (each scene camera of the task), in the one image their
+    encoders take."""
+    if len(images) == 1:
+        return images[0]
+    import cv2
+
+    h = images[0].shape[0]
+    row = [im if im.shape[0] == h else
+           cv2.resize(im, (round(im.shape[1] * h / im.shape[0]), h), interpolation=cv2.INTER_AREA)
+           for im in images]
+    return np.ascontiguousarray(np.concatenate(row, axis=1))
+
+
 @contextmanager
 def torch_threads(num_threads: int) -> Iterator[None]:
     """Run the block with ``num_threads`` torch CPU threads, restoring the previous count after.
