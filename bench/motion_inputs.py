@@ -13,7 +13,10 @@ each on this CPU) for every variant and motion seed:
   ``mix_demos``, :func:`~langcompo.motion.convex_mixes`);
 - ``noiseK``: the whole states, with three extra copies of every candidate whose z_i carry Gaussian
   noise of K times each latent number's spread over the demonstrations (a regulariser that keeps
-  z_i in the motion model's input but lets it trust a_i more).
+  z_i in the motion model's input but lets it trust a_i more);
+- ``depth``: the run's own reading, with each object's extent (a run with ``anchor_extent``, one
+  view) replaced by its true depth along the scene camera's axis, from the recorded object
+  positions (m): an oracle, what a depth image could at best add to the image-space anchors.
 
 ``--motion``: a partial MotionTrainConfig (JSON) over the run's own, for every variant.
 ``--ensemble``: also a row per variant for its motion seeds' models together (an ensemble: the mean
@@ -98,6 +101,25 @@ def variant_inputs(name: str, latents: Latents, latent_dim: int,
     return tuple(int(r) for r in name.split(",")), latents
 
 
+def true_depth(run: Run, data: Dataset) -> np.ndarray:
+    """[K, N] each slot object's centre depth along the scene camera's axis (m), from ``object_pos``."""
+    eye, target = np.asarray(run.spec.camera.eye), np.asarray(run.spec.camera.target)
+    axis = (target - eye) / np.linalg.norm(target - eye)
+    return np.stack([(d.object_pos - eye) @ axis for d in data.demos])
+
+
+def with_true_depth(run: Run, states: np.ndarray, data: Dataset) -> np.ndarray:
+    """States [K, ..., N, d] with the extent number replaced by :func:`true_depth` (``depth`` variant)."""
+    config = run.scene.config
+    if not config.anchor_extent or config.num_views != 1:
+        raise LangcompoError("the depth variant replaces the extent of a single-view run with anchor_extent")
+    out = np.array(states, copy=True)
+    depth = true_depth(run, data)  # [K, N]
+    out[..., config.latent_dim + config.coord_dim] = depth.reshape(depth.shape[0], *[1] * (out.ndim - 3),
+                                                                   depth.shape[1])
+    return out
+
+
 def heldout_states(run: Run, held: Dataset) -> np.ndarray:
     """The run's best searched state per held-out demonstration, [K, N, d] (oracle masks)."""
     return np.stack([r.latents[0] for r in heldout_generations(run, held)])
@@ -115,8 +137,15 @@ def measure(run: Run, train_file: Path, heldout_file: Path, variants: list[str],
     rows = []
     for name in variants:
         models = []
+        scored = (train_z, held_z)
+        if name == "depth":
+            scored = (with_true_depth(run, train_z, train), with_true_depth(run, held_z, held))
         for seed in seeds:
-            read_from, latents = variant_inputs(name, run.latents, run.scene.config.latent_dim, seed)
+            if name == "depth":
+                read_from = run.config.motion.model.read_from
+                latents = Latents(with_true_depth(run, run.latents.z, train), run.latents.errors)
+            else:
+                read_from, latents = variant_inputs(name, run.latents, run.scene.config.latent_dim, seed)
             motion = run.config.motion.with_overrides(overrides or {})
             config = replace(motion, model=replace(motion.model, read_from=read_from))
             start = time.perf_counter()
@@ -128,13 +157,13 @@ def measure(run: Run, train_file: Path, heldout_file: Path, variants: list[str],
             seconds = round(time.perf_counter() - start, 1)
             models.append(model)
             rows.append({"variant": name, "motion_seed": seed, "train_s": seconds,
-                         "training": scores([model], train_z, train),
-                         "heldout": scores([model], held_z, held)})
+                         "training": scores([model], scored[0], train),
+                         "heldout": scores([model], scored[1], held)})
             print(json.dumps(rows[-1]), flush=True)
         if ensemble and len(models) > 1:  # the mean trajectory of the variant's motion seeds
             rows.append({"variant": name, "motion_seed": f"mean of {seeds}",
-                         "training": scores(models, train_z, train),
-                         "heldout": scores(models, held_z, held)})
+                         "training": scores(models, scored[0], train),
+                         "heldout": scores(models, scored[1], held)})
             print(json.dumps(rows[-1]), flush=True)
     return {"run": str(run.folder), "task": run.task, "data": str(train_file), "heldout": str(heldout_file),
             "heldout_demos": len(held.demos), "motion": overrides or {}, "rows": rows}

@@ -14,9 +14,11 @@ measures MED only (then measure success and its failures on the same validation 
 :mod:`bench.stock_failures` or, for the paper's tasks, :mod:`bench.paper_tasks` with
 ``--episode-seed 1000``, ``--tasks-dir`` the copied spec folder). ``--image-size N`` also sets the
 scene model's working resolution to N x N (the folder and results are then named
-``<camera>_<N>px``). ``--pool P`` collects P training demonstrations and trains on the first
-``--demos``, as a sweep with that pool does (named ``..._pool<P>``; the layouts after the range
-corners depend on the pool's size). ``--label L`` appends ``_L`` to the name: a change other than
+``<camera>_<N>px``). ``--view V`` adds the camera V as a further scene camera (``<camera>+<V>``);
+``--layout-design D`` sets the spec's ``layout_design`` (``_<D>``). ``--pool P`` collects P
+training demonstrations and trains on the first ``--demos``, as a sweep with that pool does (named
+``..._pool<P>``; with the grid design the layouts after the range corners depend on the pool's
+size). ``--label L`` appends ``_L`` to the name: a change other than
 the camera, measured under it. ``--render N`` only saves the camera's images of N training and N
 unseen layouts (``views.png`` in the candidate's folder), to check what it sees. Writes
 ``bench/results/stock_camera_<task>_<name>_n<demos>_s<seed>.json``.
@@ -52,6 +54,10 @@ CAMERAS: dict[str, dict[str, dict]] = {
         # the cube's turn square-on; a further view beside front_high (``--view top``)
         "top": {"width": 128, "height": 128, "eye": [0.12, 0.0, 0.78], "target": [0.0, 0.0, 0.05],
                 "fov": 36.0},
+        # from the robot's left, level with the goal's range: image x is world x, image y is height,
+        # world y is depth; a further view beside front_high (``--view side``)
+        "side": {"width": 128, "height": 128, "eye": [0.0, 0.58, 0.18], "target": [0.0, 0.0, 0.15],
+                 "fov": 50.0},
         # from the robot's left: image x is world x, image y mixes height with y
         "oblique": {
             "width": 128,
@@ -116,9 +122,10 @@ CAMERAS: dict[str, dict[str, dict]] = {
 }
 
 
-def use_camera(task: str, camera: dict, root: Path, views: list[dict] | None = None) -> None:
+def use_camera(task: str, camera: dict, root: Path, views: list[dict] | None = None,
+               design: str | None = None) -> None:
     """Point the spec loader at a copy of ``tasks/`` in ``root`` whose ``task`` has ``camera`` (and the
-    further scene cameras ``views``).
+    further scene cameras ``views``; and the train split's ``layout_design``, if given).
 
     With views, the task's ``training.motion.noise_from`` starts are moved past the further views'
     box centres and extents, so the noise stays on the shape moments (the anchors are every view's
@@ -129,6 +136,8 @@ def use_camera(task: str, camera: dict, root: Path, views: list[dict] | None = N
     path = tasks / f"{task}.yaml"
     data = yaml.safe_load((spec_module.TASKS_DIR / f"{task}.yaml").read_text())
     data["camera"] = camera
+    if design is not None:
+        data["layout_design"] = design
     if views:
         data["views"] = views
         training = data.get("training", {})
@@ -173,6 +182,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--task", required=True, choices=sorted(CAMERAS))
     parser.add_argument("--camera", required=True)
+    parser.add_argument("--layout-design", choices=["grid", "halton"], default=None,
+                        help="The train split's layouts after their corners (the spec's layout_design).")
     parser.add_argument("--view", action="append", default=[],
                         help="A further scene camera (a --camera name), repeatable: a multi-view run.")
     parser.add_argument("--demos", type=int, default=20)
@@ -217,13 +228,14 @@ def main() -> None:
     name = (
         args.camera
         + "".join(f"+{v}" for v in args.view)
+        + (f"_{args.layout_design}" if args.layout_design else "")
         + (f"_{args.image_size}px" if args.image_size else "")
         + (f"_pool{pool}" if pool != args.demos else "")
         + (f"_{args.label}" if args.label else "")
     )
     root = Path("runs/stock_camera") / args.task / name
     root.mkdir(parents=True, exist_ok=True)
-    use_camera(args.task, camera, root, views)
+    use_camera(args.task, camera, root, views, args.layout_design)
     if args.render:
         print(f"wrote {render_views(args.task, root, args.render)}")
         return
@@ -271,6 +283,7 @@ def main() -> None:
                 "camera_name": args.camera,
                 "camera": camera,
                 "views": views,
+                "layout_design": args.layout_design,
                 "image_size": args.image_size or None,
                 "demos": args.demos,
                 "pool": pool,

@@ -7,7 +7,13 @@ dataset. For the training split it covers the boundary values of every slot's po
 of training latents cannot reach configurations outside their hull. A slot whose range is a line
 (one axis a single point, like the drawer's opening) instead spreads its first four points evenly
 along the line, ends first: its corners would hold only the two ends. The unseen split draws
-uniformly from the whole range. :func:`grid_layouts` gives the alternative training design of the
+uniformly from the whole range.
+
+A spec's ``layout_design: halton`` puts a scrambled Halton sequence after the corners instead of
+the grid. The grid is sized for the dataset: the first 20 layouts of a 50-demonstration pool (a
+sweep's 20-demonstration jobs) are the corners and cells drawn at random from a finer grid, not the
+design 20 would get. The Halton sequence spreads every prefix, and the first 20 of a pool are the
+20 layouts collected alone. :func:`grid_layouts` gives the alternative training design of the
 NFMP (Grid) baseline: every combination of {minimum, midpoint, maximum} of the n task parameters
 (each slot coordinate whose range is not a point), 3^n layouts.
 
@@ -89,14 +95,20 @@ def _corners(dims: int) -> np.ndarray:
     return np.concatenate(blocks)
 
 
-def _unit_design(n: int, rng: np.random.Generator, boundary_first: bool, dims: int = 2) -> np.ndarray:
-    """``n`` points in [0, 1]^dims: corners then a jittered grid (train), or uniform (unseen, x/y only)."""
+def _unit_design(n: int, rng: np.random.Generator, boundary_first: bool, dims: int = 2,
+                 design: str = "grid") -> np.ndarray:
+    """``n`` points in [0, 1]^dims: corners then a jittered grid or (``design`` "halton") a scrambled
+    Halton sequence (train), or uniform (unseen, x/y only)."""
     if not boundary_first:
         return rng.uniform(0.0, 1.0, size=(n, 2))
     corners = _corners(dims)
     points = [corners[: min(n, len(corners))]]
     rest = n - len(points[0])
-    if rest > 0:
+    if rest > 0 and design == "halton":
+        from scipy.stats import qmc
+
+        points.append(qmc.Halton(dims, scramble=True, seed=rng).random(rest))
+    elif rest > 0:
         g = math.ceil(rest ** (1.0 / dims) - 1e-9)
         cells = np.array(list(itertools.product(range(g), repeat=dims)), dtype=float)
         cells = cells[rng.permutation(len(cells))[:rest]]
@@ -164,7 +176,8 @@ def sample_layouts(
             lines[s] = flat.index(False)
             designs.append(None)
             continue
-        d = _unit_design(n, rng, boundary_first=boundary_first, dims=2 + len(slot.extra_ranges))
+        d = _unit_design(n, rng, boundary_first=boundary_first, dims=2 + len(slot.extra_ranges),
+                         design=spec.layout_design)
         if boundary_first:
             for start in range(0, min(n, 2 ** (2 + len(slot.extra_ranges))), 4):  # each block of corners
                 d[start : min(n, start + 4)] = np.roll(d[start : min(n, start + 4)], s, axis=0)

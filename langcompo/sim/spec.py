@@ -35,6 +35,8 @@ from langcompo.resources import tasks_dir
 
 TASKS_DIR = tasks_dir()
 TASKS_PATH_ENV = "LANGCOMPO_TASKS_PATH"  # extra folders of user task specs
+# the train split's layouts after their range corners (TaskSpec.layout_design)
+LAYOUT_DESIGNS = ("grid", "halton")
 TABLETOP_ENV = "LangcompoTabletop-v1"  # the env of a task given by its spec alone
 _LOADED_BY_PATH: dict[str, Path] = {}  # user specs read from a path in this process, by name
 
@@ -116,6 +118,10 @@ class TaskSpec:
     settle_steps: int = 20
     instances: str = "instances.yaml"
     scan: ScanSpec | None = None
+    # How the train split's layouts go on after their range corners (langcompo.sim.layout): "grid", a
+    # jittered grid sized for the dataset; "halton", a scrambled Halton sequence, every prefix of which
+    # is spread (the first 20 of a 50-demonstration pool as well as 20 collected alone).
+    layout_design: str = "grid"
     # Executor steps on a piece's last pose before the gripper acts (ExecutorConfig.hold_steps):
     # how a trajectory is executed, not what the data is, so it is left out of the digest.
     hold_steps: int = 4
@@ -156,6 +162,8 @@ class TaskSpec:
             data.pop("scan", None)
         if not data["views"]:  # likewise single-view specs, before further cameras existed
             data.pop("views")
+        if data["layout_design"] == "grid":  # and specs of the first layout design
+            data.pop("layout_design")
         for slot in data["slots"]:  # likewise slots without a colour filter
             if not slot["colors"]:
                 slot.pop("colors")
@@ -246,6 +254,8 @@ def load_task(name: str) -> TaskSpec:
         raise TaskError(f"task {name}: training must be a mapping of PipelineConfig fields")
     if spec.demonstrator not in ("scripted", "mplib"):
         raise TaskError(f"task {name}: demonstrator must be scripted or mplib")
+    if spec.layout_design not in LAYOUT_DESIGNS:
+        raise TaskError(f"task {name}: layout_design must be one of {', '.join(LAYOUT_DESIGNS)}")
     if by_path:
         known = spec_file(spec.name)
         if known is not None and known.resolve() != path.resolve():

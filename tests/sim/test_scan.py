@@ -228,12 +228,12 @@ def test_box_in_drawer_spec_has_a_small_grid_and_other_specs_hash_without_scan()
     x, y, z = spec.scan.grid_shape
     assert max(x, y, z) <= 64 and spec.scan.epsilon == 0.02
     other = load_task("ball_in_box")
-    assert other.scan is None and other.views == ()
+    assert other.scan is None and other.views == () and other.layout_design == "grid"
     import hashlib
     import json
     from dataclasses import asdict
 
-    added_later = ("scan", "views", "hold_steps", "training")
+    added_later = ("scan", "views", "layout_design", "hold_steps", "training")
     legacy = {k: v for k, v in asdict(other).items() if k not in added_later}
     for slot in legacy["slots"]:  # slot fields added later (colour filter, z/yaw ranges), unset here
         assert not slot.pop("colors") and slot.pop("z") is None and slot.pop("yaw") is None

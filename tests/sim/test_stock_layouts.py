@@ -101,3 +101,29 @@ def test_pick_cube_camera_shows_the_goal_at_every_corner_of_its_range():
             assert all((seg == i).sum() > 20 for i in ids), layout  # cube and goal both in view
     finally:
         env.close()
+
+
+def test_a_halton_design_spreads_every_prefix_and_a_pools_prefix_is_the_smaller_collection():
+    """``layout_design: halton``: the first 20 layouts of a 50 pool are the 20 layouts collected alone
+    (the grid design draws them from a finer grid), and after the corners they spread over the range."""
+    import dataclasses
+
+    grid = load_task("pick_cube")
+    halton = dataclasses.replace(grid, layout_design="halton")
+    assert halton.digest != grid.digest and grid.layout_design == "grid"
+    instances = load_instances()
+    pool, alone = (sample_layouts(halton, instances, n, "train", seed=0) for n in (50, 20))
+    assert [l.to_json() for l in pool[:20]] == [l.to_json() for l in alone]
+    grid_pool, grid_alone = (sample_layouts(grid, instances, n, "train", seed=0) for n in (50, 20))
+    assert [l.to_json() for l in grid_pool[:20]] != [l.to_json() for l in grid_alone]
+
+    def gap(layouts: list[Layout], s: int) -> float:
+        """The largest distance (in range units) from a point of the slot's box to the nearest layout."""
+        slot = halton.slots[s]
+        lo, hi = (np.array(v) for v in zip(*_box(slot)))
+        pts = (np.array([_values(l.slots[s], slot) for l in layouts]) - lo) / (hi - lo)  # [K, 3]
+        probe = np.random.default_rng(0).uniform(size=(4000, pts.shape[1]))
+        return float(np.linalg.norm(probe[:, None] - pts[None], axis=-1).min(axis=1).max())
+
+    for s in range(2):  # the 20-prefix of a pool covers its box as well as the grid's own 20 do
+        assert gap(pool[:20], s) <= gap(grid_alone, s) + 0.05 < gap(grid_pool[:20], s) + 0.05
