@@ -3,6 +3,7 @@ store every view, and (with the renderer) demonstrations recorded from two camer
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import h5py
@@ -16,6 +17,7 @@ from langcompo.sim.dataset import append_demo, finish, load_dataset, open_for_wr
 from langcompo.sim.objects import load_instances
 from langcompo.sim.spec import CameraSpec, load_task
 from langcompo.types import Demo, View
+from tests.sim.test_dataset_executor import _demo as single_view_demo
 
 # A user's single-view task (the shipped cup_in_box example at a small camera). Its digest below is
 # what spec.py computed for it before views existed: datasets and models carry such digests.
@@ -118,22 +120,9 @@ def _view(rng: np.random.Generator, h: int, w: int) -> View:
 
 
 def _demo(seed: int, sizes: list[tuple[int, int]] = SIZES, T: int = 12) -> Demo:
-    rng = np.random.default_rng(seed)
-    q = rng.normal(size=(T, 4))
-    return Demo(
-        image=rng.integers(0, 255, (16, 16, 3), dtype=np.uint8),
-        segmentation=rng.integers(0, 3, (16, 16)).astype(np.int32),
-        coarse_masks=rng.random((2, 16, 16)) > 0.5,
-        tcp_pos=rng.normal(size=(T, 3)).astype(np.float32),
-        tcp_quat=(q / np.linalg.norm(q, axis=1, keepdims=True)).astype(np.float32),
-        gripper=np.where(np.arange(T) < 6, 1.0, -1.0).astype(np.float32),
-        phases=np.array([0, 6], np.int32),
-        seed=seed,
-        instances=["a", "b"],
-        slot_ids=np.array([1, 2], np.int32),
-        object_pos=rng.normal(size=(2, 3)).astype(np.float32),
-        views=[_view(rng, h, w) for h, w in sizes],
-    )
+    """test_dataset_executor's random demonstration with a random view of each size in ``sizes``."""
+    rng = np.random.default_rng([seed, 1])
+    return dataclasses.replace(single_view_demo(seed, T), views=[_view(rng, h, w) for h, w in sizes])
 
 
 def _write(path: Path, demos: list[Demo], cameras: list[dict] | None = CAMERAS) -> None:
