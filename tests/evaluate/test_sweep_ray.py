@@ -103,9 +103,13 @@ def test_a_job_whose_worker_dies_every_time_fails_after_the_bounded_tries(sweep,
 
 @pytest.mark.slow  # minutes: `make test-slow` (CI runs both passes)
 def test_a_sigkilled_ray_driver_resumes_without_rerunning_or_duplicating(sweep, cluster, tmp_path):
-    """The driver (its own process, connected through RAY_ADDRESS) is killed once one job is written."""
+    """The driver (its own process, connected through RAY_ADDRESS) is killed once one job is written.
+
+    The two jobs run side by side on the cluster's 2 CPUs; ours also trains a scene model and its
+    corner sets, so it is still running when cnn_film is written (two baselines of about the same
+    length once both finished within the 0.1 s the test polls at)."""
     config, _, local_report = sweep
-    two = replace(config, methods=("cnn_film", "cnn_cnmp"), variants=("none",))
+    two = replace(config, methods=("cnn_film", "ours"), variants=("none",))
     root, keys = tmp_path / "killed", [j.key for j in manifest(two)]
     driver = start_driver(two, root, "--backend", "ray", env={"RAY_ADDRESS": cluster})
     assert interrupt_when(driver, lambda: job_states(root, keys)[0], signal.SIGKILL) == -signal.SIGKILL
