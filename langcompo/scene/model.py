@@ -138,14 +138,17 @@ class SceneModel(nn.Module):
         """The scene cameras this model reconstructs."""
         return self.config.num_views
 
+    def view_fields(self, view: int) -> nn.Module:
+        """The module holding ``view``'s ``experts`` and ``background``: the model itself for view 0."""
+        return self if view == 0 else self.views[view - 1]
+
     def view_experts(self, view: int) -> nn.ModuleList:
         """The N object experts of ``view``."""
-        return self.experts if view == 0 else self.views[view - 1].experts
+        return self.view_fields(view).experts
 
     def view_parameters(self, part: str) -> list[nn.Parameter]:
         """Every view's parameters of ``part``: "experts" or "background"."""
-        fields = [self, *(self.views or [])]
-        return [p for f in fields for p in getattr(f, part).parameters()]
+        return [p for v in range(self.num_views) for p in getattr(self.view_fields(v), part).parameters()]
 
     @property
     def state_dim(self) -> int:
@@ -189,8 +192,7 @@ class SceneModel(nn.Module):
 
     def background_colour(self, x: torch.Tensor, view: int = 0) -> torch.Tensor:
         """F_bg(x) of ``view``: [..., P, D] -> [..., P, C]."""
-        field = self.background if view == 0 else self.views[view - 1].background
-        return torch.sigmoid(field(x))
+        return torch.sigmoid(self.view_fields(view).background(x))
 
     def compose(
         self, x: torch.Tensor, z: torch.Tensor, objects: list[int] | None = None, view: int = 0

@@ -116,13 +116,10 @@ def record_scripted(
 
 
 def recorded_demo(
-    observed: tuple, obj_pos: np.ndarray, pos: list, quat: list, grip, phases, seed: int, layout: Layout
+    observed: Observed, obj_pos: np.ndarray, pos: list, quat: list, grip, phases, seed: int, layout: Layout
 ) -> Demo:
-    """A :class:`Demo` from what :func:`observe` saw and the recorded TCP poses per step.
-
-    ``observed``: an :class:`Observed` (its further views become the Demo's ``views``), or a plain
-    (image, segmentation, coarse_masks, slot_ids) tuple of a single view.
-    """
+    """A :class:`Demo` from what :func:`observe` saw (its further views become the Demo's ``views``)
+    and the recorded TCP poses per step."""
     image, seg, masks, ids = observed
     return Demo(
         image=image,
@@ -136,7 +133,7 @@ def recorded_demo(
         instances=[p.instance for p in layout.slots],
         slot_ids=ids,
         object_pos=obj_pos,
-        views=list(getattr(observed, "views", [])),
+        views=list(observed.views),
     )
 
 

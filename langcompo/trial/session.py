@@ -35,7 +35,6 @@ from langcompo.sim.runtime import make_task_env
 from langcompo.sim.spec import TaskSpec
 from langcompo.trial.script import SceneScript, StepScript, TrialScript
 from langcompo.trial.video import ReplayRenderer, sim_state
-from langcompo.types import View
 
 
 def step_seed(scene_seed: int, index: int) -> int:
@@ -257,22 +256,6 @@ class TrialSession:
 
         return capture_scene(self.env)
 
-    def observe_views(self) -> list[tuple[np.ndarray, np.ndarray]]:
-        """Every scene camera of the task now (view 0 first), each as :meth:`observe` gives it."""
-        from langcompo.sim.envs import capture_views
-
-        return capture_views(self.env)
-
-    def _views(self, captured: list[tuple[np.ndarray, np.ndarray]]) -> list[View]:
-        """The further views' :class:`View` (with the slots' coarse masks) of captured images."""
-        if not captured:
-            return []
-        from langcompo.sim.envs import slot_segmentation_ids
-        from langcompo.sim.masks import coarse_masks
-
-        ids = slot_segmentation_ids(self.env)
-        return [View(image, seg, coarse_masks(seg, ids)) for image, seg in captured]
-
     def segment(self, prompts: list[str], segmenter: str | None = None) -> tuple[np.ndarray,
                                                                                  SegmentationResult]:
         """Segment the current scene image with ``prompts``; remembers the masks for :meth:`scene`."""
@@ -313,6 +296,8 @@ class TrialSession:
         panel). Ctrl-C (KeyboardInterrupt) during execution marks the scene interrupted and
         propagates.
         """
+        from langcompo.sim import demos
+
         if len(prompts) != len(self.spec.slots):
             raise LangcompoError(
                 f"task {self.spec.name} takes {len(self.spec.slots)} prompts, one per slot "
@@ -325,17 +310,17 @@ class TrialSession:
         seed = step_seed(scene.seed, index)
         t0 = time.perf_counter()
         before = self.object_poses()
-        (image, seg), *others = self.observe_views() if self.spec.views else [self.observe()]
+        observed = demos.observe(self.env, self.spec)  # every scene camera, robot hidden
+        image, seg = observed[0], observed[1]
         seg_result = self._segment(image, seg, prompts, name)
         # the further views, each segmented with the same prompts (the masks remembered are view 0's)
-        view_results = [one_per_prompt(self._segmenter(name, vseg)).segment(vimage, prompts)
-                        for vimage, vseg in others]
+        view_results = [one_per_prompt(self._segmenter(name, v.segmentation)).segment(v.image, prompts)
+                        for v in observed.views]
         row = StepResult(len(self.scenes), index, prompts, name, seed,
                          [bool(f) for f in seg_result.found], False, 0.0,
                          poses_before=before)
         placed_before = self._placed(prompts)
-        views = self._views(others)
-        obs = Observation(image, seg, prompts, oracle_resolver(self.env), views=views)
+        obs = Observation(image, seg, prompts, oracle_resolver(self.env), views=observed.views)
 
         def planned(result: Generation) -> None:
             if out_dir is not None:
