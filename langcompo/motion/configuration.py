@@ -96,10 +96,16 @@ class MotionTrainConfig(Config):
     eval_every: steps between validation NLL evaluations; patience: evaluations without improvement
         (after warm-up) before stopping early.
     num_threads: torch CPU threads used while training (restored afterwards).
+    members: motion models trained on the same latents, each from its own seed (member 0 from the
+        run's seed, so one member is the paper's single model), whose mean trajectory is generated
+        (:class:`~langcompo.motion.MotionModel`). On 20 PickCube demonstrations the held-out ends
+        of four motion seeds' models were 0.88-1.26 cm apart from each other, and the weak seed's
+        model averaged with one more seed's came to 0.96-1.11 cm against its 1.26 alone
+        (BENCHMARKS.md, "Two motion models together"). Each member costs one more training.
     """
 
     VERSION = 1
-    ADDED: ClassVar[dict[str, Any]] = {"input_noise": 0.0, "noise_from": ()}
+    ADDED: ClassVar[dict[str, Any]] = {"input_noise": 0.0, "noise_from": (), "members": 1}
 
     model: MotionConfig = field(default_factory=MotionConfig)
     max_steps: int = 2000
@@ -116,6 +122,7 @@ class MotionTrainConfig(Config):
     eval_every: int = 50
     patience: int = 10
     num_threads: int = 1
+    members: int = 1
 
     def validate(self) -> None:
         check(self.max_steps >= 1, f"max_steps must be >= 1, got {self.max_steps}")
@@ -134,3 +141,4 @@ class MotionTrainConfig(Config):
         check(self.eval_every >= 1, f"eval_every must be >= 1, got {self.eval_every}")
         check(self.patience >= 1, f"patience must be >= 1, got {self.patience}")
         check(self.num_threads >= 1, f"num_threads must be >= 1, got {self.num_threads}")
+        check(self.members >= 1, f"members must be >= 1, got {self.members}")

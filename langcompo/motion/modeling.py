@@ -187,10 +187,15 @@ class TemporalMoE(nn.Module):
     def conditioning(
         self, z: torch.Tensor, keep: torch.Tensor | None = None
     ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-        """Pooled FiLM parameters (Eq. (9)) and gating weights (Eq. (4)).
+        """The FiLM parameters of every source and their weights over time (Eq. (9)), and the gating
+        weights (Eq. (4)).
 
         z: normalised latents [B, N, d_z]; keep: optional bool [B, N], False masks an object before
-        pooling (latent dropout, Sec. IV-D). Returns gamma, beta [B, T, n_layers, H] and w [B, T, N].
+        pooling (latent dropout, Sec. IV-D). Returns film [B, S, 2, n_layers, H] (the {gamma, beta}
+        outputs of S sources), pool [B, T, S] (their weights at each step) and w [B, T, N]. With
+        gating the sources are the objects and pool = w; without it, one source over the concatenated
+        latents, pooled with weight 1 at every step (FiLM constant over time) while w reports 1/N.
+        :meth:`film_at` pools a layer's gamma(t), beta(t).
         """
         B, N = z.shape[:2]
         T, H, n_layers = self.num_steps, self.config.hidden, self.config.num_layers
@@ -202,27 +207,35 @@ class TemporalMoE(nn.Module):
             if keep is not None:
                 scores = scores.masked_fill(~keep[:, None, :], float("-inf"))
             w = torch.softmax(scores, dim=-1)  # w_i(t), [B, T, N]
-            pooled = torch.einsum("btn,bnf->btf", w, film)  # [B, T, 2 * n_layers * H]
+            pool = w
         else:
             if keep is not None:
                 z = z * keep[..., None]  # a masked latent reads as its training mean
             film = self.film_net(z.reshape(B, 1, N * self.latent_dim))  # [B, 1, 2 * n_layers * H]
-            pooled = film.expand(B, T, self.film_dim)  # constant over time
+            pool = torch.ones((B, T, 1), dtype=z.dtype)
             w = torch.full((B, T, N), 1.0 / N, dtype=z.dtype)
-        pooled = pooled.reshape(B, T, 2, n_layers, H)
-        gamma = 1.0 + pooled[:, :, 0]  # [B, T, n_layers, H], identity at zero output
-        beta = pooled[:, :, 1]  # [B, T, n_layers, H]
-        return gamma, beta, w
+        return film.reshape(B, film.shape[1], 2, n_layers, H), pool, w
+
+    @staticmethod
+    def film_at(film: torch.Tensor, pool: torch.Tensor, layer: int) -> tuple[torch.Tensor, torch.Tensor]:
+        """Layer ``layer``'s pooled gamma(t) = 1 + sum_s pool_s(t) gamma_s and beta(t) [B, T, H] (Eq. (9);
+        gamma is the identity at zero output), from :meth:`conditioning`'s film and pool. Pooled per
+        layer from the sources' own slices: pooling all layers at once and slicing the [B, T, 2,
+        n_layers, H] result made training 1.6x slower on the CPU (the slices' backward fills it)."""
+        gamma = 1.0 + torch.einsum("bts,bsh->bth", pool, film[:, :, 0, layer])
+        beta = torch.einsum("bts,bsh->bth", pool, film[:, :, 1, layer])
+        return gamma, beta
 
     def forward(
         self, z: torch.Tensor, keep: torch.Tensor | None = None
     ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """Normalised latents [B, N, d_z] -> mu, sigma [B, T, D] (normalised) and w [B, T, N]."""
-        gamma, beta, w = self.conditioning(z, keep)
+        film, pool, w = self.conditioning(z, keep)
         h = self.features.expand(z.shape[0], *self.features.shape)  # [B, T, 1 + 2F]
         for l, layer in enumerate(self.layers):
+            gamma, beta = self.film_at(film, pool, l)  # [B, T, H]
             # Eq. (8): gamma * (W h + b) + beta == (gamma * W) h + (gamma * b + beta).
-            h = F.silu(gamma[:, :, l] * layer(h) + beta[:, :, l])  # [B, T, H]
+            h = F.silu(gamma * layer(h) + beta)  # [B, T, H]
         out = self.head(h)  # [B, T, 2D]
         mu = out[..., :STATE_DIM]
         sigma = F.softplus(out[..., STATE_DIM:]) + self.config.sigma_floor
@@ -244,11 +257,29 @@ def gaussian_nll(x: torch.Tensor, mu: torch.Tensor, sigma: torch.Tensor) -> torc
 
 
 class MotionModel:
-    """A trained motion model: latents in, a :class:`~langcompo.types.Trajectory` out."""
+    """A trained motion model: latents in, a :class:`~langcompo.types.Trajectory` out.
 
-    def __init__(self, module: TemporalMoE, metrics: dict | None = None) -> None:
-        self.module = module.eval()
+    It holds one or more members (``MotionTrainConfig.members``): temporal MoEs of one configuration
+    and shape trained on the same latents from different seeds. Several members give the moments of
+    their equal-weight mixture: mu(t) = mean_m mu_m(t), sigma(t)^2 = mean_m (sigma_m(t)^2 + mu_m(t)^2)
+    - mu(t)^2, and the mean gating weights. One member is exactly the paper's model.
+    """
+
+    def __init__(self, members: TemporalMoE | list[TemporalMoE], metrics: dict | None = None) -> None:
+        self.members = [m.eval() for m in (members if isinstance(members, list) else [members])]
+        if not self.members:
+            raise ValueError("a motion model needs at least one member")
+        first = self.members[0]
+        for m in self.members[1:]:
+            if (m.config, m.num_objects, m.latent_dim, m.num_steps) != (
+                    first.config, first.num_objects, first.latent_dim, first.num_steps):
+                raise ValueError("the members of a motion model must share configuration and shapes")
         self.metrics = dict(metrics or {})
+
+    @property
+    def module(self) -> TemporalMoE:
+        """The first member; every member has its configuration, shapes and reference quaternion."""
+        return self.members[0]
 
     @property
     def config(self) -> MotionConfig:
@@ -272,10 +303,21 @@ class MotionModel:
         z = np.asarray(z, dtype=np.float32)
         if z.ndim != 3 or z.shape[1:] != (self.num_objects, self.latent_dim):
             raise ValueError(f"latents must be [B, {self.num_objects}, {self.latent_dim}], got {z.shape}")
-        m = self.module
-        mu, sigma, w = m(m.normalize_latents(torch.from_numpy(z)))
-        mu, sigma = m.denormalize(mu, sigma)
-        return mu.numpy(), sigma.numpy(), w.numpy()
+        mus, sigmas, ws = [], [], []
+        for m in self.members:
+            mu, sigma, w = m(m.normalize_latents(torch.from_numpy(z)))
+            mu, sigma = m.denormalize(mu, sigma)
+            mus.append(mu)
+            sigmas.append(sigma)
+            ws.append(w)
+        if len(self.members) == 1:
+            return mus[0].numpy(), sigmas[0].numpy(), ws[0].numpy()
+        mu_m, sigma_m = torch.stack(mus).double(), torch.stack(sigmas).double()  # [M, B, T, D]
+        mu = mu_m.mean(0)  # [B, T, D]
+        second = (sigma_m**2 + mu_m**2).mean(0)  # the mixture's second moment
+        sigma = (second - mu**2).clamp_min(0).sqrt()
+        w = torch.stack(ws).mean(0)  # [B, T, N]
+        return mu.float().numpy(), sigma.float().numpy(), w.float().numpy()
 
     def generate(self, z: np.ndarray) -> Trajectory:
         """Latents of one scene, z [N, d_z] -> the trajectory distribution (mu, sigma per step)."""
@@ -292,11 +334,19 @@ class MotionModel:
         )
 
     def save(self, folder: str | Path) -> None:
-        """Checkpoint folder: ``config.json`` + ``weights.safetensors`` (+ ``metrics.json``)."""
+        """Checkpoint folder: ``config.json`` + ``weights.safetensors`` (+ ``metrics.json``).
+
+        One member's tensors are saved under their module names; several members' under
+        ``member<m>.<name>``, with ``num_members`` in the metadata."""
         folder = Path(folder)
         meta = {"num_objects": self.num_objects, "latent_dim": self.latent_dim, "num_steps": self.num_steps}
-        io.save_checkpoint(folder, CHECKPOINT_KIND, MotionConfig.VERSION, self.config.to_dict(),
-                           self.module.state_dict(), meta)
+        if len(self.members) == 1:
+            state = self.module.state_dict()
+        else:
+            meta["num_members"] = len(self.members)
+            state = {f"member{i}.{k}": v for i, m in enumerate(self.members)
+                     for k, v in m.state_dict().items()}
+        io.save_checkpoint(folder, CHECKPOINT_KIND, MotionConfig.VERSION, self.config.to_dict(), state, meta)
         if self.metrics:
             io.write_json(folder / "metrics.json", self.metrics)
 
@@ -307,11 +357,20 @@ class MotionModel:
         config_dict, state, meta = io.load_checkpoint(folder, CHECKPOINT_KIND, MotionConfig.VERSION)
         try:
             config = MotionConfig.from_dict(config_dict)
-            module = TemporalMoE(config, int(meta["num_objects"]), int(meta["latent_dim"]),
-                                 int(meta["num_steps"]))
-            module.load_state_dict(state)
+            count = int(meta.get("num_members", 1))
+            members = []
+            for i in range(count):
+                module = TemporalMoE(config, int(meta["num_objects"]), int(meta["latent_dim"]),
+                                     int(meta["num_steps"]))
+                prefix = f"member{i}."
+                member_state = state if count == 1 else {k[len(prefix):]: v for k, v in state.items()
+                                                          if k.startswith(prefix)}
+                module.load_state_dict(member_state)
+                members.append(module)
+            if count > 1 and sum(len(m.state_dict()) for m in members) != len(state):
+                raise ValueError(f"weights hold tensors of no member {list(range(count))}")
         except (KeyError, ValueError, RuntimeError) as exc:
             raise CheckpointError(f"motion checkpoint {folder} does not match this model: {exc}") from exc
         metrics_file = folder / "metrics.json"
         metrics = io.read_json(metrics_file) if metrics_file.is_file() else {}
-        return cls(module, metrics)
+        return cls(members, metrics)

@@ -108,6 +108,12 @@ def input_noise_scales(config: MotionTrainConfig, z_train: torch.Tensor) -> torc
     return config.input_noise * z_train.std(dim=0, unbiased=False) * where
 
 
+def member_seed(seed: int, member: int) -> int:
+    """The training seed of ensemble member ``member``: the run's own for member 0 (so one member
+    trains exactly the single model), a SeedSequence draw of (seed, member) for the others."""
+    return seed if member == 0 else int(np.random.SeedSequence([seed, member]).generate_state(1)[0])
+
+
 def train_motion_model(
     latents: Latents,
     tcp_pos: np.ndarray,
@@ -125,11 +131,39 @@ def train_motion_model(
     first quaternion (the demonstrations share a home pose). ``initial_scores`` [T, N]: where the
     time-only relevance scores s_i(t) start (least-squares fit of their basis coefficients, e.g.
     :func:`proximity_scores`); None starts them at zero (equal weights). Deterministic for a ``seed``.
+    With ``config.members`` > 1 every member trains so from :func:`member_seed` (its own validation
+    split too); the metrics then hold each member's under ``members``, the summed ``train_seconds``
+    and the members' mean ``val_med_cm``.
     """
     config = config or MotionTrainConfig()
     z_all = np.asarray(latents.z, dtype=np.float32)
     tcp_pos, tcp_quat, gripper = (np.asarray(a, dtype=np.float64) for a in (tcp_pos, tcp_quat, gripper))
     _check_inputs(z_all, tcp_pos, tcp_quat, gripper)
+    errors = np.asarray(latents.errors)
+    M = config.members
+    trained = [_train_member(z_all, errors, tcp_pos, tcp_quat, gripper, config, member_seed(seed, m),
+                             initial_scores, "motion" if M == 1 else f"motion {m + 1}/{M}")
+               for m in range(M)]
+    if M == 1:
+        model = trained[0]
+    else:
+        member_metrics = [m.metrics for m in trained]
+        metrics: dict = {"members": member_metrics,
+                         "train_seconds": sum(m["train_seconds"] for m in member_metrics)}
+        if all("val_med_cm" in m for m in member_metrics):
+            metrics["val_med_cm"] = float(np.mean([m["val_med_cm"] for m in member_metrics]))
+        model = MotionModel([m.module for m in trained], metrics)
+    if out_dir is not None:
+        model.save(out_dir)
+    return model
+
+
+def _train_member(
+    z_all: np.ndarray, errors: np.ndarray, tcp_pos: np.ndarray, tcp_quat: np.ndarray, gripper: np.ndarray,
+    config: MotionTrainConfig, seed: int, initial_scores: np.ndarray | None, label: str,
+) -> MotionModel:
+    """One temporal MoE trained from ``seed`` (:func:`train_motion_model`'s inputs, checked), its
+    progress bar named ``label``."""
     K, L, N, d_z = z_all.shape
     T = tcp_pos.shape[1]
 
@@ -172,7 +206,7 @@ def train_motion_model(
     start = time.perf_counter()
     try:
         module.train()
-        with progress_bar("motion", config.max_steps) as advance:
+        with progress_bar(label, config.max_steps) as advance:
             for step in range(1, config.max_steps + 1):
                 pick = torch.randperm(len(z_train), generator=gen)[:batch]
                 keep = None
@@ -226,10 +260,8 @@ def train_motion_model(
     }
     model = MotionModel(module, metrics)
     if len(val_idx):
-        best_candidate = np.argmin(np.asarray(latents.errors)[val_idx], axis=1)  # lowest reconstruction error
+        best_candidate = np.argmin(errors[val_idx], axis=1)  # lowest reconstruction error
         pred = model.generate_batch(z_all[val_idx, best_candidate])[0]
         model.metrics["val_med_cm"] = float(np.mean([med_cm(p[:, :3],
                                                             tcp_pos[k]) for p, k in zip(pred, val_idx)]))
-    if out_dir is not None:
-        model.save(out_dir)
     return model

@@ -50,17 +50,21 @@ def test_forward_shapes_and_gating_is_a_distribution():
 def test_generator_applies_film_to_weights_and_bias_as_eq_8():
     module = make_module()
     z = torch.randn(3, 2, 8)
-    gamma, beta, w = module.conditioning(z)
+    film, pool, w = module.conditioning(z)
+    assert torch.equal(pool, w)  # with gating the objects are the sources, pooled by w
     h = module.features.expand(3, 20, -1)
+    per_object = module.film_net(z).reshape(3, 2, 2, SMALL.num_layers, SMALL.hidden)
     for l, layer in enumerate(module.layers):
-        w_mod = gamma[:, :, l, :, None] * layer.weight  # [B, T, H, in]: gamma * w
-        b_mod = gamma[:, :, l] * layer.bias + beta[:, :, l]  # gamma * b + beta
+        gamma, beta = module.film_at(film, pool, l)  # [B, T, H]
+        # Eq. (9): the pooled gamma and beta are the w-weighted sums of the per-object ones
+        ref = (w[..., None, None] * per_object[:, None, :, :, l]).sum(2)  # [B, T, 2, H]
+        assert torch.allclose(gamma, 1 + ref[:, :, 0], atol=1e-5)
+        assert torch.allclose(beta, ref[:, :, 1], atol=1e-5)
+        w_mod = gamma[..., None] * layer.weight  # [B, T, H, in]: gamma * w
+        b_mod = gamma * layer.bias + beta  # gamma * b + beta
         h = F.silu(torch.einsum("btoi,bti->bto", w_mod, h) + b_mod)
     mu_ref = module.head(h)[..., :7]
     assert torch.allclose(module(z)[0], mu_ref, atol=1e-5)
-    # Eq. (9): the pooled gamma is the w-weighted sum of the per-object gammas
-    film = module.film_net(z).reshape(3, 2, 2, SMALL.num_layers, SMALL.hidden)
-    assert torch.allclose(gamma, 1 + torch.einsum("btn,bnlh->btlh", w, film[:, :, 0]), atol=1e-5)
 
 
 def test_masked_object_gets_no_weight_and_no_influence():
@@ -83,9 +87,12 @@ def test_scene_independent_scores_give_the_same_gating_in_every_scene():
 
 def test_without_gating_film_is_constant_over_time():
     module = make_module(MotionConfig(**{**SMALL.to_dict(), "gating": False}))
-    gamma, beta, w = module.conditioning(torch.randn(3, 2, 8))
-    assert torch.allclose(gamma, gamma[:, :1].expand_as(gamma))
-    assert torch.allclose(beta, beta[:, :1].expand_as(beta))
+    film, pool, w = module.conditioning(torch.randn(3, 2, 8))
+    for l in range(SMALL.num_layers):
+        gamma, beta = module.film_at(film, pool, l)
+        assert torch.allclose(gamma, gamma[:, :1].expand_as(gamma))
+        assert torch.allclose(beta, beta[:, :1].expand_as(beta))
+        assert not torch.allclose(gamma, torch.ones_like(gamma))
     assert torch.allclose(w, torch.full_like(w, 0.5))
     assert not hasattr(module, "score_net") and not hasattr(module, "score_coeffs")
 
@@ -291,3 +298,44 @@ def test_input_noise_changes_training_only_when_asked(data):
         MotionTrainConfig(input_noise=0.5)
     with pytest.raises(ValueError, match="input_noise must be >= 0"):
         MotionTrainConfig(input_noise=-1.0, noise_from=(4,))
+
+
+def test_members_give_the_moments_of_their_mixture_and_round_trip(tmp_path, data):
+    """Two members: member 0 is the single model of the same seed, the ensemble's mu and sigma are
+    the mixture's moments of the members' own, and the checkpoint keeps both members."""
+    cfg = MotionTrainConfig(model=SMALL, max_steps=20, eval_every=10)
+    args = (data.latents, data.tcp_pos, data.tcp_quat, data.gripper)
+    single = train_motion_model(*args, cfg, seed=2)
+    pair = train_motion_model(*args, replace(cfg, members=2), tmp_path / "m", seed=2)
+    assert len(pair.members) == 2 and len(pair.metrics["members"]) == 2
+    assert pair.metrics["val_med_cm"] == pytest.approx(
+        np.mean([m["val_med_cm"] for m in pair.metrics["members"]]))
+    z = data.latents.z[:3, 0]  # [3, N, d_z]
+    parts = [MotionModel(m).generate_batch(z) for m in pair.members]
+    np.testing.assert_array_equal(parts[0][0], single.generate_batch(z)[0])
+    assert not np.allclose(parts[0][0], parts[1][0])  # the second member has its own seed
+    mu, sigma, w = pair.generate_batch(z)
+    np.testing.assert_allclose(mu, (parts[0][0] + parts[1][0]) / 2, atol=1e-6)
+    second = np.mean([p[1].astype(np.float64) ** 2 + p[0].astype(np.float64) ** 2 for p in parts], axis=0)
+    np.testing.assert_allclose(sigma, np.sqrt(second - mu.astype(np.float64) ** 2), rtol=1e-4, atol=1e-6)
+    np.testing.assert_allclose(w, (parts[0][2] + parts[1][2]) / 2, atol=1e-6)
+    assert (sigma >= np.minimum(parts[0][1], parts[1][1]) - 1e-6).all()  # spread between members adds
+    loaded = MotionModel.load(tmp_path / "m")
+    assert len(loaded.members) == 2
+    np.testing.assert_array_equal(loaded.generate(z[0]).mu, pair.generate(z[0]).mu)
+    assert "members" not in cfg.to_dict() and MotionTrainConfig.from_dict(
+        replace(cfg, members=2).to_dict()).members == 2
+    with pytest.raises(ValueError, match="members must be >= 1"):
+        MotionTrainConfig(members=0)
+
+
+def test_load_rejects_an_ensemble_with_a_member_missing_or_extra(tmp_path):
+    MotionModel([make_module(seed=0), make_module(seed=1)]).save(tmp_path / "m")
+    header = json.loads((tmp_path / "m" / "config.json").read_text())
+    for count in (1, 3):
+        (tmp_path / "m" / "config.json").write_text(
+            json.dumps({**header, "meta": {**header["meta"], "num_members": count}}))
+        with pytest.raises(CheckpointError, match="does not match"):
+            MotionModel.load(tmp_path / "m")
+    with pytest.raises(ValueError, match="share configuration"):
+        MotionModel([make_module(), make_module(replace(SMALL, hidden=16))])
