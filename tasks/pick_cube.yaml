@@ -26,8 +26,10 @@ camera: {width: 128, height: 128, eye: [0.42, 0.0, 0.52], target: [-0.02, 0.0, 0
 # PickCube" and "The cube's yaw, PickCube". The trajectory does not depend on the search then, only
 # the model masks and the reconstruction do: a lighter search (32 Dirichlet samples, 10 refinement
 # steps) keeps the model masks' IoU within 0.015 at three quarters of the time (BENCHMARKS.md,
-# "A lighter search where the motion reads no latent").
+# "A lighter search where the motion reads no latent"). Two motion models (members) from two seeds,
+# their mean trajectory generated: on 30 held-out demonstrations the weak training seed's ends came to
+# 0.88-1.01 cm with two against 0.88-1.26 for one (BENCHMARKS.md, "Two motion models together").
 training:
   scene_model: {anchored: true, anchor_extent: true, anchor_shape: true}
-  motion: {val_fraction: 0.0, input_noise: 0.5, noise_from: [11, 11], model: {read_from: [8, 8]}}
+  motion: {val_fraction: 0.0, input_noise: 0.5, noise_from: [11, 11], members: 2, model: {read_from: [8, 8]}}
   search: {num_samples: 32, refine_steps: 10}

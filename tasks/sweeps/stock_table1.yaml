@@ -12,7 +12,9 @@ seeds: [0, 1, 2]
 episodes: 20
 heldout: 10
 segmenters: [oracle]
-# The search as these jobs ran (PickCube's spec has since lightened its search: its trajectories do
-# not depend on it, so the finished jobs stand).
+# The search and the single motion model these jobs ran with (PickCube's spec has since lightened its
+# search, whose trajectories do not depend on it, and trains two motion models:
+# stock_table1_ensemble.yaml measures that).
 ours:
   search: {num_samples: 64, refine_steps: 20}
+  motion: {members: 1}

@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from langcompo.motion import MotionModel
 from langcompo.pipeline import execute_many, make_task_env, reset_episode
 from langcompo.scene.data import mask_extents, mask_shapes
 from langcompo.segment.colorize import write_png
@@ -66,6 +67,11 @@ def test_pick_cube_trains_anchored_and_reads_the_anchors_with_their_mask_feature
     assert moved(1, slice(d_z + 2, d_z + 3)) > 1e-4  # the goal's extent moves the trajectory
     assert moved(0, slice(d_z + 3, None)) > 1e-4  # and the cube's shape moments
     assert moved(0, slice(d_z, d_z + 2)) > 1e-4
+    # the spec's two motion models, their mixture generated: it is neither member alone
+    assert len(run.motion.members) == 2
+    alone = [MotionModel(m).generate(states[0]).mu for m in run.motion.members]
+    np.testing.assert_allclose(base, (alone[0] + alone[1]) / 2, atol=1e-6)
+    assert np.abs(alone[0] - alone[1]).max() > 1e-4
 
 
 def test_a_motion_model_that_reads_no_latent_trains_on_the_trained_states_as_it_would_on_relabeled(run):
