@@ -43,6 +43,13 @@ class FourierEncoding(nn.Module):
         return torch.cat([x, torch.sin(angles), torch.cos(angles)], dim=-1)
 
 
+def _silu(h: torch.Tensor) -> torch.Tensor:
+    """SiLU, in place when no gradient is recorded. The search scores [P, G, width] activations
+    (71 states x 1024 pixels x 64 for ball_in_box); a new tensor per layer made SiLU twice as slow
+    there, its pages faulted in fresh on every call."""
+    return F.silu(h) if torch.is_grad_enabled() else F.silu(h, inplace=True)
+
+
 def _uniform_(tensor: torch.Tensor, bound: float, generator: torch.Generator | None) -> None:
     with torch.no_grad():
         tensor.uniform_(-bound, bound, generator=generator)
@@ -108,7 +115,7 @@ class CoordinateMLP(nn.Module):
     def forward(self, x: torch.Tensor) -> torch.Tensor:  # [..., D] -> [..., out]
         h = self.encoding(x)
         for layer in self.hidden:
-            h = F.silu(layer(h))
+            h = _silu(layer(h))
         return self.head(h)
 
 
@@ -155,7 +162,13 @@ class FiLMDeformation(nn.Module):
         gamma, beta = self.modulation(z)  # [..., depth, W]
         h = self.encoding(x)
         for layer_index, layer in enumerate(self.hidden):
-            h = F.silu(gamma[..., None, layer_index, :] * layer(h) + beta[..., None, layer_index, :])
+            g, b = gamma[..., None, layer_index, :], beta[..., None, layer_index, :]
+            y = layer(h)  # [..., P, W], or [1, P, W] for a grid shared by every state
+            if torch.is_grad_enabled():
+                h = F.silu(g * y + b)
+            else:  # the same numbers, written into one tensor (see _silu)
+                y = y.mul_(g) if torch.broadcast_shapes(y.shape, g.shape) == y.shape else g * y
+                h = _silu(y.add_(b))
         return self.head(h)
 
     def lipschitz_bound(self) -> torch.Tensor:

@@ -87,7 +87,9 @@ class Composition:
     def values(self, model: SceneModel, i: int, z: torch.Tensor) -> torch.Tensor:
         """Composition with object i at each of the states z [P, state_dim] added: values [P, G, C]."""
         p = z.shape[0]
-        colour, logit, _ = model.expert(i, self.x.expand(p, -1, -1), z, self.view)  # [P, G, C], [P, G]
+        # x [1, G, D] broadcast over the P states: the deformation's Fourier features and first layer
+        # are computed once for the grid, not once per state
+        colour, logit, _ = model.expert(i, self.x[None], z, self.view)  # [P, G, C], [P, G]
         logits = torch.cat([self.ctx_logits.expand(p, -1, -1), logit[..., None]], dim=-1)  # [P, G, n + 2]
         colours = torch.cat([self.ctx_colours.expand(p, -1, -1, -1), colour[:, :, None]], dim=-2)
         return (torch.softmax(logits, dim=-1)[..., None] * colours).sum(dim=-2)
