@@ -101,7 +101,7 @@ class MotionTrainConfig(Config):
         (:class:`~langcompo.motion.MotionModel`). On 20 PickCube demonstrations the held-out ends
         of four motion seeds' models were 0.88-1.26 cm apart from each other, and the weak seed's
         model averaged with one more seed's came to 0.96-1.11 cm against its 1.26 alone
-        (BENCHMARKS.md, "Two motion models together"). Each member costs one more training.
+        (BENCHMARKS.md, "Two motion models together"). Members train concurrently, one per core.
     """
 
     VERSION = 1

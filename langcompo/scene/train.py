@@ -163,22 +163,6 @@ class _Trainer:
             self.background_surface = self.surface[outside.reshape(-1)[self.surface]]
             self.half_voxel = 1.0 / torch.tensor(shape[::-1], dtype=torch.float32)  # per coordinate
 
-    # -- optimisers, one per stage -------------------------------------------------------------
-    def optimizer(self, stage: str) -> torch.optim.Adam:
-        m, c = self.model, self.config
-        experts, background = m.view_parameters("experts"), m.view_parameters("background")  # every view's
-        if stage == "background":
-            groups = [{"params": background, "lr": c.background.lr, "base_lr": c.background.lr}]
-        elif stage == "objects":
-            groups = [{"params": [*experts, m.latents], "lr": c.objects.lr, "base_lr": c.objects.lr}]
-        else:
-            bg_lr = c.joint.lr * c.joint_background_lr_scale
-            groups = [
-                {"params": [*experts, m.latents], "lr": c.joint.lr, "base_lr": c.joint.lr},
-                {"params": background, "lr": bg_lr, "base_lr": bg_lr},
-            ]
-        return torch.optim.Adam(groups)
-
     # -- point sampling ------------------------------------------------------------------------
     def _uniform(self, count: int) -> tuple[torch.Tensor, torch.Tensor]:
         n_surface = round(count * self.config.surface_fraction) if self.surface is not None else 0
@@ -282,17 +266,36 @@ class _Trainer:
         return loss + c.lipschitz_weight * bound
 
 
+def stage_optimizer(model: SceneModel, config: SceneTrainConfig, stage: str) -> torch.optim.Adam:
+    """The Adam of a training stage over every view's parameters: the background fields alone, then
+    the experts with the latents, then all of them (the background at its own learning-rate scale)."""
+    experts, background = model.view_parameters("experts"), model.view_parameters("background")
+    c = config
+    if stage == "background":
+        groups = [{"params": background, "lr": c.background.lr, "base_lr": c.background.lr}]
+    elif stage == "objects":
+        groups = [{"params": [*experts, model.latents], "lr": c.objects.lr, "base_lr": c.objects.lr}]
+    else:
+        bg_lr = c.joint.lr * c.joint_background_lr_scale
+        groups = [
+            {"params": [*experts, model.latents], "lr": c.joint.lr, "base_lr": c.joint.lr},
+            {"params": background, "lr": bg_lr, "base_lr": bg_lr},
+        ]
+    return torch.optim.Adam(groups)
+
+
 class _ViewTrainers:
     """The trainers of every view of a model; a stage's loss is theirs summed, its batch split over them."""
 
     def __init__(
         self, model: SceneModel, data: PreparedScenes, config: SceneTrainConfig, generator: torch.Generator
     ):
+        self.model, self.config = model, config
         self.trainers = [_Trainer(model, data.view(v), config, generator, v) for v in range(model.num_views)]
 
     def optimizer(self, stage: str) -> torch.optim.Adam:
-        """The stage's Adam over every view's parameters."""
-        return self.trainers[0].optimizer(stage)
+        """The stage's Adam over every view's parameters (:func:`stage_optimizer`)."""
+        return stage_optimizer(self.model, self.config, stage)
 
     def loss(self, stage_index: int, stage: StageConfig, step: int) -> torch.Tensor:
         """Stage ``stage_index``'s loss at ``step``, summed over the views."""

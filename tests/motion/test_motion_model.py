@@ -1,6 +1,7 @@
 """The temporal MoE module (Eq. (4)-(9)), training mechanics, and the checkpoint round trip."""
 
 import json
+import time
 from dataclasses import replace
 
 import numpy as np
@@ -339,3 +340,23 @@ def test_load_rejects_an_ensemble_with_a_member_missing_or_extra(tmp_path):
             MotionModel.load(tmp_path / "m")
     with pytest.raises(ValueError, match="share configuration"):
         MotionModel([make_module(), make_module(replace(SMALL, hidden=16))])
+
+
+def test_a_failing_member_stops_the_others_training(monkeypatch, data):
+    """Members train on threads: when one fails, the others stop at their next step, and the error is
+    raised (here the other member would run 100000 steps, several minutes)."""
+    from langcompo.motion import training
+
+    real = training._train_member
+
+    def flaky(*args, **kwargs):
+        if args[6] != 5:  # the seed: member 1's
+            raise RuntimeError("member failed")
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(training, "_train_member", flaky)
+    cfg = MotionTrainConfig(model=SMALL, max_steps=100_000, eval_every=100_000, members=2, val_fraction=0.0)
+    start = time.perf_counter()
+    with pytest.raises(RuntimeError, match="member failed"):
+        train_motion_model(data.latents, data.tcp_pos, data.tcp_quat, data.gripper, cfg, seed=5)
+    assert time.perf_counter() - start < 30
