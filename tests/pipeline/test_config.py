@@ -92,6 +92,7 @@ def test_stock_tasks_read_their_anchors_and_pick_cube_its_mask_features_too():
     assert pick.scene_model.anchor_extent and pick.motion.model.read_from == (8, 8)
     assert pick.scene_model.anchor_shape and pick.scene_model.state_dim == 15  # z 8, a 2, e 1, shape 4
     assert pick.motion.input_noise == 0.5 and pick.motion.noise_from == (11, 11)  # on the shape moments
+    assert pick.motion.members == 2 and stack.motion.members == 1  # PickCube averages two motion models
     with pytest.raises(ValueError, match="below the scene model's state size 15"):
         pipeline_config("pick_cube", {"motion": {"model": {"read_from": [15]}}})
     sphere = pipeline_config("place_sphere", {})
@@ -99,6 +100,8 @@ def test_stock_tasks_read_their_anchors_and_pick_cube_its_mask_features_too():
     bowl = pipeline_config("pick_to_bowl", {})
     assert bowl.scene_model.anchored and bowl.motion.model.read_from == (8,)
     assert bowl.motion.val_fraction == 0.0
+    assert bowl.scene_model.anchor_extent and bowl.scene_model.anchor_shape  # grasp height by category
+    assert bowl.motion.input_noise == 0.5 and bowl.motion.noise_from == (11,)
     ball = pipeline_config("ball_in_box", {})
     assert ball.scene_model.anchored and ball.motion.model.read_from == (8,)
     assert not pipeline_config("cup_on_paper", {}).scene_model.anchored
