@@ -5,12 +5,15 @@ Such a model rarely succeeds at the task: the tests assert what does not depend 
 
 from pathlib import Path
 
+import numpy as np
 import torch
 
 from langcompo.motion import MotionTrainConfig
 from langcompo.pipeline import PipelineConfig, Run, train, with_task_training
 from langcompo.scene import SceneTrainConfig, SearchConfig, StageConfig
+from langcompo.scene.data import mask_extents, mask_shapes
 from langcompo.sim.collect import collect
+from langcompo.sim.dataset import load_dataset
 from langcompo.sim.spec import load_task
 
 TINY = PipelineConfig(
@@ -35,3 +38,24 @@ def tiny_run(base: Path, task: str = "ball_in_box", demos: int = 3) -> Run:
     if not data.is_file():
         collect(task, demos, "train", 0, data)
     return train(task, data, base / "run", with_task_training(TINY, load_task(task)))
+
+
+def checked_feature_states(run: Run) -> np.ndarray:
+    """Each training demonstration's best state [K, N, d_z + 7] of a run whose anchors hold mask
+    features, after checking the extents and shape moments against its dataset's true masks."""
+    d_z = run.scene.config.latent_dim
+    states = run.latents.z[:, 0]
+    assert states.shape[1:] == (len(run.spec.slots), d_z + 7)
+    dataset = load_dataset(run.header["dataset"], task=run.task)
+    true = np.stack([d.true_masks() for d in dataset.demos[: len(states)]])  # [K, N, H, W]
+    np.testing.assert_allclose(states[..., d_z + 2], mask_extents(true), atol=1e-6)  # the fine masks'
+    np.testing.assert_allclose(states[..., d_z + 3 :], mask_shapes(true), atol=1e-6)
+    return states
+
+
+def trajectory_shift(run: Run, state: np.ndarray, slot: int, numbers: slice) -> float:
+    """How far (max abs, m or rad) the generated mean trajectory moves when ``numbers`` of ``slot``'s
+    state [N, d] grow by 0.5."""
+    shifted = state.copy()
+    shifted[slot, numbers] += 0.5
+    return float(np.abs(run.motion.generate(shifted).mu - run.motion.generate(state).mu).max())

@@ -4,12 +4,9 @@ object's mask features (which tell its category's grasp height) move the traject
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
-from langcompo.scene.data import mask_extents, mask_shapes
-from langcompo.sim.dataset import load_dataset
-from tests.tiny_run import tiny_run
+from tests.tiny_run import checked_feature_states, tiny_run, trajectory_shift
 
 
 @pytest.fixture(scope="module")
@@ -22,19 +19,7 @@ def test_pick_to_bowl_reads_each_masks_centre_extent_and_shape(run):
     assert config.anchored and config.anchor_extent and config.anchor_shape
     assert run.motion.config.read_from == (d_z,)
     assert run.config.motion.input_noise == 0.5 and run.config.motion.noise_from == (d_z + 3,)
-    states = run.latents.z[:, 0]  # [K, N, d_z + 7]
-    assert states.shape[1:] == (2, d_z + 7)
-    dataset = load_dataset(run.header["dataset"], task="pick_to_bowl")
-    true = np.stack([d.true_masks() for d in dataset.demos[: len(states)]])  # [K, N, H, W]
-    np.testing.assert_allclose(states[..., d_z + 2], mask_extents(true), atol=1e-6)
-    np.testing.assert_allclose(states[..., d_z + 3 :], mask_shapes(true), atol=1e-6)
-    base = run.motion.generate(states[0]).mu  # [T, 7]
-
-    def moved(slot: int, numbers: slice) -> float:
-        shifted = states[0].copy()
-        shifted[slot, numbers] += 0.5
-        return float(np.abs(run.motion.generate(shifted).mu - base).max())
-
-    assert moved(0, slice(0, d_z)) == 0.0  # the latents do not move it
-    assert moved(0, slice(d_z + 2, d_z + 3)) > 1e-4  # the pick object's extent does
-    assert moved(0, slice(d_z + 3, None)) > 1e-4  # and its shape moments
+    states = checked_feature_states(run)  # [K, N, d_z + 7]
+    assert trajectory_shift(run, states[0], 0, slice(0, d_z)) == 0.0  # the latents do not move it
+    assert trajectory_shift(run, states[0], 0, slice(d_z + 2, d_z + 3)) > 1e-4  # its extent does
+    assert trajectory_shift(run, states[0], 0, slice(d_z + 3, None)) > 1e-4  # and its shape moments

@@ -13,11 +13,10 @@ import pytest
 
 from langcompo.motion import MotionModel
 from langcompo.pipeline import execute_many, make_task_env, reset_episode
-from langcompo.scene.data import mask_extents, mask_shapes
 from langcompo.segment.colorize import write_png
 from langcompo.sim.dataset import load_dataset
 from langcompo.sim.demos import observe
-from tests.tiny_run import tiny_run
+from tests.tiny_run import checked_feature_states, tiny_run, trajectory_shift
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -48,20 +47,12 @@ def test_pick_cube_trains_anchored_and_reads_the_anchors_with_their_mask_feature
     d_z = run.scene.config.latent_dim
     assert run.scene.config.anchor_extent and run.scene.config.anchor_shape
     assert run.motion.config.read_from == (d_z, d_z)
-    states = run.latents.z[:, 0]  # [K, N, d_z + 7], the best candidate per demonstration
-    assert states.shape[1:] == (2, d_z + 7)
+    states = checked_feature_states(run)  # [K, N, d_z + 7], the best candidate per demonstration
     assert np.allclose(states[..., d_z:], run.scene.train_anchors.numpy())
     assert np.all(np.abs(states[..., d_z : d_z + 2]) <= 1.0)  # box centres in the image's [-1, 1]
-    dataset = load_dataset(run.header["dataset"], task="pick_cube")
-    true = np.stack([d.true_masks() for d in dataset.demos[: len(states)]])  # [K, N, H, W]
-    np.testing.assert_allclose(states[..., d_z + 2], mask_extents(true), atol=1e-6)  # the fine masks'
-    np.testing.assert_allclose(states[..., d_z + 3 :], mask_shapes(true), atol=1e-6)
-    base = run.motion.generate(states[0]).mu  # [T, 7]
 
     def moved(slot: int, numbers: slice) -> float:
-        shifted = states[0].copy()
-        shifted[slot, numbers] += 0.5
-        return float(np.abs(run.motion.generate(shifted).mu - base).max())
+        return trajectory_shift(run, states[0], slot, numbers)
 
     assert moved(0, slice(0, d_z)) == 0.0 and moved(1, slice(0, d_z)) == 0.0  # the latents do not
     assert moved(1, slice(d_z + 2, d_z + 3)) > 1e-4  # the goal's extent moves the trajectory
@@ -70,6 +61,7 @@ def test_pick_cube_trains_anchored_and_reads_the_anchors_with_their_mask_feature
     # the spec's two motion models, their mixture generated: it is neither member alone
     assert len(run.motion.members) == 2
     alone = [MotionModel(m).generate(states[0]).mu for m in run.motion.members]
+    base = run.motion.generate(states[0]).mu  # [T, 7]
     np.testing.assert_allclose(base, (alone[0] + alone[1]) / 2, atol=1e-6)
     assert np.abs(alone[0] - alone[1]).max() > 1e-4
 
