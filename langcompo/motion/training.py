@@ -161,14 +161,11 @@ def train_motion_model(
             else:  # one thread per core; each member is what it would be trained alone
                 with ThreadPoolExecutor(max_workers=min(M, os.cpu_count() or 1)) as pool:
                     futures = [pool.submit(member, m) for m in range(M)]
-                    try:
+                    try:  # until every member is done or one has failed
                         wait(futures, return_when=FIRST_EXCEPTION)
-                        if any(f.done() and f.exception() is not None for f in futures):
-                            stop.set()  # a member's error ends the others' training
-                        trained = [f.result() for f in futures]  # raises the first error
-                    except BaseException:
-                        stop.set()  # an interrupt too
-                        raise
+                    finally:  # after a member's error or an interrupt the others stop at their next step
+                        stop.set()
+                    trained = [f.result() for f in futures]  # raises the first error
     finally:
         torch.set_num_threads(threads)
     if M == 1:

@@ -171,7 +171,7 @@ def scene_inputs(
     per_demo = prompts or demo_prompts(spec, dataset)
     segmenting = config.perception == "segmenter"
     seg = build_segmenter(config.segmenter) if segmenting and config.segmenter != "oracle" else None
-    views, shown = [], []  # per view its SceneInputs and what was perceived of it
+    views: list[SceneInputs] = []
     for v in range(dataset.num_views):
         perceived = []
         for demo, ps in zip(dataset.demos, per_demo):
@@ -183,8 +183,9 @@ def scene_inputs(
         if config.scene_model.feature_dim:
             features = np.stack([mask_features(p.masks, config.scene_model) for p in perceived])
         views.append(SceneInputs(np.stack([p.image for p in perceived]), masks, features))
-        shown.append(perceived)
-    return replace(views[0], views=tuple(views[1:])), shown[0]
+        if v == 0:
+            shown = perceived
+    return replace(views[0], views=tuple(views[1:])), shown
 
 
 def training_masks(masks: np.ndarray) -> np.ndarray:
