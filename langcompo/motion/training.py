@@ -137,7 +137,7 @@ def train_motion_model(
     :func:`proximity_scores`); None starts them at zero (equal weights). Deterministic for a ``seed``.
     With ``config.members`` > 1 every member trains so from :func:`member_seed` (its own validation
     split too), on its own thread, one per core: a member is the same as trained alone, and two
-    trained 1.5-1.6x faster than one after the other on this 2-core CPU. The metrics then hold
+    trained in 33 s where one after the other took 58 s on this 2-core CPU (PickCube). The metrics then hold
     each member's under ``members``, the wall-clock ``train_seconds`` and the members' mean
     ``val_med_cm``.
     """
