@@ -9,7 +9,7 @@ import numpy as np
 import torch
 
 from langcompo.motion import MotionTrainConfig
-from langcompo.pipeline import PipelineConfig, Run, train, with_task_training
+from langcompo.pipeline import PipelineConfig, Run, VolumePipelineConfig, train, with_task_training
 from langcompo.scene import SceneTrainConfig, SearchConfig, StageConfig
 from langcompo.scene.data import mask_extents, mask_shapes
 from langcompo.sim.collect import collect
@@ -26,6 +26,20 @@ TINY = PipelineConfig(
     ),
     search=SearchConfig(num_samples=8, refine_steps=3, max_corners=3),
     motion=MotionTrainConfig(max_steps=60),
+)
+
+# The 3-D (occupancy) runs' CI-size config.
+TINY_3D = VolumePipelineConfig(
+    scene_train=SceneTrainConfig(
+        background=StageConfig(steps=30, batch_size=512),
+        objects=StageConfig(steps=30, batch_size=512),
+        joint=StageConfig(steps=20, batch_size=512),
+        surface_fraction=0.5,
+    ),
+    search=SearchConfig(num_samples=8, refine_steps=2, min_corners=2, max_corners=2, surface_points=512,
+                        free_points=128,
+                        refine_space="weights", refine_lr=0.05),
+    motion=MotionTrainConfig(max_steps=30, val_fraction=0.0),
 )
 
 

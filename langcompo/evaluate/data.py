@@ -13,7 +13,6 @@ Per task (``data/`` is not versioned; files are collected on first use and resum
 
 from __future__ import annotations
 
-from dataclasses import replace
 from pathlib import Path
 
 from langcompo.errors import LangcompoError
@@ -77,8 +76,7 @@ def subset(dataset: Dataset, n: int, source: str) -> Dataset:
     if n > len(dataset):
         raise LangcompoError(f"a training size of {n} needs {n} demonstrations; {source} holds "
                              f"{len(dataset)}")
-    return replace(dataset, demos=dataset.demos[:n], layouts=dataset.layouts[:n],
-                   meta={**dataset.meta, "source": source})
+    return dataset.select(list(range(n)), source=source)
 
 
 def load_subset(path: Path, task: str, n: int) -> Dataset:

@@ -179,11 +179,15 @@ class Job:
 def manifest(config: SweepConfig) -> list[Job]:
     """Every job of the sweep; ``ours`` comes before ``ours_no_gating`` so the latter reuses its scene
     model. A grid method (NFMP (Grid)) has one job per task and seed, at the grid's size, and no
-    robustness variants: ``train_sizes`` are sizes of the training pool, which it does not use."""
+    robustness variants: ``train_sizes`` are sizes of the training pool, which it does not use.
+    A task scanned in 3-D runs ours alone: the baselines see images, and would not see what ours does."""
     methods = [m for m in config.methods if m != "dino_film" or config.dino_path]
     pooled = [m for m in methods if m not in GRID]
     jobs = []
     for task in config.tasks:
+        if load_task(task).scan is not None and (others := [m for m in methods if m not in OURS]):
+            raise LangcompoError(f"{task} is scanned in 3-D and only ours reads scans: sweep {others} on "
+                                 "its image task")
         for seed in config.seeds:
             for size in config.sizes_for(task):
                 jobs += [Job(task, m, size, seed) for m in pooled]
@@ -223,8 +227,12 @@ def _job_settings(job: Job, config: SweepConfig) -> dict:
     return settings
 
 
-def _ours_overrides(job: Job, config: SweepConfig) -> dict:
-    overrides = {**config.ours, "perception": "segmenter", "segmenter": "oracle", "seed": job.seed}
+def _ours_overrides(job: Job, config: SweepConfig, volume: bool = False) -> dict:
+    """The sweep's ``ours`` overrides with the job's seed; an image run segments its training images
+    with the oracle (a 3-D run's perception is its scans)."""
+    overrides = {**config.ours, "seed": job.seed}
+    if not volume:
+        overrides.update(perception="segmenter", segmenter="oracle")
     if job.method == "ours_no_gating":
         motion = dict(overrides.get("motion", {}))
         motion["model"] = {**motion.get("model", {}), "gating": False}
@@ -233,15 +241,18 @@ def _ours_overrides(job: Job, config: SweepConfig) -> dict:
 
 
 def _method_config(job: Job, config: SweepConfig):
-    """The full config the job trains with: PipelineConfig for ours (with the task spec's
-    ``training:`` defaults), the baseline's config otherwise; the sweep's overrides on top of its
-    defaults (nested fields it does not name keep them, e.g. the FiLM baselines' ungated motion head)."""
+    """The full config the job trains with: PipelineConfig for ours (VolumePipelineConfig on a task
+    scanned in 3-D; with the task spec's ``training:`` defaults), the baseline's config otherwise; the
+    sweep's overrides on top of its defaults (nested fields it does not name keep them, e.g. the
+    FiLM baselines' ungated motion head)."""
     from langcompo.evaluate.baselines.registry import config_class
-    from langcompo.pipeline import PipelineConfig, with_task_training
+    from langcompo.pipeline import PipelineConfig, VolumePipelineConfig, with_task_training
 
     if job.method in OURS:  # the task spec's training defaults, then the sweep's overrides
-        return with_task_training(PipelineConfig(), load_task(job.task)).with_overrides(
-            _ours_overrides(job, config))
+        spec = load_task(job.task)
+        base = PipelineConfig() if spec.scan is None else VolumePipelineConfig()
+        return with_task_training(base, spec).with_overrides(
+            _ours_overrides(job, config, volume=spec.scan is not None))
     overrides = dict(config.baselines.get(job.method, {}))
     if job.method == "dino_film":
         overrides["dino_path"] = config.dino_path

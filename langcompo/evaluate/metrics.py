@@ -29,9 +29,10 @@ def heldout_med(policy: Policy, spec: TaskSpec, heldout: Dataset, seed: int = 0)
     """MED (cm) of ``policy`` on every held-out demonstration; prompts found nothing -> NaN row."""
     rows = []
     with torch_threads(), progress_bar(f"MED {policy.name}", len(heldout)) as advance:
+        scans = heldout.scans or [None] * len(heldout)
         for k, (demo, prompts) in enumerate(zip(heldout.demos, demo_prompts(spec, heldout))):
             try:
-                traj = policy.predict(Observation.of_demo(demo, prompts), seed=seed + k)
+                traj = policy.predict(Observation.of_demo(demo, prompts, scans[k]), seed=seed + k)
                 rows.append(med_cm(trajectory_poses(traj)[0], demo.tcp_pos))
             except PromptNotFoundError:
                 rows.append(float("nan"))

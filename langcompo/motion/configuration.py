@@ -44,10 +44,14 @@ class MotionConfig(Config):
         lacks: that task's anchors also hold each object's extent (``anchor_extent``) and it reads
         (d_z, d_z), the held-out ends within 1.0 cm against 2.0-2.9 cm reading the goal's z_i
         (BENCHMARKS.md, "Stock tasks").
+    read_to: where the model stops reading each object's state (exclusive), in read_from's form;
+        empty: the state's end. Objects may read different spans: pick_to_bowl's ball reads its anchor
+        with its mask features, the bowl its box centre alone (BENCHMARKS.md, "pick_to_bowl's mask
+        features").
     """
 
     VERSION = 1
-    ADDED: ClassVar[dict[str, Any]] = {"read_from": ()}
+    ADDED: ClassVar[dict[str, Any]] = {"read_from": (), "read_to": ()}
 
     hidden: int = 128
     num_layers: int = 3
@@ -59,6 +63,7 @@ class MotionConfig(Config):
     sigma_floor: float = 1e-3
     std_floor: float = 1e-3
     read_from: tuple[int, ...] = ()
+    read_to: tuple[int, ...] = ()
 
     def validate(self) -> None:
         check(self.hidden >= 1, f"hidden must be >= 1, got {self.hidden}")
@@ -69,6 +74,11 @@ class MotionConfig(Config):
         check(self.sigma_floor > 0, f"sigma_floor must be > 0, got {self.sigma_floor}")
         check(self.std_floor > 0, f"std_floor must be > 0, got {self.std_floor}")
         check(all(r >= 0 for r in self.read_from), f"read_from must be >= 0, got {self.read_from}")
+        check(all(r >= 1 for r in self.read_to), f"read_to must be >= 1, got {self.read_to}")
+        pairs = zip(self.read_from * len(self.read_to) if len(self.read_from) == 1 else self.read_from,
+                    self.read_to * len(self.read_from) if len(self.read_to) == 1 else self.read_to)
+        check(all(e > s for s, e in pairs), f"read_to must end after read_from, got {self.read_from} .. "
+                                            f"{self.read_to}")
 
 
 @dataclass

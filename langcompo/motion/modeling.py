@@ -14,9 +14,9 @@ The state is D = 7: TCP position (3), orientation as axis-angle in the tangent s
 reference quaternion (3, see :mod:`langcompo.motion.rotations`), gripper command (1). The states
 are z-scored per dimension inside the model, each object's latent is centred and scaled by one
 scalar (keeping the scene model's latent geometry); the statistics live in buffers and so in the
-checkpoint. With ``MotionConfig.read_from`` the model conditions on object i's state from index r_i
-on (an anchored scene model's anchors a_i for r_i = d_z): a buffered 0/1 mask zeroes the rest
-after normalisation, and callers still pass whole states.
+checkpoint. With ``MotionConfig.read_from`` (and ``read_to``) the model conditions on object i's
+state from index r_i on (an anchored scene model's anchors a_i for r_i = d_z), up to e_i: a buffered
+0/1 mask zeroes the rest after normalisation, and callers still pass whole states.
 
 :class:`TemporalMoE` is the torch module; :class:`MotionModel` is the numpy-facing artefact that the
 pipeline generates from and saves/loads.
@@ -92,7 +92,8 @@ class TemporalMoE(nn.Module):
 
     Works in normalised units; :meth:`normalize_latents`, :meth:`normalize_state` and
     :meth:`denormalize` convert with the buffered statistics; ``read_mask`` [N, d_z] is 1 on the
-    numbers of each object's state the networks read (``config.read_from``), 0 elsewhere.
+    numbers of each object's state the networks read (``config.read_from`` .. ``config.read_to``),
+    0 elsewhere.
     """
 
     def __init__(self, config: MotionConfig, num_objects: int, latent_dim: int, num_steps: int) -> None:
@@ -100,9 +101,10 @@ class TemporalMoE(nn.Module):
         self.config = config
         self.num_objects, self.latent_dim, self.num_steps = num_objects, latent_dim, num_steps
         starts = read_starts(config.read_from, num_objects)
-        if max(starts) >= latent_dim:
-            raise ValueError(f"read_from {list(config.read_from)} leaves nothing of a "
-                             f"{latent_dim}-number state")
+        ends = read_ends(config.read_to, num_objects, latent_dim)
+        if max(starts) >= latent_dim or max(ends) > latent_dim or any(e <= s for s, e in zip(starts, ends)):
+            raise ValueError(f"read_from {list(config.read_from)}, read_to {list(config.read_to)} leave "
+                             f"nothing of a {latent_dim}-number state, or reach past it")
         H, n_layers = config.hidden, config.num_layers
         self.film_dim = 2 * n_layers * H  # {gamma^(l), beta^(l)}_{l=1..n_layers}
         in_dim = 1 + 2 * config.num_frequencies
@@ -125,7 +127,8 @@ class TemporalMoE(nn.Module):
         self.register_buffer("state_std", torch.ones(STATE_DIM))
         self.register_buffer("latent_mean", torch.zeros(num_objects, latent_dim))
         self.register_buffer("latent_std", torch.ones(num_objects, latent_dim))
-        read = torch.arange(latent_dim)[None] >= torch.tensor(starts)[:, None]  # [N, d_z]
+        index = torch.arange(latent_dim)[None]  # [1, d_z]
+        read = (index >= torch.tensor(starts)[:, None]) & (index < torch.tensor(ends)[:, None])  # [N, d_z]
         # registered only when some number is skipped, so the paper's checkpoints keep their tensors
         if bool(read.all()):
             self.read_mask = None
@@ -243,13 +246,23 @@ class TemporalMoE(nn.Module):
         return mu, sigma, w
 
 
+def per_object(values: tuple[int, ...], num_objects: int, name: str, default: int) -> list[int]:
+    """One index per object from ``values``' 0 (``default`` for every object), 1 (the same for
+    every object) or N entries; another count is a ValueError naming ``name``."""
+    if len(values) not in (0, 1, num_objects):
+        raise ValueError(f"{name} needs 1 or {num_objects} entries (one per object), got {list(values)}")
+    return list(values) * num_objects if len(values) == 1 else list(values) or [default] * num_objects
+
+
 def read_starts(read_from: tuple[int, ...], num_objects: int, name: str = "read_from") -> list[int]:
-    """Per object the index its state is read from: ``read_from`` has 0, 1 or N entries (the same
-    form serves ``MotionTrainConfig.noise_from``, named ``name`` in the error)."""
-    if len(read_from) not in (0, 1, num_objects):
-        raise ValueError(f"{name} needs 1 or {num_objects} entries (one per object), got "
-                         f"{list(read_from)}")
-    return list(read_from) * num_objects if len(read_from) == 1 else list(read_from) or [0] * num_objects
+    """Per object the index its state is read from (the same form serves
+    ``MotionTrainConfig.noise_from``, named ``name`` in the error)."""
+    return per_object(read_from, num_objects, name, 0)
+
+
+def read_ends(read_to: tuple[int, ...], num_objects: int, state_dim: int) -> list[int]:
+    """Per object the index its state is read up to (exclusive; empty: the whole state)."""
+    return per_object(read_to, num_objects, "read_to", state_dim)
 
 
 def gaussian_nll(x: torch.Tensor, mu: torch.Tensor, sigma: torch.Tensor) -> torch.Tensor:

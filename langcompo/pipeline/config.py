@@ -60,12 +60,16 @@ def _task_search() -> SearchConfig:
 
 
 def check_motion_reads(scene_model: SceneModelConfig, motion: MotionTrainConfig) -> None:
-    """The motion model's ``read_from`` (and ``noise_from``) must leave part of every object state the
-    scene model gives (z_i, or [z_i, a_i] for an anchored model, [z_i, a_i, f_i] with mask features)."""
+    """The motion model's ``read_from``, ``read_to`` and ``noise_from`` must leave part of every object
+    state the scene model gives (z_i, or [z_i, a_i] for an anchored model, [z_i, a_i, f_i] with mask
+    features)."""
     state_dim = scene_model.state_dim
     for name, starts in (("model.read_from", motion.model.read_from), ("noise_from", motion.noise_from)):
         check(max(starts, default=0) < state_dim,
               f"motion.{name} must be below the scene model's state size {state_dim}, got {list(starts)}")
+    check(max(motion.model.read_to, default=0) <= state_dim,
+          f"motion.model.read_to must be at most the scene model's state size {state_dim}, got "
+          f"{list(motion.model.read_to)}")
 
 
 @dataclass

@@ -157,8 +157,7 @@ def observable_demos(dataset: Dataset) -> tuple[Dataset, list[int]]:
     hidden = [int(d.seed) for k, d in enumerate(dataset.demos) if k not in keep]
     if not hidden:
         return dataset, []
-    layouts = [dataset.layouts[k] for k in keep] if dataset.layouts else []
-    return replace(dataset, demos=[dataset.demos[k] for k in keep], layouts=layouts), hidden
+    return dataset.select(keep), hidden
 
 
 def scene_inputs(
@@ -227,11 +226,11 @@ class Observation:
     views: list[View] = field(default_factory=list)
 
     @classmethod
-    def of_demo(cls, demo: Demo, prompts: list[str]) -> Observation:
+    def of_demo(cls, demo: Demo, prompts: list[str], scan: Any = None) -> Observation:
         """A demonstration's first frame (every view), its prompts resolved to the demonstrated slot
-        actors."""
+        actors; ``scan``: its 3-D scan, where the dataset holds one."""
         return cls(demo.image, demo.segmentation, prompts, slot_resolver(prompts, demo.slot_ids),
-                   views=list(demo.views))
+                   capture_scan=None if scan is None else (lambda: scan), views=list(demo.views))
 
     @property
     def num_views(self) -> int:

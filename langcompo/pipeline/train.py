@@ -58,6 +58,7 @@ def _train(spec: TaskSpec, dataset: str | Path | Dataset, out: Path, config: Any
     # no config: the task's own defaults (its spec's ``training:`` block)
     config = representation.config(config if config is not None else pipeline_config(spec.name, {}))
     for name, starts in (("motion.model.read_from", config.motion.model.read_from),
+                         ("motion.model.read_to", config.motion.model.read_to),
                          ("motion.noise_from", config.motion.noise_from)):
         try:  # the motion model's own check, before any training, as a one-line error naming the task
             read_starts(starts, len(spec.slots), name)

@@ -61,8 +61,9 @@ half-written.
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Any
 
 import h5py
 import numpy as np
@@ -113,6 +114,16 @@ class Dataset:
     def stack(self, name: str) -> np.ndarray:
         """Stack one per-demo array over demonstrations, e.g. ``stack('tcp_pos')`` -> [K, T, 3]."""
         return np.stack([getattr(d, name) for d in self.demos])
+
+    def select(self, keep: list[int], **meta: Any) -> Dataset:
+        """The demonstrations ``keep`` (indices, in that order) with their layouts and scans; ``meta``
+        entries are added to the provenance (e.g. ``source``)."""
+        return replace(
+            self, demos=[self.demos[k] for k in keep],
+            layouts=[self.layouts[k] for k in keep] if self.layouts else [],
+            scans=[self.scans[k] for k in keep] if self.scans else [],
+            meta={**self.meta, **meta},
+        )
 
 
 def partial_path(path: Path) -> Path:

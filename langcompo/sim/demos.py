@@ -82,12 +82,7 @@ def record_scripted(
     env.reset(seed=seed, options={"layout": layout, "reconfigure": True})
     base = env.unwrapped
     observed = observe(env, spec)
-    ids = observed[3]
-    scan = None
-    if spec.scan is not None:
-        from langcompo.sim.scan import capture_scan
-
-        scan = capture_scan(env, spec.scan, ids)
+    scan = scan_of(env, spec, observed[3])
     obj_pos = base.object_positions()
     start_p, start_q = tcp_pose(env)
     plan = getattr(base, "scripted_plan", None)
@@ -176,6 +171,15 @@ def _settled_success(env, hold, steps: int) -> bool:
     return bool(env.unwrapped.evaluate()["success"][0])
 
 
+def scan_of(env, spec: TaskSpec, slot_ids: np.ndarray) -> Any:
+    """The 3-D scan of the env's current scene for a task with a ``scan:`` spec, else None."""
+    if spec.scan is None:
+        return None
+    from langcompo.sim.scan import capture_scan
+
+    return capture_scan(env, spec.scan, slot_ids)
+
+
 def record_mplib(plan_env, spec: TaskSpec, layout: Layout, seed: int) -> Attempt:
     """Run ManiSkill's motion-planning solution for a stock task and time-align it.
 
@@ -204,6 +208,7 @@ def record_mplib(plan_env, spec: TaskSpec, layout: Layout, seed: int) -> Attempt
     env = _LayoutReset(plan_env)
     env.reset(seed=seed)
     observed = observe(env, spec)
+    scan = scan_of(env, spec, observed[3])
     obj_pos = env.unwrapped.object_positions()
     moves: list[tuple[str, list[np.ndarray], list[np.ndarray], float]] = []
     solver = mp.PandaArmMotionPlanningSolver
@@ -260,4 +265,4 @@ def record_mplib(plan_env, spec: TaskSpec, layout: Layout, seed: int) -> Attempt
         pos.extend(rp)
         quat.extend(rq)
         grip.extend([g] * n)
-    return Attempt(recorded_demo(observed, obj_pos, pos, quat, grip, phases, seed, layout))
+    return Attempt(recorded_demo(observed, obj_pos, pos, quat, grip, phases, seed, layout), scan=scan)

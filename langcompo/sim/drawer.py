@@ -32,8 +32,6 @@ from typing import Any
 import numpy as np
 import sapien
 import torch
-from mani_skill.sensors.camera import CameraConfig
-from mani_skill.utils import sapien_utils
 from mani_skill.utils.registration import register_env
 from mani_skill.utils.scene_builder.table import TableSceneBuilder
 from mani_skill.utils.structs.pose import Pose
@@ -59,7 +57,6 @@ CARRY_Z = 0.23  # TCP height while carrying the box over the cabinet
 RELEASE_DROP = 0.008  # box bottom above the drawer floor at release
 FRONT_PITCH = -math.radians(60)  # about world y: from top-down to the front grasp, tilted 30 deg down
 PICK_YAW = math.pi / 2  # about world z: the box is grasped across x, clear of the bay's tall side wall
-SCAN_PREFIX = "scan_"
 
 
 @dataclass(frozen=True)
@@ -219,18 +216,6 @@ class BoxInDrawerEnv(LangcompoTabletopEnv):
     """
 
     TASK = "box_in_drawer"
-
-    @property
-    def _default_sensor_configs(self) -> list[CameraConfig]:
-        configs = self._scene_camera_configs()
-        for k, cam in enumerate(self.task_spec.scan.cameras if self.task_spec.scan else ()):
-            pose = sapien_utils.look_at(eye=list(cam.eye), target=list(cam.target))
-            configs.append(
-                CameraConfig(
-                    f"{SCAN_PREFIX}{k}", pose, cam.width, cam.height, np.deg2rad(cam.fov), 0.01, 10.0
-                )
-            )
-        return configs
 
     def _load_scene(self, options: dict) -> None:
         self.table_scene = TableSceneBuilder(self, robot_init_qpos_noise=self.robot_init_qpos_noise)

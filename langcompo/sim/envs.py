@@ -11,7 +11,9 @@ without which no image-based method can know the goal).
 Every env has a fixed ``scene_camera`` (view 0), and one more sensor per further view of its spec
 (``TaskSpec.views``): ``scene_camera_1``, ``scene_camera_2``, ... :func:`capture_scene` renders view
 0 with the robot hidden (the paper's images show the scene before the robot moves, without the
-robot); :func:`capture_views` renders every view at once.
+robot); :func:`capture_views` renders every view at once. A task with a ``scan:`` spec also has
+its depth cameras, ``scan_0``, ``scan_1``, ... (:func:`langcompo.sim.scan.capture_scan` renders them):
+box_in_drawer's, and a stock task's variant scanned in 3-D.
 """
 
 from __future__ import annotations
@@ -36,9 +38,10 @@ from mani_skill.utils.structs.pose import Pose
 from langcompo.errors import TaskError
 from langcompo.sim.layout import Layout, Placement, sample_layouts
 from langcompo.sim.objects import ObjectInstance, build_instance, load_instances
-from langcompo.sim.spec import TABLETOP_ENV, CameraSpec, TaskSpec, load_task
+from langcompo.sim.spec import TABLETOP_ENV, CameraSpec, ScanSpec, TaskSpec, load_task
 
 SCENE_CAMERA = "scene_camera"
+SCAN_PREFIX = "scan_"  # the depth cameras of a task's scan: scan_0, scan_1, ...
 ROBOT_BASE = (-0.615, 0.0, 0.0)
 
 
@@ -59,20 +62,24 @@ def _human_camera() -> CameraConfig:
 
 class SceneCameraMixin:
     """Adds the spec's fixed scene cameras: view 0 (``camera=CameraSpec(...)`` overrides it) and the
-    spec's further views (``views=(CameraSpec(...), ...)`` overrides those; ``()`` drops them)."""
+    spec's further views (``views=(CameraSpec(...), ...)`` overrides those; ``()`` drops them), and
+    the depth cameras of the spec's scan (``scan=ScanSpec(...)`` overrides it: a variant of a task
+    scanned in 3-D)."""
 
     TASK: ClassVar[str]
     task_spec: TaskSpec
     camera_spec: CameraSpec
     view_specs: tuple[CameraSpec, ...]  # views 1 .. V-1
+    scan_spec: ScanSpec | None
 
     def _init_spec(
         self, camera: CameraSpec | None, task: str | None = None,
-        views: tuple[CameraSpec, ...] | None = None,
+        views: tuple[CameraSpec, ...] | None = None, scan: ScanSpec | None = None,
     ) -> None:
         self.task_spec = load_task(task or self.TASK)
         self.camera_spec = camera or self.task_spec.camera
         self.view_specs = self.task_spec.views if views is None else tuple(views)
+        self.scan_spec = scan or self.task_spec.scan
 
     @property
     def scene_cameras(self) -> tuple[CameraSpec, ...]:
@@ -80,8 +87,12 @@ class SceneCameraMixin:
         return (self.camera_spec, *self.view_specs)
 
     def _scene_camera_configs(self) -> list[CameraConfig]:
-        """One sensor per scene camera, named by :func:`view_camera_name`."""
-        return [_scene_camera(c, view_camera_name(v)) for v, c in enumerate(self.scene_cameras)]
+        """One sensor per scene camera, named by :func:`view_camera_name`, then one per scan camera
+        (``scan_<k>``, the scan's shared resolution and field of view)."""
+        configs = [_scene_camera(c, view_camera_name(v)) for v, c in enumerate(self.scene_cameras)]
+        for k, cam in enumerate(self.scan_spec.cameras if self.scan_spec else ()):
+            configs.append(_scene_camera(cam, f"{SCAN_PREFIX}{k}"))
+        return configs
 
     @property
     def _default_sensor_configs(self) -> list[CameraConfig]:
@@ -116,9 +127,10 @@ class LangcompoTabletopEnv(SceneCameraMixin, BaseEnv):
         robot_init_qpos_noise: float = 0.0,
         task: str | None = None,
         views: tuple[CameraSpec, ...] | None = None,
+        scan: ScanSpec | None = None,
         **kwargs: Any,
     ) -> None:
-        self._init_spec(camera, task, views)
+        self._init_spec(camera, task, views, scan)
         self.split = split
         self.instance_set = load_instances(instances_file or self.task_spec.instances_path())
         self.robot_init_qpos_noise = robot_init_qpos_noise
@@ -290,9 +302,9 @@ class StockTaskMixin(SceneCameraMixin):
 
     def __init__(
         self, *args: Any, camera: CameraSpec | None = None, views: tuple[CameraSpec, ...] | None = None,
-        **kwargs: Any,
+        scan: ScanSpec | None = None, **kwargs: Any,
     ) -> None:
-        self._init_spec(camera, views=views)
+        self._init_spec(camera, views=views, scan=scan)
         self.layout = None
         super().__init__(*args, **kwargs)
 

@@ -72,8 +72,11 @@ def make_task_env(
         kwargs.update(split=split, **({"instances_file": str(instances_file)} if instances_file else {}))
     if spec.env_id == TABLETOP_ENV:
         kwargs["task"] = spec.name
-    # the spec's scene cameras, which a variant of a task (a user's copy of its spec) may change
+    # the spec's scene cameras and scan, which a variant of a task (a user's copy of its spec, a
+    # stock task scanned in 3-D) may change
     kwargs.update(camera=spec.camera, views=spec.views)
+    if spec.scan is not None:
+        kwargs["scan"] = spec.scan
     return make_env(spec.env_id, control_mode, **kwargs)
 
 

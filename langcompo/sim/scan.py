@@ -227,14 +227,15 @@ def scan_from_points(points: np.ndarray, scan: ScanSpec) -> Scan:
 # ------------------------------------------------------------------------------------------------
 
 
-def capture_views(env, prefix: str = "scan_") -> list[DepthView]:
-    """Render every scan camera (sensors named ``prefix*``) with the robot hidden."""
-    from langcompo.sim.envs import robot_hidden
+def capture_views(env) -> list[DepthView]:
+    """Render every scan camera (sensors ``scan_0``, ``scan_1``, ...) with the robot hidden."""
+    from langcompo.sim.envs import SCAN_PREFIX, robot_hidden
 
     base = env.unwrapped
-    names = sorted(n for n in base.scene.sensors if n.startswith(prefix))
+    names = sorted((n for n in base.scene.sensors if n.startswith(SCAN_PREFIX)),
+                   key=lambda n: int(n[len(SCAN_PREFIX):]))
     if not names:
-        raise ValueError(f"{type(base).__name__} has no scan cameras ({prefix}*)")
+        raise ValueError(f"{type(base).__name__} has no scan cameras ({SCAN_PREFIX}*)")
     views = []
     with robot_hidden(env):
         base.scene.update_render(update_sensors=True, update_human_render_cameras=False)

@@ -156,3 +156,20 @@ def test_every_shipped_manifest_loads_and_names_real_tasks_and_methods(path):
     for task in config.tasks:
         assert load_task(task).name == task
     assert {j.method for j in jobs} <= set(METHODS)
+
+
+def test_a_task_scanned_in_3d_trains_ours_on_its_scans_and_runs_no_baseline(tmp_path):
+    """Ours on a 3-D task resolves the volume config (perception scan, the sweep's overrides and seed
+    on top); a baseline would see images where ours sees scans, so the sweep refuses it."""
+    from langcompo.evaluate.jobs import _method_config
+    from langcompo.pipeline import VolumePipelineConfig
+
+    config = _load(tmp_path, "name: s\ntasks: [pick_cube_3d, pick_cube]\nmethods: [ours]\ntrain_sizes: [20]\n"
+                             "seeds: [1]\nours: {motion: {max_steps: 77}}\n")
+    volume, image = (_method_config(Job(t, "ours", 20, 1), config) for t in ("pick_cube_3d", "pick_cube"))
+    assert isinstance(volume, VolumePipelineConfig) and (volume.perception, volume.seed) == ("scan", 1)
+    assert volume.motion.max_steps == image.motion.max_steps == 77 and volume.scene_model.coord_dim == 3
+    assert (image.perception, image.segmenter, image.scene_model.coord_dim) == ("segmenter", "oracle", 2)
+    refused = _load(tmp_path, "name: s\ntasks: [pick_cube_3d]\nmethods: [ours, cnn_film]\n")
+    with pytest.raises(LangcompoError, match=r"pick_cube_3d is scanned in 3-D.*\['cnn_film'\]"):
+        manifest(refused)

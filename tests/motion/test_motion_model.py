@@ -226,14 +226,16 @@ def test_convex_mixes_keep_the_demos_and_add_convex_combinations(data):
     assert np.array_equal(pos, again) and not np.allclose(pos, other)
 
 
-@pytest.mark.parametrize("read_from", [(6,), (6, 0)])
-def test_read_from_ignores_the_skipped_numbers_of_each_state(tmp_path, data, read_from):
-    """With read_from the skipped numbers of a state (an anchored model's z_i) cannot move the
-    trajectory, the read ones do, per slot; the choice survives the checkpoint."""
-    cfg = MotionTrainConfig(model=replace(SMALL, read_from=read_from), max_steps=20, eval_every=10)
+@pytest.mark.parametrize(("read_from", "read_to"), [((6,), ()), ((6, 0), ()), ((6, 0), (8, 3))])
+def test_read_from_ignores_the_skipped_numbers_of_each_state(tmp_path, data, read_from, read_to):
+    """With read_from (and read_to) the skipped numbers of a state (an anchored model's z_i, an
+    object's mask features) cannot move the trajectory, the read ones do, per slot; the choice
+    survives the checkpoint."""
+    model_config = replace(SMALL, read_from=read_from, read_to=read_to)
+    cfg = MotionTrainConfig(model=model_config, max_steps=20, eval_every=10)
     train_motion_model(data.latents, data.tcp_pos, data.tcp_quat, data.gripper, cfg, tmp_path / "m")
     model = MotionModel.load(tmp_path / "m")
-    assert model.config.read_from == read_from
+    assert (model.config.read_from, model.config.read_to) == (read_from, read_to)
     z = data.latents.z[0, 0]  # [N, 8]
     base = model.generate(z).mu
 
@@ -244,19 +246,27 @@ def test_read_from_ignores_the_skipped_numbers_of_each_state(tmp_path, data, rea
 
     assert moved(0, slice(0, 6)) == 0.0  # slot 0 is read from number 6 on
     assert moved(0, slice(6, 8)) > 1e-3
-    if read_from == (6, 0):
+    if read_to:  # slot 1 reads numbers 0-2 alone
+        assert moved(1, slice(0, 3)) > 1e-3 and moved(1, slice(3, 8)) == 0.0
+    elif read_from == (6, 0):
         assert moved(1, slice(0, 6)) > 1e-3  # slot 1 is read whole
     else:
         assert moved(1, slice(0, 6)) == 0.0
 
 
 def test_read_from_is_checked_and_absent_from_the_papers_config():
-    assert "read_from" not in MotionConfig().to_dict()  # earlier checkpoints' config.json load unchanged
+    assert not {"read_from", "read_to"} & set(MotionConfig().to_dict())  # earlier config.json load unchanged
     assert MotionConfig.from_dict({**MotionConfig().to_dict(), "read_from": [8]}).read_from == (8,)
     with pytest.raises(ValueError, match="read_from must be >= 0"):
         MotionConfig(read_from=(-1,))
-    with pytest.raises(ValueError, match="leaves nothing"):
+    with pytest.raises(ValueError, match="leave nothing"):
         TemporalMoE(replace(SMALL, read_from=(8,)), num_objects=2, latent_dim=8, num_steps=20)
+    with pytest.raises(ValueError, match="reach past it"):
+        TemporalMoE(replace(SMALL, read_to=(9,)), num_objects=2, latent_dim=8, num_steps=20)
+    with pytest.raises(ValueError, match=r"read_to must end after read_from, got \(6,\) .. \(8, 6\)"):
+        MotionConfig(read_from=(6,), read_to=(8, 6))
+    with pytest.raises(ValueError, match="read_to must be >= 1"):
+        MotionConfig(read_to=(0,))
     with pytest.raises(ValueError, match="1 or 2 entries"):
         TemporalMoE(replace(SMALL, read_from=(1, 2, 3)), num_objects=2, latent_dim=8, num_steps=20)
     # the normalisation scale of an object comes from the numbers it reads

@@ -95,6 +95,8 @@ def test_stock_tasks_read_their_anchors_and_pick_cube_its_mask_features_too():
     assert pick.motion.members == 2 and stack.motion.members == 1  # PickCube averages two motion models
     with pytest.raises(ValueError, match="below the scene model's state size 15"):
         pipeline_config("pick_cube", {"motion": {"model": {"read_from": [15]}}})
+    with pytest.raises(ValueError, match="read_to must be at most the scene model's state size 15"):
+        pipeline_config("pick_cube", {"motion": {"model": {"read_to": [15, 16]}}})
     sphere = pipeline_config("place_sphere", {})
     assert sphere.scene_model.anchored and sphere.motion.model.read_from == (8,)
     bowl = pipeline_config("pick_to_bowl", {})

@@ -13,7 +13,6 @@ import numpy as np
 import pytest
 
 from langcompo.errors import LangcompoError
-from langcompo.motion import MotionTrainConfig
 from langcompo.pipeline import (
     RunPlanner,
     VolumePipelineConfig,
@@ -26,26 +25,13 @@ from langcompo.pipeline import (
     train,
     write_volume_generation,
 )
-from langcompo.scene import SceneTrainConfig, SearchConfig, StageConfig
 from langcompo.scene.volume import occupancy_iou
 from langcompo.sim.collect import collect
 from langcompo.sim.dataset import load_dataset
+from tests.tiny_run import TINY_3D
 
 pytestmark = pytest.mark.sim
 ROOT = Path(__file__).resolve().parents[2]
-
-TINY_3D = VolumePipelineConfig(
-    scene_train=SceneTrainConfig(
-        background=StageConfig(steps=30, batch_size=512),
-        objects=StageConfig(steps=30, batch_size=512),
-        joint=StageConfig(steps=20, batch_size=512),
-        surface_fraction=0.5,
-    ),
-    search=SearchConfig(num_samples=8, refine_steps=2, min_corners=2, max_corners=2, surface_points=512,
-                        free_points=128,
-                        refine_space="weights", refine_lr=0.05),
-    motion=MotionTrainConfig(max_steps=30, val_fraction=0.0),
-)
 
 
 def test_volume_defaults_are_pinned():

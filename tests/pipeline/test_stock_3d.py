@@ -1,0 +1,88 @@
+"""ManiSkill's PickCube-v1 on the 3-D occupancy path at CI size (``tasks/pick_cube_3d.yaml``): the
+mplib demonstrations scanned by the spec's depth cameras, a tiny occupancy model trained on them, MED
+on the demonstrations' own scans and one episode through `langcompo execute`.
+
+Such a model does not succeed at the task: the tests assert what does not depend on a good model.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from langcompo.evaluate.data import subset
+from langcompo.evaluate.metrics import heldout_med
+from langcompo.evaluate.policies import OursPolicy
+from langcompo.pipeline import Observation, train, with_task_training
+from langcompo.sim.collect import collect
+from langcompo.sim.dataset import load_dataset
+from langcompo.sim.spec import load_task
+from tests.tiny_run import TINY_3D
+
+pytestmark = pytest.mark.sim
+ROOT = Path(__file__).resolve().parents[2]
+TASK = "pick_cube_3d"
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp(TASK)
+    data = tmp / f"{TASK}.h5"
+    collect(TASK, 3, "train", 0, data)
+    run = train(TASK, data, tmp / "run", with_task_training(TINY_3D, load_task(TASK)))
+    return tmp, load_dataset(data), run
+
+
+def test_the_stock_envs_scans_hold_each_object_the_goal_in_the_air_too(trained):
+    """Every demonstration of the stock env has a scan on the task's grid whose slot boxes hold the
+    objects' centres; the goal drawn at the top of its range is occupied where it floats, with free
+    space between it and the table."""
+    _, data, run = trained
+    spec = run.spec
+    assert len(data.scans) == len(data) == 3 and all(s is not None for s in data.scans)
+    lifted = 0
+    for demo, scan in zip(data.demos, data.scans):
+        assert scan.distance.shape == spec.scan.grid_shape
+        lo, hi = scan.slot_boxes[:, 0], scan.slot_boxes[:, 1]  # [N, 3] each
+        assert ((lo <= demo.object_pos) & (demo.object_pos <= hi)).all()
+        goal = demo.object_pos[1]
+        if goal[2] > 0.2:
+            lifted += 1
+            occ = scan.occupancy()
+            index = lambda p: tuple(np.round((p - scan.grid_origin) / scan.voxel_size).astype(int))  # noqa: E731
+            assert occ[index(goal)] and not occ[index(goal * np.array([1, 1, 0.5]))]
+    assert lifted >= 1  # the corners-first layouts put the goal at 0.32 m in the first demonstration
+
+
+def test_a_subset_keeps_each_demonstrations_scan(trained):
+    _, data, _ = trained
+    part = subset(data, 2, "first two")
+    assert len(part.scans) == len(part.demos) == 2
+    assert all(a is b for a, b in zip(part.scans, data.scans[:2])) and part.meta["source"] == "first two"
+
+
+def test_a_3d_run_of_a_stock_task_measures_med_on_held_out_scans(trained):
+    _, data, run = trained
+    assert run.volume and run.header["grid"]["shape"] == list(run.spec.scan.grid_shape)
+    med = heldout_med(OursPolicy(run, "ours", "oracle"), run.spec, data)
+    assert med["n"] == 3 and med["not_found"] == 0 and np.isfinite(med["per_demo"]).all()
+    # an observation without its scan (an image alone) is refused in one line
+    with pytest.raises(Exception, match="scan") as refused:
+        OursPolicy(run, "ours", "oracle").predict(Observation.of_demo(data.demos[0], ["cube", "green sphere"]))
+    assert "\n" not in str(refused.value)
+
+
+def test_execute_scans_a_stock_scene_through_the_cli(trained, tmp_path):
+    tmp, _, run = trained
+    done = subprocess.run([sys.executable, str(ROOT / "cli.py"), "execute", "--model", str(tmp / "run"),
+                           "--out", str(tmp_path / "gen")], capture_output=True, text=True, timeout=600, cwd=ROOT)
+    assert not done.stderr.strip(), done.stderr
+    outcome = done.stdout.split(f"{TASK} seed 0 (unseen): ")[1].split()[0]
+    assert done.returncode == {"success": 0, "failure": 1}[outcome]
+    payload = json.loads((tmp_path / "gen" / "trajectory.json").read_text())
+    assert payload["task"] == TASK and len(payload["position"]) == run.spec.T
