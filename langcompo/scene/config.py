@@ -29,9 +29,10 @@ class SceneModelConfig(Config):
     works on its inputs' voxel grid and ignores it.
 
     ``anchored``: each expert works in a frame anchored at its object's coarse-mask box centre in
-    the image (:mod:`langcompo.scene.model`); the search then needs the objects' masks. Image
-    models only. The anchor of an anchored model may also hold numbers of the object's perceived
-    (fine) mask, its *mask features* (:func:`langcompo.scene.data.mask_features`), which the
+    the image (:mod:`langcompo.scene.model`), or at its coarse 3-D box's centre in a volume; the
+    search then needs the objects' masks (a volume's: its slot boxes). The anchor of an anchored
+    image model may also hold numbers of the object's perceived (fine) mask, its *mask features*
+    (:func:`langcompo.scene.data.mask_features`), which the
     experts' frames do not use: they are for the motion model. ``anchor_extent``: the object's extent
     (log sqrt of the mask's share of the image, :func:`langcompo.scene.data.mask_extents`), which
     says how far along the camera ray the object is (PickCube's goal in the air). ``anchor_shape``:
@@ -90,8 +91,11 @@ class SceneModelConfig(Config):
         check(self.num_views >= 1, "num_views must be >= 1")
         check(self.num_views == 1 or (self.coord_dim == 2 and self.output == "rgb"),
               "num_views > 1 needs an image model (coord_dim 2, output rgb): views are camera images")
-        check(not self.anchored or (self.coord_dim == 2 and self.output == "rgb"),
-              "anchored needs an image model (coord_dim 2, output rgb): volumes have no mask box anchors")
+        image = self.coord_dim == 2 and self.output == "rgb"
+        check(not self.anchored or image or (self.coord_dim == 3 and self.output == "occupancy"),
+              "anchored needs an image model (coord_dim 2, output rgb) or an occupancy model (coord_dim 3)")
+        check(image or not (self.anchor_extent or self.anchor_shape),
+              "anchor_extent and anchor_shape are image mask features: a volume's anchors are box centres")
         check(self.anchored or not self.anchor_extent,
               "anchor_extent needs anchored: the extent is part of an anchor")
         check(self.anchored or not self.anchor_shape,

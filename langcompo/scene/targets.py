@@ -189,12 +189,12 @@ def scene_target(images: list[torch.Tensor], anchors: torch.Tensor | None) -> Im
 
 @dataclass
 class PointTarget:
-    """A target given at sparse points: coordinates [G, D] in [-1, 1] and values [G, C] (no anchors:
-    volume models are not anchored)."""
+    """A target given at sparse points: coordinates [G, D] in [-1, 1] and values [G, C]; anchors
+    [N, D] for an anchored volume model (its objects' box centres), else None."""
 
     points: torch.Tensor
     values: torch.Tensor
-    anchors: None = None
+    anchors: torch.Tensor | None = None
 
     def scorer(self, model: SceneModel, stride: int, placed: dict[int, torch.Tensor]) -> PointScorer:
         """The scorer at the points (points have no stride)."""
@@ -221,11 +221,13 @@ def surface_band(occupancy: np.ndarray, band: int) -> np.ndarray:
     return grown & ~shrunk
 
 
-def volume_target(occupancy: np.ndarray, config: SearchConfig, seed: int = 0) -> PointTarget:
+def volume_target(occupancy: np.ndarray, config: SearchConfig, seed: int = 0,
+                  anchors: torch.Tensor | None = None) -> PointTarget:
     """The sparse points Algorithm 1 scores a volume bool [X, Y, Z] on (deterministic for ``seed``).
 
     ``config.surface_points`` voxel centres within ``config.surface_band`` voxels of the occupied
-    surfaces and ``config.free_points`` uniform ones, with their occupancy (0 or 1).
+    surfaces and ``config.free_points`` uniform ones, with their occupancy (0 or 1); ``anchors``
+    [N, 3]: an anchored model's box centres.
     """
     occupancy = np.asarray(occupancy, bool)
     rng = np.random.default_rng(seed)
@@ -238,7 +240,8 @@ def volume_target(occupancy: np.ndarray, config: SearchConfig, seed: int = 0) ->
     idx = torch.from_numpy(np.concatenate(picks))
     grid = volume_grid(occupancy.shape)
     return PointTarget(grid[idx],
-                       torch.from_numpy(occupancy.reshape(-1)[idx.numpy()].astype(np.float32))[:, None])
+                       torch.from_numpy(occupancy.reshape(-1)[idx.numpy()].astype(np.float32))[:, None],
+                       anchors)
 
 
 def image_targets(model: SceneModel, inputs: SceneInputs) -> tuple[list[ImageTarget | ViewsTarget],
@@ -263,9 +266,11 @@ def training_targets(
     The model's output says what it was trained on: an occupancy model on volumes
     (:class:`~langcompo.scene.volume.VolumeInputs`), searched on a :class:`PointTarget` sampled
     near the occupied surfaces (deterministic for ``seed`` and the instance index); a colour model
-    on images, searched on its working-resolution :class:`ImageTarget`.
+    on images, searched on its working-resolution :class:`ImageTarget`. An anchored model's
+    targets hold the anchors it was trained with.
     """
     if model.config.output == "occupancy":
-        targets = [volume_target(occ, config, seed + j) for j, occ in enumerate(inputs.occupancy)]
+        anchors = model.train_anchors if model.config.anchored else [None] * len(inputs.occupancy)
+        targets = [volume_target(occ, config, seed + j, anchors[j]) for j, occ in enumerate(inputs.occupancy)]
         return targets, [np.asarray(m) for m in inputs.masks]
     return image_targets(model, inputs)

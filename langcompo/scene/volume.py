@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from langcompo.errors import LangcompoError
 from langcompo.scene.config import SceneModelConfig, SearchConfig
 from langcompo.scene.data import PreparedScenes
 from langcompo.scene.model import SceneModel
@@ -129,12 +130,19 @@ def search_volume(
     """Latents of a new occupancy volume bool [X, Y, Z] (Sec. IV-F on sparse near-surface points).
 
     Objects in sequence, larger first (by ``masks_hint`` [N, X, Y, Z] if given, else by the training
-    boxes). The result's reconstruction is the occupancy probability [X, Y, Z] of the best candidate
-    and its masks [N, X, Y, Z]. Deterministic for ``seed``.
+    boxes). An anchored model needs ``masks_hint``: its boxes' centres are the anchors. The result's
+    reconstruction is the occupancy probability [X, Y, Z] of the best candidate and its masks
+    [N, X, Y, Z]. Deterministic for ``seed``.
     """
     config = config or SearchConfig()
     occupancy = np.asarray(occupancy, bool)
-    target = volume_target(occupancy, config, seed)
+    anchors = None
+    if model.config.anchored:
+        if masks_hint is None:
+            raise LangcompoError("an anchored 3-D scene model searches with every object's box (a scan "
+                                 "with slot boxes)")
+        anchors = torch.from_numpy(box_extents(np.asarray(masks_hint, bool)[None])[0][0])  # [N, 3]
+    target = volume_target(occupancy, config, seed, anchors)
     order = search_order(model, masks_hint)
     z, errors, weights, seconds = search_target(model, target, corners, config, order,
                                                 np.random.default_rng(seed))

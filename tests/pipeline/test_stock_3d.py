@@ -1,6 +1,7 @@
 """ManiSkill's PickCube-v1 on the 3-D occupancy path at CI size (``tasks/pick_cube_3d.yaml``): the
 mplib demonstrations scanned by the spec's depth cameras, a tiny occupancy model trained on them, MED
-on the demonstrations' own scans and one episode through `langcompo execute`.
+on the demonstrations' own scans, one episode through `langcompo execute`, and an anchored
+occupancy model whose motion model reads the objects' 3-D box centres.
 
 Such a model does not succeed at the task: the tests assert what does not depend on a good model.
 """
@@ -10,15 +11,17 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from langcompo.errors import LangcompoError
 from langcompo.evaluate.data import subset
 from langcompo.evaluate.metrics import heldout_med
 from langcompo.evaluate.policies import OursPolicy
-from langcompo.pipeline import Observation, train, with_task_training
+from langcompo.pipeline import Observation, generate_from_scan, train, with_task_training
 from langcompo.sim.collect import collect
 from langcompo.sim.dataset import load_dataset
 from langcompo.sim.spec import load_task
@@ -73,16 +76,53 @@ def test_a_3d_run_of_a_stock_task_measures_med_on_held_out_scans(trained):
     assert med["n"] == 3 and med["not_found"] == 0 and np.isfinite(med["per_demo"]).all()
     # an observation without its scan (an image alone) is refused in one line
     with pytest.raises(Exception, match="scan") as refused:
-        OursPolicy(run, "ours", "oracle").predict(Observation.of_demo(data.demos[0], ["cube", "green sphere"]))
+        OursPolicy(run, "ours", "oracle").predict(Observation.of_demo(data.demos[0], run.spec.prompts))
     assert "\n" not in str(refused.value)
 
 
 def test_execute_scans_a_stock_scene_through_the_cli(trained, tmp_path):
     tmp, _, run = trained
     done = subprocess.run([sys.executable, str(ROOT / "cli.py"), "execute", "--model", str(tmp / "run"),
-                           "--out", str(tmp_path / "gen")], capture_output=True, text=True, timeout=600, cwd=ROOT)
+                           "--out", str(tmp_path / "gen")],
+                          capture_output=True, text=True, timeout=600, cwd=ROOT)
     assert not done.stderr.strip(), done.stderr
     outcome = done.stdout.split(f"{TASK} seed 0 (unseen): ")[1].split()[0]
     assert done.returncode == {"success": 0, "failure": 1}[outcome]
     payload = json.loads((tmp_path / "gen" / "trajectory.json").read_text())
     assert payload["task"] == TASK and len(payload["position"]) == run.spec.T
+
+
+@pytest.fixture(scope="module")
+def anchored(trained):
+    """The same demonstrations, an anchored occupancy model whose motion model reads the box centres."""
+    tmp, _, _ = trained
+    d_z = TINY_3D.scene_model.latent_dim
+    config = with_task_training(TINY_3D, load_task(TASK)).with_overrides(
+        {"scene_model": {"anchored": True}, "motion": {"model": {"read_from": [d_z]}}, "mix_demos": 0})
+    return train(TASK, tmp / f"{TASK}.h5", tmp / "anchored", config)
+
+
+def test_an_anchored_volume_model_anchors_each_object_at_its_slot_box_centre(trained, anchored):
+    """The anchors are the slot boxes' centres on the grid's [-1, 1] axes (the goal's height among
+    them); a scan's search keeps them, the motion model follows them and not the latents, and a
+    scan without slot boxes is refused in one line."""
+    _, data, _ = trained
+    d_z, shape = anchored.scene.config.latent_dim, np.array(anchored.spec.scan.grid_shape)
+    for k, scan in enumerate(data.scans):
+        spans = [np.nonzero(box) for box in scan.box_masks()]  # per slot the voxels of its box
+        lo, hi = (np.array([[f(axis) for axis in span] for span in spans]) for f in (np.min, np.max))
+        centre = (lo + hi + 1) / shape - 1  # [N, 3]: the boxes' voxel spans on the model's [-1, 1] axes
+        np.testing.assert_allclose(anchored.scene.train_anchors[k].numpy(), centre, atol=1e-5)
+    assert anchored.scene.train_anchors[0, 1, 2] > 0.5  # the first layout's goal floats at 0.32 m
+    found = generate_from_scan(anchored, data.scans[1])
+    np.testing.assert_allclose(found.latents[0][:, d_z:], anchored.scene.train_anchors[1].numpy(), atol=1e-5)
+    state = found.latents[0].copy()
+    base = anchored.motion.generate(state).mu
+    state[:, :d_z] += 3.0
+    assert np.abs(anchored.motion.generate(state).mu - base).max() == 0.0
+    state[1, d_z + 2] += 0.5  # the goal higher
+    assert np.abs(anchored.motion.generate(state).mu - base).max() > 1e-3
+    boxless = replace(data.scans[1], slot_boxes=np.full_like(data.scans[1].slot_boxes, np.nan))
+    with pytest.raises(LangcompoError, match="slot boxes") as refused:
+        generate_from_scan(anchored, boxless)
+    assert "\n" not in str(refused.value)

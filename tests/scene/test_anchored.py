@@ -52,11 +52,15 @@ def corners(anchored, scenes):
     return find_corner_sets(anchored, scenes.inputs, SEARCH, seed=0)
 
 
-def test_default_config_keeps_its_json_and_volumes_refuse_anchoring():
+def test_default_config_keeps_its_json_and_volumes_anchor_at_box_centres_alone():
     assert "anchored" not in SceneModelConfig().to_dict()  # unanchored configs serialise as before
     assert SceneModelConfig.from_dict(ANCHORED.to_dict()).anchored
-    with pytest.raises(ValueError, match="anchored"):
-        SceneModelConfig(coord_dim=3, out_channels=1, output="occupancy", anchored=True)
+    volume = SceneModelConfig(coord_dim=3, out_channels=1, output="occupancy", anchored=True)
+    assert volume.anchor_dim == 3 and volume.state_dim == volume.latent_dim + 3  # [z_i, a_i], a_i in xyz
+    with pytest.raises(ValueError, match="image mask features"):
+        SceneModelConfig(coord_dim=3, out_channels=1, output="occupancy", anchored=True, anchor_extent=True)
+    with pytest.raises(ValueError, match="anchored needs an image model"):
+        SceneModelConfig(coord_dim=3, out_channels=3, output="rgb", anchored=True)
 
 
 def test_only_an_anchored_model_carries_anchor_buffers(anchored, tmp_path):
