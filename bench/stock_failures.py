@@ -2,12 +2,14 @@
 
     .venv/bin/python -m bench.stock_failures --run RUN [--seed 1000 -n 25] [--tasks-dir DIR]
 
-For ManiSkill's PickCube-v1, StackCube-v1 and PlaceSphere-v1 runs (oracle segmentation). For each
+For ManiSkill's PickCube-v1, StackCube-v1 and PlaceSphere-v1 runs (oracle segmentation; a run of a
+task scanned in 3-D, e.g. ``pick_cube_3d``, searches the scene's scan instead). For each
 scene (drawn as the sweeps draw their unseen scenes; seeds 1000.. are validation scenes, 100..149
 the reported test scenes): generate and execute as the sweeps do, and compare with the scene as
 it was reset:
 
-- search: the IoU of the scene model's mask M_i with each slot's true mask, and the search error;
+- search: the IoU of the scene model's mask M_i with each slot's true mask (a scan's: the occupied
+  voxels in the slot's box), and the search error;
 - grasp: at the first step whose gripper command is closed, the predicted TCP position against the
   pick object's centre (cm, world frame: x away from the robot, y to its left, z up), and the grasp
   yaw against the object's yaw. ManiSkill's solutions close along a face normal of the cube
@@ -65,6 +67,9 @@ PLACED_FLAG = {
 # StackCube's and PlaceSphere's z within 0.5 cm and xy within about 1-2 cm.
 GOAL_CM = {"pick_cube": 2.5, "stack_cube": 1.0, "place_sphere": 1.0}
 MISS_IOU = 0.3
+# The stock task a spec runs, by its env: a variant of a task's spec (pick_cube_3d) is measured as it.
+STOCK_ENVS = {"LangcompoPickCube-v1": "pick_cube", "LangcompoStackCube-v1": "stack_cube",
+              "LangcompoPlaceSphere-v1": "place_sphere"}
 GRASP_CM = 1.5
 YAW_DEG = 20.0
 HELD_CM = 3.0
@@ -132,14 +137,16 @@ def measure(run, seeds: list[int]) -> list[dict]:
     """One row per scene: success, search IoUs, grasp and goal offsets (cm) and yaws (degrees)."""
     from bench.heldout_search import mask_iou
     from langcompo.evaluate.policies import Observation
-    from langcompo.pipeline import reset_episode, slot_prompts, torch_threads
+    from langcompo.pipeline import generate_from_scan, reset_episode, slot_prompts, torch_threads
     from langcompo.pipeline.perception import ViewImage
+    from langcompo.scene.volume import occupancy_iou
     from langcompo.segment import build_segmenter
     from langcompo.segment.base import PromptNotFoundError
     from langcompo.sim.demos import observe
     from langcompo.sim.executor import execute, executor_config, gripper_state
     from langcompo.sim.objects import load_instances
     from langcompo.sim.runtime import make_task_env
+    from langcompo.sim.scan import capture_scan
 
     spec = run.spec
     pick = next(k for k, s in enumerate(spec.slots) if s.role == "pick")
@@ -155,7 +162,7 @@ def measure(run, seeds: list[int]) -> list[dict]:
                 start = [
                     (a.pose.p[0].cpu().numpy().copy(), a.pose.q[0].cpu().numpy().copy()) for a in actors
                 ]  # world frame
-                target = start[place][0] + np.array([0.0, 0.0, PLACE_ABOVE[spec.name]])
+                target = start[place][0] + np.array([0.0, 0.0, PLACE_ABOVE[STOCK_ENVS[spec.env_id]]])
                 observed = observe(env, spec)
                 image, seg, _, ids = observed
                 prompts = slot_prompts(spec, [instances[p.instance].category for p in layout.slots])
@@ -169,15 +176,22 @@ def measure(run, seeds: list[int]) -> list[dict]:
                     "pick_yaw_deg": round(float(wrap90(quat_yaw(start[pick][1]))), 2),
                 }
                 try:
-                    result = run.generate(
-                        image,
-                        prompts,
-                        build_segmenter("oracle", segmentation=seg, resolve=obs.resolve),
-                        seed=seed,
-                        views=[ViewImage(v.image, build_segmenter("oracle", segmentation=v.segmentation,
-                                                                  resolve=obs.resolve))
-                               for v in observed.views],
-                    )
+                    if run.volume:  # the scan searched, each slot's truth its occupied voxels in its box
+                        scan = capture_scan(env, spec.scan, ids)
+                        result = generate_from_scan(run, scan, seed)
+                        truth = list(scan.box_masks() & scan.occupancy())
+                        iou = lambda m, t: occupancy_iou(m > 0.5, t)  # noqa: E731 - 3-D masks
+                    else:
+                        result = run.generate(
+                            image,
+                            prompts,
+                            build_segmenter("oracle", segmentation=seg, resolve=obs.resolve),
+                            seed=seed,
+                            views=[ViewImage(v.image, build_segmenter("oracle", segmentation=v.segmentation,
+                                                                      resolve=obs.resolve))
+                                   for v in observed.views],
+                        )
+                        truth, iou = [seg == i for i in ids], mask_iou
                 except PromptNotFoundError as exc:
                     rows.append({**row, "success": False, "not_found": str(exc)})
                     continue
@@ -186,7 +200,6 @@ def measure(run, seeds: list[int]) -> list[dict]:
                 k = int(closed[0]) if closed.size else len(pos) - 1
                 done = execute(env, pos, quat, grip, executor_config(spec))
                 final = actors[pick].pose.p[0].cpu().numpy()
-                truth = [seg == i for i in ids]
                 yaw_err = wrap90(grasp_yaw(quat[k]) - quat_yaw(start[pick][1])) if closed.size else None
                 rows.append(
                     {
@@ -194,11 +207,11 @@ def measure(run, seeds: list[int]) -> list[dict]:
                         "success": bool(done.success),
                         "info": done.info,
                         "mask_iou": [
-                            round(mask_iou(result.model_masks[i], truth[i]), 3) for i in range(len(truth))
+                            round(iou(result.model_masks[i], truth[i]), 3) for i in range(len(truth))
                         ],
                         "search_error": float(np.asarray(result.search_errors)[0]),
                         "generate_s_per_object": round(
-                            (result.timings["segment_s"] + result.timings["search_s"]
+                            (result.timings.get("segment_s", 0.0) + result.timings["search_s"]
                              + result.timings["generate_s"]) / len(prompts), 3
                         ),
                         "grasp_offset_cm": (100.0 * (pos[k] - start[pick][0])).round(2).tolist(),
@@ -353,10 +366,10 @@ def main() -> None:
     from langcompo.pipeline import Run
 
     run = Run.load(args.run)
-    if run.spec.name not in PLACE_ABOVE:
-        parser.error(f"{run.spec.name} is not a stock task ({', '.join(PLACE_ABOVE)})")
+    if run.spec.env_id not in STOCK_ENVS:
+        parser.error(f"{run.spec.name} is not a stock task ({', '.join(PLACE_ABOVE)}) or a variant of one")
     rows = measure(run, list(range(args.seed, args.seed + args.n)))
-    summary = summarise(rows, run.spec.name, run.spec.camera.eye)
+    summary = summarise(rows, STOCK_ENVS[run.spec.env_id], run.spec.camera.eye)
     summary["demo_yaw_abs_err_deg"] = demo_yaw_errors(run)
     print(json.dumps({k: v for k, v in summary.items() if k != "demo_yaw_abs_err_deg"}))
     if summary["demo_yaw_abs_err_deg"]:
