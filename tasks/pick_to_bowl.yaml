@@ -20,7 +20,11 @@ camera: {width: 128, height: 128}
 # pick object's category sets its grasp height, and a box centre alone mixes that height with the
 # distance from the camera. On validation scenes 1000-1049 (training seed 0, embedded segmenter) the
 # grasps of cylinders came to 0.42 cm off in xy against 0.96, of balls 0.43 against 0.47
-# (`python -m bench.grasp_error`; BENCHMARKS.md "pick_to_bowl's mask features").
+# (`python -m bench.grasp_error`; BENCHMARKS.md "pick_to_bowl's mask features"). The bowl is read by
+# its box centre alone (numbers 8-9, `read_to: [15, 10]`): its extent and moments change with unseen
+# bowls. On 30 validation demonstrations the held-out ends came to 0.70 cm against 1.57-1.88 reading
+# the bowl's whole anchor, the grasps unchanged (0.49-0.50 cm); on validation scenes 1000-1049 both
+# succeed 48/50 (BENCHMARKS.md "The bowl's box centre alone").
 training:
   scene_model: {anchored: true, anchor_extent: true, anchor_shape: true}
-  motion: {val_fraction: 0.0, input_noise: 0.5, noise_from: [11], model: {read_from: [8]}}
+  motion: {val_fraction: 0.0, input_noise: 0.5, noise_from: [11], model: {read_from: [8], read_to: [15, 10]}}

@@ -15,4 +15,4 @@ segmenters: [oracle, embedded]
 # table1_ptb_features.yaml measures that).
 ours:
   scene_model: {anchor_extent: false, anchor_shape: false}
-  motion: {input_noise: 0.0, noise_from: []}
+  motion: {input_noise: 0.0, noise_from: [], model: {read_to: []}}

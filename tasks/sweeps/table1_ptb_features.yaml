@@ -1,5 +1,5 @@
-# Table I's pick_to_bowl rows of ours with the spec's current defaults (anchors holding each mask's
-# box centre, extent and shape moments), beside table1_anchored.yaml's rows of the box centres
+# Table I's pick_to_bowl rows of ours with anchors holding each mask's box centre, extent and shape
+# moments, the motion model reading both whole, beside table1_anchored.yaml's rows of the box centres
 # alone: the same pools, held-out demonstrations, seeds and scenes (20 and 50 demonstrations, 3
 # training seeds, 20 unseen-instance scenes, oracle and embedded masks).
 # `langcompo sweep tasks/sweeps/table1_ptb_features.yaml --workers 2` (resumable).
@@ -11,3 +11,7 @@ seeds: [0, 1, 2]
 episodes: 20
 heldout: 10
 segmenters: [oracle, embedded]
+# The bowl's whole anchor these jobs read (pick_to_bowl's spec has since read its box centre alone:
+# table1_ptb_read.yaml measures that).
+ours:
+  motion: {model: {read_to: []}}

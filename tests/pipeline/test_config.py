@@ -104,6 +104,7 @@ def test_stock_tasks_read_their_anchors_and_pick_cube_its_mask_features_too():
     assert bowl.motion.val_fraction == 0.0
     assert bowl.scene_model.anchor_extent and bowl.scene_model.anchor_shape  # grasp height by category
     assert bowl.motion.input_noise == 0.5 and bowl.motion.noise_from == (11,)
+    assert bowl.motion.model.read_to == (15, 10)  # the bowl by its box centre alone
     ball = pipeline_config("ball_in_box", {})
     assert ball.scene_model.anchored and ball.motion.model.read_from == (8,)
     assert not pipeline_config("cup_on_paper", {}).scene_model.anchored
