@@ -1,7 +1,7 @@
 # ManiSkill's StackCube-v1 (the same env, slots, ranges, demonstrator and phases as stack_cube) learnt
 # on the toolkit's 3-D occupancy path instead of images: four depth cameras (robot hidden) fused
 # into a signed distance field on a 6 mm grid over both cubes' ranges, and a mixture of occupancy
-# fields over xyz as the scene model (VolumePipelineConfig's defaults, as box_in_drawer). Occupancy
+# fields over xyz as the scene model. Occupancy
 # is distance < 1 cm (box_in_drawer's 2 cm doubles a 4 cm cube).
 # Measured against stack_cube's images on Table I's scenes: README "PickCube-v1 and StackCube-v1 on
 # the 3-D occupancy path", BENCHMARKS.md "Stock tasks on the 3-D occupancy path".
@@ -29,3 +29,13 @@ scan:
   voxel_size: 0.006
   epsilon: 0.01
   box_pad: 0.01
+# Anchored occupancy fields: each expert works in a frame at its object's 3-D slot-box centre, and the
+# motion model reads those centres alone (numbers 8-10 of each state), trained on the 20
+# demonstrations without convex mixes, with a lighter search (its trajectory does not depend on it).
+# VolumePipelineConfig's defaults (box_in_drawer's: latents read whole, 64 mixes) failed every one of
+# Table I's 20 scenes on every training seed (BENCHMARKS.md "Stock tasks on the 3-D occupancy path").
+training:
+  scene_model: {anchored: true}
+  motion: {model: {read_from: [8]}}
+  mix_demos: 0
+  search: {num_samples: 32, refine_steps: 10}

@@ -1,7 +1,7 @@
 """ManiSkill's PickCube-v1 on the 3-D occupancy path at CI size (``tasks/pick_cube_3d.yaml``): the
-mplib demonstrations scanned by the spec's depth cameras, a tiny occupancy model trained on them, MED
-on the demonstrations' own scans, one episode through `langcompo execute`, and an anchored
-occupancy model whose motion model reads the objects' 3-D box centres.
+mplib demonstrations scanned by the spec's depth cameras, a tiny anchored occupancy model trained on
+them with the spec's defaults (its motion model reads the objects' 3-D box centres), MED on the
+demonstrations' own scans and one episode through `langcompo execute`.
 
 Such a model does not succeed at the task: the tests assert what does not depend on a good model.
 """
@@ -92,22 +92,13 @@ def test_execute_scans_a_stock_scene_through_the_cli(trained, tmp_path):
     assert payload["task"] == TASK and len(payload["position"]) == run.spec.T
 
 
-@pytest.fixture(scope="module")
-def anchored(trained):
-    """The same demonstrations, an anchored occupancy model whose motion model reads the box centres."""
-    tmp, _, _ = trained
-    d_z = TINY_3D.scene_model.latent_dim
-    config = with_task_training(TINY_3D, load_task(TASK)).with_overrides(
-        {"scene_model": {"anchored": True}, "motion": {"model": {"read_from": [d_z]}}, "mix_demos": 0})
-    return train(TASK, tmp / f"{TASK}.h5", tmp / "anchored", config)
-
-
-def test_an_anchored_volume_model_anchors_each_object_at_its_slot_box_centre(trained, anchored):
-    """The anchors are the slot boxes' centres on the grid's [-1, 1] axes (the goal's height among
-    them); a scan's search keeps them, the motion model follows them and not the latents, and a
-    scan without slot boxes is refused in one line."""
-    _, data, _ = trained
+def test_the_task_trains_anchored_at_each_objects_slot_box_centre(trained):
+    """The spec's defaults: anchors that are the slot boxes' centres on the grid's [-1, 1] axes (the
+    goal's height among them); a scan's search keeps them, the motion model follows them and not
+    the latents, and a scan without slot boxes is refused in one line."""
+    _, data, anchored = trained
     d_z, shape = anchored.scene.config.latent_dim, np.array(anchored.spec.scan.grid_shape)
+    assert anchored.scene.config.anchored and anchored.motion.config.read_from == (d_z,)
     for k, scan in enumerate(data.scans):
         spans = [np.nonzero(box) for box in scan.box_masks()]  # per slot the voxels of its box
         lo, hi = (np.array([[f(axis) for axis in span] for span in spans]) for f in (np.min, np.max))
