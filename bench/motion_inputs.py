@@ -169,6 +169,18 @@ def measure(run: Run, train_file: Path, heldout_file: Path, variants: list[str],
             "heldout_demos": len(held.demos), "motion": overrides or {}, "rows": rows}
 
 
+def flat_fields(overrides: dict, prefix: str = "") -> dict:
+    """A nested partial config as dotted field names: {"model": {"read_to": [15, 10]}} ->
+    {"model.read_to": [15, 10]}."""
+    flat: dict = {}
+    for key, value in overrides.items():
+        if isinstance(value, dict):
+            flat.update(flat_fields(value, f"{prefix}{key}."))
+        else:
+            flat[f"{prefix}{key}"] = value
+    return flat
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--run", type=Path, required=True, help="An anchored 2-D run folder.")
@@ -186,9 +198,10 @@ def main() -> None:
     except LangcompoError as exc:  # a missing or unanchored run, a dataset of another task: one line
         raise SystemExit(f"error: {exc}") from None
     RESULTS.mkdir(exist_ok=True)
-    # other training, other file; lists as 11,11 (a name without spaces or brackets)
+    # other training, other file; lists as 11,11 and nested fields as model.read_to (a name without
+    # spaces or brackets)
     changed = "".join(f"_{k}={','.join(map(str, v)) if isinstance(v, list) else v}"
-                      for k, v in sorted(args.motion.items()))
+                      for k, v in sorted(flat_fields(args.motion).items()))
     out = RESULTS / f"motion_inputs_{result['task']}_{run_label(args.run)}{changed}.json"
     out.write_text(json.dumps(result, indent=1))
     print(f"-> {out}")
