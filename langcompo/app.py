@@ -180,8 +180,8 @@ def generate(
     image: Path | None = typer.Argument(
         None, help="Scene image (PNG/JPEG), the task camera's view (2-D models)."),
     scan: Path | None = typer.Option(
-        None, "--scan", help="A fused point cloud (.ply, or .npz with points [P, 3]) in place of an image "
-             "(3-D models)."),
+        None, "--scan", help="A fused point cloud (.ply, or .npz with points [P, 3], and boxes [N, 2, 3] "
+             "for an anchored model) in place of an image (3-D models)."),
     view: list[Path] = typer.Option(
         None, "--view", help="The image of a further scene camera of the task (its spec's views, in "
              "order), repeatable: a model trained on several views needs every one."),

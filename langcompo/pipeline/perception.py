@@ -289,6 +289,8 @@ def load_scan_file(path: str | Path, spec: TaskSpec) -> Scan:
 
     ``.npz`` with ``points`` [P, 3] (world frame, metres), or ``.ply`` (its vertices). The signed
     distance is rebuilt from the points with the task's scan cameras (:func:`scan_from_points`).
+    An ``.npz`` may also hold ``boxes`` [N, 2, 3]: each slot's coarse 3-D box, its (min, max)
+    corners in metres, in slot order; an anchored model needs them (its anchors are their centres).
     """
     from langcompo.sim.scan import scan_from_points
 
@@ -302,6 +304,7 @@ def load_scan_file(path: str | Path, spec: TaskSpec) -> Scan:
             if "points" not in data:
                 raise LangcompoError(f"{path} holds no 'points' array (expected a fused point cloud [P, 3])")
             points = np.asarray(data["points"], np.float32)
+            boxes = np.asarray(data["boxes"], np.float32) if "boxes" in data else None
     elif path.suffix.lower() == ".ply":
         import trimesh
 
@@ -309,11 +312,18 @@ def load_scan_file(path: str | Path, spec: TaskSpec) -> Scan:
             points = np.asarray(trimesh.load(path, process=False).vertices, np.float32)
         except Exception as exc:  # trimesh raises many kinds on a broken file
             raise LangcompoError(f"cannot read a point cloud from {path}: {exc}") from exc
+        boxes = None
     else:
         raise LangcompoError(f"{path}: a scan is a .npz (with 'points') or a .ply point cloud")
     if points.ndim != 2 or points.shape[1] != 3 or len(points) == 0:
         raise LangcompoError(f"{path}: points must be [P, 3], got {list(points.shape)}")
+    n = len(spec.slots)
+    if boxes is not None and (boxes.shape != (n, 2, 3) or not np.isfinite(boxes).all()
+                              or (boxes[:, 0] > boxes[:, 1]).any()):
+        raise LangcompoError(f"{path}: boxes must be [{n}, 2, 3], each slot's (min, max) corners, got "
+                             f"{list(boxes.shape)}")
     try:
-        return scan_from_points(points, spec.scan)
+        scan = scan_from_points(points, spec.scan)
     except ValueError as exc:
         raise LangcompoError(f"{path}: {exc}") from exc
+    return scan if boxes is None else replace(scan, slot_boxes=boxes)

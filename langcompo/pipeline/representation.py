@@ -219,7 +219,8 @@ def representation_of(header: dict) -> Representation:
 def generate_from_scan(run: Run, scan: Scan, seed: int = 0) -> VolumeResult:
     """Trajectory for a scanned scene (a :class:`~langcompo.sim.scan.Scan` on the task's grid).
 
-    The scan's slot boxes, where it has them (a simulator scan), only order the search.
+    The scan's slot boxes, where it has them (a simulator scan, or a file's ``boxes``), order the
+    search, and an anchored model's anchors are their centres: it needs them.
     """
     from langcompo.scene.volume import search_volume
 
@@ -230,6 +231,9 @@ def generate_from_scan(run: Run, scan: Scan, seed: int = 0) -> VolumeResult:
         raise LangcompoError(f"the scan's grid is {tuple(scan.distance.shape)}, the model's {shape}")
     boxes = np.asarray(scan.slot_boxes)
     hint = scan.box_masks() if len(boxes) == len(run.spec.slots) and not np.isnan(boxes).any() else None
+    if hint is None and run.scene.config.anchored:
+        raise LangcompoError(f"{run.folder} is anchored at each object's 3-D box: the scan needs its "
+                             f"{len(run.spec.slots)} slot boxes ('boxes' [N, 2, 3] in a scan .npz)")
     with torch_threads():
         t0 = time.perf_counter()
         found = search_volume(run.scene, scan.occupancy(), run.corners, run.config.search,

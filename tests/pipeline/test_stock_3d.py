@@ -21,7 +21,7 @@ from langcompo.errors import LangcompoError
 from langcompo.evaluate.data import subset
 from langcompo.evaluate.metrics import heldout_med
 from langcompo.evaluate.policies import OursPolicy
-from langcompo.pipeline import Observation, generate_from_scan, train, with_task_training
+from langcompo.pipeline import Observation, generate_from_scan, load_scan_file, train, with_task_training
 from langcompo.sim.collect import collect
 from langcompo.sim.dataset import load_dataset
 from langcompo.sim.spec import load_task
@@ -117,3 +117,29 @@ def test_the_task_trains_anchored_at_each_objects_slot_box_centre(trained):
     with pytest.raises(LangcompoError, match="slot boxes") as refused:
         generate_from_scan(anchored, boxless)
     assert "\n" not in str(refused.value)
+
+
+def test_generate_from_a_point_cloud_file_with_its_slot_boxes(trained, tmp_path):
+    """A scan file's ``boxes`` give an anchored run its anchors: `generate --scan` on the points and
+    boxes of a recorded scan plans from the same anchors; without boxes it stops in one line, exit 2,
+    nothing written."""
+    tmp, data, run = trained
+    scan = data.scans[2]
+    np.savez(tmp_path / "scan.npz", points=scan.points, boxes=scan.slot_boxes)
+    np.savez(tmp_path / "points.npz", points=scan.points)
+    loaded = load_scan_file(tmp_path / "scan.npz", run.spec)
+    d_z = run.scene.config.latent_dim
+    np.testing.assert_allclose(generate_from_scan(run, loaded).latents[0][:, d_z:],
+                               run.scene.train_anchors[2].numpy(), atol=1e-5)
+    cli = [sys.executable, str(ROOT / "cli.py"), "generate", "--model", str(tmp / "run"), "--scan"]
+    done = subprocess.run([*cli, str(tmp_path / "scan.npz"), "--out", str(tmp_path / "gen")],
+                          capture_output=True, text=True, timeout=600, cwd=ROOT)
+    assert done.returncode == 0, done.stderr
+    assert len(json.loads((tmp_path / "gen" / "trajectory.json").read_text())["position"]) == run.spec.T
+    done = subprocess.run([*cli, str(tmp_path / "points.npz"), "--out", str(tmp_path / "none")],
+                          capture_output=True, text=True, timeout=600, cwd=ROOT)
+    assert done.returncode == 2 and done.stderr.strip().count("\n") == 0 and "boxes" in done.stderr
+    assert not (tmp_path / "none").exists()
+    np.savez(tmp_path / "bad.npz", points=scan.points, boxes=scan.slot_boxes[:1])
+    with pytest.raises(LangcompoError, match=r"boxes must be \[2, 2, 3\]"):
+        load_scan_file(tmp_path / "bad.npz", run.spec)
