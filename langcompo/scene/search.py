@@ -27,7 +27,8 @@ An anchored model (``SceneModelConfig.anchored``) searches only z_i: the anchor 
 the box centre of its mask in the searched image (the training masks in relabeling, the perceived
 masks at inference), and the search returns states [z_i, a_i] (:attr:`SceneModel.state_dim`); with
 mask features (``anchor_extent``, ``anchor_shape``) [z_i, a_i, f_i], the features given with the image
-(the training inputs' in relabeling). Where the motion model reads only those anchors,
+(the training inputs' in relabeling). An anchored volume's anchors are its objects' 3-D box
+centres (the slot boxes of the searched scan). Where the motion model reads only those anchors,
 :func:`trained_latents` stands in for relabeling: every candidate of an image would carry the same.
 """
 

@@ -5,7 +5,10 @@ The image model of :mod:`langcompo.scene.model` with ``coord_dim`` 3, ``out_chan
 stages (:func:`~langcompo.scene.train.train_scene_model`) use binary cross-entropy, sample points
 near the occupied surfaces (``SceneTrainConfig.surface_fraction``) and in free space, and the
 object stage samples in the slots' coarse 3-D boxes; Algorithm 1 scores sparse voxel centres near
-the target's surfaces (:func:`volume_target`), as the paper's 3-D inference does.
+the target's surfaces (:func:`volume_target`), as the paper's 3-D inference does. An anchored
+volume model (``SceneModelConfig.anchored``) works in frames at the objects' 3-D box centres (the
+slot boxes' voxel spans on the [-1, 1] axes, :func:`box_extents`), which a scan's slot boxes give
+at inference.
 
 Conventions: a volume is indexed [X, Y, Z] like :class:`langcompo.sim.scan.Scan`; model coordinates
 are the voxel centres normalised to [-1, 1] per axis (x, y, z), so a grid's world frame is
