@@ -11,11 +11,11 @@ auto-decoder table learned with the networks.
 Anchored object frames (``SceneModelConfig.anchored``, off by default): expert i evaluates at
 x - a_i + abar_i, where a_i [D] is the box centre of slot i's coarse mask in the image at hand (a
 volume's: of its coarse 3-D box) and abar_i its mean over the training scenes, so z_i only encodes
-the residual displacement and the shape. An object's *state* is then [z_i, a_i] (d_z + D numbers, :attr:`SceneModel.state_dim`):
-every method taking latents takes states, the search returns them, and the motion model reads
-them, so the object's position reaches it through a_i. With mask features the anchor is
-[a_i, f_i], f_i numbers of the object's perceived mask that no expert reads
-(:func:`langcompo.scene.data.mask_features`): its extent (``anchor_extent``, log sqrt of its area
+the residual displacement and the shape. An object's *state* is then [z_i, a_i] (d_z + D
+numbers, :attr:`SceneModel.state_dim`): every method taking latents takes states, the search
+returns them, and the motion model reads them, so the object's position reaches it through a_i.
+With mask features the anchor is [a_i, f_i], f_i numbers of the object's perceived mask that no
+expert reads (:func:`langcompo.scene.data.mask_features`): its extent (``anchor_extent``, log sqrt of its area
 share), which carries the object's depth to the motion model, and its shape moments
 (``anchor_shape``), which carry its turn. Without anchoring the state is z_i.
 
