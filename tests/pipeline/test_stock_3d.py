@@ -33,7 +33,7 @@ TASK = "pick_cube_3d"
 
 
 @pytest.fixture(scope="module")
-def trained(tmp_path_factory):
+def scanned(tmp_path_factory):
     tmp = tmp_path_factory.mktemp(TASK)
     data = tmp / f"{TASK}.h5"
     collect(TASK, 3, "train", 0, data)
@@ -41,11 +41,11 @@ def trained(tmp_path_factory):
     return tmp, load_dataset(data), run
 
 
-def test_the_stock_envs_scans_hold_each_object_the_goal_in_the_air_too(trained):
+def test_the_stock_envs_scans_hold_each_object_the_goal_in_the_air_too(scanned):
     """Every demonstration of the stock env has a scan on the task's grid whose slot boxes hold the
     objects' centres; the goal drawn at the top of its range is occupied where it floats, with free
     space between it and the table."""
-    _, data, run = trained
+    _, data, run = scanned
     spec = run.spec
     assert len(data.scans) == len(data) == 3 and all(s is not None for s in data.scans)
     lifted = 0
@@ -62,15 +62,15 @@ def test_the_stock_envs_scans_hold_each_object_the_goal_in_the_air_too(trained):
     assert lifted >= 1  # the corners-first layouts put the goal at 0.32 m in the first demonstration
 
 
-def test_a_subset_keeps_each_demonstrations_scan(trained):
-    _, data, _ = trained
+def test_a_subset_keeps_each_demonstrations_scan(scanned):
+    _, data, _ = scanned
     part = subset(data, 2, "first two")
     assert len(part.scans) == len(part.demos) == 2
     assert all(a is b for a, b in zip(part.scans, data.scans[:2])) and part.meta["source"] == "first two"
 
 
-def test_a_3d_run_of_a_stock_task_measures_med_on_held_out_scans(trained):
-    _, data, run = trained
+def test_a_3d_run_of_a_stock_task_measures_med_on_held_out_scans(scanned):
+    _, data, run = scanned
     assert run.volume and run.header["grid"]["shape"] == list(run.spec.scan.grid_shape)
     med = heldout_med(OursPolicy(run, "ours", "oracle"), run.spec, data)
     assert med["n"] == 3 and med["not_found"] == 0 and np.isfinite(med["per_demo"]).all()
@@ -80,8 +80,8 @@ def test_a_3d_run_of_a_stock_task_measures_med_on_held_out_scans(trained):
     assert "\n" not in str(refused.value)
 
 
-def test_execute_scans_a_stock_scene_through_the_cli(trained, tmp_path):
-    tmp, _, run = trained
+def test_execute_scans_a_stock_scene_through_the_cli(scanned, tmp_path):
+    tmp, _, run = scanned
     done = subprocess.run([sys.executable, str(ROOT / "cli.py"), "execute", "--model", str(tmp / "run"),
                            "--out", str(tmp_path / "gen")],
                           capture_output=True, text=True, timeout=600, cwd=ROOT)
@@ -92,11 +92,11 @@ def test_execute_scans_a_stock_scene_through_the_cli(trained, tmp_path):
     assert payload["task"] == TASK and len(payload["position"]) == run.spec.T
 
 
-def test_the_task_trains_anchored_at_each_objects_slot_box_centre(trained):
+def test_the_task_trains_anchored_at_each_objects_slot_box_centre(scanned):
     """The spec's defaults: anchors that are the slot boxes' centres on the grid's [-1, 1] axes (the
     goal's height among them); a scan's search keeps them, the motion model follows them and not
     the latents, and a scan without slot boxes is refused in one line."""
-    _, data, anchored = trained
+    _, data, anchored = scanned
     d_z, shape = anchored.scene.config.latent_dim, np.array(anchored.spec.scan.grid_shape)
     assert anchored.scene.config.anchored and anchored.motion.config.read_from == (d_z,)
     for k, scan in enumerate(data.scans):
@@ -119,11 +119,11 @@ def test_the_task_trains_anchored_at_each_objects_slot_box_centre(trained):
     assert "\n" not in str(refused.value)
 
 
-def test_generate_from_a_point_cloud_file_with_its_slot_boxes(trained, tmp_path):
+def test_generate_from_a_point_cloud_file_with_its_slot_boxes(scanned, tmp_path):
     """A scan file's ``boxes`` give an anchored run its anchors: `generate --scan` on the points and
     boxes of a recorded scan plans from the same anchors; without boxes it stops in one line, exit 2,
     nothing written."""
-    tmp, data, run = trained
+    tmp, data, run = scanned
     scan = data.scans[2]
     np.savez(tmp_path / "scan.npz", points=scan.points, boxes=scan.slot_boxes)
     np.savez(tmp_path / "points.npz", points=scan.points)
