@@ -1,9 +1,11 @@
-"""Where a 2-D run's held-out error comes from: per demonstration, the search against the trajectory.
+"""Where a run's held-out error comes from: per demonstration, the search against the trajectory.
 
     .venv/bin/python -m bench.heldout_search
         [--run runs/sweeps/table1/jobs/stack_cube/ours/none/n50_s0/model] [--segmenter embedded]
 
-The default run is the shipped ball_in_box model.
+The default run is the shipped ball_in_box model. A 3-D run (a task scanned in 3-D, e.g.
+``pick_cube_3d``) searches each demonstration's scan; its IoU is with the slot's occupied voxels in
+its box.
 
 For each unseen-instance held-out demonstration of the run's task (oracle segmentation as
 ``heldout_med``, or the embedded segmenter, whose masks' IoU with the truth is then given too): MED, the
@@ -29,7 +31,8 @@ import numpy as np
 from bench._search_options import add_search_option, with_search_overrides
 from langcompo.evaluate.data import HELDOUT_SEED, ensure_dataset, heldout_path
 from langcompo.evaluate.policies import Observation
-from langcompo.pipeline import SHIPPED, Run, demo_prompts, torch_threads
+from langcompo.pipeline import SHIPPED, Run, demo_prompts, generate_from_scan, torch_threads
+from langcompo.scene.volume import occupancy_iou
 from langcompo.segment import build_segmenter
 from langcompo.segment.base import PromptNotFoundError
 from langcompo.sim.dataset import load_dataset
@@ -66,21 +69,32 @@ def measure(run: Run, heldout_file: Path, segmenter: str = "oracle") -> list[dic
             obs = Observation.of_demo(demo, prompts)
             seg = shared or build_segmenter("oracle", segmentation=obs.segmentation, resolve=obs.resolve)
             try:
-                result = run.generate(obs.image, obs.prompts, seg, seed=run.config.seed + k)
+                if run.volume:  # a 3-D run searches the demonstration's scan
+                    result = generate_from_scan(run, held.scans[k], seed=run.config.seed + k)
+                else:
+                    result = run.generate(obs.image, obs.prompts, seg, seed=run.config.seed + k)
             except PromptNotFoundError as exc:
                 rows.append({"demo": k, "not_found": str(exc)})
                 continue
             pos = result.poses()[0]
             err = np.linalg.norm(pos - demo.tcp_pos, axis=1) * 100.0  # [T] cm
-            truth = demo.true_masks()
+            if run.volume:  # each slot's occupied voxels in its box; no segmenter
+                scan = held.scans[k]
+                truth = scan.box_masks() & scan.occupancy()
+                ious = [occupancy_iou(result.model_masks[i] > 0.5, truth[i]) for i in range(len(truth))]
+                segment = [1.0] * len(truth)
+            else:
+                truth = demo.true_masks()
+                ious = [mask_iou(result.model_masks[i], truth[i]) for i in range(len(truth))]
+                segment = [mask_iou(result.perceived.masks[i].astype(np.float32), truth[i])
+                           for i in range(len(truth))]
             rows.append({
                 "demo": k,
                 "med_cm": float(err.mean()),
                 "grasp_cm": float(err[demo.phases[close]]) if close is not None else None,
                 "end_cm": float(err[-1]),
-                "mask_iou": [mask_iou(result.model_masks[i], truth[i]) for i in range(len(truth))],
-                "segment_iou": [mask_iou(result.perceived.masks[i].astype(np.float32),
-                                         truth[i]) for i in range(len(truth))],
+                "mask_iou": ious,
+                "segment_iou": segment,
                 "search_error": float(np.asarray(result.search_errors)[0]),
                 "search_s_per_object": result.timings["per_object_s"],
                 "object_xy_cm": (np.asarray(demo.object_pos)[:, :2] * 100.0).round(1).tolist(),
@@ -90,7 +104,7 @@ def measure(run: Run, heldout_file: Path, segmenter: str = "oracle") -> list[dic
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--run", type=Path, default=SHIPPED, help="A trained 2-D run folder.")
+    parser.add_argument("--run", type=Path, default=SHIPPED, help="A trained run folder.")
     parser.add_argument("--heldout", type=int, default=10,
                         help="Held-out demonstrations (the sweeps' default: 10).")
     parser.add_argument("--data-dir", type=Path, default=Path("data"))

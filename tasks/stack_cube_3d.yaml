@@ -31,11 +31,14 @@ scan:
   box_pad: 0.01
 # Anchored occupancy fields: each expert works in a frame at its object's 3-D slot-box centre, and the
 # motion model reads those centres alone (numbers 8-10 of each state), trained on the 20
-# demonstrations without convex mixes, with a lighter search (its trajectory does not depend on it).
+# demonstrations without convex mixes. The trajectory does not depend on the search, only the masks
+# and the reconstruction do: 8 Dirichlet samples without refinement give the same MED on the 10
+# held-out scans, the masks' IoU within 0.013, at 0.37 / 0.27 s per object against 1.07 / 0.96 with
+# 32 samples and 10 refinement steps (PickCube / StackCube, `python -m bench.heldout_search`).
 # VolumePipelineConfig's defaults (box_in_drawer's: latents read whole, 64 mixes) failed every one of
 # Table I's 20 scenes on every training seed (BENCHMARKS.md "Stock tasks on the 3-D occupancy path").
 training:
   scene_model: {anchored: true}
   motion: {model: {read_from: [8]}}
   mix_demos: 0
-  search: {num_samples: 32, refine_steps: 10}
+  search: {num_samples: 8, refine_steps: 0}
