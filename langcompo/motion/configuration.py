@@ -46,8 +46,8 @@ class MotionConfig(Config):
         (BENCHMARKS.md, "Stock tasks").
     read_to: where the model stops reading each object's state (exclusive), in read_from's form;
         empty: the state's end. Objects may read different spans: pick_to_bowl's ball reads its anchor
-        with its mask features, the bowl its box centre alone (BENCHMARKS.md, "pick_to_bowl's mask
-        features").
+        with its mask features, the bowl its box centre alone (BENCHMARKS.md, "The bowl's box centre
+        alone").
     """
 
     VERSION = 1
