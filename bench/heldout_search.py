@@ -80,7 +80,7 @@ def measure(run: Run, heldout_file: Path, segmenter: str = "oracle") -> list[dic
             err = np.linalg.norm(pos - demo.tcp_pos, axis=1) * 100.0  # [T] cm
             if run.volume:  # each slot's occupied voxels in its box; no segmenter
                 scan = held.scans[k]
-                truth = scan.box_masks() & scan.occupancy()
+                truth = scan.slot_voxels()
                 ious = [occupancy_iou(result.model_masks[i] > 0.5, truth[i]) for i in range(len(truth))]
                 segment = [1.0] * len(truth)
             else:

@@ -116,7 +116,7 @@ def measure(run: Run, data: Path) -> dict:
     if len(states) > len(dataset.demos):
         raise SystemExit(f"the run was trained on {len(states)} demonstrations, {data} holds "
                          f"{len(dataset.demos)}")
-    dataset.demos = dataset.demos[: len(z)]  # a sweep job trains on the first K of its pool
+    dataset = dataset.select(list(range(len(z))))  # a sweep job trains on the first K of its pool
     objects = dataset.stack("object_pos")  # [K, N, 3]
     slots = []
     for i, name in enumerate(run.spec.slot_names):

@@ -130,7 +130,7 @@ def measure(run: Run, train_file: Path, heldout_file: Path, variants: list[str],
     if not run.scene.config.anchored:
         raise LangcompoError(f"{run.folder} is not an anchored run: its states hold no anchors to read")
     train = load_dataset(train_file, task=run.task)
-    train.demos = train.demos[: len(run.latents.z)]  # a sweep job trains on the first K of its pool
+    train = train.select(list(range(len(run.latents.z))))  # a sweep job trains on the first K of its pool
     held = load_dataset(heldout_file, task=run.task)
     held_z = heldout_states(run, held)
     train_z = np.asarray(run.latents.z)[:, 0]  # [K, N, d], each demonstration's best candidate

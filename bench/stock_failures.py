@@ -179,7 +179,7 @@ def measure(run, seeds: list[int]) -> list[dict]:
                     if run.volume:  # the scan searched, each slot's truth its occupied voxels in its box
                         scan = capture_scan(env, spec.scan, ids)
                         result = generate_from_scan(run, scan, seed)
-                        truth = list(scan.box_masks() & scan.occupancy())
+                        truth = list(scan.slot_voxels())
                         iou = lambda m, t: occupancy_iou(m > 0.5, t)  # noqa: E731 - 3-D masks
                     else:
                         result = run.generate(

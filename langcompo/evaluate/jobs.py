@@ -250,9 +250,9 @@ def _method_config(job: Job, config: SweepConfig):
 
     if job.method in OURS:  # the task spec's training defaults, then the sweep's overrides
         spec = load_task(job.task)
-        base = PipelineConfig() if spec.scan is None else VolumePipelineConfig()
-        return with_task_training(base, spec).with_overrides(
-            _ours_overrides(job, config, volume=spec.scan is not None))
+        volume = spec.scan is not None
+        base = VolumePipelineConfig() if volume else PipelineConfig()
+        return with_task_training(base, spec).with_overrides(_ours_overrides(job, config, volume))
     overrides = dict(config.baselines.get(job.method, {}))
     if job.method == "dino_film":
         overrides["dino_path"] = config.dino_path

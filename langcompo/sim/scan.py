@@ -66,6 +66,10 @@ class Scan:
         lo, hi = self.slot_boxes[:, 0], self.slot_boxes[:, 1]
         return np.stack([((c >= lo[n]) & (c <= hi[n])).all(axis=-1) for n in range(len(self.slot_boxes))])
 
+    def slot_voxels(self) -> np.ndarray:
+        """bool [N, X, Y, Z]: each slot's occupied voxels, those in its box (a slot's 3-D truth mask)."""
+        return self.box_masks() & self.occupancy()
+
 
 def grid_centres(origin: np.ndarray, voxel_size: float, shape: tuple[int, ...]) -> np.ndarray:
     axes = [origin[d] + voxel_size * np.arange(shape[d], dtype=np.float32) for d in range(3)]

@@ -1,5 +1,6 @@
 """Depth fusion, distance fields, occupancy and 3-D slot boxes on synthetic depth (no simulator)."""
 
+import dataclasses
 import math
 
 import h5py
@@ -181,6 +182,12 @@ def test_slot_boxes_contain_the_slot_points_and_are_coarse():
         and len(cells)
         and (np.abs(cells[:, :2]) <= BOX_HALF + 0.01 + 1e-5).all()
     )
+    # a slot's 3-D truth: its occupied voxels inside its box, not those outside it
+    inside = tuple(np.argwhere(masks[0])[0])
+    distance = np.ones(SCAN.grid_shape, np.float16)
+    distance[inside] = distance[0, 0, 0] = 0.0  # two occupied voxels, (0, 0, 0) outside the box
+    voxels = dataclasses.replace(scan, distance=distance).slot_voxels()
+    assert voxels.shape == masks.shape and voxels.sum() == 1 and voxels[0][inside]
 
 
 def _demo(k: int) -> Demo:
