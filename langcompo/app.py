@@ -14,7 +14,7 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-from langcompo import app_data, checks
+from langcompo import app_data, app_segmenter, checks
 from langcompo.errors import LangcompoError, print_error
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
@@ -324,14 +324,16 @@ def segment_cmd(
 
 @app.command()
 def trial(
-    script: Path = typer.Argument(..., help="A trial script (prompts/trials/*.yaml)."),
+    script: str = typer.Argument(
+        ..., help="A trial script (prompts/trials/*.yaml), or a task name: its script, else one derived from "
+                  "its spec."),
     model: Path | None = typer.Option(None, "--model", help="Run folder (default: the script's)."),
     segmenter: str | None = typer.Option(None, help="embedded, grounded-sam or oracle."),
     out_dir: Path | None = typer.Option(None, "--out", help="Folder for results.json and per-step panels."),
     video: bool = typer.Option(False, help="Write an mp4 per step."),
     instances: Path | None = InstancesOpt,
 ) -> None:
-    """Scripted multi-object trials: per step segment the scene, generate, execute; a table at the end."""
+    """Scripted trials: per step segment the scene, generate, execute, judge the named objects; a table."""
     from langcompo.sim.instance_record import run_instances_file
     from langcompo.trial import trial_command
 
@@ -341,7 +343,7 @@ def trial(
 
 @app.command()
 def shell(
-    task: str = typer.Argument(..., help="Task name."),
+    task: str | None = typer.Argument(None, help="Task name (default: the run's; if given, it must be it)."),
     model: Path = typer.Option(..., "--model", help="Run folder from `langcompo train`."),
     seed: int = typer.Option(0, help="Scene seed."),
     segmenter: str | None = typer.Option(None, help="embedded, grounded-sam or oracle."),
@@ -350,7 +352,7 @@ def shell(
     video: bool = typer.Option(True, help="Write an mp4 per execution."),
     instances: Path | None = InstancesOpt,
 ) -> None:
-    """Interactive prompting of a live multi-object scene (type `help` inside)."""
+    """Interactive prompting of a live scene of the run's task (type `help` inside)."""
     from langcompo.shell import shell_command
     from langcompo.sim.instance_record import run_instances_file
 
@@ -432,54 +434,7 @@ def sweep(
 app.add_typer(app_data.import_app, name="import")
 app.command("med")(app_data.med)
 
-segmenter_app = typer.Typer(no_args_is_help=True, help="The embedded text-grounded segmenter.")
-app.add_typer(segmenter_app, name="segmenter")
-
-
-@segmenter_app.command("train")
-def segmenter_train(
-    out_dir: Path | None = typer.Option(
-        None, "--out", help="Checkpoint folder (default: the shipped weights' folder)."),
-    scenes: int = typer.Option(
-        2000, help="ManiSkill training scenes to render (cached under runs/segmenter)."),
-    steps: int = typer.Option(2500, help="Training steps from scratch (the shipped weights: 2500)."),
-    finetune_steps: int = typer.Option(
-        1000, help="Fine-tuning steps with hard negatives after them (the shipped weights: 1000; 0: none)."),
-    seed: int = typer.Option(0),
-    threads: int = typer.Option(
-        2, help="Torch threads: 2 take about 45 min on a quiet 2-core machine, 1 about twice as long (but "
-             "less slowed by other jobs)."),
-) -> None:
-    """Reproduce the shipped embedded segmenter: render scenes, train, fine-tune, evaluate on unseen ones."""
-    from langcompo.pipeline import train_segmenter
-    from langcompo.segment.builder import DEFAULT_EMBEDDED_WEIGHTS
-
-    metrics = train_segmenter(out_dir or DEFAULT_EMBEDDED_WEIGHTS, scenes=scenes, steps=steps, seed=seed,
-                              finetune_steps=finetune_steps, threads=threads)
-    out.print({k: round(v, 3) if isinstance(v, float) else v for k, v in metrics.items()})
-
-
-@segmenter_app.command("evaluate")
-def segmenter_evaluate(
-    weights: Path | None = typer.Option(None, help="Checkpoint folder (default: the shipped weights)."),
-    per_task: int = typer.Option(30, help="Unseen-instance scenes per task."),
-    seed: int = typer.Option(1),
-    anchor_temperature: float | None = typer.Option(
-        None, help="Override the weights' vocabulary-anchoring temperature (0: raw sentence embeddings)."),
-) -> None:
-    """mIoU (default and held-out phrasings, colour prompts), absent-object rejection, on unseen instances."""
-    from dataclasses import replace
-
-    from langcompo.pipeline import segmenter_eval_scenes
-    from langcompo.segment import build_segmenter
-    from langcompo.segment.train import evaluate_segmenter
-
-    seg = build_segmenter("embedded", **({"weights": weights} if weights else {}))
-    if anchor_temperature is not None:
-        seg.config = replace(seg.config, anchor_temperature=anchor_temperature)
-    scenes = segmenter_eval_scenes(per_task, seed)
-    metrics = evaluate_segmenter(seg, scenes, num_scenes=per_task * 3, seed=seed)
-    out.print({k: round(v, 3) if isinstance(v, float) else v for k, v in metrics.items()})
+app.add_typer(app_segmenter.segmenter_app, name="segmenter")
 
 
 def main(args: list[str] | None = None) -> None:

@@ -72,8 +72,20 @@ def write_json(path: str | Path, data: Any) -> None:
         tmp.write_text(json.dumps(data, indent=2, sort_keys=False) + "\n")
 
 
-def read_json(path: str | Path) -> Any:
-    return json.loads(Path(path).read_text())
+def read_json(path: str | Path, expect: type | None = dict) -> Any:
+    """The JSON document at ``path``; an unreadable, corrupted or (with ``expect``) mistyped file is
+    a one-line :class:`CheckpointError` naming it (a run folder's ``run.json``, ``metrics.json``)."""
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text())
+    except OSError as exc:
+        raise CheckpointError(f"cannot read {path}: {exc.strerror or exc}") from exc
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise CheckpointError(f"corrupted {path}: not valid JSON ({exc})") from exc
+    if expect is not None and not isinstance(data, expect):
+        raise CheckpointError(f"corrupted {path}: expected a JSON {expect.__name__}, "
+                              f"got {type(data).__name__}")
+    return data
 
 
 def save_checkpoint(
@@ -107,10 +119,7 @@ def load_checkpoint(folder: str | Path, kind: str, version: int) -> tuple[dict[s
         raise CheckpointError(f"no checkpoint at {folder}")
     if not config_file.is_file() or not weights_file.is_file():
         raise CheckpointError(f"incomplete checkpoint at {folder}: needs config.json and weights.safetensors")
-    try:
-        header = json.loads(config_file.read_text())
-    except json.JSONDecodeError as exc:
-        raise CheckpointError(f"unreadable {config_file}: {exc}") from exc
+    header = read_json(config_file)
     if header.get("kind") != kind:
         raise CheckpointError(f"{folder} holds a {header.get('kind')!r} checkpoint, expected {kind!r}")
     if header.get("version") != version:

@@ -5,7 +5,12 @@ scene with several instances per category (the task's prompt set, ``prompts/<tas
 which) stays open; the user types one prompt per object slot ("red ball, blue box"); each line is
 segmented against the *current* camera image, turned into latents by the search of Algorithm 1,
 into a trajectory by the temporal MoE (Sec. IV-D) and executed, and the scene carries on from where
-the execution left it. The generation's summary (objects found, panel path) is printed before the
+the execution left it. A task whose env builds only its own objects (ManiSkill's stock tasks, the
+paper's four tasks, box_in_drawer) opens its own scene instead, and each prompt after the first runs
+on a fresh layout of the task (the next seed). The run names its task, so ``langcompo shell
+--model RUN`` opens any run; a task without a written prompt set gets one derived from its spec.
+Each step is judged on the instances the prompts name (:mod:`langcompo.trial.judge`). The
+generation's summary (objects found, panel path) is printed before the
 robot moves and the result after it; the step's panel and video are written on a background thread
 (``python -m bench.shell`` times each part). It is a :class:`~langcompo.trial.TrialSession`
 driven line by line, so ``save FILE`` writes exactly the trial script that ``langcompo trial``
@@ -110,10 +115,16 @@ class Shell:
 
     # -- commands --------------------------------------------------------------------------------
     def reset(self, seed: int) -> None:
-        layout = self.session.reset(self.prompt_set.scene, seed)
+        self.session.reset(self.prompt_set.scene, seed)
         self.seed = seed
-        names = ", ".join(p.instance.replace("_", " ") for p in (*layout.slots, *layout.distractors))
-        self.say(f"scene {len(self.session.scenes)} (seed {seed}): {names}")
+        self.say(f"scene {len(self.session.scenes)} (seed {seed}): {self.scene_names()}")
+
+    def scene_names(self) -> str:
+        """The scene's objects by name; a stock task's (which lists no instances) by slot and prompt."""
+        spec = self.session.spec
+        listed = hasattr(self.session.env.unwrapped, "objects")
+        return ", ".join(o.name if listed or o.slot is None else f"{spec.slots[o.slot].name} "
+                         f"({spec.slots[o.slot].prompt})" for o in self.session.objects())
 
     def planned(self, row: StepResult, result: Generation) -> None:
         """The generation's summary, printed before the robot moves: what was found and the panel."""
@@ -125,6 +136,8 @@ class Shell:
 
     def execute(self, prompts: list[str]) -> StepResult:
         self.session.flush(wait=False)  # a failed background write of an earlier step is reported here
+        if self.session.own_scene and self.session.scene.steps:  # each prompt on a fresh layout
+            self.reset(self.seed + 1)
         s, k = len(self.session.scenes), len(self.session.scene.steps) + 1
         step_dir = self.out_dir / f"scene_{s:02d}_step_{k:02d}"
         row = self.session.step(prompts, out_dir=step_dir, video=self.video, on_plan=self.planned)
@@ -135,6 +148,8 @@ class Shell:
         mark = "[green]success[/]" if row.success else "[red]failure[/]"
         files = "  ".join(f"{name} {path}" for name, path in row.files.items() if name in ("panel", "video"))
         self.say(f"{mark} in {row.seconds:.1f} s  {files}")
+        if row.why:
+            self.say(f"  {row.why}")
         return row
 
     def view(self) -> Path:
@@ -255,7 +270,7 @@ def _setup_readline(words: list[str], history_file: Path) -> ModuleType | None:
 
 
 def open_shell(
-    task: str,
+    task: str | None,
     model: Path,
     instances: Path | None = None,
     seed: int = 0,
@@ -266,13 +281,15 @@ def open_shell(
     console: Console | None = None,
     video_config: VideoConfig | None = None,
 ) -> Shell:
-    """The shell's start-up: load the run, make the env (once, for the whole session), reset the
-    first scene. Step files are written in the background (the result is printed first). Raises
-    :class:`LangcompoError` (the session closed) when it cannot start."""
+    """The shell's start-up: load the run (``task``, if given, must be the run's), make the env
+    (once, for the whole session), reset the first scene. Step files are written in the background
+    (the result is printed first). Raises :class:`LangcompoError` (the session closed) when it
+    cannot start."""
     from langcompo.pipeline import Run
+    from langcompo.sim.objects import load_instances
 
     run = Run.load(model, task=task)
-    prompt_set = load_prompt_set(task)
+    prompt_set = load_prompt_set(run.task, instances=load_instances(instances or run.spec.instances_path()))
     session = TrialSession(run, segmenter, instances, split, video_config, background=True)
     try:
         if out_dir is None:
@@ -288,7 +305,7 @@ def open_shell(
 
 
 def shell_command(
-    task: str,
+    task: str | None,
     model: Path,
     instances: Path | None = None,
     seed: int = 0,
@@ -299,12 +316,12 @@ def shell_command(
     split: str = "unseen",
     console: Console | None = None,
 ) -> int:
-    """``langcompo shell TASK --model RUN [--instances FILE] [--seed S] [--segmenter NAME] [--out DIR]``.
+    """``langcompo shell [TASK] --model RUN [--instances FILE] [--seed S] [--segmenter NAME] [--out DIR]``.
 
-    Opens the task's multi-object scene for ``seed`` and reads prompts until quit/Ctrl-D. Step files
-    (panel.png, trajectory, rollout.mp4) and ``session.json`` go to ``out_dir`` (default
-    ``runs/shell/<time>``). Returns 0, or 2 after a one-line error when the session cannot start
-    (missing model, a model of another task, unknown segmenter).
+    Opens the scene of the run's task (``task``, if given, must be it) for ``seed`` and reads
+    prompts until quit/Ctrl-D. Step files (panel.png, trajectory, rollout.mp4) and ``session.json``
+    go to ``out_dir`` (default ``runs/shell/<time>``). Returns 0, or 2 after a one-line error when
+    the session cannot start (missing model, a model of another task, unknown segmenter).
     """
     from langcompo.sim.objects import load_instances
 
@@ -318,8 +335,10 @@ def shell_command(
     ids = list(load_instances(instances or run.spec.instances_path()).instances)
     history = history_file or default_history_file()
     readline = _setup_readline(completion_words(shell.prompt_set, ids), history)
-    console.print(f"{task}: {run.spec.description} Type prompts ({', '.join(run.spec.slot_names)}), or "
-                  f"help.", highlight=False)
+    fresh = " Each prompt runs on a fresh scene of the task." if session.own_scene else ""
+    slots = ", ".join(run.spec.slot_names)
+    console.print(f"{run.task}: {run.spec.description}{fresh} Type prompts ({slots}), or help.",
+                  highlight=False)
     try:
         shell.loop()
     finally:

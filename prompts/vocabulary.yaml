@@ -32,10 +32,30 @@ categories:
   cylinder:
     train: [cylinder, can, tin can]
     held_out: [soda can, tube]
+  # The fixtures and objects of the paper's tasks and box_in_drawer (langcompo.sim.objects).
+  wall:
+    train: [wall, barrier, fence]
+    held_out: [partition, divider]
+  goal:
+    train: [goal, goal disc, target disc, marker]
+    held_out: [goal marker, target spot]
+  platform:
+    train: [platform, pedestal, stand]
+    held_out: [podium, raised platform]
+  carton:
+    train: [cuboid, brick, rectangular block]
+    held_out: [cuboid block, bar]
+  cabinet:
+    train: [drawer, cabinet, dresser]
+    held_out: [chest of drawers, cupboard]
 confusable:
   - [box, paper]
   - [ball, cube, cylinder]
   - [cup, bowl, cylinder]
+  - [goal, ball, paper]
+  - [carton, box, cube]
+  - [platform, box, paper]
+  - [cabinet, box]
 colours:
   red: [200, 40, 40]
   green: [40, 160, 60]

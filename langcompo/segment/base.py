@@ -26,13 +26,16 @@ class SegmentationResult:
     masks: bool [P, H, W]; scores: float32 [P] (the backend's confidence, in [0, 1]);
     found: bool [P], False where the prompted object is absent (its mask is then all False);
     probabilities: optional float32 [P, H, W], the per-pixel confidence behind the masks (backends
-    that have one), which ranks the objects of a mask (:mod:`langcompo.segment.instances`).
+    that have one), which ranks the objects of a mask (:mod:`langcompo.segment.instances`);
+    ambiguous: per prompt, why an object that is there was not taken (a kind word such as "glass"
+    where several cups are in view), else None.
     """
 
     masks: np.ndarray
     scores: np.ndarray
     found: np.ndarray
     probabilities: np.ndarray | None = None
+    ambiguous: tuple[str | None, ...] | None = None
 
     def __post_init__(self) -> None:
         if self.masks.ndim != 3 or self.masks.dtype != np.bool_:
@@ -50,6 +53,9 @@ class SegmentationResult:
 
     def require_found(self, prompts: list[str]) -> SegmentationResult:
         """Return self, or raise :class:`PromptNotFoundError` naming every prompt that matched nothing."""
+        why = [w for w, ok in zip(self.ambiguous or (), self.found) if w is not None and not ok]
+        if why:
+            raise PromptNotFoundError(why[0])
         missing = self.missing(prompts)
         if missing:
             names = ", ".join(repr(p) for p in missing)

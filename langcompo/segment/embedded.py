@@ -54,6 +54,9 @@ from langcompo.segment.vocabulary import Vocabulary, shared_vocabulary
 
 CHECKPOINT_KIND = "segmenter-embedded"
 COLOURS_FILE = "colours.json"  # optional, beside the weights: the fitted ColourModel
+# optional, beside the weights: the vocabulary a segmenter extended to a user's tasks was trained
+# with (its categories and prompts); without it, the shipped prompts/vocabulary.yaml
+VOCABULARY_FILE = "vocabulary.yaml"
 
 
 @dataclass
@@ -252,9 +255,10 @@ def load_embedded(folder: str | Path, encoder: SentenceEncoder | None = None,
     """Load an embedded segmenter; a :class:`CheckpointError` names what does not match.
 
     ``vocabulary``: the one it was trained with, whose training prompts anchor new wordings
-    (None: the shipped ``prompts/vocabulary.yaml``).
+    (None: the folder's ``vocabulary.yaml`` if it has one, else the shipped ``prompts/vocabulary.yaml``).
     """
     from langcompo.errors import CheckpointError
+    from langcompo.segment.vocabulary import load_vocabulary
 
     config_dict, state, meta = load_checkpoint(folder, CHECKPOINT_KIND, EmbeddedConfig.VERSION)
     if meta.get("encoder_sha256") != ENCODER_SHA256:
@@ -266,6 +270,8 @@ def load_embedded(folder: str | Path, encoder: SentenceEncoder | None = None,
         model.load_state_dict(state)
     except RuntimeError as exc:
         raise CheckpointError(f"{folder}: weights do not fit the config: {str(exc).splitlines()[0]}") from exc
+    if vocabulary is None and (Path(folder) / VOCABULARY_FILE).is_file():
+        vocabulary = load_vocabulary(Path(folder) / VOCABULARY_FILE)
     colours_file = Path(folder) / COLOURS_FILE
     colours = ColourModel.from_json(json.loads(colours_file.read_text())) if colours_file.is_file() else None
     return EmbeddedSegmenter(model, config, encoder, colours, vocabulary)

@@ -34,7 +34,7 @@ import numpy as np
 
 from langcompo.config import Config, check
 from langcompo.segment.base import SegmentationResult, Segmenter
-from langcompo.segment.vocabulary import Vocabulary, shared_vocabulary
+from langcompo.segment.vocabulary import PromptSpec, Vocabulary, shared_vocabulary
 
 
 @dataclass
@@ -158,7 +158,7 @@ class InstanceSelector:
     def __init__(self, base: Segmenter, vocabulary: Vocabulary | None = None,
                  config: InstanceConfig | None = None):
         self.base = base
-        self.vocabulary = vocabulary or shared_vocabulary()
+        self.vocabulary = vocabulary or getattr(base, "vocabulary", None) or shared_vocabulary()
         self.config = config or InstanceConfig()
         self.colours = getattr(base, "colours", None) or ColourModel.nominal(self.vocabulary.colours)
 
@@ -201,6 +201,7 @@ class InstanceSelector:
         result = SegmentationResult(both.masks[:n], both.scores[:n], both.found[:n],
                                     None if both.probabilities is None else both.probabilities[:n])
         masks, found, scores = result.masks.copy(), result.found.copy(), result.scores.copy()
+        ambiguous: list[str | None] = [None] * n
         for i in range(n):
             if i in coloured:  # the category's objects, ranked by how well they have the colour
                 j = n + coloured.index(i)
@@ -209,14 +210,36 @@ class InstanceSelector:
                 scores[i] = max(scores[i], both.scores[j])
             else:
                 parts = components(masks[i], self.config.min_pixels) if found[i] else []
+                ambiguous[i] = self._ambiguity(prompts[i], specs[i], parts)
+                if ambiguous[i] is not None:
+                    parts = []
                 # the object the segmenter is surest of, larger first on ties
-                if result.probabilities is not None:
+                elif result.probabilities is not None:
                     parts.sort(key=lambda p, prob=result.probabilities[i]: -float(prob[p].mean()))
             found[i] = bool(parts)
             masks[i] = parts[0] if parts else np.zeros_like(masks[i])
         return SegmentationResult(masks=masks, scores=np.where(found, scores, 0.0).astype(np.float32),
-                                  found=found,
-                                  probabilities=result.probabilities)
+                                  found=found, probabilities=result.probabilities,
+                                  ambiguous=tuple(ambiguous) if any(ambiguous) else None)
+
+    def _ambiguity(self, prompt: str, spec: PromptSpec | None, parts: list[np.ndarray]) -> str | None:
+        """Why a prompt naming a kind of its category ("glass", "mug", "playing card") cannot be
+        answered where several objects of the category are in view: this segmenter knows categories,
+        not kinds, so which of them the words mean is unknown (None where that does not arise).
+
+        A bare category noun ("cup") means any of them and takes the one the segmenter is surest of.
+        """
+        if spec is None or spec.colour is not None:
+            return None
+        phrase = " ".join(prompt.lower().split())
+        if phrase == self.vocabulary.default_prompt(spec.category) or len(parts) < 2:
+            return None
+        smallest = self.config.min_part_fraction * int(parts[0].sum())  # parts: largest first
+        objects = sum(int(p.sum()) >= smallest for p in parts)
+        if objects < 2:
+            return None
+        return (f"{prompt!r} could be any of the {objects} {spec.category} objects in view: "
+                f"name one by its colour (e.g. 'red {phrase}')")
 
 
 def one_per_prompt(segmenter: Segmenter) -> Segmenter:

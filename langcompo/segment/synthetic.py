@@ -229,7 +229,8 @@ class SyntheticScenes:
                  vocabulary: Vocabulary | None = None):
         self.config = config or SyntheticConfig()
         self.seed = seed
-        self.vocabulary = vocabulary or load_vocabulary()
+        # the default vocabulary's categories that have a drawer (not the tasks' fixtures)
+        self.vocabulary = vocabulary or load_vocabulary().restricted(tuple(DRAWERS))
         missing = set(self.vocabulary.categories) - set(DRAWERS)
         if missing:
             raise ValueError(f"no synthetic drawer for categories {sorted(missing)}")

@@ -9,7 +9,7 @@ phrasings are never trained on and measure generalisation over wordings.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -79,6 +79,41 @@ class Vocabulary:
                 return PromptSpec(text=prompt, category=category, colour=colour)
         return None
 
+    def phrasing_category(self, phrase: str) -> str | None:
+        """The category whose train or held-out phrasings hold ``phrase`` (no colour word), if any."""
+        return next((c for c in self.categories if phrase in self.train[c] + self.held_out[c]), None)
+
+    def extended(self, phrasings: dict[str, list[str]]) -> Vocabulary:
+        """This vocabulary with new categories, each with its train ``phrasings`` (the first is its
+        default prompt); a phrasing another category already has is dropped, a category with none
+        left is a one-line error."""
+        train, held = dict(self.train), dict(self.held_out)
+        for category, phrases in phrasings.items():
+            if category in train:
+                raise LangcompoError(f"category {category!r} is in the vocabulary already")
+            kept = tuple(dict.fromkeys(p for p in (" ".join(x.lower().split()) for x in phrases)
+                                       if p and self.phrasing_category(p) is None))
+            if not kept:
+                raise LangcompoError(f"new category {category!r}: every phrasing ({', '.join(phrases)}) "
+                                     "belongs to another category")
+            train[category], held[category] = kept, ()
+        return replace(self, train=train, held_out=held)
+
+    def restricted(self, categories: tuple[str, ...] | list[str]) -> Vocabulary:
+        """This vocabulary with only ``categories`` (and the look-alike groups among them)."""
+        keep = [c for c in self.categories if c in categories]
+        return replace(self, train={c: self.train[c] for c in keep},
+                       held_out={c: self.held_out[c] for c in keep},
+                       confusable=tuple(g for g in self.confusable if set(g) <= set(keep)))
+
+    def to_dict(self) -> dict:
+        """The YAML layout of ``prompts/vocabulary.yaml``."""
+        return {"version": 1,
+                "categories": {c: {"train": list(self.train[c]), "held_out": list(self.held_out[c])}
+                               for c in self.categories},
+                "confusable": [list(g) for g in self.confusable],
+                "colours": {k: list(v) for k, v in self.colours.items()}}
+
     def all_prompts(self, split: str = "train", with_colours: bool = True) -> list[str]:
         """Every prompt of ``split``: bare phrasings, then colour-prefixed ones if asked."""
         table = self.train if split == "train" else self.held_out
@@ -116,6 +151,14 @@ def load_vocabulary(path: str | Path = DEFAULT_VOCABULARY) -> Vocabulary:
     if unknown:
         raise LangcompoError(f"vocabulary {path}: confusable groups name unknown categories {unknown}")
     return Vocabulary(train=train, held_out=held, colours=colours, confusable=confusable)
+
+
+def save_vocabulary(vocab: Vocabulary, path: str | Path) -> None:
+    """Write ``vocab`` as a vocabulary YAML that :func:`load_vocabulary` reads back, atomically."""
+    from langcompo.io import atomic_path
+
+    with atomic_path(Path(path)) as tmp:
+        Path(tmp).write_text(yaml.safe_dump(vocab.to_dict(), sort_keys=False, allow_unicode=True))
 
 
 _SHARED: Vocabulary | None = None

@@ -306,3 +306,144 @@ def cache_scenes(path, scenes: Callable[[int], Iterator[Any]], n: int) -> list[A
             )
         )
     return out
+
+
+# Variants of a task's training instances for the segmenter's task renders: each numeric shape
+# parameter scaled within VARIANT_SCALE; half the variants keep the colour name with the shade
+# scaled within VARIANT_SHADE, the other half take another vocabulary colour. A variant within 15% of
+# an unseen instance's shape with its colour name is redrawn, as the procedural scenes' are.
+VARIANT_SCALE = (0.85, 1.15)
+VARIANT_SHADE = (0.6, 1.25)
+FIXED_SHAPE = {"cabinet"}  # the drawer's articulation is built from its exact sizes
+
+
+def _similar(a: ObjectInstance, unseen: list[ObjectInstance]) -> bool:
+    """Whether ``a`` comes within 15% of an unseen instance's every shape parameter, colour name alike."""
+    from langcompo.sim.objects import SHAPE_PARAMS
+
+    for u in unseen:
+        if u.category != a.category or u.color_name != a.color_name:
+            continue
+        keys = [k for k in SHAPE_PARAMS[a.category] if isinstance(u.params.get(k), (int, float))
+                and not isinstance(u.params.get(k), bool)]
+        if all(abs(float(a.params[k]) - float(u.params[k])) <= 0.15 * abs(float(u.params[k])) for k in keys):
+            return True
+    return False
+
+
+def instance_variants(
+    train: list[ObjectInstance], unseen: list[ObjectInstance], colours: dict[str, tuple[int, int, int]],
+    per_instance: int, rng: np.random.Generator,
+) -> list[ObjectInstance]:
+    """``per_instance`` procedural variants of each training instance (sizes and colours varied), all
+    in the train split; the originals come first."""
+    from langcompo.sim.objects import SHAPE_PARAMS
+
+    out = list(train)
+    for inst in train:
+        for j in range(per_instance):
+            for _ in range(50):
+                params = dict(inst.params)
+                if inst.category not in FIXED_SHAPE and "mesh" not in params:
+                    for key in SHAPE_PARAMS[inst.category]:
+                        if isinstance(params[key], (int, float)) and not isinstance(params[key], bool):
+                            params[key] = float(params[key]) * float(rng.uniform(*VARIANT_SCALE))
+                if j % 2 == 0:
+                    name = inst.color_name
+                    rgb = np.asarray(inst.color, float) * rng.uniform(*VARIANT_SHADE)
+                else:
+                    name = list(colours)[int(rng.integers(len(colours)))]
+                    rgb = np.asarray(colours[name], float) / 255.0
+                rgb = np.clip(rgb + rng.uniform(-0.06, 0.06, 3), 0.0, 1.0)
+                variant = ObjectInstance(f"{inst.id}_v{j}", inst.category, "train",
+                                         tuple(float(c) for c in rgb), name, params)  # type: ignore[arg-type]
+                if not _similar(variant, unseen):
+                    out.append(variant)
+                    break
+    return out
+
+
+def write_instances(path, instances: list[ObjectInstance]) -> None:
+    """Write ``instances`` as an instance YAML file (the layout of ``tasks/instances.yaml``), atomically."""
+    import yaml
+
+    from langcompo.io import atomic_path
+
+    entries = [{"id": i.id, "category": i.category, "split": i.split, "color": [round(c, 4) for c in i.color],
+                "color_name": i.color_name, **i.params} for i in instances]
+    with atomic_path(path) as tmp:
+        tmp.write_text(yaml.safe_dump({"instances": entries}, sort_keys=False))
+
+
+def nearest_colour(image: np.ndarray, mask: np.ndarray, colours: dict[str, tuple[int, int, int]]) -> str:
+    """The vocabulary colour nearest to the median RGB of ``mask``'s pixels (an object whose env draws
+    its own colour, as ManiSkill's stock tasks do)."""
+    rgb = np.median(image[mask].reshape(-1, 3).astype(float), axis=0)
+    names = list(colours)
+    return names[int(np.argmin([np.linalg.norm(rgb - np.asarray(colours[n], float)) for n in names]))]
+
+
+def slot_category(slot: Any, instance: ObjectInstance, vocab: Any) -> str:
+    """The segmentation category a slot's object is labelled with: what the slot's own prompt names
+    when the vocabulary reads it and the slot takes one category (box_in_drawer's carton is a "box",
+    PickCube's goal marker a "green sphere", a ball), else the instance's category."""
+    parsed = vocab.parse(slot.prompt)
+    if parsed is not None and len(slot.categories) == 1:
+        return parsed.category
+    return instance.category
+
+
+def task_env_scenes(
+    spec: Any, n: int, split: str, seed: int, vocab: Any, instances_file: str | None = None,
+    start: int = 0,
+) -> Iterator[Any]:
+    """Yield labelled renders of a task's own env and scene camera: ``n`` layouts of ``split``
+    (uniform positions), each object labelled by its actor's pixels.
+
+    Slot objects take :func:`slot_category` and their prompt's colour word, else their instance's
+    colour name (for envs that draw their own objects, the vocabulary colour nearest the pixels);
+    distractors take their instance's category and colour. Scene k is the same whatever ``start`` is.
+    """
+    from langcompo.segment.base import SegmentationSample
+    from langcompo.sim.layout import sample_layouts
+    from langcompo.sim.runtime import make_task_env
+
+    inst = load_instances(instances_file or spec.instances_path())
+    layouts = sample_layouts(spec, inst, n, split, seed, uniform=True)
+    if start >= n:
+        return
+    env = make_task_env(spec, split, instances_file)
+    try:
+        for k, layout in enumerate(layouts):
+            if k < start:
+                continue
+            env.reset(seed=seed * 1_000_003 + k, options={"layout": layout, "reconfigure": True})
+            rgb, seg = capture_scene(env)
+            base = env.unwrapped
+            listed = base.objects() if hasattr(base, "objects") else None
+            actors = [a for _, a in listed] if listed is not None else list(base.slot_actors)
+            objs = [i for i, _ in listed] if listed is not None else [inst[p.instance] for p in layout.slots]
+            masks, cats, cols, ids = [], [], [], []
+            for j, (obj, actor) in enumerate(zip(objs, actors)):
+                mask = seg == int(actor.per_scene_id[0])
+                if not mask.any():  # fully occluded or out of view: not labelled
+                    continue
+                if j < len(spec.slots):
+                    slot = spec.slots[j]
+                    parsed = vocab.parse(slot.prompt)
+                    colour = parsed.colour if parsed is not None else None
+                    if colour is None and listed is None:
+                        colour = nearest_colour(rgb, mask, vocab.colours)
+                    colour = colour or obj.color_name
+                    category = slot_category(slot, obj, vocab)
+                else:
+                    colour, category = obj.color_name, obj.category
+                masks.append(mask)
+                cats.append(category)
+                cols.append(colour)
+                ids.append(obj.id)
+            yield SegmentationSample(
+                image=rgb, masks=np.stack(masks) if masks else np.zeros((0, *seg.shape), bool),
+                categories=cats, colours=cols, instances=ids)
+    finally:
+        env.close()

@@ -13,10 +13,10 @@ from rich.table import Table
 from langcompo.errors import LangcompoError, print_error
 from langcompo.io import write_json
 from langcompo.pipeline import Run
-from langcompo.sim.layout import scene_layout
 from langcompo.sim.objects import load_instances
-from langcompo.trial.script import TrialScript, load_trial_script
-from langcompo.trial.session import StepResult, TrialSession
+from langcompo.trial.prompts import find_trial_script
+from langcompo.trial.script import TrialScript
+from langcompo.trial.session import StepResult, TrialSession, trial_layout
 
 
 def step_summary(rows: list[StepResult]) -> dict[str, Any]:
@@ -86,7 +86,7 @@ def results_table(rows: list[dict[str, Any]], title: str) -> Table:
 
 
 def trial_command(
-    script: Path,
+    script: Path | str,
     model: Path | None = None,
     segmenter: str | None = None,
     out_dir: Path | None = None,
@@ -94,16 +94,19 @@ def trial_command(
     video: bool = False,
     console: Console | None = None,
 ) -> int:
-    """``langcompo trial SCRIPT [--model RUN] [--segmenter NAME] [--out DIR] [--instances FILE] [--video]``.
+    """``langcompo trial SCRIPT|TASK [--model RUN] [--segmenter NAME] [--out DIR] [--instances FILE]
+    [--video]``.
 
-    Plays the script, prints the per-step table and the success per step index, writes
-    ``DIR/results.json`` (and per step ``DIR/scene_XX/step_YY/`` with panel.png, trajectory and,
-    with ``video``, rollout.mp4). Returns the exit code: 0 when every step succeeded, 1 when some
-    failed or matched nothing, 2 on bad input (a one-line ``error: ...`` on stderr, nothing written).
+    ``SCRIPT``: a trial script file; a task name plays ``prompts/trials/<task>.yaml``, or where none
+    is written the script derived from the task spec. Plays the script, prints the per-step table
+    and the success per step index, writes ``DIR/results.json`` (and per step
+    ``DIR/scene_XX/step_YY/`` with panel.png, trajectory and, with ``video``, rollout.mp4). Returns
+    the exit code: 0 when every step succeeded, 1 when some failed or matched nothing, 2 on bad
+    input (a one-line ``error: ...`` on stderr, nothing written).
     """
     console = console or Console()
     try:
-        parsed = load_trial_script(script)
+        parsed = find_trial_script(script, load_instances(instances) if instances is not None else None)
         folder = model if model is not None else parsed.model
         if folder is None:
             raise LangcompoError(f"{script} names no model: pass --model RUN")
@@ -112,7 +115,7 @@ def trial_command(
         run = Run.load(folder, task=parsed.task)
         instance_set = load_instances(instances or run.spec.instances_path())
         for scene in parsed.scenes:  # every scene must be buildable before anything runs
-            scene_layout(run.spec, instance_set, scene.objects, scene.seed, parsed.split)
+            trial_layout(run.spec, instance_set, scene.objects, scene.seed, parsed.split)
         report = run_trial(parsed, run, segmenter, instances, out_dir, video)
     except LangcompoError as exc:
         print_error(exc)

@@ -34,6 +34,8 @@ class StepScript:
 
 @dataclass(frozen=True)
 class SceneScript:
+    """A scene: its objects (empty: the task's own layout drawn from ``seed``) and its steps."""
+
     objects: tuple[ObjectEntry, ...]
     steps: tuple[StepScript, ...]
     seed: int
@@ -57,7 +59,7 @@ class TrialScript:
             out["segmenter"] = self.segmenter
         out.update(seed=self.seed, split=self.split)
         out["scenes"] = [
-            {"seed": s.seed, "objects": [o.to_yaml() for o in s.objects],
+            {"seed": s.seed, **({"objects": [o.to_yaml() for o in s.objects]} if s.objects else {}),
              "steps": [st.to_yaml() for st in s.steps]}
             for s in self.scenes
         ]
@@ -141,10 +143,10 @@ def parse_trial_script(data: Any, source: str = "<script>") -> TrialScript:
         where = f"scene {i + 1}"
         if not isinstance(scene, dict) or set(scene) - {"seed", "objects", "steps"}:
             raise _fail(source, where, "a scene is a mapping with 'objects', 'steps' and an optional 'seed'")
-        objects = scene.get("objects")
+        objects = scene.get("objects") or []  # none: the task's own layout of the scene's seed
         steps = scene.get("steps")
-        if not isinstance(objects, list) or not objects:
-            raise _fail(source, where, "'objects' must be a non-empty list")
+        if not isinstance(objects, list):
+            raise _fail(source, where, "'objects' must be a list")
         if not isinstance(steps, list) or not steps:
             raise _fail(source, where, "'steps' must be a non-empty list")
         scene_seed = scene.get("seed", seed + i)
@@ -178,7 +180,7 @@ def save_trial_script(script: TrialScript, path: str | Path) -> Path:
     header = (
         f"# A langcompo trial script ({script.task}), replayed by `langcompo trial {path.name}`.\n"
         "# Format: see langcompo/trial/__init__.py. Objects are listed with their positions, slot objects "
-        "first.\n"
+        "first;\n# a scene without objects is the task's own layout of its seed.\n"
     )
     with atomic_path(path) as tmp:
         tmp.write_text(header + yaml.safe_dump(script.to_yaml(), sort_keys=False,

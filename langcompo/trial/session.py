@@ -1,5 +1,9 @@
-"""A live multi-object scene of a trained run, prompted step by step (``langcompo trial`` and
-``langcompo shell``); every step is one episode of the pipeline's episode runner."""
+"""A live scene of a trained run, prompted step by step (``langcompo trial`` and ``langcompo shell``);
+every step is one episode of the pipeline's episode runner, judged on the instances its prompts name.
+
+A task whose env holds extra objects keeps one multi-object scene that carries on from step to
+step; any other task's scene is its own layout, which every step after the first starts from
+afresh (:func:`~langcompo.trial.objects.holds_extra_objects`)."""
 
 from __future__ import annotations
 
@@ -22,19 +26,42 @@ from langcompo.pipeline import (
     Observation,
     Run,
     RunPlanner,
-    oracle_resolver,
     run_episode,
     write_generation,
     write_video,
 )
 from langcompo.segment.base import SegmentationResult, Segmenter
 from langcompo.segment.instances import one_per_prompt
-from langcompo.sim.layout import Layout, ObjectEntry, layout_objects, scene_layout
-from langcompo.sim.objects import load_instances
+from langcompo.sim.layout import Layout, ObjectEntry, layout_objects, sample_layouts, scene_layout
+from langcompo.sim.objects import InstanceSet, load_instances
 from langcompo.sim.runtime import make_task_env
 from langcompo.sim.spec import TaskSpec
+from langcompo.trial.judge import Verdict, judge_own_scene, judge_placement, placed_pairs
+from langcompo.trial.objects import (
+    SceneObject,
+    holds_extra_objects,
+    mask_object,
+    named_objects,
+    named_resolver,
+    scene_objects,
+)
 from langcompo.trial.script import SceneScript, StepScript, TrialScript
 from langcompo.trial.video import ReplayRenderer, sim_state
+
+
+def trial_layout(spec: TaskSpec, instances: InstanceSet, objects: tuple[ObjectEntry, ...] | list[ObjectEntry],
+                 seed: int, split: str = "unseen") -> Layout:
+    """The layout of a scene: of its listed ``objects`` (:func:`scene_layout`), or with none the
+    task's own layout that ``seed`` draws from ``split``. A task whose env builds only its own
+    objects takes no extra ones: listing them is a one-line LangcompoError."""
+    if not objects:
+        return sample_layouts(spec, instances, 1, split, seed)[0]
+    layout = scene_layout(spec, instances, objects, seed, split)
+    if layout.distractors and not holds_extra_objects(spec):
+        extra = ", ".join(p.instance for p in layout.distractors)
+        raise LangcompoError(f"task {spec.name} builds only its own objects ({', '.join(spec.slot_names)}); "
+                             f"its scene cannot hold {extra}")
+    return layout
 
 
 def step_seed(scene_seed: int, index: int) -> int:
@@ -85,6 +112,7 @@ class StepResult:
     poses_before: dict[str, list[float]] = field(default_factory=dict)  # instance id -> [x, y, z]
     poses_after: dict[str, list[float]] = field(default_factory=dict)
     files: dict[str, str] = field(default_factory=dict)
+    why: str | None = None  # the judge's reason for a failure of an executed step
     # of ``seconds``: plan_s, execute_s and, within it, frames_s (video frames rendered or their states kept)
     timings: dict[str, float] = field(default_factory=dict)
 
@@ -99,6 +127,7 @@ class StepResult:
             "found": self.found, "success": self.success, "seconds": round(self.seconds, 3),
             "error": self.error,
             "poses_before": self.poses_before, "poses_after": self.poses_after, "files": self.files,
+            "why": self.why,
         }
 
 
@@ -109,6 +138,7 @@ class SceneRecord:
     seed: int
     layout: Layout
     steps: list[StepResult] = field(default_factory=list)
+    listed: bool = True  # the layout came from listed objects (else: the task's own layout of the seed)
     interrupted: bool = False  # an execution was cut short: the scene's state is not replayable
 
 
@@ -123,11 +153,13 @@ class _Fixed:
 
 
 class TrialSession:
-    """One live ManiSkill scene of a trained run, reset to multi-object layouts and prompted step by step.
+    """One live ManiSkill scene of a trained run, reset to layouts and prompted step by step.
 
     The env is made once; :meth:`reset` rebuilds its scene; :meth:`step` observes the *current*
-    scene (the objects where the previous step left them), segments it with the step's prompts,
-    generates (Algorithm 1 search, then the temporal MoE) and executes. With ``background`` the
+    scene (the objects where the previous step left them; on a task's own scene, ``own_scene``,
+    the scene's layout afresh from the second step on), segments it with the step's prompts,
+    generates (Algorithm 1 search, then the temporal MoE), executes and judges the named instances
+    (:mod:`langcompo.trial.judge`). With ``background`` the
     step's files (panel, video) are written on a worker thread after the step returns, the video
     rendered there from the states recorded during the execution, on a second env of the scene
     (:mod:`langcompo.trial.video`); :meth:`flush` waits for them, :meth:`close` too.
@@ -140,16 +172,17 @@ class TrialSession:
         if run.config.perception != "segmenter":
             raise LangcompoError(f"{run.folder} was trained on rgb images with dataset masks; prompted "
                                  f"trials need a segmenter-trained run")
-        roles = {s.role for s in run.spec.slots}
-        if "pick" not in roles or "place" not in roles:
+        self.own_scene = not holds_extra_objects(run.spec)
+        roles = [s.role for s in run.spec.slots]
+        if not self.own_scene and ("pick" not in roles or "place" not in roles):
             raise LangcompoError(f"task {run.task} has no pick and place slots to prompt")
         self.run = run
         self.spec: TaskSpec = run.spec
         self.instances_file = instances_file
         self.instances = load_instances(instances_file or self.spec.instances_path())
         self.split = split
-        self.pick = next(k for k, s in enumerate(self.spec.slots) if s.role == "pick")
-        self.place = next(k for k, s in enumerate(self.spec.slots) if s.role == "place")
+        self.pick = roles.index("pick") if "pick" in roles else 0  # the slots a multi-object step judges
+        self.place = roles.index("place") if "place" in roles else 0
         self._segmenters: dict[str, Any] = {}
         self.segmenter_name = self.set_segmenter(segmenter or run.config.segmenter)
         self._env: Any = None
@@ -177,8 +210,9 @@ class TrialSession:
     def _segmenter(self, name: str, segmentation: np.ndarray) -> Segmenter:
         from langcompo.segment import build_segmenter
 
-        if name == "oracle":
-            return build_segmenter("oracle", segmentation=segmentation, resolve=oracle_resolver(self.env))
+        if name == "oracle":  # ground truth of the instances a prompt names ("glass": the glass cup)
+            return build_segmenter("oracle", segmentation=segmentation,
+                                   resolve=named_resolver(self.env, self.spec))
         if name not in self._segmenters:
             self.set_segmenter(name)
         return self._segmenters[name]
@@ -227,28 +261,34 @@ class TrialSession:
         return self.scenes[-1]
 
     def reset(self, objects: tuple[ObjectEntry, ...] | list[ObjectEntry], seed: int) -> Layout:
-        """Build a new scene from ``objects`` (drawn positions from ``seed``) and start recording it."""
-        layout = scene_layout(self.spec, self.instances, objects, seed, self.split)
+        """Build a new scene from ``objects`` (drawn positions from ``seed``; none: the task's own
+        layout of ``seed``) and start recording it."""
+        layout = trial_layout(self.spec, self.instances, objects, seed, self.split)
         if self.env is None:
-            env = make_task_env(self.spec, self.split, self.instances_file, render_size=self.video.size)
-            if not hasattr(env.unwrapped, "placement_success"):
-                env.close()
-                raise LangcompoError(f"task {self.spec.name} has no multi-object scenes (it is a stock "
-                                     f"ManiSkill task)")
-            self._env = env
+            self._env = make_task_env(self.spec, self.split, self.instances_file, render_size=self.video.size)
+        self._reset_env(layout, seed)
+        self.scenes.append(SceneRecord(seed, layout, listed=bool(objects)))
+        return layout
+
+    def _reset_env(self, layout: Layout, seed: int) -> None:
         self.env.reset(seed=seed, options={"layout": layout, "reconfigure": True})
         if self.video.robot_cell > 0 and self.renderer is None:  # cheaper frames rendered on this env
             from langcompo.sim.lowpoly import simplify_robot_visuals
 
             simplify_robot_visuals(self.env, self.video.robot_cell)
-        self.scenes.append(SceneRecord(seed, layout))
         self.last_masks = None
-        return layout
+
+    def objects(self) -> list[SceneObject]:
+        """The scene's objects as prompts name them (:func:`~langcompo.trial.objects.scene_objects`)."""
+        return scene_objects(self.env)
 
     def object_poses(self) -> dict[str, list[float]]:
-        """instance id -> world position [x, y, z] of every object in the scene."""
-        return {inst.id: [round(float(v), 5) for v in actor.pose.p[0].tolist()]
-                for inst, actor in self.env.unwrapped.objects()}
+        """object id (an instance's; a stock task's slot name) -> world position [x, y, z]."""
+        base = self.env.unwrapped
+        listed = getattr(base, "objects", None)
+        pairs = ([(inst.id, a) for inst, a in listed()] if listed is not None
+                 else [(s.name, a) for s, a in zip(self.spec.slots, base.slot_actors)])
+        return {name: [round(float(v), 5) for v in actor.pose.p[0].tolist()] for name, actor in pairs}
 
     def observe(self) -> tuple[np.ndarray, np.ndarray]:
         """The scene camera now (robot hidden): rgb uint8 [H, W, 3], segmentation int32 [H, W]."""
@@ -268,21 +308,18 @@ class TrialSession:
         self.last_masks = (prompts, result.masks)
         return result
 
-    def _placed(self, prompts: list[str]) -> set[tuple[int, int]]:
-        """The (object, target) actor-id pairs named by the prompts that are placed right now."""
-        resolve = oracle_resolver(self.env)
-        by_id = {int(a.per_scene_id[0]): (inst, a) for inst, a in self.env.unwrapped.objects()}
-        pairs = set()
-        for o in resolve(prompts[self.pick]):
-            for t in resolve(prompts[self.place]):
-                if o == t:
-                    continue
-                (oi, oa), (ti, ta) = by_id[o], by_id[t]
-                if ti.category not in ("box", "bowl", "paper"):
-                    continue
-                if bool(self.env.unwrapped.placement_success(oa, oi, ta, ti)["success"][0]):
-                    pairs.add((o, t))
-        return pairs
+    def _judge(self, prompts: list[str], objects: list[SceneObject], segmentation: np.ndarray,
+               masks: np.ndarray) -> Callable[[Any, Any], Verdict]:
+        """The step's judge, ``judge(env, executed) -> Verdict``, from what was observed before it:
+        the objects each prompt names, the object each mask is, and the pairs already placed."""
+        named = [named_objects(p, objects, self.spec) for p in prompts]
+        segmented = [mask_object(m, segmentation, objects) for m in masks]
+        if self.own_scene:
+            slots = sorted((o for o in objects if o.slot is not None), key=lambda o: o.slot)
+            return lambda env, done: judge_own_scene(prompts, named, segmented, slots, bool(done.success))
+        before = placed_pairs(self.env, objects)
+        return lambda env, done: judge_placement(prompts, named, segmented, self.pick, self.place, before,
+                                                 placed_pairs(env, objects))
 
     def step(self, prompts: list[str], segmenter: str | None = None, out_dir: Path | None = None,
              video: bool = False,
@@ -309,6 +346,8 @@ class TrialSession:
         index = len(scene.steps) + 1
         seed = step_seed(scene.seed, index)
         t0 = time.perf_counter()
+        if self.own_scene and scene.steps:  # the task's own scene: every step from its layout
+            self._reset_env(scene.layout, scene.seed)
         before = self.object_poses()
         observed = demos.observe(self.env, self.spec)  # every scene camera, robot hidden
         image, seg = observed[0], observed[1]
@@ -319,8 +358,15 @@ class TrialSession:
         row = StepResult(len(self.scenes), index, prompts, name, seed,
                          [bool(f) for f in seg_result.found], False, 0.0,
                          poses_before=before)
-        placed_before = self._placed(prompts)
-        obs = Observation(image, seg, prompts, oracle_resolver(self.env), views=observed.views)
+        objects = self.objects()
+        judge = self._judge(prompts, objects, seg, seg_result.masks)
+        verdicts: list[Verdict] = []
+
+        def judged(env: Any, done: Any) -> bool:
+            verdicts.append(judge(env, done))
+            return verdicts[-1].success
+
+        obs = Observation(image, seg, prompts, named_resolver(self.env, self.spec), views=observed.views)
 
         def planned(result: Generation) -> None:
             if out_dir is not None:
@@ -335,7 +381,7 @@ class TrialSession:
             episode = run_episode(self.env, self.spec,
                                   RunPlanner(self.run, name, _Fixed(seg_result),
                                              [_Fixed(r) for r in view_results]), obs, seed,
-                                  judge=lambda env, done: bool(self._placed(prompts) - placed_before),
+                                  judge=judged,
                                   record_video=record and not replay, frame_stride=self.video.frame_stride,
                                   on_plan=planned, capture=sim_state if replay else None)
         except ExecutionInterrupted:
@@ -346,6 +392,7 @@ class TrialSession:
             row.error = f"no object found for prompt {missing} in the scene"
         else:
             row.success = episode.success
+            row.why = verdicts[-1].reason if verdicts else None
             # written once the robot has stopped: drawn during the execution, the panel's 1.5 s of
             # matplotlib hold the interpreter that steps the simulation (measured by bench.shell)
             if out_dir is not None:
@@ -381,7 +428,7 @@ class TrialSession:
     def script(self, model: str | None = None) -> TrialScript:
         """The session so far as a trial script: each scene with its explicit layout and its steps."""
         scenes = tuple(
-            SceneScript(layout_objects(s.layout),
+            SceneScript(layout_objects(s.layout) if s.listed else (),
                         tuple(StepScript(tuple(r.prompts), r.segmenter) for r in s.steps), s.seed)
             for s in self.scenes if s.steps
         )

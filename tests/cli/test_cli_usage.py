@@ -37,6 +37,7 @@ COMMANDS: dict[str, tuple[list[str] | None, list[str]]] = {
     "med": (["--model", "m"], ["--model", "m", "--data", "d.h5"]),
     "segmenter train": (None, []),
     "segmenter evaluate": (None, []),
+    "segmenter extend": (["--task", "ball_in_box"], ["--task", "ball_in_box", "--out", "o"]),
 }
 
 
@@ -184,4 +185,20 @@ def test_instruction_and_prompt_together_are_refused(tmp_path, capsys) -> None:
         capsys,
     )
     assert code == 2 and output.startswith("error: understood 'banana'")
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("name", ["run.json", "scene/config.json", "motion/metrics.json"])
+@pytest.mark.parametrize("content", [b'{"kind": "langcompo-run", ', b"\xff\xfe\x00", b"[1, 2]"])
+def test_a_corrupted_run_folder_file_is_one_line(name: str, content: bytes, tmp_path, capsys) -> None:
+    """A run folder whose JSON files are truncated, binary or of the wrong type: one line, exit 2."""
+    import shutil
+
+    run = tmp_path / "run"
+    shutil.copytree(ROOT / "tasks" / "models" / "ball_in_box", run)
+    (run / name).write_bytes(content)
+    image = ROOT / "tasks" / "examples" / "ball_in_box" / "scene.png"
+    code, output = _run(["generate", str(image), "--model", str(run), "--out", str(tmp_path / "o")], capsys)
+    assert code == 2 and output.startswith("error: ") and name.split("/")[-1] in output, output
+    assert len(output.strip().splitlines()) == 1 and "Traceback" not in output
     assert not (tmp_path / "o").exists()

@@ -171,7 +171,7 @@ def test_hard_negatives_name_look_alikes_of_present_categories():
     """With hard_negative_prob 1, an absent-category prompt names a look-alike of a present one."""
     from langcompo.segment.base import SegmentationSample
 
-    vocab = load_vocabulary()
+    vocab = load_vocabulary().restricted(("ball", "box", "cup", "paper", "bowl", "cube", "cylinder"))
     sample = SegmentationSample(image=np.zeros((8, 8, 3), np.uint8), masks=np.ones((1, 8, 8), bool),
                                 categories=["box"], colours=["green"], instances=["b"])
     def negatives(p: float) -> set[str]:

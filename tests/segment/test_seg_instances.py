@@ -180,3 +180,24 @@ def test_without_a_colour_word_the_surest_object_wins_over_the_largest(colours):
     assert abs(xs.mean() - 12) < 1  # without probabilities: the largest
     with pytest.raises(ValueError, match="probabilities"):
         SegmentationResult(union["ball"][None], np.ones(1, np.float32), np.ones(1, bool), probs[None, :5])
+
+
+def test_a_kind_word_among_several_objects_of_its_category_is_refused_as_ambiguous(colours):
+    """The segmenter knows categories, not kinds: "baseball" with two balls in view names one of
+    them it cannot tell; the bare category takes the surest, a colour picks, one ball is no question."""
+    from langcompo.segment.base import PromptNotFoundError
+
+    image, union = scene([("ball", "red", (12, 12), 8), ("ball", "white", (44, 44), 8)])
+    selector = InstanceSelector(SemanticStub(union, colours))
+    result = selector.segment(image, ["baseball", "ball", "white baseball"])
+    assert list(result.found) == [False, True, True] and not result.masks[0].any()
+    assert "'baseball' could be any of the 2 ball objects in view" in result.ambiguous[0]
+    assert result.ambiguous[1:] == (None, None)
+    ys, xs = np.nonzero(result.masks[2])
+    assert abs(xs.mean() - 44) < 1  # the white one
+    with pytest.raises(PromptNotFoundError, match="could be any of the 2 ball"):
+        result.require_found(["baseball", "ball", "white baseball"])
+    single, union1 = scene([("ball", "white", (44, 44), 8)])
+    assert InstanceSelector(SemanticStub(union1, colours)).segment(single, ["baseball"]).found[0]
+    speck, union2 = scene([("ball", "white", (40, 40), 10), ("ball", "red", (8, 8), 2)])  # a fragment
+    assert InstanceSelector(SemanticStub(union2, colours)).segment(speck, ["baseball"]).found[0]

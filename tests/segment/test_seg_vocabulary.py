@@ -15,7 +15,8 @@ def vocab():
 
 
 def test_categories_and_issue_phrasings(vocab):
-    assert set(vocab.categories) == {"ball", "box", "cup", "paper", "bowl", "cube", "cylinder"}
+    assert set(vocab.categories) == {"ball", "box", "cup", "paper", "bowl", "cube", "cylinder",
+                                     "wall", "goal", "platform", "carton", "cabinet"}  # the tasks' fixtures
     assert {"ball", "tennis ball", "sphere"} <= set(vocab.train["ball"])
     assert {"cup", "mug", "glass"} <= set(vocab.train["cup"])
     assert {"box", "container", "carton"} <= set(vocab.train["box"])
@@ -74,8 +75,10 @@ def test_covers_the_sim_instances(vocab):
 
 
 def test_confusable_groups_give_look_alikes(vocab, tmp_path):
-    assert vocab.confusable_with(["box"]) == {"paper"}
-    assert vocab.confusable_with(["ball", "bowl"]) == {"cube", "cylinder"} | {"cup"}
+    assert vocab.confusable_with(["box"]) == {"paper", "carton", "platform", "cabinet", "cube"}
+    assert vocab.confusable_with(["ball", "bowl"]) == {"cube", "cylinder"} | {"cup"} | {"goal", "paper"}
+    base = vocab.restricted(("ball", "box", "cup", "paper", "bowl", "cube", "cylinder"))
+    assert base.confusable_with(["box"]) == {"paper"}
     assert vocab.confusable_with([]) == set()
     bad = tmp_path / "v.yaml"
     bad.write_text("categories:\n  a: {train: [thing]}\nconfusable: [[a, zebra]]\ncolours: {red: [1, 2, "

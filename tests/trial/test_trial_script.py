@@ -18,12 +18,14 @@ from langcompo.trial import (
     layout_objects,
     load_prompt_set,
     load_trial_script,
+    named_objects,
     parse_trial_script,
     save_trial_script,
     scene_layout,
     step_seed,
     step_summary,
 )
+from langcompo.trial.objects import layout_scene_objects
 
 ROOT = Path(__file__).resolve().parents[2]
 INSTANCES = load_instances()
@@ -64,6 +66,7 @@ def test_shipped_trial_scripts_are_5_scenes_of_3_unambiguous_steps_on_unseen_obj
         assert max(categories.count(c) for c in set(categories)) >= 3
         assert _no_overlap(layout)
         resolve = oracle_resolver(_fake_env(layout, task))
+        objects = layout_scene_objects(INSTANCES, ids[: len(layout.slots)], ids[len(layout.slots):])
         by_id = {k + 1: INSTANCES[i] for k, i in enumerate(ids)}
         targets = []
         for step in scene.steps:
@@ -71,6 +74,9 @@ def test_shipped_trial_scripts_are_5_scenes_of_3_unambiguous_steps_on_unseen_obj
                 hits = list(resolve(prompt))
                 assert len(hits) == 1, f"{prompt!r} names {len(hits)} objects in scene {scene}"
                 assert by_id[hits[0]].category in slot.categories, prompt
+                # the step judge's reading of the prompt: the same one instance
+                named = named_objects(prompt, objects, spec)
+                assert [o.actor_id for o in named] == hits, prompt
             targets.append(resolve(step.prompts[1])[0])
         assert len(set(targets)) == 3  # every step has a free target
 
@@ -216,9 +222,12 @@ def test_a_step_may_be_a_plain_english_instruction():
 
 
 def test_the_oracle_resolves_a_slot_prompt_the_vocabulary_does_not_know():
-    """wall_avoidance's "grey wall" and "goal" are not segmentation categories: a slot's own spec
-    prompt names that slot's object, anything else unknown names nothing."""
-    spec = load_task("wall_avoidance")
+    """A slot's own spec prompt that is no vocabulary prompt (wall_avoidance's slots, renamed to
+    words no vocabulary holds) names that slot's object, anything else unknown names nothing."""
+    from dataclasses import replace
+
+    walls = load_task("wall_avoidance")
+    spec = replace(walls, slots=tuple(replace(s, prompt=f"zork {k}") for k, s in enumerate(walls.slots)))
     objs = [(SimpleNamespace(id=f"obj_{k}", category="wall", color_name="grey"),
              SimpleNamespace(per_scene_id=[k + 1])) for k in range(len(spec.slots))]
     env = SimpleNamespace(unwrapped=SimpleNamespace(objects=lambda: objs, task_spec=spec,
