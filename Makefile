@@ -11,7 +11,7 @@ PYTEST_ARGS ?=
 # cores; 1 runs it in one process)
 TEST_WORKERS ?= 2
 
-.PHONY: setup test test-slow demo bench doctor clean
+.PHONY: setup test test-slow demo bench docs doctor clean
 
 $(STAMP): pyproject.toml scripts/setup_system.sh
 	bash scripts/setup_system.sh
@@ -36,6 +36,11 @@ demo: setup
 
 bench: setup
 	$(PY) -m bench
+
+# the generated reference pages must be current, and the site must build without a warning
+docs: setup
+	$(PY) -m langcompo.reference --check
+	$(VENV)/bin/mkdocs build --strict -q
 
 doctor: setup
 	$(VENV)/bin/langcompo doctor

@@ -59,28 +59,30 @@ class SweepConfig(Config):
     demonstration fewer times the more there are (BENCHMARKS.md "The baselines' training budget").
     """
 
-    name: str = "sweep"
-    tasks: tuple[str, ...] = ("ball_in_box",)
+    name: str = "sweep"  # the sweep's name: its folder is runs/sweeps/<name>
+    tasks: tuple[str, ...] = ("ball_in_box",)  # tasks the sweep runs
+    # Methods each task runs: ours, ours_no_gating, the baselines.
     methods: tuple[str, ...] = ("ours", "ours_no_gating", "cnn_film", "cnn_cnmp", "diffusion_policy")
+    # Training set sizes, or {task: sizes}.
     train_sizes: tuple[int, ...] | dict[str, tuple[int, ...]] = (20, 50)
-    seeds: tuple[int, ...] = (0, 1, 2)
-    episodes: int = 20
-    episode_seed: int = 100
-    heldout: int = 10
-    segmenters: tuple[str, ...] = ("oracle",)
-    variants: tuple[str, ...] = ("none",)
-    robustness_size: int = 20
-    incomplete_k: int = 5
-    warp_strength: float = 0.5
-    distractors: int = 2
-    dino_path: str = ""
-    ours: dict = field(default_factory=dict)
-    baselines: dict = field(default_factory=dict)
-    data_dir: str = "data"
-    pool: int | dict[str, int] = 50
-    reuse: tuple[str, ...] = ()
-    grid_tasks: tuple[str, ...] = ()
-    baseline_passes: float = 0.0
+    seeds: tuple[int, ...] = (0, 1, 2)  # training seeds
+    episodes: int = 20  # unseen-instance scenes executed per job
+    episode_seed: int = 100  # scene seed of the first episode
+    heldout: int = 10  # unseen demonstrations MED is measured on
+    segmenters: tuple[str, ...] = ("oracle",)  # test-time segmenters ours is evaluated with
+    variants: tuple[str, ...] = ("none",)  # "none" and robustness perturbations
+    robustness_size: int = 20  # training demonstrations of the robustness variants
+    incomplete_k: int = 5  # incomplete_masks: demonstrations with one mask cut in half
+    warp_strength: float = 0.5  # temporal_warp: the warp strength, below 1
+    distractors: int = 2  # distractors: extra objects in the test scenes
+    dino_path: str = ""  # local DINOv2 weights (without them dino_film jobs are skipped)
+    ours: dict = field(default_factory=dict)  # overrides (nested) of ours' PipelineConfig
+    baselines: dict = field(default_factory=dict)  # {method: overrides} of the baselines' configs
+    data_dir: str = "data"  # folder of the sweep's datasets
+    pool: int | dict[str, int] = 50  # demonstrations in a task's training pool, or {task: count}
+    reuse: tuple[str, ...] = ()  # sweep folders whose finished jobs with the same settings are adopted
+    grid_tasks: tuple[str, ...] = ()  # tasks a grid method (nfmp) runs on (empty: all)
+    baseline_passes: float = 0.0  # least passes over a baseline job's demonstrations (0: max_steps)
 
     def __post_init__(self) -> None:
         # A manifest's lists (YAML, JSON) become tuples, in a mapping too, so both forms compare and

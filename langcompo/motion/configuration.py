@@ -53,17 +53,17 @@ class MotionConfig(Config):
     VERSION = 1
     ADDED: ClassVar[dict[str, Any]] = {"read_from": (), "read_to": ()}
 
-    hidden: int = 128
-    num_layers: int = 3
-    num_frequencies: int = 12
-    cond_hidden: int = 64
-    num_score_basis: int = 16
-    gating: bool = True
-    latent_scores: bool = False
-    sigma_floor: float = 1e-3
-    std_floor: float = 1e-3
-    read_from: tuple[int, ...] = ()
-    read_to: tuple[int, ...] = ()
+    hidden: int = 128  # width H of the generator and of its FiLM parameters
+    num_layers: int = 3  # FiLM-modulated hidden layers of the generator
+    num_frequencies: int = 12  # Fourier features sin/cos(pi k t), k = 1..F, of the time input
+    cond_hidden: int = 64  # hidden width of the per-object MLPs of z_i
+    num_score_basis: int = 16  # Gaussian basis functions over t of the scores s_i(t)
+    gating: bool = True  # true: the temporal MoE; false: one MLP over all latents, FiLM constant in time
+    latent_scores: bool = False  # s_i(t)'s coefficients from an MLP of z_i, not learned per object
+    sigma_floor: float = 1e-3  # added to softplus so sigma(t) > 0, normalised units
+    std_floor: float = 1e-3  # lower bound on the state and latent normalisation scales
+    read_from: tuple[int, ...] = ()  # state index each slot's reading starts at (one entry: all; empty: 0)
+    read_to: tuple[int, ...] = ()  # state index each slot's reading ends at, exclusive (empty: the end)
 
     def validate(self) -> None:
         check(self.hidden >= 1, f"hidden must be >= 1, got {self.hidden}")
@@ -117,22 +117,22 @@ class MotionTrainConfig(Config):
     VERSION = 1
     ADDED: ClassVar[dict[str, Any]] = {"input_noise": 0.0, "noise_from": (), "members": 1}
 
-    model: MotionConfig = field(default_factory=MotionConfig)
-    max_steps: int = 2000
-    batch_size: int = 16
-    lr: float = 3e-3
-    gating_entropy: float = 0.1
-    final_lr_ratio: float = 0.05
-    grad_clip: float = 1.0
-    latent_dropout: float = 0.3
-    dropout_warmup: float = 0.3
-    input_noise: float = 0.0
-    noise_from: tuple[int, ...] = ()
-    val_fraction: float = 0.15
-    eval_every: int = 50
-    patience: int = 10
-    num_threads: int = 1
-    members: int = 1
+    model: MotionConfig = field(default_factory=MotionConfig)  # the motion model's architecture
+    max_steps: int = 2000  # Adam steps, cosine-decayed from lr to lr * final_lr_ratio
+    batch_size: int = 16  # (demonstration, candidate) pairs per step
+    lr: float = 3e-3  # initial learning rate
+    gating_entropy: float = 0.1  # weight of the gating w(t)'s mean entropy added to the NLL
+    final_lr_ratio: float = 0.05  # final learning rate over lr
+    grad_clip: float = 1.0  # gradient norm clip
+    latent_dropout: float = 0.3  # probability of masking each object's latent during warm-up
+    dropout_warmup: float = 0.3  # fraction of max_steps with latent dropout
+    input_noise: float = 0.0  # noise on the states from noise_from on, times each number's spread
+    noise_from: tuple[int, ...] = ()  # state index input_noise starts at, per slot as read_from (empty: none)
+    val_fraction: float = 0.15  # fraction of demonstrations held out for early stopping
+    eval_every: int = 50  # steps between validation NLL evaluations
+    patience: int = 10  # evaluations without improvement, after warm-up, before stopping
+    num_threads: int = 1  # torch CPU threads while training
+    members: int = 1  # models trained from their own seeds whose mean trajectory is generated
 
     def validate(self) -> None:
         check(self.max_steps >= 1, f"max_steps must be >= 1, got {self.max_steps}")

@@ -78,15 +78,15 @@ class PipelineConfig(Config):
 
     VERSION = 1
 
-    perception: str = "segmenter"
+    perception: str = "segmenter"  # "segmenter" (prompts colorize the images) or "rgb" (coarse masks)
     segmenter: str = "embedded"  # backend that segments the demonstration images
-    scene_model: SceneModelConfig = field(
+    scene_model: SceneModelConfig = field(  # the scene model's architecture
         default_factory=lambda: SceneModelConfig(image_size=TASK_IMAGE_SIZE)
     )
-    scene_train: SceneTrainConfig = field(default_factory=SceneTrainConfig)
-    search: SearchConfig = field(default_factory=_task_search)
-    motion: MotionTrainConfig = field(default_factory=MotionTrainConfig)
-    seed: int = 0
+    scene_train: SceneTrainConfig = field(default_factory=SceneTrainConfig)  # the scene model's training
+    search: SearchConfig = field(default_factory=_task_search)  # the latent search
+    motion: MotionTrainConfig = field(default_factory=MotionTrainConfig)  # the motion model and its training
+    seed: int = 0  # seed of every training stage
 
     def validate(self) -> None:
         check(self.perception in PERCEPTIONS, f"perception must be one of {PERCEPTIONS}")
@@ -114,10 +114,10 @@ class VolumePipelineConfig(Config):
 
     VERSION = 1
 
-    perception: str = "scan"
-    segmenter: str = "none"
-    scene_model: SceneModelConfig = field(default_factory=_volume_scene_model)
-    scene_train: SceneTrainConfig = field(
+    perception: str = "scan"  # always "scan": the env is scanned, not photographed
+    segmenter: str = "none"  # always "none": no images are segmented
+    scene_model: SceneModelConfig = field(default_factory=_volume_scene_model)  # the occupancy scene model
+    scene_train: SceneTrainConfig = field(  # the scene model's training
         default_factory=lambda: SceneTrainConfig.from_dict(VOLUME_SCENE_TRAIN.to_dict())
     )
     # Four corners: the boundary-first demos put the box at the four corners of its range, and the
@@ -130,12 +130,14 @@ class VolumePipelineConfig(Config):
     # latents refined 20 steps (Algorithm 1) 0.68 cm, 60 steps 1.96; no refinement 0.57 (P=64),
     # 0.41 (P=256), 0.39 (P=1024, 31 s per object); weights refined 20 steps at lr 0.05 0.43 (P=64,
     # 2.4 s per object), 0.41 (P=256). BENCHMARKS.md has the three seeds.
-    search: SearchConfig = field(
+    search: SearchConfig = field(  # the latent search
         default_factory=lambda: SearchConfig(min_corners=4, refine_space="weights", refine_lr=0.05)
     )
     # Four demonstrations leave none to hold out: the motion model trains on all of them for max_steps
     # (holding one corner out for early stopping put 1.3 cm on its key poses).
-    motion: MotionTrainConfig = field(default_factory=lambda: MotionTrainConfig(val_fraction=0.0))
+    motion: MotionTrainConfig = field(  # the motion model and its training
+        default_factory=lambda: MotionTrainConfig(val_fraction=0.0)
+    )
     # Where the relevance scores s_i(t) start: "proximity" (the object the demonstrated TCP is
     # nearest to at t, within ``proximity_scale`` metres, scores highest; see proximity_scores) or
     # "uniform" (zero, as the 2-D runs). With 4 demonstrations each object's latent identifies the
@@ -143,13 +145,13 @@ class VolumePipelineConfig(Config):
     # grasp ended at 0.55 / 0.45 (drawer / box; handle key pose 1.04 cm), and with a stronger
     # entropy weight (1.0) on the box in one training seed of three (2.27 cm). From proximity it
     # was 0.99 / 0.01 in every seed tried, and the handle key pose 0.41-0.44 cm (BENCHMARKS.md).
-    gating_init: str = "proximity"
-    proximity_scale: float = 0.05
+    gating_init: str = "proximity"  # where the relevance scores s_i(t) start: "proximity" or "uniform"
+    proximity_scale: float = 0.05  # m: proximity scores start at -(TCP-object distance) / proximity_scale
     # Convex mixes of the demonstrations added to the motion model's training (convex_mixes): with
     # 4 demonstrations the network's interpolation between them put 0.70 cm on the box key pose
     # even given the ideal latents of a held-out scene; with 64 mixes 0.07-0.08 cm (BENCHMARKS.md).
-    mix_demos: int = 64
-    seed: int = 0
+    mix_demos: int = 64  # convex mixes of the demonstrations added to the motion training data
+    seed: int = 0  # seed of every training stage
 
     def validate(self) -> None:
         check(self.perception == "scan", "a 3-D run's perception is scan")

@@ -49,26 +49,26 @@ class SceneModelConfig(Config):
     ADDED: ClassVar[dict[str, Any]] = {"output": "rgb", "anchored": False, "anchor_extent": False,
                                        "anchor_shape": False, "num_views": 1}
 
-    coord_dim: int = 2
-    out_channels: int = 3
-    latent_dim: int = 8
-    object_width: int = 64
-    object_depth: int = 3
-    object_frequencies: int = 6
-    background_width: int = 64
-    background_depth: int = 3
-    background_frequencies: int = 7
-    deform_width: int = 64
-    deform_depth: int = 2
-    deform_frequencies: int = 2
-    background_logit: float = 0.0
-    latent_init_std: float = 0.1
-    image_size: tuple[int, int] = (64, 64)
-    output: str = "rgb"
-    anchored: bool = False
-    anchor_extent: bool = False
-    anchor_shape: bool = False
-    num_views: int = 1
+    coord_dim: int = 2  # input coordinates: 2 (image x, y) or 3 (volume x, y, z)
+    out_channels: int = 3  # output channels: 3 (RGB) or 1 (occupancy)
+    latent_dim: int = 8  # d_z, numbers of each object's latent z_i
+    object_width: int = 64  # hidden width of each object expert's field F_i
+    object_depth: int = 3  # hidden layers of F_i
+    object_frequencies: int = 6  # octaves of F_i's Fourier input encoding
+    background_width: int = 64  # hidden width of the background field F_bg
+    background_depth: int = 3  # hidden layers of F_bg
+    background_frequencies: int = 7  # octaves of F_bg's Fourier input encoding
+    deform_width: int = 64  # hidden width of each expert's FiLM deformation Delta_i(x | z_i)
+    deform_depth: int = 2  # hidden layers of Delta_i
+    deform_frequencies: int = 2  # octaves of Delta_i's Fourier input encoding
+    background_logit: float = 0.0  # l_bg, the background's fixed mask logit in the composition
+    latent_init_std: float = 0.1  # standard deviation of the latent table's random start
+    image_size: tuple[int, int] = (64, 64)  # (H, W) working resolution, px; a volume model ignores it
+    output: str = "rgb"  # "rgb" (MSE loss) or "occupancy" (BCE loss)
+    anchored: bool = False  # each expert works in a frame at its object's coarse box centre
+    anchor_extent: bool = False  # anchors also hold the object's mask extent (anchored image models)
+    anchor_shape: bool = False  # anchors also hold the mask's angular shape moments (anchored image models)
+    num_views: int = 1  # scene cameras reconstructed: the task's camera, then its views
 
     @property
     def feature_dim(self) -> int:
@@ -116,9 +116,9 @@ class SceneModelConfig(Config):
 class StageConfig(Config):
     """One training stage: Adam with cosine decay from ``lr`` over ``steps``, ``batch_size`` points."""
 
-    steps: int = 1000
-    lr: float = 2e-3
-    batch_size: int = 4096
+    steps: int = 1000  # Adam steps of the stage
+    lr: float = 2e-3  # initial learning rate, cosine-decayed over the steps
+    batch_size: int = 4096  # sampled points per step
 
     def validate(self) -> None:
         check(self.steps >= 0, "steps must be >= 0")
@@ -139,19 +139,23 @@ class SceneTrainConfig(Config):
 
     ADDED: ClassVar[dict[str, Any]] = {"surface_fraction": 0.0}
 
+    # Stage 1: F_bg on the pixels outside every mask.
     background: StageConfig = field(default_factory=lambda: StageConfig(steps=1500, lr=2e-3, batch_size=4096))
+    # Stage 2: each object expert composed with the frozen background.
     objects: StageConfig = field(default_factory=lambda: StageConfig(steps=900, lr=2e-3, batch_size=2048))
+    # Stage 3: the full composition, Eq. (1), every part trained.
     joint: StageConfig = field(default_factory=lambda: StageConfig(steps=500, lr=1e-3, batch_size=4096))
+    # Share of an object or joint stage batch drawn around an object's box; the rest is uniform.
     object_fraction: float = 0.5
-    zoom_start: float = 1.25
-    zoom_end: float = 3.0
-    zoom_fraction: float = 0.6
-    offset_warmup: float = 0.4
-    offset_weight: float = 1.0
-    lipschitz_weight: float = 1e-9
-    joint_background_lr_scale: float = 0.1
-    checkpoint_every: int = 300
-    surface_fraction: float = 0.0
+    zoom_start: float = 1.25  # object stage: sampling window around an object at first, in box half-extents
+    zoom_end: float = 3.0  # object stage: the window at the curriculum's end, in box half-extents
+    zoom_fraction: float = 0.6  # fraction of the object stage's steps over which the window grows
+    offset_warmup: float = 0.4  # fraction of the object stage's steps that pull the offsets to the box centre
+    offset_weight: float = 1.0  # weight of that offset warm-up loss
+    lipschitz_weight: float = 1e-9  # weight of the deformations' Lipschitz regulariser
+    joint_background_lr_scale: float = 0.1  # joint stage: the background's learning rate over joint.lr
+    checkpoint_every: int = 300  # steps between training checkpoints (a run resumes from the last)
+    surface_fraction: float = 0.0  # volumes: share of the uniform points drawn near occupied surfaces
 
     def validate(self) -> None:
         check(0.0 <= self.object_fraction <= 1.0, "object_fraction must be in [0, 1]")
@@ -201,25 +205,26 @@ class SearchConfig(Config):
         "relabel_candidates": None, "relabel_threshold": None,
     }
 
-    num_samples: int = 64
-    preselect: int = 2
-    max_candidates: int = 2
-    threshold: float = 1.5
-    refine_steps: int = 20
-    refine_lr: float = 0.02
-    concentration: float = 0.5
-    blur_sigma: float = 3.0
-    score_stride: int = 2
-    refine_stride: int = 2
+    num_samples: int = 64  # P, Dirichlet weight vectors over the corner set scored per object
+    preselect: int = 2  # L', best-scored samples refined
+    max_candidates: int = 2  # L, candidates kept at most
+    threshold: float = 1.5  # lambda: candidates with error below lambda * E_min are kept
+    refine_steps: int = 20  # Adam steps of the refinement
+    refine_lr: float = 0.02  # learning rate of the refinement
+    concentration: float = 0.5  # concentration of the Dirichlet the weight vectors are drawn from
+    blur_sigma: float = 3.0  # Gaussian blur of the scored image, px, annealed to 0 while refining
+    score_stride: int = 2  # pixel stride of the image the samples are scored on
+    refine_stride: int = 2  # pixel stride of the image the refinement fits
+    # dB: a training instance counts as reconstructed when the search's PSNR is this near its own.
     corner_tolerance_db: float = 1.0
-    min_corners: int = 3
-    max_corners: int = 12
-    surface_points: int = 4096
-    free_points: int = 1024
-    surface_band: int = 2
-    refine_space: str = "latents"
-    relabel_candidates: int | None = None
-    relabel_threshold: float | None = None
+    min_corners: int = 3  # corners a corner set starts with
+    max_corners: int = 12  # corners a corner set grows to at most
+    surface_points: int = 4096  # volumes: scored voxel centres near the target's occupied surfaces
+    free_points: int = 1024  # volumes: scored uniform voxel centres
+    surface_band: int = 2  # volumes: how near a surface point is, in voxels
+    refine_space: str = "latents"  # "latents" (Algorithm 1) or "weights" (convex weights of the corner set)
+    relabel_candidates: int | None = None  # L kept per training image by relabeling (null: max_candidates)
+    relabel_threshold: float | None = None  # relabeling's lambda (null: threshold)
 
     def validate(self) -> None:
         check(self.num_samples >= 1, "num_samples must be >= 1")

@@ -30,16 +30,16 @@ class SyntheticSceneConfig(Config):
     the square varies in x, y and side.
     """
 
-    size: int = 64
-    disc_radius: float = 6.0
-    disc_x: tuple[float, float] = (12.0, 52.0)
-    disc_y: tuple[float, float] = (16.0, 16.0)
-    square_x: tuple[float, float] = (14.0, 50.0)
-    square_y: tuple[float, float] = (36.0, 50.0)
-    square_side: tuple[float, float] = (9.0, 15.0)
-    dilate: int = 2
-    jitter: float = 0.25
-    supersample: int = 4
+    size: int = 64  # image side, px
+    disc_radius: float = 6.0  # the disc's radius, px
+    disc_x: tuple[float, float] = (12.0, 52.0)  # range of the disc centre's x, px
+    disc_y: tuple[float, float] = (16.0, 16.0)  # range of the disc centre's y, px
+    square_x: tuple[float, float] = (14.0, 50.0)  # range of the square centre's x, px
+    square_y: tuple[float, float] = (36.0, 50.0)  # range of the square centre's y, px
+    square_side: tuple[float, float] = (9.0, 15.0)  # range of the square's side, px
+    dilate: int = 2  # px the coarse masks reach beyond the object
+    jitter: float = 0.25  # jitter of the inner layout grid points, in grid spacings
+    supersample: int = 4  # subsamples per pixel axis of the anti-aliased coverage
 
     def validate(self) -> None:
         check(self.size >= 16, "size must be >= 16")

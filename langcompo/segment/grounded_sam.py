@@ -32,11 +32,11 @@ class GroundedSamConfig(Config):
     up in the local cache (``cache_dir``, else ``$HF_HUB_CACHE``, else ``$HF_HOME/hub``).
     """
 
-    detector: str = DEFAULT_DETECTOR
-    sam: str = DEFAULT_SAM
-    cache_dir: str | None = None
-    box_threshold: float = 0.3
-    text_threshold: float = 0.25
+    detector: str = DEFAULT_DETECTOR  # Grounding DINO: a save_pretrained folder or a cached model id
+    sam: str = DEFAULT_SAM  # SAM: a save_pretrained folder or a cached model id
+    cache_dir: str | None = None  # the Hugging Face cache to look ids up in (None: the environment's)
+    box_threshold: float = 0.3  # a detected box's score above which it is kept
+    text_threshold: float = 0.25  # a box's text-token score above which its label is kept
 
     def validate(self) -> None:
         check(0.0 <= self.box_threshold <= 1.0, "box_threshold must be in [0, 1]")

@@ -41,7 +41,7 @@ from langcompo.segment.vocabulary import PromptSpec, Vocabulary, shared_vocabula
 class InstanceConfig(Config):
     """Instance selection. ``min_pixels``: smaller components are noise, never kept."""
 
-    min_pixels: int = 6
+    min_pixels: int = 6  # components with fewer pixels are noise, never an object
     erode: int = 1  # pixels trimmed off a component's border before reading its colour (edges blend)
     min_colour_posterior: float = 0.25  # a component "has" the prompted colour above this posterior
     # Parts of a colour prompt's region smaller than this fraction of its largest component are

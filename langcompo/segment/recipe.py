@@ -23,7 +23,7 @@ SEGMENTER_FINETUNE = {"lr": 5e-4, "warmup_steps": 50, "hard_negative_prob": 0.6}
 # learnt from renders of the tasks' own envs.
 PROCEDURAL_CATEGORIES = ("ball", "box", "cup", "paper", "bowl", "cube", "cylinder")
 # The extension to the shipped tasks that makes the shipped weights (``langcompo segmenter train``).
-SHIPPED_EXTENSION = {"scenes_per_task": 80, "replay_scenes": 600, "steps": 1000}
+SHIPPED_EXTENSION = {"scenes_per_task": 80, "replay_scenes": 600, "steps": 600}
 
 
 def segmenter_eval_scenes(per_task: int, seed: int = 1,

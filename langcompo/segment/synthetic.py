@@ -29,11 +29,11 @@ SPLITS = ("train", "unseen")
 class SyntheticConfig(Config):
     """Scene statistics. ``split`` picks train instances (0..3) or unseen ones (4..5)."""
 
-    size: int = 128
-    split: str = "train"
-    min_objects: int = 1
-    max_objects: int = 5
-    max_clutter: int = 2
+    size: int = 128  # image side, pixels
+    split: str = "train"  # instances drawn: train (0..3) or unseen (4..5)
+    min_objects: int = 1  # fewest labelled objects a scene holds
+    max_objects: int = 5  # most labelled objects a scene holds
+    max_clutter: int = 2  # most unlabelled clutter shapes a scene holds
     scale: tuple[float, float] = (0.07, 0.12)  # object radius as a fraction of the image side
 
     def validate(self) -> None:

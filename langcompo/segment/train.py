@@ -54,20 +54,22 @@ RESUME_KIND = "segmenter-embedded-resume"
 class TrainConfig(Config):
     """Optimisation of the embedded segmenter."""
 
-    model: EmbeddedConfig = field(default_factory=EmbeddedConfig)
-    steps: int = 3000
-    batch_images: int = 8
-    prompts_per_image: int = 4
+    model: EmbeddedConfig = field(default_factory=EmbeddedConfig)  # the network trained
+    steps: int = 3000  # optimiser steps
+    batch_images: int = 8  # scenes per step
+    prompts_per_image: int = 4  # prompts drawn per scene (positives and negatives)
     negative_fraction: float = 0.3  # share of prompts that name something absent from the scene
     colour_prompt_prob: float = 0.35  # chance a positive prompt carries a colour word
     hard_negative_prob: float = 0.0  # chance an absent-category prompt names a look-alike of a present one
-    lr: float = 2e-3
-    weight_decay: float = 1e-4
-    warmup_steps: int = 100
-    dice_weight: float = 1.0
-    threads: int = 1
-    bf16: bool = True  # bf16 autocast for forward/backward on CPU: about 2x faster than fp32 here
-    checkpoint_every: int = 250
+    lr: float = 2e-3  # AdamW's base learning rate
+    weight_decay: float = 1e-4  # AdamW's weight decay
+    warmup_steps: int = 100  # steps of linear warm-up before the cosine decay
+    dice_weight: float = 1.0  # weight of the soft Dice term beside the pixel and presence BCE
+    threads: int = 1  # torch threads while training (the speed, not the result)
+    # bf16 autocast for forward/backward; None: where the CPU computes bf16 natively (AVX512-BF16 or
+    # AMX: about 2x faster than fp32), fp32 elsewhere (an AVX2 CPU emulates it about 10x slower)
+    bf16: bool | None = None
+    checkpoint_every: int = 250  # steps between resumable states
 
     def validate(self) -> None:
         check(self.steps > 0 and self.batch_images > 0 and self.prompts_per_image > 0, "sizes must be > 0")
@@ -77,6 +79,15 @@ class TrainConfig(Config):
         check(self.lr > 0 and self.weight_decay >= 0, "lr must be > 0 and weight_decay >= 0")
         check(self.warmup_steps >= 0 and self.checkpoint_every > 0, "warmup_steps >= 0, checkpoint_every > 0")
         check(self.threads >= 1, "threads must be >= 1")
+
+
+def native_bf16() -> bool:
+    """Whether this CPU computes bf16 natively (the ``avx512_bf16`` or ``amx_bf16`` flag on Linux)."""
+    try:
+        flags = Path("/proc/cpuinfo").read_text()
+    except OSError:
+        return False
+    return " avx512_bf16" in flags or " amx_bf16" in flags
 
 
 def draw_sample(source: SampleSource, rng: np.random.Generator, counter: int) -> SegmentationSample:
@@ -267,6 +278,7 @@ def train_embedded(
         if start == 0 and init_from is not None:
             _initial_weights(model, cfg, init_from)
         model.train()
+        bf16 = native_bf16() if cfg.bf16 is None else cfg.bf16
         t0, running = time.perf_counter(), []
         with progress_bar("train segmenter", cfg.steps) as advance:
             advance(start)
@@ -274,7 +286,7 @@ def train_embedded(
                 images, index, emb, target = _batch(source, vocab, encoder, cfg, seed, step)
                 for group in opt.param_groups:
                     group["lr"] = cfg.lr * _lr_factor(step, cfg)
-                with torch.autocast("cpu", dtype=torch.bfloat16, enabled=cfg.bf16):
+                with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
                     logits, presence = model.decode(model.encode(images), index, emb)  # [B*Q, S, S], [B*Q]
                 loss = segmentation_loss(logits.float(), presence.float(), target, cfg.dice_weight)
                 opt.zero_grad(set_to_none=True)

@@ -8,7 +8,9 @@ Layout (``FORMAT = "langcompo-demos"``, ``VERSION = 1``)::
                                  instances (JSON, optional; below), imported_from (JSON, optional:
                                  {"kind": "maniskill" | "folder", ...} for langcompo.importers),
                                  views (JSON, multi-view datasets only: the further scene cameras,
-                                 views 1 .. V-1, a list of dicts with camera's keys)
+                                 views 1 .. V-1, a list of dicts with camera's keys), uniform (bool),
+                                 layouts ("grid" for a 3^n grid pool only), scan (JSON, 3-D tasks
+                                 only: the scan's cameras, lo, hi, voxel_size, epsilon)
     /demos/demo_00000     attrs: seed, layout (JSON), instances (JSON list)
         image             uint8   [H, W, 3]   scene camera before the robot moves, robot hidden
         segmentation      int32   [H, W]      ManiSkill per-actor ids

@@ -26,9 +26,9 @@ from langcompo.types import GRIPPER_CLOSED, GRIPPER_OPEN, gripper_edges
 class ExecutorConfig(Config):
     """Tracking parameters. ``hold_steps``: extra steps on a piece's last pose before the gripper acts."""
 
-    hold_steps: int = 4
-    gripper_steps: int = 8
-    settle_steps: int = 20
+    hold_steps: int = 4  # extra steps on a piece's last pose before the gripper acts
+    gripper_steps: int = 8  # steps a gripper command is held while the fingers move
+    settle_steps: int = 20  # steps the objects settle before the success test is read
 
     def validate(self) -> None:
         check(

@@ -333,8 +333,8 @@ class SceneDrawConfig(Config):
 
     VERSION = 1
 
-    margin: float = 0.03
-    gap: float = 0.01
+    margin: float = 0.03  # widening of the slot ranges, m
+    gap: float = 0.01  # least distance between two objects' footprints, m
     max_tries: int = 100  # position draws per object
     restarts: int = 50  # whole re-draws when an object finds no room
 

@@ -50,17 +50,17 @@ class SlotSpec:
     the air, the cubes' turn); without them the object rests on the table as the env builds it.
     """
 
-    name: str
-    categories: tuple[str, ...]
-    prompt: str
+    name: str  # the slot's name
+    categories: tuple[str, ...]  # object categories its instances are drawn from
+    prompt: str  # its default text prompt
     role: str  # "pick" (grasped and moved) or "place" (the target)
-    x: tuple[float, float]
-    y: tuple[float, float]
+    x: tuple[float, float]  # range of the centre's world x, m
+    y: tuple[float, float]  # range of the centre's world y, m
     # Colour names the slot's instances are drawn from (empty: any), for slots that share a
     # category and are told apart by colour (cube_stacking's three cubes).
     colors: tuple[str, ...] = ()
-    z: tuple[float, float] | None = None
-    yaw: tuple[float, float] | None = None
+    z: tuple[float, float] | None = None  # optional range of the centre's height, m
+    yaw: tuple[float, float] | None = None  # optional range of the yaw about world z, rad
 
     @property
     def extra_ranges(self) -> list[tuple[str, tuple[float, float]]]:
@@ -72,11 +72,11 @@ class SlotSpec:
 class CameraSpec:
     """The fixed scene camera; ``fov`` in degrees. Default: a 128x128 front view."""
 
-    width: int = 128
-    height: int = 128
-    eye: tuple[float, float, float] = (0.28, 0.0, 0.50)
-    target: tuple[float, float, float] = (-0.03, 0.0, 0.0)
-    fov: float = 48.0
+    width: int = 128  # image width, px
+    height: int = 128  # image height, px
+    eye: tuple[float, float, float] = (0.28, 0.0, 0.50)  # camera position, world frame, m
+    target: tuple[float, float, float] = (-0.03, 0.0, 0.0)  # point the camera looks at, world frame, m
+    fov: float = 48.0  # vertical field of view, degrees
 
 
 @dataclass(frozen=True)
@@ -88,12 +88,12 @@ class ScanSpec:
     added around each slot's points for its coarse 3-D box.
     """
 
-    cameras: tuple[CameraSpec, ...]
-    lo: tuple[float, float, float]
-    hi: tuple[float, float, float]
-    voxel_size: float = 0.0075
-    epsilon: float = 0.02
-    box_pad: float = 0.01
+    cameras: tuple[CameraSpec, ...]  # the depth cameras the scene is scanned with
+    lo: tuple[float, float, float]  # world-frame min corner of the voxel grid, m
+    hi: tuple[float, float, float]  # world-frame max corner of the voxel grid, m
+    voxel_size: float = 0.0075  # voxel edge, m
+    epsilon: float = 0.02  # occupancy is distance < epsilon, m
+    box_pad: float = 0.01  # margin around a slot's points for its coarse 3-D box, m
 
     @property
     def grid_shape(self) -> tuple[int, int, int]:
@@ -103,21 +103,23 @@ class ScanSpec:
 
 @dataclass(frozen=True)
 class TaskSpec:
-    name: str
-    env_id: str
-    description: str
+    """A task, as its YAML file gives it: the env, the object slots, the cameras and phases."""
+
+    name: str  # the task's name, as commands and runs name it
+    env_id: str  # the ManiSkill env id
+    description: str  # what the task is, one line
     demonstrator: str  # "scripted" (top-down grasp and place) or "mplib" (ManiSkill's solutions)
-    slots: tuple[SlotSpec, ...]
-    phases: dict[str, int]
-    camera: CameraSpec = field(default_factory=CameraSpec)
+    slots: tuple[SlotSpec, ...]  # the object slots, in slot order
+    phases: dict[str, int]  # phase name -> steps; their sum is the trajectory length T
+    camera: CameraSpec = field(default_factory=CameraSpec)  # the scene camera, view 0
     # Further scene cameras, views 1 .. V-1 (``camera`` is view 0); each is rendered with the robot
     # hidden at the same moment as view 0 and stored as a Demo's ``views``.
     views: tuple[CameraSpec, ...] = ()
-    distractors: int = 0
-    distractor_categories: tuple[str, ...] = ()
-    settle_steps: int = 20
-    instances: str = "instances.yaml"
-    scan: ScanSpec | None = None
+    distractors: int = 0  # distractor objects added to each scene
+    distractor_categories: tuple[str, ...] = ()  # categories the distractors are drawn from
+    settle_steps: int = 20  # executor steps the objects settle before success is read
+    instances: str = "instances.yaml"  # instance file the objects come from: beside the spec, else tasks/
+    scan: ScanSpec | None = None  # a 3-D task's scan (null: a 2-D task)
     # How the train split's layouts go on after their range corners (langcompo.sim.layout): "grid", a
     # jittered grid sized for the dataset; "halton", a scrambled Halton sequence, every prefix of which
     # is spread (the first 20 of a 50-demonstration pool as well as 20 collected alone).

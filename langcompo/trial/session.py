@@ -82,9 +82,9 @@ class VideoConfig(Config):
     the scene camera.
     """
 
-    frame_stride: int = 3
-    size: int = 256
-    robot_cell: float = 0.01
+    frame_stride: int = 3  # one video frame every so many control steps
+    size: int = 256  # video frame side, pixels
+    robot_cell: float = 0.01  # grid (metres) the robot's render meshes are clustered on; 0: full meshes
 
     def validate(self) -> None:
         check(self.frame_stride >= 1, "video frame_stride must be >= 1")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 
 import numpy as np
 import pytest
@@ -40,7 +41,11 @@ def test_defaults_are_pinned():
                                                                                              0.0015, 0.02)
     t = TrainConfig()
     assert (t.steps, t.batch_images, t.prompts_per_image, t.lr, t.threads, t.bf16) == (3000, 8, 4,
-                                                                                       2e-3, 1, True)
+                                                                                       2e-3, 1, None)
+    from langcompo.segment.train import native_bf16
+
+    flags = open("/proc/cpuinfo").read() if os.path.exists("/proc/cpuinfo") else ""
+    assert native_bf16() == (" avx512_bf16" in flags or " amx_bf16" in flags)  # bf16 only where native
     with pytest.raises(ValueError, match="input_size"):
         EmbeddedConfig(input_size=100)
     with pytest.raises(ValueError, match="negative_fraction"):

@@ -49,11 +49,12 @@ class CNNEncoderConfig(Config):
     feature_dim: size of the image feature (spatial-softmax keypoints and mean pooling -> linear).
     """
 
-    image_size: int = 64
-    shift: int = 4
+    image_size: int = 64  # side, px, images are resized to
+    shift: int = 4  # random-shift augmentation, px (0: none)
+    # Output channels per conv block; each block but the last halves the resolution.
     channels: tuple[int, ...] = (32, 32, 64, 64)
-    groups: int = 8
-    feature_dim: int = 64
+    groups: int = 8  # GroupNorm groups (at most the channels)
+    feature_dim: int = 64  # size of the image feature
 
     def validate(self) -> None:
         check(self.image_size >= 8, f"image_size must be >= 8, got {self.image_size}")
@@ -83,13 +84,13 @@ class BaselineConfig(Config):
     METHOD: ClassVar[str] = ""
     VERSION = 1
 
-    max_steps: int = 1000
-    batch_size: int = 16
-    lr: float = 1e-3
-    final_lr_ratio: float = 0.05
-    grad_clip: float = 1.0
-    std_floor: float = 1e-3
-    num_threads: int = 1
+    max_steps: int = 1000  # Adam steps, cosine-decayed from lr to lr * final_lr_ratio
+    batch_size: int = 16  # demonstrations per step
+    lr: float = 1e-3  # initial learning rate
+    final_lr_ratio: float = 0.05  # final learning rate over lr
+    grad_clip: float = 1.0  # gradient norm clip
+    std_floor: float = 1e-3  # lower bound on the state scales that z-score the trajectories
+    num_threads: int = 1  # torch CPU threads while training
 
     def validate(self) -> None:
         check(self.max_steps >= 1, f"max_steps must be >= 1, got {self.max_steps}")
@@ -120,9 +121,9 @@ class CNNFiLMConfig(BaselineConfig):
 
     METHOD: ClassVar[str] = "cnn_film"
 
-    encoder: CNNEncoderConfig = field(default_factory=CNNEncoderConfig)
-    motion: MotionConfig = field(default_factory=_film_motion)
-    nll_beta: float = 0.5
+    encoder: CNNEncoderConfig = field(default_factory=CNNEncoderConfig)  # the CNN image encoder
+    motion: MotionConfig = field(default_factory=_film_motion)  # the FiLM trajectory generator (gating false)
+    nll_beta: float = 0.5  # beta of the beta-NLL loss (0: the Gaussian NLL)
     max_steps: int = 1500
 
     def validate(self) -> None:
@@ -179,15 +180,15 @@ class CNMPConfig(BaselineConfig):
 
     METHOD: ClassVar[str] = "cnn_cnmp"
 
-    encoder: CNNEncoderConfig = field(default_factory=CNNEncoderConfig)
-    hidden: int = 128
-    num_layers: int = 3
-    rep_dim: int = 128
-    max_context: int = 5
-    num_targets: int = 32
-    num_frequencies: int = 12
-    sigma_floor: float = 1e-3
-    nll_beta: float = 0.5
+    encoder: CNNEncoderConfig = field(default_factory=CNNEncoderConfig)  # the CNN image encoder
+    hidden: int = 128  # width of the context encoder and decoder MLPs
+    num_layers: int = 3  # hidden layers of those MLPs
+    rep_dim: int = 128  # size of the mean-pooled context representation r
+    max_context: int = 5  # observations per context, drawn from 1..max_context
+    num_targets: int = 32  # target time steps per demonstration in the loss
+    num_frequencies: int = 12  # Fourier features of t (0: the raw scalar t)
+    sigma_floor: float = 1e-3  # added to softplus so sigma > 0, normalised units
+    nll_beta: float = 0.5  # beta of the beta-NLL loss (0: the Gaussian NLL)
     max_steps: int = 2000
 
     def validate(self) -> None:
@@ -222,17 +223,17 @@ class DiffusionConfig(BaselineConfig):
 
     METHOD: ClassVar[str] = "diffusion_policy"
 
-    encoder: CNNEncoderConfig = field(default_factory=CNNEncoderConfig)
-    unet_channels: tuple[int, ...] = (32, 64, 128)
-    kernel_size: int = 5
-    groups: int = 8
-    step_embed_dim: int = 64
-    num_train_timesteps: int = 100
-    beta_schedule: str = "squaredcos_cap_v2"
-    prediction_type: str = "sample"
-    num_inference_steps: int = 10
-    num_samples: int = 4
-    sigma_floor: float = 1e-3
+    encoder: CNNEncoderConfig = field(default_factory=CNNEncoderConfig)  # the CNN image encoder
+    unet_channels: tuple[int, ...] = (32, 64, 128)  # channels per U-Net level
+    kernel_size: int = 5  # Conv1d kernel of the residual blocks (odd)
+    groups: int = 8  # GroupNorm groups
+    step_embed_dim: int = 64  # size of the diffusion step's sinusoidal embedding
+    num_train_timesteps: int = 100  # steps of the DDPM noise schedule
+    beta_schedule: str = "squaredcos_cap_v2"  # DDPM beta schedule: linear, scaled_linear, squaredcos_cap_v2
+    prediction_type: str = "sample"  # "sample" (the clean trajectory) or "epsilon" (the noise)
+    num_inference_steps: int = 10  # DDIM steps at generation
+    num_samples: int = 4  # trajectories drawn per image; their mean and spread give mu, sigma
+    sigma_floor: float = 1e-3  # added to the samples' spread, normalised units
     max_steps: int = 1000
 
     def validate(self) -> None:
@@ -279,13 +280,13 @@ class DINOFiLMConfig(BaselineConfig):
 
     METHOD: ClassVar[str] = "dino_film"
 
-    dino_path: str = ""
-    dino_image_size: int = 224
-    dino_batch: int = 16
-    head_hidden: int = 256
-    feature_dim: int = 64
-    motion: MotionConfig = field(default_factory=_film_motion)
-    nll_beta: float = 0.5
+    dino_path: str = ""  # local folder of a transformers DINO checkpoint, never downloaded
+    dino_image_size: int = 224  # side, px, the backbone's images are resized to
+    dino_batch: int = 16  # images per backbone forward
+    head_hidden: int = 256  # hidden width of the MLP head
+    feature_dim: int = 64  # size of the FiLM feature the head gives
+    motion: MotionConfig = field(default_factory=_film_motion)  # the FiLM trajectory generator (gating false)
+    nll_beta: float = 0.5  # beta of the beta-NLL loss (0: the Gaussian NLL)
     max_steps: int = 1500
 
     def validate(self) -> None:
