@@ -63,14 +63,14 @@ def tasks(
                                        "(LANGCOMPO_TASKS_PATH's folders are always listed)."),
 ) -> None:
     """List the tasks (tasks/, LANGCOMPO_TASKS_PATH, --dir) with their slots and trajectory length."""
-    from langcompo.sim.spec import available_tasks, load_task
+    from langcompo.sim.spec import available_tasks
 
     if folder is not None and not folder.is_dir():
         raise LangcompoError(f"no folder {folder}")
     table = Table("task", "env", "slots (prompt)", "T", "demonstrator")
     for name in available_tasks(folder):
         path = folder / f"{name}.yaml" if folder is not None else None
-        s = load_task(str(path) if path is not None and path.is_file() else name)
+        s = checks.task_spec(str(path) if path is not None and path.is_file() else name)
         slots = ", ".join(f"{x.name} ({x.prompt})" for x in s.slots)
         table.add_row(name, s.env_id, slots, str(s.T), s.demonstrator)
     out.print(table)
@@ -95,11 +95,11 @@ def collect(
     """Record demonstrations into one HDF5 file (resumable; refuses to overwrite unless asked)."""
     from langcompo.sim.collect import collect as run
     from langcompo.sim.layout import grid_parameters
-    from langcompo.sim.spec import load_task
 
+    spec = checks.task_spec(task)
     checks.instances_file(instances)
     if demos is None:
-        demos = 3 ** len(grid_parameters(load_task(task))) if grid else 20
+        demos = 3 ** len(grid_parameters(spec)) if grid else 20
     report = run(task, demos, split, seed, out_path, overwrite, instances, uniform, grid)
     resumed = f", resumed after {report.resumed_from}" if report.resumed_from else ""
     out.print(f"wrote {report.demos} {task} demonstrations to {report.path} "
@@ -161,6 +161,7 @@ def train(
         None, "--instances", help="Instance YAML of the dataset's objects (default: the dataset's own)."),
 ) -> None:
     """Segment the demonstrations, train the scene model, relabel the latents, train the motion model."""
+    from langcompo.io import output_lock
     from langcompo.pipeline import train as run_train
     from langcompo.sim.dataset import dataset_instances
     from langcompo.sim.instance_record import save_run_instances
@@ -169,9 +170,11 @@ def train(
     # 3-D tasks drop perception and segmenter
     cfg = checks.train_config(task, data, config, perception, segmenter, seed)
     checks.dataset_instances(task, data, checks.instances_file(instances))
-    run = run_train(task, data, out_dir, cfg)
-    # <run>/instances.yaml (a user's instances only): execute, trial and shell rebuild scenes from it
-    save_run_instances(dataset_instances(data), out_dir, instances, load_instances(run.spec.instances_path()))
+    with output_lock(out_dir):  # the run folder's one writer, up to its instances.yaml
+        run = run_train(task, data, out_dir, cfg)
+        # <run>/instances.yaml (a user's instances only): execute, trial and shell rebuild scenes from it
+        save_run_instances(dataset_instances(data), out_dir, instances,
+                           load_instances(run.spec.instances_path()))
     out.print(f"trained {task} on {run.header['demos']} demonstrations into {out_dir}")
 
 
@@ -196,14 +199,14 @@ def generate(
 ) -> None:
     """A prompt and an image in, a trajectory out (JSON + npz, colorized image, masks, panel); or a scan in
     (3-D models)."""
-    from langcompo.pipeline import Run, load_image, write_generation
+    from langcompo.pipeline import load_image, write_generation
     from langcompo.pipeline.perception import ViewImage
     from langcompo.segment import build_segmenter
 
     if (image is None) == (scan is None):
         both = ", not both" if image else ""
         raise LangcompoError(f"give a scene image or --scan FILE{both}")
-    run = Run.load(model)
+    run = checks.run_folder(model)
     prompts = _prompts(run.spec, prompt, instruction)
     if scan is not None or run.volume:
         from langcompo.pipeline import generate_from_scan, load_scan_file, write_volume_generation
@@ -268,7 +271,7 @@ def execute(
              "objects)."),
 ) -> None:
     """Generate for simulated scenes (photographed; scanned for 3-D models), run them in ManiSkill, report."""
-    from langcompo.pipeline import Run, execute_many
+    from langcompo.pipeline import execute_many
     from langcompo.sim.instance_record import run_instances_file
 
     checks.execute_options(episodes, split)
@@ -277,7 +280,7 @@ def execute(
     if episodes > 1 and video is not None:
         raise LangcompoError("--video records a single episode; drop --episodes or --video")
     checks.instances_file(instances)
-    run = Run.load(model)
+    run = checks.run_folder(model)
     prompts = _prompts(run.spec, prompt, instruction)
     instances = instances or run_instances_file(model)
     seeds = range(seed, seed + episodes)
@@ -310,6 +313,7 @@ def segment_cmd(
     """Segment an image with text prompts; write the colorized image, the masks and an overlay."""
     from langcompo.segment.command import segment_to_dir
 
+    checks.segmenter_name(segmenter)
     options = {}
     if weights is not None:
         options["weights"] = weights
@@ -337,6 +341,11 @@ def trial(
     from langcompo.sim.instance_record import run_instances_file
     from langcompo.trial import trial_command
 
+    if segmenter is not None:
+        checks.segmenter_name(segmenter)
+    checks.trial_script(script, instances)
+    if model is not None:
+        checks.run_folder(model)
     instances = instances or (run_instances_file(model) if model is not None else None)
     raise typer.Exit(trial_command(script, model, segmenter, out_dir, instances, video))
 
@@ -356,6 +365,8 @@ def shell(
     from langcompo.shell import shell_command
     from langcompo.sim.instance_record import run_instances_file
 
+    checks.run_folder(model)
+    checks.instances_file(instances)
     instances = instances or run_instances_file(model)
     raise typer.Exit(shell_command(task, model, instances, seed, segmenter, out_dir, video=video))
 
@@ -379,6 +390,7 @@ def evaluate(
     from langcompo.evaluate.jobs import Job, SweepConfig, run_job
     from langcompo.evaluate.methods import GRID
 
+    checks.task_spec(task)
     gridded = method in GRID
     if gridded:  # trained on the whole grid over the task parameters, whatever --demos says
         demos = grid_size(task)
@@ -414,10 +426,9 @@ def sweep(
     """Run a sweep's jobs (idempotent, resumable) and write its report: Table I, JSON, plots."""
     from dataclasses import replace
 
-    from langcompo.evaluate.jobs import SweepConfig
     from langcompo.evaluate.sweep import run_sweep, write_sweep_report
 
-    config = SweepConfig.load(manifest)
+    config = checks.sweep_manifest(manifest)
     if dino is not None:
         methods = tuple(dict.fromkeys((*config.methods, "dino_film")))
         config = replace(config, dino_path=str(dino), methods=methods)

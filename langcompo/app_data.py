@@ -34,7 +34,7 @@ def import_maniskill(
     """Replay ManiSkill's recorded episodes in the task's env and write them as a dataset."""
     from langcompo.importers import import_maniskill as run
 
-    report = run(checks.existing_file(file, "ManiSkill trajectory file"), task, out_path, overwrite, limit)
+    report = run(checks.maniskill_file(file), task, out_path, overwrite, limit)
     out.print(
         f"imported {report.demos} of {report.episodes} episodes into {report.path} "
         f"(dropped: {report.dropped or 'none'})"
@@ -66,10 +66,9 @@ def med(
     """MED (cm) of a run on held-out demonstrations: the check where there is no simulator."""
     from langcompo.evaluate.metrics import heldout_med
     from langcompo.evaluate.policies import OursPolicy
-    from langcompo.pipeline import Run
+    run = checks.run_folder(model)
     from langcompo.sim.dataset import load_dataset
 
-    run = Run.load(model)
     heldout = load_dataset(checks.existing_file(data, "dataset"), task=run.spec.name)
     result = heldout_med(OursPolicy(run, "ours", checks.segmenter_name(segmenter)), run.spec, heldout)
     out.print(

@@ -22,14 +22,13 @@ def segmenter_train(
     out_dir: Path | None = typer.Option(
         None, "--out", help="Checkpoint folder (default: the shipped weights' folder)."),
     scenes: int = typer.Option(
-        2000, help="ManiSkill training scenes to render (cached under runs/segmenter)."),
-    steps: int = typer.Option(2500, help="Training steps from scratch (the shipped weights: 2500)."),
+        2000, min=1, help="ManiSkill training scenes to render (cached under runs/segmenter)."),
+    steps: int = typer.Option(2500, min=1, help="Training steps from scratch (the shipped weights: 2500)."),
     finetune_steps: int = typer.Option(
-        1000, help="Fine-tuning steps with hard negatives after them (the shipped weights: 1000; 0: none)."),
+        1000, min=0, help="Fine-tuning steps with hard negatives after them (shipped: 1000; 0: none)."),
     seed: int = typer.Option(0),
     threads: int = typer.Option(
-        2, help="Torch threads: 2 take about 45 min on a quiet 2-core machine, 1 about twice as long (but "
-             "less slowed by other jobs)."),
+        2, min=1, help="Torch threads (1 is less slowed by other jobs on a shared machine)."),
 ) -> None:
     """Reproduce the shipped embedded segmenter: render, train, fine-tune, extend to the shipped tasks."""
     from langcompo.pipeline import train_segmenter
@@ -49,7 +48,7 @@ def segmenter_extend(
     scenes: int = typer.Option(80, min=1, help="Renders of each task's own env (train instances, varied)."),
     replay: int = typer.Option(600, min=0, help="Procedural scenes of the base categories replayed."),
     replay_per_task: int = typer.Option(20, min=0, help="Renders of every other shipped task replayed."),
-    steps: int = typer.Option(1000, min=1, help="Fine-tuning steps from the base weights."),
+    steps: int = typer.Option(600, min=1, help="Fine-tuning steps from the base weights."),
     eval_per_task: int = typer.Option(20, min=1, help="Unseen-instance renders per task to evaluate on."),
     seed: int = typer.Option(0),
     threads: int = typer.Option(2, min=1, help="Torch threads."),

@@ -52,9 +52,7 @@ def segmenter_name(name: str) -> str:
 def train_config(task: str, data: Path, config: Path | None, perception: str, segmenter: str, seed: int):
     """The config ``langcompo train`` runs with, every input checked first: the task, the dataset
     file, the config file's JSON and keys, the perception and the segmenter name."""
-    from langcompo.sim.spec import load_task
-
-    load_task(task)
+    task_spec(task)
     if not data.is_file():
         from langcompo.sim.dataset import partial_path
 
@@ -95,26 +93,178 @@ def instances_file(path: Path | None):
     """A user's ``--instances`` YAML loaded (so checked) up front: one line naming file and problem."""
     if path is None:
         return None
+    from langcompo.errors import TaskError
     from langcompo.sim.objects import load_instances
 
-    existing_file(path, "instance file")
-    return load_instances(path)
+    text_file(path, "instance file")
+    try:
+        return load_instances(path)
+    except MALFORMED as exc:
+        raise TaskError(f"instance file {path}: {type(exc).__name__}: {' '.join(str(exc).split())}") from None
 
 
 def dataset_instances(task: str, data: Path, override=None):
-    """The instance set the dataset at ``data`` is used with: ``override`` (a loaded ``--instances``
-    file), else the definitions the dataset carries, else the task's instance file; every instance
-    id its demonstrations name must be in it (one line naming the first missing one)."""
-    from langcompo.sim.dataset import dataset_instances as recorded
-    from langcompo.sim.dataset import used_instance_ids
+    """The instance set the dataset at ``data`` is used with (``sim.dataset.checked_instances``):
+    ``override``, else the dataset's own record, else the task's instance file."""
+    from langcompo.sim.dataset import checked_instances
     from langcompo.sim.objects import load_instances
     from langcompo.sim.spec import load_task
 
-    instances = override or recorded(data) or load_instances(load_task(task).instances_path())
-    missing = [i for i in used_instance_ids(data) if i not in instances.instances]
-    if missing:
-        hint = "" if override else "; pass the instance file it was collected with as --instances FILE"
-        raise LangcompoError(
-            f"{data} names instance {missing[0]!r}, which {instances.source} does not define{hint}"
-        )
-    return instances
+    return checked_instances(data, load_instances(load_task(task).instances_path()), override)
+
+
+# What a hostile but parseable user file (a task spec, a trial script, a sweep manifest, a run folder's
+# JSON) makes the loaders raise when a value has the wrong type or shape; at the command line that is
+# the file's fault, so one line naming it.
+MALFORMED = (AttributeError, IndexError, KeyError, TypeError, ValueError, RecursionError)
+
+
+def text_file(path: Path, what: str) -> str:
+    """The text of the user file ``path`` (a spec, a script, a manifest): a missing or unreadable file
+    or one that is not UTF-8 text is one line naming it."""
+    existing_file(path, what)
+    try:
+        return path.read_text()
+    except UnicodeDecodeError as exc:
+        raise LangcompoError(f"{what} {path} is not UTF-8 text (byte {exc.start}): is it the right file?"
+                             ) from None
+    except OSError as exc:
+        raise LangcompoError(f"cannot read {what} {path}: {exc.strerror or exc}") from None
+
+
+def yaml_file(path: Path, what: str) -> Any:
+    """The YAML document of the user file ``path``: malformed YAML is one line with its position."""
+    import yaml
+
+    text = text_file(path, what)
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise LangcompoError(f"{what} {path} is not valid YAML: {' '.join(str(exc).split())}") from None
+
+
+def task_spec(task: str):
+    """``load_task(task)`` with a user's spec file checked as text first, and a spec whose values have
+    the wrong type or shape (which the spec loader does not all catch) as one line naming it."""
+    from langcompo.errors import TaskError
+    from langcompo.sim.spec import load_task, spec_file
+
+    by_path = task.endswith((".yaml", ".yml")) or "/" in task
+    path = Path(task) if by_path else spec_file(task)
+    if path is not None and path.is_file():
+        try:
+            text_file(path, "task spec")
+        except LangcompoError as exc:
+            raise TaskError(str(exc)) from None
+    try:
+        return load_task(task)
+    except MALFORMED as exc:
+        raise TaskError(f"invalid task spec {path or task}: {type(exc).__name__}: {exc}") from None
+
+
+def task_specs_in(folder: Path) -> None:
+    """``langcompo tasks --dir``: every spec file of ``folder`` loads (:func:`task_spec`)."""
+    from langcompo.sim.spec import available_tasks
+
+    for name in available_tasks(folder):
+        path = folder / f"{name}.yaml"
+        task_spec(str(path) if path.is_file() else name)
+
+
+def sweep_manifest(path: Path):
+    """A sweep manifest loaded as :class:`~langcompo.evaluate.jobs.SweepConfig`: not UTF-8, not YAML,
+    not a mapping, or values of the wrong type are one line naming the file."""
+    from langcompo.evaluate.jobs import SweepConfig
+
+    if not path.is_file():
+        return SweepConfig.load(path)  # its own "no sweep manifest at" error
+    data = yaml_file(path, "sweep manifest")
+    if data is not None and not isinstance(data, dict):
+        raise LangcompoError(f"sweep manifest {path} must hold a mapping of SweepConfig fields, "
+                             f"not {type(data).__name__}")
+    try:
+        return SweepConfig.load(path)
+    except MALFORMED as exc:
+        raise LangcompoError(f"{path}: {type(exc).__name__}: {' '.join(str(exc).split())}") from None
+
+
+def trial_script(script: str, instances: Path | None) -> None:
+    """``langcompo trial SCRIPT``: a script file is UTF-8 YAML whose values the trial loader takes
+    (checked here, as one line naming it, before the trial loads a run or builds a scene)."""
+    from langcompo.trial.prompts import find_trial_script
+
+    path = Path(script)
+    if not path.is_file():
+        return  # a task name, or a missing file: the trial command's own one-line errors
+    yaml_file(path, "trial script")
+    loaded = instances_file(instances)
+    try:
+        find_trial_script(script, loaded)
+    except MALFORMED as exc:
+        raise LangcompoError(f"trial script {path}: {type(exc).__name__}: {' '.join(str(exc).split())}"
+                             ) from None
+
+
+def run_folder(folder: Path, task: str | None = None):
+    """``Run.load(folder)``, a corrupted file of the run folder as one line: safetensors files that do
+    not open name the file; values of the wrong type or shape in its JSON or tensors name the folder."""
+    from langcompo.errors import CheckpointError
+    from langcompo.pipeline import Run
+
+    for name in ("relabel.safetensors", "scene/weights.safetensors", "motion/weights.safetensors"):
+        safetensors_file(folder / name)
+    try:
+        return Run.load(folder, task)
+    except LangcompoError:
+        raise
+    except (*MALFORMED, RuntimeError, OSError) as exc:
+        raise CheckpointError(f"{folder} is not a loadable run (a file in it is corrupted or of another "
+                              f"layout): {type(exc).__name__}: {' '.join(str(exc).split())}") from None
+
+
+def safetensors_file(path: Path) -> None:
+    """A safetensors file that exists must open and list its tensors (a truncated or foreign file does
+    not); else one line naming it."""
+    from langcompo.errors import CheckpointError
+
+    if not path.is_file():
+        return  # the loaders' own "missing" errors
+    from safetensors import safe_open
+
+    try:
+        with safe_open(str(path), framework="np") as f:
+            for key in f.keys():
+                f.get_slice(key).get_dtype()
+    except Exception as exc:  # noqa: BLE001 - safetensors raises several types for corrupt files
+        raise CheckpointError(f"corrupted {path}: {' '.join(str(exc).split())}") from None
+
+
+def maniskill_file(trajectory: Path) -> Path:
+    """``import maniskill``'s input, checked before the env is built or the dataset opened: the
+    ``.json`` beside it is UTF-8 ManiSkill metadata, and the ``.h5`` opens and holds, for each episode
+    the metadata lists, a ``traj_<id>`` group with ``actions`` and ``env_states``."""
+    import h5py
+
+    from langcompo.errors import DatasetError
+    from langcompo.importers.maniskill import read_metadata
+
+    existing_file(trajectory, "ManiSkill trajectory file")
+    meta = trajectory.with_suffix(".json")
+    if meta.is_file():
+        text_file(meta, "ManiSkill metadata")
+    source = read_metadata(trajectory)
+    try:
+        with h5py.File(trajectory, "r") as h5:
+            for episode in source.episodes:
+                name = f"traj_{episode['episode_id']}" if isinstance(episode, dict) else None
+                if name is None or not isinstance(h5.get(name), h5py.Group):
+                    raise DatasetError(f"{trajectory} has no group {name or '(an episode without an id)'} "
+                                       f"that its metadata {meta.name} lists")
+                if not all(isinstance(h5[name].get(k), h5py.Dataset if k == "actions" else h5py.Group)
+                           for k in ("actions", "env_states")):
+                    raise DatasetError(f"{trajectory}: {name} lacks the actions or env_states ManiSkill "
+                                       "records")
+    except (OSError, KeyError, TypeError, ValueError) as exc:
+        raise DatasetError(f"{trajectory} is not a readable ManiSkill trajectory file: "
+                           f"{' '.join(str(exc).split())}") from None
+    return trajectory

@@ -29,6 +29,10 @@ class TaskError(LangcompoError):
     """An unknown task or an invalid task spec or instance file."""
 
 
+class OutputBusyError(LangcompoError):
+    """Another live langcompo process is writing the output a command was asked to write."""
+
+
 class InstructionError(LangcompoError):
     """A plain-English instruction names no object, or one the task's slots cannot take unambiguously."""
 

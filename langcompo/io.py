@@ -7,15 +7,21 @@ A checkpoint is a folder::
     metrics.json        optional, whatever the trainer measured
 
 Writes go to a temporary sibling and are renamed into place, so an interrupted job never leaves a
-half-written file under the final name.
+half-written file under the final name. :func:`output_lock` makes sure one process at a time writes
+an output (a run folder, a dataset, a sweep folder).
 """
 
 from __future__ import annotations
 
+import errno
+import fcntl
 import json
 import os
 import shutil
+import socket
 import tempfile
+import threading
+import time
 from collections.abc import Callable, Iterator
 from concurrent.futures import Future, ThreadPoolExecutor
 from contextlib import contextmanager
@@ -25,7 +31,7 @@ from typing import Any
 import torch
 from safetensors.torch import load_file, save_file
 
-from langcompo.errors import CheckpointError
+from langcompo.errors import CheckpointError, LangcompoError, OutputBusyError
 
 
 @contextmanager
@@ -64,6 +70,173 @@ def atomic_dir(path: str | Path) -> Iterator[Path]:
             os.replace(tmp, path)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
+
+
+def lock_file(path: str | Path) -> Path:
+    """The lock file of the output ``path``: the hidden ``.<name>.lock`` beside it (not inside), so a
+    run folder's files, a dataset's ``.partial`` resume and a sweep folder's jobs never include it."""
+    path = Path(os.path.abspath(path))
+    return path.parent / f".{path.name or 'root'}.lock"
+
+
+# Lock files this process holds, with how often each was entered: a command that locks its output
+# and then calls a writer that locks the same output again (``train`` both in the CLI and in
+# ``pipeline.train``) must not refuse itself (flock locks conflict between file descriptors).
+_held: dict[Path, int] = {}
+_held_guard = threading.Lock()
+# The file systems where flock(2) fails with these (some network mounts) fall back to PID checks.
+_NO_FLOCK = (errno.ENOLCK, errno.EOPNOTSUPP, errno.ENOSYS, errno.EINVAL)
+_UNREADABLE_GRACE_S = 10.0  # a fallback lock file without a readable holder is that young: being written
+
+
+@contextmanager
+def output_lock(path: str | Path) -> Iterator[Path]:
+    """Hold the lock of the output ``path`` (file or folder) for the block; yields the lock file.
+
+    The lock is an exclusive ``flock`` on :func:`lock_file`, which the OS drops when its process
+    dies however it dies (SIGKILL included), so a crashed writer never blocks the next one; the file
+    records the holder's PID and host for the refusal's message, and is removed when the block ends.
+    On a file system without ``flock`` the file itself is the lock (created exclusively), and one
+    whose PID is not alive on this host is stale and taken over. A second process asking for the lock
+    while it is held gets :class:`OutputBusyError`; the same process may nest the lock freely.
+    """
+    lock = lock_file(path)
+    with _held_guard:
+        nested = lock in _held
+        _held[lock] = _held.get(lock, 0) + 1
+    if nested:
+        try:
+            yield lock
+        finally:
+            with _held_guard:
+                _held[lock] -= 1
+        return
+    try:
+        fd, flocked = _acquire(lock, Path(path))
+    except BaseException:
+        with _held_guard:
+            del _held[lock]
+        raise
+    try:
+        yield lock
+    finally:
+        with _held_guard:
+            del _held[lock]
+        _release(lock, fd, flocked)
+
+
+def _acquire(lock: Path, output: Path) -> tuple[int, bool]:
+    """Take ``lock`` for ``output``: its open file descriptor and whether it is flock-ed."""
+    try:
+        lock.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise LangcompoError(f"cannot write {output}: {exc.strerror or exc}") from None
+    for _ in range(100):  # each round loses only to a holder that removed the file as we opened it
+        fd = _open_lock(lock, output, os.O_CREAT)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = _holder(os.pread(fd, 4096, 0))
+            os.close(fd)
+            raise OutputBusyError(_busy_message(output, holder)) from None
+        except OSError as exc:
+            os.close(fd)
+            if exc.errno not in _NO_FLOCK:
+                raise LangcompoError(f"cannot lock {lock} to write {output}: {exc.strerror or exc}") from None
+            return _acquire_by_pid(lock, output), False
+        if _same_file(fd, lock):
+            _write_holder(fd)
+            return fd, True
+        os.close(fd)
+    raise OutputBusyError(_busy_message(output, None))
+
+
+def _acquire_by_pid(lock: Path, output: Path) -> int:
+    """The fallback lock: create ``lock`` exclusively; an existing one whose process is gone is stale."""
+    for _ in range(100):
+        try:
+            fd = _open_lock(lock, output, os.O_CREAT | os.O_EXCL)
+        except FileExistsError:
+            try:
+                holder, age = _holder(lock.read_bytes()), time.time() - lock.stat().st_mtime
+            except FileNotFoundError:
+                continue  # released meanwhile
+            if holder is None and age < _UNREADABLE_GRACE_S or holder is not None and _alive(holder):
+                raise OutputBusyError(_busy_message(output, holder)) from None
+            lock.unlink(missing_ok=True)  # stale: its writer died without removing it
+            continue
+        _write_holder(fd)
+        return fd
+    raise OutputBusyError(_busy_message(output, None))
+
+
+def _open_lock(lock: Path, output: Path, flags: int) -> int:
+    try:
+        return os.open(lock, os.O_RDWR | os.O_CLOEXEC | flags, 0o644)
+    except FileExistsError:
+        raise
+    except OSError as exc:
+        raise LangcompoError(f"cannot write {output}: cannot create {lock}: {exc.strerror or exc}") from None
+
+
+def _same_file(fd: int, lock: Path) -> bool:
+    """Whether ``fd`` is still the file at ``lock`` (a holder releasing removes it before unlocking)."""
+    try:
+        st, here = os.fstat(fd), os.stat(lock)
+    except FileNotFoundError:
+        return False
+    return (st.st_dev, st.st_ino) == (here.st_dev, here.st_ino)
+
+
+def _write_holder(fd: int) -> None:
+    data = json.dumps({"pid": os.getpid(), "host": socket.gethostname(), "since": time.time()}).encode()
+    os.ftruncate(fd, 0)
+    os.pwrite(fd, data + b"\n", 0)
+
+
+def _holder(data: bytes) -> dict | None:
+    """The ``{"pid", "host"}`` a lock file records, or None where it is empty or unreadable."""
+    try:
+        holder = json.loads(data)
+    except (UnicodeDecodeError, json.JSONDecodeError):
+        return None
+    ok = isinstance(holder, dict) and isinstance(holder.get("pid"), int)
+    return holder if ok else None
+
+
+def _alive(holder: dict) -> bool:
+    """Whether the holder may still be running: a live PID on this host; a PID of another host (a
+    shared folder) cannot be checked from here and counts as alive."""
+    if holder.get("host") != socket.gethostname():
+        return True
+    try:
+        os.kill(holder["pid"], 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's live process
+        return True
+    return True
+
+
+def _busy_message(output: Path, holder: dict | None) -> str:
+    if holder is None:
+        who = ""
+    else:
+        host = holder.get("host")
+        where = f" on {host}" if host and host != socket.gethostname() else ""
+        who = f" (pid {holder['pid']}{where})"
+    return f"{output} is being written by another langcompo process{who}; wait for it or choose another --out"
+
+
+def _release(lock: Path, fd: int, flocked: bool) -> None:
+    """Remove ``lock`` while still holding it, then close (so unlock) it."""
+    try:
+        if not flocked or _same_file(fd, lock):
+            lock.unlink(missing_ok=True)
+    except OSError:
+        pass  # a lock file left behind is not held by anyone: the next writer takes it over
+    finally:
+        os.close(fd)
 
 
 def write_json(path: str | Path, data: Any) -> None:

@@ -30,7 +30,7 @@ from langcompo.errors import LangcompoError
 from langcompo.evaluate.data import ensure_grid_data, ensure_task_data
 from langcompo.evaluate.jobs import Job, SweepConfig, attempt, finished_result, manifest, waves
 from langcompo.evaluate.report import write_report
-from langcompo.io import read_json, write_json
+from langcompo.io import output_lock, read_json, write_json
 from langcompo.progress import progress_bar
 
 BACKENDS = ("local", "ray")
@@ -82,9 +82,12 @@ def finished_results(config: SweepConfig, root: Path) -> tuple[list[dict], list[
 def write_sweep_report(config: SweepConfig, root: str | Path) -> Path:
     """The report of every job of the manifest finished in ``root`` so far (runs nothing)."""
     results, missing, failed = finished_results(config, Path(root))
-    return write_report(
-        config, results, Path(root) / "report", missing=[j.key for j in missing], failed=failed
-    )
+    # its own lock, not the sweep folder's: --report-only may run beside a running sweep, but two
+    # processes must not replace the report folder at once
+    with output_lock(Path(root) / "report"):
+        return write_report(
+            config, results, Path(root) / "report", missing=[j.key for j in missing], failed=failed
+        )
 
 
 def _record(job: Job, outcome: dict, root: Path) -> None:
@@ -125,6 +128,15 @@ def run_sweep(
             raise LangcompoError(f"{what} {unknown} are not in the sweep {config.name} "
                                  f"({', '.join(map(str, sorted(listed)))})")
     selected = tuple(tasks or config.tasks)
+    with output_lock(root):  # one process at a time runs the jobs of a sweep folder
+        return _run_locked(config, root, backend, workers, jobs, selected, methods, seeds)
+
+
+def _run_locked(config: SweepConfig, root: Path, backend: str, workers: int, jobs: list[Job],
+                selected: tuple[str, ...], methods: tuple[str, ...] | None,
+                seeds: tuple[int, ...] | None) -> Path:
+    """:func:`run_sweep` once the sweep folder's lock is held: the data, the ``selected`` tasks'
+    jobs of ``jobs`` (with ``methods`` and ``seeds``, if given), the report."""
     for task in selected:
         ensure_task_data(task, config.pool_for(task), config.heldout, Path(config.data_dir),
                          pool=config.runs_pool())

@@ -20,7 +20,7 @@ import numpy as np
 
 from langcompo.config import Config
 from langcompo.errors import LangcompoError
-from langcompo.io import read_json, write_json
+from langcompo.io import output_lock, read_json, write_json
 from langcompo.motion import MotionModel, convex_mixes, train_motion_model, write_gating_figure
 from langcompo.motion.modeling import read_starts
 from langcompo.pipeline.config import AnyPipelineConfig, pipeline_config, torch_threads
@@ -67,31 +67,33 @@ def _train(spec: TaskSpec, dataset: str | Path | Dataset, out: Path, config: Any
     dataset, source = _resolve_dataset(dataset, spec)
     config = _with_views(config, dataset)
     header = _run_header(spec, config, dataset, source, **representation.header(spec))
-    finished = _open_run(out, header, resume)
-    if finished is not None:
-        return finished
-    metrics: dict = read_json(out / "metrics.json") if (out / "metrics.json").is_file() else {}
-    prepared = representation.training_inputs(dataset, spec, config, metrics)
-    dataset = prepared.dataset
-    t = time.perf_counter()
-    scene = train_scene_model(prepared.inputs, config.scene_model, config.scene_train, out / "scene",
-                              seed=config.seed, resume=resume)
-    metrics.setdefault("scene_s", time.perf_counter() - t)
-    scores = representation.initial_scores(dataset, config)
-    latents, motion = _relabel_and_motion(scene, prepared.inputs, dataset, len(spec.slots), config,
-                                          out, metrics,
-                                          scores, representation.mixes(config))
-    # Figures: the gating over time of the first demonstration's latents, and its reconstruction.
-    figures = out / "figures"
-    figures.mkdir(exist_ok=True)
-    traj0 = motion.generate(latents.z[0, 0])
-    write_gating_figure(figures / "gating.png", traj0, spec.slot_names, dataset.demos[0].phases)
-    representation.write_scene_figure(figures / "scene.png", scene, latents, prepared, spec)
-    write_json(out / "metrics.json", metrics)
-    keep_user_spec(spec, out)
-    header["complete"] = True
-    write_json(out / "run.json", header)
-    return Run.load(out)
+    # one writer per run folder, from reading its run.json to the last file (langcompo.io.output_lock)
+    with output_lock(out):
+        finished = _open_run(out, header, resume)
+        if finished is not None:
+            return finished
+        metrics: dict = read_json(out / "metrics.json") if (out / "metrics.json").is_file() else {}
+        prepared = representation.training_inputs(dataset, spec, config, metrics)
+        dataset = prepared.dataset
+        t = time.perf_counter()
+        scene = train_scene_model(prepared.inputs, config.scene_model, config.scene_train, out / "scene",
+                                  seed=config.seed, resume=resume)
+        metrics.setdefault("scene_s", time.perf_counter() - t)
+        scores = representation.initial_scores(dataset, config)
+        latents, motion = _relabel_and_motion(scene, prepared.inputs, dataset, len(spec.slots), config,
+                                              out, metrics,
+                                              scores, representation.mixes(config))
+        # Figures: the gating over time of the first demonstration's latents, and its reconstruction.
+        figures = out / "figures"
+        figures.mkdir(exist_ok=True)
+        traj0 = motion.generate(latents.z[0, 0])
+        write_gating_figure(figures / "gating.png", traj0, spec.slot_names, dataset.demos[0].phases)
+        representation.write_scene_figure(figures / "scene.png", scene, latents, prepared, spec)
+        write_json(out / "metrics.json", metrics)
+        keep_user_spec(spec, out)
+        header["complete"] = True
+        write_json(out / "run.json", header)
+        return Run.load(out)
 
 
 def _relabel_and_motion(

@@ -173,7 +173,7 @@ def extend_segmenter(
     replay_scenes: int = 600,
     replay_tasks: list[str] | None = None,
     replay_per_task: int = 20,
-    steps: int = 1000,
+    steps: int = 600,
     eval_per_task: int = 20,
     seed: int = 0,
     threads: int = 2,

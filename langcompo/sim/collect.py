@@ -17,8 +17,16 @@ from typing import Any
 import numpy as np
 
 from langcompo.errors import LangcompoError
+from langcompo.io import output_lock
 from langcompo.progress import progress_bar
-from langcompo.sim.dataset import Dataset, append_demo, finish, load_dataset, open_for_writing
+from langcompo.sim.dataset import (
+    Dataset,
+    append_demo,
+    checked_instances,
+    finish,
+    load_dataset,
+    open_for_writing,
+)
 from langcompo.sim.demos import record_mplib, record_scripted
 from langcompo.sim.executor import ExecutorConfig, execute, executor_config
 from langcompo.sim.instance_record import instance_record
@@ -124,45 +132,47 @@ def collect(
     else:
         layouts = sample_layouts(spec, instances, n * SPARE_FACTOR, split, seed, uniform=uniform or None)
     header = dataset_header(spec, instances, split, seed, n, uniform, grid)
-    f, done = open_for_writing(Path(out), header, overwrite)
-    dropped: Counter[str] = Counter()
-    try:
-        env, plan_env = _envs(spec, split, instances_file)
-        # Resuming: the first `done` successes are in the file; skip the layouts they used.
-        used = {str(f["demos"][k].attrs["layout"]) for k in f["demos"]}
-        with progress_bar(f"collect {task} ({split})", n) as advance:
-            advance(done)
-            written = done
-            for k, layout in enumerate(layouts):
-                if written >= n:
-                    break
-                if layout.to_json() in used:
-                    continue
-                episode_seed = seed * 100_000 + k
-                attempt = (
-                    record_scripted(env, spec, layout, episode_seed, executor_config(spec))
-                    if spec.demonstrator == "scripted"
-                    else record_mplib(plan_env, spec, layout, episode_seed)
+    # one writer per dataset: a second collection would truncate or delete this one's .partial file
+    with output_lock(out):
+        f, done = open_for_writing(Path(out), header, overwrite)
+        dropped: Counter[str] = Counter()
+        try:
+            env, plan_env = _envs(spec, split, instances_file)
+            # Resuming: the first `done` successes are in the file; skip the layouts they used.
+            used = {str(f["demos"][k].attrs["layout"]) for k in f["demos"]}
+            with progress_bar(f"collect {task} ({split})", n) as advance:
+                advance(done)
+                written = done
+                for k, layout in enumerate(layouts):
+                    if written >= n:
+                        break
+                    if layout.to_json() in used:
+                        continue
+                    episode_seed = seed * 100_000 + k
+                    attempt = (
+                        record_scripted(env, spec, layout, episode_seed, executor_config(spec))
+                        if spec.demonstrator == "scripted"
+                        else record_mplib(plan_env, spec, layout, episode_seed)
+                    )
+                    if attempt.demo is None:
+                        dropped[attempt.reason] += 1
+                        continue
+                    append_demo(f, written, attempt.demo, layout.to_json(), attempt.scan)
+                    written += 1
+                    advance(1, dropped=sum(dropped.values()))
+            if written < n:
+                raise LangcompoError(
+                    f"only {written} of {n} demonstrations succeeded ({dict(dropped)}); "
+                    f"the partial file is kept"
                 )
-                if attempt.demo is None:
-                    dropped[attempt.reason] += 1
-                    continue
-                append_demo(f, written, attempt.demo, layout.to_json(), attempt.scan)
-                written += 1
-                advance(1, dropped=sum(dropped.values()))
-        if written < n:
-            raise LangcompoError(
-                f"only {written} of {n} demonstrations succeeded ({dict(dropped)}); "
-                f"the partial file is kept"
-            )
-        finish(f, Path(out), dict(dropped))
-    finally:
-        if f.id.valid:
-            f.close()
-        for e in (locals().get("env"), locals().get("plan_env")):
-            if e is not None:
-                e.close()
-    return CollectReport(Path(out), n, dict(dropped), done)
+            finish(f, Path(out), dict(dropped))
+        finally:
+            if f.id.valid:
+                f.close()
+            for e in (locals().get("env"), locals().get("plan_env")):
+                if e is not None:
+                    e.close()
+        return CollectReport(Path(out), n, dict(dropped), done)
 
 
 def _envs(spec: TaskSpec, split: str, instances_file: Path | None):
@@ -198,8 +208,17 @@ def replay(
     config: ExecutorConfig | None = None,
 ) -> ReplayReport:
     """Run recorded TCP trajectories through the common executor; report ManiSkill's success."""
+    if limit is not None and limit < 1:  # checked before the env is built: nothing to replay is a mistake
+        raise LangcompoError(f"--limit must be at least 1, got {limit}")
+
     dataset = load_dataset(dataset_path)
     spec = load_task(dataset.task)
+    if dataset.spec_digest != spec.digest:  # its layouts may not fit the env the spec builds now
+        raise LangcompoError(f"{dataset_path} was collected with another version of the {spec.name} task "
+                             "spec; collect it again to replay it")
+    # every instance its demonstrations name must be one the env can build
+    override = load_instances(instances_file) if instances_file is not None else None
+    checked_instances(dataset_path, load_instances(spec.instances_path()), override)
     config = config or executor_config(spec)
     env, _ = _envs(spec, dataset.split, instances_file)
     results = []

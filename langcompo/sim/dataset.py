@@ -240,9 +240,41 @@ def finish(f: h5py.File, path: Path, dropped: dict[str, int]) -> None:
     partial_path(path).replace(path)
 
 
+# What a dataset whose groups or attributes have the wrong type raises when read (a ``demos`` that
+# is a dataset, an attribute that is not JSON): each is a corrupted file, one line naming it.
+MALFORMED = (AttributeError, IndexError, KeyError, TypeError, ValueError, RecursionError)
+
+
 def load_dataset(path: str | Path, task: str | None = None, spec_digest: str | None = None) -> Dataset:
-    """Load and validate a dataset; with ``task`` (and ``spec_digest``), check it belongs to it."""
-    path = Path(path)
+    """Load and validate a dataset; with ``task`` (and ``spec_digest``), check it belongs to it.
+    Anything wrong with the file is one :class:`DatasetError` line naming it."""
+    try:
+        return _load_dataset(Path(path), task, spec_digest)
+    except MALFORMED as exc:
+        raise DatasetError(f"{path} is corrupted: {type(exc).__name__}: {' '.join(str(exc).split())}"
+                           ) from None
+
+
+def checked_instances(path: str | Path, fallback: InstanceSet, override: InstanceSet | None = None
+                      ) -> InstanceSet:
+    """The instance set the dataset at ``path`` is used with: ``override`` (a user's ``--instances``),
+    else the definitions the dataset carries, else ``fallback`` (its task's file); every instance id
+    its demonstrations name must be in it (one line naming the first missing one)."""
+    try:
+        instances = override or dataset_instances(path) or fallback
+        used = used_instance_ids(path)
+    except MALFORMED as exc:
+        raise DatasetError(f"{path} is corrupted: {type(exc).__name__}: {' '.join(str(exc).split())}"
+                           ) from None
+    missing = [i for i in used if i not in instances.instances]
+    if missing:
+        hint = "" if override else "; pass the instance file it was collected with as --instances FILE"
+        raise DatasetError(f"{path} names instance {missing[0]!r}, which {instances.source} does not "
+                           f"define{hint}")
+    return instances
+
+
+def _load_dataset(path: Path, task: str | None, spec_digest: str | None) -> Dataset:
     if not path.is_file():
         hint = " (collection unfinished: rerun collect to resume)" if partial_path(path).exists() else ""
         raise DatasetError(f"no dataset at {path}{hint}")
