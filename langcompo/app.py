@@ -24,6 +24,7 @@ err = Console(stderr=True)
 
 InstancesOpt = typer.Option(None, "--instances",
                             help="A user's instance YAML in place of tasks/instances.yaml.")
+SegmenterOpt = typer.Option(None, help="embedded, grounded-sam, oracle, or an embedded weights folder.")
 InstructionOpt = typer.Option(
     None, "--instruction", "-i", help='Plain English in place of --prompt: "put the red ball in the box".')
 
@@ -193,7 +194,8 @@ def generate(
     instruction: str | None = InstructionOpt,
     model: Path = typer.Option(..., "--model", help="A run folder from `langcompo train`."),
     segmenter: str | None = typer.Option(
-        None, help="embedded, grounded-sam (oracle needs a live scene: use execute)."),
+        None, help="embedded, grounded-sam or an embedded weights folder (oracle needs a live scene: use "
+                   "execute)."),
     out_dir: Path = typer.Option(..., "--out", help="Folder for the trajectory, images and panel."),
     as_json: bool = typer.Option(False, "--json", help="Print the trajectory JSON on stdout."),
 ) -> None:
@@ -261,7 +263,7 @@ def execute(
     split: str = typer.Option("unseen", help="Instances to build the scene from: train or unseen."),
     prompt: list[str] = typer.Option(None, "--prompt", "-p", help="Prompts (default: the task's)."),
     instruction: str | None = InstructionOpt,
-    segmenter: str | None = typer.Option(None, help="embedded, grounded-sam or oracle."),
+    segmenter: str | None = SegmenterOpt,
     video: Path | None = typer.Option(None, help="Write an mp4 of the rollout (single episode)."),
     out_dir: Path | None = typer.Option(
         None, "--out", help="Also write the generation's files (single episode) or results.json."),
@@ -332,7 +334,7 @@ def trial(
         ..., help="A trial script (prompts/trials/*.yaml), or a task name: its script, else one derived from "
                   "its spec."),
     model: Path | None = typer.Option(None, "--model", help="Run folder (default: the script's)."),
-    segmenter: str | None = typer.Option(None, help="embedded, grounded-sam or oracle."),
+    segmenter: str | None = SegmenterOpt,
     out_dir: Path | None = typer.Option(None, "--out", help="Folder for results.json and per-step panels."),
     video: bool = typer.Option(False, help="Write an mp4 per step."),
     instances: Path | None = InstancesOpt,
@@ -355,7 +357,7 @@ def shell(
     task: str | None = typer.Argument(None, help="Task name (default: the run's; if given, it must be it)."),
     model: Path = typer.Option(..., "--model", help="Run folder from `langcompo train`."),
     seed: int = typer.Option(0, help="Scene seed."),
-    segmenter: str | None = typer.Option(None, help="embedded, grounded-sam or oracle."),
+    segmenter: str | None = SegmenterOpt,
     out_dir: Path | None = typer.Option(
         None, "--out", help="Folder for per-step files (default runs/shell/<time>)."),
     video: bool = typer.Option(True, help="Write an mp4 per execution."),

@@ -42,11 +42,10 @@ def read_config_file(path: Path) -> dict[str, Any]:
 
 
 def segmenter_name(name: str) -> str:
-    from langcompo.segment.builder import BACKENDS
+    """A backend name, or the folder of an embedded segmenter's weights (one line otherwise)."""
+    from langcompo.segment.builder import check_backend
 
-    if name not in BACKENDS:
-        raise LangcompoError(f"unknown segmenter {name!r}; choose one of {', '.join(BACKENDS)}")
-    return name
+    return check_backend(name)
 
 
 def train_config(task: str, data: Path, config: Path | None, perception: str, segmenter: str, seed: int):

@@ -14,6 +14,15 @@ BACKENDS = ("embedded", "grounded-sam", "oracle")
 DEFAULT_EMBEDDED_WEIGHTS = embedded_weights()
 
 
+def check_backend(name: str) -> str:
+    """``name`` if it is a backend, or the folder of an embedded segmenter's weights (one a user
+    extended with ``langcompo segmenter extend``); else a one-line error."""
+    if name in BACKENDS or (Path(name) / "config.json").is_file():
+        return name
+    raise LangcompoError(f"unknown segmenter {name!r}; choose one of {', '.join(BACKENDS)}, or the folder "
+                         "of an embedded segmenter's weights")
+
+
 def _build_embedded(weights: str | Path | None = None) -> Segmenter:
     from langcompo.segment.embedded import load_embedded
 
@@ -44,14 +53,15 @@ def _build_oracle(segmentation: Any = None, resolve: Any = None) -> Segmenter:
 def build_segmenter(name: str = "embedded", **options: Any) -> Segmenter:
     """Build a backend by name.
 
-    - ``embedded``: ``weights`` (checkpoint folder; default the shipped weights);
+    - ``embedded``: ``weights`` (checkpoint folder; default the shipped weights); a folder's path as
+      ``name`` is the embedded backend with the weights in it;
     - ``grounded-sam``: ``detector``, ``sam`` (folders or HF ids in the local cache), ``cache_dir``,
       ``box_threshold`` (0.3), ``text_threshold`` (0.25);
     - ``oracle``: ``segmentation`` (int [H, W] actor ids) and ``resolve`` (prompt -> actor ids).
     """
     builders = {"embedded": _build_embedded, "grounded-sam": _build_grounded_sam, "oracle": _build_oracle}
     if name not in builders:
-        raise LangcompoError(f"unknown segmenter {name!r}; choose one of {', '.join(BACKENDS)}")
+        return _build_embedded(weights=check_backend(name), **options)
     try:
         return builders[name](**options)
     except TypeError as exc:

@@ -198,10 +198,9 @@ class TrialSession:
     # -- segmenters ------------------------------------------------------------------------------
     def set_segmenter(self, name: str) -> str:
         """Switch backend (built once and kept); an unknown one or missing weights is a LangcompoError."""
-        from langcompo.segment.builder import BACKENDS, build_segmenter
+        from langcompo.segment.builder import build_segmenter, check_backend
 
-        if name not in BACKENDS:
-            raise LangcompoError(f"unknown segmenter {name!r}; choose one of {', '.join(BACKENDS)}")
+        check_backend(name)
         if name != "oracle" and name not in self._segmenters:
             self._segmenters[name] = build_segmenter(name)
         self.segmenter_name = name

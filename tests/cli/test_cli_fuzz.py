@@ -235,6 +235,18 @@ DATASET_DAMAGE: dict[str, Callable[[h5py.File], None]] = {
 }
 
 
+def _loads(path: Path) -> bool:
+    """Whether the dataset at ``path`` still loads whole."""
+    from langcompo.errors import LangcompoError
+    from langcompo.sim.dataset import load_dataset
+
+    try:
+        load_dataset(path)
+    except LangcompoError:
+        return False
+    return True
+
+
 @pytest.fixture(scope="module")
 def dataset_bytes(tmp_path_factory) -> bytes:
     return fake_dataset(tmp_path_factory.mktemp("data") / "d.h5").read_bytes()
@@ -257,6 +269,7 @@ def test_a_corrupted_dataset_is_one_line(data, command: str, dataset_bytes: byte
     kind = data.draw(st.sampled_from(["bytes", "damage"]))
     if kind == "bytes":
         path.write_bytes(data.draw(corrupted_bytes(dataset_bytes)))
+        assume(not _loads(path))  # a cut inside the file's trailing free space leaves it whole
     else:
         path.write_bytes(dataset_bytes)
         with h5py.File(path, "a") as f:

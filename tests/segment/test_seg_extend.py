@@ -74,6 +74,12 @@ def test_a_segmenter_folder_carries_its_own_vocabulary(tmp_path, vocab, tiny_con
     assert seg.vocabulary == grown
     assert seg.anchors().shape[0] == len(grown.all_prompts("train")) < len(vocab.all_prompts("train"))
     assert InstanceSelector(seg).vocabulary.parse("red gizmo").category == "gadget"
+    from langcompo.segment.builder import build_segmenter, check_backend  # a folder is a --segmenter
+
+    assert build_segmenter(str(tmp_path / "seg")).vocabulary == grown
+    assert check_backend(str(tmp_path / "seg")) == str(tmp_path / "seg") and check_backend("oracle")
+    with pytest.raises(LangcompoError, match="or the folder of an embedded segmenter's weights"):
+        check_backend(str(tmp_path))  # a folder without a checkpoint
 
 
 def test_instance_variants_vary_and_avoid_unseen_instances(vocab):
