@@ -232,7 +232,8 @@ def extend_segmenter(
     old = segmenter_eval_scenes(eval_per_task, seed=seed + 1, cache=old_cache)
     n_old = len(old)
     metrics: dict = {
-        "tasks": [s.name for s in specs], "added_categories": added, "base": str(base),
+        "tasks": [s.name for s in specs], "added_categories": added,
+        "base": "shipped" if base == DEFAULT_EMBEDDED_WEIGHTS else str(base),
         "train_scenes": len(samples), "steps": steps, "seed": seed,
         "render_seconds": round(render_seconds, 1), "train_seconds": round(train_seconds, 1),
         "base_categories": {
