@@ -66,10 +66,11 @@ def med(
     """MED (cm) of a run on held-out demonstrations: the check where there is no simulator."""
     from langcompo.evaluate.metrics import heldout_med
     from langcompo.evaluate.policies import OursPolicy
-    run = checks.run_folder(model)
     from langcompo.sim.dataset import load_dataset
 
+    run = checks.run_folder(model)
     heldout = load_dataset(checks.existing_file(data, "dataset"), task=run.spec.name)
+    checks.dataset_instances(run.spec.name, data)  # every instance its demonstrations name, known
     result = heldout_med(OursPolicy(run, "ours", checks.segmenter_name(segmenter)), run.spec, heldout)
     out.print(
         f"MED {result['mean']:.2f} ± {result['std']:.2f} cm over {result['n']} demonstrations"

@@ -60,7 +60,10 @@ class Config:
         kwargs: dict[str, Any] = {}
         for key, value in data.items():
             hint = hints[key]
-            if isinstance(hint, type) and issubclass(hint, Config) and isinstance(value, dict):
+            if isinstance(hint, type) and issubclass(hint, Config) and not isinstance(value, Config):
+                if not isinstance(value, dict):  # e.g. `motion: null` in a task's training block
+                    raise ValueError(f"{cls.__name__}.{key} must be a mapping of {hint.__name__} keys, "
+                                     f"got {type(value).__name__}")
                 value = hint.from_dict(value)
             elif isinstance(value, list) and typing.get_origin(hint) is tuple:
                 value = tuple(value)

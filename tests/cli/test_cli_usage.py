@@ -202,3 +202,14 @@ def test_a_corrupted_run_folder_file_is_one_line(name: str, content: bytes, tmp_
     assert code == 2 and output.startswith("error: ") and name.split("/")[-1] in output, output
     assert len(output.strip().splitlines()) == 1 and "Traceback" not in output
     assert not (tmp_path / "o").exists()
+
+
+def test_a_nested_config_that_is_not_a_mapping_is_one_line(tmp_path, capsys) -> None:
+    """`{"motion": null}` (or a task spec's `training: {motion: null}`): one line, not an AttributeError."""
+    data = tmp_path / "d.h5"
+    data.write_bytes(b"")
+    (tmp_path / "null.json").write_text('{"motion": null}')
+    code, output = _run(["train", "ball_in_box", "--data", str(data), "--out", str(tmp_path / "run"),
+                         "--config", str(tmp_path / "null.json")], capsys)
+    assert code == 2 and "motion must be a mapping of MotionTrainConfig keys" in output, output
+    assert len(output.strip().splitlines()) == 1 and not (tmp_path / "run").exists()

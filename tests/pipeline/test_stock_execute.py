@@ -119,13 +119,14 @@ def _cli(*args: str) -> subprocess.CompletedProcess:
 @pytest.mark.sim
 @pytest.mark.slow
 @pytest.mark.parametrize(
-    ("task", "segmenters"), [("stack_cube", ("oracle", "embedded")), ("place_sphere", ("oracle",))]
+    "task", ["stack_cube", "place_sphere"]
 )
-def test_execute_and_generate_on_the_other_stock_tasks(task, segmenters, tmp_path_factory):
-    """One episode of StackCube-v1 and PlaceSphere-v1 through `langcompo execute`, with each segmenter
-    that knows the task's prompts, then `generate` on the image the episode saw."""
+def test_execute_and_generate_on_the_other_stock_tasks(task, tmp_path_factory):
+    """One episode of StackCube-v1 and PlaceSphere-v1 through `langcompo execute`, with oracle masks
+    and the shipped segmenter (which knows their cubes, sphere and bin), then `generate` on the image
+    the episode saw."""
     run = tiny_run(tmp_path_factory.mktemp(task), task, demos=3)
-    for segmenter in segmenters:
+    for segmenter in ("oracle", "embedded"):
         out = tmp_path_factory.mktemp(f"{task}_{segmenter}")
         done = _cli("execute", "--model", str(run.folder), "--segmenter", segmenter, "--out", str(out))
         assert not done.stderr.strip(), done.stderr
@@ -144,10 +145,5 @@ def test_execute_and_generate_on_the_other_stock_tasks(task, segmenters, tmp_pat
     generated = tmp_path_factory.mktemp(f"{task}_generate")
     done = _cli("generate", str(image), "--model", str(run.folder), "--segmenter", "embedded",
                 "--out", str(generated))
-    if "embedded" in segmenters:
-        assert done.returncode == 0, done.stderr
-        assert len(json.loads((generated / "trajectory.json").read_text())["position"]) == run.spec.T
-    else:  # the shipped segmenter never saw ManiSkill's bin: one line, exit 2, nothing written
-        assert done.returncode == 2 and done.stderr.strip().count("\n") == 0, done.stderr
-        assert "no object found for prompt 'bin'" in done.stderr
-        assert not (generated / "trajectory.json").exists()
+    assert done.returncode == 0, done.stderr
+    assert len(json.loads((generated / "trajectory.json").read_text())["position"]) == run.spec.T
