@@ -91,7 +91,7 @@ def train_segmenter(
     options = {**SHIPPED_EXTENSION, "eval_per_task": eval_per_task, **(extend or {})}
     metrics = extend_segmenter(extend_tasks or available_tasks(), Path(out_dir), base=stage2,
                                work_dir=work_dir, seed=seed, threads=threads, replay_tasks=[], **options)
-    metrics.update(train_scenes_procedural=scenes, steps=steps, finetune_steps=finetune_steps)
+    metrics.update(procedural_scenes=scenes, base_steps=steps, finetune_steps=finetune_steps)
     write_json(Path(out_dir) / "evaluation.json", metrics)
     return metrics
 
