@@ -100,13 +100,6 @@ def train_segmenter(
 SEGMENTER_EXTEND = {"lr": 5e-4, "warmup_steps": 50, "hard_negative_prob": 0.6}
 
 
-def strip_colour(prompt: str, colours: dict) -> str:
-    """A prompt without its leading colour word(s): "grey wall" -> "wall"."""
-    text = " ".join(prompt.lower().split())
-    colour = next((c for c in sorted(colours, key=len, reverse=True) if text.startswith(c + " ")), None)
-    return text[len(colour) + 1:] if colour else text
-
-
 def task_vocabulary(specs: list, vocab):
     """``vocab`` with every category that the tasks' slots and distractors name and it lacks, and the
     names of those added.
@@ -123,7 +116,7 @@ def task_vocabulary(specs: list, vocab):
                 continue
             for category in slot.categories:
                 if category not in vocab.categories:
-                    phrase = [strip_colour(slot.prompt, vocab.colours)] if len(slot.categories) == 1 else []
+                    phrase = [vocab.split_colour(slot.prompt)[1]] if len(slot.categories) == 1 else []
                     new.setdefault(category, []).extend([*phrase, category])
         for category in spec.distractor_categories:
             if category not in vocab.categories:

@@ -70,14 +70,19 @@ class Vocabulary:
 
         Used to score held-out phrasings and by callers that map prompts to ground-truth actors.
         """
-        text = " ".join(prompt.strip().lower().split())
-        colour = next((c for c in sorted(self.colours, key=len,
-                                         reverse=True) if text.startswith(c + " ")), None)
-        phrase = text[len(colour) + 1:] if colour else text
+        colour, phrase = self.split_colour(prompt)
         for category in self.categories:
             if phrase in self.train[category] or phrase in self.held_out[category]:
                 return PromptSpec(text=prompt, category=category, colour=colour)
         return None
+
+    def split_colour(self, prompt: str) -> tuple[str | None, str]:
+        """(its leading colour word(s) or None, the rest), lower-cased: "Light blue cup" -> ("light
+        blue", "cup"); the longest colour name that starts it wins."""
+        text = " ".join(prompt.strip().lower().split())
+        by_length = sorted(self.colours, key=len, reverse=True)
+        colour = next((c for c in by_length if text.startswith(c + " ")), None)
+        return colour, text[len(colour) + 1:] if colour else text
 
     def phrasing_category(self, phrase: str) -> str | None:
         """The category whose train or held-out phrasings hold ``phrase`` (no colour word), if any."""

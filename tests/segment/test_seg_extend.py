@@ -12,7 +12,7 @@ import pytest
 from langcompo.errors import LangcompoError
 from langcompo.segment.builder import DEFAULT_EMBEDDED_WEIGHTS
 from langcompo.segment.embedded import VOCABULARY_FILE, build_model, load_embedded, save_embedded
-from langcompo.segment.recipe import PROCEDURAL_CATEGORIES, strip_colour, task_vocabulary
+from langcompo.segment.recipe import PROCEDURAL_CATEGORIES, task_vocabulary
 from langcompo.segment.vocabulary import load_vocabulary, save_vocabulary
 from langcompo.sim.objects import load_instances
 from langcompo.sim.spec import available_tasks, load_task
@@ -50,7 +50,7 @@ def test_task_vocabulary_names_what_the_slots_need(vocab):
     assert grown.train["wall"] == ("wall",) and grown.train["goal"] == ("goal",)
     assert grown.train["carton"] == ("cuboid",)  # the prompt's noun; "carton" is a box's phrasing
     assert grown.parse("grey wall").colour == "grey"
-    assert strip_colour("Light  Blue glass cup", vocab.colours) == "glass cup"
+    assert vocab.split_colour("Light  Blue glass cup") == ("light blue", "glass cup")
 
 
 def test_the_shipped_vocabulary_covers_every_shipped_task(vocab):
