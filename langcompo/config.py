@@ -12,6 +12,8 @@ import dataclasses
 import typing
 from typing import Any, ClassVar, Self, TypeVar
 
+from langcompo.typecheck import check_fields
+
 T = TypeVar("T", bound="Config")
 
 
@@ -26,7 +28,14 @@ class Config:
     ADDED: ClassVar[dict[str, Any]] = {}
 
     def __post_init__(self) -> None:
-        self.validate()
+        # validate's own messages come first; a value of the wrong type it does not name (``lr: "fast"``
+        # fails its comparison) is named by the annotation check
+        try:
+            self.validate()
+        except TypeError:
+            check_fields(self)
+            raise
+        check_fields(self)
 
     def validate(self) -> None:
         """Raise ``ValueError`` if a field is out of range. Default: no constraints."""

@@ -1,10 +1,19 @@
-"""Shared test set-up: offline hub libraries, a private XDG_RUNTIME_DIR, and the pytest-xdist groups."""
+"""Shared test set-up: offline hub libraries, a private XDG_RUNTIME_DIR, the hypothesis profiles and the
+pytest-xdist groups."""
 
 import os
 import tempfile
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
+
+# The property and fuzz tests draw the same examples on every run (``derandomize``), so a CI run
+# cannot fail on an example the last one never drew; ``HYPOTHESIS_PROFILE=explore`` draws 25x as
+# many, at random, to look for new failures.
+settings.register_profile("repeatable", max_examples=20, derandomize=True, database=None)
+settings.register_profile("explore", max_examples=500, derandomize=False, database=None)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "repeatable"))
 
 os.environ.setdefault("HF_HUB_OFFLINE", "1")
 os.environ.setdefault("TRANSFORMERS_OFFLINE", "1")

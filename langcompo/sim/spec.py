@@ -32,6 +32,7 @@ import yaml
 
 from langcompo.errors import TaskError
 from langcompo.resources import tasks_dir
+from langcompo.typecheck import check_fields
 
 TASKS_DIR = tasks_dir()
 TASKS_PATH_ENV = "LANGCOMPO_TASKS_PATH"  # extra folders of user task specs
@@ -62,6 +63,9 @@ class SlotSpec:
     z: tuple[float, float] | None = None  # optional range of the centre's height, m
     yaw: tuple[float, float] | None = None  # optional range of the yaw about world z, rad
 
+    def __post_init__(self) -> None:
+        check_fields(self)
+
     @property
     def extra_ranges(self) -> list[tuple[str, tuple[float, float]]]:
         """The optional ranges this slot sets beyond x/y, in a fixed order (z, then yaw)."""
@@ -77,6 +81,9 @@ class CameraSpec:
     eye: tuple[float, float, float] = (0.28, 0.0, 0.50)  # camera position, world frame, m
     target: tuple[float, float, float] = (-0.03, 0.0, 0.0)  # point the camera looks at, world frame, m
     fov: float = 48.0  # vertical field of view, degrees
+
+    def __post_init__(self) -> None:
+        check_fields(self)
 
 
 @dataclass(frozen=True)
@@ -94,6 +101,9 @@ class ScanSpec:
     voxel_size: float = 0.0075  # voxel edge, m
     epsilon: float = 0.02  # occupancy is distance < epsilon, m
     box_pad: float = 0.01  # margin around a slot's points for its coarse 3-D box, m
+
+    def __post_init__(self) -> None:
+        check_fields(self)
 
     @property
     def grid_shape(self) -> tuple[int, int, int]:
@@ -131,6 +141,9 @@ class TaskSpec:
     # run's own overrides (``--config``, a sweep's ``ours:``). How a model is trained, not what the
     # data is, so it is left out of the digest too.
     training: dict = field(default_factory=dict, hash=False)
+
+    def __post_init__(self) -> None:
+        check_fields(self)
 
     @property
     def T(self) -> int:  # noqa: N802 - the paper's symbol
@@ -215,31 +228,22 @@ def load_task(name: str) -> TaskSpec:
         raise TaskError(f"unknown task {name!r} (available: {', '.join(available_tasks())})")
     try:
         data = yaml.safe_load(path.read_text())
-        slots = tuple(
-            SlotSpec(
-                name=s["name"],
-                categories=tuple(s["categories"]),
-                prompt=s["prompt"],
-                role=s["role"],
-                x=tuple(s["x"]),  # type: ignore[arg-type]
-                y=tuple(s["y"]),  # type: ignore[arg-type]
-                colors=tuple(s.get("colors", ())),
-                z=tuple(s["z"]) if "z" in s else None,  # type: ignore[arg-type]
-                yaw=tuple(s["yaw"]) if "yaw" in s else None,  # type: ignore[arg-type]
-            )
-            for s in data.pop("slots")
-        )
+        if not isinstance(data, dict) or not isinstance(data.get("slots", []), list):
+            raise TypeError("a task spec is a YAML mapping whose slots: is a list of mappings")
+        slots = tuple(_slot_spec(_mapping(s, f"slots[{k}]")) for k, s in enumerate(data.pop("slots")))
         camera = CameraSpec(
-            **{k: tuple(v) if isinstance(v, list) else v for k, v in data.pop("camera", {}).items()}
+            **{k: _seq(v) for k, v in _mapping(data.pop("camera", {}), "camera").items()}
         )
         views = data.pop("views", None)  # an empty ``views:`` is no views
         views = _view_specs([] if views is None else views, camera, f"task {name}")
         if "scan" in data:
             data["scan"] = _scan_spec(data.pop("scan"))
         if "distractor_categories" in data:
-            data["distractor_categories"] = tuple(data["distractor_categories"])
+            data["distractor_categories"] = _seq(data["distractor_categories"])
         spec = TaskSpec(slots=slots, camera=camera, views=views, **data)
-    except (KeyError, TypeError, yaml.YAMLError) as exc:
+    except KeyError as exc:
+        raise TaskError(f"invalid task spec {path}: missing key {exc}") from exc
+    except (TypeError, ValueError, AttributeError, yaml.YAMLError) as exc:
         raise TaskError(f"invalid task spec {path}: {exc}") from exc
     for slot in spec.slots:
         if slot.role not in ("pick", "place"):
@@ -252,8 +256,6 @@ def load_task(name: str) -> TaskSpec:
             )
     if spec.hold_steps < 0:
         raise TaskError(f"task {name}: hold_steps must be >= 0")
-    if not isinstance(spec.training, dict):
-        raise TaskError(f"task {name}: training must be a mapping of PipelineConfig fields")
     if spec.demonstrator not in ("scripted", "mplib"):
         raise TaskError(f"task {name}: demonstrator must be scripted or mplib")
     if spec.layout_design not in LAYOUT_DESIGNS:
@@ -267,6 +269,27 @@ def load_task(name: str) -> TaskSpec:
 
 
 _VIEW_KEYS = ("eye", "target", "width", "height", "fov")
+
+
+def _seq(value: object) -> object:
+    """A YAML list as a tuple; anything else as it is, for the fields' type check to name."""
+    return tuple(value) if isinstance(value, list) else value
+
+
+def _slot_spec(s: dict) -> SlotSpec:
+    """A ``slots:`` entry as a :class:`SlotSpec` (z and yaw only where the entry gives them)."""
+    return SlotSpec(
+        name=s["name"], categories=_seq(s["categories"]), prompt=s["prompt"], role=s["role"],  # type: ignore[arg-type]
+        x=_seq(s["x"]), y=_seq(s["y"]), colors=_seq(s.get("colors", ())),  # type: ignore[arg-type]
+        z=_seq(s["z"]) if "z" in s else None, yaw=_seq(s["yaw"]) if "yaw" in s else None,  # type: ignore[arg-type]
+    )
+
+
+def _mapping(value: object, where: str) -> dict:
+    """``value`` if it is a mapping, else a TypeError naming ``where``."""
+    if not isinstance(value, dict):
+        raise TypeError(f"{where} must be a mapping, got {type(value).__name__}")
+    return value
 
 
 def _point(value: object) -> tuple[float, float, float] | None:

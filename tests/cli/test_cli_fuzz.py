@@ -31,7 +31,7 @@ from langcompo.app import main
 ROOT = Path(__file__).resolve().parents[2]
 MODEL = ROOT / "tasks" / "models" / "ball_in_box"
 IMAGE = ROOT / "tasks" / "examples" / "ball_in_box" / "scene.png"
-FUZZ = settings(max_examples=20, deadline=None, database=None,
+FUZZ = settings(deadline=None,  # examples and randomness: tests/conftest.py's hypothesis profile
                 suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 
 

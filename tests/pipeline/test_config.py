@@ -61,7 +61,7 @@ def test_a_task_spec_training_block_sets_defaults_that_a_run_overrides(tmp_path)
 
     data.update(name="bib_bad_training", training=[1, 2])
     (tmp_path / "bad.yaml").write_text(yaml.safe_dump(data))
-    with pytest.raises(TaskError, match="training must be a mapping"):
+    with pytest.raises(TaskError, match="training must be a mapping, got"):
         load_task(str(tmp_path / "bad.yaml"))
     data.update(name="bib_typo_training", training={"motoin": {"val_fraction": 0.0}})
     (tmp_path / "typo.yaml").write_text(yaml.safe_dump(data))

@@ -43,6 +43,41 @@ def test_unknown_task_names_the_available_ones():
         load_task("nope")
 
 
+@pytest.mark.parametrize(("edit", "message"), [
+    ({"env_id": []}, r"env_id must be text, got \[\] \(list\)"),
+    ({"settle_steps": "20"}, "settle_steps must be a whole number, got '20'"),
+    ({"phases": {"approach": 2.5}}, "phases must be a mapping of strings to whole numbers"),
+    ({"camera": {"width": True}}, "width must be a whole number, got True"),
+    ({"camera": [128]}, "camera must be a mapping"),
+    ({"slots": "ball"}, "slots: is a list of mappings"),
+    ({"slots": [7]}, r"slots\[0\] must be a mapping"),
+], ids=["env_id-list", "int-as-text", "fractional-phase", "bool-width", "camera-list", "slots-text",
+        "slot-number"])
+def test_a_field_of_the_wrong_type_is_named(tmp_path: Path, edit: dict, message: str):
+    """A spec whose YAML parses but gives a field the wrong type is refused at load, naming the field
+    (before, ``env_id: []`` loaded and broke ``langcompo tasks``'s table with a traceback)."""
+    import yaml
+
+    data = {**yaml.safe_load((Path(load_task("ball_in_box").instances_path()).parent / "ball_in_box.yaml")
+                             .read_text()), "name": "typed_task", **edit}
+    path = tmp_path / "typed_task.yaml"
+    path.write_text(yaml.safe_dump(data))
+    with pytest.raises(TaskError, match=message):
+        load_task(str(path))
+
+
+def test_a_slot_list_given_as_text_is_not_split_into_letters(tmp_path: Path):
+    import yaml
+
+    data = yaml.safe_load((Path(load_task("ball_in_box").instances_path()).parent / "ball_in_box.yaml")
+                          .read_text())
+    data["slots"][0]["categories"] = "ball"
+    path = tmp_path / "letters.yaml"
+    path.write_text(yaml.safe_dump({**data, "name": "letters"}))
+    with pytest.raises(TaskError, match="categories must be a list of strings"):
+        load_task(str(path))
+
+
 @pytest.mark.parametrize("task", OUR_TASKS)
 def test_each_slot_has_disjoint_train_and_unseen_instances(task):
     spec = load_task(task)
