@@ -11,7 +11,7 @@ PYTEST_ARGS ?=
 # cores; 1 runs it in one process)
 TEST_WORKERS ?= 2
 
-.PHONY: setup test test-slow demo bench docs doctor clean
+.PHONY: setup test test-slow demo bench bench-quick docs doctor clean
 
 $(STAMP): pyproject.toml scripts/setup_system.sh
 	bash scripts/setup_system.sh
@@ -34,8 +34,12 @@ test-slow: setup
 demo: setup
 	$(VENV)/bin/langcompo demo
 
+# every benchmark at full size (results in bench/results/; long), or at toy size to check the suite runs
 bench: setup
 	$(PY) -m bench
+
+bench-quick: setup
+	$(PY) -m bench --quick
 
 # the generated reference pages must be current, and the site must build without a warning
 docs: setup

@@ -1,13 +1,14 @@
 """The instruction parser on the sentence sets of prompts/instructions/: mapped right, refused right.
 
-    .venv/bin/python -m bench.instructions [--parts dev heldout] [--misses] [--out DIR]
+    .venv/bin/python -m bench.instructions [--quick] [--parts dev heldout] [--misses]
 
 Runs :func:`langcompo.segment.instruction.instruction_prompts` on every sentence of each part
 (``dev.yaml``: the part rules may be tuned on; ``heldout.yaml``: kept aside, scored as it comes) and
 prints, per part, a table of sentences mapped to exactly the expected per-slot prompts, refusals
 refused (a one-line :class:`~langcompo.errors.InstructionError`) and the total, overall and per task.
-Any other exception counts as wrong and is shown as a crash. ``--misses`` lists what went wrong;
-``--out DIR`` also writes ``DIR/instructions.json`` (nothing is written without it).
+Any other exception counts as wrong and is shown as a crash. ``--misses`` lists what went wrong.
+Writes ``bench/results/instructions.json``. ``--quick``: the first 20 sentences of each part, into
+bench/results/quick/.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from langcompo.segment.instruction import instruction_prompts
 from langcompo.sim.spec import load_task
 
 SETS = Path(__file__).resolve().parent.parent / "prompts" / "instructions"
+RESULTS = Path(__file__).resolve().parent / "results"
 PARTS = ("dev", "heldout")
 
 
@@ -109,19 +111,21 @@ def misses(report: dict) -> list[str]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="the first 20 sentences of each part")
     parser.add_argument("--parts", nargs="+", choices=PARTS, default=list(PARTS))
     parser.add_argument("--misses", action="store_true", help="list every wrong outcome")
-    parser.add_argument("--out", type=Path, default=None, help="write instructions.json into this folder")
     args = parser.parse_args()
-    reports = {name: score(load_part(name)) for name in args.parts}
+    limit = 20 if args.quick else None
+    reports = {name: score(load_part(name)[:limit]) for name in args.parts}
     for name, report in reports.items():
         print(table(name, report))
         if args.misses:
             print("\n".join(misses(report)) or "  no misses")
-    if args.out is not None:
-        args.out.mkdir(parents=True, exist_ok=True)
-        payload = {n: {**r, "outcomes": [asdict(o) for o in r["outcomes"]]} for n, r in reports.items()}
-        (args.out / "instructions.json").write_text(json.dumps(payload, indent=1) + "\n")
+    out_dir = RESULTS / "quick" if args.quick else RESULTS
+    out_dir.mkdir(parents=True, exist_ok=True)
+    payload = {n: {**r, "outcomes": [asdict(o) for o in r["outcomes"]]} for n, r in reports.items()}
+    (out_dir / "instructions.json").write_text(json.dumps(payload, indent=1) + "\n")
+    print(f"wrote {out_dir / 'instructions.json'}")
 
 
 if __name__ == "__main__":

@@ -5,8 +5,10 @@
 Synthetic scenes (langcompo.scene.synthetic): 20 training images on the jittered grid, 20
 held-out uniform ones, 64 x 64. Trains with the default configs (one thread), grows the corner
 sets, relabels the training images, searches every held-out image, and compares a few search
-settings on the first 10 held-out images (how the SearchConfig defaults were chosen). Writes
-bench/results/scene.json and the Fig. 1 middle-row panel bench/results/scene_fig1.png.
+settings on the first 10 held-out images (the SearchConfig defaults against their neighbours).
+Writes bench/results/scene.json and the Fig. 1 middle-row panel bench/results/scene_fig1.png.
+``--quick``: 6 training and 3 held-out images, a few hundred training steps, a small search and
+no settings comparison, into bench/results/quick/.
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ from langcompo.scene import (
     SceneModelConfig,
     SceneTrainConfig,
     SearchConfig,
+    StageConfig,
     find_corner_sets,
     psnr,
     relabel,
@@ -32,8 +35,14 @@ from langcompo.scene import (
     write_scene_figure,
 )
 from langcompo.scene.synthetic import SyntheticSceneConfig, make_scenes
+from langcompo.types import mask_iou
 
-RESULTS = Path(__file__).parent / "results"
+RESULTS = Path(__file__).resolve().parent / "results"
+# --quick: a toy training and search, to check the benchmark runs
+QUICK_TRAIN = SceneTrainConfig(background=StageConfig(steps=60, batch_size=1024),
+                               objects=StageConfig(steps=60, batch_size=1024),
+                               joint=StageConfig(steps=30, batch_size=1024))
+QUICK_SEARCH = SearchConfig(num_samples=8, refine_steps=3, max_corners=3)
 
 VARIANTS = {
     "default": {},
@@ -54,7 +63,7 @@ def evaluate(model, corners, test, config: SearchConfig, count: int) -> dict[str
         cpu.append((time.process_time() - began) / len(r.seconds))
         pred, true = r.masks > 0.5, test.true_masks[k]
         psnrs.append(float(psnr(r.errors[0])))
-        ious.append((pred & true).sum(axis=(1, 2)) / np.maximum((pred | true).sum(axis=(1, 2)), 1))
+        ious.append([mask_iou(p, t) for p, t in zip(pred, true)])
         ys, xs = np.mgrid[0 : true.shape[1], 0 : true.shape[2]]
         w = pred / np.maximum(pred.sum(axis=(1, 2), keepdims=True), 1)
         centroid = np.stack([(w * xs).sum(axis=(1, 2)) + 0.5, (w * ys).sum(axis=(1, 2)) + 0.5], axis=1)
@@ -72,19 +81,23 @@ def evaluate(model, corners, test, config: SearchConfig, count: int) -> dict[str
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="skip the search-settings comparison")
+    parser.add_argument("--quick", action="store_true", help="toy size, no search-settings comparison")
     args = parser.parse_args()
     torch.set_num_threads(1)
     synth = SyntheticSceneConfig()
-    train, test = make_scenes(synth, 20, "train", seed=0), make_scenes(synth, 20, "test", seed=1)
+    num_train, num_test = (6, 3) if args.quick else (20, 20)
+    train_config, config = (QUICK_TRAIN, QUICK_SEARCH) if args.quick else (SceneTrainConfig(), SearchConfig())
+    train, test = make_scenes(synth, num_train, "train", seed=0), make_scenes(synth, num_test, "test", seed=1)
+    out_dir = RESULTS / "quick" if args.quick else RESULTS
     results: dict = {
         "machine": "2-core CPU (shared), no GPU, torch threads 1",
-        "images": "20 train / 20 held-out, 64x64",
+        "images": f"{num_train} train / {num_test} held-out, {synth.size}x{synth.size}",
+        "quick": args.quick,
     }
 
     with tempfile.TemporaryDirectory() as tmp:
         began = time.perf_counter()
-        model = train_scene_model(train.inputs, SceneModelConfig(), SceneTrainConfig(), Path(tmp), seed=0)
+        model = train_scene_model(train.inputs, SceneModelConfig(), train_config, Path(tmp), seed=0)
         results["train_seconds"] = round(time.perf_counter() - began, 1)
         metrics = json.loads((Path(tmp) / "metrics.json").read_text())
     results["train_stage_seconds"] = {k: round(v, 1) for k, v in metrics["seconds"].items()}
@@ -94,7 +107,6 @@ def main() -> None:
         f"{results['train_psnr_own_latents']} dB"
     )
 
-    config = SearchConfig()
     began = time.perf_counter()
     corners = find_corner_sets(model, train.inputs, config, seed=0)
     results["corner_seconds"] = round(time.perf_counter() - began, 1)
@@ -109,7 +121,7 @@ def main() -> None:
     )
 
     results["held_out"] = evaluate(model, corners, test, config, len(test.inputs.images))
-    print("held-out (20, defaults):", results["held_out"])
+    print(f"held-out ({num_test}):", results["held_out"])
     if not args.quick:
         results["search_settings_10_held_out"] = {}
         for name, change in VARIANTS.items():
@@ -118,12 +130,12 @@ def main() -> None:
             print(f"  {name:10s} {row}")
 
     r = search(model, test.inputs.images[0], corners, config, test.inputs.masks[0], seed=0)
+    out_dir.mkdir(parents=True, exist_ok=True)
     write_scene_figure(
-        RESULTS / "scene_fig1.png", test.inputs.images[0], r.reconstruction, r.masks, ["disc", "square"]
+        out_dir / "scene_fig1.png", test.inputs.images[0], r.reconstruction, r.masks, ["disc", "square"]
     )
-    RESULTS.mkdir(parents=True, exist_ok=True)
-    (RESULTS / "scene.json").write_text(json.dumps(results, indent=2) + "\n")
-    print(f"wrote {RESULTS / 'scene.json'}")
+    (out_dir / "scene.json").write_text(json.dumps(results, indent=2) + "\n")
+    print(f"wrote {out_dir / 'scene.json'}")
 
 
 if __name__ == "__main__":

@@ -1,12 +1,14 @@
 """Benchmark of the embedded segmenter on synthetic scenes: training cost, accuracy, latency.
 
-    .venv/bin/python -m bench.segment [--steps N] [--scenes N]
+    .venv/bin/python -m bench.segment [--quick] [--steps N] [--scenes N]
 
 Trains the embedded segmenter on the procedural generator's *train* instances (seed 0), evaluates
 on scenes of *unseen* instances (default prompts, held-out phrasings, colour prompts, absent
 objects), and times ``segment`` at 128x128 on one thread. Prints the numbers and writes them to
 ``bench/results/segment.json``; the trained folder goes to ``runs/bench_segment`` (not shipped;
 rerunning reuses it). Training time is wall-clock under whatever else runs on the machine.
+``--quick``: 5 training steps of 2 scenes into a temporary folder, 6 evaluation scenes, into
+bench/results/quick/.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ from __future__ import annotations
 import argparse
 import json
 import platform
+import tempfile
 import time
 from pathlib import Path
 
@@ -25,7 +28,7 @@ from langcompo.segment.synthetic import SyntheticConfig, SyntheticScenes
 from langcompo.segment.text_encoder import shared_encoder
 from langcompo.segment.train import TrainConfig, evaluate_segmenter, train_embedded
 
-RESULTS = Path(__file__).resolve().parent / "results" / "segment.json"
+RESULTS = Path(__file__).resolve().parent / "results"
 
 
 def time_segment(segmenter, image: np.ndarray, prompts: list[str], repeats: int) -> float:
@@ -39,15 +42,9 @@ def time_segment(segmenter, image: np.ndarray, prompts: list[str], repeats: int)
     return float(np.median(times)) / len(prompts)
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--steps", type=int, default=1200)
-    parser.add_argument("--scenes", type=int, default=200)
-    parser.add_argument("--out", default="runs/bench_segment")
-    args = parser.parse_args()
-    torch.set_num_threads(1)
-
-    cfg = TrainConfig(steps=args.steps)
+def measure(args: argparse.Namespace, cfg: TrainConfig, out_dir: Path) -> None:
+    """Train (or reuse) the segmenter in ``args.out``, evaluate and time it; write
+    ``out_dir/segment.json``."""
     # A finished run of this config in --out is reused; its metrics.json keeps the training time.
     segmenter = train_embedded(SyntheticScenes(SyntheticConfig(split="train"), seed=0), cfg, args.out, seed=0)
     trained = read_json(Path(args.out) / "metrics.json")
@@ -82,7 +79,24 @@ def main() -> None:
         "checkpoint_mb": sum(f.stat().st_size for f in Path(args.out).iterdir()) / 2**20,
     }
     print(json.dumps(results, indent=2))
-    write_json(RESULTS, results)
+    write_json(out_dir / "segment.json", results)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="toy training and evaluation")
+    parser.add_argument("--steps", type=int, default=1200)
+    parser.add_argument("--scenes", type=int, default=200)
+    parser.add_argument("--out", default="runs/bench_segment")
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+    if args.quick:
+        with tempfile.TemporaryDirectory(prefix="bench-segment-") as tmp:
+            args.steps, args.scenes, args.out = 5, 6, tmp
+            toy = TrainConfig(steps=args.steps, batch_images=2, prompts_per_image=2, warmup_steps=1)
+            measure(args, toy, RESULTS / "quick")
+    else:
+        measure(args, TrainConfig(steps=args.steps), RESULTS)
 
 
 if __name__ == "__main__":

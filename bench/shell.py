@@ -1,7 +1,7 @@
 """How interactive `langcompo shell` is: start-up, and per typed step the time to the generation's
 summary, to the printed result, and the files written after it.
 
-    .venv/bin/python -m bench.shell [--model tasks/models/ball_in_box] [--steps 5] [--seed 0]
+    .venv/bin/python -m bench.shell [--quick] [--model tasks/models/ball_in_box] [--steps 5] [--seed 0]
 
 Drives the shell as a user does, through :meth:`Shell.handle` (the loop's one call per typed line),
 with a console that stamps every line it prints: ``summary_s`` is typed line -> "found ..." line,
@@ -11,7 +11,8 @@ line does not wait for them). The same ``--steps`` prompts run twice on the same
 to the seed between): once with video, once without; the generations are identical (same image,
 same seed). The first step of a shell pays one-off costs (lavapipe compiling the cameras' shaders,
 torch's first calls): medians and maxima are over the steps after it, the first reported apart.
-Writes bench/results/shell.json with the machine's load average.
+Writes bench/results/shell.json with the machine's load average. ``--quick``: two steps each way,
+into bench/results/quick/.
 """
 
 from __future__ import annotations
@@ -29,9 +30,11 @@ import torch
 from rich.console import Console
 
 from langcompo.io import write_json
+from langcompo.pipeline import SHIPPED
 from langcompo.shell import Shell, open_shell
 
 RESULTS = Path(__file__).resolve().parent / "results"
+ROOT = Path(__file__).resolve().parents[1]
 # The shipped ball_in_box scene of seed 0 holds: baseball, grey tray, red ball, blue ball, green box.
 LINES = ("put the red ball in the green box", "blue ball, grey tray", "baseball, green box",
          "red ball, grey tray", "move the blue ball into the green box")
@@ -80,11 +83,16 @@ def stats(rows: list[dict], key: str) -> dict:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--model", type=Path, default=Path("tasks/models/ball_in_box"))
+    parser.add_argument("--quick", action="store_true", help="two steps with video, two without")
+    parser.add_argument("--model", type=Path, default=SHIPPED)
     parser.add_argument("--steps", type=int, default=5)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--out", type=Path, default=RESULTS / "shell.json")
     args = parser.parse_args()
+    if args.quick:
+        args.steps = 2  # the first step with video pays the one-off costs; medians need one more
+    results = (RESULTS / "quick" if args.quick else RESULTS) / "shell.json"
+    model = args.model.resolve()
+    model = model.relative_to(ROOT) if model.is_relative_to(ROOT) else model  # results name no local folders
     torch.set_num_threads(int(os.environ.get("LANGCOMPO_THREADS", "1")))
     lines = [LINES[k % len(LINES)] for k in range(args.steps)]
     load_before = os.getloadavg()
@@ -106,7 +114,7 @@ def main() -> None:
         finally:
             shell.session.close()
     out = {
-        "command": "python -m bench.shell " + f"--model {args.model} --steps {args.steps} --seed {args.seed}",
+        "command": f"python -m bench.shell --model {model} --steps {args.steps} --seed {args.seed}",
         "machine": f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, torch threads "
                    f"{torch.get_num_threads()}",
         "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
@@ -136,8 +144,7 @@ def main() -> None:
               f"result median {r['result_s']['median']:.2f} s (max {r['result_s']['max']:.2f}), files after "
               f"{r['files_after_s']['median']:.2f} s; plan {r['plan_s']['median']:.2f} s, execute "
               f"{r['execute_s']['median']:.2f} s of which video frames {r['frames_s']['median']:.2f} s")
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    write_json(args.out, out)
+    write_json(results, out)
 
 
 if __name__ == "__main__":

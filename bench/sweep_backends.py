@@ -1,12 +1,13 @@
 """Wall time of ``tasks/sweeps/ci.yaml`` from nothing on each sweep backend.
 
-    .venv/bin/python -m bench.sweep_backends [--runs local1 local2 ray2]
+    .venv/bin/python -m bench.sweep_backends [--quick] [--runs local1 local2 ray2]
 
 ``local1``: the local backend, 1 worker (the jobs in this process); ``local2``: the local pool,
 2 workers; ``ray2``: the ray backend on a local Ray instance with 2 CPUs (its start-up is timed
 apart). The data are collected first, once, and not timed; DINO-FiLM runs on a tiny random DINOv2
 as in the tests. Each run starts from an empty sweep folder. Writes ``bench/results/sweep_backends.json``
-with the machine's CPU count and load averages before and after each run.
+with the machine's CPU count and load averages before and after each run. ``--quick``: the
+manifest cut to ours without robustness variants, on ``local1`` alone, into bench/results/quick/.
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ from langcompo.evaluate.data import ensure_task_data
 from langcompo.evaluate.jobs import SweepConfig
 from langcompo.evaluate.sweep import run_sweep
 
-RESULTS = Path(__file__).parent / "results"
+RESULTS = Path(__file__).resolve().parent / "results"
 MANIFEST = Path(__file__).parents[1] / "tasks" / "sweeps" / "ci.yaml"
 
 
@@ -76,15 +77,19 @@ def timed(config: SweepConfig, root: Path, run: str) -> dict:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="ours alone, no variants, local1 alone")
     parser.add_argument(
         "--runs", nargs="+", default=["local1", "local2", "ray2"], choices=["local1", "local2", "ray2"]
     )
     args = parser.parse_args()
     with tempfile.TemporaryDirectory(prefix="sweep-bench-") as tmp:
         tmp = Path(tmp)
-        config = replace(
-            SweepConfig.load(MANIFEST), data_dir=str(tmp / "data"), dino_path=str(tiny_dino(tmp / "dino"))
-        )
+        config = replace(SweepConfig.load(MANIFEST), data_dir=str(tmp / "data"))
+        if args.quick:
+            config = replace(config, methods=("ours",), variants=("none",))
+            args.runs = ["local1"]
+        else:
+            config = replace(config, dino_path=str(tiny_dino(tmp / "dino")))
         task = config.tasks[0]
         ensure_task_data(task, config.pool_for(task), config.heldout, Path(config.data_dir))
         runs = []
@@ -92,13 +97,14 @@ def main() -> None:
             runs.append(timed(config, tmp / run, run))
             print(json.dumps(runs[-1]), flush=True)
     out = {
-        "manifest": "tasks/sweeps/ci.yaml",
+        "manifest": "tasks/sweeps/ci.yaml" + (" (ours, no variants)" if args.quick else ""),
         "date": datetime.now(timezone.utc).isoformat(timespec="minutes"),
         "cpus": os.cpu_count(),
         "runs": runs,
     }
-    RESULTS.mkdir(exist_ok=True)
-    (RESULTS / "sweep_backends.json").write_text(json.dumps(out, indent=2) + "\n")
+    out_dir = RESULTS / "quick" if args.quick else RESULTS
+    out_dir.mkdir(parents=True, exist_ok=True)
+    (out_dir / "sweep_backends.json").write_text(json.dumps(out, indent=2) + "\n")
 
 
 if __name__ == "__main__":

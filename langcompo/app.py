@@ -14,7 +14,7 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-from langcompo import app_data, app_segmenter, checks
+from langcompo import app_data, app_diagnose, app_segmenter, checks
 from langcompo.errors import LangcompoError, print_error
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
@@ -150,10 +150,12 @@ def train(
     data: Path = typer.Option(..., "--data", help="Training dataset from `langcompo collect`."),
     out_dir: Path = typer.Option(
         ..., "--out", help="Run folder (resumed if it holds an unfinished run with the same settings)."),
-    perception: str = typer.Option(
-        "segmenter", help="segmenter (prompts -> colorized images) or rgb (images + coarse masks)."),
-    segmenter: str = typer.Option(
-        "embedded", help="Backend that segments the demonstration images: embedded, grounded-sam, oracle."),
+    perception: str | None = typer.Option(
+        None, help="segmenter (prompts -> colorized images) or rgb (images + coarse masks); default: the "
+             "task's (segmenter). Not for a task scanned in 3-D."),
+    segmenter: str | None = typer.Option(
+        None, help="Backend that segments the demonstration images: embedded, grounded-sam, oracle or a "
+             "weights folder; default: the task's (embedded). Not for a task scanned in 3-D."),
     seed: int = typer.Option(0, help="Training seed."),
     config: Path | None = typer.Option(
         None, help="A JSON PipelineConfig, possibly partial: fields it does not name (nested ones too) keep "
@@ -162,13 +164,12 @@ def train(
         None, "--instances", help="Instance YAML of the dataset's objects (default: the dataset's own)."),
 ) -> None:
     """Segment the demonstrations, train the scene model, relabel the latents, train the motion model."""
+    from langcompo.data.dataset import dataset_instances
     from langcompo.io import output_lock
     from langcompo.pipeline import train as run_train
-    from langcompo.sim.dataset import dataset_instances
     from langcompo.sim.instance_record import save_run_instances
     from langcompo.sim.objects import load_instances
 
-    # 3-D tasks drop perception and segmenter
     cfg = checks.train_config(task, data, config, perception, segmenter, seed)
     checks.dataset_instances(task, data, checks.instances_file(instances))
     with output_lock(out_dir):  # the run folder's one writer, up to its instances.yaml
@@ -448,6 +449,7 @@ app.add_typer(app_data.import_app, name="import")
 app.command("med")(app_data.med)
 
 app.add_typer(app_segmenter.segmenter_app, name="segmenter")
+app.command("diagnose")(app_diagnose.diagnose)
 
 
 def main(args: list[str] | None = None) -> None:

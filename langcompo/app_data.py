@@ -64,9 +64,9 @@ def med(
     segmenter: str = typer.Option("oracle", help="oracle (the dataset's masks) or a text-grounded backend."),
 ) -> None:
     """MED (cm) of a run on held-out demonstrations: the check where there is no simulator."""
+    from langcompo.data.dataset import load_dataset
     from langcompo.evaluate.metrics import heldout_med
     from langcompo.evaluate.policies import OursPolicy
-    from langcompo.sim.dataset import load_dataset
 
     run = checks.run_folder(model)
     heldout = load_dataset(checks.existing_file(data, "dataset"), task=run.spec.name)

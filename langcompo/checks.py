@@ -48,26 +48,26 @@ def segmenter_name(name: str) -> str:
     return check_backend(name)
 
 
-def train_config(task: str, data: Path, config: Path | None, perception: str, segmenter: str, seed: int):
+def train_config(task: str, data: Path, config: Path | None, perception: str | None, segmenter: str | None,
+                 seed: int):
     """The config ``langcompo train`` runs with, every input checked first: the task, the dataset
-    file, the config file's JSON and keys, the perception and the segmenter name."""
+    file, the config file's JSON and keys, the perception and the segmenter name. ``perception``
+    and ``segmenter`` (None: not given) override the config file's; a task scanned in 3-D, which
+    segments no images, refuses either in one line (its config's own check)."""
     task_spec(task)
     if not data.is_file():
-        from langcompo.sim.dataset import partial_path
+        from langcompo.data.dataset import partial_path
 
         hint = " (collection unfinished: rerun collect to resume)" if partial_path(data).exists() else ""
         raise LangcompoError(f"no dataset at {data}{hint}")
     base = read_config_file(config) if config is not None else {}
-    if perception not in PERCEPTIONS:
+    options = {k: v for k, v in (("perception", perception), ("segmenter", segmenter)) if v is not None}
+    if perception is not None and perception not in PERCEPTIONS:
         raise LangcompoError(f"unknown --perception {perception!r}; choose one of {', '.join(PERCEPTIONS)}")
-    segmenter_name(segmenter)
-    if "segmenter" in base:
-        segmenter_name(str(base["segmenter"]))
-    return pipeline_config(
-        task,
-        {**base, "perception": perception, "segmenter": segmenter, "seed": seed},
-        str(config) if config else "the options",
-    )
+    built = pipeline_config(task, {**base, **options, "seed": seed}, str(config) if config else "the options")
+    if built.perception == "segmenter":  # the backend that segments the demonstration images exists
+        segmenter_name(built.segmenter)
+    return built
 
 
 def pipeline_config(task: str, overrides: dict[str, Any], source: str):
@@ -103,9 +103,9 @@ def instances_file(path: Path | None):
 
 
 def dataset_instances(task: str, data: Path, override=None):
-    """The instance set the dataset at ``data`` is used with (``sim.dataset.checked_instances``):
+    """The instance set the dataset at ``data`` is used with (``data.dataset.checked_instances``):
     ``override``, else the dataset's own record, else the task's instance file."""
-    from langcompo.sim.dataset import checked_instances
+    from langcompo.data.dataset import checked_instances
     from langcompo.sim.objects import load_instances
     from langcompo.sim.spec import load_task
 

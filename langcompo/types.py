@@ -3,6 +3,8 @@
 torch stays inside a stage; these are what ``sim/``, ``segment/``, ``scene/``, ``motion/`` and
 ``pipeline.py`` hand each other. Shapes: K demonstrations, N object slots (in task-spec order),
 H x W images, T time steps, L relabeled candidates, d_z latent size, D = 7 trajectory dims.
+Beside them, the few measurements of these arrays that every stage and the evaluation share:
+:func:`gripper_edges`, :func:`first_closed_step`, :func:`mask_iou`.
 """
 
 from __future__ import annotations
@@ -23,6 +25,35 @@ def gripper_edges(gripper: np.ndarray, threshold: float = 0.0) -> np.ndarray:
     """
     state = np.asarray(gripper) > threshold  # [T], True = open
     return np.flatnonzero(state[1:] != state[:-1]) + 1
+
+
+def first_closed_step(gripper: np.ndarray, threshold: float = 0.0) -> int | None:
+    """The first step at which a gripper channel [T] is closed (at or below ``threshold``), or None.
+
+    Where a demonstrated or generated trajectory grasps: step 0 if it starts closed, else its first
+    :func:`gripper_edges` edge (from open, necessarily a closing one); None when it never closes.
+    """
+    gripper = np.asarray(gripper)  # [T]
+    if gripper.size == 0:
+        return None
+    if not gripper[0] > threshold:
+        return 0
+    edges = gripper_edges(gripper, threshold)
+    return int(edges[0]) if edges.size else None
+
+
+def mask_iou(pred: np.ndarray, truth: np.ndarray) -> float:
+    """Intersection over union of two bool masks of one shape (images [H, W], volumes [X, Y, Z]).
+
+    1 when both are empty (nothing to find, nothing found). The one IoU the segmenter's evaluation,
+    the scene model's training and search checks and ``langcompo diagnose`` report, so their
+    numbers compare.
+    """
+    pred, truth = np.asarray(pred, dtype=bool), np.asarray(truth, dtype=bool)
+    if pred.shape != truth.shape:
+        raise ValueError(f"mask_iou of masks of different shapes: {pred.shape} and {truth.shape}")
+    union = np.logical_or(pred, truth).sum()
+    return 1.0 if union == 0 else float(np.logical_and(pred, truth).sum() / union)
 
 
 @dataclass

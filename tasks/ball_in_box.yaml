@@ -10,7 +10,6 @@ phases: {approach: 20, descend: 12, grasp: 8, lift: 12, transport: 22, lower: 10
 settle_steps: 20
 camera: {width: 128, height: 128}
 # Anchored object frames; the motion model reads both objects' anchors (their masks' box centres)
-# alone; trained on all 20 demonstrations. Chosen on training seed 1 (the paper's reading's weak
-# one): validation scenes 1000-1049 50/50 against 49/50, held-out ends 0.72 against 0.91 cm
-# (BENCHMARKS.md "ball_in_box anchored").
+# alone; trained on all 20 demonstrations. Chosen on validation scenes and held-out demonstrations
+# (BENCHMARKS.md, Design evidence, "ball_in_box, PlaceSphere, pick_to_bowl").
 training: {scene_model: {anchored: true}, motion: {val_fraction: 0.0, model: {read_from: [8]}}}

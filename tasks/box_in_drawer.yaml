@@ -16,10 +16,9 @@ phases: {withdraw: 12, orient: 25, approach_handle: 15, grasp_handle: 8, pull: 2
 settle_steps: 25
 # Executor steps a piece holds its last pose before the gripper acts (2-D tasks: the default 4).
 # The demonstrations record the TCP as the pd_ee_pose controller moved it, which lags the
-# demonstrator's targets (at the handle grasp by about 0.4 cm and 10-25 degrees of rotation), and
-# executing those poses lags once more: after 4 steps the TCP stopped about 1 cm short of the handle
-# in the drawers that did not open. Holding lets it converge onto the predicted grasp pose: 5 / 7 / 8
-# of 10 novel configurations with 4 / 12 / 25 steps (training seed 0, BENCHMARKS.md).
+# demonstrator's targets, and executing those poses lags once more, so the TCP stops short of the
+# handle. Holding lets it converge onto the predicted grasp pose (BENCHMARKS.md, Design evidence,
+# "box_in_drawer").
 hold_steps: 25
 camera: {width: 128, height: 128, eye: [-0.24, -0.03, 0.62], target: [0.05, -0.03, 0.02], fov: 50.0}
 # Depth scans (robot hidden) fused into one world-frame point cloud; the distance field's grid

@@ -11,24 +11,19 @@ slots:
   - {name: goal, categories: [ball], prompt: green sphere, role: place, x: [-0.1, 0.1], y: [-0.1, 0.1], z: [0.02, 0.32]}
 phases: {reach: 20, grasp: 12, close: 6, move: 30}
 settle_steps: 10
-# Raised and pulled back from the 128x128 front view (eye 0.28, 0, 0.50; fov 48) so a goal at the top of
-# its range stays in view: with the front view 3 of 20 training layouts hid it (bench/stock_camera.py,
-# BENCHMARKS.md "Stock tasks: scene camera").
+# Raised and pulled back from the default front view so that a goal at the top of its range stays in
+# view (BENCHMARKS.md, Design evidence, "Stock tasks: the scene cameras").
 camera: {width: 128, height: 128, eye: [0.42, 0.0, 0.52], target: [-0.02, 0.0, 0.12], fov: 50.0}
 # Anchored object frames whose anchors also hold each object's mask features: its extent in the
 # image (log sqrt of its mask's area share, which says how far along the camera ray it is: the goal's
 # height) and its mask's four shape moments (which turn with the cube); the motion model reads both
 # objects' anchors alone [a_i, e_i, shape_i], not their latents, with training noise of 0.5 of their
-# spread on the shape moments (numbers 11-14 of each state); trained on all 20 demonstrations.
-# Chosen on 25 validation scenes: without the shape 25/25 with the grasp yaw ignoring the cube's
-# (21.8 degrees off against 24.5 for a constant turn), with it 24/25 and 13.0 degrees off; and on
-# held-out demonstrations (ends 1.0-1.3 cm): BENCHMARKS.md "The object's extent in its anchor,
-# PickCube" and "The cube's yaw, PickCube". The trajectory does not depend on the search then, only
-# the model masks and the reconstruction do: a lighter search (32 Dirichlet samples, 10 refinement
-# steps) keeps the model masks' IoU within 0.015 at three quarters of the time (BENCHMARKS.md,
-# "A lighter search where the motion reads no latent"). Two motion models (members) from two seeds,
-# their mean trajectory generated: on 30 held-out demonstrations the weak training seed's ends came to
-# 0.88-1.01 cm with two against 0.88-1.26 for one (BENCHMARKS.md, "Two motion models together").
+# spread on the shape moments (numbers 11-14 of each state); trained on all 20 demonstrations. The
+# trajectory does not depend on the search then, only the model masks and the reconstruction do, so
+# the search is lighter (32 Dirichlet samples, 10 refinement steps); two motion models (members) from
+# two seeds, their mean trajectory generated, steady the motion model's seed. Chosen on validation
+# scenes and held-out demonstrations (BENCHMARKS.md, Design evidence, "PickCube: extent, shape
+# moments, input noise" and "PickCube: a lighter search, two motion models, one front view").
 training:
   scene_model: {anchored: true, anchor_extent: true, anchor_shape: true}
   motion: {val_fraction: 0.0, input_noise: 0.5, noise_from: [11, 11], members: 2, model: {read_from: [8, 8]}}

@@ -3,8 +3,8 @@
 # (robot hidden) fused into a signed distance field on a 6 mm grid over the cube's and the goal's
 # ranges, and the scene model is a mixture of occupancy fields over xyz. The goal in the air is a sphere in the scan, its height a position
 # on the grid. Occupancy is distance < 1 cm (box_in_drawer's 2 cm doubles a 4 cm cube).
-# Measured against pick_cube's images on Table I's scenes: README "PickCube-v1 and StackCube-v1 on
-# the 3-D occupancy path", BENCHMARKS.md "Stock tasks on the 3-D occupancy path".
+# Measured against pick_cube's images on Table I's scenes: README "ManiSkill's own tasks", BENCHMARKS.md
+# "Stock tasks on the 3-D occupancy path".
 name: pick_cube_3d
 env_id: LangcompoPickCube-v1
 description: ManiSkill PickCube-v1 - pick the red cube and move it to the green goal marker (3-D scans).
@@ -31,12 +31,10 @@ scan:
   box_pad: 0.01
 # Anchored occupancy fields: each expert works in a frame at its object's 3-D slot-box centre, and the
 # motion model reads those centres alone (numbers 8-10 of each state), trained on the 20
-# demonstrations without convex mixes. The trajectory does not depend on the search, only the masks
-# and the reconstruction do: 8 Dirichlet samples without refinement give the same MED on the 10
-# held-out scans, the masks' IoU within 0.013, at 0.37 / 0.27 s per object against 1.07 / 0.96 with
-# 32 samples and 10 refinement steps (PickCube / StackCube, `python -m bench.heldout_search`).
-# VolumePipelineConfig's defaults (box_in_drawer's: latents read whole, 64 mixes) failed every one of
-# Table I's 20 scenes on every training seed (BENCHMARKS.md "Stock tasks on the 3-D occupancy path").
+# demonstrations without convex mixes, where VolumePipelineConfig's defaults (box_in_drawer's: latents
+# read whole, 64 mixes) fail (BENCHMARKS.md "Stock tasks on the 3-D occupancy path"). The trajectory
+# does not depend on the search, only the masks and the reconstruction do, so the search is light: 8
+# Dirichlet samples without refinement (BENCHMARKS.md, Design evidence, "The 3-D stock tasks' search").
 training:
   scene_model: {anchored: true}
   motion: {model: {read_from: [8]}}

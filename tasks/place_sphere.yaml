@@ -15,7 +15,6 @@ phases: {reach: 20, grasp: 12, close: 6, lift: 12, align: 24, open: 6}
 settle_steps: 10
 camera: {width: 128, height: 128}
 # Anchored object frames; the motion model reads both objects' anchors (their masks' box centres)
-# alone; trained on all 20 demonstrations. Chosen on 25 validation scenes (22/25 against 21/25 for
-# the paper's reading) and held-out demonstrations (ends 0.58 cm against 0.78 cm): BENCHMARKS.md
-# "PlaceSphere-v1 at 20 demonstrations".
+# alone; trained on all 20 demonstrations. Chosen on validation scenes and held-out demonstrations
+# (BENCHMARKS.md, Design evidence, "ball_in_box, PlaceSphere, pick_to_bowl").
 training: {scene_model: {anchored: true}, motion: {val_fraction: 0.0, model: {read_from: [8]}}}

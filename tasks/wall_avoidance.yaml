@@ -12,13 +12,11 @@ slots:
   - {name: goal, categories: [goal], prompt: goal, role: place, x: [-0.08, 0.06], y: [0.12, 0.17]}
 phases: {withdraw: 18, descend: 12, pass_1: 15, shift: 15, pass_2: 15, reach: 15}
 settle_steps: 10
-# The scene camera: centred on the workspace, 27 degrees off vertical from the front, its fov fitting
-# y in [-0.08, 0.2]. On validation scenes (bench/stock_camera.py, BENCHMARKS.md "The paper's simulation
-# tasks") ours at 10 demonstrations reached 16/20 with it against 11/20 from the first default's
-# front view (eye [0.22, 0, 0.55], fov 50) and 13/20 from straight above.
+# The scene camera: centred on the workspace, 27 degrees off vertical from the front (the walls' sides
+# in view), its fov fitting y in [-0.08, 0.2]; chosen on validation scenes against a front view and
+# one from straight above (BENCHMARKS.md, Design evidence, "Stock tasks: the scene cameras").
 camera: {width: 128, height: 128, eye: [0.24, 0.055, 0.5], target: [-0.01, 0.055, 0.0], fov: 32.0}
-# The motion model learns from all 10 demonstrations for its 2000 steps. The default early-stopping
-# split (val_fraction 0.15) held 2 of the 10 out and stopped at step 1200-2000 (best 700-1700); on 20
-# validation scenes (bench/wall_motion.py, the same scene models, 3 training seeds) success rose from
-# 0.65 +- 0.21 to 0.95 +- 0.04 and the held-out MED fell from 0.67 to 0.17 cm (BENCHMARKS.md).
+# The motion model learns from all 10 demonstrations for its 2000 steps: the default early-stopping
+# split (val_fraction 0.15) would hold 2 of the 10 out, a fifth of the goal's coverage, and stop on a
+# noisy signal (BENCHMARKS.md, Design evidence, "Wall Avoidance").
 training: {motion: {val_fraction: 0.0}}

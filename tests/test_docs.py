@@ -134,9 +134,9 @@ def _names_missing(doc: str, names: set[str]) -> list[str]:
 
 
 def test_the_dataset_doc_names_every_dataset_and_attribute_the_writers_write():
-    from langcompo.sim import dataset
+    from langcompo.data import dataset
 
-    writer = _tree("sim/dataset.py")
+    writer = _tree("data/dataset.py")
     names = {*dataset._ARRAYS, *dataset._VIEW_ARRAYS, *dataset._SCAN_ARRAYS}
     for func in ("open_for_writing", "append_demo", "finish"):
         node = _function(writer, func)

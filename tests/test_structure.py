@@ -72,3 +72,14 @@ def test_the_stages_never_import_the_glue():
     bad = {name: sorted(d for d in imports(path, known) if d.split(".")[1] in ABOVE_STAGES)
            for name, path in known.items() if name.split(".")[1:2] and name.split(".")[1] in STAGES}
     assert {k: v for k, v in bad.items() if v} == {}
+
+
+def test_the_datasets_need_no_simulator():
+    """``langcompo.data`` reads and writes demonstrations without ManiSkill, SAPIEN or torch."""
+    import subprocess
+    import sys
+
+    code = ("import sys, langcompo.data.dataset; "
+            "print(sorted(m for m in ('mani_skill', 'sapien', 'torch', 'gymnasium') if m in sys.modules))")
+    loaded = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert loaded.stdout.strip() == "[]"

@@ -8,12 +8,12 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from langcompo.data.dataset import load_dataset
 from langcompo.motion import MotionTrainConfig
 from langcompo.pipeline import PipelineConfig, Run, VolumePipelineConfig, train, with_task_training
 from langcompo.scene import SceneTrainConfig, SearchConfig, StageConfig
 from langcompo.scene.data import mask_extents, mask_shapes
 from langcompo.sim.collect import collect
-from langcompo.sim.dataset import load_dataset
 from langcompo.sim.spec import load_task
 
 TINY = PipelineConfig(

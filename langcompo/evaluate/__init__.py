@@ -8,6 +8,8 @@ Model, data and runner are kept apart (as diffusion_policy does):
 - :mod:`~langcompo.evaluate.data`: the shared training pools and unseen held-out sets;
 - :mod:`~langcompo.evaluate.robustness`: incomplete masks, temporal warping, distractors;
 - :mod:`~langcompo.evaluate.metrics`: MED on held-out demonstrations, success in ManiSkill;
+- :mod:`~langcompo.evaluate.diagnose`: ``langcompo diagnose``, where a run's episodes fail (mask IoUs,
+  grasp position and yaw, goal);
 - :mod:`~langcompo.evaluate.jobs`: the sweep manifest, one idempotent folder per job;
 - :mod:`~langcompo.evaluate.sweep`: local process pool or Ray backends;
 - :mod:`~langcompo.evaluate.report`: Table I Markdown, JSON, data-efficiency plots (Fig. 7);

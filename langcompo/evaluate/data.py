@@ -15,9 +15,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from langcompo.data.dataset import Dataset, load_dataset
 from langcompo.errors import LangcompoError
 from langcompo.sim.collect import collect
-from langcompo.sim.dataset import Dataset, load_dataset
 from langcompo.sim.layout import grid_parameters
 from langcompo.sim.spec import load_task
 

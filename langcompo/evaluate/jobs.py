@@ -22,10 +22,12 @@ import shutil
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from langcompo.config import Config, check
+from langcompo.data.dataset import Dataset, load_dataset
 from langcompo.errors import LangcompoError
 from langcompo.evaluate import robustness
 from langcompo.evaluate.data import grid_path, grid_size, heldout_path, load_subset, train_path
@@ -33,8 +35,10 @@ from langcompo.evaluate.methods import GRID, METHODS, OURS
 from langcompo.evaluate.metrics import heldout_med, success_episodes
 from langcompo.evaluate.policies import load_policies
 from langcompo.io import read_json, write_json
-from langcompo.sim.dataset import Dataset, load_dataset
 from langcompo.sim.spec import load_task
+
+if TYPE_CHECKING:
+    from langcompo.pipeline.representation import Representation
 
 
 @dataclass
@@ -54,9 +58,10 @@ class SweepConfig(Config):
     3^n demonstrations for n task parameters, so the paper runs NFMP on Wall Avoidance only).
     baseline_passes: the least passes over a baseline job's N training demonstrations: the job
     trains ``max(max_steps, ceil(baseline_passes N / batch))`` steps, its config's ``max_steps``
-    where that is more (0: ``max_steps`` at every size). The baselines' ``max_steps`` were sized
+    where that is more (0: ``max_steps`` at every size). The baselines' ``max_steps`` are sized
     for 50 demonstrations, and at the paper's High sizes a fixed step count trains each
-    demonstration fewer times the more there are (BENCHMARKS.md "The baselines' training budget").
+    demonstration fewer times the more there are (BENCHMARKS.md, Design evidence, "The baselines' training
+    budget").
     """
 
     name: str = "sweep"  # the sweep's name: its folder is runs/sweeps/<name>
@@ -183,11 +188,14 @@ def manifest(config: SweepConfig) -> list[Job]:
     model. A grid method (NFMP (Grid)) has one job per task and seed, at the grid's size, and no
     robustness variants: ``train_sizes`` are sizes of the training pool, which it does not use.
     A task scanned in 3-D runs ours alone: the baselines see images, and would not see what ours does."""
+    from langcompo.pipeline import representation_for
+
     methods = [m for m in config.methods if m != "dino_film" or config.dino_path]
     pooled = [m for m in methods if m not in GRID]
     jobs = []
     for task in config.tasks:
-        if load_task(task).scan is not None and (others := [m for m in methods if m not in OURS]):
+        if not representation_for(load_task(task)).compares_with_baselines and (
+                others := [m for m in methods if m not in OURS]):
             raise LangcompoError(f"{task} is scanned in 3-D and only ours reads scans: sweep {others} on "
                                  "its image task")
         for seed in config.seeds:
@@ -229,12 +237,10 @@ def _job_settings(job: Job, config: SweepConfig) -> dict:
     return settings
 
 
-def _ours_overrides(job: Job, config: SweepConfig, volume: bool = False) -> dict:
-    """The sweep's ``ours`` overrides with the job's seed; an image run segments its training images
-    with the oracle (a 3-D run's perception is its scans)."""
-    overrides = {**config.ours, "seed": job.seed}
-    if not volume:
-        overrides.update(perception="segmenter", segmenter="oracle")
+def _ours_overrides(job: Job, config: SweepConfig, representation: Representation) -> dict:
+    """The sweep's ``ours`` overrides with the job's seed; training perceives with the simulator's
+    ground truth (an image run's oracle segmenter; a 3-D run's scans are labelled already)."""
+    overrides = {**config.ours, "seed": job.seed, **representation.ground_truth_perception()}
     if job.method == "ours_no_gating":
         motion = dict(overrides.get("motion", {}))
         motion["model"] = {**motion.get("model", {}), "gating": False}
@@ -248,13 +254,11 @@ def _method_config(job: Job, config: SweepConfig):
     sweep's overrides on top of its defaults (nested fields it does not name keep them, e.g. the
     FiLM baselines' ungated motion head)."""
     from langcompo.evaluate.baselines.registry import config_class
-    from langcompo.pipeline import PipelineConfig, VolumePipelineConfig, with_task_training
+    from langcompo.pipeline import representation_for, task_config
 
     if job.method in OURS:  # the task spec's training defaults, then the sweep's overrides
         spec = load_task(job.task)
-        volume = spec.scan is not None
-        base = VolumePipelineConfig() if volume else PipelineConfig()
-        return with_task_training(base, spec).with_overrides(_ours_overrides(job, config, volume))
+        return task_config(spec, _ours_overrides(job, config, representation_for(spec)))
     overrides = dict(config.baselines.get(job.method, {}))
     if job.method == "dino_film":
         overrides["dino_path"] = config.dino_path

@@ -4,19 +4,27 @@
   averaged over the steps of a trajectory and then over held-out demonstrations.
 - Success: the task's success in ManiSkill after executing the predicted mean trajectory with the
   common executor (for PickCube-v1 and StackCube-v1 that is ManiSkill's own ``evaluate()``).
+
+The measurements of single episodes that the evaluation and ``langcompo diagnose`` share are
+:func:`mask_iou` (a mask against the ground truth) and :func:`first_closed_step` (where a
+trajectory grasps); they are defined once in :mod:`langcompo.types`, where the stage packages,
+which may not import this package, use them too.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from langcompo.data.dataset import Dataset
 from langcompo.evaluate.policies import Observation, Policy
 from langcompo.motion import med_cm, trajectory_poses
 from langcompo.pipeline import demo_prompts, run_episodes, torch_threads
 from langcompo.progress import progress_bar
 from langcompo.segment.base import PromptNotFoundError
-from langcompo.sim.dataset import Dataset
 from langcompo.sim.spec import TaskSpec
+from langcompo.types import first_closed_step, mask_iou
+
+__all__ = ["first_closed_step", "heldout_med", "mask_iou", "mean_std", "success_episodes"]
 
 
 def mean_std(values: list[float]) -> dict[str, float]:

@@ -17,7 +17,7 @@ from itertools import pairwise
 
 import numpy as np
 
-from langcompo.sim.dataset import Dataset
+from langcompo.data.dataset import Dataset
 from langcompo.sim.masks import coarse_masks
 from langcompo.sim.spec import TaskSpec
 from langcompo.types import Demo

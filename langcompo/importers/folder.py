@@ -35,16 +35,16 @@ from pathlib import Path
 
 import numpy as np
 
+from langcompo.data.dataset import append_demo, finish, open_for_writing
 from langcompo.errors import DatasetError
 from langcompo.progress import progress_bar
 from langcompo.sim.collect import dataset_header
-from langcompo.sim.dataset import append_demo, finish, open_for_writing
 from langcompo.sim.demos import sign_continuous
 from langcompo.sim.layout import Layout, Placement
 from langcompo.sim.masks import coarse_masks
 from langcompo.sim.objects import InstanceSet, load_instances
 from langcompo.sim.spec import TaskSpec, load_task
-from langcompo.types import Demo
+from langcompo.types import Demo, gripper_edges
 
 GRIP_NAMES = ("close", "open")  # ManiSkill-style specs name their gripper actions so
 GRIP_PREFIXES = ("grasp", "release")  # scripted specs: grasp, release, grasp_handle, release_handle
@@ -168,8 +168,7 @@ def edge_phase_starts(gripper: np.ndarray, spec: TaskSpec, folder: Path) -> list
     """Phase starts from the gripper's edges (the module docstring's rule)."""
     names = list(spec.phases)
     grips = gripper_phases(spec)
-    closed = gripper <= 0
-    edges = [t for t in range(1, len(gripper)) if closed[t] != closed[t - 1]]
+    edges = gripper_edges(gripper).tolist()  # a step of gripper <= 0 is closed
     if len(edges) != len(grips):
         raise DatasetError(
             f"{folder}: {len(edges)} gripper edge(s), the {spec.name} spec has {len(grips)} gripper phase(s)"

@@ -28,10 +28,10 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+from langcompo.data.dataset import append_demo, finish, open_for_writing
 from langcompo.errors import DatasetError, LangcompoError
 from langcompo.progress import progress_bar
 from langcompo.sim.collect import dataset_header
-from langcompo.sim.dataset import append_demo, finish, open_for_writing
 from langcompo.sim.demos import Attempt, observe, recorded_demo, resample_move, sign_continuous, tcp_pose
 from langcompo.sim.layout import Layout, Placement
 from langcompo.sim.objects import InstanceSet, load_instances

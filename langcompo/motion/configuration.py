@@ -2,8 +2,8 @@
 
 ``MotionConfig`` fixes the architecture (stored with every checkpoint); ``MotionTrainConfig`` holds
 it together with the optimisation settings, so one object describes a whole training run. Sizes are
-chosen so 20 demonstrations x 8 candidates train in well under two minutes on a 2-core CPU
-(see ``bench/motion.py``).
+such that 20 demonstrations x 8 candidates train in well under two minutes on a 2-core CPU
+(``bench/motion.py``, BENCHMARKS.md "Motion model").
 """
 
 from __future__ import annotations
@@ -29,25 +29,24 @@ class MotionConfig(Config):
     latent_scores: where the coefficients of s_i(t) come from. False (default): learned per object,
         the same in every scene, as Eq. (4) writes s_i(t); the demonstrations are time-aligned, so
         which object matters when is a property of the task. True: a per-object MLP of z_i (Fig. 4),
-        so the gating may shift with the scene. On the synthetic task (20 demos x 8 candidates,
-        batch 32, held-out MED) scene-dependent scores generalised worse, 1.35 cm against 0.78 cm: with 17
-        training scenes they let the gating itself memorise scenes and leak the irrelevant object.
+        so the gating may shift with the scene. Scene-dependent scores generalise worse: with few
+        training scenes they let the gating itself memorise scenes and leak the irrelevant object
+        (BENCHMARKS.md, "Motion model").
     sigma_floor: added to softplus(.) so sigma(t) > 0 (Eq. (6)), in normalised units.
     std_floor: lower bound on the normalisation scales (per state dimension, per object latent), so a
         dimension that never varies (e.g. a fixed orientation axis) is not blown up.
     read_from: where the model starts reading each object's state, per slot (one entry: every
         slot; empty, the paper: all of every state). An anchored scene model's states are [z_i, a_i];
         read_from = d_z reads the anchors a_i alone (the box centres of the objects' masks), and z_i
-        then serves the search and the masks, not the motion. On StackCube at 20 demonstrations
-        (seed 0, oracle masks) the searched z_i of held-out scenes put 2.7 cm on the grasp, the
-        anchors alone 0.4 cm. PickCube's goal in the air needs its depth, which its box centre
-        lacks: that task's anchors also hold each object's extent (``anchor_extent``) and it reads
-        (d_z, d_z), the held-out ends within 1.0 cm against 2.0-2.9 cm reading the goal's z_i
-        (BENCHMARKS.md, "Stock tasks").
+        then serves the search and the masks, not the motion: with 20 demonstrations a latent read
+        whole acts as its demonstration's identity, and a held-out scene's z_i moves the grasp.
+        PickCube's goal in the air needs its depth, which its box centre lacks: that task's anchors
+        also hold each object's extent (``anchor_extent``) and it reads (d_z, d_z) (BENCHMARKS.md,
+        Design evidence, "Stock tasks: what the motion model reads" and "PickCube").
     read_to: where the model stops reading each object's state (exclusive), in read_from's form;
         empty: the state's end. Objects may read different spans: pick_to_bowl's ball reads its anchor
-        with its mask features, the bowl its box centre alone (BENCHMARKS.md, "The bowl's box centre
-        alone").
+        with its mask features, the bowl its box centre alone, as unseen bowls change the bowl's extent
+        (BENCHMARKS.md, Design evidence, "ball_in_box, PlaceSphere, pick_to_bowl").
     """
 
     VERSION = 1
@@ -90,28 +89,27 @@ class MotionTrainConfig(Config):
     latent_dropout: probability of masking each object's latent before pooling during warm-up
         (Sec. IV-D); at least one object is always kept.
     gating_entropy: weight of the mean entropy of w(t) added to the NLL (not in the paper). Without
-        it the gating settles at ~0.8 / 0.2 and the minor weight lets the irrelevant object's latent
-        fit scene-specific detail that does not generalise (swapping the box latent moved the
-        pre-grasp trajectory by ~5 cm on the synthetic task); 0.1 sharpens w(t) and lowered the
-        held-out MED from 0.97 to 0.78 cm (batch 32). Too large (1.0) collapses the gating onto one object.
+        it the gating stays soft and the minor weight lets the irrelevant object's latent fit
+        scene-specific detail that does not generalise; 0.1 sharpens w(t), and too large a weight
+        (1.0) collapses the gating onto one object (BENCHMARKS.md, "Motion model").
     dropout_warmup: fraction of ``max_steps`` during which latent dropout is applied.
     input_noise, noise_from: Gaussian noise of ``input_noise`` times each number's spread over the
         training pairs, drawn anew every step, on the state numbers from index ``noise_from`` on (per
         slot, as ``read_from``; empty: none). A regulariser for numbers that should move the
-        trajectory a little, not fit the demonstrations' noise: PickCube's mask shape moments
-        (``SceneModelConfig.anchor_shape``) read without it put the held-out trajectory ends 3.4-4.9 cm
-        off (1.0 cm without the moments); with 0.5, 1.0-1.3 cm, while the grasp yaw follows the cube
-        (BENCHMARKS.md, "The cube's yaw").
+        trajectory a little, not fit the demonstrations' noise: read without it, PickCube's mask shape
+        moments (``SceneModelConfig.anchor_shape``) let the motion model fit its 20 trajectories'
+        noise; with 0.5 the held-out ends stay close and the grasp yaw follows the cube
+        (BENCHMARKS.md, Design evidence, "PickCube: extent, shape moments, input noise").
     val_fraction: fraction of demonstrations (not candidates) held out for early stopping.
     eval_every: steps between validation NLL evaluations; patience: evaluations without improvement
         (after warm-up) before stopping early.
     num_threads: torch CPU threads used while training (restored afterwards).
     members: motion models trained on the same latents, each from its own seed (member 0 from the
         run's seed, so one member is the paper's single model), whose mean trajectory is generated
-        (:class:`~langcompo.motion.MotionModel`). On 20 PickCube demonstrations the held-out ends
-        of four motion seeds' models were 0.88-1.26 cm apart from each other, and the weak seed's
-        model averaged with one more seed's came to 0.96-1.11 cm against its 1.26 alone
-        (BENCHMARKS.md, "Two motion models together"). Members train concurrently, one per core.
+        (:class:`~langcompo.motion.MotionModel`). On 20 PickCube demonstrations the motion model's
+        own seed moves the held-out ends more than any training setting, and two members bring the
+        weak seed's in line (BENCHMARKS.md, Design evidence, "PickCube: a lighter search, two
+        motion models"). Members train concurrently, one per core.
     """
 
     VERSION = 1

@@ -224,8 +224,8 @@ class TemporalMoE(nn.Module):
         """Layer ``layer``'s pooled gamma(t) = 1 + sum_s pool_s(t) gamma_s and beta(t) [B, T, H] (Eq. (9);
         gamma is the identity at zero output), from :meth:`conditioning`'s film and pool. Pooled per
         layer from the sources' own slices: pooling all layers at once and slicing the [B, T, 2,
-        n_layers, H] result made a training step 1.4x slower on the CPU (the slices' backward fills it;
-        ``bench/motion_step.py``)."""
+        n_layers, H] result makes a training step about 1.4x slower on the CPU (the slices' backward
+        fills it)."""
         gamma = 1.0 + torch.einsum("bts,bsh->bth", pool, film[:, :, 0, layer])
         beta = torch.einsum("bts,bsh->bth", pool, film[:, :, 1, layer])
         return gamma, beta

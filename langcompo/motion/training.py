@@ -75,8 +75,8 @@ def convex_mixes(
     sum_k w_k z^(k, l) for every candidate l, sum_k w_k p_k(t) for the TCP positions, the normalised
     weighted mean of the (sign-aligned) quaternions and the sign of the weighted gripper command.
     A mix is the demonstration of the mixed scene when the demonstrations are time-aligned and
-    their waypoints are affine in the objects' positions (scripted demonstrations are; measured on
-    box_in_drawer to 0.13 cm at the key poses), and the scene model's latents vary along the
+    their waypoints are affine in the objects' positions (scripted demonstrations are, box_in_drawer's
+    within its box range), and the scene model's latents vary along the
     segment between two scenes; it fills the space between very few demonstrations, where the
     network would otherwise interpolate as it likes. Inputs as :func:`train_motion_model` takes them.
     """

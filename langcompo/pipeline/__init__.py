@@ -27,7 +27,6 @@ from langcompo.pipeline.config import (
     VOLUME_SCENE_TRAIN,
     PipelineConfig,
     VolumePipelineConfig,
-    pipeline_config,
     torch_threads,
     with_task_training,
 )
@@ -53,7 +52,15 @@ from langcompo.pipeline.perception import (
     slot_resolver,
     volume_inputs,
 )
-from langcompo.pipeline.representation import IMAGE, VOLUME, Representation, generate_from_scan
+from langcompo.pipeline.representation import (
+    IMAGE,
+    VOLUME,
+    Representation,
+    generate_from_scan,
+    pipeline_config,
+    representation_for,
+    task_config,
+)
 from langcompo.pipeline.results import Generation, Result, VolumeResult
 from langcompo.pipeline.rollout import (
     Episode,
@@ -120,6 +127,8 @@ __all__ = [
     "oracle_resolver",
     "perceive",
     "pipeline_config",
+    "representation_for",
+    "task_config",
     "reset_episode",
     "run_demo",
     "run_episode",

@@ -17,13 +17,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from langcompo.data.dataset import Dataset, dataset_instances
 from langcompo.errors import LangcompoError
 from langcompo.pipeline.config import PipelineConfig
 from langcompo.scene.data import mask_features
-from langcompo.segment.base import Segmenter
+from langcompo.segment.base import PromptNotFoundError, Segmenter
 from langcompo.segment.colorize import colorize, slot_colors
 from langcompo.segment.instances import one_per_prompt
-from langcompo.sim.dataset import Dataset, dataset_instances
 from langcompo.sim.masks import coarse_mask
 from langcompo.sim.objects import load_instances
 from langcompo.sim.spec import TaskSpec
@@ -173,10 +173,16 @@ def scene_inputs(
     views: list[SceneInputs] = []
     for v in range(dataset.num_views):
         perceived = []
-        for demo, ps in zip(dataset.demos, per_demo):
+        for k, (demo, ps) in enumerate(zip(dataset.demos, per_demo)):
             s = demo_oracle(demo, ps, v) if config.segmenter == "oracle" and segmenting else seg
             view = demo.view(v)
-            perceived.append(perceive(view.image, ps, config.perception, s, view.coarse_masks))
+            try:
+                perceived.append(perceive(view.image, ps, config.perception, s, view.coarse_masks))
+            except PromptNotFoundError as exc:  # the segmenter does not know the task's objects
+                raise PromptNotFoundError(
+                    f"demonstration {k}{f', view {v}' if v else ''}: {exc} (segment the demonstrations "
+                    f"with --segmenter oracle, or teach the segmenter the task first: langcompo segmenter "
+                    f"extend --task {spec.name})") from None
         masks = np.stack([training_masks(p.masks) for p in perceived])
         features = None  # [K, N, F] of the perceived masks, not the coarse ones
         if config.scene_model.feature_dim:

@@ -13,6 +13,7 @@ the files a generation writes.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, ClassVar, Protocol
@@ -20,13 +21,14 @@ from typing import TYPE_CHECKING, Any, ClassVar, Protocol
 import numpy as np
 
 from langcompo.config import Config
+from langcompo.data.dataset import Dataset
 from langcompo.errors import LangcompoError
 from langcompo.pipeline.config import (
     AnyPipelineConfig,
     PipelineConfig,
     VolumePipelineConfig,
     torch_threads,
-    volume_config,
+    with_task_training,
 )
 from langcompo.pipeline.perception import (
     Observation,
@@ -38,8 +40,7 @@ from langcompo.pipeline.perception import (
 from langcompo.pipeline.results import Generation, VolumeResult
 from langcompo.scene import SceneModel
 from langcompo.segment.base import Segmenter
-from langcompo.sim.dataset import Dataset
-from langcompo.sim.spec import TaskSpec
+from langcompo.sim.spec import TaskSpec, load_task
 from langcompo.types import Latents
 
 if TYPE_CHECKING:
@@ -58,12 +59,18 @@ class TrainingInputs:
 
 
 class Representation(Protocol):
-    """The 2-D / 3-D difference of training and generation."""
+    """The 2-D / 3-D difference of configuration, training, generation and evaluation."""
 
     name: str
     config_type: ClassVar[type[Config]]
+    # whether the image baselines (evaluate/baselines) see what this representation's runs see
+    compares_with_baselines: ClassVar[bool]
 
     def config(self, config: AnyPipelineConfig | None) -> AnyPipelineConfig: ...
+
+    def ground_truth_perception(self) -> dict[str, Any]: ...
+
+    def scan_capture(self, env: Any, spec: TaskSpec, ids: np.ndarray) -> Callable[[], Scan] | None: ...
 
     def header(self, spec: TaskSpec) -> dict[str, Any]: ...
 
@@ -91,9 +98,23 @@ class ImageRepresentation:
 
     name = "image"
     config_type = PipelineConfig
+    compares_with_baselines = True
 
     def config(self, config: AnyPipelineConfig | None) -> PipelineConfig:
-        return config or PipelineConfig()
+        """``config`` (default: PipelineConfig's defaults); a 3-D config is a one-line error."""
+        if config is None:
+            return PipelineConfig()
+        if not isinstance(config, PipelineConfig):
+            raise LangcompoError(f"an image task trains with a PipelineConfig, got a {type(config).__name__}")
+        return config
+
+    def ground_truth_perception(self) -> dict[str, Any]:
+        """The config fields that segment the training images with the simulator's ground truth."""
+        return {"perception": "segmenter", "segmenter": "oracle"}
+
+    def scan_capture(self, env: Any, spec: TaskSpec, ids: np.ndarray) -> None:
+        """Nothing to capture: an image run observes the scene camera's picture alone."""
+        return None
 
     def header(self, spec: TaskSpec) -> dict[str, Any]:
         return {}
@@ -142,9 +163,27 @@ class VolumeRepresentation:
 
     name = "volume"
     config_type = VolumePipelineConfig
+    compares_with_baselines = False  # the baselines see images, not scans
 
     def config(self, config: AnyPipelineConfig | None) -> VolumePipelineConfig:
-        return volume_config(config)
+        """``config`` (default: VolumePipelineConfig's defaults); a 2-D config is a one-line error
+        (rather than keeping some of its fields)."""
+        if config is None:
+            return VolumePipelineConfig()
+        if not isinstance(config, VolumePipelineConfig):
+            raise LangcompoError(f"a task scanned in 3-D trains with a VolumePipelineConfig, got a "
+                                 f"{type(config).__name__}")
+        return config
+
+    def ground_truth_perception(self) -> dict[str, Any]:
+        """Nothing: a scan's slots come from the simulator's labels already."""
+        return {}
+
+    def scan_capture(self, env: Any, spec: TaskSpec, ids: np.ndarray) -> Callable[[], Scan]:
+        """Takes the env's 3-D scan when called (after the picture; slots by actor ``ids`` [N])."""
+        from langcompo.sim.scan import capture_scan
+
+        return lambda: capture_scan(env, spec.scan, ids)
 
     def header(self, spec: TaskSpec) -> dict[str, Any]:
         from langcompo.sim.scan import grid_of
@@ -214,6 +253,20 @@ def representation_for(spec: TaskSpec) -> Representation:
 def representation_of(header: dict) -> Representation:
     """The representation a run folder's run.json records (absent: an image run)."""
     return VOLUME if header.get("representation") == "volume" else IMAGE
+
+
+def task_config(spec: TaskSpec, overrides: dict[str, Any] | None = None) -> AnyPipelineConfig:
+    """The config a task trains with: its representation's config class's defaults, then the task
+    spec's ``training:`` block, then ``overrides`` (a partial, nested dict: a ``--config`` file, the
+    CLI's options, a sweep's ``ours:``; fields it does not name keep the task's defaults). A key
+    the representation's config lacks (``perception`` for a 3-D task) raises ValueError."""
+    base = with_task_training(representation_for(spec).config_type(), spec)
+    return base.with_overrides(overrides or {})
+
+
+def pipeline_config(task: str, overrides: dict[str, Any] | None = None) -> AnyPipelineConfig:
+    """:func:`task_config` of the task named ``task`` (or the path of its spec)."""
+    return task_config(load_task(task), overrides)
 
 
 def generate_from_scan(run: Run, scan: Scan, seed: int = 0) -> VolumeResult:

@@ -21,6 +21,7 @@ import numpy as np
 from langcompo.io import write_json
 from langcompo.pipeline.config import torch_threads
 from langcompo.pipeline.perception import Observation, Resolver, oracle_resolver, slot_prompts, slot_resolver
+from langcompo.pipeline.representation import representation_for
 from langcompo.pipeline.results import Generation
 from langcompo.pipeline.run import Run
 from langcompo.segment.base import PromptNotFoundError, Segmenter
@@ -147,12 +148,7 @@ def observe_scene(
     observed = observe(env, spec)
     image, seg, coarse, ids = observed
     prompts = list(prompts or slot_prompts(spec, [instances[p.instance].category for p in layout.slots]))
-    capture = None
-    if spec.scan is not None:
-        from langcompo.sim.scan import capture_scan
-
-        def capture() -> Any:
-            return capture_scan(env, spec.scan, ids)
+    capture = representation_for(spec).scan_capture(env, spec, ids)
     return Observation(image, seg, prompts, scene_resolver(env, prompts, ids, resolve), coarse, capture,
                        observed.views)
 

@@ -19,15 +19,15 @@ from typing import Any
 import numpy as np
 
 from langcompo.config import Config
+from langcompo.data.dataset import Dataset, load_dataset
 from langcompo.errors import LangcompoError
 from langcompo.io import output_lock, read_json, write_json
 from langcompo.motion import MotionModel, convex_mixes, train_motion_model, write_gating_figure
 from langcompo.motion.modeling import read_starts
-from langcompo.pipeline.config import AnyPipelineConfig, pipeline_config, torch_threads
-from langcompo.pipeline.representation import representation_for
+from langcompo.pipeline.config import AnyPipelineConfig, torch_threads
+from langcompo.pipeline.representation import representation_for, task_config
 from langcompo.pipeline.run import RUN_KIND, RUN_VERSION, Run, keep_user_spec, load_relabel, save_relabel
 from langcompo.scene import SceneModel, find_corner_sets, relabel, train_scene_model, trained_latents
-from langcompo.sim.dataset import Dataset, load_dataset
 from langcompo.sim.spec import TaskSpec, load_task
 from langcompo.types import Latents
 
@@ -45,8 +45,9 @@ def train(
     """Train the whole pipeline on a dataset into the run folder ``out``; resumable stage by stage.
 
     ``dataset`` is an HDF5 path or an in-memory :class:`Dataset` (a subset or a perturbed copy, as
-    the evaluation builds them); its ``meta['source']`` then names it in ``run.json``. A 3-D task
-    given a 2-D config (the CLI's default) keeps only its seed.
+    the evaluation builds them); its ``meta['source']`` then names it in ``run.json``. ``config``
+    must be the task's representation's (a 3-D task's a VolumePipelineConfig); none: the task's
+    defaults (:func:`~langcompo.pipeline.representation.task_config`).
     """
     with torch_threads():
         return _train(load_task(task), dataset, Path(out), config, resume)
@@ -56,7 +57,7 @@ def _train(spec: TaskSpec, dataset: str | Path | Dataset, out: Path, config: Any
            resume: bool) -> Run:
     representation = representation_for(spec)
     # no config: the task's own defaults (its spec's ``training:`` block)
-    config = representation.config(config if config is not None else pipeline_config(spec.name, {}))
+    config = representation.config(config if config is not None else task_config(spec))
     for name, starts in (("motion.model.read_from", config.motion.model.read_from),
                          ("motion.model.read_to", config.motion.model.read_to),
                          ("motion.noise_from", config.motion.noise_from)):

@@ -1,9 +1,8 @@
 """Configs of the scene model: architecture, the three training stages, and latent search.
 
-Defaults were chosen by measurement on the synthetic 2-D scenes on a 2-core CPU (see
-``bench/scene.py`` and the scene section of BENCHMARKS.md): width 64 x 3 layers suffices, 1500
-background steps lift the PSNR ceiling, and the search needs full-image, blurred-then-sharpened
-scoring.
+Defaults are measured on the synthetic 2-D scenes on a 2-core CPU (``bench/scene.py``, BENCHMARKS.md
+"Scene model"): width 64 x 3 layers suffices, 1500 background steps lift the PSNR ceiling, and the
+search needs full-image, blurred-then-sharpened scoring.
 """
 
 from __future__ import annotations
@@ -180,10 +179,9 @@ class SearchConfig(Config):
     search's PSNR is within ``corner_tolerance_db`` of its trained latent's; sets start at
     ``min_corners`` (two only span a line; the prototype needed three or more for 2-D positions).
 
-    Defaults measured on 10 held-out synthetic scenes (bench/scene.py, 1 thread, 2-core CPU shared
-    with other jobs): P=64, L'=2, 20 steps at lr 0.02 gave PSNR 35.9 dB, mask IoU 0.94 (disc) /
-    0.90 (square) in 0.40 s per object; P=128, L'=4 doubled the time for no gain; 10 steps lost
-    2.4 dB; lr 0.04 lost 2.7 dB; refining the convex weights instead of the latents: IoU 0.71.
+    The defaults (P=64, L'=2, 20 steps at lr 0.02, blur 3 px) against their neighbours on held-out
+    synthetic scenes: ``bench/scene.py``, BENCHMARKS.md "Scene model" (P=128, L'=4 doubles the time
+    for no gain; fewer steps, a larger lr or no blur lose PSNR).
 
     Volumes (occupancy models) are scored on sparse points instead of a strided grid:
     ``surface_points`` voxel centres within ``surface_band`` voxels of the target's occupied

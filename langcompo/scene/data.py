@@ -80,9 +80,9 @@ def mask_extents(masks: np.ndarray) -> np.ndarray:
     An object of fixed size seen at depth d covers an area proportional to 1 / d^2, so the extent is
     -log d plus a constant: with the box centre it places a point in the air (PickCube's goal).
     Taken on the perceived masks as given (the input resolution, not coarsened), where a small
-    object is most pixels: on PickCube's 20 demonstrations a quadratic map from the coarse box
-    centre and this extent places the goal within 0.6 cm (leave-one-out), from the coarse box's own
-    area within 1.6 cm. An empty mask is an error, as in :func:`mask_boxes`.
+    object is most pixels: with the coarse box's own area the goal's position is read about three
+    times worse (BENCHMARKS.md, Design evidence, "PickCube: extent, shape moments"). An empty mask is
+    an error, as in :func:`mask_boxes`.
     """
     h, w = masks.shape[-2:]
     return (0.5 * np.log(mask_areas(masks) / (h * w))).astype(np.float32)

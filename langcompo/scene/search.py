@@ -5,15 +5,16 @@ score each convex combination by the reconstruction error of the *whole* image (
 the object fails: a misplaced object costs more than a missing one, so the search pushes it
 out), refine the best L' by gradient descent, keep those with E < lambda * E_min, at most L.
 
-Design choices, measured on the synthetic scenes (bench/scene.py):
+Design choices (the synthetic scenes of bench/scene.py, BENCHMARKS.md "Scene model"):
 - Scoring and refinement compare Gaussian-blurred images (sigma ``blur_sigma`` px, annealed to 0
   during refinement): the basin of a sharp edge is only ~3 px wide.
 - Scoring and refinement run on a ``stride``-subsampled pixel grid against the area-downsampled
   image (the blur makes that lossless enough); the final errors use the full working grid.
-- Refinement moves the latents themselves (Algorithm 1, line 6): refining only the convex weights
-  kept the square's held-out mask IoU at ~0.7 (the hull of a few corners does not hold every
-  size and position exactly), refining the latents reached ~0.9. The reported convex weights are
-  those of the nearest point of the corner hull to each refined latent.
+- Refinement moves the latents themselves (Algorithm 1, line 6) in 2-D: the hull of a few corners
+  does not hold every size and position exactly, and refining only the convex weights does worse
+  there (``SearchConfig.refine_space``; the 3-D runs refine the weights: BENCHMARKS.md, Design
+  evidence, "box_in_drawer"). The reported convex weights are those of the nearest point of the
+  corner hull to each refined latent.
 - Objects are searched in sequence, larger first; each one found joins the composition (its
   logits and colours are cached) before the next is searched.
 E is the mean squared error per pixel and channel; lambda thresholds E, not its square root.

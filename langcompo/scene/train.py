@@ -40,18 +40,19 @@ from langcompo.errors import CheckpointError, LangcompoError
 from langcompo.io import load_checkpoint, read_json, save_checkpoint, write_json
 from langcompo.progress import progress_bar
 from langcompo.scene.config import SceneModelConfig, SceneTrainConfig, StageConfig
-from langcompo.scene.data import PreparedScenes, prepare
+from langcompo.scene.data import PreparedScenes, SceneInputs, prepare
 from langcompo.scene.model import SceneModel, build_scene_model, coordinate_grid, pixel_grid
+from langcompo.scene.volume import VolumeInputs, prepare_volume, training_iou
 
 STATE_KIND = "scene_train_state"
 STATE_VERSION = 1
 STAGES = ("background", "objects", "joint")
 
 
-def inputs_digest(inputs) -> str:
+def inputs_digest(inputs: SceneInputs | VolumeInputs) -> str:
     """A short hash of the training inputs, so a resume never continues on different data."""
     h = hashlib.sha1()
-    if hasattr(inputs, "occupancy"):  # VolumeInputs
+    if isinstance(inputs, VolumeInputs):
         h.update(np.ascontiguousarray(inputs.occupancy, dtype=bool).tobytes())
         h.update(np.ascontiguousarray(inputs.masks, dtype=bool).tobytes())
         return h.hexdigest()[:16]
@@ -361,7 +362,7 @@ def _load_state(
 
 
 def train_scene_model(
-    inputs,
+    inputs: SceneInputs | VolumeInputs,
     model_config: SceneModelConfig | None = None,
     train_config: SceneTrainConfig | None = None,
     out_dir: str | Path | None = None,
@@ -400,12 +401,8 @@ def train_scene_model(
             )
         return SceneModel.load(out)
 
-    if hasattr(inputs, "occupancy"):  # VolumeInputs: the occupancy model of Sec. IV-B's 3-D extension
-        from langcompo.scene.volume import prepare_volume
-
-        data = prepare_volume(inputs)
-    else:
-        data = prepare(inputs, model_config.image_size)
+    volume = isinstance(inputs, VolumeInputs)  # the occupancy model of Sec. IV-B's 3-D extension
+    data = prepare_volume(inputs) if volume else prepare(inputs, model_config.image_size)
     model = build_scene_model(model_config, data.num_objects, data.num_demos, seed)
     model.object_area.copy_(data.masks.float().mean(dim=(0, *range(2, data.masks.dim()))))
     if len(data.views) + 1 != model_config.num_views:
@@ -454,9 +451,7 @@ def train_scene_model(
         opt = None
     model.eval()
     if out is not None:
-        if data.images.dim() == 5:
-            from langcompo.scene.volume import training_iou
-
+        if volume:
             iou = training_iou(model, data)
             quality = {"train_iou_mean": float(iou.mean()), "train_iou": iou.tolist()}
         else:

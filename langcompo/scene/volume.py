@@ -30,6 +30,7 @@ from langcompo.scene.data import PreparedScenes
 from langcompo.scene.model import SceneModel
 from langcompo.scene.search import SearchResult, search_order, search_target
 from langcompo.scene.targets import surface_band, volume_grid, volume_target
+from langcompo.types import mask_iou
 
 OCCUPANCY_MODEL = SceneModelConfig(coord_dim=3, out_channels=1, output="occupancy")
 
@@ -101,13 +102,6 @@ def render_volume(model: SceneModel, z: np.ndarray, shape: tuple[int, int, int])
     return values[:, 0].reshape(shape).numpy(), masks.T.reshape(-1, *shape).numpy()
 
 
-def occupancy_iou(pred: np.ndarray, target: np.ndarray) -> float:
-    """IoU of two bool volumes (1 where both are empty)."""
-    pred, target = np.asarray(pred, bool), np.asarray(target, bool)
-    union = (pred | target).sum()
-    return float((pred & target).sum() / union) if union else 1.0
-
-
 @torch.no_grad()
 def training_iou(model: SceneModel, data: PreparedScenes) -> np.ndarray:
     """Occupancy IoU [K] of each training volume rendered from its own latents (threshold 0.5)."""
@@ -118,7 +112,7 @@ def training_iou(model: SceneModel, data: PreparedScenes) -> np.ndarray:
     out = []
     for k in range(data.num_demos):
         values, _ = model.query(grid, model.training_states()[k])
-        out.append(occupancy_iou(values[:, 0].numpy() > 0.5, data.images[k, 0].reshape(-1).numpy() > 0.5))
+        out.append(mask_iou(values[:, 0].numpy() > 0.5, data.images[k, 0].reshape(-1).numpy() > 0.5))
     return np.asarray(out)
 
 

@@ -8,10 +8,9 @@ Where the FiLM goes is a cost decision. The U-Net (encoder and decoder) sees onl
 produces per-pixel features once per image; the prompt modulates a per-pixel head on those
 features (FiLM, 1x1 conv, FiLM, 1x1 conv), as LSeg-style language segmenters do. P prompts cost
 one U-Net pass plus P cheap heads, so training can afford many prompts (positives and negatives)
-per image, and every prompt's gradient shapes the shared features. An earlier variant modulated
-every decoder block, so the whole decoder ran once per prompt (about 475 M multiply-adds per
-prompt at 128x128, against about 20 M for this head); trained 500 steps of 8 images x 4 prompts on synthetic
-scenes it reached mIoU 0.47 on unseen instances and rejected no absent prompt (40 scenes).
+per image, and every prompt's gradient shapes the shared features. Modulating every decoder block
+instead would run the whole decoder once per prompt (about 475 M multiply-adds per prompt at
+128x128, against about 20 M for this head).
 
 The head gives a mask logit per pixel and a presence logit per prompt (pooled head features). A
 prompt is *found* when its presence probability passes ``presence_threshold`` and at least
@@ -19,17 +18,16 @@ prompt is *found* when its presence probability passes ``presence_threshold`` an
 
 Vocabulary anchoring. The FiLM MLP has only seen the embeddings of the vocabulary's training
 prompts (26 phrasings, bare and with each colour word: 325 points of a 384-d sphere); a new
-wording lands elsewhere on the sphere, where the MLP extrapolates. How well it does so varied
-from one training run to the next: "bin" and "tray" (held-out phrasings of box) reached IoU 0.87
-and 0.96 with one run's weights and 0.00 with the next one's, trained the same way on other
-renders. So a prompt's embedding ``e`` is replaced by an attention-weighted mixture of the
-training prompts' embeddings ``a_k``: ``normalise(sum_k softmax_k(<e, a_k> / tau) a_k)``, with
-``tau = anchor_temperature``. For a training prompt this is (almost) its own embedding, so
-training needs no change; a new wording becomes a mixture of the trained prompts nearest to it
-under the sentence encoder, a point the network was trained near. On the unseen-instance
-renders it raised held-out phrasings from 0.81 to 0.94 mIoU and left the default prompts'
-(0.97) and absent-object rejection (1.00) as they were (BENCHMARKS.md). The price: any prompt now reads as its
-nearest trained prompts ("banana" as "orange cup"), so whether it is found is up to the image.
+wording lands elsewhere on the sphere, where the MLP extrapolates, and how well it does so
+changes from one training run to the next. So a prompt's embedding ``e`` is replaced by an
+attention-weighted mixture of the training prompts' embeddings ``a_k``:
+``normalise(sum_k softmax_k(<e, a_k> / tau) a_k)``, with ``tau = anchor_temperature``. For a
+training prompt this is (almost) its own embedding, so training needs no change; a new wording
+becomes a mixture of the trained prompts nearest to it under the sentence encoder, a point the
+network was trained near. On unseen-instance renders it lifts the held-out phrasings and leaves
+the default prompts and the absent-object rejection as they are (BENCHMARKS.md, "Embedded
+segmenter", vocabulary anchoring). The price: any prompt reads as its nearest trained prompts
+("banana" as "orange cup"), so whether it is found is up to the image.
 """
 
 from __future__ import annotations

@@ -11,15 +11,14 @@ wraps a semantic segmenter and keeps one connected component per prompt:
   :class:`ColourModel` (Gaussians over CIELAB fitted on training renders) is kept, if that
   probability reaches ``min_colour_posterior``; touching instances (one component) are split by
   classifying their pixels; nothing of the colour means the prompt matched nothing. The network's own colour
-  conditioning is weak among
-  instances of one category (measured on the multi-object trials: "red ball" segmented all three
-  balls), while the category masks are good, so the attribute is read from the pixels;
+  conditioning is weak among instances of one category (on the multi-object trials "red ball"
+  segments all three balls), while the category masks are good, so the attribute is read from the
+  pixels;
 - a prompt without one keeps the component of highest mean probability where the segmenter gives
   per-pixel probabilities (the embedded one does; the paper's language segmenter keeps its
-  best-scoring box), else the largest. On pick_to_bowl's unseen scenes, where "ball" also lights
-  up a cube or cylinder beside the ball, the largest component was a distractor in 10 of the 15
-  scenes that failed with the embedded segmenter and not with the oracle; the surest one was the
-  target in 7 of 11 of them.
+  best-scoring box), else the largest: on pick_to_bowl "ball" also lights up a cube or cylinder
+  beside the ball, and the largest component is then often the distractor (BENCHMARKS.md,
+  "Instance selection and colour words").
 
 Backends that already return one instance (the oracle's actor, grounded-sam's best box) are not
 wrapped (:func:`one_per_prompt`).
@@ -44,6 +43,10 @@ class InstanceConfig(Config):
     min_pixels: int = 6  # components with fewer pixels are noise, never an object
     erode: int = 1  # pixels trimmed off a component's border before reading its colour (edges blend)
     min_colour_posterior: float = 0.25  # a component "has" the prompted colour above this posterior
+    # Prompts naming different colours of one category share out its objects (InstanceSelector._share):
+    # an object goes to the offered colour it is likeliest under, if that colour is among its
+    # ``contrast_rank`` likeliest names of the whole vocabulary.
+    contrast_rank: int = 3
     # Parts of a colour prompt's region smaller than this fraction of its largest component are
     # fragments (a shaded edge the prompt's mask split off an object), never an object of their own.
     min_part_fraction: float = 0.2
@@ -52,6 +55,7 @@ class InstanceConfig(Config):
         check(self.min_pixels >= 1, "min_pixels must be >= 1")
         check(self.erode >= 0, "erode must be >= 0")
         check(0.0 < self.min_colour_posterior < 1.0, "min_colour_posterior must be in (0, 1)")
+        check(self.contrast_rank >= 1, "contrast_rank must be >= 1")
         check(0.0 <= self.min_part_fraction < 1.0, "min_part_fraction must be in [0, 1)")
 
 
@@ -97,12 +101,16 @@ class ColourModel:
     means: np.ndarray
     covariances: np.ndarray
 
-    def posterior(self, lab: np.ndarray) -> np.ndarray:
-        """Probabilities of each colour name (equal priors): CIELAB [..., 3] -> [..., C]."""
+    def loglik(self, lab: np.ndarray) -> np.ndarray:
+        """Log-likelihood of each colour name's Gaussian (up to a constant): CIELAB [..., 3] -> [..., C]."""
         d = lab[..., None, :] - self.means  # [..., C, 3]
         inv = np.linalg.inv(self.covariances)  # [C, 3, 3]
-        loglik = -0.5 * np.einsum("...ci,cij,...cj->...c", d, inv,
-                                  d) - 0.5 * np.log(np.linalg.det(self.covariances))
+        spread = 0.5 * np.log(np.linalg.det(self.covariances))  # [C]
+        return -0.5 * np.einsum("...ci,cij,...cj->...c", d, inv, d) - spread
+
+    def posterior(self, lab: np.ndarray) -> np.ndarray:
+        """Probabilities of each colour name (equal priors): CIELAB [..., 3] -> [..., C]."""
+        loglik = self.loglik(lab)
         p = np.exp(loglik - loglik.max(axis=-1, keepdims=True))
         return p / p.sum(axis=-1, keepdims=True)
 
@@ -202,10 +210,17 @@ class InstanceSelector:
                                     None if both.probabilities is None else both.probabilities[:n])
         masks, found, scores = result.masks.copy(), result.found.copy(), result.scores.copy()
         ambiguous: list[str | None] = [None] * n
+        regions = {i: masks[i] | both.masks[n + k] for k, i in enumerate(coloured)}  # prompt's | category's
+        shared = self._share(image, regions, specs)
         for i in range(n):
             if i in coloured:  # the category's objects, ranked by how well they have the colour
                 j = n + coloured.index(i)
-                part = self._colour_part(image, masks[i] | both.masks[j], specs[i].colour)
+                part = shared.get(i)
+                if part is None:
+                    taken = np.zeros_like(masks[i])
+                    for other in shared.values():
+                        taken |= other
+                    part = self._colour_part(image, regions[i] & ~taken, specs[i].colour)
                 parts = [] if part is None else [part]
                 scores[i] = max(scores[i], both.scores[j])
             else:
@@ -221,6 +236,44 @@ class InstanceSelector:
         return SegmentationResult(masks=masks, scores=np.where(found, scores, 0.0).astype(np.float32),
                                   found=found, probabilities=result.probabilities,
                                   ambiguous=tuple(ambiguous) if any(ambiguous) else None)
+
+    def _share(self, image: np.ndarray, regions: dict[int, np.ndarray],
+               specs: list[PromptSpec | None]) -> dict[int, np.ndarray]:
+        """Objects for prompts that name different colours of one category ("the red cube", "the green
+        cube", "the blue cube"): prompt index -> its object (bool [H, W]), for the prompts it settles.
+
+        Colour words are coarse and relative: beside a green and a blue cube, an orange-red one is
+        "the red cube" though the colour model names it orange first. So each object of the
+        category's masks is named by the likeliest of the colours the prompts offer, if that colour
+        is among its ``contrast_rank`` likeliest names at all (a blue object is never "the green
+        one"), and each prompt takes the object of its colour it fits best. A prompt no object
+        fits is left to :meth:`_colour_part`, which applies the absolute rule.
+        """
+        groups: dict[str, list[int]] = {}
+        for i in regions:
+            groups.setdefault(specs[i].category, []).append(i)  # type: ignore[union-attr]
+        out: dict[int, np.ndarray] = {}
+        for members in groups.values():
+            offered = [self.colours.names.index(specs[i].colour) for i in members]  # type: ignore[union-attr]
+            if len(members) < 2 or len(set(offered)) < len(offered):
+                continue
+            region = np.logical_or.reduce([regions[i] for i in members])
+            parts = components(region, self.config.min_pixels)
+            if not parts:
+                continue
+            smallest = self.config.min_part_fraction * int(parts[0].sum())
+            best: dict[int, tuple[float, int]] = {}  # offered colour -> (log-likelihood, part)
+            kept = [p for p in parts if p.sum() >= smallest]
+            for k, part in enumerate(kept):
+                lab = median_lab(image, part, self.config.erode)
+                if lab is None:
+                    continue
+                loglik = self.colours.loglik(lab)  # [C]
+                name = max(offered, key=lambda c, ll=loglik: ll[c])
+                if int((loglik > loglik[name]).sum()) < self.config.contrast_rank:
+                    best[name] = max(best.get(name, (-np.inf, -1)), (float(loglik[name]), k))
+            out.update({i: kept[best[c][1]] for i, c in zip(members, offered) if c in best})
+        return out
 
     def _ambiguity(self, prompt: str, spec: PromptSpec | None, parts: list[np.ndarray]) -> str | None:
         """Why a prompt naming a kind of its category ("glass", "mug", "playing card") cannot be

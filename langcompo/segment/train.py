@@ -45,6 +45,7 @@ from langcompo.segment.embedded import (
 )
 from langcompo.segment.text_encoder import SentenceEncoder, file_sha256, shared_encoder
 from langcompo.segment.vocabulary import PromptSpec, Vocabulary, load_vocabulary
+from langcompo.types import mask_iou
 
 SampleSource = Sequence[SegmentationSample] | Callable[[int], SegmentationSample]
 RESUME_KIND = "segmenter-embedded-resume"
@@ -315,12 +316,6 @@ def train_embedded(
         torch.set_num_threads(threads)
 
 
-def iou(pred: np.ndarray, target: np.ndarray) -> float:
-    """Intersection over union of two bool masks; 1 when both are empty."""
-    union = np.logical_or(pred, target).sum()
-    return 1.0 if union == 0 else float(np.logical_and(pred, target).sum() / union)
-
-
 def evaluate_segmenter(
     segmenter: Segmenter,
     samples: SampleSource,
@@ -368,7 +363,7 @@ def evaluate_segmenter(
                 scores[kind].append(float(not found))
                 per_category[spec.category]["false_found"].append(float(found))
             else:
-                scores[kind].append(iou(mask, sample.target(spec.category, spec.colour)))
+                scores[kind].append(mask_iou(mask, sample.target(spec.category, spec.colour)))
                 if kind == "default":
                     per_category[spec.category]["iou"].append(scores[kind][-1])
                 elif kind == "held_out":

@@ -16,10 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from langcompo.errors import LangcompoError
-from langcompo.io import output_lock
-from langcompo.progress import progress_bar
-from langcompo.sim.dataset import (
+from langcompo.data.dataset import (
     Dataset,
     append_demo,
     checked_instances,
@@ -27,6 +24,9 @@ from langcompo.sim.dataset import (
     load_dataset,
     open_for_writing,
 )
+from langcompo.errors import LangcompoError
+from langcompo.io import output_lock
+from langcompo.progress import progress_bar
 from langcompo.sim.demos import record_mplib, record_scripted
 from langcompo.sim.executor import ExecutorConfig, execute, executor_config
 from langcompo.sim.instance_record import instance_record
@@ -61,7 +61,7 @@ def dataset_header(
     spec: TaskSpec, instances: InstanceSet, split: str, seed: int, requested: int, uniform: bool,
     grid: bool = False,
 ) -> dict[str, Any]:
-    """A dataset's root attributes (layout in :mod:`langcompo.sim.dataset`): the task and its digest,
+    """A dataset's root attributes (layout in :mod:`langcompo.data.dataset`): the task and its digest,
     the instances it is recorded with, how it was drawn, the camera, a multi-view task's further
     cameras, and a 3-D task's scan."""
     header: dict[str, Any] = {

@@ -3,7 +3,7 @@
 A dataset collected with ``--instances FILE`` names instance ids that the task's own instance file
 does not hold; training, relabelling and rebuilding scenes from it would need the same file again.
 So ``collect`` stores every definition of the instance set it used (root attribute ``instances``
-of the HDF5 file, JSON; see :mod:`langcompo.sim.dataset`), and :func:`instances_from_record`
+of the HDF5 file, JSON; see :mod:`langcompo.data.dataset`), and :func:`instances_from_record`
 rebuilds the set from it. A mesh is stored by its resolved path plus the SHA256 of its bytes: the
 mesh itself stays where the user keeps it, and a moved or changed file is a one-line error.
 """
@@ -137,7 +137,7 @@ def save_run_instances(
     task_instances: InstanceSet | None = None,
 ) -> Path | None:
     """Write ``<run_dir>/instances.yaml`` from ``instances_file`` or the dataset's ``recorded`` set
-    (:func:`langcompo.sim.dataset.dataset_instances`).
+    (:func:`langcompo.data.dataset.dataset_instances`).
 
     Nothing is written (None) when there is neither, or when the record is the task's own instance
     file unchanged (``task_instances``' digest): such a run keeps following the task's file.

@@ -1,9 +1,9 @@
 """Cheaper robot visuals for rollout videos: the Panda's render meshes simplified by vertex clustering.
 
-On lavapipe (the CPU Vulkan driver) a video frame's cost is the Panda's visual meshes: 135k
-triangles, about 0.13 s a 256 px frame against 0.03 s with the robot hidden (2 loaded cores).
-Clustering their vertices on a 1 cm grid keeps 17k triangles and the look of the arm at video
-size (`python -m bench.shell` measures the step). Only render bodies change: collision shapes, and
+On lavapipe (the CPU Vulkan driver) a video frame's cost is the Panda's visual meshes (135k
+triangles). Clustering their vertices on a 1 cm grid keeps 17k triangles and the look of the arm
+at video size, for about a third of the frame's time (BENCHMARKS.md, "Shell interactivity";
+`python -m bench.shell` measures the step). Only render bodies change: collision shapes, and
 so the physics, are untouched, and the scene camera that perception sees hides the robot
 (:func:`~langcompo.sim.envs.capture_scene`), so generations are the same with either mesh.
 """

@@ -19,8 +19,8 @@ REACH_Z = 0.022  # m: TCP height passing the walls and at the goal; the hand's c
 # above the TCP, so it clears a 5 cm wall and only the closed fingers pass through the openings
 # m: waypoints this far (in y) on either side of a wall's centre line, so that a wall's 1 cm half
 # thickness and the closed fingers' 2 cm half extent in y leave 2 cm before the TCP turns towards
-# the next opening. At half of it, ours (10 demonstrations) touched the first wall's opening edge
-# in 3 of 20 unseen scenes, the TCP 2-3 cm past the wall when it turned (bench/paper_tasks.py).
+# the next opening; at half of it ours touches the first wall's opening edge (BENCHMARKS.md, Design
+# evidence, "Wall Avoidance").
 WALL_CLEARANCE = 0.05
 WITHDRAW_Z = 0.17  # m: height of the first move, over the first wall
 WALL_PHASES = ("withdraw", "descend", "pass_1", "shift", "pass_2", "reach")

@@ -1,7 +1,7 @@
 # A task written as YAML alone: no env class, no demonstrator code. env_id LangcompoTabletop-v1 is
 # the generic tabletop env, which builds the slots from this file; the scripted top-down
-# demonstrator records it, and success is the place slot's category rule (in a box). Measured by
-# `python -m bench.your_data yaml-task` (README "Your own data").
+# demonstrator records it, and success is the place slot's category rule (in a box) (README "Your
+# own data").
 name: cup_in_box
 env_id: LangcompoTabletop-v1
 description: Put the cup in the box.

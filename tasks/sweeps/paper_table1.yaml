@@ -8,10 +8,9 @@
 # reports them at Low only: 24 of this manifest's 123 jobs are extra). NFMP (Grid) trains on the
 # 3^4 = 81 grid of Wall Avoidance's task parameters, on that task only, as in the paper. DINO-FiLM
 # (no local weights) is not among the methods.
-# The baselines train at least 960 passes over their training set (`baseline_passes`; their
-# max_steps were sized for 50 demonstrations): on validation scenes CNN-FiLM at Cube Stacking's 100
-# went from MED 3.23 cm / success 0.00 at its 1500 steps to 1.19 / 0.45 at 6000, while at Incline's
-# 20 the 4x budget moved it only from 3.06 to 2.96 cm (BENCHMARKS.md "The baselines' training budget").
+# The baselines train at least 960 passes over their training set (`baseline_passes`): their
+# max_steps are sized for 50 demonstrations, too few passes at the High sizes (BENCHMARKS.md, Design
+# evidence, "The baselines' training budget").
 name: paper_table1
 baseline_passes: 960
 tasks: [wall_avoidance, incline_pick_place, cup_stacking, cube_stacking]

@@ -16,8 +16,8 @@ heldout: 10
 segmenters: [oracle]
 # Jobs shared with Table I (same settings) are adopted from its folder, not rerun.
 reuse: [runs/sweeps/table1]
-# Latent relabeling as it ran when this sweep was measured: L = 2 candidates per demonstration
-# (the inference search's), not pipeline.RELABEL_CANDIDATES = 8, which came later and is what
-# `langcompo train` uses. Re-measuring ours at L = 8 takes about 3.5 hours of this CPU.
+# The latent relabeling these jobs ran with, pinned: L = 2 candidates per demonstration (the inference
+# search's). `langcompo train` keeps pipeline.RELABEL_CANDIDATES = 8 (table1_relabel8.yaml measures
+# ours with it on pick_to_bowl); re-measuring every job of ours at L = 8 takes about 3.5 hours here.
 ours:
   search: {relabel_candidates: null, relabel_threshold: null}

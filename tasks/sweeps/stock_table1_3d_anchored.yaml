@@ -3,7 +3,7 @@
 # frame at its object's 3-D slot-box centre, and the motion model reads those centres alone (the 3-D
 # counterpart of the image tasks' anchored design: a goal in the air is a height on the grid), trained
 # on the 20 demonstrations without convex mixes, with the image PickCube's lighter search, spelt out
-# below as they ran (the specs have since searched lighter still, with the same trajectories).
+# below as they ran (the specs search lighter still, with the same trajectories).
 # `langcompo sweep tasks/sweeps/stock_table1_3d_anchored.yaml --workers 2` (resumable).
 name: stock_table1_3d_anchored
 tasks: [pick_cube_3d, stack_cube_3d]

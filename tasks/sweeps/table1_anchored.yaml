@@ -11,8 +11,8 @@ seeds: [0, 1, 2]
 episodes: 20
 heldout: 10
 segmenters: [oracle, embedded]
-# The mask features these jobs ran without (pick_to_bowl's spec has since added them:
-# table1_ptb_features.yaml measures that).
+# The mask features these jobs ran without, pinned (pick_to_bowl's spec has them:
+# table1_ptb_features.yaml and table1_ptb_read.yaml).
 ours:
   scene_model: {anchor_extent: false, anchor_shape: false}
   motion: {input_noise: 0.0, noise_from: [], model: {read_to: []}}

@@ -11,7 +11,7 @@ seeds: [0, 1, 2]
 episodes: 20
 heldout: 10
 segmenters: [oracle, embedded]
-# The bowl's whole anchor these jobs read (pick_to_bowl's spec has since read its box centre alone:
-# table1_ptb_read.yaml measures that).
+# The bowl's whole anchor these jobs read, pinned (pick_to_bowl's spec reads its box centre alone:
+# table1_ptb_read.yaml).
 ours:
   motion: {model: {read_to: []}}

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from langcompo.sim.dataset import append_demo, finish, open_for_writing
+from langcompo.data.dataset import append_demo, finish, open_for_writing
 from langcompo.sim.spec import load_task
 from langcompo.types import Demo
 

@@ -237,8 +237,8 @@ DATASET_DAMAGE: dict[str, Callable[[h5py.File], None]] = {
 
 def _loads(path: Path) -> bool:
     """Whether the dataset at ``path`` still loads whole."""
+    from langcompo.data.dataset import load_dataset
     from langcompo.errors import LangcompoError
-    from langcompo.sim.dataset import load_dataset
 
     try:
         load_dataset(path)

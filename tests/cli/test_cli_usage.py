@@ -27,6 +27,7 @@ COMMANDS: dict[str, tuple[list[str] | None, list[str]]] = {
         ["scene.png", "--model", "m", "--out", "o"],
     ),
     "execute": ([], ["--model", "m"]),
+    "diagnose": ([], ["m"]),
     "segment": (["img.png", "--out", "o"], ["img.png", "--prompt", "ball", "--out", "o"]),
     "trial": ([], ["script.yaml"]),
     "shell": (["ball_in_box"], ["ball_in_box", "--model", "m"]),

@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
+from langcompo.data.dataset import Dataset
 from langcompo.errors import LangcompoError
 from langcompo.evaluate import robustness
 from langcompo.evaluate.data import subset
 from langcompo.motion.rotations import quat_normalize
-from langcompo.sim.dataset import Dataset
 from langcompo.sim.spec import load_task
 from langcompo.types import Demo, gripper_edges
 

@@ -9,9 +9,9 @@ import cv2
 import numpy as np
 import pytest
 
+from langcompo.data.dataset import Dataset, load_dataset
 from langcompo.errors import DatasetError
 from langcompo.importers.folder import CSV_COLUMNS, edge_phase_starts, import_folder
-from langcompo.sim.dataset import Dataset, load_dataset
 from langcompo.sim.spec import load_task
 
 

@@ -11,11 +11,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from langcompo.data.dataset import load_dataset
 from langcompo.errors import DatasetError
 from langcompo.importers import import_maniskill
 from langcompo.importers.maniskill import split_phases
 from langcompo.sim.collect import replay
-from langcompo.sim.dataset import load_dataset
 from langcompo.sim.spec import load_task
 
 

@@ -6,11 +6,11 @@ import pytest
 import torch
 from tiny_run import TINY
 
+from langcompo.data.dataset import load_dataset
 from langcompo.pipeline import PipelineConfig, Run, demo_oracle, train
 from langcompo.pipeline.perception import perceive, training_masks
 from langcompo.scene.data import box_centres, resize_masks
 from langcompo.sim.collect import collect
-from langcompo.sim.dataset import load_dataset
 
 pytestmark = [pytest.mark.sim, pytest.mark.slow]
 PROMPTS = ["ball", "box"]

@@ -135,3 +135,43 @@ def test_training_refuses_a_read_from_of_another_slot_count_before_it_writes(tmp
 def test_noise_from_must_fall_inside_the_states():
     with pytest.raises(ValueError, match=r"motion.noise_from must be below the scene model's state size 8"):
         PipelineConfig().with_overrides({"motion": {"input_noise": 0.5, "noise_from": [8]}})
+
+
+def test_the_representation_alone_tells_2d_from_3d_and_refuses_what_does_not_apply(tmp_path):
+    """A 3-D task's config is a VolumePipelineConfig; a 2-D field given to it (the CLI's --perception or
+    --segmenter, a config file's key) is a one-line error rather than dropped, and so is a 2-D
+    config handed to its training."""
+    from langcompo import checks
+    from langcompo.pipeline import IMAGE, VOLUME, representation_for
+
+    assert representation_for(load_task("box_in_drawer")) is VOLUME
+    assert representation_for(load_task("ball_in_box")) is IMAGE
+    assert isinstance(pipeline_config("box_in_drawer", {"seed": 2}), VolumePipelineConfig)
+    assert (VOLUME.compares_with_baselines, IMAGE.compares_with_baselines) == (False, True)
+    with pytest.raises(ValueError, match="perception is scan"):
+        pipeline_config("box_in_drawer", {"perception": "segmenter"})
+    with pytest.raises(ValueError, match="unknown config keys"):
+        pipeline_config("box_in_drawer", {"sarch": {}})
+    data = tmp_path / "d.h5"
+    data.write_bytes(b"")
+    for perception, segmenter in (("rgb", None), (None, "oracle")):
+        with pytest.raises(LangcompoError, match="a 3-D run"):
+            checks.train_config("box_in_drawer", data, None, perception, segmenter, 0)
+    with pytest.raises(LangcompoError, match="trains with a VolumePipelineConfig, got a PipelineConfig"):
+        train("box_in_drawer", tmp_path / "none.h5", tmp_path / "run", PipelineConfig())
+    assert not (tmp_path / "run").exists()
+
+
+def test_a_config_files_segmenter_is_kept_where_the_options_name_none(tmp_path):
+    """``train --config`` with ``segmenter: oracle`` and no ``--segmenter``: the file's, not the CLI's
+    default, which used to override it."""
+    from langcompo import checks
+
+    data, config = tmp_path / "d.h5", tmp_path / "c.json"
+    data.write_bytes(b"")
+    config.write_text('{"segmenter": "oracle", "perception": "rgb"}')
+    built = checks.train_config("ball_in_box", data, config, None, None, 1)
+    assert (built.segmenter, built.perception, built.seed) == ("oracle", "rgb", 1)
+    built = checks.train_config("ball_in_box", data, config, "segmenter", "embedded", 1)
+    assert (built.segmenter, built.perception) == ("embedded", "segmenter")  # the options win
+    assert checks.train_config("ball_in_box", data, None, None, None, 0) == pipeline_config("ball_in_box", {})

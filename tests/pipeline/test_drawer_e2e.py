@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from langcompo.data.dataset import load_dataset
 from langcompo.errors import LangcompoError
 from langcompo.pipeline import (
     RunPlanner,
@@ -25,9 +26,8 @@ from langcompo.pipeline import (
     train,
     write_volume_generation,
 )
-from langcompo.scene.volume import occupancy_iou
 from langcompo.sim.collect import collect
-from langcompo.sim.dataset import load_dataset
+from langcompo.types import mask_iou
 from tests.tiny_run import TINY_3D
 
 pytestmark = pytest.mark.sim
@@ -74,7 +74,7 @@ def test_generate_from_a_point_cloud_file(trained, tmp_path):
     np.savez(tmp_path / "scan.npz", points=stored.points)
     scan = load_scan_file(tmp_path / "scan.npz", run.spec)
     # the fields are rebuilt from the points alone
-    assert occupancy_iou(scan.occupancy(), stored.occupancy()) > 0.99
+    assert mask_iou(scan.occupancy(), stored.occupancy()) > 0.99
     result = generate_from_scan(run, scan)
     assert result.trajectory.mu.shape == (run.spec.T, 7) and result.reconstruction.shape == (63, 55, 25)
     paths = write_volume_generation(tmp_path / "gen", result, run.spec)

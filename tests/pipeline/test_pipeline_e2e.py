@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from tiny_run import TINY
 
+from langcompo.data.dataset import load_dataset
 from langcompo.errors import CheckpointError, LangcompoError
 from langcompo.pipeline import (
     PipelineConfig,
@@ -25,7 +26,6 @@ from langcompo.pipeline import (
     write_generation,
 )
 from langcompo.sim.collect import collect
-from langcompo.sim.dataset import load_dataset
 
 pytestmark = pytest.mark.sim
 ROOT = Path(__file__).resolve().parents[2]

@@ -17,13 +17,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from langcompo.data.dataset import load_dataset
 from langcompo.errors import LangcompoError
 from langcompo.evaluate.data import subset
 from langcompo.evaluate.metrics import heldout_med
 from langcompo.evaluate.policies import OursPolicy
 from langcompo.pipeline import Observation, generate_from_scan, load_scan_file, train, with_task_training
 from langcompo.sim.collect import collect
-from langcompo.sim.dataset import load_dataset
 from langcompo.sim.spec import load_task
 from tests.tiny_run import TINY_3D
 

@@ -11,10 +11,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from langcompo.data.dataset import load_dataset
 from langcompo.motion import MotionModel
 from langcompo.pipeline import execute_many, make_task_env, reset_episode
 from langcompo.segment.colorize import write_png
-from langcompo.sim.dataset import load_dataset
 from langcompo.sim.demos import observe
 from tests.tiny_run import checked_feature_states, tiny_run, trajectory_shift
 

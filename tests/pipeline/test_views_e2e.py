@@ -20,12 +20,12 @@ import pytest
 import torch
 import yaml
 
+from langcompo.data.dataset import load_dataset
 from langcompo.pipeline import demo_oracle, train, with_task_training
 from langcompo.pipeline.perception import ViewImage, perceive, training_masks
 from langcompo.scene.data import box_centres, resize_masks
 from langcompo.segment.colorize import write_png
 from langcompo.sim.collect import collect
-from langcompo.sim.dataset import load_dataset
 from langcompo.sim.spec import TASKS_DIR, load_task
 from tests.tiny_run import TINY
 

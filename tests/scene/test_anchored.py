@@ -25,6 +25,7 @@ from langcompo.scene.data import box_centres, mask_boxes, prepare
 from langcompo.scene.model import pixel_grid
 from langcompo.scene.synthetic import SyntheticSceneConfig, make_scenes
 from langcompo.scene.train import training_psnr
+from langcompo.types import mask_iou
 
 ANCHORED = SceneModelConfig(image_size=(32, 32), object_width=32, background_width=32, deform_width=32,
                             anchored=True)
@@ -87,7 +88,7 @@ def test_anchored_model_trains_and_searches_a_training_image(anchored, scenes, c
     np.testing.assert_allclose(anchors, np.broadcast_to(expected, anchors.shape))
     assert psnr(result.errors[0]) > 24.0
     true = scenes.true_masks[0]
-    iou = ((result.masks > 0.5) & true).sum(axis=(1, 2)) / ((result.masks > 0.5) | true).sum(axis=(1, 2))
+    iou = np.array([mask_iou(m > 0.5, t) for m, t in zip(result.masks, true)])
     assert np.all(iou > 0.5), iou  # the unanchored model at this size: 0.56 and 0.12 on the worst scenes
 
 

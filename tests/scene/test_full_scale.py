@@ -16,6 +16,7 @@ from langcompo.scene import (
     train_scene_model,
 )
 from langcompo.scene.synthetic import SyntheticSceneConfig, make_scenes
+from langcompo.types import mask_iou
 
 
 @pytest.mark.slow
@@ -31,7 +32,7 @@ def test_default_model_meets_the_issue_targets():
         r = search(model, test.inputs.images[k], corners, SearchConfig(), test.inputs.masks[k], seed=0)
         cpu.append(time.process_time() - began)
         pred, true = r.masks > 0.5, test.true_masks[k]
-        ious.append((pred & true).sum(axis=(1, 2)) / (pred | true).sum(axis=(1, 2)))
+        ious.append([mask_iou(p, t) for p, t in zip(pred, true)])
         psnrs.append(psnr(r.errors[0]))
     assert relabeled > 33.0
     assert np.mean(psnrs) >= relabeled - 2.0

@@ -24,7 +24,7 @@ from langcompo.scene.data import prepare
 from langcompo.scene.search import convex_weights, project_simplex
 from langcompo.scene.synthetic import scenes_at
 from langcompo.scene.targets import gaussian_blur
-from langcompo.types import SceneInputs
+from langcompo.types import SceneInputs, mask_iou
 
 
 def test_simplex_projection_and_convex_weights():
@@ -86,7 +86,7 @@ def test_held_out_search_masks_and_psnr(trained, scenes, corners):
         assert result.latents.shape[1:] == (2, 8) and result.masks.shape == (2, 64, 64)
         assert np.all(np.diff(result.errors) >= 0)
         pred, true = result.masks > 0.5, test.true_masks[k]
-        ious.append((pred & true).sum(axis=(1, 2)) / (pred | true).sum(axis=(1, 2)))
+        ious.append([mask_iou(p, t) for p, t in zip(pred, true)])
         psnrs.append(psnr(result.errors[0]))
     assert np.all(np.mean(ious, axis=0) >= 0.8), np.mean(ious, axis=0)
     assert np.mean(psnrs) >= relabeled - 2.0, (np.mean(psnrs), relabeled)

@@ -29,7 +29,7 @@ from langcompo.scene.data import box_centres, mask_features, prepare
 from langcompo.scene.search import SceneView, relabel
 from langcompo.scene.synthetic import SyntheticSceneConfig, make_scenes
 from langcompo.scene.train import training_psnr
-from langcompo.types import SceneInputs
+from langcompo.types import SceneInputs, mask_iou
 
 TWO_VIEWS = SceneModelConfig(image_size=(32, 32), object_width=32, background_width=32, deform_width=32,
                              anchored=True, anchor_extent=True, num_views=2)
@@ -77,8 +77,7 @@ def corners(model, inputs):
 
 def iou(pred: np.ndarray, true: np.ndarray) -> np.ndarray:
     """IoU [N] of soft masks (> 0.5) [N, H, W] against bool ones."""
-    p = pred > 0.5
-    return (p & true).sum(axis=(1, 2)) / np.maximum((p | true).sum(axis=(1, 2)), 1)
+    return np.array([mask_iou(p > 0.5, t) for p, t in zip(pred, true)])
 
 
 def centroids(masks: np.ndarray) -> np.ndarray:

@@ -19,7 +19,6 @@ from langcompo.scene.train import sample_nearest, sample_trilinear
 from langcompo.scene.volume import (
     OCCUPANCY_MODEL,
     VolumeInputs,
-    occupancy_iou,
     occupancy_mesh,
     prepare_volume,
     render_volume,
@@ -28,6 +27,7 @@ from langcompo.scene.volume import (
     volume_grid,
     write_mesh_figure,
 )
+from langcompo.types import mask_iou
 
 SHAPE = (24, 20, 12)
 
@@ -107,7 +107,7 @@ def test_training_reconstructs_occupancy_and_separates_the_objects(trained):
         values, masks = render_volume(model, model.latents[k].detach().numpy(), SHAPE)
         assert values.shape == SHAPE and masks.shape == (2, *SHAPE)
         chance = inputs.occupancy[k].mean()
-        assert occupancy_iou(values > 0.5, inputs.occupancy[k]) > 0.9 > chance + 0.3
+        assert mask_iou(values > 0.5, inputs.occupancy[k]) > 0.9 > chance + 0.3
         for i in range(2):
             own = (masks[i] > 0.5)[true[k, i]].mean()  # object i's voxels explained by expert i
             other = (masks[i] > 0.5)[true[k, 1 - i]].mean()  # the other object's voxels
@@ -123,7 +123,7 @@ def test_search_moves_the_latent_towards_a_shifted_object(trained, tmp_path):
     for ax in (5, 9):  # box a between the training positions 3 and 11
         occ, _, true = two_boxes(ax, 8)
         result = search_volume(model, occ, corners, config)
-        assert occupancy_iou(result.reconstruction > 0.5, occ) > 0.85
+        assert mask_iou(result.reconstruction > 0.5, occ) > 0.85
         a = (result.masks[0] > 0.5) & (result.reconstruction > 0.5) & ~true[1]
         a[:, :, :2] = False  # above the floor
         xs.append(np.argwhere(a)[:, 0].mean())

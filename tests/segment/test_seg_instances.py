@@ -18,6 +18,7 @@ from langcompo.segment.instances import (
     colour_accuracy,
     components,
     fit_colour_model,
+    median_lab,
     one_per_prompt,
 )
 from langcompo.segment.vocabulary import load_vocabulary
@@ -77,6 +78,7 @@ def colours() -> ColourModel:
 def test_defaults_are_pinned():
     cfg = InstanceConfig()
     assert (cfg.min_pixels, cfg.erode, cfg.min_colour_posterior, cfg.min_part_fraction) == (6, 1, 0.25, 0.2)
+    assert cfg.contrast_rank == 3
     with pytest.raises(ValueError, match="min_colour_posterior"):
         InstanceConfig(min_colour_posterior=1.0)
 
@@ -201,3 +203,24 @@ def test_a_kind_word_among_several_objects_of_its_category_is_refused_as_ambiguo
     assert InstanceSelector(SemanticStub(union1, colours)).segment(single, ["baseball"]).found[0]
     speck, union2 = scene([("ball", "white", (40, 40), 10), ("ball", "red", (8, 8), 2)])  # a fragment
     assert InstanceSelector(SemanticStub(union2, colours)).segment(speck, ["baseball"]).found[0]
+
+
+def test_prompts_naming_different_colours_of_one_category_share_its_objects_out(colours):
+    """Beside a red and a blue box, a lime one (which the colour model names yellow, not green) is
+    "the green box"; a blue box is never "the green one", so green stays unfound without the lime."""
+    lime = tuple(int(v) for v in 0.55 * np.asarray((150, 215, 60)) + 0.45 * 190.0)
+    image, union = scene([("box", "red", (12, 12), 6), ("box", "blue", (50, 14), 6)])
+    m = np.zeros((SIZE, SIZE), np.uint8)
+    cv2.rectangle(m, (26, 40), (38, 52), 1, -1)
+    image[m.astype(bool)] = lime
+    assert colours.posterior(median_lab(image, m.astype(bool)))[colours.names.index("green")] < 0.25
+    with_lime = {"box": union["box"] | m.astype(bool)}
+    sel = InstanceSelector(SemanticStub(with_lime, colours))
+    result = sel.segment(image, ["red box", "green box", "blue box"])
+    assert result.found.tolist() == [True, True, True]
+    centres = [tuple(np.argwhere(mask).mean(axis=0).round()) for mask in result.masks]  # (y, x)
+    assert centres == [(12, 12), (46, 32), (14, 50)]
+    assert not InstanceSelector(SemanticStub(with_lime, colours)).segment(image, ["green box"]).found[0]
+    three = ["red box", "green box", "blue box"]
+    alone = InstanceSelector(SemanticStub(union, colours)).segment(image, three)  # no lime box: no green
+    assert alone.found.tolist() == [True, False, True]

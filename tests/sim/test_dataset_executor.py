@@ -4,8 +4,8 @@ import h5py
 import numpy as np
 import pytest
 
+from langcompo.data.dataset import append_demo, finish, load_dataset, open_for_writing, partial_path
 from langcompo.errors import DatasetError
-from langcompo.sim.dataset import append_demo, finish, load_dataset, open_for_writing, partial_path
 from langcompo.sim.executor import split_at_gripper_edges
 from langcompo.types import Demo
 

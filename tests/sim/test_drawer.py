@@ -143,8 +143,8 @@ def test_unknown_pairing_of_instances_is_refused(env):
 
 @pytest.mark.slow
 def test_collect_and_replay_box_in_drawer(tmp_path):
+    from langcompo.data.dataset import load_dataset
     from langcompo.sim.collect import collect, replay
-    from langcompo.sim.dataset import load_dataset
 
     path = tmp_path / "bid.h5"
     collect("box_in_drawer", 2, "train", 0, path)

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from langcompo import checks
+from langcompo.data.dataset import append_demo, dataset_instances, finish, load_dataset, open_for_writing
 from langcompo.errors import LangcompoError, TaskError
-from langcompo.sim.dataset import append_demo, dataset_instances, finish, load_dataset, open_for_writing
 from langcompo.sim.instance_record import instance_record, instances_from_record, write_instance_file
 from langcompo.sim.objects import load_instances
 from langcompo.types import Demo

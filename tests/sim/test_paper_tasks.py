@@ -6,8 +6,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from langcompo.data.dataset import load_dataset
 from langcompo.sim.collect import collect, replay
-from langcompo.sim.dataset import load_dataset
 from langcompo.sim.executor import execute, executor_config
 from langcompo.sim.layout import Layout, sample_layouts
 from langcompo.sim.objects import load_instances

@@ -7,9 +7,9 @@ import h5py
 import numpy as np
 import pytest
 
+from langcompo.data.dataset import append_demo, finish, load_dataset, open_for_writing
 from langcompo.errors import DatasetError
 from langcompo.sim.camera import camera_axes, project
-from langcompo.sim.dataset import append_demo, finish, load_dataset, open_for_writing
 from langcompo.sim.scan import (
     DepthView,
     Scan,

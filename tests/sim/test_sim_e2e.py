@@ -8,10 +8,11 @@ import numpy as np
 import pytest
 
 import langcompo.sim.collect as collect_mod
+from langcompo.data.dataset import load_dataset
 from langcompo.sim.collect import collect, replay
-from langcompo.sim.dataset import load_dataset
 from langcompo.sim.layout import Layout
 from langcompo.sim.spec import load_task
+from langcompo.types import first_closed_step
 
 pytestmark = pytest.mark.sim
 ROOT = Path(__file__).resolve().parents[2]
@@ -46,8 +47,7 @@ def test_collect_is_resumable_and_replays(tmp_path, monkeypatch):
         for n in range(len(d.slot_ids)):
             true = d.segmentation == d.slot_ids[n]
             assert (d.coarse_masks[n] >= true).all() and d.coarse_masks[n].sum() < 4 * true.sum() + 200
-        closed = np.flatnonzero(d.gripper < 0)
-        assert closed[0] == d.phases[list(spec.phases).index("grasp")]
+        assert first_closed_step(d.gripper) == d.phases[list(spec.phases).index("grasp")]
     rep = replay(path)
     assert rep.successes == [True, True]
 
@@ -110,7 +110,7 @@ def test_mesh_instance_from_a_user_file_is_decomposed_and_demonstrated(tmp_path,
     assert list((tmp_path / "cache").glob("*.glb")), "the convex decomposition is cached"
     assert load_dataset(path).demos[0].instances == ["my_cup", "my_paper"]
     # the dataset carries the definitions: no --instances needed to read it back
-    from langcompo.sim.dataset import dataset_instances
+    from langcompo.data.dataset import dataset_instances
 
     carried = dataset_instances(path)
     assert (

@@ -10,10 +10,10 @@ import h5py
 import numpy as np
 import pytest
 
+from langcompo.data.dataset import append_demo, finish, load_dataset, open_for_writing
 from langcompo.errors import DatasetError, TaskError
 from langcompo.sim import spec as spec_module
 from langcompo.sim.collect import camera_record, collect, dataset_header
-from langcompo.sim.dataset import append_demo, finish, load_dataset, open_for_writing
 from langcompo.sim.objects import load_instances
 from langcompo.sim.spec import CameraSpec, load_task
 from langcompo.types import Demo, View

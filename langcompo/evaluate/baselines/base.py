@@ -49,8 +49,8 @@ def tiled_views(images: list[np.ndarray]) -> np.ndarray:
 def torch_threads(num_threads: int) -> Iterator[None]:
     """Run the block with ``num_threads`` torch CPU threads, restoring the previous count after.
 
-    On a shared 2-core machine, small-batch convolutions ran ~4x slower with 2 contended threads
-    than with 1 (DDIM sampling of 20 images: 11.7 s against 2.5 s).
+    On a shared 2-core machine small-batch convolutions run several times slower on 2 contended
+    threads than on 1 (as the latent search does: BENCHMARKS.md, "Generation latency").
     """
     previous = torch.get_num_threads()
     torch.set_num_threads(num_threads)
@@ -121,10 +121,9 @@ def beta_nll(x: torch.Tensor, mu: torch.Tensor, sigma: torch.Tensor, beta: float
     """beta-NLL (Seitzer et al. 2022): the Gaussian NLL of Eq. (7), each term weighted by sigma^(2 beta).
 
     The weight is not differentiated, so the minimisers are those of the plain NLL; beta = 0 is the
-    plain NLL. Trained end-to-end from images, the plain NLL often settled on ignoring the image
+    plain NLL. Trained end-to-end from images, the plain NLL often settles on ignoring the image
     and explaining the image-dependent part by a large sigma (the 1 / sigma^2 factor then starves
-    the mean's gradient): tiny CNN-FiLM, 12 demonstrations, 6 seeds, training MED 1.3-3.9 cm with
-    beta = 0 (3 seeds no better than the mean trajectory), 0.23-0.32 cm with beta = 0.5.
+    the mean's gradient); beta = 0.5 keeps the mean's gradient, and the image is used.
     """
     if beta == 0:
         return gaussian_nll(x, mu, sigma)

@@ -8,8 +8,7 @@ generation the context is the start state alone (the training demonstrations' me
 the home pose), so the trajectory is determined by the image. Time enters both MLPs through the
 motion model's Fourier features [t, sin(pi k t), cos(pi k t)], k = 1..F, so CNMP sees time as the
 FiLM generator does. With the original raw scalar t (``num_frequencies=0``) the decoder all but
-ignored t on the synthetic benchmark: after 1200 steps on 50 demonstrations its mean trajectory
-was nearly constant in time (MED 7.0 cm, worse than the 5.2 cm of the mean demonstration).
+ignores t: its mean trajectory is nearly constant in time, worse than the mean demonstration.
 """
 
 from __future__ import annotations

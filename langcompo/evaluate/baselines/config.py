@@ -8,15 +8,9 @@ constant over time), so CNN-FiLM and DINO-FiLM use the very trajectory generator
 method and differ from it only in the representation (the paper's ablation).
 
 Defaults are sized so each method trains on 50 demonstrations (T = 100, 128 x 128 images) in
-under ~90 s on one CPU thread. Measured on a shared 2-core CPU, one thread, on a synthetic task
-(a square's image position sets the end point, 2-D; MED on 20 unseen scenes, the mean
-demonstration scoring 5.2 cm):
-
-    method            steps  train s  s / step  held-out MED
-    cnn_film           1500     41     0.028      0.4 cm
-    cnn_cnmp           2000     34     0.017      0.4 cm
-    diffusion_policy   1000   56-70    0.056-0.070  2.4 cm (2.1 cm at 1200 steps, 67-84 s)
-    dino_film          1500     23     (DINOv2-small-sized backbone at 224 px, features included)
+about a minute on one CPU thread of the 2-core benchmark machine (BENCHMARKS.md, "Table I": the
+jobs' training times). A sweep's ``baseline_passes`` raises the step count for larger training sets
+(:class:`~langcompo.evaluate.jobs.SweepConfig`).
 """
 
 from __future__ import annotations
@@ -144,10 +138,9 @@ class NFMPConfig(CNNFiLMConfig):
     table is its training data, the 3^n grid over the task parameters
     (:func:`~langcompo.sim.layout.grid_layouts`) instead of the corners-first pool.
 
-    max_steps: 4000, not CNN-FiLM's 1500 (sized for 50 demonstrations). On Wall Avoidance's 81-scene
-    grid, seed 0 (``bench/nfmp_grid.py``), 1500 steps left it unable to fit its own training
-    demonstrations (MED 2.07 cm on them, 2.25 cm held out, success 0.00 with 15 of 20 episodes
-    touching a wall); 4000 steps fitted them to 0.51 cm (1.38 cm held out, 2 wall touches).
+    max_steps: 4000, not CNN-FiLM's 1500 (sized for 50 demonstrations): at 1500 steps it does not fit
+    its own 81 grid demonstrations of Wall Avoidance, and most episodes touch a wall (BENCHMARKS.md,
+    Design evidence, "The baselines' training budget").
     """
 
     METHOD: ClassVar[str] = "nfmp"
@@ -213,10 +206,9 @@ class DiffusionConfig(BaselineConfig):
     num_train_timesteps, beta_schedule: the DDPM noise schedule (diffusers ``DDPMScheduler``);
     num_inference_steps: DDIM steps at generation (``DDIMScheduler`` from the same config).
     prediction_type: what the U-Net predicts, diffusers' ``sample`` (the clean trajectory x_0) or
-        ``epsilon`` (the noise, as Chi et al.). On ball_in_box (20 demonstrations, 1000 steps)
-        epsilon-prediction left the image nearly unused: its samples missed its own training
-        trajectories by 7.1 cm MED (6.8 cm after 3000 steps, final loss 0.010) while
-        sample-prediction fitted them to 0.55 cm (held-out unseen instances 4.1 cm against 5.3 cm).
+        ``epsilon`` (the noise, as Chi et al.). On ball_in_box epsilon-prediction leaves the image
+        nearly unused, its samples missing even its own training trajectories by several cm, where
+        sample-prediction fits them.
     num_samples: trajectories drawn per image at generation; mu is their mean and sigma their
         standard deviation plus ``sigma_floor`` (normalised units).
     """

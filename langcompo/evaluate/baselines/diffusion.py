@@ -5,7 +5,7 @@ length between levels, skip connections) denoises the normalised trajectory x [T
 residual block is FiLM-conditioned on [sinusoidal embedding of the diffusion step, image
 feature]. As in the paper's footnote, normalised time t in [0, 1] is an extra input channel, so
 every method predicts the same time-indexed quantity. The network predicts the clean trajectory
-(``prediction_type='sample'``, measured better here than Chi et al.'s noise prediction, see the config);
+(``prediction_type='sample'``; Chi et al.'s noise prediction leaves the image unused here, see the config);
 training uses diffusers' ``DDPMScheduler`` and generation ``DDIMScheduler`` built from the same
 config, without clipping (the states are z-scored, not scaled to [-1, 1]). A trajectory
 distribution is read off ``num_samples`` samples: mu their mean, sigma their spread.
