@@ -69,7 +69,9 @@ def med(
     from langcompo.evaluate.policies import OursPolicy
 
     run = checks.run_folder(model)
-    heldout = load_dataset(checks.existing_file(data, "dataset"), task=run.spec.name)
+    # held out of the task the run was trained on: the same spec version, not only the same name
+    heldout = load_dataset(checks.existing_file(data, "dataset"), task=run.spec.name,
+                           spec_digest=run.spec.digest)
     checks.dataset_instances(run.spec.name, data)  # every instance its demonstrations name, known
     result = heldout_med(OursPolicy(run, "ours", checks.segmenter_name(segmenter)), run.spec, heldout)
     out.print(

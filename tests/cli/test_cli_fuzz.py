@@ -540,3 +540,16 @@ def test_any_count_below_one_is_refused(value: int, option: tuple[str, str], fuz
             "execute": ["execute", "--model", MODEL],
             "sweep": ["sweep", ROOT / "tasks" / "sweeps" / "ci.yaml", "--out", tmp_path / "s"]}[command]
     _refused([*base, name, str(value)], capsys, tmp_path)
+
+
+@pytest.mark.parametrize("command", ["train", "med"])
+def test_a_dataset_of_another_spec_version_is_refused(command: str, dataset_bytes: bytes, tmp_path, capsys,
+                                                      no_work) -> None:
+    """A dataset whose spec digest is not the task's (collected before its spec changed): ``med``
+    used to measure the run on it."""
+    path = tmp_path / "d.h5"
+    path.write_bytes(dataset_bytes)
+    with h5py.File(path, "a") as f:
+        DATASET_DAMAGE["other digest"](f)
+    output = _refused(_dataset_commands(path, tmp_path)[command], capsys, tmp_path)
+    assert "another version of the ball_in_box task spec" in output
