@@ -183,11 +183,10 @@ class InstanceSelector:
         if not region.any():
             return None
         c, least = self.colours.names.index(colour), self.config.min_colour_posterior
-        parts = components(region, self.config.min_pixels)
+        parts = self._objects(components(region, self.config.min_pixels))
         if not parts:
             return None
-        smallest = self.config.min_part_fraction * int(parts[0].sum())  # parts: largest first
-        parts = [p for p in parts if p.sum() >= smallest]
+        smallest = self.config.min_part_fraction * int(parts[0].sum())
         scored = [(float(self.colours.posterior(lab)[c]), k) for k, p in enumerate(parts)
                   if (lab := median_lab(image, p, self.config.erode)) is not None]
         score, best = max(scored, default=(0.0, -1))
@@ -237,6 +236,14 @@ class InstanceSelector:
                                   found=found, probabilities=result.probabilities,
                                   ambiguous=tuple(ambiguous) if any(ambiguous) else None)
 
+    def _objects(self, parts: list[np.ndarray]) -> list[np.ndarray]:
+        """``parts`` (components, largest first) without the fragments: those under
+        ``min_part_fraction`` of the largest."""
+        if not parts:
+            return []
+        smallest = self.config.min_part_fraction * int(parts[0].sum())
+        return [p for p in parts if p.sum() >= smallest]
+
     def _share(self, image: np.ndarray, regions: dict[int, np.ndarray],
                specs: list[PromptSpec | None]) -> dict[int, np.ndarray]:
         """Objects for prompts that name different colours of one category ("the red cube", "the green
@@ -258,12 +265,8 @@ class InstanceSelector:
             if len(members) < 2 or len(set(offered)) < len(offered):
                 continue
             region = np.logical_or.reduce([regions[i] for i in members])
-            parts = components(region, self.config.min_pixels)
-            if not parts:
-                continue
-            smallest = self.config.min_part_fraction * int(parts[0].sum())
+            kept = self._objects(components(region, self.config.min_pixels))
             best: dict[int, tuple[float, int]] = {}  # offered colour -> (log-likelihood, part)
-            kept = [p for p in parts if p.sum() >= smallest]
             for k, part in enumerate(kept):
                 lab = median_lab(image, part, self.config.erode)
                 if lab is None:
@@ -287,8 +290,7 @@ class InstanceSelector:
         phrase = " ".join(prompt.lower().split())
         if phrase == self.vocabulary.default_prompt(spec.category) or len(parts) < 2:
             return None
-        smallest = self.config.min_part_fraction * int(parts[0].sum())  # parts: largest first
-        objects = sum(int(p.sum()) >= smallest for p in parts)
+        objects = len(self._objects(parts))
         if objects < 2:
             return None
         return (f"{prompt!r} could be any of the {objects} {spec.category} objects in view: "
