@@ -31,6 +31,7 @@ from rich.console import Console
 
 from langcompo.io import write_json
 from langcompo.pipeline import SHIPPED
+from langcompo.pipeline.config import inference_threads
 from langcompo.shell import Shell, open_shell
 
 RESULTS = Path(__file__).resolve().parent / "results"
@@ -93,7 +94,7 @@ def main() -> None:
     results = (RESULTS / "quick" if args.quick else RESULTS) / "shell.json"
     model = args.model.resolve()
     model = model.relative_to(ROOT) if model.is_relative_to(ROOT) else model  # results name no local folders
-    torch.set_num_threads(int(os.environ.get("LANGCOMPO_THREADS", "1")))
+    torch.set_num_threads(inference_threads())  # as the shell's generations run
     lines = [LINES[k % len(LINES)] for k in range(args.steps)]
     load_before = os.getloadavg()
     stream = StampedStream()

@@ -18,6 +18,8 @@ settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "repeatable"))
 os.environ.setdefault("HF_HUB_OFFLINE", "1")
 os.environ.setdefault("TRANSFORMERS_OFFLINE", "1")
 os.environ.setdefault("MS_SKIP_ASSET_DOWNLOAD_PROMPT", "1")
+# two test workers share the 2 cores: one torch thread each, as sweep workers
+os.environ.setdefault("LANGCOMPO_THREADS", "1")
 if not os.environ.get("XDG_RUNTIME_DIR"):
     _xdg = os.path.join(tempfile.gettempdir(), f"langcompo-test-xdg-{os.getuid()}")
     os.makedirs(_xdg, mode=0o700, exist_ok=True)

@@ -5,30 +5,55 @@ Plain dataclasses with defaults and validation; nothing here imports torch or th
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 from langcompo.config import Config, check
-from langcompo.errors import TaskError
+from langcompo.errors import LangcompoError, TaskError
 from langcompo.motion.configuration import MotionTrainConfig
 from langcompo.scene.config import SceneModelConfig, SceneTrainConfig, SearchConfig, StageConfig
 from langcompo.sim.spec import TaskSpec
 
-# Torch threads for inference. The latent search is many small operations, which one thread runs
-# faster than two on a loaded 2-core CPU (BENCHMARKS.md, generation latency).
+# Torch threads: ``$LANGCOMPO_THREADS``, a whole number or ``auto`` (the default). For inference,
+# ``auto`` is the cores this process may use less the whole part of the last minute's load average, at
+# least 1 and at most AUTO_THREADS: the latent search is many small operations, which on the 2-core
+# reference host two threads search 1.4 times faster than one on a quiet machine, and several times
+# slower on a loaded one (BENCHMARKS.md, generation latency). Training's ``auto`` is 1 thread, so the
+# weights a command trains do not depend on the machine's load. Sweep workers set 1.
 THREADS_ENV = "LANGCOMPO_THREADS"
+AUTO_THREADS = 2
 PERCEPTIONS = ("segmenter", "rgb")
 
 
+def inference_threads(training: bool = False) -> int:
+    """The torch threads of :func:`torch_threads`: ``$LANGCOMPO_THREADS``, or for ``auto`` the idle cores
+    (1 when ``training``)."""
+    value = os.environ.get(THREADS_ENV, "auto").strip()
+    if value != "auto":
+        if not value.isdigit() or int(value) < 1:
+            raise LangcompoError(f"{THREADS_ENV} must be a whole number >= 1 or auto, got {value!r}")
+        return int(value)
+    if training:
+        return 1
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+    busy = math.floor(os.getloadavg()[0]) if hasattr(os, "getloadavg") else cores - 1
+    return max(1, min(cores, AUTO_THREADS, cores - busy))
+
+
 @contextmanager
-def torch_threads() -> Iterator[None]:
-    """Run the block on ``$LANGCOMPO_THREADS`` torch threads (default 1), restoring the setting."""
+def torch_threads(training: bool = False) -> Iterator[None]:
+    """Run the block on :func:`inference_threads` torch threads, restoring the setting, with freed
+    memory kept for reuse (:func:`langcompo.allocator.keep_freed_memory`)."""
     import torch
 
+    from langcompo.allocator import keep_freed_memory
+
+    keep_freed_memory()
     before = torch.get_num_threads()
-    torch.set_num_threads(int(os.environ.get(THREADS_ENV, "1")))
+    torch.set_num_threads(inference_threads(training))
     try:
         yield
     finally:

@@ -49,7 +49,7 @@ def train(
     must be the task's representation's (a 3-D task's a VolumePipelineConfig); none: the task's
     defaults (:func:`~langcompo.pipeline.representation.task_config`).
     """
-    with torch_threads():
+    with torch_threads(training=True):
         return _train(load_task(task), dataset, Path(out), config, resume)
 
 

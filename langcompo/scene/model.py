@@ -32,6 +32,8 @@ and background keep a single-view model's parameter names.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -166,6 +168,20 @@ class SceneModel(nn.Module):
             raise LangcompoError("an anchored scene model needs the objects' masks (their box centres anchor "
                                  "each expert's frame)")
         return torch.cat([z, anchors.expand(*z.shape[:-1], anchors.shape[-1])], dim=-1)
+
+    @contextmanager
+    def frozen(self) -> Iterator[None]:
+        """The block with no parameter recording gradients, restoring each one's flag after: the search
+        differentiates the composition with respect to latents only, and autograd then skips every
+        layer's weight gradient (half the backward's products)."""
+        flags = [(p, p.requires_grad) for p in self.parameters()]
+        for p, _ in flags:
+            p.requires_grad_(False)
+        try:
+            yield
+        finally:
+            for p, flag in flags:
+                p.requires_grad_(flag)
 
     def training_states(self) -> torch.Tensor:
         """States [K, N, state_dim] of the training images: the latent table (with its anchors)."""

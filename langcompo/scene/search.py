@@ -45,7 +45,7 @@ from langcompo.errors import LangcompoError
 from langcompo.scene.config import SearchConfig
 from langcompo.scene.data import box_centres, compose_anchors, resize_image, resize_masks
 from langcompo.scene.model import SceneModel
-from langcompo.scene.targets import SearchTarget, scene_target, training_targets
+from langcompo.scene.targets import Scorer, SearchTarget, scene_target, training_targets
 from langcompo.types import Latents, SceneInputs
 
 
@@ -96,7 +96,10 @@ def convex_weights(z: torch.Tensor, corners: torch.Tensor, steps: int = 200) -> 
     alpha = torch.full((z.shape[0], corners.shape[0]), 1.0 / corners.shape[0])
     zc = z @ corners.T  # [B, C]
     for _ in range(steps):
+        previous = alpha
         alpha = project_simplex(alpha - step * (alpha @ gram - zc))
+        if torch.equal(alpha, previous):  # a fixed point: the remaining steps would not move it
+            break
     return alpha
 
 
@@ -126,9 +129,16 @@ def latent_search(
         rng.dirichlet(np.full(len(cs), config.concentration), config.num_samples), dtype=torch.float32
     )
     alphas = torch.cat([torch.eye(len(cs)), alphas])  # the corners themselves are candidates too
-    score = target.scorer(model, config.score_stride, placed)
+    scorers: dict[int, Scorer] = {}
+
+    def scorer(stride: int) -> Scorer:  # the composition context is evaluated once per stride
+        if stride not in scorers:
+            scorers[stride] = target.scorer(model, stride, placed)
+        return scorers[stride]
+
     with torch.no_grad():
-        e = score.errors(model, i, state(alphas @ cs), config.blur_sigma / config.score_stride)
+        e = scorer(config.score_stride).errors(model, i, state(alphas @ cs),
+                                               config.blur_sigma / config.score_stride)
     # Line 5: top-L' preselection.
     top = torch.argsort(e)[: config.preselect]
     # Line 6: gradient refinement of the latents (or of their convex weights) while the blur anneals to 0.
@@ -137,19 +147,18 @@ def latent_search(
     param = (alphas[top].clamp_min(1e-6).log() if on_hull else alphas[top] @ cs).requires_grad_(True)
     latents = (lambda: torch.softmax(param, dim=1) @ cs) if on_hull else (lambda: param)  # noqa: E731
     if config.refine_steps > 0:
-        same = config.refine_stride == config.score_stride
-        refine = score if same else target.scorer(model, config.refine_stride, placed)
         opt = torch.optim.Adam([param], lr=config.refine_lr)
-        for step in range(config.refine_steps):
-            sigma = config.blur_sigma * (1 - step / config.refine_steps) / config.refine_stride
-            loss = refine.errors(model, i, state(latents()), sigma).sum()
-            opt.zero_grad(set_to_none=True)
-            loss.backward()
-            opt.step()
+        with model.frozen():
+            for step in range(config.refine_steps):
+                sigma = config.blur_sigma * (1 - step / config.refine_steps) / config.refine_stride
+                loss = scorer(config.refine_stride).errors(model, i, state(latents()), sigma).sum()
+                opt.zero_grad(set_to_none=True)
+                loss.backward()
+                opt.step()
     # Lines 7-8: sharp full-resolution errors, keep E < lambda * E_min, at most L.
     z = latents().detach()
     with torch.no_grad():
-        final = target.scorer(model, 1, placed).errors(model, i, state(z), 0.0)
+        final = scorer(1).errors(model, i, state(z), 0.0)
     order = torch.argsort(final)
     keep = order[final[order] < config.threshold * final[order[0]]][: config.max_candidates]
     keep = order[:1] if keep.numel() == 0 else keep

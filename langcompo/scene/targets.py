@@ -48,19 +48,41 @@ class SearchTarget(Protocol):
     def composition_errors(self, model: SceneModel, z: torch.Tensor) -> torch.Tensor: ...
 
 
+def _blur_matrix(n: int, sigma: float) -> torch.Tensor:
+    """[n, n] matrix of a 1-D Gaussian blur with reflected borders (as ``F.pad(mode="reflect")``)."""
+    radius = min(int(np.ceil(3 * sigma)), n - 1)
+    t = np.arange(-radius, radius + 1)
+    kernel = np.exp(-0.5 * (t / sigma) ** 2)
+    kernel /= kernel.sum()
+    matrix = np.zeros((n, n))
+    for row in range(n):
+        for offset, weight in zip(t, kernel):
+            col = row + offset
+            col = -col if col < 0 else (2 * (n - 1) - col if col > n - 1 else col)  # reflect
+            matrix[row, col] += weight
+    return torch.as_tensor(matrix, dtype=torch.float32)
+
+
+_BLUR_MATRICES: dict[tuple[int, float], torch.Tensor] = {}
+
+
 def gaussian_blur(images: torch.Tensor, sigma: float) -> torch.Tensor:
-    """Separable Gaussian blur of [B, C, H, W] with reflected borders; identity for sigma < 0.3."""
+    """Separable Gaussian blur of [B, C, H, W] with reflected borders; identity for sigma < 0.3.
+
+    Two matrix products, B_H X B_W^T, with the banded blur matrices of each axis: on the search's
+    32x32 grids several times faster than a grouped convolution."""
     if sigma < 0.3:
         return images
-    radius = min(int(np.ceil(3 * sigma)), images.shape[-1] - 1, images.shape[-2] - 1)
-    t = torch.arange(-radius, radius + 1, dtype=torch.float32)
-    kernel = torch.exp(-0.5 * (t / sigma) ** 2)
-    kernel = kernel / kernel.sum()
-    c = images.shape[1]
-    out = F.pad(images, (radius, radius, 0, 0), mode="reflect")
-    out = F.conv2d(out, kernel.view(1, 1, 1, -1).expand(c, 1, 1, -1), groups=c)
-    out = F.pad(out, (0, 0, radius, radius), mode="reflect")
-    return F.conv2d(out, kernel.view(1, 1, -1, 1).expand(c, 1, -1, 1), groups=c)
+    h, w = images.shape[-2:]
+    mats = []
+    for n in (h, w):
+        key = (n, float(sigma))
+        if key not in _BLUR_MATRICES:
+            if len(_BLUR_MATRICES) > 4096:  # the annealed sigmas of a few strides repeat; bound it anyway
+                _BLUR_MATRICES.clear()
+            _BLUR_MATRICES[key] = _blur_matrix(n, sigma)
+        mats.append(_BLUR_MATRICES[key])
+    return mats[0] @ images @ mats[1].T
 
 
 class Composition:
@@ -81,18 +103,23 @@ class Composition:
                 colour, logit, _ = model.expert(j, x, z, view)
                 logits.append(logit)
                 colours.append(colour)
-        self.ctx_logits = torch.stack(logits, dim=-1)  # [G, n + 1]
-        self.ctx_colours = torch.stack(colours, dim=-2)  # [G, n + 1, C]
+        ctx_logits = torch.stack(logits, dim=-1)  # [G, n + 1]
+        self.ctx_max = ctx_logits.max(dim=-1).values  # [G]
+        weights = torch.exp(ctx_logits - self.ctx_max[:, None])  # [G, n + 1]
+        self.ctx_denominator = weights.sum(dim=-1)  # [G]
+        self.ctx_numerator = (weights[..., None] * torch.stack(colours, dim=-2)).sum(dim=-2)  # [G, C]
 
     def values(self, model: SceneModel, i: int, z: torch.Tensor) -> torch.Tensor:
         """Composition with object i at each of the states z [P, state_dim] added: values [P, G, C]."""
-        p = z.shape[0]
         # x [1, G, D] broadcast over the P states: the deformation's Fourier features and first layer
         # are computed once for the grid, not once per state
         colour, logit, _ = model.expert(i, self.x[None], z, self.view)  # [P, G, C], [P, G]
-        logits = torch.cat([self.ctx_logits.expand(p, -1, -1), logit[..., None]], dim=-1)  # [P, G, n + 2]
-        colours = torch.cat([self.ctx_colours.expand(p, -1, -1, -1), colour[:, :, None]], dim=-2)
-        return (torch.softmax(logits, dim=-1)[..., None] * colours).sum(dim=-2)
+        # Eq. (2)'s softmax over the context and object i, the context's part summed once:
+        # (sum_j e^(l_j - M) c_j + e^(l_i - M) c_i) / (sum_j e^(l_j - M) + e^(l_i - M)), M = max(m, l_i)
+        top = torch.maximum(self.ctx_max, logit)  # [P, G]
+        scale, own = torch.exp(self.ctx_max - top), torch.exp(logit - top)  # [P, G]
+        numerator = scale[..., None] * self.ctx_numerator + own[..., None] * colour  # [P, G, C]
+        return numerator / (scale * self.ctx_denominator + own)[..., None]
 
 
 class GridScorer(Composition):

@@ -1,5 +1,7 @@
 """The 2-D pipeline's defaults, and partial overrides (``train --config``, a sweep's ``ours:``)."""
 
+import os
+import platform
 from dataclasses import replace
 
 import pytest
@@ -175,3 +177,33 @@ def test_a_config_files_segmenter_is_kept_where_the_options_name_none(tmp_path):
     built = checks.train_config("ball_in_box", data, config, "segmenter", "embedded", 1)
     assert (built.segmenter, built.perception) == ("embedded", "segmenter")  # the options win
     assert checks.train_config("ball_in_box", data, None, None, None, 0) == pipeline_config("ball_in_box", {})
+
+
+def test_inference_threads_follow_the_environment_and_refuse_nonsense(monkeypatch):
+    from langcompo.pipeline.config import AUTO_THREADS, THREADS_ENV, inference_threads, torch_threads
+
+    monkeypatch.setenv(THREADS_ENV, "3")
+    assert inference_threads() == 3
+    monkeypatch.setenv(THREADS_ENV, "auto")
+    monkeypatch.setattr("os.getloadavg", lambda: (0.0, 0.0, 0.0))
+    assert inference_threads() == min(AUTO_THREADS, len(os.sched_getaffinity(0)))
+    assert inference_threads(training=True) == 1  # training's weights do not depend on the load
+    monkeypatch.setattr("os.getloadavg", lambda: (50.0, 50.0, 50.0))
+    assert inference_threads() == 1  # a loaded machine: one thread
+    for bad in ("0", "two", "-1", "1.5"):
+        monkeypatch.setenv(THREADS_ENV, bad)
+        with pytest.raises(LangcompoError, match=THREADS_ENV):
+            inference_threads()
+    import torch
+
+    before = torch.get_num_threads()
+    monkeypatch.setenv(THREADS_ENV, "1")
+    with torch_threads():
+        assert torch.get_num_threads() == 1
+    assert torch.get_num_threads() == before
+
+
+def test_freed_memory_is_kept_under_glibc():
+    from langcompo.allocator import keep_freed_memory
+
+    assert keep_freed_memory() is (platform.libc_ver()[0] == "glibc")

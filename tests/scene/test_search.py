@@ -23,7 +23,7 @@ from langcompo.scene import (
 from langcompo.scene.data import prepare
 from langcompo.scene.search import convex_weights, project_simplex
 from langcompo.scene.synthetic import scenes_at
-from langcompo.scene.targets import gaussian_blur
+from langcompo.scene.targets import GridScorer, gaussian_blur
 from langcompo.types import SceneInputs, mask_iou
 
 
@@ -43,6 +43,51 @@ def test_blur_keeps_mean_and_sigma_zero_is_identity():
     y = gaussian_blur(x, 2.0)
     assert y.shape == x.shape and y.std() < x.std()
     assert abs(float(y.mean() - x.mean())) < 0.02
+
+
+def _conv_blur(images: torch.Tensor, sigma: float) -> torch.Tensor:
+    """The separable blur written as reflect padding and grouped convolutions, to hold the matrix form to."""
+    radius = int(np.ceil(3 * sigma))
+    t = torch.arange(-radius, radius + 1, dtype=torch.float32)
+    kernel = torch.exp(-0.5 * (t / sigma) ** 2)
+    kernel = kernel / kernel.sum()
+    c = images.shape[1]
+    out = torch.nn.functional.pad(images, (radius, radius, 0, 0), mode="reflect")
+    out = torch.nn.functional.conv2d(out, kernel.view(1, 1, 1, -1).expand(c, 1, 1, -1), groups=c)
+    out = torch.nn.functional.pad(out, (0, 0, radius, radius), mode="reflect")
+    return torch.nn.functional.conv2d(out, kernel.view(1, 1, -1, 1).expand(c, 1, -1, 1), groups=c)
+
+
+@pytest.mark.parametrize("shape,sigma", [((2, 3, 32, 32), 1.0), ((1, 3, 16, 24), 2.3), ((3, 1, 12, 9), 0.7)])
+def test_blur_matrices_equal_reflect_padded_convolution(shape, sigma):
+    x = torch.rand(*shape, generator=torch.Generator().manual_seed(0))
+    torch.testing.assert_close(gaussian_blur(x, sigma), _conv_blur(x, sigma), atol=1e-6, rtol=1e-5)
+
+
+def test_scorer_composition_is_eq2_over_every_object(trained, scenes):
+    """The scorer's cached context (background and placed objects summed once) plus object i at P
+    states is Eq. (2)'s softmax over all of them, as SceneModel.compose computes it."""
+    _, _, test = scenes
+    image = prepare(test.inputs, (64, 64)).images[0]  # [C, H, W]
+    z = trained.latents.detach()[:3]  # [3, N, d_z]: three training states as candidates
+    scorer = GridScorer(trained, image, 2, {0: z[0, 0]})
+    composed = scorer.values(trained, 1, z[:, 1])  # [3, G, C]
+    full = torch.stack([z[0, 0].expand(3, -1), z[:, 1]], dim=1)  # object 0 placed, object 1 searched
+    expected, _ = trained.compose(scorer.x.expand(3, -1, -1), full)
+    torch.testing.assert_close(composed, expected, atol=1e-5, rtol=1e-4)
+
+
+def test_search_leaves_the_models_gradients_alone(trained, scenes, corners):
+    """The refinement differentiates with respect to the latents only: no weight records a gradient,
+    and each parameter's requires_grad is as before."""
+    _, _, test = scenes
+    flags = [p.requires_grad for p in trained.parameters()]
+    grads = [None if p.grad is None else p.grad.clone() for p in trained.parameters()]
+    search(trained, test.inputs.images[0], corners, SearchConfig(refine_steps=3), test.inputs.masks[0],
+           seed=0)
+    assert [p.requires_grad for p in trained.parameters()] == flags and any(flags)
+    for p, before in zip(trained.parameters(), grads):
+        assert (p.grad is None) if before is None else torch.equal(p.grad, before)
 
 
 def test_training_reconstruction(trained, scenes):
