@@ -19,5 +19,9 @@ reuse: [runs/sweeps/table1]
 # The latent relabeling these jobs ran with, pinned: L = 2 candidates per demonstration (the inference
 # search's). `langcompo train` keeps pipeline.RELABEL_CANDIDATES = 8 (table1_relabel8.yaml measures
 # ours with it on pick_to_bowl); re-measuring every job of ours at L = 8 takes about 3.5 hours here.
+# And the paper's design these jobs measure, pinned against ball_in_box's spec defaults (anchored frames,
+# a motion model reading the anchors alone): unanchored experts, the motion model reading the latents.
 ours:
   search: {relabel_candidates: null, relabel_threshold: null}
+  scene_model: {anchored: false}
+  motion: {val_fraction: 0.15, model: {read_from: []}}

@@ -207,3 +207,23 @@ def test_freed_memory_is_kept_under_glibc():
     from langcompo.allocator import keep_freed_memory
 
     assert keep_freed_memory() is (platform.libc_ver()[0] == "glibc")
+
+
+@pytest.mark.parametrize("sweep", ["data_efficiency", "robustness"])
+def test_the_paper_design_sweeps_pin_it_against_ball_in_box_spec_defaults(sweep):
+    """Fig. 7's and the robustness study's ours is the paper's design (unanchored, reading the latents,
+    relabeling at L = 2), which ball_in_box's spec defaults are not: the sweeps pin it."""
+    from pathlib import Path
+
+    from langcompo.evaluate.jobs import _job_settings, manifest
+
+    config = SweepConfig.load(Path(f"tasks/sweeps/{sweep}.yaml"))
+    job = next(j for j in manifest(config) if j.method == "ours")
+    resolved = _job_settings(job, config)["resolved_config"]
+    paper = PipelineConfig(segmenter="oracle").to_dict()
+    for key in ("relabel_candidates", "relabel_threshold"):
+        paper["search"].pop(key)
+    assert resolved == paper
+    from langcompo.pipeline.representation import task_config
+
+    assert task_config(load_task("ball_in_box")).scene_model.anchored  # what the pin overrides
