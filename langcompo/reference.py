@@ -48,6 +48,10 @@ CONFIGS = (
     ("langcompo.pipeline.config:VolumePipelineConfig",
      "A 3-D run's settings (a task with a `scan:` block), the `config` of its `run.json`; partial files "
      "as for PipelineConfig."),
+    ("langcompo.pipeline.inputs:MotionInputs",
+     "`inputs:` in a spec's `training:`, a `--config` file or a sweep's `ours:`: the state parts the "
+     "motion model reads and that take its input noise, per slot name or `\"*\"` (the parts: latent, "
+     "centre, extent, shape); it sets motion.model.read_from / read_to and motion.noise_from."),
     ("langcompo.evaluate.jobs:SweepConfig", "A sweep manifest, `tasks/sweeps/*.yaml` (`langcompo sweep`)."),
     ("langcompo.evaluate.baselines.config:CNNFiLMConfig",
      "The `cnn_film` baseline: a CNN feature gives the FiLM parameters of the trajectory generator. A "

@@ -12,4 +12,4 @@ camera: {width: 128, height: 128}
 # Anchored object frames; the motion model reads both objects' anchors (their masks' box centres)
 # alone; trained on all 20 demonstrations. Chosen on validation scenes and held-out demonstrations
 # (BENCHMARKS.md, Design evidence, "ball_in_box, PlaceSphere, pick_to_bowl").
-training: {scene_model: {anchored: true}, motion: {val_fraction: 0.0, model: {read_from: [8]}}}
+training: {scene_model: {anchored: true}, motion: {val_fraction: 0.0}, inputs: {read: {"*": [centre]}}}

@@ -26,5 +26,6 @@ camera: {width: 128, height: 128, eye: [0.42, 0.0, 0.52], target: [-0.02, 0.0, 0
 # moments, input noise" and "PickCube: a lighter search, two motion models, one front view").
 training:
   scene_model: {anchored: true, anchor_extent: true, anchor_shape: true}
-  motion: {val_fraction: 0.0, input_noise: 0.5, noise_from: [11, 11], members: 2, model: {read_from: [8, 8]}}
+  motion: {val_fraction: 0.0, input_noise: 0.5, members: 2}
+  inputs: {read: {"*": [centre, extent, shape]}, noise: {"*": [shape]}}
   search: {num_samples: 32, refine_steps: 10}

@@ -37,6 +37,6 @@ scan:
 # Dirichlet samples without refinement (BENCHMARKS.md, Design evidence, "The 3-D stock tasks' search").
 training:
   scene_model: {anchored: true}
-  motion: {model: {read_from: [8]}}
+  inputs: {read: {"*": [centre]}}
   mix_demos: 0
   search: {num_samples: 8, refine_steps: 0}

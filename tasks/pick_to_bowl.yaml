@@ -17,9 +17,10 @@ camera: {width: 128, height: 128}
 # demonstrations. The anchors also hold each mask's extent and shape moments (as PickCube's), read
 # under training noise of half their spread on the moments (numbers 11-14): the pick object's
 # category sets its grasp height, and a box centre alone mixes that height with the distance from
-# the camera. The bowl is read by its box centre alone (numbers 8-9, `read_to: [15, 10]`): its
+# the camera. The bowl is read by its box centre alone (`inputs.read.bowl: [centre]`): its
 # extent and moments change with unseen bowls. Chosen on validation scenes and held-out
 # demonstrations (BENCHMARKS.md, Design evidence, "ball_in_box, PlaceSphere, pick_to_bowl").
 training:
   scene_model: {anchored: true, anchor_extent: true, anchor_shape: true}
-  motion: {val_fraction: 0.0, input_noise: 0.5, noise_from: [11], model: {read_from: [8], read_to: [15, 10]}}
+  motion: {val_fraction: 0.0, input_noise: 0.5}
+  inputs: {read: {object: [centre, extent, shape], bowl: [centre]}, noise: {"*": [shape]}}

@@ -19,4 +19,4 @@ camera: {width: 128, height: 128, eye: [0.32, 0.0, 0.55], target: [-0.03, 0.0, 0
 # on all 20 demonstrations (holding 3 of the boundary layouts out for early stopping leaves some
 # motion seeds far off). Chosen on validation scenes and held-out demonstrations (BENCHMARKS.md,
 # Design evidence, "Stock tasks: what the motion model reads").
-training: {scene_model: {anchored: true}, motion: {val_fraction: 0.0, model: {read_from: [8]}}}
+training: {scene_model: {anchored: true}, motion: {val_fraction: 0.0}, inputs: {read: {"*": [centre]}}}

@@ -36,13 +36,13 @@ class MotionConfig(Config):
     std_floor: lower bound on the normalisation scales (per state dimension, per object latent), so a
         dimension that never varies (e.g. a fixed orientation axis) is not blown up.
     read_from: where the model starts reading each object's state, per slot (one entry: every
-        slot; empty, the paper: all of every state). An anchored scene model's states are [z_i, a_i];
-        read_from = d_z reads the anchors a_i alone (the box centres of the objects' masks), and z_i
-        then serves the search and the masks, not the motion: with 20 demonstrations a latent read
-        whole acts as its demonstration's identity, and a held-out scene's z_i moves the grasp.
-        PickCube's goal in the air needs its depth, which its box centre lacks: that task's anchors
-        also hold each object's extent (``anchor_extent``) and it reads (d_z, d_z) (BENCHMARKS.md,
-        Design evidence, "Stock tasks: what the motion model reads" and "PickCube").
+        slot; empty, the paper: all of every state). The pipeline derives it, with ``read_to``, from
+        the state parts a run names (``inputs.read``: latent, centre, extent, shape;
+        :mod:`langcompo.pipeline.inputs`). An anchored scene model's states are [z_i, a_i]; reading
+        the anchors a_i alone (the box centres of the objects' masks) leaves z_i to the search and
+        the masks: with 20 demonstrations a latent read whole acts as its demonstration's identity,
+        and a held-out scene's z_i moves the grasp (BENCHMARKS.md, Design evidence, "Stock tasks:
+        what the motion model reads" and "PickCube").
     read_to: where the model stops reading each object's state (exclusive), in read_from's form;
         empty: the state's end. Objects may read different spans: pick_to_bowl's ball reads its anchor
         with its mask features, the bowl its box centre alone, as unseen bowls change the bowl's extent
@@ -95,11 +95,12 @@ class MotionTrainConfig(Config):
     dropout_warmup: fraction of ``max_steps`` during which latent dropout is applied.
     input_noise, noise_from: Gaussian noise of ``input_noise`` times each number's spread over the
         training pairs, drawn anew every step, on the state numbers from index ``noise_from`` on (per
-        slot, as ``read_from``; empty: none). A regulariser for numbers that should move the
-        trajectory a little, not fit the demonstrations' noise: read without it, PickCube's mask shape
-        moments (``SceneModelConfig.anchor_shape``) let the motion model fit its 20 trajectories'
-        noise; with 0.5 the held-out ends stay close and the grasp yaw follows the cube
-        (BENCHMARKS.md, Design evidence, "PickCube: extent, shape moments, input noise").
+        slot, as ``read_from``; empty: none; the pipeline derives it from ``inputs.noise``). A
+        regulariser for numbers that should move the trajectory a little, not fit the
+        demonstrations' noise: read without it, PickCube's mask shape moments
+        (``SceneModelConfig.anchor_shape``) let the motion model fit its 20 trajectories' noise; with
+        0.5 the held-out ends stay close and the grasp yaw follows the cube (BENCHMARKS.md, Design
+        evidence, "PickCube: extent, shape moments, input noise").
     val_fraction: fraction of demonstrations (not candidates) held out for early stopping.
     eval_every: steps between validation NLL evaluations; patience: evaluations without improvement
         (after warm-up) before stopping early.

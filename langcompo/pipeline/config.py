@@ -10,10 +10,12 @@ import os
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
+from typing import Any
 
-from langcompo.config import Config, check
+from langcompo.config import Config, check, deep_update
 from langcompo.errors import LangcompoError, TaskError
 from langcompo.motion.configuration import MotionTrainConfig
+from langcompo.pipeline.inputs import MotionInputs, inputs_layer, resolve_inputs
 from langcompo.scene.config import SceneModelConfig, SceneTrainConfig, SearchConfig, StageConfig
 from langcompo.sim.spec import TaskSpec
 
@@ -177,10 +179,28 @@ class VolumePipelineConfig(Config):
 AnyPipelineConfig = PipelineConfig | VolumePipelineConfig
 
 
+def with_inputs(base: AnyPipelineConfig, layer: dict[str, Any], inputs: MotionInputs,
+                slots: list[str]) -> AnyPipelineConfig:
+    """``base`` with the partial, nested ``layer`` applied (as :meth:`Config.with_overrides`) and the
+    motion model's ``read_from``, ``read_to`` and ``noise_from`` derived from ``inputs`` on the
+    resulting scene model's states, per slot of ``slots``
+    (:func:`~langcompo.pipeline.inputs.resolve_inputs`)."""
+    merged = deep_update(base.to_dict(), layer)
+    scene, motion = merged.get("scene_model"), merged.get("motion")
+    if not (isinstance(scene, dict) and isinstance(motion, dict) and isinstance(motion.get("model"), dict)):
+        return type(base).from_dict(merged)  # its own one-line error for the malformed part
+    derived = resolve_inputs(inputs, SceneModelConfig.from_dict(scene), slots)
+    merged = deep_update(merged, {"motion": {"noise_from": derived["noise_from"], "model": {
+        "read_from": derived["read_from"], "read_to": derived["read_to"]}}})
+    return type(base).from_dict(merged)
+
+
 def with_task_training(base: AnyPipelineConfig, spec: TaskSpec) -> AnyPipelineConfig:
-    """``base`` with the task spec's own ``training:`` defaults applied; a key or value the config
-    does not take is a :class:`TaskError` naming the spec (not the run's options)."""
+    """``base`` with the task spec's own ``training:`` defaults applied, what the motion model reads
+    named by its ``inputs`` (:mod:`langcompo.pipeline.inputs`); a key or value the config does not
+    take is a :class:`TaskError` naming the spec (not the run's options)."""
     try:
-        return base.with_overrides(spec.training)
+        inputs, training = inputs_layer(spec.training, "inputs")
+        return with_inputs(base, training, MotionInputs.from_dict(inputs), spec.slot_names)
     except (ValueError, TypeError) as exc:
         raise TaskError(f"task {spec.name}: training: {' '.join(str(exc).split())}") from None

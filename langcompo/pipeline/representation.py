@@ -28,8 +28,10 @@ from langcompo.pipeline.config import (
     PipelineConfig,
     VolumePipelineConfig,
     torch_threads,
+    with_inputs,
     with_task_training,
 )
+from langcompo.pipeline.inputs import MotionInputs, inputs_layer
 from langcompo.pipeline.perception import (
     Observation,
     ViewImage,
@@ -259,9 +261,15 @@ def task_config(spec: TaskSpec, overrides: dict[str, Any] | None = None) -> AnyP
     """The config a task trains with: its representation's config class's defaults, then the task
     spec's ``training:`` block, then ``overrides`` (a partial, nested dict: a ``--config`` file, the
     CLI's options, a sweep's ``ours:``; fields it does not name keep the task's defaults). A key
-    the representation's config lacks (``perception`` for a 3-D task) raises ValueError."""
+    the representation's config lacks (``perception`` for a 3-D task) raises ValueError.
+
+    What the motion model reads is named in either layer's ``inputs`` (:mod:`langcompo.pipeline.inputs`;
+    the overrides' ``read`` and ``noise`` each replace the spec's whole) and resolved here into the
+    motion config's ``read_from``, ``read_to`` and ``noise_from`` on the slots of ``spec``."""
     base = with_task_training(representation_for(spec).config_type(), spec)
-    return base.with_overrides(overrides or {})
+    task_inputs, _ = inputs_layer(spec.training, "inputs")  # the spec's own: checked by with_task_training
+    given, rest = inputs_layer(overrides or {}, "inputs")
+    return with_inputs(base, rest, MotionInputs.from_dict({**task_inputs, **given}), spec.slot_names)
 
 
 def pipeline_config(task: str, overrides: dict[str, Any] | None = None) -> AnyPipelineConfig:

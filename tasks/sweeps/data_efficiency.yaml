@@ -18,4 +18,5 @@ reuse: [runs/sweeps/table1]
 ours:
   search: {relabel_candidates: null, relabel_threshold: null}
   scene_model: {anchored: false}
-  motion: {val_fraction: 0.15, model: {read_from: []}}
+  motion: {val_fraction: 0.15}
+  inputs: {read: {"*": [latent]}}

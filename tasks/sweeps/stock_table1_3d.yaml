@@ -16,6 +16,6 @@ heldout: 10
 segmenters: [oracle]
 ours:
   scene_model: {anchored: false}
-  motion: {model: {read_from: []}}
+  inputs: {read: {"*": [latent]}}
   mix_demos: 64
   search: {num_samples: 64, refine_steps: 20}

@@ -15,6 +15,6 @@ heldout: 10
 segmenters: [oracle]
 ours:
   scene_model: {anchored: true}
-  motion: {model: {read_from: [8]}}
+  inputs: {read: {"*": [centre]}}
   mix_demos: 0
   search: {num_samples: 32, refine_steps: 10}

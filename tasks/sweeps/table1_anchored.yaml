@@ -15,4 +15,5 @@ segmenters: [oracle, embedded]
 # table1_ptb_features.yaml and table1_ptb_read.yaml).
 ours:
   scene_model: {anchor_extent: false, anchor_shape: false}
-  motion: {input_noise: 0.0, noise_from: [], model: {read_to: []}}
+  motion: {input_noise: 0.0}
+  inputs: {read: {"*": [centre]}, noise: {}}

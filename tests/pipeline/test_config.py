@@ -91,14 +91,12 @@ def test_stock_tasks_read_their_anchors_and_pick_cube_its_mask_features_too():
     assert stack.scene_model.anchored and stack.motion.model.read_from == (8,)
     assert not stack.scene_model.anchor_extent
     pick = pipeline_config("pick_cube", {})
-    assert pick.scene_model.anchor_extent and pick.motion.model.read_from == (8, 8)
+    assert pick.scene_model.anchor_extent and pick.motion.model.read_from == (8,)
     assert pick.scene_model.anchor_shape and pick.scene_model.state_dim == 15  # z 8, a 2, e 1, shape 4
-    assert pick.motion.input_noise == 0.5 and pick.motion.noise_from == (11, 11)  # on the shape moments
+    assert pick.motion.input_noise == 0.5 and pick.motion.noise_from == (11,)  # on the shape moments
     assert pick.motion.members == 2 and stack.motion.members == 1  # PickCube averages two motion models
-    with pytest.raises(ValueError, match="below the scene model's state size 15"):
-        pipeline_config("pick_cube", {"motion": {"model": {"read_from": [15]}}})
-    with pytest.raises(ValueError, match="read_to must be at most the scene model's state size 15"):
-        pipeline_config("pick_cube", {"motion": {"model": {"read_to": [15, 16]}}})
+    with pytest.raises(ValueError, match="not consecutive numbers of the state"):
+        pipeline_config("pick_cube", {"inputs": {"read": {"*": ["centre", "shape"]}}})
     sphere = pipeline_config("place_sphere", {})
     assert sphere.scene_model.anchored and sphere.motion.model.read_from == (8,)
     bowl = pipeline_config("pick_to_bowl", {})
@@ -120,14 +118,15 @@ def test_relabeling_is_skipped_only_where_no_slot_reads_its_latent():
     for task in ("pick_cube", "stack_cube", "place_sphere", "pick_to_bowl", "ball_in_box"):
         assert not reads_latents(pipeline_config(task, {}), 2)
     assert reads_latents(pipeline_config("cup_on_paper", {}), 2)
-    pick = pipeline_config("pick_cube", {"motion": {"model": {"read_from": [8, 0]}}})
-    assert reads_latents(pick, 2)
-    assert reads_latents(pipeline_config("pick_cube", {"motion": {"model": {"read_from": [7]}}}), 2)
+    reads = {"cube": ["centre"], "goal": ["latent", "centre"]}
+    pick = pipeline_config("pick_cube", {"inputs": {"read": reads}})
+    assert pick.motion.model.read_from == (8, 0) and reads_latents(pick, 2)
+    assert reads_latents(pipeline_config("pick_cube", {"inputs": {"read": {"*": ["latent"]}}}), 2)
 
 
 @pytest.mark.parametrize("option", [{"model": {"read_from": [8, 8, 8]}}, {"noise_from": [8, 8, 8]}])
 def test_training_refuses_a_read_from_of_another_slot_count_before_it_writes(tmp_path, option):
-    config = pipeline_config("pick_cube", {"motion": option})
+    config = pipeline_config("pick_cube", {}).with_overrides({"motion": option})  # numbers set by hand
     name = "read_from" if "model" in option else "noise_from"
     with pytest.raises(LangcompoError, match=rf"{name} needs 1 or 2 entries .*pick_cube has 2 slots"):
         train("pick_cube", tmp_path / "none.h5", tmp_path / "run", config)

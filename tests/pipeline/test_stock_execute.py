@@ -46,7 +46,7 @@ def test_pick_cube_trains_anchored_and_reads_the_anchors_with_their_mask_feature
     the motion model reads each object's anchor alone (read_from d_z), not its latent."""
     d_z = run.scene.config.latent_dim
     assert run.scene.config.anchor_extent and run.scene.config.anchor_shape
-    assert run.motion.config.read_from == (d_z, d_z)
+    assert run.motion.config.read_from == (d_z,)  # every slot: inputs.read "*": [centre, extent, shape]
     states = checked_feature_states(run)  # [K, N, d_z + 7], the best candidate per demonstration
     assert np.allclose(states[..., d_z:], run.scene.train_anchors.numpy())
     assert np.all(np.abs(states[..., d_z : d_z + 2]) <= 1.0)  # box centres in the image's [-1, 1]
