@@ -52,13 +52,15 @@ def segmenter_extend(
     eval_per_task: int = typer.Option(20, min=1, help="Unseen-instance renders per task to evaluate on."),
     seed: int = typer.Option(0),
     threads: int = typer.Option(2, min=1, help="Torch threads."),
+    camouflage: float = typer.Option(0.0, min=0.0, max=1.0,
+                                     help="Chance a training object is recoloured like the table around it."),
 ) -> None:
     """Teach a segmenter a task's categories and instances (renders of its env), keeping the old ones."""
     from langcompo.segment.recipe import extend_segmenter
 
     metrics = extend_segmenter(task, out_dir, base=base, work_dir=work_dir, scenes_per_task=scenes,
                                replay_scenes=replay, replay_per_task=replay_per_task, steps=steps,
-                               eval_per_task=eval_per_task, seed=seed, threads=threads)
+                               eval_per_task=eval_per_task, seed=seed, threads=threads, camouflage=camouflage)
     for label, part in [("base categories", metrics["base_categories"]),
                         *[(f"{t} (unseen)", v) for t, v in metrics["tasks_unseen"].items()]]:
         b, a = part["before"], part["after"]

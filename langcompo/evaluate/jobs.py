@@ -35,6 +35,7 @@ from langcompo.evaluate.methods import GRID, METHODS, OURS
 from langcompo.evaluate.metrics import heldout_med, success_episodes
 from langcompo.evaluate.policies import load_policies
 from langcompo.io import read_json, write_json
+from langcompo.pipeline.inputs import one_span_form
 from langcompo.sim.spec import load_task
 
 if TYPE_CHECKING:
@@ -323,27 +324,10 @@ def _train_baseline(job: Job, config: SweepConfig, data: Dataset, model_dir: Pat
 _RAW_OVERRIDES = ("ours", "baseline")
 
 
-def _one_form(settings: dict) -> dict:
-    """Job settings with the motion model's per-slot spans (``read_from``, ``read_to``, ``noise_from``)
-    in one form: equal entries for every slot as the one entry they are read as
-    (:func:`langcompo.motion.modeling.per_object`). Jobs finished before the spans were derived from
-    named inputs (:mod:`langcompo.pipeline.inputs`) list pick_cube's as [8, 8] where it now resolves
-    to [8]: the same model, the same job."""
-    motion = settings.get("resolved_config", {}).get("motion")
-    if not isinstance(motion, dict):
-        return settings
-    motion = {**motion, "model": dict(motion.get("model", {}))}
-    for holder, key in ((motion["model"], "read_from"), (motion["model"], "read_to"), (motion, "noise_from")):
-        values = holder.get(key)
-        if isinstance(values, list) and len(values) > 1 and len(set(values)) == 1:
-            holder[key] = values[:1]
-    return {**settings, "resolved_config": {**settings["resolved_config"], "motion": motion}}
-
-
 def _same_job(stored: dict, wanted: dict) -> bool:
     """Whether a job folder's ``job.json`` holds the job of ``wanted`` (JSON form)."""
-    stored, wanted = ({k: v for k, v in _one_form(s).items() if k not in _RAW_OVERRIDES}
-                      for s in (stored, wanted))
+    stored, wanted = ({k: one_span_form(v) if k == "resolved_config" else v for k, v in s.items()
+                       if k not in _RAW_OVERRIDES} for s in (stored, wanted))
     return stored == wanted
 
 

@@ -137,3 +137,19 @@ def inputs_layer(layer: dict[str, Any], where: str) -> tuple[dict[str, Any], dic
         raise ValueError(f"{where}: {given[0]} is derived from inputs (name the state parts the motion model "
                          f"reads: inputs.read, inputs.noise; the parts: {', '.join(PARTS)})")
     return inputs, rest
+
+
+def one_span_form(config: dict[str, Any]) -> dict[str, Any]:
+    """A pipeline config's dict form with the motion model's per-slot spans (``read_from``, ``read_to``,
+    ``noise_from``) in one form: equal entries for every slot as the one entry they are read as
+    (:func:`langcompo.motion.modeling.per_object`). Sweep jobs finished before the spans were derived
+    from names list pick_cube's as [8, 8] where the names now resolve to [8]: the same model."""
+    motion = config.get("motion") if isinstance(config, dict) else None
+    if not isinstance(motion, dict):
+        return config
+    motion = {**motion, "model": dict(motion.get("model", {}))}
+    for holder, key in ((motion["model"], "read_from"), (motion["model"], "read_to"), (motion, "noise_from")):
+        values = holder.get(key)
+        if isinstance(values, (list, tuple)) and len(values) > 1 and len(set(values)) == 1:
+            holder[key] = list(values[:1])
+    return {**config, "motion": motion}

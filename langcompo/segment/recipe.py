@@ -22,8 +22,10 @@ SEGMENTER_FINETUNE = {"lr": 5e-4, "warmup_steps": 50, "hard_negative_prob": 0.6}
 # The categories of the procedural training scenes (``sim.segscenes.RANGES``); the others are
 # learnt from renders of the tasks' own envs.
 PROCEDURAL_CATEGORIES = ("ball", "box", "cup", "paper", "bowl", "cube", "cylinder")
-# The extension to the shipped tasks that makes the shipped weights (``langcompo segmenter train``).
-SHIPPED_EXTENSION = {"scenes_per_task": 80, "replay_scenes": 600, "steps": 600}
+# The extension to the shipped tasks that makes the shipped weights (``langcompo segmenter train``); a
+# quarter of the training objects recoloured like the table (segment/augment.py), which cube_stacking's
+# unseen orange-red cube needs on the wood table.
+SHIPPED_EXTENSION = {"scenes_per_task": 80, "replay_scenes": 600, "steps": 600, "camouflage": 0.25}
 
 
 def segmenter_eval_scenes(per_task: int, seed: int = 1,
@@ -170,9 +172,13 @@ def extend_segmenter(
     eval_per_task: int = 20,
     seed: int = 0,
     threads: int = 2,
+    camouflage: float = 0.0,
 ) -> dict:
     """Extend an embedded segmenter (default: the shipped one) to the categories and instances of
     ``tasks``, keeping what it knew; returns the evaluation (also ``out_dir/evaluation.json``).
+
+    ``camouflage``: the chance each object of a training scene is recoloured like the table around it
+    (:mod:`langcompo.segment.augment`), for tasks whose objects can be nearly the table's colour.
 
     Training data: renders of each task's own env and camera (train instances and their variants,
     :func:`task_renders`), mixed with a replay of what the base was trained on: procedural scenes
@@ -211,7 +217,7 @@ def extend_segmenter(
     for spec in specs:
         samples += task_renders(spec, scenes_per_task, "train", seed, vocab, work_dir, variants=4)
     render_seconds = time.perf_counter() - t0
-    cfg = TrainConfig(steps=steps, threads=threads, **SEGMENTER_EXTEND)
+    cfg = TrainConfig(steps=steps, threads=threads, camouflage_prob=camouflage, **SEGMENTER_EXTEND)
     t1 = time.perf_counter()
     after = train_embedded(samples, cfg, out_dir, seed=seed, resume=True, vocabulary=vocab, init_from=base)
     train_seconds = time.perf_counter() - t1
@@ -226,7 +232,7 @@ def extend_segmenter(
     n_old = len(old)
     metrics: dict = {
         "tasks": [s.name for s in specs], "added_categories": added,
-        "base": "shipped" if base == DEFAULT_EMBEDDED_WEIGHTS else str(base),
+        "base": "shipped" if base == DEFAULT_EMBEDDED_WEIGHTS else str(base), "camouflage": camouflage,
         "train_scenes": len(samples), "steps": steps, "seed": seed,
         "render_seconds": round(render_seconds, 1), "train_seconds": round(train_seconds, 1),
         "base_categories": {

@@ -22,6 +22,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Any, ClassVar
 
 import cv2
 import numpy as np
@@ -32,6 +33,7 @@ from langcompo.config import Config, check
 from langcompo.errors import CheckpointError
 from langcompo.io import load_checkpoint, save_checkpoint, write_json
 from langcompo.progress import progress_bar
+from langcompo.segment.augment import camouflage
 from langcompo.segment.base import SegmentationSample, Segmenter
 from langcompo.segment.embedded import (
     CHECKPOINT_KIND,
@@ -55,6 +57,8 @@ RESUME_KIND = "segmenter-embedded-resume"
 class TrainConfig(Config):
     """Optimisation of the embedded segmenter."""
 
+    ADDED: ClassVar[dict[str, Any]] = {"camouflage_prob": 0.0}
+
     model: EmbeddedConfig = field(default_factory=EmbeddedConfig)  # the network trained
     steps: int = 3000  # optimiser steps
     batch_images: int = 8  # scenes per step
@@ -71,6 +75,9 @@ class TrainConfig(Config):
     # AMX: about 2x faster than fp32), fp32 elsewhere (an AVX2 CPU emulates it about 10x slower)
     bf16: bool | None = None
     checkpoint_every: int = 250  # steps between resumable states
+    # chance each object of a drawn scene is recoloured like the background around it
+    # (:func:`langcompo.segment.augment.camouflage`)
+    camouflage_prob: float = 0.0
 
     def validate(self) -> None:
         check(self.steps > 0 and self.batch_images > 0 and self.prompts_per_image > 0, "sizes must be > 0")
@@ -80,6 +87,7 @@ class TrainConfig(Config):
         check(self.lr > 0 and self.weight_decay >= 0, "lr must be > 0 and weight_decay >= 0")
         check(self.warmup_steps >= 0 and self.checkpoint_every > 0, "warmup_steps >= 0, checkpoint_every > 0")
         check(self.threads >= 1, "threads must be >= 1")
+        check(0.0 <= self.camouflage_prob <= 1.0, "camouflage_prob must be in [0, 1]")
 
 
 def native_bf16() -> bool:
@@ -151,7 +159,8 @@ def _batch(
     size = cfg.model.input_size
     images, index, texts, targets = [], [], [], []
     for b in range(cfg.batch_images):
-        sample = draw_sample(source, rng, step * cfg.batch_images + b)
+        sample = camouflage(draw_sample(source, rng, step * cfg.batch_images + b), rng, cfg.camouflage_prob,
+                            vocab.colours)
         images.append(sample.image)
         for spec, target in draw_prompts(sample, vocab, cfg.prompts_per_image, rng, cfg.negative_fraction,
                                          cfg.colour_prompt_prob, hard_negative_prob=cfg.hard_negative_prob):
