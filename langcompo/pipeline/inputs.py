@@ -3,7 +3,7 @@
 An object's state is what the scene model gives per object (:attr:`SceneModelConfig.state_dim`): its
 latent z_i; for an anchored model then the box centre of its mask in every view; then, per view, the
 mask features the anchors hold (the extent with ``anchor_extent``, the four shape moments with
-``anchor_shape``). :func:`state_parts` names those numbers:
+``anchor_shape``). :meth:`SceneModelConfig.state_parts` names those numbers:
 
     latent   z_i (d_z numbers)
     centre   the mask's box centre, every view (anchored models)
@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from langcompo.config import Config, check
-from langcompo.scene.config import SHAPE_DIM, SceneModelConfig
+from langcompo.scene.config import SceneModelConfig
 
 PARTS = ("latent", "centre", "extent", "shape")
 EVERY_SLOT = "*"
@@ -62,23 +62,6 @@ class MotionInputs(Config):
                                                       f"out to read its whole state)")
 
 
-def state_parts(config: SceneModelConfig) -> dict[str, list[int]]:
-    """The indices of each named part in an object's state [state_dim] (the parts this model's states
-    hold; see :func:`langcompo.scene.data.compose_anchors` for the order)."""
-    d_z, d, views, f = config.latent_dim, config.coord_dim, config.num_views, config.feature_dim
-    parts = {"latent": list(range(d_z))}
-    if not config.anchored:
-        return parts
-    parts["centre"] = list(range(d_z, d_z + views * d))
-    features = d_z + views * d  # where view 0's mask features start
-    if config.anchor_extent:
-        parts["extent"] = [features + v * f for v in range(views)]
-    if config.anchor_shape:
-        first = int(config.anchor_extent)
-        parts["shape"] = [features + v * f + first + k for v in range(views) for k in range(SHAPE_DIM)]
-    return parts
-
-
 def _indices(parts: list[str], held: dict[str, list[int]], slot: str, what: str) -> list[int]:
     missing = [p for p in parts if p not in held]
     if missing:
@@ -102,7 +85,7 @@ def resolve_inputs(inputs: MotionInputs, scene_model: SceneModelConfig, slots: l
     if unknown:
         raise ValueError(f"inputs name slot {unknown[0]!r}; the task's slots are {', '.join(slots)} (or "
                          f"{EVERY_SLOT!r} for every slot)")
-    held, size = state_parts(scene_model), scene_model.state_dim
+    held, size = scene_model.state_parts(), scene_model.state_dim
     starts, ends, noise = [], [], []
     for slot in slots:
         parts = inputs.read.get(slot, inputs.read.get(EVERY_SLOT))

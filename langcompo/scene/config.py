@@ -80,6 +80,24 @@ class SceneModelConfig(Config):
         (:func:`langcompo.scene.data.compose_anchors`); 0 unanchored."""
         return self.num_views * (self.coord_dim + self.feature_dim) if self.anchored else 0
 
+    def state_parts(self) -> dict[str, list[int]]:
+        """The indices of each named part of an object's state [state_dim]: ``latent`` z_i, then for an
+        anchored model ``centre`` (the box centre, every view), ``extent`` and ``shape`` (the mask
+        features, every view), in the order of :func:`langcompo.scene.data.compose_anchors`; the parts
+        this model's states hold only."""
+        d_z, d, views, f = self.latent_dim, self.coord_dim, self.num_views, self.feature_dim
+        parts = {"latent": list(range(d_z))}
+        if not self.anchored:
+            return parts
+        parts["centre"] = list(range(d_z, d_z + views * d))
+        features = d_z + views * d  # where view 0's mask features start
+        if self.anchor_extent:
+            parts["extent"] = [features + v * f for v in range(views)]
+        if self.anchor_shape:
+            first = int(self.anchor_extent)
+            parts["shape"] = [features + v * f + first + k for v in range(views) for k in range(SHAPE_DIM)]
+        return parts
+
     @property
     def state_dim(self) -> int:
         """Numbers per object state: d_z, plus the anchor's for an anchored model."""

@@ -14,6 +14,7 @@ so the search scores every view with the one latent per object.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Protocol
 
@@ -48,8 +49,10 @@ class SearchTarget(Protocol):
     def composition_errors(self, model: SceneModel, z: torch.Tensor) -> torch.Tensor: ...
 
 
+@functools.lru_cache(maxsize=512)  # the annealed sigmas of a search repeat for every object and image
 def _blur_matrix(n: int, sigma: float) -> torch.Tensor:
-    """[n, n] matrix of a 1-D Gaussian blur with reflected borders (as ``F.pad(mode="reflect")``)."""
+    """[n, n] matrix of a 1-D Gaussian blur with reflected borders (as ``F.pad(mode="reflect")``);
+    shared between calls, never written to."""
     radius = min(int(np.ceil(3 * sigma)), n - 1)
     t = np.arange(-radius, radius + 1)
     kernel = np.exp(-0.5 * (t / sigma) ** 2)
@@ -63,9 +66,6 @@ def _blur_matrix(n: int, sigma: float) -> torch.Tensor:
     return torch.as_tensor(matrix, dtype=torch.float32)
 
 
-_BLUR_MATRICES: dict[tuple[int, float], torch.Tensor] = {}
-
-
 def gaussian_blur(images: torch.Tensor, sigma: float) -> torch.Tensor:
     """Separable Gaussian blur of [B, C, H, W] with reflected borders; identity for sigma < 0.3.
 
@@ -74,15 +74,7 @@ def gaussian_blur(images: torch.Tensor, sigma: float) -> torch.Tensor:
     if sigma < 0.3:
         return images
     h, w = images.shape[-2:]
-    mats = []
-    for n in (h, w):
-        key = (n, float(sigma))
-        if key not in _BLUR_MATRICES:
-            if len(_BLUR_MATRICES) > 4096:  # the annealed sigmas of a few strides repeat; bound it anyway
-                _BLUR_MATRICES.clear()
-            _BLUR_MATRICES[key] = _blur_matrix(n, sigma)
-        mats.append(_BLUR_MATRICES[key])
-    return mats[0] @ images @ mats[1].T
+    return _blur_matrix(h, float(sigma)) @ images @ _blur_matrix(w, float(sigma)).T
 
 
 class Composition:

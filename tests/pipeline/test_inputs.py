@@ -8,7 +8,7 @@ import pytest
 from langcompo.errors import TaskError
 from langcompo.evaluate.jobs import _same_job
 from langcompo.pipeline import pipeline_config
-from langcompo.pipeline.inputs import MotionInputs, resolve_inputs, state_parts
+from langcompo.pipeline.inputs import MotionInputs, resolve_inputs
 from langcompo.scene.config import SceneModelConfig
 from langcompo.sim.spec import load_task
 
@@ -16,12 +16,12 @@ ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_state_parts_follow_the_scene_models_anchors():
-    assert state_parts(SceneModelConfig()) == {"latent": list(range(8))}
-    anchored = state_parts(SceneModelConfig(anchored=True))
+    assert SceneModelConfig().state_parts() == {"latent": list(range(8))}
+    anchored = SceneModelConfig(anchored=True).state_parts()
     assert anchored == {"latent": list(range(8)), "centre": [8, 9]}
-    full = state_parts(SceneModelConfig(anchored=True, anchor_extent=True, anchor_shape=True))
+    full = SceneModelConfig(anchored=True, anchor_extent=True, anchor_shape=True).state_parts()
     assert full["extent"] == [10] and full["shape"] == [11, 12, 13, 14]
-    two = state_parts(SceneModelConfig(anchored=True, anchor_extent=True, num_views=2))
+    two = SceneModelConfig(anchored=True, anchor_extent=True, num_views=2).state_parts()
     assert two["centre"] == [8, 9, 10, 11] and two["extent"] == [12, 13]  # centres first, then features
 
 
