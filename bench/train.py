@@ -5,7 +5,7 @@
 For each task: its first ``--demos`` training demonstrations (``data/<task>_train20_s0.h5``, the
 evaluation's training data, collected when missing and not timed), then the path ``langcompo train
 TASK --data FILE --out DIR --segmenter oracle`` takes: the config it builds (the task spec's
-``training:`` defaults, perception ``segmenter``, the demonstration images segmented by the
+recipe, perception ``segmenter``, the demonstration images segmented by the
 simulator's ground truth, as the evaluation trains and the shipped model was trained; the shipped
 embedded segmenter finds no "cuboid" in some of incline_pick_place's demonstrations) and
 :func:`langcompo.pipeline.train` into a fresh temporary folder, on one torch thread. Reports the
@@ -88,8 +88,8 @@ def main() -> None:
         "date": str(date.today()),
         "machine": f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores (shared), no GPU, "
                    "torch threads 1",
-        "recipe": "langcompo train TASK --data FILE --out DIR --segmenter oracle (the spec's training "
-                  "defaults)" + (" --config toy" if args.quick else ""),
+        "recipe": "langcompo train TASK --data FILE --out DIR --segmenter oracle (the spec's recipe)"
+                  + (" --config toy" if args.quick else ""),
         "quick": args.quick,
         "rows": rows,
         "total_train_s": round(sum(r["train_s"] for r in rows), 1),

@@ -157,9 +157,12 @@ def train(
         None, help="Backend that segments the demonstration images: embedded, grounded-sam, oracle or a "
              "weights folder; default: the task's (embedded). Not for a task scanned in 3-D."),
     seed: int = typer.Option(0, help="Training seed."),
+    recipe: str | None = typer.Option(
+        None, help="Named recipe to train with (docs/config.md, Recipes); default: the task spec's "
+             "(`paper` where it names none)."),
     config: Path | None = typer.Option(
         None, help="A JSON PipelineConfig, possibly partial: fields it does not name (nested ones too) keep "
-             "the task's defaults."),
+             "the recipe's."),
     instances: Path | None = typer.Option(
         None, "--instances", help="Instance YAML of the dataset's objects (default: the dataset's own)."),
 ) -> None:
@@ -170,7 +173,7 @@ def train(
     from langcompo.sim.instance_record import save_run_instances
     from langcompo.sim.objects import load_instances
 
-    cfg = checks.train_config(task, data, config, perception, segmenter, seed)
+    cfg = checks.train_config(task, data, config, perception, segmenter, seed, recipe)
     checks.dataset_instances(task, data, checks.instances_file(instances))
     with output_lock(out_dir):  # the run folder's one writer, up to its instances.yaml
         run = run_train(task, data, out_dir, cfg)

@@ -49,9 +49,9 @@ def segmenter_name(name: str) -> str:
 
 
 def train_config(task: str, data: Path, config: Path | None, perception: str | None, segmenter: str | None,
-                 seed: int):
+                 seed: int, recipe: str | None = None):
     """The config ``langcompo train`` runs with, every input checked first: the task, the dataset
-    file, the config file's JSON and keys, the perception and the segmenter name. ``perception``
+    file, the config file's JSON and keys, the recipe, the perception and the segmenter name. ``perception``
     and ``segmenter`` (None: not given) override the config file's; a task scanned in 3-D, which
     segments no images, refuses either in one line (its config's own check)."""
     task_spec(task)
@@ -64,18 +64,19 @@ def train_config(task: str, data: Path, config: Path | None, perception: str | N
     options = {k: v for k, v in (("perception", perception), ("segmenter", segmenter)) if v is not None}
     if perception is not None and perception not in PERCEPTIONS:
         raise LangcompoError(f"unknown --perception {perception!r}; choose one of {', '.join(PERCEPTIONS)}")
-    built = pipeline_config(task, {**base, **options, "seed": seed}, str(config) if config else "the options")
+    built = pipeline_config(task, {**base, **options, "seed": seed}, str(config) if config else "the options",
+                            recipe)
     if built.perception == "segmenter":  # the backend that segments the demonstration images exists
         segmenter_name(built.segmenter)
     return built
 
 
-def pipeline_config(task: str, overrides: dict[str, Any], source: str):
+def pipeline_config(task: str, overrides: dict[str, Any], source: str, recipe: str | None = None):
     """``langcompo.pipeline.pipeline_config``; a ValueError/TypeError (unknown, mistyped keys): one line."""
     from langcompo.pipeline import pipeline_config as build
 
     try:
-        return build(task, overrides)
+        return build(task, overrides, recipe)
     except (ValueError, TypeError) as exc:
         raise LangcompoError(f"config from {source}: {' '.join(str(exc).split())}") from None
 

@@ -9,7 +9,5 @@ slots:
 phases: {approach: 20, descend: 12, grasp: 8, lift: 12, transport: 22, lower: 10, release: 8, retreat: 8}
 settle_steps: 20
 camera: {width: 128, height: 128}
-# Anchored object frames; the motion model reads both objects' anchors (their masks' box centres)
-# alone; trained on all 20 demonstrations. Chosen on validation scenes and held-out demonstrations
-# (BENCHMARKS.md, Design evidence, "ball_in_box, PlaceSphere, pick_to_bowl").
-training: {scene_model: {anchored: true}, motion: {val_fraction: 0.0}, inputs: {read: {"*": [centre]}}}
+# How ours trains on the task: a named recipe (langcompo.pipeline.recipes).
+recipe: centres

@@ -29,14 +29,5 @@ scan:
   voxel_size: 0.006
   epsilon: 0.01
   box_pad: 0.01
-# Anchored occupancy fields: each expert works in a frame at its object's 3-D slot-box centre, and the
-# motion model reads those centres alone (numbers 8-10 of each state), trained on the 20
-# demonstrations without convex mixes, where VolumePipelineConfig's defaults (box_in_drawer's: latents
-# read whole, 64 mixes) fail (BENCHMARKS.md "Stock tasks on the 3-D occupancy path"). The trajectory
-# does not depend on the search, only the masks and the reconstruction do, so the search is light: 8
-# Dirichlet samples without refinement (BENCHMARKS.md, Design evidence, "The 3-D stock tasks' search").
-training:
-  scene_model: {anchored: true}
-  inputs: {read: {"*": [centre]}}
-  mix_demos: 0
-  search: {num_samples: 8, refine_steps: 0}
+# How ours trains on the task: a named recipe (langcompo.pipeline.recipes).
+recipe: scan_centres

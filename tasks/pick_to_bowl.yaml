@@ -12,15 +12,5 @@ distractor_categories: [cube, ball, cylinder]
 phases: {approach: 20, descend: 12, grasp: 8, lift: 14, transport: 22, lower: 8, release: 8, retreat: 8}
 settle_steps: 25
 camera: {width: 128, height: 128}
-# Anchored object frames, the motion model reading both objects by their anchors alone (not the
-# latents, which put the grasp off where the image barely constrains them), trained on all 20
-# demonstrations. The anchors also hold each mask's extent and shape moments (as PickCube's), read
-# under training noise of half their spread on the moments (numbers 11-14): the pick object's
-# category sets its grasp height, and a box centre alone mixes that height with the distance from
-# the camera. The bowl is read by its box centre alone (`inputs.read.bowl: [centre]`): its
-# extent and moments change with unseen bowls. Chosen on validation scenes and held-out
-# demonstrations (BENCHMARKS.md, Design evidence, "ball_in_box, PlaceSphere, pick_to_bowl").
-training:
-  scene_model: {anchored: true, anchor_extent: true, anchor_shape: true}
-  motion: {val_fraction: 0.0, input_noise: 0.5}
-  inputs: {read: {object: [centre, extent, shape], bowl: [centre]}, noise: {"*": [shape]}}
+# How ours trains on the task: a named recipe (langcompo.pipeline.recipes).
+recipe: pick_moments

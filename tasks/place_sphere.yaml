@@ -14,7 +14,5 @@ slots:
 phases: {reach: 20, grasp: 12, close: 6, lift: 12, align: 24, open: 6}
 settle_steps: 10
 camera: {width: 128, height: 128}
-# Anchored object frames; the motion model reads both objects' anchors (their masks' box centres)
-# alone; trained on all 20 demonstrations. Chosen on validation scenes and held-out demonstrations
-# (BENCHMARKS.md, Design evidence, "ball_in_box, PlaceSphere, pick_to_bowl").
-training: {scene_model: {anchored: true}, motion: {val_fraction: 0.0}, inputs: {read: {"*": [centre]}}}
+# How ours trains on the task: a named recipe (langcompo.pipeline.recipes).
+recipe: centres

@@ -15,8 +15,5 @@ settle_steps: 10
 # training corners) in half at the image edge (BENCHMARKS.md, Design evidence, "Stock tasks: the
 # scene cameras").
 camera: {width: 128, height: 128, eye: [0.32, 0.0, 0.55], target: [-0.03, 0.0, 0.0], fov: 58.0}
-# Anchored object frames, the motion model reading the anchors (the masks' box centres) alone, trained
-# on all 20 demonstrations (holding 3 of the boundary layouts out for early stopping leaves some
-# motion seeds far off). Chosen on validation scenes and held-out demonstrations (BENCHMARKS.md,
-# Design evidence, "Stock tasks: what the motion model reads").
-training: {scene_model: {anchored: true}, motion: {val_fraction: 0.0}, inputs: {read: {"*": [centre]}}}
+# How ours trains on the task: a named recipe (langcompo.pipeline.recipes).
+recipe: centres

@@ -16,7 +16,5 @@ settle_steps: 10
 # in view), its fov fitting y in [-0.08, 0.2]; chosen on validation scenes against a front view and
 # one from straight above (BENCHMARKS.md, Design evidence, "Stock tasks: the scene cameras").
 camera: {width: 128, height: 128, eye: [0.24, 0.055, 0.5], target: [-0.01, 0.055, 0.0], fov: 32.0}
-# The motion model learns from all 10 demonstrations for its 2000 steps: the default early-stopping
-# split (val_fraction 0.15) would hold 2 of the 10 out, a fifth of the goal's coverage, and stop on a
-# noisy signal (BENCHMARKS.md, Design evidence, "Wall Avoidance").
-training: {motion: {val_fraction: 0.0}}
+# How ours trains on the task: a named recipe (langcompo.pipeline.recipes).
+recipe: paper_all_demos

@@ -10,7 +10,7 @@ import torch
 
 from langcompo.data.dataset import load_dataset
 from langcompo.motion import MotionTrainConfig
-from langcompo.pipeline import PipelineConfig, Run, VolumePipelineConfig, train, with_task_training
+from langcompo.pipeline import PipelineConfig, Run, VolumePipelineConfig, train, with_recipe
 from langcompo.scene import SceneTrainConfig, SearchConfig, StageConfig
 from langcompo.scene.data import mask_extents, mask_shapes
 from langcompo.sim.collect import collect
@@ -45,13 +45,13 @@ TINY_3D = VolumePipelineConfig(
 
 def tiny_run(base: Path, task: str = "ball_in_box", demos: int = 3) -> Run:
     """Collect ``demos`` demonstrations of ``task`` and train into ``base/run`` with the CI-size config
-    under the task spec's own ``training:`` defaults; a finished run there is reloaded."""
+    under the task spec's recipe; a finished run there is reloaded."""
     torch.set_num_threads(1)
     base.mkdir(parents=True, exist_ok=True)
     data = base / ("bib.h5" if task == "ball_in_box" else f"{task}.h5")
     if not data.is_file():
         collect(task, demos, "train", 0, data)
-    return train(task, data, base / "run", with_task_training(TINY, load_task(task)))
+    return train(task, data, base / "run", with_recipe(TINY, load_task(task)))
 
 
 def checked_feature_states(run: Run) -> np.ndarray:

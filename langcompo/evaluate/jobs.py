@@ -251,13 +251,13 @@ def _ours_overrides(job: Job, config: SweepConfig, representation: Representatio
 
 def _method_config(job: Job, config: SweepConfig):
     """The full config the job trains with: PipelineConfig for ours (VolumePipelineConfig on a task
-    scanned in 3-D; with the task spec's ``training:`` defaults), the baseline's config otherwise; the
+    scanned in 3-D; with the task spec's recipe), the baseline's config otherwise; the
     sweep's overrides on top of its defaults (nested fields it does not name keep them, e.g. the
     FiLM baselines' ungated motion head)."""
     from langcompo.evaluate.baselines.registry import config_class
     from langcompo.pipeline import representation_for, task_config
 
-    if job.method in OURS:  # the task spec's training defaults, then the sweep's overrides
+    if job.method in OURS:  # the task spec's recipe, then the sweep's overrides
         spec = load_task(job.task)
         return task_config(spec, _ours_overrides(job, config, representation_for(spec)))
     overrides = dict(config.baselines.get(job.method, {}))

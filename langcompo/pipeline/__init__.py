@@ -9,6 +9,7 @@ Generation::
 Modules: ``config`` (the run configs), ``perception`` (images and scans into scene inputs,
 observations, input files), ``run`` (the run folder and its generations), ``results`` (what a
 generation returns), ``representation`` (the 2-D / 3-D difference), ``train`` (one training skeleton),
+``inputs`` (what the motion model reads, by name), ``recipes`` (the named training recipes),
 ``outputs`` (files of generations),
 ``rollout`` (the episode runner, ``langcompo execute``), ``demo`` (``langcompo demo``).
 
@@ -28,7 +29,7 @@ from langcompo.pipeline.config import (
     PipelineConfig,
     VolumePipelineConfig,
     torch_threads,
-    with_task_training,
+    with_recipe,
 )
 from langcompo.pipeline.demo import EXAMPLE, SHIPPED, run_demo
 from langcompo.pipeline.outputs import (
@@ -52,6 +53,7 @@ from langcompo.pipeline.perception import (
     slot_resolver,
     volume_inputs,
 )
+from langcompo.pipeline.recipes import DEFAULT_RECIPE, RECIPES, Recipe, recipe
 from langcompo.pipeline.representation import (
     IMAGE,
     VOLUME,
@@ -86,6 +88,10 @@ from langcompo.segment.recipe import (
 from langcompo.sim.runtime import make_task_env
 
 __all__ = [
+    "DEFAULT_RECIPE",
+    "RECIPES",
+    "Recipe",
+    "recipe",
     "EXAMPLE",
     "IMAGE",
     "PERCEPTIONS",
@@ -142,7 +148,7 @@ __all__ = [
     "train",
     "train_segmenter",
     "volume_inputs",
-    "with_task_training",
+    "with_recipe",
     "write_generation",
     "write_scan_figure",
     "write_video",

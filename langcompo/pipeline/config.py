@@ -16,6 +16,7 @@ from langcompo.config import Config, check, deep_update
 from langcompo.errors import LangcompoError, TaskError
 from langcompo.motion.configuration import MotionTrainConfig
 from langcompo.pipeline.inputs import MotionInputs, inputs_layer, resolve_inputs
+from langcompo.pipeline.recipes import Recipe, recipe
 from langcompo.scene.config import SceneModelConfig, SceneTrainConfig, SearchConfig, StageConfig
 from langcompo.sim.spec import TaskSpec
 
@@ -180,27 +181,37 @@ AnyPipelineConfig = PipelineConfig | VolumePipelineConfig
 
 
 def with_inputs(base: AnyPipelineConfig, layer: dict[str, Any], inputs: MotionInputs,
-                slots: list[str]) -> AnyPipelineConfig:
+                spec: TaskSpec) -> AnyPipelineConfig:
     """``base`` with the partial, nested ``layer`` applied (as :meth:`Config.with_overrides`) and the
     motion model's ``read_from``, ``read_to`` and ``noise_from`` derived from ``inputs`` on the
-    resulting scene model's states, per slot of ``slots``
+    resulting scene model's states, per slot of ``spec``
     (:func:`~langcompo.pipeline.inputs.resolve_inputs`)."""
     merged = deep_update(base.to_dict(), layer)
     scene, motion = merged.get("scene_model"), merged.get("motion")
     if not (isinstance(scene, dict) and isinstance(motion, dict) and isinstance(motion.get("model"), dict)):
         return type(base).from_dict(merged)  # its own one-line error for the malformed part
-    derived = resolve_inputs(inputs, SceneModelConfig.from_dict(scene), slots)
+    derived = resolve_inputs(inputs, SceneModelConfig.from_dict(scene), spec.slot_names,
+                             [s.role for s in spec.slots])
     merged = deep_update(merged, {"motion": {"noise_from": derived["noise_from"], "model": {
         "read_from": derived["read_from"], "read_to": derived["read_to"]}}})
     return type(base).from_dict(merged)
 
 
-def with_task_training(base: AnyPipelineConfig, spec: TaskSpec) -> AnyPipelineConfig:
-    """``base`` with the task spec's own ``training:`` defaults applied, what the motion model reads
-    named by its ``inputs`` (:mod:`langcompo.pipeline.inputs`); a key or value the config does not
-    take is a :class:`TaskError` naming the spec (not the run's options)."""
+def recipe_of(spec: TaskSpec, name: str | None = None) -> Recipe:
+    """The recipe ``spec`` trains with: ``name`` where given, else the spec's ``recipe:``; one made for
+    the other representation, or an unknown name, is a :class:`TaskError` naming the task."""
     try:
-        inputs, training = inputs_layer(spec.training, "inputs")
-        return with_inputs(base, training, MotionInputs.from_dict(inputs), spec.slot_names)
+        return recipe(name or spec.recipe, volume=spec.scan is not None)
+    except ValueError as exc:
+        raise TaskError(f"task {spec.name}: {exc}") from None
+
+
+def with_recipe(base: AnyPipelineConfig, spec: TaskSpec, name: str | None = None) -> AnyPipelineConfig:
+    """``base`` with the recipe :func:`recipe_of` gives applied, what the motion model reads named by
+    its ``inputs`` (:mod:`langcompo.pipeline.inputs`)."""
+    found = recipe_of(spec, name)
+    try:
+        inputs, layer = inputs_layer(found.settings(), "inputs")
+        return with_inputs(base, layer, MotionInputs.from_dict(inputs), spec)
     except (ValueError, TypeError) as exc:
-        raise TaskError(f"task {spec.name}: training: {' '.join(str(exc).split())}") from None
+        raise TaskError(f"task {spec.name}: recipe {found.name}: {' '.join(str(exc).split())}") from None

@@ -10,9 +10,10 @@ mask features the anchors hold (the extent with ``anchor_extent``, the four shap
     extent   the mask's extent, every view (anchor_extent)
     shape    the mask's shape moments, every view (anchor_shape)
 
-``inputs:`` in a task spec's ``training:`` block, a ``--config`` file or a sweep's ``ours:`` names,
-per slot (or ``"*"`` for every slot without its own entry), the parts the motion model reads and
-the parts that take ``motion.input_noise``:
+``inputs:`` in a recipe (:mod:`langcompo.pipeline.recipes`), a ``--config`` file or a sweep's ``ours:`` names,
+per slot (or per role, ``pick`` or ``place``, for the slots of that role without their own entry, or
+``"*"`` for every slot without either), the parts the motion model reads and the parts that take
+``motion.input_noise``:
 
     inputs:
       read: {ball: [centre, extent, shape], bowl: [centre]}
@@ -36,6 +37,7 @@ from langcompo.scene.config import SceneModelConfig
 
 PARTS = ("latent", "centre", "extent", "shape")
 EVERY_SLOT = "*"
+ROLES = ("pick", "place")  # a slot's role (SlotSpec.role): an entry for the slots of that role
 # the motion fields the names resolve to: (path in a config's dict form, MotionConfig/MotionTrainConfig field)
 DERIVED = (("motion.model.read_from", "read_from"), ("motion.model.read_to", "read_to"),
            ("motion.noise_from", "noise_from"))
@@ -44,12 +46,12 @@ DERIVED = (("motion.model.read_from", "read_from"), ("motion.model.read_to", "re
 @dataclass
 class MotionInputs(Config):
     """The state parts (:data:`PARTS`) the motion model reads, and those input noise goes on, per slot
-    name or ``"*"``."""
+    name, role (:data:`ROLES`) or ``"*"``: a slot's own entry first, then its role's, then ``"*"``'s."""
 
-    # slot name (or "*": every slot without its own entry) -> the parts the motion model reads; a slot
-    # without an entry reads its whole state
+    # slot name, role or "*" -> the parts the motion model reads; a slot without an entry reads its
+    # whole state
     read: dict[str, list[str]] = field(default_factory=dict)
-    # slot name (or "*") -> the parts that take motion.input_noise (an empty list: none)
+    # slot name, role or "*" -> the parts that take motion.input_noise (an empty list: none)
     noise: dict[str, list[str]] = field(default_factory=dict)
 
     def validate(self) -> None:
@@ -78,24 +80,34 @@ def _compact(values: list[int], default: int) -> tuple[int, ...]:
     return (values[0],) if len(set(values)) == 1 else tuple(values)
 
 
-def resolve_inputs(inputs: MotionInputs, scene_model: SceneModelConfig, slots: list[str]) -> dict[str, Any]:
+def _entry(where: dict[str, list[str]], slot: str, role: str | None) -> list[str] | None:
+    for key in (slot, role, EVERY_SLOT):
+        if key in where:
+            return where[key]
+    return None
+
+
+def resolve_inputs(inputs: MotionInputs, scene_model: SceneModelConfig, slots: list[str],
+                   roles: list[str] | None = None) -> dict[str, Any]:
     """``read_from``, ``read_to`` and ``noise_from`` (in the motion configs' form) for ``inputs`` on the
-    states of ``scene_model``, per slot of ``slots`` (their names). ValueError names what cannot be."""
-    unknown = sorted((set(inputs.read) | set(inputs.noise)) - {EVERY_SLOT, *slots})
+    states of ``scene_model``, per slot of ``slots`` (their names; ``roles``: theirs, for entries by
+    role). ValueError names what cannot be."""
+    unknown = sorted((set(inputs.read) | set(inputs.noise)) - {EVERY_SLOT, *ROLES, *slots})
     if unknown:
-        raise ValueError(f"inputs name slot {unknown[0]!r}; the task's slots are {', '.join(slots)} (or "
-                         f"{EVERY_SLOT!r} for every slot)")
+        raise ValueError(f"inputs name slot {unknown[0]!r}; the task's slots are {', '.join(slots)} (or a "
+                         f"role, {' or '.join(ROLES)}, or {EVERY_SLOT!r} for every slot)")
+    roles = roles if roles is not None else [None] * len(slots)
     held, size = scene_model.state_parts(), scene_model.state_dim
     starts, ends, noise = [], [], []
-    for slot in slots:
-        parts = inputs.read.get(slot, inputs.read.get(EVERY_SLOT))
+    for slot, role in zip(slots, roles):
+        parts = _entry(inputs.read, slot, role)
         index = list(range(size)) if parts is None else _indices(parts, held, slot, "read")
         if index != list(range(index[0], index[-1] + 1)):
             raise ValueError(f"inputs.read.{slot}: {', '.join(parts or [])} are not consecutive numbers of "
                              f"the state ({', '.join(held)} in this order): read consecutive parts")
         starts.append(index[0])
         ends.append(index[-1] + 1)
-        noised = inputs.noise.get(slot, inputs.noise.get(EVERY_SLOT)) or []
+        noised = _entry(inputs.noise, slot, role) or []
         where = _indices(noised, held, slot, "noise") if noised else []
         if where and where != list(range(where[0], size)):
             raise ValueError(f"inputs.noise.{slot}: input noise goes on the last parts of a state "
@@ -106,7 +118,7 @@ def resolve_inputs(inputs: MotionInputs, scene_model: SceneModelConfig, slots: l
 
 
 def inputs_layer(layer: dict[str, Any], where: str) -> tuple[dict[str, Any], dict[str, Any]]:
-    """A config layer (a spec's ``training:``, a ``--config`` file, a sweep's ``ours:``) split into
+    """A config layer (a recipe, a ``--config`` file, a sweep's ``ours:``) split into
     its ``inputs`` and the rest; ValueError where the layer sets the derived numbers by hand."""
     rest = dict(layer)
     inputs = rest.pop("inputs", None) or {}

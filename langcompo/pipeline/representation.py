@@ -27,9 +27,10 @@ from langcompo.pipeline.config import (
     AnyPipelineConfig,
     PipelineConfig,
     VolumePipelineConfig,
+    recipe_of,
     torch_threads,
     with_inputs,
-    with_task_training,
+    with_recipe,
 )
 from langcompo.pipeline.inputs import MotionInputs, inputs_layer
 from langcompo.pipeline.perception import (
@@ -257,24 +258,27 @@ def representation_of(header: dict) -> Representation:
     return VOLUME if header.get("representation") == "volume" else IMAGE
 
 
-def task_config(spec: TaskSpec, overrides: dict[str, Any] | None = None) -> AnyPipelineConfig:
-    """The config a task trains with: its representation's config class's defaults, then the task
-    spec's ``training:`` block, then ``overrides`` (a partial, nested dict: a ``--config`` file, the
-    CLI's options, a sweep's ``ours:``; fields it does not name keep the task's defaults). A key
-    the representation's config lacks (``perception`` for a 3-D task) raises ValueError.
+def task_config(spec: TaskSpec, overrides: dict[str, Any] | None = None,
+                recipe: str | None = None) -> AnyPipelineConfig:
+    """The config a task trains with: its representation's config class's defaults, then its recipe
+    (``recipe``, else the spec's ``recipe:``; :mod:`langcompo.pipeline.recipes`), then ``overrides``
+    (a partial, nested dict: a ``--config`` file, the CLI's options, a sweep's ``ours:``; fields it
+    does not name keep the recipe's). A key the representation's config lacks (``perception`` for a
+    3-D task) raises ValueError.
 
     What the motion model reads is named in either layer's ``inputs`` (:mod:`langcompo.pipeline.inputs`;
-    the overrides' ``read`` and ``noise`` each replace the spec's whole) and resolved here into the
+    the overrides' ``read`` and ``noise`` each replace the recipe's whole) and resolved here into the
     motion config's ``read_from``, ``read_to`` and ``noise_from`` on the slots of ``spec``."""
-    base = with_task_training(representation_for(spec).config_type(), spec)
-    task_inputs, _ = inputs_layer(spec.training, "inputs")  # the spec's own: checked by with_task_training
+    base = with_recipe(representation_for(spec).config_type(), spec, recipe)
+    recipe_inputs, _ = inputs_layer(recipe_of(spec, recipe).settings(), "inputs")
     given, rest = inputs_layer(overrides or {}, "inputs")
-    return with_inputs(base, rest, MotionInputs.from_dict({**task_inputs, **given}), spec.slot_names)
+    return with_inputs(base, rest, MotionInputs.from_dict({**recipe_inputs, **given}), spec)
 
 
-def pipeline_config(task: str, overrides: dict[str, Any] | None = None) -> AnyPipelineConfig:
+def pipeline_config(task: str, overrides: dict[str, Any] | None = None,
+                    recipe: str | None = None) -> AnyPipelineConfig:
     """:func:`task_config` of the task named ``task`` (or the path of its spec)."""
-    return task_config(load_task(task), overrides)
+    return task_config(load_task(task), overrides, recipe)
 
 
 def generate_from_scan(run: Run, scan: Scan, seed: int = 0) -> VolumeResult:

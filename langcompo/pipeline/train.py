@@ -56,7 +56,7 @@ def train(
 def _train(spec: TaskSpec, dataset: str | Path | Dataset, out: Path, config: AnyPipelineConfig | None,
            resume: bool) -> Run:
     representation = representation_for(spec)
-    # no config: the task's own defaults (its spec's ``training:`` block)
+    # no config: the task's own defaults (its spec's recipe)
     config = representation.config(config if config is not None else task_config(spec))
     for name, starts in (("motion.model.read_from", config.motion.model.read_from),
                          ("motion.model.read_to", config.motion.model.read_to),

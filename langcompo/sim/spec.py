@@ -137,10 +137,9 @@ class TaskSpec:
     # Executor steps on a piece's last pose before the gripper acts (ExecutorConfig.hold_steps):
     # how a trajectory is executed, not what the data is, so it is left out of the digest.
     hold_steps: int = 4
-    # The task's own training defaults: a partial PipelineConfig (nested mappings) applied before a
-    # run's own overrides (``--config``, a sweep's ``ours:``). How a model is trained, not what the
-    # data is, so it is left out of the digest too.
-    training: dict = field(default_factory=dict, hash=False)
+    # The named recipe ours trains with by default (langcompo.pipeline.recipes; "paper": the paper's
+    # design). How a model is trained, not what the data is, so it is left out of the digest too.
+    recipe: str = "paper"
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -168,7 +167,7 @@ class TaskSpec:
         """A short hash of the spec, stored in datasets and models to detect a changed task."""
         data = asdict(self)
         data.pop("hold_steps")  # execution only: datasets and models stay valid when it changes
-        data.pop("training")  # likewise how a model is trained
+        data.pop("recipe")  # likewise how a model is trained
         for slot in data["slots"]:  # slots without z/yaw ranges hash as they did before those existed
             for key in ("z", "yaw"):
                 if slot[key] is None:
@@ -240,6 +239,10 @@ def load_task(name: str) -> TaskSpec:
             data["scan"] = _scan_spec(data.pop("scan"))
         if "distractor_categories" in data:
             data["distractor_categories"] = _seq(data["distractor_categories"])
+        if "training" in data:
+            raise ValueError("training: is not a task field: a task names a recipe (recipe: NAME, "
+                             "langcompo.pipeline.recipes); a run's own settings go in "
+                             "langcompo train --config FILE")
         spec = TaskSpec(slots=slots, camera=camera, views=views, **data)
     except KeyError as exc:
         raise TaskError(f"invalid task spec {path}: missing key {exc}") from exc

@@ -1,5 +1,5 @@
 # Table I on ManiSkill's own PlaceSphere-v1 with its stock spec (the scene camera, the boundary
-# layouts over both objects' ranges, and its `training:` defaults: anchored states, the motion model
+# layouts over both objects' ranges, and its recipe, centres: anchored states, the motion model
 # reading both objects' box centres alone): every method at 20 and 50 demonstrations, MED on 10
 # unseen-instance demonstrations, success on 20 unseen scenes, 3 training seeds, oracle masks (the
 # shipped embedded segmenter never saw ManiSkill's bin). The same protocol as stock_table1.yaml.

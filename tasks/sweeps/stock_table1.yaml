@@ -1,6 +1,6 @@
 # Table I on ManiSkill's own PickCube-v1 and StackCube-v1 with the current stock specs (their scene
-# cameras, boundary layouts over the goal's height and the cubes' yaw, and their `training:`
-# defaults: anchored states, PickCube's extents, the motion model reading the anchors alone): every
+# cameras, boundary layouts over the goal's height and the cubes' yaw, and their recipes,
+# centres and moments: anchored states, PickCube's extents, the motion model reading the anchors alone): every
 # method at 20 and 50 demonstrations, MED on 10 unseen-instance demonstrations, success on 20 unseen
 # scenes, 3 training seeds, oracle masks (the shipped embedded segmenter is measured apart).
 # `langcompo sweep tasks/sweeps/stock_table1.yaml --task pick_cube` (resumable).

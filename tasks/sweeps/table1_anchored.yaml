@@ -1,5 +1,5 @@
 # Table I's rows of ours on ball_in_box and pick_to_bowl with their current defaults (the tasks'
-# `training:` blocks: anchored object frames, the motion model reading the objects' anchors alone),
+# recipes, centres and pick_moments: anchored object frames, the motion model reading the objects' anchors alone),
 # beside table1.yaml's rows of the paper's reading: the same pools, held-out demonstrations, seeds
 # and scenes (20 and 50 demonstrations, 3 training seeds, 20 unseen-instance scenes, oracle and
 # embedded masks). `langcompo sweep tasks/sweeps/table1_anchored.yaml --workers 2` (resumable).

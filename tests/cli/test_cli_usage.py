@@ -214,3 +214,15 @@ def test_a_nested_config_that_is_not_a_mapping_is_one_line(tmp_path, capsys) -> 
                          "--config", str(tmp_path / "null.json")], capsys)
     assert code == 2 and "motion must be a mapping of MotionTrainConfig keys" in output, output
     assert len(output.strip().splitlines()) == 1 and not (tmp_path / "run").exists()
+
+
+def test_an_unknown_or_mismatched_recipe_is_one_line(tmp_path, capsys) -> None:
+    """`train --recipe` names one of langcompo.pipeline.recipes for the task's representation."""
+    data = tmp_path / "d.h5"
+    data.write_bytes(b"")
+    for recipe, message in (("centers", "unknown recipe 'centers' (the recipes: paper, "),
+                            ("scan_centres", "recipe 'scan_centres' is for 3-D (scanned) tasks")):
+        code, output = _run(["train", "ball_in_box", "--data", str(data), "--out", str(tmp_path / "run"),
+                             "--recipe", recipe], capsys)
+        assert code == 2 and message in output, output
+        assert len(output.strip().splitlines()) == 1 and not (tmp_path / "run").exists()

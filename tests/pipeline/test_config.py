@@ -42,34 +42,48 @@ def test_deep_update_merges_dicts_and_replaces_everything_else():
     assert base == {"a": {"b": 1, "c": [1, 2]}, "d": 4}
 
 
-def test_a_task_spec_training_block_sets_defaults_that_a_run_overrides(tmp_path):
-    """A spec's ``training:`` sits between PipelineConfig's defaults and a run's own overrides, for
+def test_a_task_spec_recipe_sets_defaults_that_a_run_overrides(tmp_path):
+    """A spec's ``recipe:`` sits between PipelineConfig's defaults and a run's own overrides, for
     ``langcompo train`` and a sweep's jobs alike, and leaves the spec's digest (datasets) alone."""
-    data = yaml.safe_load((tasks_dir() / "ball_in_box.yaml").read_text())
-    data.update(name="bib_trained_alike", training={"motion": {"val_fraction": 0.0, "max_steps": 300}})
-    path = tmp_path / "bib_trained_alike.yaml"
+    data = yaml.safe_load((tasks_dir() / "cup_on_paper.yaml").read_text())
+    data.update(name="cop_trained_alike", recipe="paper_all_demos")
+    path = tmp_path / "cop_trained_alike.yaml"
     path.write_text(yaml.safe_dump(data))
     spec = load_task(str(path))
-    assert replace(spec, training={}).digest == spec.digest
+    assert replace(spec, recipe="paper").digest == spec.digest
     c = pipeline_config(spec.name, {"motion": {"max_steps": 500}})
-    assert (c.motion.val_fraction, c.motion.max_steps) == (0.0, 500)  # the run's override wins
+    assert (c.motion.val_fraction, c.motion.max_steps) == (0.0, 500)  # the recipe's, then the run's override
     assert c.motion.batch_size == PipelineConfig().motion.batch_size  # fields neither names: defaults
     sweep = SweepConfig(tasks=(spec.name,), methods=("ours",), ours={"motion": {"batch_size": 8}})
     job = _method_config(Job(spec.name, "ours", 10, 0), sweep)
-    assert (job.motion.val_fraction, job.motion.max_steps, job.motion.batch_size) == (0.0, 300, 8)
+    assert (job.motion.val_fraction, job.motion.batch_size) == (0.0, 8)
     assert pipeline_config("cup_on_paper", {}).motion.val_fraction == PipelineConfig().motion.val_fraction
-    # Wall Avoidance's 10 demonstrations train the motion model on every one (BENCHMARKS.md)
-    assert pipeline_config("wall_avoidance", {}).motion.val_fraction == 0.0
+    # another recipe for one run: the spec's is replaced whole
+    centred = pipeline_config("cup_on_paper", {}, recipe="centres")
+    assert centred.scene_model.anchored and centred.motion.model.read_from == (8,)
+    assert pipeline_config("ball_in_box", {}, recipe="paper") == PipelineConfig()
 
-    data.update(name="bib_bad_training", training=[1, 2])
-    (tmp_path / "bad.yaml").write_text(yaml.safe_dump(data))
-    with pytest.raises(TaskError, match="training must be a mapping, got"):
-        load_task(str(tmp_path / "bad.yaml"))
-    data.update(name="bib_typo_training", training={"motoin": {"val_fraction": 0.0}})
+    data.update(name="cop_typo_recipe", recipe="centers")
     (tmp_path / "typo.yaml").write_text(yaml.safe_dump(data))
-    typo = load_task(str(tmp_path / "typo.yaml"))  # its keys are PipelineConfig's to check
-    with pytest.raises(TaskError, match=r"task bib_typo_training: training: .*unknown config keys"):
+    typo = load_task(str(tmp_path / "typo.yaml"))  # the name is the pipeline's to check
+    with pytest.raises(TaskError, match=r"task cop_typo_recipe: unknown recipe 'centers' \(the recipes: pap"):
         pipeline_config(typo.name, {})
+    with pytest.raises(TaskError, match="recipe 'scan_centres' is for 3-D"):
+        pipeline_config("cup_on_paper", {}, recipe="scan_centres")
+    with pytest.raises(TaskError, match="recipe 'centres' is for 2-D"):
+        pipeline_config("pick_cube_3d", {}, recipe="centres")
+    data.pop("recipe")
+    data.update(name="cop_old_training", training={"motion": {"val_fraction": 0.0}})
+    (tmp_path / "old.yaml").write_text(yaml.safe_dump(data))
+    with pytest.raises(TaskError, match="training: is not a task field: a task names a recipe"):
+        load_task(str(tmp_path / "old.yaml"))
+
+
+def test_no_task_spec_sets_method_settings():
+    """tasks/*.yaml describe the environment: no ``training:`` block (what the motion model reads is
+    named in recipes, test_inputs.py)."""
+    for path in sorted(tasks_dir().glob("*.yaml")):
+        assert not any(line.startswith("training:") for line in path.read_text().splitlines()), path.name
 
 
 def test_later_fields_stay_out_of_the_json_form_until_used():

@@ -9,8 +9,8 @@ from langcompo.errors import TaskError
 from langcompo.evaluate.jobs import _same_job
 from langcompo.pipeline import pipeline_config
 from langcompo.pipeline.inputs import MotionInputs, resolve_inputs
+from langcompo.pipeline.recipes import RECIPES, Recipe
 from langcompo.scene.config import SceneModelConfig
-from langcompo.sim.spec import load_task
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -56,18 +56,28 @@ def test_unknown_parts_and_empty_reads_are_refused():
         MotionInputs(read=["centre"])
 
 
-def test_numbers_by_hand_are_refused_in_every_layer(tmp_path):
+def test_numbers_by_hand_are_refused_in_every_layer(monkeypatch):
     with pytest.raises(ValueError, match=r"motion.model.read_from is derived from inputs"):
         pipeline_config("ball_in_box", {"motion": {"model": {"read_from": [8]}}})
     with pytest.raises(ValueError, match=r"motion.noise_from is derived from inputs"):
         pipeline_config("ball_in_box", {"motion": {"noise_from": [8]}})
-    spec = (ROOT / "tasks" / "ball_in_box.yaml").read_text().replace("name: ball_in_box", "name: bib_numbers")
-    spec = spec.replace('motion: {val_fraction: 0.0}, inputs: {read: {"*": [centre]}}',
-                        "motion: {val_fraction: 0.0, model: {read_from: [8]}}")
-    assert "read_from" in spec
-    (tmp_path / "numbers.yaml").write_text(spec)
-    with pytest.raises(TaskError, match=r"task bib_numbers: training: .*read_from is derived from inputs"):
-        pipeline_config(load_task(str(tmp_path / "numbers.yaml")).name, {})
+    bad = Recipe("numbers", "spans by hand", layer={"motion": {"model": {"read_from": [8]}}})
+    monkeypatch.setitem(RECIPES, "numbers", bad)
+    with pytest.raises(TaskError, match=r"ball_in_box: recipe numbers: .*read_from is derived"):
+        pipeline_config("ball_in_box", {}, recipe="numbers")
+
+
+def test_entries_by_role_sit_between_a_slots_own_and_every_slots():
+    """pick_moments reads the picked object's moments and the place's centre by role: pick_to_bowl's
+    object and bowl alike as by their names."""
+    full = SceneModelConfig(anchored=True, anchor_extent=True, anchor_shape=True)
+    by_role = MotionInputs(read={"pick": ["centre", "extent", "shape"], "place": ["centre"]})
+    by_name = MotionInputs(read={"object": ["centre", "extent", "shape"], "bowl": ["centre"]})
+    slots, roles = ["object", "bowl"], ["pick", "place"]
+    assert resolve_inputs(by_role, full, slots, roles) == resolve_inputs(by_name, full, slots)
+    own = MotionInputs(read={"bowl": ["latent"], "place": ["centre"], "*": ["centre", "extent"]})
+    resolved = resolve_inputs(own, full, slots, roles)
+    assert resolved["read_from"] == (8, 0) and resolved["read_to"] == (11, 8)
 
 
 def test_no_task_spec_or_sweep_names_a_number():

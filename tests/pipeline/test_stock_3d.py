@@ -22,7 +22,7 @@ from langcompo.errors import LangcompoError
 from langcompo.evaluate.data import subset
 from langcompo.evaluate.metrics import heldout_med
 from langcompo.evaluate.policies import OursPolicy
-from langcompo.pipeline import Observation, generate_from_scan, load_scan_file, train, with_task_training
+from langcompo.pipeline import Observation, generate_from_scan, load_scan_file, train, with_recipe
 from langcompo.sim.collect import collect
 from langcompo.sim.spec import load_task
 from tests.tiny_run import TINY_3D
@@ -37,7 +37,7 @@ def scanned(tmp_path_factory):
     tmp = tmp_path_factory.mktemp(TASK)
     data = tmp / f"{TASK}.h5"
     collect(TASK, 3, "train", 0, data)
-    run = train(TASK, data, tmp / "run", with_task_training(TINY_3D, load_task(TASK)))
+    run = train(TASK, data, tmp / "run", with_recipe(TINY_3D, load_task(TASK)))
     return tmp, load_dataset(data), run
 
 

@@ -21,7 +21,7 @@ import torch
 import yaml
 
 from langcompo.data.dataset import load_dataset
-from langcompo.pipeline import demo_oracle, train, with_task_training
+from langcompo.pipeline import demo_oracle, train, with_recipe
 from langcompo.pipeline.perception import ViewImage, perceive, training_masks
 from langcompo.scene.data import box_centres, resize_masks
 from langcompo.segment.colorize import write_png
@@ -62,7 +62,7 @@ def trained(env_path, tmp_path_factory):
     tmp = tmp_path_factory.mktemp("views")
     data = tmp / "bibv.h5"
     collect(TASK, 3, "train", 0, data)
-    return data, train(TASK, data, tmp / "run", with_task_training(TINY, load_task(TASK)))
+    return data, train(TASK, data, tmp / "run", with_recipe(TINY, load_task(TASK)))
 
 
 def cli(*args: str, tasks: Path) -> subprocess.CompletedProcess:

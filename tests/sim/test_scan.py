@@ -240,7 +240,7 @@ def test_box_in_drawer_spec_has_a_small_grid_and_other_specs_hash_without_scan()
     import json
     from dataclasses import asdict
 
-    added_later = ("scan", "views", "layout_design", "hold_steps", "training")
+    added_later = ("scan", "views", "layout_design", "hold_steps", "recipe")
     legacy = {k: v for k, v in asdict(other).items() if k not in added_later}
     for slot in legacy["slots"]:  # slot fields added later (colour filter, z/yaw ranges), unset here
         assert not slot.pop("colors") and slot.pop("z") is None and slot.pop("yaw") is None
