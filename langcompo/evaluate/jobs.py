@@ -31,7 +31,7 @@ from langcompo.data.dataset import Dataset, load_dataset
 from langcompo.errors import LangcompoError
 from langcompo.evaluate import robustness
 from langcompo.evaluate.data import grid_path, grid_size, heldout_path, load_subset, train_path
-from langcompo.evaluate.methods import GRID, METHODS, OURS
+from langcompo.evaluate.methods import GRID, METHODS, OURS, method
 from langcompo.evaluate.metrics import heldout_med, success_episodes
 from langcompo.evaluate.policies import load_policies
 from langcompo.io import read_json, write_json
@@ -257,9 +257,9 @@ def _method_config(job: Job, config: SweepConfig):
     from langcompo.evaluate.baselines.registry import config_class
     from langcompo.pipeline import representation_for, task_config
 
-    if job.method in OURS:  # the task spec's recipe, then the sweep's overrides
-        spec = load_task(job.task)
-        return task_config(spec, _ours_overrides(job, config, representation_for(spec)))
+    if job.method in OURS:  # the method's or task spec's recipe, then the sweep's overrides
+        spec, recipe = load_task(job.task), method(job.method).recipe
+        return task_config(spec, _ours_overrides(job, config, representation_for(spec)), recipe)
     overrides = dict(config.baselines.get(job.method, {}))
     if job.method == "dino_film":
         overrides["dino_path"] = config.dino_path

@@ -1,6 +1,7 @@
 """Every evaluated method, declared once: its name, the label the tables print, and its family.
 
-``ours`` and ``ours_no_gating`` train the pipeline (:func:`langcompo.pipeline.train`); the
+``ours``, ``ours_no_gating``, ``ours_paper`` and ``keypoint_mp`` train the pipeline
+(:func:`langcompo.pipeline.train`), the last two with a recipe of their own; the
 baselines come from their own registry (:data:`langcompo.evaluate.baselines.REGISTRY`), in its
 order. The sweep (:mod:`langcompo.evaluate.jobs`), the policies and the report read
 :data:`METHODS`, :data:`OURS`, :data:`GRID` and :data:`METHOD_LABELS` from here.
@@ -16,12 +17,15 @@ from langcompo.evaluate.baselines.registry import REGISTRY as BASELINE_REGISTRY
 @dataclass(frozen=True)
 class Method:
     """One row of Table I: the method's name, its table label, whether it is ours (a pipeline run),
-    and whether it trains on the grid over the task parameters instead of the training pool."""
+    whether it trains on the grid over the task parameters instead of the training pool, and for a
+    pipeline run the recipe it trains with in place of the task spec's
+    (:mod:`langcompo.pipeline.recipes`; None: the spec's)."""
 
     name: str
     label: str
     ours: bool
     grid: bool = False
+    recipe: str | None = None
 
 
 REGISTRY: dict[str, Method] = {}
@@ -37,6 +41,10 @@ def register(method: Method) -> Method:
 
 register(Method("ours", "Ours", ours=True))
 register(Method("ours_no_gating", "Ours w/o gating", ours=True))
+# the paper's design whatever the task's recipe: what the latents of its reading give
+register(Method("ours_paper", "Ours, the paper's reading", ours=True, recipe="paper"))
+# the motion model on the masks' features alone: what the neural field adds, by its absence
+register(Method("keypoint_mp", "Keypoint MP", ours=True, recipe="keypoints"))
 for _spec in BASELINE_REGISTRY.values():
     register(Method(_spec.name, _spec.label, ours=False, grid=_spec.grid))
 

@@ -26,6 +26,10 @@ one's figures against the paper's design):
     pick_moments     as moments for the picked object (its category sets its grasp height) and the
                      place's box centre alone (its extent and moments change with unseen instances),
                      one motion model, the default search.
+    keypoints        Keypoint MP, the baseline of hand-designed features: the same temporal mixture of
+                     experts on every mask's box centre, extent and shape moments (input noise on the
+                     moments), with no neural field: the scene model is not trained (0 steps) and
+                     its latents are not read; the search scores two samples without refinement.
     scan_centres     a 3-D task's occupancy fields anchored at each slot box's centre, read alone,
                      trained on the demonstrations without convex mixes; 8 Dirichlet samples, no
                      refinement (the trajectory does not depend on the search).
@@ -78,6 +82,13 @@ RECIPES: dict[str, Recipe] = {r.name: r for r in (
            layer={"scene_model": _MOMENTS, "motion": {**_NO_VALIDATION, "input_noise": 0.5},
                   "inputs": {"read": {"pick": ["centre", "extent", "shape"], "place": ["centre"]},
                              "noise": {"*": ["shape"]}}}),
+    Recipe("keypoints", "Keypoint MP: the temporal mixture of experts on every mask's box centre, extent and "
+                        "shape moments, with no neural field (the scene model untrained and unread)",
+           layer={"scene_model": _MOMENTS,
+                  "scene_train": {stage: {"steps": 0} for stage in ("background", "objects", "joint")},
+                  "motion": {**_NO_VALIDATION, "input_noise": 0.5},
+                  "inputs": {"read": {"*": ["centre", "extent", "shape"]}, "noise": {"*": ["shape"]}},
+                  "search": {"num_samples": 2, "refine_steps": 0}}),
     Recipe("scan_centres", "a 3-D task's object frames anchored at each slot box's centre, read alone, "
                            "trained on its demonstrations unmixed, a light search", volume=True,
            layer={"scene_model": {"anchored": True}, "inputs": {"read": {"*": ["centre"]}},

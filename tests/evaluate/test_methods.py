@@ -14,9 +14,10 @@ from langcompo.evaluate.methods import GRID, METHOD_LABELS, METHODS, OURS, REGIS
 
 
 def test_every_method_has_one_entry_in_table_order():
-    assert METHODS == ("ours", "ours_no_gating", "cnn_film", "cnn_cnmp", "diffusion_policy", "nfmp",
-                       "dino_film")
-    assert OURS == ("ours", "ours_no_gating") and set(METHOD_LABELS) == set(METHODS)
+    assert METHODS == ("ours", "ours_no_gating", "ours_paper", "keypoint_mp", "cnn_film", "cnn_cnmp",
+                       "diffusion_policy", "nfmp", "dino_film")
+    assert OURS == ("ours", "ours_no_gating", "ours_paper", "keypoint_mp")
+    assert set(METHOD_LABELS) == set(METHODS)
     assert GRID == ("nfmp",) and METHOD_LABELS["nfmp"] == "NFMP (Grid)"
     assert METHODS[len(OURS):] == baselines.BASELINES  # the baselines' own registry, in its order
     assert all(baselines.REGISTRY[b].config.METHOD == b for b in baselines.BASELINES)
@@ -64,3 +65,22 @@ def test_the_paper_wall_avoidance_manifest_names_nfmp():
     assert "nfmp" in config.methods
     assert [j.key for j in manifest(config) if j.method == "nfmp"] == [
         f"wall_avoidance/nfmp/none/n81_s{s}" for s in (0, 1, 2)]
+
+
+def test_the_recipe_methods_train_with_their_own_recipe_whatever_the_task_names():
+    """ours trains with the task spec's recipe; ours_paper with the paper's design and keypoint_mp with
+    Keypoint MP's (no neural field) on every task, the sweep's ``ours:`` overrides on top."""
+    from langcompo.evaluate.jobs import Job, _method_config
+    from langcompo.pipeline import pipeline_config
+
+    sweep = SweepConfig(tasks=("pick_cube",), methods=("ours", "ours_paper", "keypoint_mp"),
+                        ours={"motion": {"batch_size": 8}})
+    ours, paper, keypoints = (_method_config(Job("pick_cube", m, 20, 1), sweep) for m in sweep.methods)
+    assert ours == pipeline_config("pick_cube", {"seed": 1, "segmenter": "oracle",
+                                                 "motion": {"batch_size": 8}})
+    assert not paper.scene_model.anchored and paper.motion.model.read_from == ()
+    assert paper.motion.members == 1
+    assert keypoints.scene_model.anchor_shape and keypoints.scene_train.objects.steps == 0
+    assert keypoints.motion.model.read_from == (8,)
+    assert (keypoints.seed, keypoints.motion.batch_size) == (1, 8)
+    assert method("keypoint_mp").recipe == "keypoints" and method("ours").recipe is None
