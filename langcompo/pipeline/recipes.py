@@ -6,9 +6,9 @@ the motion model reads named by ``inputs``, :mod:`langcompo.pipeline.inputs`) ap
 representation's defaults, before a run's own overrides (``--config``, a sweep's ``ours:``). A spec
 names its recipe with ``recipe: NAME``; without one it trains with :data:`DEFAULT_RECIPE`, the
 paper's design, which is what a user's new task gets. ``langcompo train --recipe NAME`` trains any
-task with another. The other recipes are
-the presets the shipped tasks' measurements call for (BENCHMARKS.md, Design evidence, gives each
-one's figures against the paper's design):
+task with another. The other recipes are the presets the shipped tasks' measurements call for
+(BENCHMARKS.md, Design evidence, gives each one's figures against the paper's design), and the
+Keypoint MP baseline's:
 
     paper            the paper's design: the motion model reads every object's latent z_i.
     paper_all_demos  the paper's design, its motion model trained on every demonstration: at 10
@@ -34,7 +34,7 @@ one's figures against the paper's design):
                      trained on the demonstrations without convex mixes; 8 Dirichlet samples, no
                      refinement (the trajectory does not depend on the search).
 
-Imports: :mod:`langcompo.config`; nothing of the pipeline's stages.
+Imports: nothing of langcompo (recipes are plain data, checked where a config is built from them).
 """
 
 from __future__ import annotations
