@@ -311,13 +311,14 @@ def recipe_doc() -> list[str]:
     """docs/config.md's Recipes section: every named recipe, the shipped tasks that name it, its settings."""
     from langcompo.pipeline.recipes import DEFAULT_RECIPE, RECIPES
     from langcompo.resources import tasks_dir
-    from langcompo.sim.spec import load_task
+    from langcompo.sim.spec import load_task, spec_files
 
     users: dict[str, list[str]] = {name: [] for name in RECIPES}
-    for path in sorted(p for p in tasks_dir().glob("*.yaml") if not p.stem.startswith("instances")):
+    for path in spec_files(tasks_dir()):
         spec = load_task(str(path))
-        users.setdefault(spec.recipe, []).append(spec.name)
-    rows = "\n".join(f"| `{r.name}` | {'3-D' if r.volume else '2-D' if r.layer else 'both'} "
+        users[spec.recipe or DEFAULT_RECIPE].append(spec.name)
+    kinds = {True: "3-D", False: "2-D", None: "both"}
+    rows = "\n".join(f"| `{r.name}` | {kinds[r.volume]} "
                      f"| {_cell(r.summary)} | {', '.join(users[r.name]) or '-'} "
                      f"| `{json.dumps(r.layer, sort_keys=True)}` |" for r in RECIPES.values())
     return ["## Recipes",

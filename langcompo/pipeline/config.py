@@ -16,7 +16,7 @@ from langcompo.config import Config, check, deep_update
 from langcompo.errors import LangcompoError, TaskError
 from langcompo.motion.configuration import MotionTrainConfig
 from langcompo.pipeline.inputs import MotionInputs, inputs_layer, resolve_inputs
-from langcompo.pipeline.recipes import Recipe, recipe
+from langcompo.pipeline.recipes import DEFAULT_RECIPE, Recipe, recipe
 from langcompo.scene.config import SceneModelConfig, SceneTrainConfig, SearchConfig, StageConfig
 from langcompo.sim.spec import TaskSpec
 
@@ -198,10 +198,11 @@ def with_inputs(base: AnyPipelineConfig, layer: dict[str, Any], inputs: MotionIn
 
 
 def recipe_of(spec: TaskSpec, name: str | None = None) -> Recipe:
-    """The recipe ``spec`` trains with: ``name`` where given, else the spec's ``recipe:``; one made for
-    the other representation, or an unknown name, is a :class:`TaskError` naming the task."""
+    """The recipe ``spec`` trains with: ``name`` where given, else the spec's ``recipe:``, else
+    :data:`~langcompo.pipeline.recipes.DEFAULT_RECIPE`; one made for the other representation, or an
+    unknown name, is a :class:`TaskError` naming the task."""
     try:
-        return recipe(name or spec.recipe, volume=spec.scan is not None)
+        return recipe(name or spec.recipe or DEFAULT_RECIPE, volume=spec.scan is not None)
     except ValueError as exc:
         raise TaskError(f"task {spec.name}: {exc}") from None
 

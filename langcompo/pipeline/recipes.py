@@ -52,7 +52,9 @@ class Recipe:
 
     name: str  # the name a spec's ``recipe:`` or ``--recipe`` gives
     summary: str  # one line: what it sets up
-    volume: bool = False  # for 3-D (scanned) tasks, whose config is a VolumePipelineConfig
+    # the representation it is for: True 3-D (scanned) tasks, whose config is a VolumePipelineConfig;
+    # False 2-D (image) tasks; None either
+    volume: bool | None = False
     layer: dict[str, Any] = field(default_factory=dict)  # the partial config (``inputs`` by name)
 
     def settings(self) -> dict[str, Any]:
@@ -64,7 +66,8 @@ _NO_VALIDATION = {"val_fraction": 0.0}
 _MOMENTS = {"anchored": True, "anchor_extent": True, "anchor_shape": True}
 
 RECIPES: dict[str, Recipe] = {r.name: r for r in (
-    Recipe("paper", "the paper's design: the motion model reads every object's latent z_i (Eq. 3)"),
+    Recipe("paper", "the paper's design: the motion model reads every object's latent z_i (Eq. 3)",
+           volume=None),
     Recipe("paper_all_demos", "the paper's design, its motion model trained on every demonstration "
                               "(no validation split)", layer={"motion": _NO_VALIDATION}),
     Recipe("centres", "object frames anchored at each mask's box centre; the motion model reads the "
@@ -102,7 +105,7 @@ def recipe(name: str, volume: bool | None = None) -> Recipe:
     if name not in RECIPES:
         raise ValueError(f"unknown recipe {name!r} (the recipes: {', '.join(RECIPES)})")
     found = RECIPES[name]
-    if volume is not None and name != DEFAULT_RECIPE and found.volume != volume:
+    if volume is not None and found.volume is not None and found.volume != volume:
         kind = "3-D (scanned)" if found.volume else "2-D (image)"
         raise ValueError(f"recipe {name!r} is for {kind} tasks")
     return found

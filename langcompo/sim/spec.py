@@ -137,9 +137,9 @@ class TaskSpec:
     # Executor steps on a piece's last pose before the gripper acts (ExecutorConfig.hold_steps):
     # how a trajectory is executed, not what the data is, so it is left out of the digest.
     hold_steps: int = 4
-    # The named recipe ours trains with by default (langcompo.pipeline.recipes; "paper": the paper's
-    # design). How a model is trained, not what the data is, so it is left out of the digest too.
-    recipe: str = "paper"
+    # The named recipe ours trains with by default (langcompo.pipeline.recipes; null: its default, the
+    # paper's design). How a model is trained, not what the data is, so it is left out of the digest too.
+    recipe: str | None = None
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -197,14 +197,15 @@ def task_dirs() -> list[Path]:
     return [TASKS_DIR, *extra]
 
 
-def _specs_in(folder: Path) -> list[Path]:
+def spec_files(folder: Path) -> list[Path]:
+    """The task specs in ``folder``: its YAML files but the instance files."""
     return sorted(p for p in folder.glob("*.yaml") if not p.stem.startswith("instances"))
 
 
 def available_tasks(extra: Path | None = None) -> list[str]:
     """Task names in ``tasks/``, ``LANGCOMPO_TASKS_PATH``'s folders and ``extra``, each once."""
     folders = [*task_dirs(), *([extra] if extra is not None else [])]
-    return sorted({p.stem for d in folders for p in _specs_in(d)} | set(_LOADED_BY_PATH))
+    return sorted({p.stem for d in folders for p in spec_files(d)} | set(_LOADED_BY_PATH))
 
 
 def spec_file(name: str) -> Path | None:
