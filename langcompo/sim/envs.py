@@ -175,17 +175,23 @@ class LangcompoTabletopEnv(SceneCameraMixin, BaseEnv):
                     body.linear_damping = 0.5
 
     @staticmethod
-    def _rest_xyz(inst: ObjectInstance, p: Placement) -> tuple[float, float, float]:
-        """Actor origin resting on the table: centred shapes sit at half their height."""
-        if inst.is_mesh:  # mesh instances have their origin at the bottom centre
-            return (p.x, p.y, 1e-4)
+    def origin_height(inst: ObjectInstance) -> float:
+        """How far above its lowest point an instance's actor origin is, m: centred shapes sit at half
+        their height, meshes and the generated fixtures have their origin at the bottom."""
+        if inst.is_mesh:
+            return 0.0
         z = {
             "ball": inst.params.get("radius", 0),
             "cube": inst.params.get("half_size", 0),
             "cylinder": inst.params.get("half_height", 0),
             "carton": inst.params.get("half_z", 0),
         }
-        return (p.x, p.y, float(z.get(inst.category, 0.0)) + 1e-4)
+        return float(z.get(inst.category, 0.0))
+
+    @classmethod
+    def _rest_xyz(cls, inst: ObjectInstance, p: Placement) -> tuple[float, float, float]:
+        """Actor origin resting on the table."""
+        return (p.x, p.y, cls.origin_height(inst) + 1e-4)
 
     def _initialize_episode(self, env_idx: torch.Tensor, options: dict) -> None:
         with torch.device(self.device):
@@ -232,7 +238,8 @@ class LangcompoTabletopEnv(SceneCameraMixin, BaseEnv):
         elif tgt_inst.category == "bowl":
             placed = (torch.linalg.norm(rel[:, :2], dim=1) < p["radius"]) & (rel[:, 2] < p["height"] + 0.02)
         elif tgt_inst.category == "paper":
-            on = (rel[:, 0].abs() < p["half_x"]) & (rel[:, 1].abs() < p["half_y"]) & (rel[:, 2] < 0.01)
+            bottom = rel[:, 2] - self.origin_height(obj_inst)  # the object's lowest point above the paper's
+            on = (rel[:, 0].abs() < p["half_x"]) & (rel[:, 1].abs() < p["half_y"]) & (bottom < 0.01)
             up = obj.pose.to_transformation_matrix()[:, 2, 2] > 0.9  # the object's z axis points up
             placed = on & up
         else:

@@ -143,11 +143,14 @@ def test_baseline_passes_raise_the_step_count_of_large_training_sets_only():
 
 
 @pytest.mark.parametrize("path", sorted(SWEEPS.glob("*.yaml")), ids=lambda p: p.stem)
-def test_every_shipped_manifest_loads_and_names_real_tasks_and_methods(path):
+def test_every_shipped_manifest_loads_and_names_real_tasks_and_methods(path, monkeypatch):
     """A shipped manifest that names a task without a spec, or a method without a registry entry,
-    would fail only when its sweep starts; every one is loaded here, and its jobs enumerated."""
+    would fail only when its sweep starts; every one is loaded here, and its jobs enumerated. The
+    example tasks are a user's, found by LANGCOMPO_TASKS_PATH as the manifests that name them say."""
     from langcompo.evaluate.methods import METHODS
-    from langcompo.sim.spec import load_task
+    from langcompo.sim.spec import TASKS_PATH_ENV, load_task
+
+    monkeypatch.setenv(TASKS_PATH_ENV, str(SWEEPS.parent / "examples"))
 
     config = SweepConfig.load(path)
     assert config.name == path.stem

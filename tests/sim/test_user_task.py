@@ -101,3 +101,27 @@ def test_train_generate_and_execute_a_yaml_only_task(spec_path: Path, tmp_path: 
     assert done.returncode == {"success": 0, "failure": 1}[outcome]
     payload = (out / "trajectory.json").read_text()
     assert '"task": "cup_in_box_test"' in payload and '"cup"' in payload and '"box"' in payload
+
+
+EXAMPLES = sorted((ROOT / "tasks" / "examples").glob("*.yaml"))
+
+
+@pytest.mark.parametrize("path", EXAMPLES, ids=[p.stem for p in EXAMPLES])
+def test_example_tasks_are_environment_only(path: Path) -> None:
+    """The example tasks are what a user writes: the generic env, no recipe (ours' default trains them)."""
+    spec = load_task(str(path))
+    assert spec.env_id == TABLETOP_ENV and spec.recipe is None and spec.name == path.stem
+    assert {s.role for s in spec.slots} == {"pick", "place"}
+
+
+@pytest.mark.sim
+@pytest.mark.slow
+def test_a_cube_set_on_paper_is_placed(tmp_path: Path) -> None:
+    """The paper rule measures from the object's lowest point: a cube (origin at its centre) set on the
+    paper by the scripted demonstrator succeeds, on collection and on replay."""
+    from langcompo.sim.collect import collect, replay
+
+    data = tmp_path / "cop.h5"
+    collect(str(ROOT / "tasks" / "examples" / "cube_on_paper.yaml"), 2, "train", 0, data)
+    report = replay(data)
+    assert report.successes == [True, True]
