@@ -1,6 +1,7 @@
 """``langcompo segmenter ...``: the embedded text-grounded segmenter's own commands.
 
-``train`` reproduces the shipped weights (procedural scenes, then the shipped tasks' envs);
+``train`` reproduces the shipped weights (procedural scenes, then the shipped tasks' envs, then
+the hardest of those again);
 ``extend`` teaches a segmenter the categories and instances of a user's tasks from renders of
 their envs, keeping what it knew; ``evaluate`` measures one on unseen instances.
 """
@@ -30,7 +31,7 @@ def segmenter_train(
     threads: int = typer.Option(
         2, min=1, help="Torch threads (1 is less slowed by other jobs on a shared machine)."),
 ) -> None:
-    """Reproduce the shipped embedded segmenter: render, train, fine-tune, extend to the shipped tasks."""
+    """Reproduce the shipped embedded segmenter: render, train, fine-tune, extend to every task, refine."""
     from langcompo.pipeline import train_segmenter
     from langcompo.segment.builder import DEFAULT_EMBEDDED_WEIGHTS
 

@@ -1,5 +1,6 @@
 """The embedded segmenter's training recipe on ManiSkill renders: render (cached), train from
-scratch, fine-tune with hard negatives, fit the colour model, evaluate on unseen instances.
+scratch, fine-tune with hard negatives, extend to the tasks' envs, refine on the hardest of them,
+fit the colour model, evaluate on unseen instances.
 
 ``langcompo segmenter train`` runs :func:`train_segmenter`; ``langcompo segmenter eval`` renders
 :func:`segmenter_eval_scenes`. Imports the simulator's scene renderer (``sim.segscenes``) lazily.
@@ -26,6 +27,11 @@ PROCEDURAL_CATEGORIES = ("ball", "box", "cup", "paper", "bowl", "cube", "cylinde
 # quarter of the training objects recoloured like the table (segment/augment.py), which cube_stacking's
 # unseen orange-red cube needs on the wood table.
 SHIPPED_EXTENSION = {"scenes_per_task": 80, "replay_scenes": 600, "steps": 600, "camouflage": 0.25}
+# The refinement after it: the extension again, from its weights, to the tasks whose categories it
+# segments worst on their unseen-instance renders (mIoU below 0.9: Wall Avoidance's goal disc,
+# Incline's cuboid, PlaceSphere's bin, box_in_drawer's box), every other shipped task replayed.
+SHIPPED_REFINEMENT = {"tasks": ("wall_avoidance", "incline_pick_place", "place_sphere", "box_in_drawer"),
+                      "scenes_per_task": 80, "replay_scenes": 600, "steps": 600, "camouflage": 0.25}
 
 
 def segmenter_eval_scenes(per_task: int, seed: int = 1,
@@ -58,17 +64,20 @@ def train_segmenter(
     threads: int = 1,
     extend_tasks: list[str] | None = None,
     extend: dict | None = None,
+    refine: dict | None = None,
 ) -> dict:
     """Render training scenes (cached, resumable), train the embedded segmenter, extend it to the
-    shipped tasks' envs, fit its colour model, evaluate on unseen instances; returns the evaluation
-    numbers (also in ``out_dir/evaluation.json``).
+    shipped tasks' envs, refine it on the hardest of them, fit its colour model, evaluate on unseen
+    instances; returns the evaluation numbers (also in ``out_dir/evaluation.json``).
 
-    Three stages, each reused when finished with the same config: ``steps`` from scratch on
+    Four stages, each reused when finished with the same config: ``steps`` from scratch on
     procedural scenes (into ``work_dir/embedded_<steps>_s<seed>_r<RENDERS_VERSION>``);
     ``finetune_steps`` from those weights at a lower rate with hard negatives, look-alike
     categories of the present ones (:data:`SEGMENTER_FINETUNE`, into ``work_dir/finetuned_...``);
-    then :func:`extend_segmenter` from those to ``extend_tasks`` (default: every shipped task)
-    with the options ``extend`` (default :data:`SHIPPED_EXTENSION`), into ``out_dir``.
+    :func:`extend_segmenter` from those to ``extend_tasks`` (default: every shipped task) with the
+    options ``extend`` (default :data:`SHIPPED_EXTENSION`, into ``work_dir/extended_...``); then
+    :func:`extend_segmenter` again from those, with ``refine`` (default :data:`SHIPPED_REFINEMENT`:
+    its ``tasks`` and options), into ``out_dir``.
     """
     from langcompo.segment.train import TrainConfig, train_embedded
     from langcompo.segment.vocabulary import load_vocabulary
@@ -91,9 +100,14 @@ def train_segmenter(
                                    init_from=first)
     del segmenter
     options = {**SHIPPED_EXTENSION, "eval_per_task": eval_per_task, **(extend or {})}
-    metrics = extend_segmenter(extend_tasks or available_tasks(), Path(out_dir), base=stage2,
-                               work_dir=work_dir, seed=seed, threads=threads, replay_tasks=[], **options)
-    metrics.update(procedural_scenes=scenes, base_steps=steps, finetune_steps=finetune_steps)
+    stage3 = work_dir / f"extended_{options['steps']}_from_{stage2.name}"
+    extend_segmenter(extend_tasks or available_tasks(), stage3, base=stage2, work_dir=work_dir, seed=seed,
+                     threads=threads, replay_tasks=[], **options)
+    options = {**SHIPPED_REFINEMENT, "eval_per_task": eval_per_task, **(refine or {})}
+    metrics = extend_segmenter(list(options.pop("tasks")), Path(out_dir), base=stage3, work_dir=work_dir,
+                               seed=seed, threads=threads, **options)
+    metrics.update(procedural_scenes=scenes, base_steps=steps, finetune_steps=finetune_steps,
+                   extension=str(stage3.name))
     write_json(Path(out_dir) / "evaluation.json", metrics)
     return metrics
 
