@@ -56,6 +56,9 @@ confusable:
   - [carton, box, cube]
   - [platform, box, paper]
   - [cabinet, box]
+# `pieces`: categories whose objects show as separate pieces in the image (a wall either side of its
+# opening); instance selection answers a prompt of one with every piece of the object, not the largest.
+pieces: [wall]
 colours:
   red: [200, 40, 40]
   green: [40, 160, 60]

@@ -18,7 +18,10 @@ wraps a semantic segmenter and keeps one connected component per prompt:
   per-pixel probabilities (the embedded one does; the paper's language segmenter keeps its
   best-scoring box), else the largest: on pick_to_bowl "ball" also lights up a cube or cylinder
   beside the ball, and the largest component is then often the distractor (BENCHMARKS.md,
-  "Instance selection and colour words").
+  "Instance selection and colour words");
+- for a category whose objects show as separate pieces (the vocabulary's ``pieces``: a wall either
+  side of its opening), a colour prompt keeps every component of the colour and a bare prompt every
+  component: one object, in pieces.
 
 Backends that already return one instance (the oracle's actor, grounded-sam's best box) are not
 wrapped (:func:`one_per_prompt`).
@@ -170,8 +173,10 @@ class InstanceSelector:
         self.config = config or InstanceConfig()
         self.colours = getattr(base, "colours", None) or ColourModel.nominal(self.vocabulary.colours)
 
-    def _colour_part(self, image: np.ndarray, region: np.ndarray, colour: str) -> np.ndarray | None:
-        """The object of ``colour`` in ``region`` (bool [H, W], the category's mask), or None.
+    def _colour_part(self, image: np.ndarray, region: np.ndarray, colour: str,
+                     pieces: bool = False) -> np.ndarray | None:
+        """The object of ``colour`` in ``region`` (bool [H, W], the category's mask), or None;
+        ``pieces``: the category's objects show as separate pieces, and every one of the colour is kept.
 
         Components first, each named by its median colour (robust to shading); if none has the
         colour, instances that touch may have merged into one component, so the region's pixels
@@ -190,6 +195,8 @@ class InstanceSelector:
         scored = [(float(self.colours.posterior(lab)[c]), k) for k, p in enumerate(parts)
                   if (lab := median_lab(image, p, self.config.erode)) is not None]
         score, best = max(scored, default=(0.0, -1))
+        if pieces and score >= least:
+            return np.logical_or.reduce([parts[k] for sc, k in scored if sc >= least])
         if score >= least:
             return parts[best]
         pixels = np.zeros_like(region)
@@ -219,11 +226,14 @@ class InstanceSelector:
                     taken = np.zeros_like(masks[i])
                     for other in shared.values():
                         taken |= other
-                    part = self._colour_part(image, regions[i] & ~taken, specs[i].colour)
+                    part = self._colour_part(image, regions[i] & ~taken, specs[i].colour,
+                                             specs[i].category in self.vocabulary.pieces)
                 parts = [] if part is None else [part]
                 scores[i] = max(scores[i], both.scores[j])
             else:
                 parts = components(masks[i], self.config.min_pixels) if found[i] else []
+                if parts and specs[i] is not None and specs[i].category in self.vocabulary.pieces:
+                    parts = [np.logical_or.reduce(self._objects(parts))]  # the object's pieces, together
                 ambiguous[i] = self._ambiguity(prompts[i], specs[i], parts)
                 if ambiguous[i] is not None:
                     parts = []
@@ -260,13 +270,14 @@ class InstanceSelector:
         for i in regions:
             groups.setdefault(specs[i].category, []).append(i)  # type: ignore[union-attr]
         out: dict[int, np.ndarray] = {}
-        for members in groups.values():
+        for category, members in groups.items():
             offered = [self.colours.names.index(specs[i].colour) for i in members]  # type: ignore[union-attr]
             if len(members) < 2 or len(set(offered)) < len(offered):
                 continue
             region = np.logical_or.reduce([regions[i] for i in members])
             kept = self._objects(components(region, self.config.min_pixels))
             best: dict[int, tuple[float, int]] = {}  # offered colour -> (log-likelihood, part)
+            named: dict[int, list[int]] = {}  # offered colour -> every part it names
             for k, part in enumerate(kept):
                 lab = median_lab(image, part, self.config.erode)
                 if lab is None:
@@ -275,7 +286,12 @@ class InstanceSelector:
                 name = max(offered, key=lambda c, ll=loglik: ll[c])
                 if int((loglik > loglik[name]).sum()) < self.config.contrast_rank:
                     best[name] = max(best.get(name, (-np.inf, -1)), (float(loglik[name]), k))
-            out.update({i: kept[best[c][1]] for i, c in zip(members, offered) if c in best})
+                    named.setdefault(name, []).append(k)
+            if category in self.vocabulary.pieces:  # an object is every piece of its colour
+                out.update({i: np.logical_or.reduce([kept[k] for k in named[c]])
+                            for i, c in zip(members, offered) if c in named})
+            else:
+                out.update({i: kept[best[c][1]] for i, c in zip(members, offered) if c in best})
         return out
 
     def _ambiguity(self, prompt: str, spec: PromptSpec | None, parts: list[np.ndarray]) -> str | None:

@@ -35,13 +35,15 @@ class PromptSpec:
 
 @dataclass(frozen=True)
 class Vocabulary:
-    """Categories with their train and held-out phrasings, colour words with nominal RGB, and
-    groups of categories that look alike (hard negatives for each other)."""
+    """Categories with their train and held-out phrasings, colour words with nominal RGB, groups
+    of categories that look alike (hard negatives for each other), and the categories whose
+    objects show as separate pieces (``pieces``: a wall either side of its opening)."""
 
     train: dict[str, tuple[str, ...]]
     held_out: dict[str, tuple[str, ...]]
     colours: dict[str, tuple[int, int, int]]
     confusable: tuple[tuple[str, ...], ...] = ()
+    pieces: tuple[str, ...] = ()
 
     def confusable_with(self, categories: set[str] | list[str]) -> set[str]:
         """Every category sharing a ``confusable`` group with one of ``categories`` (not those themselves)."""
@@ -109,7 +111,8 @@ class Vocabulary:
         keep = [c for c in self.categories if c in categories]
         return replace(self, train={c: self.train[c] for c in keep},
                        held_out={c: self.held_out[c] for c in keep},
-                       confusable=tuple(g for g in self.confusable if set(g) <= set(keep)))
+                       confusable=tuple(g for g in self.confusable if set(g) <= set(keep)),
+                       pieces=tuple(c for c in self.pieces if c in keep))
 
     def to_dict(self) -> dict:
         """The YAML layout of ``prompts/vocabulary.yaml``."""
@@ -117,6 +120,7 @@ class Vocabulary:
                 "categories": {c: {"train": list(self.train[c]), "held_out": list(self.held_out[c])}
                                for c in self.categories},
                 "confusable": [list(g) for g in self.confusable],
+                "pieces": list(self.pieces),
                 "colours": {k: list(v) for k, v in self.colours.items()}}
 
     def all_prompts(self, split: str = "train", with_colours: bool = True) -> list[str]:
@@ -139,6 +143,7 @@ def load_vocabulary(path: str | Path = DEFAULT_VOCABULARY) -> Vocabulary:
         held = {c: tuple(str(p).lower() for p in v.get("held_out", [])) for c, v in cats.items()}
         colours = {str(k): tuple(int(x) for x in rgb) for k, rgb in data["colours"].items()}
         confusable = tuple(tuple(str(c) for c in group) for group in data.get("confusable", []))
+        pieces = tuple(str(c) for c in data.get("pieces", []))
     except (KeyError, TypeError, AttributeError) as exc:
         raise LangcompoError(f"malformed vocabulary {path}: {exc!r}") from exc
     seen: dict[str, str] = {}
@@ -152,10 +157,10 @@ def load_vocabulary(path: str | Path = DEFAULT_VOCABULARY) -> Vocabulary:
         raise LangcompoError(f"vocabulary {path}: phrasings both train and held out: {sorted(overlap)}")
     if any(len(v) == 0 for v in train.values()):
         raise LangcompoError(f"vocabulary {path}: every category needs at least one train phrasing")
-    unknown = sorted({c for group in confusable for c in group} - set(train))
+    unknown = sorted(({c for group in confusable for c in group} | set(pieces)) - set(train))
     if unknown:
-        raise LangcompoError(f"vocabulary {path}: confusable groups name unknown categories {unknown}")
-    return Vocabulary(train=train, held_out=held, colours=colours, confusable=confusable)
+        raise LangcompoError(f"vocabulary {path}: confusable or pieces name unknown categories {unknown}")
+    return Vocabulary(train=train, held_out=held, colours=colours, confusable=confusable, pieces=pieces)
 
 
 def save_vocabulary(vocab: Vocabulary, path: str | Path) -> None:

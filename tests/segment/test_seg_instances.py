@@ -224,3 +224,38 @@ def test_prompts_naming_different_colours_of_one_category_share_its_objects_out(
     three = ["red box", "green box", "blue box"]
     alone = InstanceSelector(SemanticStub(union, colours)).segment(image, three)  # no lime box: no green
     assert alone.found.tolist() == [True, False, True]
+
+
+def test_an_object_in_pieces_keeps_every_piece_of_its_colour(colours):
+    """Two walls, each in two pieces either side of its opening, one grey and one brown: "grey wall"
+    and "brown wall" (the vocabulary's ``pieces``) each get both pieces of theirs; a cube, whose
+    objects are whole, still gets one component."""
+    assert "wall" in VOCAB.pieces and "cube" not in VOCAB.pieces
+    image = np.full((SIZE, SIZE, 3), (150, 90, 50), np.uint8)
+    walls = {"grey": np.zeros((SIZE, SIZE), bool), "brown": np.zeros((SIZE, SIZE), bool)}
+    for colour, x in (("grey", 16), ("brown", 44)):
+        for y0, y1 in ((2, 24), (36, 62)):  # the opening between y = 24 and 36
+            walls[colour][y0:y1, x - 2:x + 2] = True
+        image[walls[colour]] = rendered(colour)
+    cubes = np.zeros((SIZE, SIZE), bool)
+    cubes[4:10, 26:32] = cubes[50:58, 26:34] = True
+    image[cubes] = rendered("red")
+    union = {"wall": walls["grey"] | walls["brown"], "cube": cubes}
+    result = InstanceSelector(SemanticStub(union, colours)).segment(image, ["grey wall", "brown wall", "wall",
+                                                                           "cube"])
+    assert result.found.all()
+    assert (result.masks[0] == walls["grey"]).all() and (result.masks[1] == walls["brown"]).all()
+    assert (result.masks[2] == union["wall"]).all()  # a bare prompt: the pieces together
+    assert len(components(result.masks[3], 6)) == 1
+
+
+def test_pieces_must_name_a_category(tmp_path):
+    from langcompo.errors import LangcompoError
+    from langcompo.segment.vocabulary import save_vocabulary
+
+    path = tmp_path / "v.yaml"
+    save_vocabulary(VOCAB, path)
+    assert load_vocabulary(path).pieces == VOCAB.pieces  # written and read back
+    path.write_text(path.read_text().replace("pieces:\n- wall", "pieces:\n- fence post"))
+    with pytest.raises(LangcompoError, match="fence post"):
+        load_vocabulary(path)
