@@ -276,8 +276,7 @@ class InstanceSelector:
                 continue
             region = np.logical_or.reduce([regions[i] for i in members])
             kept = self._objects(components(region, self.config.min_pixels))
-            best: dict[int, tuple[float, int]] = {}  # offered colour -> (log-likelihood, part)
-            named: dict[int, list[int]] = {}  # offered colour -> every part it names
+            named: dict[int, list[tuple[float, int]]] = {}  # offered colour -> its (log-likelihood, part)s
             for k, part in enumerate(kept):
                 lab = median_lab(image, part, self.config.erode)
                 if lab is None:
@@ -285,13 +284,11 @@ class InstanceSelector:
                 loglik = self.colours.loglik(lab)  # [C]
                 name = max(offered, key=lambda c, ll=loglik: ll[c])
                 if int((loglik > loglik[name]).sum()) < self.config.contrast_rank:
-                    best[name] = max(best.get(name, (-np.inf, -1)), (float(loglik[name]), k))
-                    named.setdefault(name, []).append(k)
-            if category in self.vocabulary.pieces:  # an object is every piece of its colour
-                out.update({i: np.logical_or.reduce([kept[k] for k in named[c]])
-                            for i, c in zip(members, offered) if c in named})
-            else:
-                out.update({i: kept[best[c][1]] for i, c in zip(members, offered) if c in best})
+                    named.setdefault(name, []).append((float(loglik[name]), k))
+            for i, c in zip(members, offered):
+                if c in named:  # the part of the colour it fits best; every one for an object in pieces
+                    pieces = named[c] if category in self.vocabulary.pieces else [max(named[c])]
+                    out[i] = np.logical_or.reduce([kept[k] for _, k in pieces])
         return out
 
     def _ambiguity(self, prompt: str, spec: PromptSpec | None, parts: list[np.ndarray]) -> str | None:

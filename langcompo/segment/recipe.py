@@ -30,8 +30,8 @@ SHIPPED_EXTENSION = {"scenes_per_task": 80, "replay_scenes": 600, "steps": 600, 
 # The refinement after it: the extension again, from its weights, to the tasks whose categories it
 # segments worst on their unseen-instance renders (mIoU below 0.9: Wall Avoidance's goal disc,
 # Incline's cuboid, PlaceSphere's bin, box_in_drawer's box), every other shipped task replayed.
-SHIPPED_REFINEMENT = {"tasks": ("wall_avoidance", "incline_pick_place", "place_sphere", "box_in_drawer"),
-                      "scenes_per_task": 80, "replay_scenes": 600, "steps": 600, "camouflage": 0.25}
+SHIPPED_REFINEMENT = {**SHIPPED_EXTENSION,
+                      "tasks": ("wall_avoidance", "incline_pick_place", "place_sphere", "box_in_drawer")}
 
 
 def segmenter_eval_scenes(per_task: int, seed: int = 1,
@@ -107,7 +107,7 @@ def train_segmenter(
     metrics = extend_segmenter(list(options.pop("tasks")), Path(out_dir), base=stage3, work_dir=work_dir,
                                seed=seed, threads=threads, **options)
     metrics.update(procedural_scenes=scenes, base_steps=steps, finetune_steps=finetune_steps,
-                   extension=str(stage3.name))
+                   extension=stage3.name)
     write_json(Path(out_dir) / "evaluation.json", metrics)
     return metrics
 

@@ -100,15 +100,10 @@ class PaperTaskEnv(LangcompoTabletopEnv):
         ]  # fmt: skip
         self.distractor_instances, self.distractor_actors = [], []
 
-    @staticmethod
-    def _rest_xyz(inst: ObjectInstance, p: Placement) -> tuple[float, float, float]:
-        """Actor origin resting on the table: fixtures and cups at the bottom, boxes at half height."""
-        z = {"cube": inst.params.get("half_size", 0), "carton": inst.params.get("half_z", 0)}
-        return (
-            p.x,
-            p.y,
-            float(z.get(inst.category, 0.0)) + (1e-4 if inst.category not in PAPER_CATEGORIES else 0.0),
-        )
+    @classmethod
+    def _rest_xyz(cls, inst: ObjectInstance, p: Placement) -> tuple[float, float, float]:
+        """Actor origin resting on the table; the fixtures stand on it exactly, without the clearance."""
+        return (p.x, p.y, cls.origin_height(inst) + (1e-4 if inst.category not in PAPER_CATEGORIES else 0.0))
 
     def _at_rest(self, actor: Any) -> torch.Tensor:
         return torch.linalg.norm(actor.linear_velocity, dim=1) < self.SUCCESS_SPEED

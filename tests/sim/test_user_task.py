@@ -12,7 +12,7 @@ import pytest
 
 from langcompo.errors import TaskError
 from langcompo.sim import spec as spec_module
-from langcompo.sim.spec import TABLETOP_ENV, available_tasks, load_task
+from langcompo.sim.spec import TABLETOP_ENV, available_tasks, load_task, spec_files
 
 ROOT = Path(__file__).resolve().parents[2]
 SPEC = (ROOT / "tasks" / "examples" / "cup_in_box.yaml").read_text().replace(
@@ -103,12 +103,13 @@ def test_train_generate_and_execute_a_yaml_only_task(spec_path: Path, tmp_path: 
     assert '"task": "cup_in_box_test"' in payload and '"cup"' in payload and '"box"' in payload
 
 
-EXAMPLES = sorted((ROOT / "tasks" / "examples").glob("*.yaml"))
+EXAMPLES = spec_files(ROOT / "tasks" / "examples")
 
 
 @pytest.mark.parametrize("path", EXAMPLES, ids=[p.stem for p in EXAMPLES])
-def test_example_tasks_are_environment_only(path: Path) -> None:
+def test_example_tasks_are_environment_only(path: Path, monkeypatch) -> None:
     """The example tasks are what a user writes: the generic env, no recipe (ours' default trains them)."""
+    monkeypatch.setattr(spec_module, "_LOADED_BY_PATH", {})  # loaded by path for this test only
     spec = load_task(str(path))
     assert spec.env_id == TABLETOP_ENV and spec.recipe is None and spec.name == path.stem
     assert {s.role for s in spec.slots} == {"pick", "place"}
