@@ -25,6 +25,9 @@ err = Console(stderr=True)
 InstancesOpt = typer.Option(None, "--instances",
                             help="A user's instance YAML in place of tasks/instances.yaml.")
 SegmenterOpt = typer.Option(None, help="embedded, grounded-sam, oracle, or an embedded weights folder.")
+SearchOpt = typer.Option(
+    None, "--search", help='A JSON file of latent-search settings to generate with in place of the run\'s, '
+                           'e.g. {"window_margin": null} (docs/config.md).')
 InstructionOpt = typer.Option(
     None, "--instruction", "-i", help='Plain English in place of --prompt: "put the red ball in the box".')
 
@@ -202,6 +205,7 @@ def generate(
                    "execute)."),
     out_dir: Path = typer.Option(..., "--out", help="Folder for the trajectory, images and panel."),
     as_json: bool = typer.Option(False, "--json", help="Print the trajectory JSON on stdout."),
+    search_file: Path | None = SearchOpt,
 ) -> None:
     """A prompt and an image in, a trajectory out (JSON + npz, colorized image, masks, panel); or a scan in
     (3-D models)."""
@@ -212,7 +216,7 @@ def generate(
     if (image is None) == (scan is None):
         both = ", not both" if image else ""
         raise LangcompoError(f"give a scene image or --scan FILE{both}")
-    run = checks.run_folder(model)
+    run = checks.search_settings(checks.run_folder(model), search_file)
     prompts = _prompts(run.spec, prompt, instruction)
     if scan is not None or run.volume:
         from langcompo.pipeline import generate_from_scan, load_scan_file, write_volume_generation
@@ -275,6 +279,7 @@ def execute(
     uniform: bool = typer.Option(
         False, help="Uniform positions even for the train split (novel configurations of the training "
              "objects)."),
+    search_file: Path | None = SearchOpt,
 ) -> None:
     """Generate for simulated scenes (photographed; scanned for 3-D models), run them in ManiSkill, report."""
     from langcompo.pipeline import execute_many
@@ -286,7 +291,7 @@ def execute(
     if episodes > 1 and video is not None:
         raise LangcompoError("--video records a single episode; drop --episodes or --video")
     checks.instances_file(instances)
-    run = checks.run_folder(model)
+    run = checks.search_settings(checks.run_folder(model), search_file)
     prompts = _prompts(run.spec, prompt, instruction)
     instances = instances or run_instances_file(model)
     seeds = range(seed, seed + episodes)

@@ -222,6 +222,18 @@ def run_folder(folder: Path, task: str | None = None):
                               f"layout): {type(exc).__name__}: {' '.join(str(exc).split())}") from None
 
 
+def search_settings(run, path: Path | None):
+    """``run`` generating with the ``--search`` file's latent-search settings (a JSON object of
+    SearchConfig fields, e.g. ``{"window_margin": null}``); unknown keys or bad values: one line."""
+    if path is None:
+        return run
+    data = read_config_file(path)
+    try:
+        return run.with_search(data)
+    except (ValueError, TypeError) as exc:
+        raise LangcompoError(f"--search {path}: {' '.join(str(exc).split())}") from None
+
+
 def safetensors_file(path: Path) -> None:
     """A safetensors file that exists must open and list its tensors (a truncated or foreign file does
     not); else one line naming it."""

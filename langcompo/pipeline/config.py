@@ -73,12 +73,17 @@ TASK_STRIDE = 3
 # grasps (BENCHMARKS.md, Design evidence: relabeling).
 RELABEL_CANDIDATES = 8
 RELABEL_THRESHOLD = 2.0
+# Each object's expert is evaluated inside its mask's box grown by half its larger side on every side
+# (the composition without it elsewhere): the search's work follows the objects' sizes, not the
+# image's (BENCHMARKS.md, Generation latency: the search and MED with and without windows).
+SEARCH_WINDOW = 0.5
 
 
 def _task_search() -> SearchConfig:
     return SearchConfig(
         score_stride=TASK_STRIDE, refine_stride=TASK_STRIDE,
         relabel_candidates=RELABEL_CANDIDATES, relabel_threshold=RELABEL_THRESHOLD,
+        window_margin=SEARCH_WINDOW,
     )
 
 
@@ -172,6 +177,9 @@ class VolumePipelineConfig(Config):
               f"gating_init must be uniform or proximity, got {self.gating_init!r}")
         check(self.proximity_scale > 0, f"proximity_scale must be > 0, got {self.proximity_scale}")
         check(self.mix_demos >= 0, f"mix_demos must be >= 0, got {self.mix_demos}")
+        check(self.search.window_margin is None,
+              "a 3-D run's search scores points of a scan, which have no window: search.window_margin "
+              "applies to image runs only")
         check_motion_reads(self.scene_model, self.motion)
         check(self.scene_model.coord_dim == 3 and self.scene_model.output == "occupancy",
               "a 3-D run needs an occupancy scene model (coord_dim 3)")

@@ -20,6 +20,7 @@ A 3-D run's run.json adds ``"representation": "volume"`` and the scan grid, and 
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -33,9 +34,9 @@ from langcompo.pipeline.config import AnyPipelineConfig, torch_threads
 from langcompo.pipeline.perception import Observation, ViewImage, perceive, training_masks
 from langcompo.pipeline.representation import Representation, generate_from_scan, representation_of
 from langcompo.pipeline.results import Generation, Result, VolumeResult
-from langcompo.scene import SceneModel, search
+from langcompo.scene import SceneModel
 from langcompo.scene.data import mask_features
-from langcompo.scene.search import SceneView
+from langcompo.scene.search import SceneView, render_views, search_latents
 from langcompo.segment.base import Segmenter
 from langcompo.sim.spec import TASKS_DIR, TaskSpec, load_task, spec_file
 from langcompo.types import Latents
@@ -83,6 +84,13 @@ class Run:
     @property
     def task(self) -> str:
         return self.header["task"]
+
+    def with_search(self, overrides: dict) -> Run:
+        """This run, generating with its latent search's settings updated by ``overrides`` (a partial
+        :class:`~langcompo.scene.config.SearchConfig` dict; the folder is not written). Unknown keys and
+        values out of range raise ``ValueError``."""
+        self.config = replace(self.config, search=self.config.search.with_overrides(overrides))
+        return self
 
     @property
     def volume(self) -> bool:
@@ -174,14 +182,13 @@ class Run:
             anchored = self.scene.config.anchored
             scene_views = [SceneView(p.image, training_masks(p.masks) if anchored else p.masks,
                                      mask_features(p.masks, self.scene.config)) for p in perceived]
-            first = scene_views[0]
-            found = search(self.scene, first.image, self.corners, self.config.search,
-                           masks_hint=first.masks_hint, seed=seed, features=first.features,
-                           views=scene_views[1:])
+            latents = search_latents(self.scene, scene_views, self.corners, self.config.search, seed)
             t2 = time.perf_counter()
-            trajectory = self.motion.generate(found.latents[0])
+            trajectory = self.motion.generate(latents.latents[0])
             t3 = time.perf_counter()
-        timings = {"segment_s": t1 - t0, "search_s": t2 - t1, "generate_s": t3 - t2,
+            found = render_views(self.scene, latents, [v.image.shape[:2] for v in scene_views])
+            t4 = time.perf_counter()
+        timings = {"segment_s": t1 - t0, "search_s": t2 - t1, "generate_s": t3 - t2, "render_s": t4 - t3,
                    "per_object_s": (t2 - t1) / len(prompts)}
         return Result(trajectory, perceived[0], found.reconstruction, found.masks, found.latents,
                       found.errors, timings,

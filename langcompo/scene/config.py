@@ -218,7 +218,7 @@ class SearchConfig(Config):
 
     ADDED: ClassVar[dict[str, Any]] = {
         "surface_points": 4096, "free_points": 1024, "surface_band": 2, "refine_space": "latents",
-        "relabel_candidates": None, "relabel_threshold": None,
+        "relabel_candidates": None, "relabel_threshold": None, "window_margin": None,
     }
 
     num_samples: int = 64  # P, Dirichlet weight vectors over the corner set scored per object
@@ -241,9 +241,13 @@ class SearchConfig(Config):
     refine_space: str = "latents"  # "latents" (Algorithm 1) or "weights" (convex weights of the corner set)
     relabel_candidates: int | None = None  # L kept per training image by relabeling (null: max_candidates)
     relabel_threshold: float | None = None  # relabeling's lambda (null: threshold)
+    # images: object i is evaluated only inside its mask's box grown on each side by this fraction of the
+    # box's larger side, the composition without it elsewhere (null: at every pixel)
+    window_margin: float | None = None
 
     def validate(self) -> None:
         check(self.num_samples >= 1, "num_samples must be >= 1")
+        check(self.window_margin is None or self.window_margin >= 0.0, "window_margin must be >= 0 (or None)")
         check(self.relabel_candidates is None or self.relabel_candidates >= 1,
               "relabel_candidates must be >= 1 (or None)")
         check(self.relabel_threshold is None or self.relabel_threshold >= 1.0,

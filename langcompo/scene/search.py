@@ -40,12 +40,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import torch
+from scipy.optimize import nnls
 
 from langcompo.errors import LangcompoError
 from langcompo.scene.config import SearchConfig
 from langcompo.scene.data import box_centres, compose_anchors, resize_image, resize_masks
 from langcompo.scene.model import SceneModel
-from langcompo.scene.targets import Scorer, SearchTarget, scene_target, training_targets
+from langcompo.scene.targets import Scorer, SearchTarget, object_windows, scene_target, training_targets
 from langcompo.types import Latents, SceneInputs
 
 
@@ -76,31 +77,20 @@ def psnr(mse: np.ndarray | float) -> np.ndarray:
     return -10.0 * np.log10(np.maximum(np.asarray(mse, dtype=np.float64), 1e-10))
 
 
-def project_simplex(v: torch.Tensor) -> torch.Tensor:
-    """Euclidean projection of each row of v [B, C] onto the probability simplex (Duchi et al. 2008)."""
-    u, _ = torch.sort(v, dim=1, descending=True)
-    css = u.cumsum(dim=1) - 1
-    idx = torch.arange(1, v.shape[1] + 1, dtype=v.dtype)
-    rho = ((u - css / idx) > 0).sum(dim=1, keepdim=True)  # [B, 1]
-    theta = css.gather(1, rho - 1) / rho
-    return (v - theta).clamp_min(0)
-
-
-def convex_weights(z: torch.Tensor, corners: torch.Tensor, steps: int = 200) -> torch.Tensor:
+def convex_weights(z: torch.Tensor, corners: torch.Tensor) -> torch.Tensor:
     """Convex weights [B, C] whose combination of ``corners`` [C, d_z] is nearest to each z [B, d_z].
 
-    Projected gradient descent on ||alpha C - z||^2 with step 1 / ||C C^T||_2 (a convex problem).
+    A non-negative least-squares solve (Lawson-Hanson, ``scipy.optimize.nnls``) of
+    ``[C^T; w 1^T] alpha = [z; w]``: the heavily weighted row of ones holds the weights' sum at 1
+    (to about 1 / w^2), then the weights are normalised. Exact up to that sum, where projected
+    gradient descent on ill-conditioned corner sets stays far from the optimum after hundreds of steps.
     """
-    gram = corners @ corners.T  # [C, C]
-    step = 1.0 / float(torch.linalg.matrix_norm(gram, ord=2).clamp_min(1e-8))
-    alpha = torch.full((z.shape[0], corners.shape[0]), 1.0 / corners.shape[0])
-    zc = z @ corners.T  # [B, C]
-    for _ in range(steps):
-        previous = alpha
-        alpha = project_simplex(alpha - step * (alpha @ gram - zc))
-        if torch.equal(alpha, previous):  # a fixed point: the remaining steps would not move it
-            break
-    return alpha
+    cs = corners.double().numpy()  # [C, d_z]
+    w = 1e3 * max(1.0, float(np.abs(cs).max()))
+    system = np.vstack([cs.T, np.full((1, len(cs)), w)])  # [d_z + 1, C]
+    alphas = np.stack([nnls(system, np.append(zb, w))[0] for zb in z.double().numpy()])  # [B, C]
+    alphas /= np.maximum(alphas.sum(axis=1, keepdims=True), 1e-12)
+    return torch.from_numpy(alphas.astype(np.float32))
 
 
 def latent_search(
@@ -227,39 +217,74 @@ def search(
     features: np.ndarray | None = None,
     views: list[SceneView] | None = None,
 ) -> SearchResult:
-    """Latents of a new image [H, W, 3] in [0, 1] (Sec. IV-F): objects in sequence, larger first.
+    """Latents of a new image [H, W, 3] in [0, 1] (Sec. IV-F): objects in sequence, larger first,
+    and the best candidate rendered at the input size (:func:`render_views`).
 
     ``masks_hint`` bool [N, H, W] (e.g. from the segmenter) sets the order and, for an anchored
     model (which requires it), the anchors: its box centres at the working resolution. ``features``
     [N, F] are the objects' mask features a model's anchors also hold (``anchor_extent``,
     ``anchor_shape``: as its training inputs', :func:`~langcompo.scene.data.mask_features` of the
     perceived masks). A multi-view model takes its further views in ``views`` (views 1 .. V-1) and
-    scores every view. Scoring always uses the whole image. Deterministic for ``seed``.
+    scores every view. Scoring always uses the whole image; with ``config.window_margin`` and hints
+    in every view, each object's expert is evaluated inside its hint's grown box only
+    (:func:`~langcompo.scene.targets.object_windows`). Deterministic for ``seed``.
     """
-    config = config or SearchConfig()
     every = [SceneView(image, masks_hint, features), *(views or [])]
-    if len(every) != model.num_views:
+    found = search_latents(model, every, corners, config, seed)
+    return render_views(model, found, [v.image.shape[:2] for v in every])
+
+
+@dataclass
+class Found:
+    """What :func:`search_latents` finds: states [L, N, state_dim] and errors [L] best first, per object
+    its convex weights [L, C_i], the seconds [N] each object took and the search order."""
+
+    latents: np.ndarray
+    errors: np.ndarray
+    weights: list[np.ndarray]
+    seconds: np.ndarray
+    order: list[int]
+
+
+def search_latents(
+    model: SceneModel,
+    views: list[SceneView],
+    corners: list[np.ndarray],
+    config: SearchConfig | None = None,
+    seed: int = 0,
+) -> Found:
+    """The search of :func:`search` on a scene's views (view 0 first), without rendering."""
+    config = config or SearchConfig()
+    if len(views) != model.num_views:
         raise LangcompoError(f"this scene model was trained on {model.num_views} view(s) of a scene and is "
-                             f"given {len(every)} image(s)")
+                             f"given {len(views)} image(s)")
     size = tuple(model.config.image_size)
-    hints = [resize_masks(v.masks_hint, size) if v.masks_hint is not None else None for v in every]
+    hints = [resize_masks(v.masks_hint, size) if v.masks_hint is not None else None for v in views]
     anchors = None
     if model.config.anchored:
         if any(h is None or not h.reshape(len(h), -1).any(axis=1).all() for h in hints):
             raise LangcompoError("an anchored scene model searches with every object's mask (masks_hint) in "
                                  "every view, and a slot's mask is missing or empty")
         anchors = compose_anchors([torch.from_numpy(box_centres(h)) for h in hints],
-                                  [v.features for v in every], model.config)  # [N, V (2 + F)]
+                                  [v.features for v in views], model.config)  # [N, V (2 + F)]
+    windows = None
+    if config.window_margin is not None and all(h is not None for h in hints):
+        windows = [object_windows(h, config.window_margin) for h in hints]
     # per view [C, h, w]
-    images = [torch.from_numpy(resize_image(v.image, size)).permute(2, 0, 1).contiguous() for v in every]
-    target = scene_target(images, anchors)
+    images = [torch.from_numpy(resize_image(v.image, size)).permute(2, 0, 1).contiguous() for v in views]
+    target = scene_target(images, anchors, windows)
     order = search_order(model, hints[0])
     z, errors, weights, seconds = search_target(model, target, corners, config, order,
                                                 np.random.default_rng(seed))
-    renders = [model.render(torch.as_tensor(z[0]), v.image.shape[:2], view) for view, v in enumerate(every)]
+    return Found(z, errors, weights, seconds, order)
+
+
+def render_views(model: SceneModel, found: Found, sizes: list[tuple[int, int]]) -> SearchResult:
+    """The search's result with its best candidate rendered in every view at ``sizes`` (view 0 first)."""
+    renders = [model.render(torch.as_tensor(found.latents[0]), size, view) for view, size in enumerate(sizes)]
     recon, masks = renders[0]
-    return SearchResult(z, errors, weights, recon.numpy(), masks.numpy(), seconds, order,
-                        [(r.numpy(), m.numpy()) for r, m in renders[1:]])
+    return SearchResult(found.latents, found.errors, found.weights, recon.numpy(), masks.numpy(),
+                        found.seconds, found.order, [(r.numpy(), m.numpy()) for r, m in renders[1:]])
 
 
 def _hull_samples(

@@ -10,12 +10,19 @@ states take for its image (the box centres of the objects' coarse masks, and the
 with ``anchor_extent`` / ``anchor_shape``), None for an unanchored model. A scene seen by several
 cameras is a :class:`ViewsTarget`: one :class:`ImageTarget` per view, and its errors are their mean,
 so the search scores every view with the one latent per object.
+
+An image target may also hold a *window* per object [N, 4] (``SearchConfig.window_margin``): the box
+of the object's mask grown on every side. Its scorers evaluate object i's expert only at the grid
+points inside its window and take the composition without object i everywhere else, so the work
+per candidate follows the object's size, not the image's. The errors still cover the whole grid
+(blur included); they differ from the unwindowed ones only by what the object's expert adds
+outside its window.
 """
 
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
@@ -25,7 +32,7 @@ from scipy import ndimage
 
 from langcompo.errors import LangcompoError
 from langcompo.scene.config import SearchConfig
-from langcompo.scene.data import prepare
+from langcompo.scene.data import mask_boxes, prepare
 from langcompo.scene.model import SceneModel, pixel_grid
 from langcompo.types import SceneInputs
 
@@ -77,29 +84,53 @@ def gaussian_blur(images: torch.Tensor, sigma: float) -> torch.Tensor:
     return _blur_matrix(h, float(sigma)) @ images @ _blur_matrix(w, float(sigma)).T
 
 
-class Composition:
-    """The composition at fixed coordinates x [G, D] without the object being searched.
+def window_index(x: torch.Tensor, window: torch.Tensor) -> torch.Tensor | None:
+    """Indices [G'] of the points x [G, 2] inside ``window`` (x0, y0, x1, y1); None where every point is
+    (or none is: a window between grid points does not drop its object)."""
+    x0, y0, x1, y1 = window.tolist()
+    inside = (x[:, 0] >= x0) & (x[:, 0] <= x1) & (x[:, 1] >= y0) & (x[:, 1] <= y1)
+    index = torch.nonzero(inside).squeeze(1)
+    return None if index.numel() in (0, x.shape[0]) else index
 
-    Background and already-placed objects are evaluated once; :meth:`values` adds object i at
-    P candidate latents. Shared by the pixel-grid and the point scorers.
+
+@dataclass
+class Composition:
+    """The composition at fixed coordinates x [G, D] without the object being searched (its
+    *context*): the background and the already-placed objects, summed once as Eq. (2)'s softmax
+    terms, ctx_max [G] (their largest logit M), ctx_denominator [G] (sum_j e^(l_j - M)) and
+    ctx_numerator [G, C] (sum_j e^(l_j - M) c_j). :meth:`values` adds object i at P candidate latents.
+    Shared by the pixel-grid and the point scorers.
     """
 
-    def __init__(
-        self, model: SceneModel, x: torch.Tensor, placed: dict[int, torch.Tensor], view: int = 0
-    ) -> None:
-        self.x, self.view = x, view  # [G, D], the view the points are in
+    x: torch.Tensor
+    view: int
+    ctx_max: torch.Tensor
+    ctx_denominator: torch.Tensor
+    ctx_numerator: torch.Tensor
+
+    @classmethod
+    def of(cls, model: SceneModel, x: torch.Tensor, placed: dict[int, torch.Tensor], view: int = 0,
+           windows: torch.Tensor | None = None, background: torch.Tensor | None = None) -> Composition:
+        """The context at x [G, D] of ``placed`` (object -> state [state_dim]) in ``view``; with
+        ``windows`` [N, 4] each placed object is evaluated inside its window only (logit -inf outside).
+        ``background`` [G, C]: F_bg at x if computed before."""
+        g = x.shape[0]
         with torch.no_grad():
-            logits = [model.background_logit.expand(x.shape[0])]
-            colours = [model.background_colour(x, view)]
+            logits = [model.background_logit.expand(g)]
+            colours = [model.background_colour(x, view) if background is None else background]
             for j, z in placed.items():
-                colour, logit, _ = model.expert(j, x, z, view)
+                index = None if windows is None else window_index(x, windows[j])
+                colour, logit, _ = model.expert(j, x if index is None else x[index], z, view)
+                if index is not None:
+                    logit = torch.full((g,), -torch.inf).index_copy(0, index, logit)
+                    colour = torch.zeros(g, colour.shape[-1]).index_copy(0, index, colour)
                 logits.append(logit)
                 colours.append(colour)
         ctx_logits = torch.stack(logits, dim=-1)  # [G, n + 1]
-        self.ctx_max = ctx_logits.max(dim=-1).values  # [G]
-        weights = torch.exp(ctx_logits - self.ctx_max[:, None])  # [G, n + 1]
-        self.ctx_denominator = weights.sum(dim=-1)  # [G]
-        self.ctx_numerator = (weights[..., None] * torch.stack(colours, dim=-2)).sum(dim=-2)  # [G, C]
+        top = ctx_logits.max(dim=-1).values  # [G]
+        weights = torch.exp(ctx_logits - top[:, None])  # [G, n + 1]
+        numerator = (weights[..., None] * torch.stack(colours, dim=-2)).sum(dim=-2)  # [G, C]
+        return cls(x, view, top, weights.sum(dim=-1), numerator)
 
     def values(self, model: SceneModel, i: int, z: torch.Tensor) -> torch.Tensor:
         """Composition with object i at each of the states z [P, state_dim] added: values [P, G, C]."""
@@ -113,20 +144,65 @@ class Composition:
         numerator = scale[..., None] * self.ctx_numerator + own[..., None] * colour  # [P, G, C]
         return numerator / (scale * self.ctx_denominator + own)[..., None]
 
+    def context(self) -> torch.Tensor:
+        """The composition without the searched object, [G, C]."""
+        return self.ctx_numerator / self.ctx_denominator[:, None]
 
-class GridScorer(Composition):
-    """One pixel grid (full or strided) with the target image and the cached composition context."""
+    def restricted(self, index: torch.Tensor) -> Composition:
+        """The same context at the points ``index`` [G'] of x only."""
+        return Composition(self.x[index], self.view, self.ctx_max[index], self.ctx_denominator[index],
+                           self.ctx_numerator[index])
 
-    def __init__(self, model: SceneModel, target: torch.Tensor, stride: int,
-                 placed: dict[int, torch.Tensor], view: int = 0) -> None:
+
+def object_windows(masks: np.ndarray, margin: float) -> torch.Tensor:
+    """Each object's search window [N, 4] (x0, y0, x1, y1 in [-1, 1]): the box of its mask bool
+    [N, H, W] grown on every side by ``margin`` times the box's larger side (at least one pixel).
+    An empty mask's window is the whole image."""
+    h, w = masks.shape[-2:]
+    windows = np.tile(np.array([-1.0, -1.0, 1.0, 1.0], np.float32), (len(masks), 1))
+    for n, m in enumerate(masks):
+        if m.any():
+            box = mask_boxes(m[None])[0]
+            grow = max(margin * float(max(box[2] - box[0], box[3] - box[1])), 2.0 / min(h, w))
+            windows[n] = box + np.array([-grow, -grow, grow, grow], np.float32)
+    return torch.from_numpy(windows)
+
+
+class GridScorer:
+    """One pixel grid (full or strided) with the target image and the cached composition context;
+    with ``windows`` [N, 4], every object's expert is evaluated inside its window only (the placed ones
+    in the context, object i in :meth:`render`)."""
+
+    def __init__(self, model: SceneModel, target: torch.Tensor, stride: int, placed: dict[int, torch.Tensor],
+                 view: int = 0, windows: torch.Tensor | None = None, background: torch.Tensor | None = None
+                 ) -> None:
         _, h, w = target.shape
         self.h, self.w = h // stride, w // stride
-        super().__init__(model, pixel_grid(self.h, self.w), placed, view)
+        grid = pixel_grid(self.h, self.w)
+        self.composition = Composition.of(model, grid, placed, view, windows, background)
         self.target = target[None] if stride == 1 else F.adaptive_avg_pool2d(target[None], (self.h, self.w))
+        self.windows = windows
+        self._inside: dict[int, tuple[torch.Tensor, Composition, torch.Tensor] | None] = {}
+
+    def window(self, i: int) -> tuple[torch.Tensor, Composition, torch.Tensor] | None:
+        """Object i's window on this grid: the grid indices inside it [G'], the context there and
+        everywhere [G, C]; None where it covers the grid (or there are no windows)."""
+        if self.windows is None:
+            return None
+        if i not in self._inside:
+            index = window_index(self.composition.x, self.windows[i])
+            self._inside[i] = None if index is None else (index, self.composition.restricted(index),
+                                                          self.composition.context())
+        return self._inside[i]
 
     def render(self, model: SceneModel, i: int, z: torch.Tensor) -> torch.Tensor:
         """Composition with object i at each of the states z [P, state_dim] added: images [P, C, h, w]."""
-        image = self.values(model, i, z)  # [P, G, C]
+        window = self.window(i)
+        if window is None:
+            image = self.composition.values(model, i, z)  # [P, G, C]
+        else:
+            index, inside, context = window
+            image = context.expand(z.shape[0], -1, -1).index_copy(1, index, inside.values(model, i, z))
         return image.transpose(1, 2).reshape(z.shape[0], -1, self.h, self.w)
 
     def errors(self, model: SceneModel, i: int, z: torch.Tensor, sigma: float) -> torch.Tensor:
@@ -135,33 +211,58 @@ class GridScorer(Composition):
         return (diff**2).mean(dim=(1, 2, 3))
 
 
-class PointScorer(Composition):
+class PointScorer:
     """The :class:`GridScorer` interface on a :class:`PointTarget`: the composition at its points."""
 
     def __init__(self, model: SceneModel, target: PointTarget, placed: dict[int, torch.Tensor]) -> None:
-        super().__init__(model, target.points, placed)
+        self.composition = Composition.of(model, target.points, placed)
         self.target = target.values  # [G, C]
 
     def errors(self, model: SceneModel, i: int, z: torch.Tensor, sigma: float) -> torch.Tensor:
         """MSE [P] at the points (``sigma`` is ignored: points are not blurred)."""
-        return ((self.values(model, i, z) - self.target) ** 2).mean(dim=(1, 2))
+        return ((self.composition.values(model, i, z) - self.target) ** 2).mean(dim=(1, 2))
 
 
 @dataclass
 class ImageTarget:
-    """An image of ``view`` at the model's working resolution: float [C, H, W] in [0, 1], and its
-    anchors [N, anchor_dim]."""
+    """An image of ``view`` at the model's working resolution: float [C, H, W] in [0, 1], its anchors
+    [N, anchor_dim] and its objects' search windows [N, 4] (:func:`object_windows`; None: the whole
+    image for every object)."""
 
     image: torch.Tensor
     anchors: torch.Tensor | None = None
     view: int = 0
+    windows: torch.Tensor | None = None
+    # per stride, the model whose background was computed and F_bg [G, C] on that grid
+    _backgrounds: dict[int, tuple[SceneModel, torch.Tensor]] = field(default_factory=dict, repr=False,
+                                                                      compare=False)
+
+    def background(self, model: SceneModel, stride: int) -> torch.Tensor:
+        """F_bg [G, C] of ``model`` on this image's grid at ``stride``, computed once per model: the one
+        part of the composition that no object's state changes (a target is searched with a model whose
+        weights do not change meanwhile)."""
+        cached = self._backgrounds.get(stride)
+        if cached is None or cached[0] is not model:
+            _, h, w = self.image.shape
+            with torch.no_grad():
+                cached = (model, model.background_colour(pixel_grid(h // stride, w // stride), self.view))
+            self._backgrounds[stride] = cached
+        return cached[1]
 
     def scorer(self, model: SceneModel, stride: int, placed: dict[int, torch.Tensor]) -> GridScorer:
-        return GridScorer(model, self.image, stride, placed, self.view)
+        return GridScorer(model, self.image, stride, placed, self.view, self.windows,
+                          self.background(model, stride))
 
     def composition_errors(self, model: SceneModel, z: torch.Tensor) -> torch.Tensor:
-        """MSE [L] of the full composition at states z [L, N, state_dim] against the image."""
+        """MSE [L] of the full composition at states z [L, N, state_dim] against the image (with
+        windows, each object inside its window only)."""
         c, h, w = self.image.shape
+        if self.windows is not None:
+            target = self.image.reshape(c, -1).T  # [G, C]
+            grid, background = pixel_grid(h, w), self.background(model, 1)
+            contexts = [Composition.of(model, grid, dict(enumerate(states)), self.view, self.windows,
+                                       background).context() for states in z]  # L x [G, C]
+            return torch.stack([((context - target) ** 2).mean() for context in contexts])
         with torch.no_grad():
             grid = pixel_grid(h, w).expand(z.shape[0], -1, -1)
             image, _ = model.compose(grid, z, view=self.view)  # [L, G, C]
@@ -198,12 +299,15 @@ class ViewsTarget:
         return torch.stack([t.composition_errors(model, z) for t in self.views]).mean(dim=0)
 
 
-def scene_target(images: list[torch.Tensor], anchors: torch.Tensor | None) -> ImageTarget | ViewsTarget:
-    """The search target of one scene from its views' images [C, H, W] (view 0 first): an
-    :class:`ImageTarget` for one view, a :class:`ViewsTarget` for several."""
+def scene_target(images: list[torch.Tensor], anchors: torch.Tensor | None,
+                 windows: list[torch.Tensor | None] | None = None) -> ImageTarget | ViewsTarget:
+    """The search target of one scene from its views' images [C, H, W] (view 0 first) and, optionally,
+    each view's object windows [N, 4]: an :class:`ImageTarget` for one view, a :class:`ViewsTarget`
+    for several."""
+    windows = windows or [None] * len(images)
     if len(images) == 1:
-        return ImageTarget(images[0], anchors)
-    return ViewsTarget([ImageTarget(image, anchors, v) for v, image in enumerate(images)])
+        return ImageTarget(images[0], anchors, 0, windows[0])
+    return ViewsTarget([ImageTarget(image, anchors, v, windows[v]) for v, image in enumerate(images)])
 
 
 @dataclass
@@ -263,18 +367,25 @@ def volume_target(occupancy: np.ndarray, config: SearchConfig, seed: int = 0,
                        anchors)
 
 
-def image_targets(model: SceneModel, inputs: SceneInputs) -> tuple[list[ImageTarget | ViewsTarget],
-                                                                    list[np.ndarray]]:
+def image_targets(model: SceneModel, inputs: SceneInputs, window_margin: float | None = None
+                  ) -> tuple[list[ImageTarget | ViewsTarget], list[np.ndarray]]:
     """Per training scene its working-resolution target (:func:`scene_target`, every view; anchored:
-    with the box centres of its masks) and the masks [N, H, W] of view 0 that order its objects."""
+    with the box centres of its masks; with ``window_margin``, each view's object windows from its
+    masks) and the masks [N, H, W] of view 0 that order its objects."""
     if inputs.num_views != model.num_views:
         raise LangcompoError(f"this scene model sees {model.num_views} view(s), its inputs hold "
                              f"{inputs.num_views}")
     data = prepare(inputs, tuple(model.config.image_size))
     anchors = data.anchors(model.config) if model.config.anchored else [None] * data.num_demos
     every = [data, *data.views]
-    return ([scene_target([d.images[j] for d in every], anchors[j]) for j in range(data.num_demos)],
-            [data.masks[j].numpy() for j in range(data.num_demos)])
+
+    def windows(j: int) -> list[torch.Tensor | None] | None:
+        if window_margin is None:
+            return None
+        return [object_windows(d.masks[j].numpy(), window_margin) for d in every]
+
+    return ([scene_target([d.images[j] for d in every], anchors[j], windows(j))
+             for j in range(data.num_demos)], [data.masks[j].numpy() for j in range(data.num_demos)])
 
 
 def training_targets(
@@ -286,10 +397,11 @@ def training_targets(
     (:class:`~langcompo.scene.volume.VolumeInputs`), searched on a :class:`PointTarget` sampled
     near the occupied surfaces (deterministic for ``seed`` and the instance index); a colour model
     on images, searched on its working-resolution :class:`ImageTarget`. An anchored model's
-    targets hold the anchors it was trained with.
+    targets hold the anchors it was trained with; an image model's hold windows from the masks when
+    ``config.window_margin`` is set.
     """
     if model.config.output == "occupancy":
         anchors = model.train_anchors if model.config.anchored else [None] * len(inputs.occupancy)
         targets = [volume_target(occ, config, seed + j, anchors[j]) for j, occ in enumerate(inputs.occupancy)]
         return targets, [np.asarray(m) for m in inputs.masks]
-    return image_targets(model, inputs)
+    return image_targets(model, inputs, config.window_margin)

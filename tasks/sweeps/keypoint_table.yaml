@@ -30,3 +30,6 @@ episodes: 20
 heldout: 10
 segmenters: [oracle]
 reuse: [runs/sweeps/language_table]
+# The search these jobs ran with, pinned: every object scored at every pixel (no window).
+ours:
+  search: {window_margin: null}

@@ -22,7 +22,7 @@ reuse: [runs/sweeps/table1]
 # And the paper's design these jobs measure, pinned against ball_in_box's spec defaults (anchored frames,
 # a motion model reading the anchors alone): unanchored experts, the motion model reading the latents.
 ours:
-  search: {relabel_candidates: null, relabel_threshold: null}
+  search: {relabel_candidates: null, relabel_threshold: null, window_margin: null}
   scene_model: {anchored: false}
   motion: {val_fraction: 0.15}
   inputs: {read: {"*": [latent]}}

@@ -14,4 +14,4 @@ segmenters: [oracle, embedded]
 # search's). `langcompo train` keeps pipeline.RELABEL_CANDIDATES = 8 (table1_relabel8.yaml measures
 # ours with it on pick_to_bowl); re-measuring every job of ours at L = 8 takes about 3.5 hours here.
 ours:
-  search: {relabel_candidates: null, relabel_threshold: null}
+  search: {relabel_candidates: null, relabel_threshold: null, window_margin: null}

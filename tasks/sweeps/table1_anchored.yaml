@@ -14,6 +14,7 @@ segmenters: [oracle, embedded]
 # The mask features these jobs ran without, pinned (pick_to_bowl's spec has them:
 # table1_ptb_features.yaml and table1_ptb_read.yaml).
 ours:
+  search: {window_margin: null}
   scene_model: {anchor_extent: false, anchor_shape: false}
   motion: {input_noise: 0.0}
   inputs: {read: {"*": [centre]}, noise: {}}

@@ -14,4 +14,5 @@ segmenters: [oracle, embedded]
 # The bowl's whole anchor these jobs read, pinned (pick_to_bowl's spec reads its box centre alone:
 # table1_ptb_read.yaml).
 ours:
+  search: {window_margin: null}
   inputs: {read: {"*": [centre, extent, shape]}}

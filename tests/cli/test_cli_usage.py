@@ -226,3 +226,24 @@ def test_an_unknown_or_mismatched_recipe_is_one_line(tmp_path, capsys) -> None:
                              "--recipe", recipe], capsys)
         assert code == 2 and message in output, output
         assert len(output.strip().splitlines()) == 1 and not (tmp_path / "run").exists()
+
+
+def test_a_bad_search_file_is_one_line_and_a_good_one_is_used(tmp_path, capsys) -> None:
+    """`generate --search FILE`: unknown keys, bad values and malformed JSON are one line naming the file,
+    with nothing written; valid settings replace the run's for this command only."""
+    image = ROOT / "tasks" / "examples" / "ball_in_box" / "scene.png"
+    model = ROOT / "tasks" / "models" / "ball_in_box"
+    for content, message in (('{"windw": 1}', "unknown config keys ['windw']"),
+                             ('{"window_margin": -1}', "window_margin must be >= 0"),
+                             ('{"window_margin": ', "is not valid JSON")):
+        (tmp_path / "s.json").write_text(content)
+        code, output = _run(["generate", str(image), "--model", str(model), "--out", str(tmp_path / "o"),
+                             "--search", str(tmp_path / "s.json")], capsys)
+        assert code == 2 and message in output and "s.json" in output, output
+        assert len(output.strip().splitlines()) == 1 and not (tmp_path / "o").exists()
+    from langcompo.checks import run_folder, search_settings
+
+    (tmp_path / "s.json").write_text('{"window_margin": null, "num_samples": 16}')
+    run = search_settings(run_folder(model), tmp_path / "s.json")
+    assert run.config.search.window_margin is None and run.config.search.num_samples == 16
+    assert run.config.search.refine_steps == run_folder(model).config.search.refine_steps

@@ -21,7 +21,11 @@ def test_task_defaults_are_pinned():
     assert c.scene_model.image_size == (96, 96)
     assert (c.search.score_stride, c.search.refine_stride) == (3, 3)
     assert (c.search.max_candidates, c.search.relabel_candidates, c.search.relabel_threshold) == (2, 8, 2.0)
+    assert c.search.window_margin == 0.5
     assert VolumePipelineConfig().search.relabel_candidates is None  # 3-D relabeling keeps its L = 2
+    assert VolumePipelineConfig().search.window_margin is None  # points of a scan have no window
+    with pytest.raises(ValueError, match="window_margin applies to image runs only"):
+        VolumePipelineConfig().with_overrides({"search": {"window_margin": 0.5}})
 
 
 def test_partial_overrides_keep_the_task_defaults_they_do_not_name():
@@ -225,7 +229,8 @@ def test_freed_memory_is_kept_under_glibc():
 @pytest.mark.parametrize("sweep", ["data_efficiency", "robustness"])
 def test_the_paper_design_sweeps_pin_it_against_ball_in_box_spec_defaults(sweep):
     """Fig. 7's and the robustness study's ours is the paper's design (unanchored, reading the latents,
-    relabeling at L = 2), which ball_in_box's spec defaults are not: the sweeps pin it."""
+    relabeling at L = 2, every pixel scored), which ball_in_box's spec defaults are not: the sweeps pin
+    it."""
     from pathlib import Path
 
     from langcompo.evaluate.jobs import _job_settings, manifest
@@ -234,7 +239,7 @@ def test_the_paper_design_sweeps_pin_it_against_ball_in_box_spec_defaults(sweep)
     job = next(j for j in manifest(config) if j.method == "ours")
     resolved = _job_settings(job, config)["resolved_config"]
     paper = PipelineConfig(segmenter="oracle").to_dict()
-    for key in ("relabel_candidates", "relabel_threshold"):
+    for key in ("relabel_candidates", "relabel_threshold", "window_margin"):
         paper["search"].pop(key)
     assert resolved == paper
     from langcompo.pipeline.representation import task_config

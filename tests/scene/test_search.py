@@ -21,20 +21,32 @@ from langcompo.scene import (
     write_scene_figure,
 )
 from langcompo.scene.data import prepare
-from langcompo.scene.search import convex_weights, project_simplex
+from langcompo.scene.search import convex_weights
 from langcompo.scene.synthetic import scenes_at
-from langcompo.scene.targets import GridScorer, gaussian_blur
+from langcompo.scene.targets import GridScorer, ImageTarget, gaussian_blur
 from langcompo.types import SceneInputs, mask_iou
 
 
-def test_simplex_projection_and_convex_weights():
-    v = torch.tensor([[0.2, 0.9, -0.4], [5.0, 5.0, 5.0]])
-    p = project_simplex(v)
-    assert torch.allclose(p.sum(dim=1), torch.ones(2)) and torch.all(p >= 0)
-    assert torch.allclose(p[1], torch.full((3,), 1 / 3))
+def test_convex_weights_reproduce_a_mix_and_project_an_outside_point():
     corners = torch.tensor([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
     alpha = torch.tensor([[0.2, 0.5, 0.3]])
-    np.testing.assert_allclose(convex_weights(alpha @ corners, corners).numpy(), alpha.numpy(), atol=1e-3)
+    np.testing.assert_allclose(convex_weights(alpha @ corners, corners).numpy(), alpha.numpy(), atol=1e-5)
+    # a point beyond the hull's edge from (1, 0) to (0, 1) maps to its nearest point on that edge
+    outside = convex_weights(torch.tensor([[1.0, 1.0], [2.0, -1.0]]), corners).numpy()
+    np.testing.assert_allclose(outside, [[0.0, 0.5, 0.5], [0.0, 1.0, 0.0]], atol=1e-5)
+    assert np.all(outside >= 0) and np.allclose(outside.sum(axis=1), 1.0)
+
+
+def test_convex_weights_solve_an_ill_conditioned_corner_set():
+    """Twelve corners in 8-D, two of them nearly equal: the weights reach the nearest hull point, which a
+    few hundred projected-gradient steps did not."""
+    rng = np.random.default_rng(0)
+    corners = rng.normal(size=(12, 8))
+    corners[1] = corners[0] + 1e-3 * rng.normal(size=8)
+    mix = rng.dirichlet(np.full(12, 0.5), 3)
+    z = torch.as_tensor(mix @ corners, dtype=torch.float32)
+    alphas = convex_weights(z, torch.as_tensor(corners, dtype=torch.float32)).numpy()
+    np.testing.assert_allclose(alphas @ corners, mix @ corners, atol=1e-3)
 
 
 def test_blur_keeps_mean_and_sigma_zero_is_identity():
@@ -71,10 +83,44 @@ def test_scorer_composition_is_eq2_over_every_object(trained, scenes):
     image = prepare(test.inputs, (64, 64)).images[0]  # [C, H, W]
     z = trained.latents.detach()[:3]  # [3, N, d_z]: three training states as candidates
     scorer = GridScorer(trained, image, 2, {0: z[0, 0]})
-    composed = scorer.values(trained, 1, z[:, 1])  # [3, G, C]
+    composed = scorer.composition.values(trained, 1, z[:, 1])  # [3, G, C]
     full = torch.stack([z[0, 0].expand(3, -1), z[:, 1]], dim=1)  # object 0 placed, object 1 searched
-    expected, _ = trained.compose(scorer.x.expand(3, -1, -1), full)
+    expected, _ = trained.compose(scorer.composition.x.expand(3, -1, -1), full)
     torch.testing.assert_close(composed, expected, atol=1e-5, rtol=1e-4)
+
+
+def test_windowed_scorer_is_eq2_with_each_object_inside_its_window(trained, scenes):
+    """With windows, an object takes part in Eq. (2) inside its window only: the scorer's images equal
+    that softmax computed from every expert on the whole grid; a window over the whole image changes
+    nothing; and composition_errors agrees with the scorer on the same states."""
+    _, _, test = scenes
+    image = prepare(test.inputs, (64, 64)).images[0]  # [C, H, W]
+    z = trained.latents.detach()[:3]  # [3, N, d_z]
+    windows = torch.tensor([[-0.9, -0.8, 0.1, 0.3], [-0.2, -0.5, 0.7, 0.9]])
+    scorer = GridScorer(trained, image, 2, {0: z[0, 0]}, windows=windows)
+    x = scorer.composition.x  # [G, 2]
+    inside = [(x[:, 0] >= w[0]) & (x[:, 0] <= w[2]) & (x[:, 1] >= w[1]) & (x[:, 1] <= w[3]) for w in windows]
+    assert 0 < int(inside[1].sum()) < len(x)
+    with torch.no_grad():
+        colours, logits = [], []
+        for i, states in ((0, z[0, 0].expand(3, -1)), (1, z[:, 1])):
+            colour, logit, _ = trained.expert(i, x.expand(3, -1, -1), states)
+            colours.append(colour)
+            logits.append(logit.masked_fill(~inside[i], -torch.inf))
+        colours.append(trained.background_colour(x).expand(3, -1, -1))
+        logits.append(trained.background_logit.expand(3, len(x)))
+        weights = torch.softmax(torch.stack(logits, -1), -1)  # [3, G, 3]
+        expected = (weights[..., None] * torch.stack(colours, -2)).sum(-2)  # [3, G, C]
+        expected = expected.transpose(1, 2).reshape(3, 3, 32, 32)
+        torch.testing.assert_close(scorer.render(trained, 1, z[:, 1]), expected, atol=1e-5, rtol=1e-4)
+        every = torch.tensor([[-1.0, -1.0, 1.0, 1.0]] * 2)
+        whole = GridScorer(trained, image, 2, {0: z[0, 0]}, windows=every).errors(trained, 1, z[:, 1], 1.0)
+        plain = GridScorer(trained, image, 2, {0: z[0, 0]}).errors(trained, 1, z[:, 1], 1.0)
+        torch.testing.assert_close(whole, plain)
+        sharp = GridScorer(trained, image, 1, {0: z[0, 0]}, windows=windows).errors(trained, 1, z[:, 1], 0.0)
+        joint = torch.stack([z[0, 0].expand(3, -1), z[:, 1]], dim=1)
+        target = ImageTarget(image, windows=windows)
+        torch.testing.assert_close(target.composition_errors(trained, joint), sharp, atol=1e-6, rtol=1e-4)
 
 
 def test_search_leaves_the_models_gradients_alone(trained, scenes, corners):
