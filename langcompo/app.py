@@ -15,6 +15,7 @@ from rich.console import Console
 from rich.table import Table
 
 from langcompo import app_data, app_diagnose, app_segmenter, checks
+from langcompo.app_data import SearchOpt
 from langcompo.errors import LangcompoError, print_error
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
@@ -25,9 +26,6 @@ err = Console(stderr=True)
 InstancesOpt = typer.Option(None, "--instances",
                             help="A user's instance YAML in place of tasks/instances.yaml.")
 SegmenterOpt = typer.Option(None, help="embedded, grounded-sam, oracle, or an embedded weights folder.")
-SearchOpt = typer.Option(
-    None, "--search", help='A JSON file of latent-search settings to generate with in place of the run\'s, '
-                           'e.g. {"window_margin": null} (docs/config.md).')
 InstructionOpt = typer.Option(
     None, "--instruction", "-i", help='Plain English in place of --prompt: "put the red ball in the box".')
 

@@ -19,6 +19,10 @@ import_app = typer.Typer(
     no_args_is_help=True, help="Import demonstrations recorded elsewhere into a dataset."
 )
 out = Console()
+# shared with generate and execute
+SearchOpt = typer.Option(
+    None, "--search", help='A JSON file of latent-search settings to generate with in place of the run\'s, '
+                           'e.g. {"window_margin": null} (docs/config.md).')
 
 
 @import_app.command("maniskill")
@@ -62,13 +66,14 @@ def med(
     model: Path = typer.Option(..., "--model", help="A run folder from `langcompo train`."),
     data: Path = typer.Option(..., "--data", help="Held-out demonstrations of the run's task."),
     segmenter: str = typer.Option("oracle", help="oracle (the dataset's masks) or a text-grounded backend."),
+    search_file: Path | None = SearchOpt,
 ) -> None:
     """MED (cm) of a run on held-out demonstrations: the check where there is no simulator."""
     from langcompo.data.dataset import load_dataset
     from langcompo.evaluate.metrics import heldout_med
     from langcompo.evaluate.policies import OursPolicy
 
-    run = checks.run_folder(model)
+    run = checks.search_settings(checks.run_folder(model), search_file)
     # held out of the task the run was trained on: the same spec version, not only the same name
     heldout = load_dataset(checks.existing_file(data, "dataset"), task=run.spec.name,
                            spec_digest=run.spec.digest)

@@ -177,9 +177,6 @@ class VolumePipelineConfig(Config):
               f"gating_init must be uniform or proximity, got {self.gating_init!r}")
         check(self.proximity_scale > 0, f"proximity_scale must be > 0, got {self.proximity_scale}")
         check(self.mix_demos >= 0, f"mix_demos must be >= 0, got {self.mix_demos}")
-        check(self.search.window_margin is None,
-              "a 3-D run's search scores points of a scan, which have no window: search.window_margin "
-              "applies to image runs only")
         check_motion_reads(self.scene_model, self.motion)
         check(self.scene_model.coord_dim == 3 and self.scene_model.output == "occupancy",
               "a 3-D run needs an occupancy scene model (coord_dim 3)")

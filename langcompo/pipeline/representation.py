@@ -287,7 +287,7 @@ def generate_from_scan(run: Run, scan: Scan, seed: int = 0) -> VolumeResult:
     The scan's slot boxes, where it has them (a simulator scan, or a file's ``boxes``), order the
     search, and an anchored model's anchors are their centres: it needs them.
     """
-    from langcompo.scene.volume import search_volume
+    from langcompo.scene.volume import render_volume_result, search_volume_latents
 
     if not run.volume:
         raise LangcompoError(f"{run.folder} is a 2-D (image) model: generate from an image, not a scan")
@@ -301,11 +301,15 @@ def generate_from_scan(run: Run, scan: Scan, seed: int = 0) -> VolumeResult:
                              f"{len(run.spec.slots)} slot boxes ('boxes' [N, 2, 3] in a scan .npz)")
     with torch_threads():
         t0 = time.perf_counter()
-        found = search_volume(run.scene, scan.occupancy(), run.corners, run.config.search,
-                              masks_hint=hint, seed=seed)
+        occupancy = scan.occupancy()
+        latents = search_volume_latents(run.scene, occupancy, run.corners, run.config.search,
+                                        masks_hint=hint, seed=seed)
         t1 = time.perf_counter()
-        trajectory = run.motion.generate(found.latents[0])
+        trajectory = run.motion.generate(latents.latents[0])
         t2 = time.perf_counter()
+        found = render_volume_result(run.scene, latents, occupancy.shape)
+        t3 = time.perf_counter()
     n = len(run.spec.slots)
     return VolumeResult(trajectory, scan, found.reconstruction, found.masks, found.latents, found.errors,
-                        {"search_s": t1 - t0, "generate_s": t2 - t1, "per_object_s": (t1 - t0) / n})
+                        {"search_s": t1 - t0, "generate_s": t2 - t1, "render_s": t3 - t2,
+                         "per_object_s": (t1 - t0) / n})

@@ -65,6 +65,22 @@ def box_centres(masks: np.ndarray) -> np.ndarray:
     return (boxes[..., :2] + boxes[..., 2:]) / 2
 
 
+def box_extents(masks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Bounding boxes of masks bool [K, N, X, Y, Z]: centres, half-extents [K, N, 3] in (x, y, z) model
+    coordinates."""
+    k, n = masks.shape[:2]
+    shape = np.asarray(masks.shape[2:], np.float32)
+    lo, hi = np.zeros((k, n, 3), np.float32), np.zeros((k, n, 3), np.float32)
+    for a in range(k):
+        for b in range(n):
+            for d in range(3):
+                axes = tuple(e for e in range(3) if e != d)
+                idx = np.flatnonzero(masks[a, b].any(axis=axes))
+                lo[a, b, d] = idx[0] * 2 / shape[d] - 1
+                hi[a, b, d] = (idx[-1] + 1) * 2 / shape[d] - 1
+    return (lo + hi) / 2, (hi - lo) / 2
+
+
 def mask_areas(masks: np.ndarray) -> np.ndarray:
     """bool [..., H, W] -> int [...]: each mask's pixel count; an empty mask is an error."""
     h, w = masks.shape[-2:]

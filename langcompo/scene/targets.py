@@ -11,12 +11,12 @@ with ``anchor_extent`` / ``anchor_shape``), None for an unanchored model. A scen
 cameras is a :class:`ViewsTarget`: one :class:`ImageTarget` per view, and its errors are their mean,
 so the search scores every view with the one latent per object.
 
-An image target may also hold a *window* per object [N, 4] (``SearchConfig.window_margin``): the box
-of the object's mask grown on every side. Its scorers evaluate object i's expert only at the grid
-points inside its window and take the composition without object i everywhere else, so the work
-per candidate follows the object's size, not the image's. The errors still cover the whole grid
-(blur included); they differ from the unwindowed ones only by what the object's expert adds
-outside its window.
+A target may also hold a *window* per object [N, 2, D] (``SearchConfig.window_margin``): the box
+of the object's mask (an image's) or slot box (a volume's) grown on every side. Its scorers evaluate
+object i's expert only at the points inside its window and take the composition without object i
+everywhere else, so the work per candidate follows the object's size, not the scene's. The errors
+still cover every point (an image's blur included); they differ from the unwindowed ones only by
+what the object's expert adds outside its window.
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ from scipy import ndimage
 
 from langcompo.errors import LangcompoError
 from langcompo.scene.config import SearchConfig
-from langcompo.scene.data import mask_boxes, prepare
+from langcompo.scene.data import box_extents, mask_boxes, prepare
 from langcompo.scene.model import SceneModel, pixel_grid
 from langcompo.types import SceneInputs
 
@@ -85,10 +85,9 @@ def gaussian_blur(images: torch.Tensor, sigma: float) -> torch.Tensor:
 
 
 def window_index(x: torch.Tensor, window: torch.Tensor) -> torch.Tensor | None:
-    """Indices [G'] of the points x [G, 2] inside ``window`` (x0, y0, x1, y1); None where every point is
-    (or none is: a window between grid points does not drop its object)."""
-    x0, y0, x1, y1 = window.tolist()
-    inside = (x[:, 0] >= x0) & (x[:, 0] <= x1) & (x[:, 1] >= y0) & (x[:, 1] <= y1)
+    """Indices [G'] of the points x [G, D] inside ``window`` [2, D] (its lowest and highest corner); None
+    where every point is (or none is: a window between grid points does not drop its object)."""
+    inside = ((x >= window[0]) & (x <= window[1])).all(dim=1)
     index = torch.nonzero(inside).squeeze(1)
     return None if index.numel() in (0, x.shape[0]) else index
 
@@ -112,7 +111,7 @@ class Composition:
     def of(cls, model: SceneModel, x: torch.Tensor, placed: dict[int, torch.Tensor], view: int = 0,
            windows: torch.Tensor | None = None, background: torch.Tensor | None = None) -> Composition:
         """The context at x [G, D] of ``placed`` (object -> state [state_dim]) in ``view``; with
-        ``windows`` [N, 4] each placed object is evaluated inside its window only (logit -inf outside).
+        ``windows`` [N, 2, D] each placed object is evaluated inside its window only (logit -inf outside).
         ``background`` [G, C]: F_bg at x if computed before."""
         g = x.shape[0]
         with torch.no_grad():
@@ -154,39 +153,39 @@ class Composition:
                            self.ctx_numerator[index])
 
 
+def grown_windows(lo: np.ndarray, hi: np.ndarray, margin: float, cell: float) -> torch.Tensor:
+    """Search windows [N, 2, D]: the boxes from ``lo`` to ``hi`` [N, D] (model coordinates) grown on every
+    side by ``margin`` times each box's largest side, and by at least ``cell`` (a grid cell)."""
+    lo, hi = np.asarray(lo, np.float32), np.asarray(hi, np.float32)
+    grow = np.maximum(margin * (hi - lo).max(axis=1, keepdims=True), cell)  # [N, 1]
+    return torch.from_numpy(np.stack([lo - grow, hi + grow], axis=1))
+
+
 def object_windows(masks: np.ndarray, margin: float) -> torch.Tensor:
-    """Each object's search window [N, 4] (x0, y0, x1, y1 in [-1, 1]): the box of its mask bool
-    [N, H, W] grown on every side by ``margin`` times the box's larger side (at least one pixel).
-    An empty mask's window is the whole image."""
+    """Each object's search window [N, 2, 2] in an image ((x, y) corners in [-1, 1]): its mask's box
+    (masks bool [N, H, W]) grown by :func:`grown_windows`. An empty mask's window is the whole image."""
     h, w = masks.shape[-2:]
-    windows = np.tile(np.array([-1.0, -1.0, 1.0, 1.0], np.float32), (len(masks), 1))
+    boxes = np.tile(np.array([-1.0, -1.0, 1.0, 1.0], np.float32), (len(masks), 1))
     for n, m in enumerate(masks):
         if m.any():
-            box = mask_boxes(m[None])[0]
-            grow = max(margin * float(max(box[2] - box[0], box[3] - box[1])), 2.0 / min(h, w))
-            windows[n] = box + np.array([-grow, -grow, grow, grow], np.float32)
-    return torch.from_numpy(windows)
+            boxes[n] = mask_boxes(m[None])[0]
+    return grown_windows(boxes[:, :2], boxes[:, 2:], margin, 2.0 / min(h, w))
 
 
-class GridScorer:
-    """One pixel grid (full or strided) with the target image and the cached composition context;
-    with ``windows`` [N, 4], every object's expert is evaluated inside its window only (the placed ones
-    in the context, object i in :meth:`render`)."""
+class WindowedScorer:
+    """What the grid and the point scorers share: the composition context at points x [G, D], and object
+    i's values at P states, evaluated inside its window only when there are ``windows`` [N, 2, D] (the
+    placed objects in the context too)."""
 
-    def __init__(self, model: SceneModel, target: torch.Tensor, stride: int, placed: dict[int, torch.Tensor],
-                 view: int = 0, windows: torch.Tensor | None = None, background: torch.Tensor | None = None
-                 ) -> None:
-        _, h, w = target.shape
-        self.h, self.w = h // stride, w // stride
-        grid = pixel_grid(self.h, self.w)
-        self.composition = Composition.of(model, grid, placed, view, windows, background)
-        self.target = target[None] if stride == 1 else F.adaptive_avg_pool2d(target[None], (self.h, self.w))
+    def __init__(self, model: SceneModel, x: torch.Tensor, placed: dict[int, torch.Tensor], view: int,
+                 windows: torch.Tensor | None, background: torch.Tensor | None) -> None:
+        self.composition = Composition.of(model, x, placed, view, windows, background)
         self.windows = windows
         self._inside: dict[int, tuple[torch.Tensor, Composition, torch.Tensor] | None] = {}
 
     def window(self, i: int) -> tuple[torch.Tensor, Composition, torch.Tensor] | None:
-        """Object i's window on this grid: the grid indices inside it [G'], the context there and
-        everywhere [G, C]; None where it covers the grid (or there are no windows)."""
+        """Object i's window on the points: the indices inside it [G'], the context there and everywhere
+        [G, C]; None where it covers every point (or there are no windows)."""
         if self.windows is None:
             return None
         if i not in self._inside:
@@ -195,15 +194,29 @@ class GridScorer:
                                                           self.composition.context())
         return self._inside[i]
 
-    def render(self, model: SceneModel, i: int, z: torch.Tensor) -> torch.Tensor:
-        """Composition with object i at each of the states z [P, state_dim] added: images [P, C, h, w]."""
+    def values(self, model: SceneModel, i: int, z: torch.Tensor) -> torch.Tensor:
+        """Composition with object i at each of the states z [P, state_dim] added: values [P, G, C]."""
         window = self.window(i)
         if window is None:
-            image = self.composition.values(model, i, z)  # [P, G, C]
-        else:
-            index, inside, context = window
-            image = context.expand(z.shape[0], -1, -1).index_copy(1, index, inside.values(model, i, z))
-        return image.transpose(1, 2).reshape(z.shape[0], -1, self.h, self.w)
+            return self.composition.values(model, i, z)
+        index, inside, context = window
+        return context.expand(z.shape[0], -1, -1).index_copy(1, index, inside.values(model, i, z))
+
+
+class GridScorer(WindowedScorer):
+    """One pixel grid (full or strided) with the target image and the cached composition context."""
+
+    def __init__(self, model: SceneModel, target: torch.Tensor, stride: int, placed: dict[int, torch.Tensor],
+                 view: int = 0, windows: torch.Tensor | None = None, background: torch.Tensor | None = None
+                 ) -> None:
+        _, h, w = target.shape
+        self.h, self.w = h // stride, w // stride
+        super().__init__(model, pixel_grid(self.h, self.w), placed, view, windows, background)
+        self.target = target[None] if stride == 1 else F.adaptive_avg_pool2d(target[None], (self.h, self.w))
+
+    def render(self, model: SceneModel, i: int, z: torch.Tensor) -> torch.Tensor:
+        """Composition with object i at each of the states z [P, state_dim] added: images [P, C, h, w]."""
+        return self.values(model, i, z).transpose(1, 2).reshape(z.shape[0], -1, self.h, self.w)
 
     def errors(self, model: SceneModel, i: int, z: torch.Tensor, sigma: float) -> torch.Tensor:
         """MSE [P] between the blurred target and the blurred compositions (sigma in grid pixels)."""
@@ -211,43 +224,62 @@ class GridScorer:
         return (diff**2).mean(dim=(1, 2, 3))
 
 
-class PointScorer:
+class PointScorer(WindowedScorer):
     """The :class:`GridScorer` interface on a :class:`PointTarget`: the composition at its points."""
 
-    def __init__(self, model: SceneModel, target: PointTarget, placed: dict[int, torch.Tensor]) -> None:
-        self.composition = Composition.of(model, target.points, placed)
+    def __init__(self, model: SceneModel, target: PointTarget, placed: dict[int, torch.Tensor],
+                 background: torch.Tensor | None = None) -> None:
+        super().__init__(model, target.points, placed, 0, target.windows, background)
         self.target = target.values  # [G, C]
 
     def errors(self, model: SceneModel, i: int, z: torch.Tensor, sigma: float) -> torch.Tensor:
         """MSE [P] at the points (``sigma`` is ignored: points are not blurred)."""
-        return ((self.composition.values(model, i, z) - self.target) ** 2).mean(dim=(1, 2))
+        return ((self.values(model, i, z) - self.target) ** 2).mean(dim=(1, 2))
+
+
+def windowed_composition_errors(model: SceneModel, x: torch.Tensor, values: torch.Tensor, z: torch.Tensor,
+                                view: int, windows: torch.Tensor, background: torch.Tensor) -> torch.Tensor:
+    """MSE [L] against ``values`` [G, C] at x [G, D] of the full compositions at states z [L, N, state_dim],
+    each object inside its window [N, 2, D] only."""
+    contexts = [Composition.of(model, x, dict(enumerate(states)), view, windows, background).context()
+                for states in z]  # L x [G, C]
+    return torch.stack([((context - values) ** 2).mean() for context in contexts])
+
+
+class BackgroundCache:
+    """F_bg at a target's points, computed once per model and key (a grid's stride): the one part of
+    the composition that no object's state changes. A target is searched with a model whose weights
+    do not change meanwhile."""
+
+    def __init__(self) -> None:
+        self._cached: dict[int, tuple[SceneModel, torch.Tensor]] = {}
+
+    def get(self, model: SceneModel, key: int, x: torch.Tensor, view: int = 0) -> torch.Tensor:
+        """F_bg [G, C] of ``model`` at x [G, D] in ``view``, for the points ``key`` names."""
+        cached = self._cached.get(key)
+        if cached is None or cached[0] is not model:
+            with torch.no_grad():
+                cached = (model, model.background_colour(x, view))
+            self._cached[key] = cached
+        return cached[1]
 
 
 @dataclass
 class ImageTarget:
     """An image of ``view`` at the model's working resolution: float [C, H, W] in [0, 1], its anchors
-    [N, anchor_dim] and its objects' search windows [N, 4] (:func:`object_windows`; None: the whole
+    [N, anchor_dim] and its objects' search windows [N, 2, 2] (:func:`object_windows`; None: the whole
     image for every object)."""
 
     image: torch.Tensor
     anchors: torch.Tensor | None = None
     view: int = 0
     windows: torch.Tensor | None = None
-    # per stride, the model whose background was computed and F_bg [G, C] on that grid
-    _backgrounds: dict[int, tuple[SceneModel, torch.Tensor]] = field(default_factory=dict, repr=False,
-                                                                      compare=False)
+    _backgrounds: BackgroundCache = field(default_factory=BackgroundCache, repr=False, compare=False)
 
     def background(self, model: SceneModel, stride: int) -> torch.Tensor:
-        """F_bg [G, C] of ``model`` on this image's grid at ``stride``, computed once per model: the one
-        part of the composition that no object's state changes (a target is searched with a model whose
-        weights do not change meanwhile)."""
-        cached = self._backgrounds.get(stride)
-        if cached is None or cached[0] is not model:
-            _, h, w = self.image.shape
-            with torch.no_grad():
-                cached = (model, model.background_colour(pixel_grid(h // stride, w // stride), self.view))
-            self._backgrounds[stride] = cached
-        return cached[1]
+        """F_bg [G, C] of ``model`` on this image's grid at ``stride`` (:class:`BackgroundCache`)."""
+        _, h, w = self.image.shape
+        return self._backgrounds.get(model, stride, pixel_grid(h // stride, w // stride), self.view)
 
     def scorer(self, model: SceneModel, stride: int, placed: dict[int, torch.Tensor]) -> GridScorer:
         return GridScorer(model, self.image, stride, placed, self.view, self.windows,
@@ -258,11 +290,8 @@ class ImageTarget:
         windows, each object inside its window only)."""
         c, h, w = self.image.shape
         if self.windows is not None:
-            target = self.image.reshape(c, -1).T  # [G, C]
-            grid, background = pixel_grid(h, w), self.background(model, 1)
-            contexts = [Composition.of(model, grid, dict(enumerate(states)), self.view, self.windows,
-                                       background).context() for states in z]  # L x [G, C]
-            return torch.stack([((context - target) ** 2).mean() for context in contexts])
+            return windowed_composition_errors(model, pixel_grid(h, w), self.image.reshape(c, -1).T, z,
+                                               self.view, self.windows, self.background(model, 1))
         with torch.no_grad():
             grid = pixel_grid(h, w).expand(z.shape[0], -1, -1)
             image, _ = model.compose(grid, z, view=self.view)  # [L, G, C]
@@ -302,7 +331,7 @@ class ViewsTarget:
 def scene_target(images: list[torch.Tensor], anchors: torch.Tensor | None,
                  windows: list[torch.Tensor | None] | None = None) -> ImageTarget | ViewsTarget:
     """The search target of one scene from its views' images [C, H, W] (view 0 first) and, optionally,
-    each view's object windows [N, 4]: an :class:`ImageTarget` for one view, a :class:`ViewsTarget`
+    each view's object windows [N, 2, 2]: an :class:`ImageTarget` for one view, a :class:`ViewsTarget`
     for several."""
     windows = windows or [None] * len(images)
     if len(images) == 1:
@@ -313,18 +342,25 @@ def scene_target(images: list[torch.Tensor], anchors: torch.Tensor | None,
 @dataclass
 class PointTarget:
     """A target given at sparse points: coordinates [G, D] in [-1, 1] and values [G, C]; anchors
-    [N, D] for an anchored volume model (its objects' box centres), else None."""
+    [N, D] for an anchored volume model (its objects' box centres), else None; its objects' search
+    windows [N, 2, D] (:func:`volume_windows`; None: every point for every object)."""
 
     points: torch.Tensor
     values: torch.Tensor
     anchors: torch.Tensor | None = None
+    windows: torch.Tensor | None = None
+    _backgrounds: BackgroundCache = field(default_factory=BackgroundCache, repr=False, compare=False)
 
     def scorer(self, model: SceneModel, stride: int, placed: dict[int, torch.Tensor]) -> PointScorer:
         """The scorer at the points (points have no stride)."""
-        return PointScorer(model, self, placed)
+        return PointScorer(model, self, placed, self._backgrounds.get(model, 0, self.points))
 
     def composition_errors(self, model: SceneModel, z: torch.Tensor) -> torch.Tensor:
-        """MSE [L] of the full composition at states z [L, N, state_dim] at the points."""
+        """MSE [L] of the full composition at states z [L, N, state_dim] at the points (with windows,
+        each object inside its window only)."""
+        if self.windows is not None:
+            return windowed_composition_errors(model, self.points, self.values, z, 0, self.windows,
+                                               self._backgrounds.get(model, 0, self.points))
         with torch.no_grad():
             values, _ = model.compose(self.points.expand(z.shape[0], -1, -1), z)  # [L, G, C]
         return ((values - self.values) ** 2).mean(dim=(1, 2))
@@ -344,8 +380,15 @@ def surface_band(occupancy: np.ndarray, band: int) -> np.ndarray:
     return grown & ~shrunk
 
 
+def volume_windows(masks: np.ndarray, margin: float) -> torch.Tensor:
+    """Each object's search window [N, 2, 3] in a volume ((x, y, z) corners in [-1, 1]): its mask's box
+    (masks bool [N, X, Y, Z]) grown by :func:`grown_windows`."""
+    centres, half = box_extents(np.asarray(masks, bool)[None])  # [1, N, 3] each
+    return grown_windows(centres[0] - half[0], centres[0] + half[0], margin, 2.0 / min(masks.shape[1:]))
+
+
 def volume_target(occupancy: np.ndarray, config: SearchConfig, seed: int = 0,
-                  anchors: torch.Tensor | None = None) -> PointTarget:
+                  anchors: torch.Tensor | None = None, masks: np.ndarray | None = None) -> PointTarget:
     """The sparse points Algorithm 1 scores a volume bool [X, Y, Z] on (deterministic for ``seed``).
 
     ``config.surface_points`` voxel centres within ``config.surface_band`` voxels of the occupied
@@ -362,9 +405,12 @@ def volume_target(occupancy: np.ndarray, config: SearchConfig, seed: int = 0,
         picks.append(rng.choice(occupancy.size, min(config.free_points, occupancy.size), replace=False))
     idx = torch.from_numpy(np.concatenate(picks))
     grid = volume_grid(occupancy.shape)
+    windows = None
+    if config.window_margin is not None and masks is not None:
+        windows = volume_windows(masks, config.window_margin)
     return PointTarget(grid[idx],
                        torch.from_numpy(occupancy.reshape(-1)[idx.numpy()].astype(np.float32))[:, None],
-                       anchors)
+                       anchors, windows)
 
 
 def image_targets(model: SceneModel, inputs: SceneInputs, window_margin: float | None = None
@@ -397,11 +443,12 @@ def training_targets(
     (:class:`~langcompo.scene.volume.VolumeInputs`), searched on a :class:`PointTarget` sampled
     near the occupied surfaces (deterministic for ``seed`` and the instance index); a colour model
     on images, searched on its working-resolution :class:`ImageTarget`. An anchored model's
-    targets hold the anchors it was trained with; an image model's hold windows from the masks when
+    targets hold the anchors it was trained with, and windows from the masks when
     ``config.window_margin`` is set.
     """
     if model.config.output == "occupancy":
         anchors = model.train_anchors if model.config.anchored else [None] * len(inputs.occupancy)
-        targets = [volume_target(occ, config, seed + j, anchors[j]) for j, occ in enumerate(inputs.occupancy)]
+        targets = [volume_target(occ, config, seed + j, anchors[j], inputs.masks[j])
+                   for j, occ in enumerate(inputs.occupancy)]
         return targets, [np.asarray(m) for m in inputs.masks]
     return image_targets(model, inputs, config.window_margin)

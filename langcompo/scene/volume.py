@@ -7,8 +7,8 @@ near the occupied surfaces (``SceneTrainConfig.surface_fraction``) and in free s
 object stage samples in the slots' coarse 3-D boxes; Algorithm 1 scores sparse voxel centres near
 the target's surfaces (:func:`volume_target`), as the paper's 3-D inference does. An anchored
 volume model (``SceneModelConfig.anchored``) works in frames at the objects' 3-D box centres (the
-slot boxes' voxel spans on the [-1, 1] axes, :func:`box_extents`), which a scan's slot boxes give
-at inference.
+slot boxes' voxel spans on the [-1, 1] axes, :func:`~langcompo.scene.data.box_extents`), which a
+scan's slot boxes give at inference.
 
 Conventions: a volume is indexed [X, Y, Z] like :class:`langcompo.sim.scan.Scan`; model coordinates
 are the voxel centres normalised to [-1, 1] per axis (x, y, z), so a grid's world frame is
@@ -26,9 +26,9 @@ import torch
 
 from langcompo.errors import LangcompoError
 from langcompo.scene.config import SceneModelConfig, SearchConfig
-from langcompo.scene.data import PreparedScenes
+from langcompo.scene.data import PreparedScenes, box_extents
 from langcompo.scene.model import SceneModel
-from langcompo.scene.search import SearchResult, search_order, search_target
+from langcompo.scene.search import Found, SearchResult, search_order, search_target
 from langcompo.scene.targets import surface_band, volume_grid, volume_target
 from langcompo.types import mask_iou
 
@@ -61,22 +61,6 @@ class VolumeInputs:
     @property
     def shape(self) -> tuple[int, int, int]:
         return tuple(self.occupancy.shape[1:])  # type: ignore[return-value]
-
-
-def box_extents(masks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Bounding boxes of masks bool [K, N, X, Y, Z]: centres, half-extents [K, N, 3] in (x, y, z) model
-    coordinates."""
-    k, n = masks.shape[:2]
-    shape = np.asarray(masks.shape[2:], np.float32)
-    lo, hi = np.zeros((k, n, 3), np.float32), np.zeros((k, n, 3), np.float32)
-    for a in range(k):
-        for b in range(n):
-            for d in range(3):
-                axes = tuple(e for e in range(3) if e != d)
-                idx = np.flatnonzero(masks[a, b].any(axis=axes))
-                lo[a, b, d] = idx[0] * 2 / shape[d] - 1
-                hi[a, b, d] = (idx[-1] + 1) * 2 / shape[d] - 1
-    return (lo + hi) / 2, (hi - lo) / 2
 
 
 def prepare_volume(inputs: VolumeInputs, band: int = 2) -> PreparedScenes:
@@ -127,10 +111,24 @@ def search_volume(
     """Latents of a new occupancy volume bool [X, Y, Z] (Sec. IV-F on sparse near-surface points).
 
     Objects in sequence, larger first (by ``masks_hint`` [N, X, Y, Z] if given, else by the training
-    boxes). An anchored model needs ``masks_hint``: its boxes' centres are the anchors. The result's
+    boxes). An anchored model needs ``masks_hint``: its boxes' centres are the anchors; with
+    ``config.window_margin`` the hint's boxes also bound each object's window. The result's
     reconstruction is the occupancy probability [X, Y, Z] of the best candidate and its masks
-    [N, X, Y, Z]. Deterministic for ``seed``.
+    [N, X, Y, Z] (:func:`render_volume_result`). Deterministic for ``seed``.
     """
+    found = search_volume_latents(model, occupancy, corners, config, masks_hint, seed)
+    return render_volume_result(model, found, np.asarray(occupancy).shape)
+
+
+def search_volume_latents(
+    model: SceneModel,
+    occupancy: np.ndarray,
+    corners: list[np.ndarray],
+    config: SearchConfig | None = None,
+    masks_hint: np.ndarray | None = None,
+    seed: int = 0,
+) -> Found:
+    """The search of :func:`search_volume`, without rendering."""
     config = config or SearchConfig()
     occupancy = np.asarray(occupancy, bool)
     anchors = None
@@ -139,12 +137,17 @@ def search_volume(
             raise LangcompoError("an anchored 3-D scene model searches with every object's box (a scan "
                                  "with slot boxes)")
         anchors = torch.from_numpy(box_extents(np.asarray(masks_hint, bool)[None])[0][0])  # [N, 3]
-    target = volume_target(occupancy, config, seed, anchors)
+    target = volume_target(occupancy, config, seed, anchors, masks_hint)
     order = search_order(model, masks_hint)
     z, errors, weights, seconds = search_target(model, target, corners, config, order,
                                                 np.random.default_rng(seed))
-    recon, masks = render_volume(model, z[0], occupancy.shape)
-    return SearchResult(z, errors, weights, recon, masks, seconds, order)
+    return Found(z, errors, weights, seconds, order)
+
+
+def render_volume_result(model: SceneModel, found: Found, shape: tuple[int, int, int]) -> SearchResult:
+    """The search's result with its best candidate's occupancy rendered on a grid of ``shape``."""
+    recon, masks = render_volume(model, found.latents[0], shape)
+    return SearchResult(found.latents, found.errors, found.weights, recon, masks, found.seconds, found.order)
 
 
 # ------------------------------------------------------------------------------------------------

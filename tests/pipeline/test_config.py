@@ -23,9 +23,6 @@ def test_task_defaults_are_pinned():
     assert (c.search.max_candidates, c.search.relabel_candidates, c.search.relabel_threshold) == (2, 8, 2.0)
     assert c.search.window_margin == 0.5
     assert VolumePipelineConfig().search.relabel_candidates is None  # 3-D relabeling keeps its L = 2
-    assert VolumePipelineConfig().search.window_margin is None  # points of a scan have no window
-    with pytest.raises(ValueError, match="window_margin applies to image runs only"):
-        VolumePipelineConfig().with_overrides({"search": {"window_margin": 0.5}})
 
 
 def test_partial_overrides_keep_the_task_defaults_they_do_not_name():

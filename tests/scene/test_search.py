@@ -21,9 +21,10 @@ from langcompo.scene import (
     write_scene_figure,
 )
 from langcompo.scene.data import prepare
+from langcompo.scene.model import pixel_grid
 from langcompo.scene.search import convex_weights
 from langcompo.scene.synthetic import scenes_at
-from langcompo.scene.targets import GridScorer, ImageTarget, gaussian_blur
+from langcompo.scene.targets import GridScorer, ImageTarget, PointTarget, gaussian_blur
 from langcompo.types import SceneInputs, mask_iou
 
 
@@ -96,10 +97,10 @@ def test_windowed_scorer_is_eq2_with_each_object_inside_its_window(trained, scen
     _, _, test = scenes
     image = prepare(test.inputs, (64, 64)).images[0]  # [C, H, W]
     z = trained.latents.detach()[:3]  # [3, N, d_z]
-    windows = torch.tensor([[-0.9, -0.8, 0.1, 0.3], [-0.2, -0.5, 0.7, 0.9]])
+    windows = torch.tensor([[[-0.9, -0.8], [0.1, 0.3]], [[-0.2, -0.5], [0.7, 0.9]]])  # [N, 2, D]
     scorer = GridScorer(trained, image, 2, {0: z[0, 0]}, windows=windows)
     x = scorer.composition.x  # [G, 2]
-    inside = [(x[:, 0] >= w[0]) & (x[:, 0] <= w[2]) & (x[:, 1] >= w[1]) & (x[:, 1] <= w[3]) for w in windows]
+    inside = [((x >= w[0]) & (x <= w[1])).all(dim=1) for w in windows]
     assert 0 < int(inside[1].sum()) < len(x)
     with torch.no_grad():
         colours, logits = [], []
@@ -113,7 +114,7 @@ def test_windowed_scorer_is_eq2_with_each_object_inside_its_window(trained, scen
         expected = (weights[..., None] * torch.stack(colours, -2)).sum(-2)  # [3, G, C]
         expected = expected.transpose(1, 2).reshape(3, 3, 32, 32)
         torch.testing.assert_close(scorer.render(trained, 1, z[:, 1]), expected, atol=1e-5, rtol=1e-4)
-        every = torch.tensor([[-1.0, -1.0, 1.0, 1.0]] * 2)
+        every = torch.tensor([[[-1.0, -1.0], [1.0, 1.0]]] * 2)
         whole = GridScorer(trained, image, 2, {0: z[0, 0]}, windows=every).errors(trained, 1, z[:, 1], 1.0)
         plain = GridScorer(trained, image, 2, {0: z[0, 0]}).errors(trained, 1, z[:, 1], 1.0)
         torch.testing.assert_close(whole, plain)
@@ -121,6 +122,12 @@ def test_windowed_scorer_is_eq2_with_each_object_inside_its_window(trained, scen
         joint = torch.stack([z[0, 0].expand(3, -1), z[:, 1]], dim=1)
         target = ImageTarget(image, windows=windows)
         torch.testing.assert_close(target.composition_errors(trained, joint), sharp, atol=1e-6, rtol=1e-4)
+        # the point scorer (a volume's) on the same points windows the same way
+        values = target.image.reshape(3, -1).T  # [G, C]
+        points = PointTarget(pixel_grid(64, 64), values, windows=windows)
+        torch.testing.assert_close(points.scorer(trained, 1, {0: z[0, 0]}).errors(trained, 1, z[:, 1], 0.0),
+                                   sharp, atol=1e-6, rtol=1e-4)
+        torch.testing.assert_close(points.composition_errors(trained, joint), sharp, atol=1e-6, rtol=1e-4)
 
 
 def test_search_leaves_the_models_gradients_alone(trained, scenes, corners):
