@@ -77,6 +77,28 @@ def perceive(
     return Perceived(col.astype(np.float32) / 255.0, result.masks, col)
 
 
+def segmented_scan(scan: Scan, prompts: list[str], segmenter: Segmenter, spec: TaskSpec) -> Scan:
+    """``scan`` with its slot boxes from ``segmenter``'s masks of the prompts in its cameras' colour
+    images (:func:`~langcompo.sim.scan.segmented_slot_boxes`) instead of the simulator's labels.
+
+    Each view is segmented one object per prompt; a prompt found in some views and not others takes
+    the views it is found in. A prompt found in no view, or a scan without its camera images (one
+    read from a dataset or a file), is a one-line error.
+    """
+    from langcompo.sim.scan import segmented_slot_boxes
+
+    if not scan.views or any(v.rgb is None for v in scan.views):
+        raise LangcompoError("segmenting a scan needs its cameras' colour images (a live scene's scan); "
+                             "this one has only depth")
+    results = [one_per_prompt(segmenter).segment(v.rgb, prompts) for v in scan.views]
+    found = np.stack([r.found for r in results]).any(axis=0)  # [N]
+    if not found.all():
+        missing = ", ".join(repr(p) for p, ok in zip(prompts, found) if not ok)
+        raise PromptNotFoundError(f"no object found for prompt {missing} in any scan camera's image")
+    return replace(scan, slot_boxes=segmented_slot_boxes(scan.views, [r.masks for r in results], spec.scan),
+                   views=scan.views)
+
+
 def slot_prompts(spec: TaskSpec, categories: list[str]) -> list[str]:
     """The default prompt of each slot for a scene whose slot objects have ``categories``.
 

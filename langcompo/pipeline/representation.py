@@ -38,6 +38,7 @@ from langcompo.pipeline.perception import (
     ViewImage,
     observable_demos,
     scene_inputs,
+    segmented_scan,
     volume_inputs,
 )
 from langcompo.pipeline.results import Generation, VolumeResult
@@ -183,10 +184,11 @@ class VolumeRepresentation:
         return {}
 
     def scan_capture(self, env: Any, spec: TaskSpec, ids: np.ndarray) -> Callable[[], Scan]:
-        """Takes the env's 3-D scan when called (after the picture; slots by actor ``ids`` [N])."""
+        """Takes the env's 3-D scan when called (after the picture; slots by actor ``ids`` [N]), keeping
+        its camera views for a segmenter."""
         from langcompo.sim.scan import capture_scan
 
-        return lambda: capture_scan(env, spec.scan, ids)
+        return lambda: capture_scan(env, spec.scan, ids, keep_views=True)
 
     def header(self, spec: TaskSpec) -> dict[str, Any]:
         from langcompo.sim.scan import grid_of
@@ -234,7 +236,12 @@ class VolumeRepresentation:
 
     def generate(self, run: Run, obs: Observation, segmenter: Segmenter | None, seed: int,
                  view_segmenters: list[Segmenter | None] | None = None) -> Generation:
-        return generate_from_scan(run, obs.scan(), seed)
+        """From the observation's scan: its slot boxes the simulator's labels, or with ``segmenter`` its
+        masks of the prompts in the scan cameras' images (:func:`segmented_scan`)."""
+        scan = obs.scan()
+        if segmenter is not None:
+            scan = segmented_scan(scan, obs.prompts, segmenter, run.spec)
+        return generate_from_scan(run, scan, seed)
 
     def write_generation(
         self, out_dir: Path, generation: Any, spec: TaskSpec, image: np.ndarray, prompts: list[str]

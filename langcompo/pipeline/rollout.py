@@ -57,7 +57,9 @@ class RunPlanner:
     """A trained :class:`Run` whose test images are segmented by ``segmenter`` (a backend name).
 
     ``oracle`` is built per observation from its ground truth and resolver; any other backend once
-    (or passed in as ``shared``). Runs of the rgb perception use no segmenter. ``shared_views``: the
+    (or passed in as ``shared``). Runs of the rgb perception use no segmenter; a 3-D run's scans take
+    their slot boxes from the simulator (``oracle``, or its ``none``) or from a backend's masks of the
+    scan cameras' images. ``shared_views``: the
     further views' segmenters where ``shared`` answers for view 0 alone (a result already computed
     for its image); otherwise every view is segmented as view 0 is.
     """
@@ -68,7 +70,8 @@ class RunPlanner:
 
         self.run, self._shared_views = run, shared_views
         self.segmenter = segmenter or run.config.segmenter
-        if shared is None and run.config.perception == "segmenter" and self.segmenter != "oracle":
+        segments = run.config.perception == "segmenter" or (run.volume and self.segmenter != "none")
+        if shared is None and segments and self.segmenter != "oracle":
             shared = build_segmenter(self.segmenter)
         self._shared = shared
 

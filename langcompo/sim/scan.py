@@ -15,6 +15,8 @@ hidden (as :func:`~langcompo.sim.envs.capture_scene` does):
    with an ESDF. Surface voxels are 0;
 4. :func:`slot_boxes`: each slot's labelled points, coarsened to an axis-aligned box padded by
    ``box_pad`` (the 3-D counterpart of the 2-D rectangles of :mod:`langcompo.sim.masks`).
+   :func:`segmented_slot_boxes` gives the same boxes from text-grounded masks of the cameras' colour
+   images instead of the simulator's labels (the language path of a 3-D model).
 
 Grid convention: ``distance[i, j, k]`` is the value at the voxel centre
 ``grid_origin + voxel_size * (i, j, k)`` (x, y, z in metres, world frame).
@@ -22,7 +24,7 @@ Grid convention: ``distance[i, j, k]`` is the value at the voxel centre
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy import ndimage
@@ -32,12 +34,14 @@ from langcompo.sim.spec import ScanSpec
 
 @dataclass
 class DepthView:
-    """One camera's depth image (metres along the optical axis, 0 = no hit) with its parameters."""
+    """One camera's depth image (metres along the optical axis, 0 = no hit) with its parameters, and
+    its colour image where it was captured."""
 
     depth: np.ndarray  # float32 [H, W]
     segmentation: np.ndarray  # int32 [H, W]
     intrinsic: np.ndarray  # float [3, 3], OpenCV
     extrinsic: np.ndarray  # float [3, 4] or [4, 4], world -> OpenCV camera
+    rgb: np.ndarray | None = None  # uint8 [H, W, 3]
 
 
 @dataclass
@@ -51,6 +55,8 @@ class Scan:
     voxel_size: float
     slot_boxes: np.ndarray  # float32 [N, 2, 3], (min, max) corner per slot
     epsilon: float = 0.02
+    # the camera views it was fused from, kept by a live capture (:func:`capture_scan`), not stored
+    views: list[DepthView] | None = field(default=None, repr=False, compare=False)
 
     def occupancy(self, epsilon: float | None = None) -> np.ndarray:
         """bool [X, Y, Z]: distance < epsilon (the paper's occupancy from the ESDF)."""
@@ -161,6 +167,46 @@ def slot_boxes(points: np.ndarray, labels: np.ndarray, slot_ids: np.ndarray, pad
     return out
 
 
+def largest_cluster(points: np.ndarray, scan: ScanSpec) -> np.ndarray:
+    """The points [P, 3] of the largest cluster: those in the largest connected set of the scan grid's
+    voxels that hold a point, voxels one voxel apart counting as connected."""
+    lo = np.asarray(scan.lo, np.float64)
+    idx = np.floor((points - lo) / scan.voxel_size).astype(np.int64)
+    idx = np.clip(idx, 0, np.asarray(scan.grid_shape) - 1)  # [P, 3]
+    held = np.zeros(scan.grid_shape, bool)
+    held[tuple(idx.T)] = True
+    labels, count = ndimage.label(ndimage.binary_dilation(held), structure=np.ones((3, 3, 3), bool))
+    if count <= 1:
+        return points
+    of_point = labels[tuple(idx.T)]  # [P], every point's voxel is in some set
+    return points[of_point == np.bincount(of_point).argmax()]
+
+
+def segmented_slot_boxes(views: list[DepthView], masks: list[np.ndarray], scan: ScanSpec) -> np.ndarray:
+    """float32 [N, 2, 3]: each slot's box from its masks bool [N, H, W] in every view (one per view).
+
+    Each mask, shrunk by a pixel (an edge pixel's depth may hit what lies behind the object), lifts its
+    pixels to world points (:func:`backproject`, inside the scan's bounds); the slot's points of every
+    view are pooled, and the box of their :func:`largest_cluster` (a stray pixel's point elsewhere in
+    the scene does not stretch it) is padded by ``box_pad``. NaN for a slot no view shows.
+    """
+    lo, hi = np.asarray(scan.lo, np.float32), np.asarray(scan.hi, np.float32)
+    pooled: list[list[np.ndarray]] = [[] for _ in range(masks[0].shape[0])]
+    for view, view_masks in zip(views, masks, strict=True):
+        points, valid = backproject(view.depth, view.intrinsic, view.extrinsic)
+        inside = valid & (points >= lo).all(axis=1) & (points <= hi).all(axis=1)
+        for n, mask in enumerate(view_masks):
+            core = ndimage.binary_erosion(mask) if mask.sum() > 4 else mask
+            pooled[n].append(points[inside & core.reshape(-1)])
+    out = np.full((len(pooled), 2, 3), np.nan, np.float32)
+    for n, parts in enumerate(pooled):
+        mine = np.concatenate(parts)
+        if len(mine):
+            mine = largest_cluster(mine, scan)
+            out[n, 0], out[n, 1] = mine.min(axis=0) - scan.box_pad, mine.max(axis=0) + scan.box_pad
+    return out
+
+
 def scan_from_views(views: list[DepthView], scan: ScanSpec, slot_ids: np.ndarray) -> Scan:
     """Fuse ``views`` and compute the fields of a :class:`Scan` on ``scan``'s grid."""
     points, labels = fuse(views, scan.lo, scan.hi)
@@ -231,8 +277,9 @@ def scan_from_points(points: np.ndarray, scan: ScanSpec) -> Scan:
 # ------------------------------------------------------------------------------------------------
 
 
-def capture_views(env) -> list[DepthView]:
-    """Render every scan camera (sensors ``scan_0``, ``scan_1``, ...) with the robot hidden."""
+def capture_views(env, rgb: bool = False) -> list[DepthView]:
+    """Render every scan camera (sensors ``scan_0``, ``scan_1``, ...) with the robot hidden; with ``rgb``
+    their colour images too."""
     from langcompo.sim.envs import SCAN_PREFIX, robot_hidden
 
     base = env.unwrapped
@@ -246,7 +293,7 @@ def capture_views(env) -> list[DepthView]:
         for name in names:
             camera = base.scene.sensors[name]
             camera.capture()
-            obs = camera.get_obs(rgb=False, depth=True, segmentation=True, position=False)
+            obs = camera.get_obs(rgb=rgb, depth=True, segmentation=True, position=False)
             params = camera.get_params()
             views.append(
                 DepthView(
@@ -254,11 +301,17 @@ def capture_views(env) -> list[DepthView]:
                     segmentation=obs["segmentation"][0, ..., 0].cpu().numpy().astype(np.int32),
                     intrinsic=params["intrinsic_cv"][0].cpu().numpy().astype(np.float64),
                     extrinsic=params["extrinsic_cv"][0].cpu().numpy().astype(np.float64),
+                    rgb=obs["rgb"][0].cpu().numpy().astype(np.uint8) if rgb else None,
                 )
             )
     return views
 
 
-def capture_scan(env, scan: ScanSpec, slot_ids: np.ndarray) -> Scan:
-    """Scan the env's current scene: fused points, signed distance field and 3-D slot boxes."""
-    return scan_from_views(capture_views(env), scan, slot_ids)
+def capture_scan(env, scan: ScanSpec, slot_ids: np.ndarray, keep_views: bool = False) -> Scan:
+    """Scan the env's current scene: fused points, signed distance field and 3-D slot boxes; with
+    ``keep_views`` the scan keeps its camera views, colour images included (for a segmenter)."""
+    views = capture_views(env, rgb=keep_views)
+    result = scan_from_views(views, scan, slot_ids)
+    if keep_views:
+        result.views = views
+    return result

@@ -143,3 +143,31 @@ def test_generate_from_a_point_cloud_file_with_its_slot_boxes(scanned, tmp_path)
     np.savez(tmp_path / "bad.npz", points=scan.points, boxes=scan.slot_boxes[:1])
     with pytest.raises(LangcompoError, match=r"boxes must be \[2, 2, 3\]"):
         load_scan_file(tmp_path / "bad.npz", run.spec)
+
+
+def test_the_embedded_segmenter_gives_a_live_scans_slot_boxes_near_the_simulators(scanned):
+    """Language on the 3-D path: each slot's box from the embedded segmenter's masks of the prompts in
+    the four scan cameras' colour images lies within 1.5 cm of the simulator-labelled box; a prompt
+    found in no camera's image, and a scan without images (a dataset's), are one-line errors."""
+    from langcompo.pipeline import make_task_env
+    from langcompo.pipeline.perception import segmented_scan
+    from langcompo.pipeline.rollout import observe_scene, reset_episode
+    from langcompo.segment import build_segmenter
+    from langcompo.segment.base import PromptNotFoundError
+
+    _, data, run = scanned
+    spec, segmenter = run.spec, build_segmenter("embedded")
+    env = make_task_env(spec, "unseen")
+    try:
+        for seed in (100, 101):
+            obs = observe_scene(env, spec, reset_episode(env, spec, seed, "unseen"))
+            scan = obs.scan()
+            found = segmented_scan(scan, obs.prompts, segmenter, spec)
+            assert np.abs(found.slot_boxes.mean(axis=1) - scan.slot_boxes.mean(axis=1)).max() < 0.015
+            assert np.array_equal(found.distance, scan.distance)  # only the boxes change
+            with pytest.raises(PromptNotFoundError, match="in any scan camera's image"):
+                segmented_scan(scan, [obs.prompts[0], "purple elephant"], segmenter, spec)
+    finally:
+        env.close()
+    with pytest.raises(LangcompoError, match="colour images"):
+        segmented_scan(data.scans[0], spec.prompts, segmenter, spec)

@@ -18,6 +18,7 @@ from langcompo.sim.scan import (
     fuse,
     grid_centres,
     scan_from_views,
+    segmented_slot_boxes,
     slot_boxes,
 )
 from langcompo.sim.spec import CameraSpec, ScanSpec, load_task
@@ -188,6 +189,27 @@ def test_slot_boxes_contain_the_slot_points_and_are_coarse():
     distance[inside] = distance[0, 0, 0] = 0.0  # two occupied voxels, (0, 0, 0) outside the box
     voxels = dataclasses.replace(scan, distance=distance).slot_voxels()
     assert voxels.shape == masks.shape and voxels.sum() == 1 and voxels[0][inside]
+
+
+def test_segmented_slot_boxes_match_the_labelled_ones_and_ignore_a_stray_pixel():
+    """Boxes from per-view masks (here the rendered labels, as a segmenter's) are the labelled points'
+    boxes up to the trimmed edges; a stray mask pixel on the far table does not stretch them; a slot
+    masked in no view has no box."""
+    views = [_render(c) for c in CAMS]
+    pts, labels = fuse(views, SCAN.lo, SCAN.hi)
+    truth = slot_boxes(pts, labels, np.array([BOX_ID]), pad=SCAN.box_pad)[0]
+    masks = []
+    for view in views:
+        box = view.segmentation == BOX_ID
+        stray = np.zeros_like(box)
+        table = np.argwhere(view.segmentation == TABLE_ID)
+        stray[tuple(table[0])] = True  # a table pixel far from the box, wrongly in the box's mask
+        masks.append(np.stack([box | stray, np.zeros_like(box)]))
+    boxes = segmented_slot_boxes(views, masks, SCAN)
+    assert np.abs(boxes[0] - truth).max() < 0.012, (boxes[0], truth)
+    centre, true_centre = boxes[0].mean(axis=0), truth.mean(axis=0)
+    assert np.abs(centre[:2] - true_centre[:2]).max() < 0.004
+    assert np.isnan(boxes[1]).all()
 
 
 def _demo(k: int) -> Demo:
