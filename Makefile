@@ -7,8 +7,8 @@ export HF_HUB_OFFLINE := 1
 export TRANSFORMERS_OFFLINE := 1
 export MS_SKIP_ASSET_DOWNLOAD_PROMPT := 1
 PYTEST_ARGS ?=
-# `make test` spreads the default suite over this many pytest-xdist workers (the CI machine has 2
-# cores; 1 runs it in one process)
+# `make test` and `make test-slow` spread their tests over this many pytest-xdist workers (the CI
+# machine has 2 cores; 1 runs them in one process)
 TEST_WORKERS ?= 2
 
 .PHONY: setup test test-slow demo bench bench-quick docs doctor clean
@@ -29,7 +29,7 @@ test: setup
 	$(PY) -m pytest -m "not slow" -q -n $(TEST_WORKERS) --dist loadgroup $(PYTEST_ARGS)
 
 test-slow: setup
-	$(PY) -m pytest -m slow -q $(PYTEST_ARGS)
+	$(PY) -m pytest -m slow -q -n $(TEST_WORKERS) --dist loadgroup $(PYTEST_ARGS)
 
 demo: setup
 	$(VENV)/bin/langcompo demo
