@@ -32,6 +32,7 @@ from typing import Any
 
 import numpy as np
 import torch
+import yaml
 
 from langcompo.data.dataset import load_dataset
 from langcompo.evaluate.data import DATA_DIR, ensure_dataset
@@ -63,11 +64,10 @@ QUICK = VolumePipelineConfig(
 
 
 def with_search_overrides(run: Run, items: list[str]) -> dict[str, Any]:
-    """Replace ``run.config.search`` by a copy with the ``FIELD=VALUE`` items applied (each value cast to
-    the field's type); returns the overrides, for the results file."""
-    search = run.config.search
-    overrides = {k: type(getattr(search, k))(v) for k, v in (item.split("=", 1) for item in items)}
-    run.config = dataclasses.replace(run.config, search=dataclasses.replace(search, **overrides))
+    """Replace ``run.config.search`` by a copy with the ``FIELD=VALUE`` items applied (each value read as
+    YAML: ``window_margin=0.5``, ``window_margin=null``); returns the overrides, for the results file."""
+    overrides = {k: yaml.safe_load(v) for k, v in (item.split("=", 1) for item in items)}
+    run.with_search(overrides)
     return overrides
 
 
