@@ -73,18 +73,21 @@ TASK_STRIDE = 3
 # grasps (BENCHMARKS.md, Design evidence: relabeling).
 RELABEL_CANDIDATES = 8
 RELABEL_THRESHOLD = 2.0
-# Each object's expert is evaluated inside its mask's box grown by half its larger side on every side
-# (the composition without it elsewhere): the search's work follows the objects' sizes, not the
-# image's (BENCHMARKS.md, Generation latency: the search and MED with and without windows).
-SEARCH_WINDOW = 0.5
 
 
 def _task_search() -> SearchConfig:
     return SearchConfig(
         score_stride=TASK_STRIDE, refine_stride=TASK_STRIDE,
         relabel_candidates=RELABEL_CANDIDATES, relabel_threshold=RELABEL_THRESHOLD,
-        window_margin=SEARCH_WINDOW,
     )
+
+
+def check_search_windows(scene_model: SceneModelConfig, search: SearchConfig) -> None:
+    """Search windows (``search.window_margin``) bound anchored objects only: an unanchored object's
+    latent can move it out of its window, where the windowed error would not see it."""
+    check(search.window_margin is None or scene_model.anchored,
+          "search.window_margin windows the objects of an anchored scene model only (scene_model.anchored: "
+          "an unanchored object's latent could move it out of its window)")
 
 
 def check_motion_reads(scene_model: SceneModelConfig, motion: MotionTrainConfig) -> None:
@@ -119,6 +122,7 @@ class PipelineConfig(Config):
     def validate(self) -> None:
         check(self.perception in PERCEPTIONS, f"perception must be one of {PERCEPTIONS}")
         check_motion_reads(self.scene_model, self.motion)
+        check_search_windows(self.scene_model, self.search)
 
 
 # Training sizes for box_in_drawer's 4 scans of 63x55x25 voxels on one CPU thread (BENCHMARKS.md,
@@ -178,6 +182,7 @@ class VolumePipelineConfig(Config):
         check(self.proximity_scale > 0, f"proximity_scale must be > 0, got {self.proximity_scale}")
         check(self.mix_demos >= 0, f"mix_demos must be >= 0, got {self.mix_demos}")
         check_motion_reads(self.scene_model, self.motion)
+        check_search_windows(self.scene_model, self.search)
         check(self.scene_model.coord_dim == 3 and self.scene_model.output == "occupancy",
               "a 3-D run needs an occupancy scene model (coord_dim 3)")
 

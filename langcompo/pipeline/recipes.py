@@ -64,6 +64,10 @@ class Recipe:
 
 _NO_VALIDATION = {"val_fraction": 0.0}
 _MOMENTS = {"anchored": True, "anchor_extent": True, "anchor_shape": True}
+# An anchored object's search window: its mask's box grown by half its larger side on every side
+# (SearchConfig.window_margin). Its anchor pins it at its mask, so its expert is evaluated only there;
+# an unanchored object's latent could move it out of any window, where it would cost nothing.
+_WINDOWED = {"window_margin": 0.5}
 
 RECIPES: dict[str, Recipe] = {r.name: r for r in (
     Recipe("paper", "the paper's design: the motion model reads every object's latent z_i (Eq. 3)",
@@ -73,25 +77,25 @@ RECIPES: dict[str, Recipe] = {r.name: r for r in (
     Recipe("centres", "object frames anchored at each mask's box centre; the motion model reads the "
                       "centres, trained on every demonstration",
            layer={"scene_model": {"anchored": True}, "motion": _NO_VALIDATION,
-                  "inputs": {"read": {"*": ["centre"]}}}),
+                  "inputs": {"read": {"*": ["centre"]}}, "search": _WINDOWED}),
     Recipe("moments", "anchored frames holding each mask's extent and shape moments, all read, input noise "
                       "on the moments, two motion models averaged, a lighter search",
            layer={"scene_model": _MOMENTS,
                   "motion": {**_NO_VALIDATION, "input_noise": 0.5, "members": 2},
                   "inputs": {"read": {"*": ["centre", "extent", "shape"]}, "noise": {"*": ["shape"]}},
-                  "search": {"num_samples": 32, "refine_steps": 10}}),
+                  "search": {"num_samples": 32, "refine_steps": 10, **_WINDOWED}}),
     Recipe("pick_moments", "anchored frames holding each mask's extent and shape moments; the motion model "
                            "reads the picked object's centre and moments and the place's centre",
            layer={"scene_model": _MOMENTS, "motion": {**_NO_VALIDATION, "input_noise": 0.5},
                   "inputs": {"read": {"pick": ["centre", "extent", "shape"], "place": ["centre"]},
-                             "noise": {"*": ["shape"]}}}),
+                             "noise": {"*": ["shape"]}}, "search": _WINDOWED}),
     Recipe("keypoints", "Keypoint MP: the temporal mixture of experts on every mask's box centre, extent and "
                         "shape moments, with no neural field (the scene model untrained and unread)",
            layer={"scene_model": _MOMENTS,
                   "scene_train": {stage: {"steps": 0} for stage in ("background", "objects", "joint")},
                   "motion": {**_NO_VALIDATION, "input_noise": 0.5},
                   "inputs": {"read": {"*": ["centre", "extent", "shape"]}, "noise": {"*": ["shape"]}},
-                  "search": {"num_samples": 2, "refine_steps": 0}}),
+                  "search": {"num_samples": 2, "refine_steps": 0, **_WINDOWED}}),
     Recipe("scan_centres", "a 3-D task's object frames anchored at each slot box's centre, read alone, "
                            "trained on its demonstrations unmixed, a light search", volume=True,
            layer={"scene_model": {"anchored": True}, "inputs": {"read": {"*": ["centre"]}},

@@ -46,7 +46,14 @@ from langcompo.errors import LangcompoError
 from langcompo.scene.config import SearchConfig
 from langcompo.scene.data import box_centres, compose_anchors, resize_image, resize_masks
 from langcompo.scene.model import SceneModel
-from langcompo.scene.targets import Scorer, SearchTarget, object_windows, scene_target, training_targets
+from langcompo.scene.targets import (
+    Scorer,
+    SearchTarget,
+    object_windows,
+    scene_target,
+    training_targets,
+    windowed,
+)
 from langcompo.types import Latents, SceneInputs
 
 
@@ -225,8 +232,8 @@ def search(
     [N, F] are the objects' mask features a model's anchors also hold (``anchor_extent``,
     ``anchor_shape``: as its training inputs', :func:`~langcompo.scene.data.mask_features` of the
     perceived masks). A multi-view model takes its further views in ``views`` (views 1 .. V-1) and
-    scores every view. Scoring always uses the whole image; with ``config.window_margin`` and hints
-    in every view, each object's expert is evaluated inside its hint's grown box only
+    scores every view. Scoring always uses the whole image; with ``config.window_margin`` (an anchored
+    model), each object's expert is evaluated inside its hint's grown box only
     (:func:`~langcompo.scene.targets.object_windows`). Deterministic for ``seed``.
     """
     every = [SceneView(image, masks_hint, features), *(views or [])]
@@ -267,9 +274,7 @@ def search_latents(
                                  "every view, and a slot's mask is missing or empty")
         anchors = compose_anchors([torch.from_numpy(box_centres(h)) for h in hints],
                                   [v.features for v in views], model.config)  # [N, V (2 + F)]
-    windows = None
-    if config.window_margin is not None and all(h is not None for h in hints):
-        windows = [object_windows(h, config.window_margin) for h in hints]
+    windows = [object_windows(h, config) for h in hints] if windowed(model, config) else None
     # per view [C, h, w]
     images = [torch.from_numpy(resize_image(v.image, size)).permute(2, 0, 1).contiguous() for v in views]
     target = scene_target(images, anchors, windows)

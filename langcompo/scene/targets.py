@@ -153,6 +153,17 @@ class Composition:
                            self.ctx_numerator[index])
 
 
+def windowed(model: SceneModel, config: SearchConfig) -> bool:
+    """Whether ``config`` windows the search of ``model``'s objects: ``window_margin`` is set, which an
+    anchored model alone takes (its anchors pin each object at its mask; an unanchored object's latent
+    could move it out of its window, where the windowed error would not see it)."""
+    if config.window_margin is None:
+        return False
+    if not model.config.anchored:
+        raise LangcompoError("search windows (window_margin) need an anchored scene model")
+    return True
+
+
 def grown_windows(lo: np.ndarray, hi: np.ndarray, margin: float, cell: float) -> torch.Tensor:
     """Search windows [N, 2, D]: the boxes from ``lo`` to ``hi`` [N, D] (model coordinates) grown on every
     side by ``margin`` times each box's largest side, and by at least ``cell`` (a grid cell)."""
@@ -161,15 +172,19 @@ def grown_windows(lo: np.ndarray, hi: np.ndarray, margin: float, cell: float) ->
     return torch.from_numpy(np.stack([lo - grow, hi + grow], axis=1))
 
 
-def object_windows(masks: np.ndarray, margin: float) -> torch.Tensor:
+def object_windows(masks: np.ndarray, config: SearchConfig) -> torch.Tensor:
     """Each object's search window [N, 2, 2] in an image ((x, y) corners in [-1, 1]): its mask's box
-    (masks bool [N, H, W]) grown by :func:`grown_windows`. An empty mask's window is the whole image."""
+    (masks bool [N, H, W]) grown by :func:`grown_windows` with ``config.window_margin``, and by at least
+    the scoring blur's reach, three ``blur_sigma`` (a candidate that far off still overlaps the
+    object's blurred image, so its error ranks it as without a window). An empty mask's window is
+    the whole image."""
     h, w = masks.shape[-2:]
     boxes = np.tile(np.array([-1.0, -1.0, 1.0, 1.0], np.float32), (len(masks), 1))
     for n, m in enumerate(masks):
         if m.any():
             boxes[n] = mask_boxes(m[None])[0]
-    return grown_windows(boxes[:, :2], boxes[:, 2:], margin, 2.0 / min(h, w))
+    reach = max(3.0 * config.blur_sigma, 1.0) * 2.0 / min(h, w)  # pixels -> [-1, 1] units
+    return grown_windows(boxes[:, :2], boxes[:, 2:], float(config.window_margin), reach)
 
 
 class WindowedScorer:
@@ -406,18 +421,18 @@ def volume_target(occupancy: np.ndarray, config: SearchConfig, seed: int = 0,
     idx = torch.from_numpy(np.concatenate(picks))
     grid = volume_grid(occupancy.shape)
     windows = None
-    if config.window_margin is not None and masks is not None:
+    if config.window_margin is not None and masks is not None:  # the caller checked the model (windowed)
         windows = volume_windows(masks, config.window_margin)
     return PointTarget(grid[idx],
                        torch.from_numpy(occupancy.reshape(-1)[idx.numpy()].astype(np.float32))[:, None],
                        anchors, windows)
 
 
-def image_targets(model: SceneModel, inputs: SceneInputs, window_margin: float | None = None
+def image_targets(model: SceneModel, inputs: SceneInputs, config: SearchConfig | None = None
                   ) -> tuple[list[ImageTarget | ViewsTarget], list[np.ndarray]]:
     """Per training scene its working-resolution target (:func:`scene_target`, every view; anchored:
-    with the box centres of its masks; with ``window_margin``, each view's object windows from its
-    masks) and the masks [N, H, W] of view 0 that order its objects."""
+    with the box centres of its masks; with ``config.window_margin``, each view's object windows from
+    its masks) and the masks [N, H, W] of view 0 that order its objects."""
     if inputs.num_views != model.num_views:
         raise LangcompoError(f"this scene model sees {model.num_views} view(s), its inputs hold "
                              f"{inputs.num_views}")
@@ -426,9 +441,9 @@ def image_targets(model: SceneModel, inputs: SceneInputs, window_margin: float |
     every = [data, *data.views]
 
     def windows(j: int) -> list[torch.Tensor | None] | None:
-        if window_margin is None:
+        if config is None or not windowed(model, config):
             return None
-        return [object_windows(d.masks[j].numpy(), window_margin) for d in every]
+        return [object_windows(d.masks[j].numpy(), config) for d in every]
 
     return ([scene_target([d.images[j] for d in every], anchors[j], windows(j))
              for j in range(data.num_demos)], [data.masks[j].numpy() for j in range(data.num_demos)])
@@ -448,7 +463,8 @@ def training_targets(
     """
     if model.config.output == "occupancy":
         anchors = model.train_anchors if model.config.anchored else [None] * len(inputs.occupancy)
-        targets = [volume_target(occ, config, seed + j, anchors[j], inputs.masks[j])
+        masks = inputs.masks if windowed(model, config) else [None] * len(inputs.occupancy)
+        targets = [volume_target(occ, config, seed + j, anchors[j], masks[j])
                    for j, occ in enumerate(inputs.occupancy)]
         return targets, [np.asarray(m) for m in inputs.masks]
-    return image_targets(model, inputs, config.window_margin)
+    return image_targets(model, inputs, config)

@@ -29,7 +29,7 @@ from langcompo.scene.config import SceneModelConfig, SearchConfig
 from langcompo.scene.data import PreparedScenes, box_extents
 from langcompo.scene.model import SceneModel
 from langcompo.scene.search import Found, SearchResult, search_order, search_target
-from langcompo.scene.targets import surface_band, volume_grid, volume_target
+from langcompo.scene.targets import surface_band, volume_grid, volume_target, windowed
 from langcompo.types import mask_iou
 
 OCCUPANCY_MODEL = SceneModelConfig(coord_dim=3, out_channels=1, output="occupancy")
@@ -137,7 +137,7 @@ def search_volume_latents(
             raise LangcompoError("an anchored 3-D scene model searches with every object's box (a scan "
                                  "with slot boxes)")
         anchors = torch.from_numpy(box_extents(np.asarray(masks_hint, bool)[None])[0][0])  # [N, 3]
-    target = volume_target(occupancy, config, seed, anchors, masks_hint)
+    target = volume_target(occupancy, config, seed, anchors, masks_hint if windowed(model, config) else None)
     order = search_order(model, masks_hint)
     z, errors, weights, seconds = search_target(model, target, corners, config, order,
                                                 np.random.default_rng(seed))

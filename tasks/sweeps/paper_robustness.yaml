@@ -16,6 +16,3 @@ warp_strength: 0.5
 episodes: 20
 heldout: 10
 segmenters: [oracle]
-# The search these jobs ran with, pinned: every object scored at every pixel (no window).
-ours:
-  search: {window_margin: null}

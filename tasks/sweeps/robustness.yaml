@@ -20,7 +20,8 @@ reuse: [runs/sweeps/table1]
 # search's). `langcompo train` keeps pipeline.RELABEL_CANDIDATES = 8 (table1_relabel8.yaml measures
 # ours with it on pick_to_bowl); re-measuring every job of ours at L = 8 takes about 3.5 hours here.
 # And the paper's design these jobs measure, pinned against ball_in_box's spec defaults (anchored frames,
-# a motion model reading the anchors alone): unanchored experts, the motion model reading the latents.
+# a motion model reading the anchors alone, its search windowed): unanchored experts, the motion model
+# reading the latents, every pixel scored.
 ours:
   search: {relabel_candidates: null, relabel_threshold: null, window_margin: null}
   scene_model: {anchored: false}

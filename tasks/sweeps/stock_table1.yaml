@@ -12,7 +12,7 @@ seeds: [0, 1, 2]
 episodes: 20
 heldout: 10
 segmenters: [oracle]
-# The search and the single motion model these jobs ran with, pinned (PickCube's spec searches
+# The search (every pixel scored) and the single motion model these jobs ran with, pinned (PickCube's spec searches
 # lighter, with the same trajectories, and trains two motion models: stock_table1_ensemble.yaml).
 ours:
   search: {num_samples: 64, refine_steps: 20, window_margin: null}

@@ -13,5 +13,6 @@ segmenters: [oracle, embedded]
 # The latent relabeling these jobs ran with, pinned: L = 2 candidates per demonstration (the inference
 # search's). `langcompo train` keeps pipeline.RELABEL_CANDIDATES = 8 (table1_relabel8.yaml measures
 # ours with it on pick_to_bowl); re-measuring every job of ours at L = 8 takes about 3.5 hours here.
+# Their search scored every pixel (the anchored recipes window it now), pinned too.
 ours:
   search: {relabel_candidates: null, relabel_threshold: null, window_margin: null}

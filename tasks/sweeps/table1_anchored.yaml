@@ -11,7 +11,7 @@ seeds: [0, 1, 2]
 episodes: 20
 heldout: 10
 segmenters: [oracle, embedded]
-# The mask features these jobs ran without, pinned (pick_to_bowl's spec has them:
+# The mask features and the search window these jobs ran without, pinned (pick_to_bowl's spec has them:
 # table1_ptb_features.yaml and table1_ptb_read.yaml).
 ours:
   search: {window_margin: null}

@@ -13,6 +13,7 @@ heldout: 10
 segmenters: [oracle, embedded]
 # The bowl's whole anchor these jobs read, pinned (pick_to_bowl's spec reads its box centre alone:
 # table1_ptb_read.yaml).
+# The search these jobs ran with (every pixel scored), pinned.
 ours:
   search: {window_margin: null}
   inputs: {read: {"*": [centre, extent, shape]}}

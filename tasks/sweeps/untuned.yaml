@@ -12,6 +12,3 @@ seeds: [0, 1, 2]
 episodes: 20
 heldout: 10
 segmenters: [oracle, embedded]
-# The search these jobs ran with, pinned: every object scored at every pixel (no window).
-ours:
-  search: {window_margin: null}

@@ -52,8 +52,6 @@ seeds: [0, 1, 2]
 episodes: 20
 heldout: 10
 segmenters: [oracle]
-ours:
-  search: {{window_margin: null}}
 """)
     single = SweepConfig.load(SWEEPS / "paper_table1.yaml")
     jobs = manifest(per_task)

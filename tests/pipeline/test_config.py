@@ -21,7 +21,7 @@ def test_task_defaults_are_pinned():
     assert c.scene_model.image_size == (96, 96)
     assert (c.search.score_stride, c.search.refine_stride) == (3, 3)
     assert (c.search.max_candidates, c.search.relabel_candidates, c.search.relabel_threshold) == (2, 8, 2.0)
-    assert c.search.window_margin == 0.5
+    assert c.search.window_margin is None  # the paper's design: unanchored, every pixel scored
     assert VolumePipelineConfig().search.relabel_candidates is None  # 3-D relabeling keeps its L = 2
 
 
@@ -34,6 +34,24 @@ def test_partial_overrides_keep_the_task_defaults_they_do_not_name():
     assert PipelineConfig.from_dict(data).search.score_stride == 2  # what a plain from_dict would have given
     # not mutated
     assert data == {"search": {"refine_steps": 60}, "motion": {"model": {"gating": False}}, "seed": 3}
+
+
+def test_search_windows_come_with_anchored_recipes_and_are_refused_without_anchors():
+    """The anchored recipes window their objects' search; an unanchored scene model refuses a window (its
+    latent could move an object out of it), in the config and in the scene-level search alike."""
+    from langcompo.errors import LangcompoError as SceneError
+    from langcompo.scene import SceneModelConfig, SearchConfig, build_scene_model
+    from langcompo.scene.targets import windowed
+
+    assert pipeline_config("ball_in_box").search.window_margin == 0.5  # the centres recipe
+    assert pipeline_config("cube_stacking").search.window_margin is None  # the paper's design
+    with pytest.raises(ValueError, match="window_margin windows the objects of an anchored scene model only"):
+        unanchor = {"scene_model": {"anchored": False}, "inputs": {"read": {"*": ["latent"]}}}
+        pipeline_config("ball_in_box", unanchor)
+    unanchored = build_scene_model(SceneModelConfig(image_size=(16, 16)), 2, 2, seed=0)
+    with pytest.raises(SceneError, match="need an anchored scene model"):
+        windowed(unanchored, SearchConfig(window_margin=0.5))
+    assert not windowed(unanchored, SearchConfig())
 
 
 def test_deep_update_merges_dicts_and_replaces_everything_else():
@@ -236,7 +254,7 @@ def test_the_paper_design_sweeps_pin_it_against_ball_in_box_spec_defaults(sweep)
     job = next(j for j in manifest(config) if j.method == "ours")
     resolved = _job_settings(job, config)["resolved_config"]
     paper = PipelineConfig(segmenter="oracle").to_dict()
-    for key in ("relabel_candidates", "relabel_threshold", "window_margin"):
+    for key in ("relabel_candidates", "relabel_threshold"):
         paper["search"].pop(key)
     assert resolved == paper
     from langcompo.pipeline.representation import task_config
