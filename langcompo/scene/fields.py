@@ -78,6 +78,9 @@ class LipschitzLinear(nn.Module):
         )
         row_sum = init_bound.clamp_min(1e-3)
         self.c = nn.Parameter(torch.log(torch.expm1(row_sum)).reshape(1))  # softplus^-1
+        # W' while the weights are fixed (:meth:`freeze`): the search evaluates a frozen model hundreds
+        # of times, and W' would be the same every time
+        self._fixed: torch.Tensor | None = None
 
     def bound(self) -> torch.Tensor:
         return F.softplus(self.c)
@@ -87,8 +90,13 @@ class LipschitzLinear(nn.Module):
         scale = torch.clamp(self.bound() / row_sum.clamp_min(1e-12), max=1.0)
         return self.weight * scale
 
+    def freeze(self, fixed: bool) -> None:
+        """Keep W' computed once (``fixed``), or compute it from the weights at every call again."""
+        with torch.no_grad():
+            self._fixed = self.normalized_weight() if fixed else None
+
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return F.linear(x, self.normalized_weight(), self.bias)
+        return F.linear(x, self.normalized_weight() if self._fixed is None else self._fixed, self.bias)
 
 
 class CoordinateMLP(nn.Module):

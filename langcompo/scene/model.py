@@ -44,7 +44,7 @@ from torch import nn
 from langcompo.errors import LangcompoError
 from langcompo.io import load_checkpoint, save_checkpoint, write_json
 from langcompo.scene.config import SceneModelConfig
-from langcompo.scene.fields import CoordinateMLP, FiLMDeformation
+from langcompo.scene.fields import CoordinateMLP, FiLMDeformation, LipschitzLinear
 
 CHECKPOINT_KIND = "scene_model"
 
@@ -173,13 +173,19 @@ class SceneModel(nn.Module):
     def frozen(self) -> Iterator[None]:
         """The block with no parameter recording gradients, restoring each one's flag after: the search
         differentiates the composition with respect to latents only, and autograd then skips every
-        layer's weight gradient (half the backward's products)."""
+        layer's weight gradient (half the backward's products). The Lipschitz layers' normalised weights
+        are computed once for the block."""
         flags = [(p, p.requires_grad) for p in self.parameters()]
+        lipschitz = [m for m in self.modules() if isinstance(m, LipschitzLinear)]
         for p, _ in flags:
             p.requires_grad_(False)
+        for layer in lipschitz:
+            layer.freeze(True)
         try:
             yield
         finally:
+            for layer in lipschitz:
+                layer.freeze(False)
             for p, flag in flags:
                 p.requires_grad_(flag)
 

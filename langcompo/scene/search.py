@@ -133,29 +133,30 @@ def latent_search(
             scorers[stride] = target.scorer(model, stride, placed)
         return scorers[stride]
 
-    with torch.no_grad():
-        e = scorer(config.score_stride).errors(model, i, state(alphas @ cs),
-                                               config.blur_sigma / config.score_stride)
-    # Line 5: top-L' preselection.
-    top = torch.argsort(e)[: config.preselect]
-    # Line 6: gradient refinement of the latents (or of their convex weights) while the blur anneals to 0.
-    on_hull = config.refine_space == "weights"
-    # [L', |C|] or [L', d_z]
-    param = (alphas[top].clamp_min(1e-6).log() if on_hull else alphas[top] @ cs).requires_grad_(True)
-    latents = (lambda: torch.softmax(param, dim=1) @ cs) if on_hull else (lambda: param)  # noqa: E731
-    if config.refine_steps > 0:
-        opt = torch.optim.Adam([param], lr=config.refine_lr)
-        with model.frozen():
+    with model.frozen():
+        with torch.no_grad():
+            e = scorer(config.score_stride).errors(model, i, state(alphas @ cs),
+                                                   config.blur_sigma / config.score_stride)
+        # Line 5: top-L' preselection.
+        top = torch.argsort(e)[: config.preselect]
+        # Line 6: gradient refinement of the latents (or of their convex weights) while the blur anneals
+        # to 0.
+        on_hull = config.refine_space == "weights"
+        # [L', |C|] or [L', d_z]
+        param = (alphas[top].clamp_min(1e-6).log() if on_hull else alphas[top] @ cs).requires_grad_(True)
+        latents = (lambda: torch.softmax(param, dim=1) @ cs) if on_hull else (lambda: param)  # noqa: E731
+        if config.refine_steps > 0:
+            opt = torch.optim.Adam([param], lr=config.refine_lr)
             for step in range(config.refine_steps):
                 sigma = config.blur_sigma * (1 - step / config.refine_steps) / config.refine_stride
                 loss = scorer(config.refine_stride).errors(model, i, state(latents()), sigma).sum()
                 opt.zero_grad(set_to_none=True)
                 loss.backward()
                 opt.step()
-    # Lines 7-8: sharp full-resolution errors, keep E < lambda * E_min, at most L.
-    z = latents().detach()
-    with torch.no_grad():
-        final = scorer(1).errors(model, i, state(z), 0.0)
+        # Lines 7-8: sharp full-resolution errors, keep E < lambda * E_min, at most L.
+        z = latents().detach()
+        with torch.no_grad():
+            final = scorer(1).errors(model, i, state(z), 0.0)
     order = torch.argsort(final)
     keep = order[final[order] < config.threshold * final[order[0]]][: config.max_candidates]
     keep = order[:1] if keep.numel() == 0 else keep

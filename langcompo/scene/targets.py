@@ -174,17 +174,15 @@ def grown_windows(lo: np.ndarray, hi: np.ndarray, margin: float, cell: float) ->
 
 def object_windows(masks: np.ndarray, config: SearchConfig) -> torch.Tensor:
     """Each object's search window [N, 2, 2] in an image ((x, y) corners in [-1, 1]): its mask's box
-    (masks bool [N, H, W]) grown by :func:`grown_windows` with ``config.window_margin``, and by at least
-    the scoring blur's reach, three ``blur_sigma`` (a candidate that far off still overlaps the
-    object's blurred image, so its error ranks it as without a window). An empty mask's window is
+    (masks bool [N, H, W]) grown by :func:`grown_windows` with ``config.window_margin`` (at least one
+    pixel). The blur needs no margin: it acts on the whole composed image. An empty mask's window is
     the whole image."""
     h, w = masks.shape[-2:]
     boxes = np.tile(np.array([-1.0, -1.0, 1.0, 1.0], np.float32), (len(masks), 1))
     for n, m in enumerate(masks):
         if m.any():
             boxes[n] = mask_boxes(m[None])[0]
-    reach = max(3.0 * config.blur_sigma, 1.0) * 2.0 / min(h, w)  # pixels -> [-1, 1] units
-    return grown_windows(boxes[:, :2], boxes[:, 2:], float(config.window_margin), reach)
+    return grown_windows(boxes[:, :2], boxes[:, 2:], float(config.window_margin), 2.0 / min(h, w))
 
 
 class WindowedScorer:
