@@ -78,11 +78,13 @@ def perceive(
 
 
 def segmented_scan(scan: Scan, prompts: list[str], segmenter: Segmenter, spec: TaskSpec) -> Scan:
-    """``scan`` with its slot boxes from ``segmenter``'s masks of the prompts in its cameras' colour
-    images (:func:`~langcompo.sim.scan.segmented_slot_boxes`) instead of the simulator's labels.
+    """``scan`` with its slot boxes from ``segmenter``'s masks of the prompts in its views' colour
+    images (:attr:`~langcompo.sim.scan.Scan.views`: the scan cameras and the task's scene camera;
+    :func:`~langcompo.sim.scan.segmented_slot_boxes`) instead of the simulator's labels.
 
     Each view is segmented one object per prompt; a prompt found in some views and not others takes
-    the views it is found in. A prompt found in no view, or a scan without its camera images (one
+    the views it is found in, and where the scene camera finds it the others' masks must agree with
+    its mask. A prompt found in no view, or a scan without its camera images (one
     read from a dataset or a file), is a one-line error.
     """
     from langcompo.sim.scan import segmented_slot_boxes
@@ -94,9 +96,11 @@ def segmented_scan(scan: Scan, prompts: list[str], segmenter: Segmenter, spec: T
     found = np.stack([r.found for r in results]).any(axis=0)  # [N]
     if not found.all():
         missing = ", ".join(repr(p) for p, ok in zip(prompts, found) if not ok)
-        raise PromptNotFoundError(f"no object found for prompt {missing} in any scan camera's image")
-    return replace(scan, slot_boxes=segmented_slot_boxes(scan.views, [r.masks for r in results], spec.scan),
-                   views=scan.views)
+        raise PromptNotFoundError(f"no object found for prompt {missing} in any of the scan's camera images")
+    # the scene camera, last where the capture kept it, is the view the segmenter's extension trained on
+    reference = len(spec.scan.cameras) if len(scan.views) > len(spec.scan.cameras) else None
+    boxes = segmented_slot_boxes(scan.views, [r.masks for r in results], spec.scan, reference)
+    return replace(scan, slot_boxes=boxes, views=scan.views)
 
 
 def slot_prompts(spec: TaskSpec, categories: list[str]) -> list[str]:

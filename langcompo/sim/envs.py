@@ -261,11 +261,21 @@ class LangcompoTabletopEnv(SceneCameraMixin, BaseEnv):
     def _get_obs_extra(self, info: dict) -> dict:
         return dict(tcp_pose=self.agent.tcp.pose.raw_pose)
 
+    def get_info(self) -> dict:
+        """A step's (and a reset's) info: the elapsed steps, without :meth:`evaluate`.
+
+        ManiSkill evaluates success after every control step, for the step's info and reward; no
+        caller reads them here (the demonstrators, the executor and the judges call ``evaluate()``
+        when they need success), and the grasp test's contact query made it a fifth of a control
+        step. Wall Avoidance's touches are tracked after every physics step, apart from it.
+        """
+        return {"elapsed_steps": self.elapsed_steps}
+
     def compute_dense_reward(self, obs: Any, action: torch.Tensor, info: dict) -> torch.Tensor:
-        return info["success"].float()
+        return torch.zeros(self.num_envs, device=self.device)  # no reward: imitation only
 
     def compute_normalized_dense_reward(self, obs: Any, action: torch.Tensor, info: dict) -> torch.Tensor:
-        return info["success"].float()
+        return self.compute_dense_reward(obs, action, info)
 
 
 

@@ -8,6 +8,7 @@ into a one-line error with that fix.
 
 from __future__ import annotations
 
+import gc
 import os
 import subprocess
 import tempfile
@@ -32,6 +33,25 @@ def prepare_environment() -> None:
     os.environ.setdefault("HF_HUB_OFFLINE", "1")
 
 
+def freeze_imports() -> None:
+    """Move every object alive now (the imported modules, once per process) out of the cyclic garbage
+    collector's reach.
+
+    ManiSkill runs a full ``gc.collect()`` at every reconfiguring reset (to release render resources),
+    and with torch, transformers and ManiSkill imported that traversal took 0.3 s of a 0.4 s reset on
+    this project's 2-core host; the objects frozen here are modules that live as long as the process.
+    Only the first call freezes: objects made later (envs among them) stay collectable.
+    """
+    global _FROZEN
+    if not _FROZEN:
+        gc.collect()
+        gc.freeze()
+        _FROZEN = True
+
+
+_FROZEN = False
+
+
 def make_env(env_id: str, control_mode: str = "pd_ee_pose", **kwargs):
     """``gym.make`` a ManiSkill env in state observation mode (the scene camera is captured on demand)."""
     prepare_environment()
@@ -44,15 +64,37 @@ def make_env(env_id: str, control_mode: str = "pd_ee_pose", **kwargs):
 
     # "Requested render device sapien_cuda ... falling back to cpu" is expected on CPU machines.
     logger.setLevel(logging.ERROR)
+    freeze_imports()
 
     try:
-        return gym.make(
+        env = gym.make(
             env_id, obs_mode="state", control_mode=control_mode, render_mode="rgb_array", **kwargs
         )
     except RuntimeError as exc:
         if "render" in str(exc).lower() or "vulkan" in str(exc).lower() or "device" in str(exc).lower():
             raise LangcompoError(f"{RENDER_FIX} ({exc})") from exc
         raise
+    keep_renderer(env)
+    return env
+
+
+def keep_renderer(env) -> None:
+    """Hold one idle render system on ``env``'s render device for the rest of the process.
+
+    SAPIEN drops its renderer's caches (the compiled shaders, the BRDF lookup table) when the process's
+    last render system goes, and on lavapipe rebuilding them made the first picture of every env made
+    after the previous one was closed take 6-16 s instead of 0.01 s (one per sweep job, trial or test).
+    """
+    if _KEPT:
+        return
+    import sapien
+
+    device = getattr(env.unwrapped, "_render_device", None)
+    if device is not None:
+        _KEPT.append(sapien.render.RenderSystem(device))
+
+
+_KEPT: list = []  # the render system keep_renderer holds
 
 
 def make_task_env(

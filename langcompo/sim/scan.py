@@ -55,7 +55,9 @@ class Scan:
     voxel_size: float
     slot_boxes: np.ndarray  # float32 [N, 2, 3], (min, max) corner per slot
     epsilon: float = 0.02
-    # the camera views it was fused from, kept by a live capture (:func:`capture_scan`), not stored
+    # the views a segmenter sees, kept by a live capture (:func:`capture_scan`), not stored: the
+    # cameras it was fused from, then the task's scene camera (not fused; the view the segmenter's
+    # extension to the task trained on), each with its colour image
     views: list[DepthView] | None = field(default=None, repr=False, compare=False)
 
     def occupancy(self, epsilon: float | None = None) -> np.ndarray:
@@ -182,25 +184,44 @@ def largest_cluster(points: np.ndarray, scan: ScanSpec) -> np.ndarray:
     return points[of_point == np.bincount(of_point).argmax()]
 
 
-def segmented_slot_boxes(views: list[DepthView], masks: list[np.ndarray], scan: ScanSpec) -> np.ndarray:
+# A view's points of a slot join the reference view's when at least this share of them lies within
+# CONSENSUS_MARGIN of the reference's box: on box_in_drawer the top scan camera's "box" mask covered the
+# cabinet, 20 cm from the box, while the scene camera's masks had IoU 0.97.
+CONSENSUS_MARGIN = 0.04  # metres
+CONSENSUS_FRACTION = 0.5
+
+
+def segmented_slot_boxes(views: list[DepthView], masks: list[np.ndarray], scan: ScanSpec,
+                         reference: int | None = None) -> np.ndarray:
     """float32 [N, 2, 3]: each slot's box from its masks bool [N, H, W] in every view (one per view).
 
     Each mask, shrunk by a pixel (an edge pixel's depth may hit what lies behind the object), lifts its
     pixels to world points (:func:`backproject`, inside the scan's bounds); the slot's points of every
     view are pooled, and the box of their :func:`largest_cluster` (a stray pixel's point elsewhere in
     the scene does not stretch it) is padded by ``box_pad``. NaN for a slot no view shows.
+
+    ``reference``: the index of the view whose masks are trusted (the one the segmenter was trained
+    on). Where it shows a slot, another view's points of the slot are pooled only if they agree with
+    it (:data:`CONSENSUS_FRACTION` of them within :data:`CONSENSUS_MARGIN` of its points' box), so a
+    view whose mask took another object does not move the box; other views complete the sides the
+    reference does not see.
     """
     lo, hi = np.asarray(scan.lo, np.float32), np.asarray(scan.hi, np.float32)
-    pooled: list[list[np.ndarray]] = [[] for _ in range(masks[0].shape[0])]
+    per_view: list[list[np.ndarray]] = [[] for _ in range(masks[0].shape[0])]  # [slot][view] -> [P, 3]
     for view, view_masks in zip(views, masks, strict=True):
         points, valid = backproject(view.depth, view.intrinsic, view.extrinsic)
         inside = valid & (points >= lo).all(axis=1) & (points <= hi).all(axis=1)
         for n, mask in enumerate(view_masks):
             core = ndimage.binary_erosion(mask) if mask.sum() > 4 else mask
-            pooled[n].append(points[inside & core.reshape(-1)])
-    out = np.full((len(pooled), 2, 3), np.nan, np.float32)
-    for n, parts in enumerate(pooled):
-        mine = np.concatenate(parts)
+            per_view[n].append(points[inside & core.reshape(-1)])
+    out = np.full((len(per_view), 2, 3), np.nan, np.float32)
+    for n, parts in enumerate(per_view):
+        if reference is not None and len(parts[reference]):
+            ref = largest_cluster(parts[reference], scan)
+            near_lo, near_hi = ref.min(axis=0) - CONSENSUS_MARGIN, ref.max(axis=0) + CONSENSUS_MARGIN
+            parts = [p for p in parts if len(p) and
+                     ((p >= near_lo) & (p <= near_hi)).all(axis=1).mean() >= CONSENSUS_FRACTION]
+        mine = np.concatenate(parts) if parts else np.zeros((0, 3), np.float32)
         if len(mine):
             mine = largest_cluster(mine, scan)
             out[n, 0], out[n, 1] = mine.min(axis=0) - scan.box_pad, mine.max(axis=0) + scan.box_pad
@@ -277,23 +298,26 @@ def scan_from_points(points: np.ndarray, scan: ScanSpec) -> Scan:
 # ------------------------------------------------------------------------------------------------
 
 
-def capture_views(env, rgb: bool = False) -> list[DepthView]:
+def capture_views(env, rgb: bool = False, scene: bool = False) -> list[DepthView]:
     """Render every scan camera (sensors ``scan_0``, ``scan_1``, ...) with the robot hidden; with ``rgb``
-    their colour images too."""
-    from langcompo.sim.envs import SCAN_PREFIX, robot_hidden
+    their colour images too; with ``scene`` the task's scene camera last (its depth and colour image)."""
+    from langcompo.sim.envs import SCAN_PREFIX, SCENE_CAMERA, robot_hidden
 
     base = env.unwrapped
     names = sorted((n for n in base.scene.sensors if n.startswith(SCAN_PREFIX)),
                    key=lambda n: int(n[len(SCAN_PREFIX):]))
     if not names:
         raise ValueError(f"{type(base).__name__} has no scan cameras ({SCAN_PREFIX}*)")
+    if scene and SCENE_CAMERA in base.scene.sensors:
+        names.append(SCENE_CAMERA)
     views = []
     with robot_hidden(env):
         base.scene.update_render(update_sensors=True, update_human_render_cameras=False)
         for name in names:
             camera = base.scene.sensors[name]
             camera.capture()
-            obs = camera.get_obs(rgb=rgb, depth=True, segmentation=True, position=False)
+            colour = rgb or name == SCENE_CAMERA
+            obs = camera.get_obs(rgb=colour, depth=True, segmentation=True, position=False)
             params = camera.get_params()
             views.append(
                 DepthView(
@@ -301,7 +325,7 @@ def capture_views(env, rgb: bool = False) -> list[DepthView]:
                     segmentation=obs["segmentation"][0, ..., 0].cpu().numpy().astype(np.int32),
                     intrinsic=params["intrinsic_cv"][0].cpu().numpy().astype(np.float64),
                     extrinsic=params["extrinsic_cv"][0].cpu().numpy().astype(np.float64),
-                    rgb=obs["rgb"][0].cpu().numpy().astype(np.uint8) if rgb else None,
+                    rgb=obs["rgb"][0].cpu().numpy().astype(np.uint8) if colour else None,
                 )
             )
     return views
@@ -309,9 +333,9 @@ def capture_views(env, rgb: bool = False) -> list[DepthView]:
 
 def capture_scan(env, scan: ScanSpec, slot_ids: np.ndarray, keep_views: bool = False) -> Scan:
     """Scan the env's current scene: fused points, signed distance field and 3-D slot boxes; with
-    ``keep_views`` the scan keeps its camera views, colour images included (for a segmenter)."""
-    views = capture_views(env, rgb=keep_views)
-    result = scan_from_views(views, scan, slot_ids)
+    ``keep_views`` the scan keeps the views a segmenter sees (:attr:`Scan.views`)."""
+    views = capture_views(env, rgb=keep_views, scene=keep_views)
+    result = scan_from_views(views[:len(scan.cameras)], scan, slot_ids)
     if keep_views:
         result.views = views
     return result

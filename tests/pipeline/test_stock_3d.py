@@ -165,7 +165,7 @@ def test_the_embedded_segmenter_gives_a_live_scans_slot_boxes_near_the_simulator
             found = segmented_scan(scan, obs.prompts, segmenter, spec)
             assert np.abs(found.slot_boxes.mean(axis=1) - scan.slot_boxes.mean(axis=1)).max() < 0.015
             assert np.array_equal(found.distance, scan.distance)  # only the boxes change
-            with pytest.raises(PromptNotFoundError, match="in any scan camera's image"):
+            with pytest.raises(PromptNotFoundError, match="in any of the scan.s camera images"):
                 segmented_scan(scan, [obs.prompts[0], "purple elephant"], segmenter, spec)
     finally:
         env.close()

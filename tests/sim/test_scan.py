@@ -212,6 +212,25 @@ def test_segmented_slot_boxes_match_the_labelled_ones_and_ignore_a_stray_pixel()
     assert np.isnan(boxes[1]).all()
 
 
+def test_a_view_whose_mask_took_another_object_does_not_move_the_box_from_the_reference_view():
+    """With a reference view, another view whose mask lies on the table away from the box (a segmenter
+    that took another object there) is left out, and the views that agree with the reference still
+    complete the box; unchecked, the wrong view's larger patch takes the box over."""
+    views = [_render(c) for c in CAMS]
+    masks = [(v.segmentation == BOX_ID)[None] for v in views]
+    points, _ = backproject(views[1].depth, *_camera(CAMS[1]))
+    points = points.reshape(*views[1].depth.shape, 3)
+    # the table strip beyond x = 0.09 inside the scan's bounds, 4 cm from the box, larger than it
+    far = (views[1].segmentation == TABLE_ID) & (points[..., 0] > 0.09) & (points[..., 0] < 0.19) \
+        & (np.abs(points[..., 1]) < 0.19)
+    wrong = [*masks[:1], far[None], *masks[2:]]
+    agreeing = segmented_slot_boxes([views[0], *views[2:]], [masks[0], *masks[2:]], SCAN)
+    trusted = segmented_slot_boxes(views, wrong, SCAN, reference=0)
+    np.testing.assert_allclose(trusted, agreeing)
+    unchecked = segmented_slot_boxes(views, wrong, SCAN)
+    assert np.abs(unchecked[0] - agreeing[0]).max() > 0.05, unchecked
+
+
 def _demo(k: int) -> Demo:
     rng = np.random.default_rng(k)
     return Demo(
