@@ -87,7 +87,7 @@ def segmented_scan(scan: Scan, prompts: list[str], segmenter: Segmenter, spec: T
     its mask. A prompt found in no view, or a scan without its camera images (one
     read from a dataset or a file), is a one-line error.
     """
-    from langcompo.sim.scan import segmented_slot_boxes
+    from langcompo.sim.scan import scene_view, segmented_slot_boxes
 
     if not scan.views or any(v.rgb is None for v in scan.views):
         raise LangcompoError("segmenting a scan needs its cameras' colour images (a live scene's scan); "
@@ -97,9 +97,9 @@ def segmented_scan(scan: Scan, prompts: list[str], segmenter: Segmenter, spec: T
     if not found.all():
         missing = ", ".join(repr(p) for p, ok in zip(prompts, found) if not ok)
         raise PromptNotFoundError(f"no object found for prompt {missing} in any of the scan's camera images")
-    # the scene camera, last where the capture kept it, is the view the segmenter's extension trained on
-    reference = len(spec.scan.cameras) if len(scan.views) > len(spec.scan.cameras) else None
-    boxes = segmented_slot_boxes(scan.views, [r.masks for r in results], spec.scan, reference)
+    # the scene camera is the view the segmenter's extension trained on: the others must agree with it
+    boxes = segmented_slot_boxes(scan.views, [r.masks for r in results], spec.scan,
+                                 scene_view(scan.views, spec.scan))
     return replace(scan, slot_boxes=boxes, views=scan.views)
 
 

@@ -331,6 +331,12 @@ def capture_views(env, rgb: bool = False, scene: bool = False) -> list[DepthView
     return views
 
 
+def scene_view(views: list[DepthView], scan: ScanSpec) -> int | None:
+    """The index of the task's scene camera among a live scan's :attr:`Scan.views` (after the scan
+    cameras, where :func:`capture_scan` kept it), else None."""
+    return len(scan.cameras) if len(views) > len(scan.cameras) else None
+
+
 def capture_scan(env, scan: ScanSpec, slot_ids: np.ndarray, keep_views: bool = False) -> Scan:
     """Scan the env's current scene: fused points, signed distance field and 3-D slot boxes; with
     ``keep_views`` the scan keeps the views a segmenter sees (:attr:`Scan.views`)."""
