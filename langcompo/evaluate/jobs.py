@@ -36,6 +36,7 @@ from langcompo.evaluate.metrics import heldout_med, success_episodes
 from langcompo.evaluate.policies import load_policies
 from langcompo.io import read_json, write_json
 from langcompo.pipeline.inputs import one_span_form
+from langcompo.segment.instances import SELECTION_VERSION
 from langcompo.sim.spec import load_task
 
 if TYPE_CHECKING:
@@ -365,8 +366,9 @@ def _adopt(job: Job, config: SweepConfig, folder: Path, settings: dict) -> bool:
         result = read_json(other / "result.json")
         for key in ("med_cm", "success"):
             result[key] = {s: v for s, v in result[key].items() if s in config.segmenters or s == "rgb"}
-        if "embedded" not in config.segmenters:
-            result.pop("embedded_weights_sha256", None)
+        if "embedded" not in config.segmenters:  # without its marks (_embedded_marks)
+            result = {k: v for k, v in result.items() if k not in ("embedded_weights_sha256",
+                                                                   "instance_selection")}
         result["adopted_from"] = str(other)
         write_json(folder / "job.json", settings)
         write_json(folder / "result.json", result)
@@ -416,7 +418,7 @@ def run_job(job: Job, config: SweepConfig, root: str | Path) -> dict:
         _train_baseline(job, config, data, model_dir)
     result: dict = {"job": asdict(job), "train_s": time.perf_counter() - t0, "med_cm": {}, "success": {}}
     if job.method in OURS and "embedded" in config.segmenters:
-        result["embedded_weights_sha256"] = _embedded_digest()
+        result.update(_embedded_marks())
     _measure(job, config, model_dir, config.segmenters, result)
     result["seconds"] = time.perf_counter() - t0
     write_json(folder / "result.json", result)
@@ -463,34 +465,32 @@ def _measure(job: Job, config: SweepConfig, model_dir: Path, segmenters, result:
 
 
 def _remeasure_embedded(job: Job, config: SweepConfig, root: Path, result: dict) -> dict:
-    """``result``, with its embedded-segmenter numbers measured again if they were measured with
-    weights other than the shipped ones (retrained, or trained on other renders): the model is
-    the same, its perception is not. The earlier numbers are kept under ``embedded_before``."""
+    """``result``, its embedded-segmenter numbers measured again if measured with other weights or
+    another rule of instance selection (:func:`_embedded_marks`): the model is the same, its perception
+    is not. The earlier numbers are kept under ``embedded_before``."""
     if job.method not in OURS or "embedded" not in config.segmenters:
         return result
-    digest = _embedded_digest()
-    if result.get("embedded_weights_sha256") == digest:
+    marks = _embedded_marks()
+    if {key: result.get(key) for key in marks} == marks:
         return result
     t0 = time.perf_counter()
-    before = {
-        "embedded_weights_sha256": result.get("embedded_weights_sha256"),
-        "med_cm": result["med_cm"].pop("embedded", None),
-        "success": result["success"].pop("embedded", None),
-    }
+    before = {**{key: result.get(key) for key in marks}, "med_cm": result["med_cm"].pop("embedded", None),
+              "success": result["success"].pop("embedded", None)}
     result.setdefault("embedded_before", []).append(before)
     _measure(job, config, _model_dir(job, root), ["embedded"], result)
-    result["embedded_weights_sha256"] = digest
-    result["embedded_remeasure_s"] = time.perf_counter() - t0
+    result.update(marks, embedded_remeasure_s=time.perf_counter() - t0)
     write_json(root / "jobs" / job.key / "result.json", result)
     return result
 
 
-def _embedded_digest() -> str:
-    """SHA256 of the embedded segmenter weights the job is measured with (they may be retrained)."""
+def _embedded_marks() -> dict:
+    """What a job's embedded numbers depend on besides its model: the SHA256 of the segmenter weights
+    (they may be retrained), the version of the rule that picks one object per prompt."""
     from langcompo.segment.builder import DEFAULT_EMBEDDED_WEIGHTS
     from langcompo.segment.text_encoder import file_sha256
 
-    return file_sha256(DEFAULT_EMBEDDED_WEIGHTS / "weights.safetensors")
+    return {"embedded_weights_sha256": file_sha256(DEFAULT_EMBEDDED_WEIGHTS / "weights.safetensors"),
+            "instance_selection": SELECTION_VERSION}
 
 
 def read_json_roundtrip(data: dict) -> dict:

@@ -18,7 +18,8 @@ wraps a semantic segmenter and keeps one connected component per prompt:
   per-pixel probabilities (the embedded one does; the paper's language segmenter keeps its
   best-scoring box), else the largest: on pick_to_bowl "ball" also lights up a cube or cylinder
   beside the ball, and the largest component is then often the distractor (BENCHMARKS.md,
-  "Instance selection and colour words");
+  "Instance selection and colour words"). Components under ``min_part_fraction`` of the largest
+  are fragments and never chosen, as for colour prompts;
 - for a category whose objects show as separate pieces (the vocabulary's ``pieces``: a wall either
   side of its opening), a colour prompt keeps every component of the colour and a bare prompt every
   component: one object, in pieces.
@@ -37,6 +38,11 @@ import numpy as np
 from langcompo.config import Config, check
 from langcompo.segment.base import SegmentationResult, Segmenter
 from langcompo.segment.vocabulary import PromptSpec, Vocabulary, shared_vocabulary
+
+# The version of the rule that picks one object per prompt. Numbers measured with the embedded
+# segmenter depend on it as on its weights, so a sweep measures a job's embedded numbers again when
+# either differs (langcompo.evaluate.jobs). 2: fragments are never a bare prompt's object.
+SELECTION_VERSION = 2
 
 
 @dataclass
@@ -231,7 +237,9 @@ class InstanceSelector:
                 parts = [] if part is None else [part]
                 scores[i] = max(scores[i], both.scores[j])
             else:
-                parts = components(masks[i], self.config.min_pixels) if found[i] else []
+                # without the fragments: a speck of a few sure pixels beside a wall's edge outranked
+                # Wall Avoidance's goal disc, whose soft rim lowers its mean probability
+                parts = self._objects(components(masks[i], self.config.min_pixels)) if found[i] else []
                 if parts and specs[i] is not None and specs[i].category in self.vocabulary.pieces:
                     parts = [np.logical_or.reduce(self._objects(parts))]  # the object's pieces, together
                 ambiguous[i] = self._ambiguity(prompts[i], specs[i], parts)

@@ -158,6 +158,7 @@ def test_embedded_numbers_are_measured_again_for_other_segmenter_weights(sweep, 
 
     from langcompo.evaluate import jobs
     from langcompo.io import read_json, write_json
+    from langcompo.segment.instances import SELECTION_VERSION
 
     config, root, _ = sweep
     job = Job("ball_in_box", "ours", 3, 0)
@@ -171,9 +172,10 @@ def test_embedded_numbers_are_measured_again_for_other_segmenter_weights(sweep, 
              "success": {**old["success"], "embedded": {"rate": -1.0}}}
     write_json(folder / "result.json", stale)
     result = run_job(job, wanted, tmp_path)
-    assert result["embedded_weights_sha256"] == jobs._embedded_digest()
-    assert result["embedded_before"] == [{"embedded_weights_sha256": "0" * 64, "med_cm": {"mean": -1.0},
-                                          "success": {"rate": -1.0}}]
+    assert result["embedded_weights_sha256"] == jobs._embedded_marks()["embedded_weights_sha256"]
+    assert result["embedded_before"] == [{"embedded_weights_sha256": "0" * 64, "instance_selection": None,
+                                          "med_cm": {"mean": -1.0}, "success": {"rate": -1.0}}]
+    assert result["instance_selection"] == SELECTION_VERSION
     assert result["med_cm"]["oracle"] == old["med_cm"]["oracle"]  # the oracle's numbers stay
     med = result["med_cm"]["embedded"]
     assert len(med["per_demo"]) == config.heldout and med["mean"] == pytest.approx(np.mean(med["per_demo"]))
@@ -181,6 +183,13 @@ def test_embedded_numbers_are_measured_again_for_other_segmenter_weights(sweep, 
     assert read_json(folder / "result.json") == jobs.read_json_roundtrip(result)
     monkeypatch.setattr(jobs, "_measure", lambda *a, **k: pytest.fail("measured again with the same weights"))
     assert run_job(job, wanted, tmp_path) == read_json(folder / "result.json")
+    # the same weights, an earlier rule of instance selection: measured again
+    measured = []
+    monkeypatch.setattr(jobs, "_measure", lambda *a, **k: measured.append(a[3]))
+    write_json(folder / "result.json", {**read_json(folder / "result.json"), "instance_selection": 1})
+    again = run_job(job, wanted, tmp_path)
+    assert measured == [["embedded"]] and again["instance_selection"] == SELECTION_VERSION
+    assert again["embedded_before"][-1]["instance_selection"] == 1
 
 
 @pytest.mark.slow

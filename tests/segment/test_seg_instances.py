@@ -184,6 +184,26 @@ def test_without_a_colour_word_the_surest_object_wins_over_the_largest(colours):
         SegmentationResult(union["ball"][None], np.ones(1, np.float32), np.ones(1, bool), probs[None, :5])
 
 
+def test_a_sure_speck_does_not_outrank_the_object_it_is_a_fragment_beside(colours):
+    """Wall Avoidance's goal disc (its rim soft, mean probability under 0.9) lost to six sure pixels at
+    a wall's edge: a component under ``min_part_fraction`` of the largest is never the answer."""
+    image, union = scene([("ball", "orange", (40, 30), 8)])
+    probs = np.where(union["ball"], 0.85, 0.0).astype(np.float32)
+    union["ball"][5:7, 5:8] = True  # the speck: 6 pixels, surer than the disc
+    probs[5:7, 5:8] = 1.0
+
+    class WithProbabilities(SemanticStub):
+        def segment(self, image, prompts):
+            r = super().segment(image, prompts)
+            return SegmentationResult(r.masks, r.scores, r.found, np.stack([probs] * len(prompts)))
+
+    kept = InstanceSelector(WithProbabilities(union, colours)).segment(image, ["ball"]).masks[0]
+    ys, xs = np.nonzero(kept)
+    assert kept.sum() > 150 and abs(xs.mean() - 40) < 1 and abs(ys.mean() - 30) < 1
+    loose = InstanceSelector(WithProbabilities(union, colours), config=InstanceConfig(min_part_fraction=0.0))
+    assert loose.segment(image, ["ball"]).masks[0].sum() == 6  # without the rule the speck wins
+
+
 def test_a_kind_word_among_several_objects_of_its_category_is_refused_as_ambiguous(colours):
     """The segmenter knows categories, not kinds: "baseball" with two balls in view names one of
     them it cannot tell; the bare category takes the surest, a colour picks, one ball is no question."""
