@@ -41,8 +41,9 @@ from langcompo.segment.vocabulary import PromptSpec, Vocabulary, shared_vocabula
 
 # The version of the rule that picks one object per prompt. Numbers measured with the embedded
 # segmenter depend on it as on its weights, so a sweep measures a job's embedded numbers again when
-# either differs (langcompo.evaluate.jobs). 2: fragments are never a bare prompt's object.
-SELECTION_VERSION = 2
+# either differs (langcompo.evaluate.jobs). 2: fragments are never a bare prompt's object. 3: a
+# colour prompt's category by its default phrasing; objects of other colours touching its object cut off.
+SELECTION_VERSION = 3
 
 
 @dataclass
@@ -204,7 +205,7 @@ class InstanceSelector:
         if pieces and score >= least:
             return np.logical_or.reduce([parts[k] for sc, k in scored if sc >= least])
         if score >= least:
-            return parts[best]
+            return self._without_others(image, parts[best], c)
         pixels = np.zeros_like(region)
         pixels[region] = self.colours.posterior(_lab(image[region]))[:, c] >= least  # [N] per pixel
         pixels = cv2.morphologyEx(pixels.astype(np.uint8), cv2.MORPH_OPEN,
@@ -215,7 +216,9 @@ class InstanceSelector:
     def segment(self, image: np.ndarray, prompts: list[str]) -> SegmentationResult:
         specs = [self.vocabulary.parse(p) for p in prompts]
         coloured = [i for i, s in enumerate(specs) if s is not None and s.colour in self.colours.names]
-        bare = [" ".join(prompts[i].lower().split())[len(specs[i].colour) + 1:] for i in coloured]
+        # each colour prompt's category by its default phrasing: "grey tray" is the grey one of the
+        # boxes, and "tray" alone, a kind, is found far less surely than "box"
+        bare = [self.vocabulary.default_prompt(specs[i].category) for i in coloured]
         both = self.base.segment(image, list(prompts) + bare)  # one pass: the prompts, then their categories
         n = len(prompts)
         result = SegmentationResult(both.masks[:n], both.scores[:n], both.found[:n],
@@ -253,6 +256,25 @@ class InstanceSelector:
         return SegmentationResult(masks=masks, scores=np.where(found, scores, 0.0).astype(np.float32),
                                   found=found, probabilities=result.probabilities,
                                   ambiguous=tuple(ambiguous) if any(ambiguous) else None)
+
+    def _without_others(self, image: np.ndarray, part: np.ndarray, c: int) -> np.ndarray:
+        """``part`` (bool [H, W], a component of colour ``c`` by its median) without the objects of other
+        colours that touch it: patches of pixels not of the colour, at least ``min_part_fraction`` of
+        the part, whose own median is not of the colour either. In a trial scene the mask of "green
+        box" joined the grey tray touching it, and its box centre lay between the two."""
+        least, cfg = self.config.min_colour_posterior, self.config
+        other = np.zeros_like(part)
+        other[part] = self.colours.posterior(_lab(image[part]))[:, c] < least  # [N] per pixel
+        other = cv2.morphologyEx(other.astype(np.uint8), cv2.MORPH_OPEN,
+                                 np.ones((3, 3), np.uint8)).astype(bool)
+        smallest = cfg.min_part_fraction * int(part.sum())
+        foreign = [q for q in components(other, cfg.min_pixels) if q.sum() >= smallest
+                   and (lab := median_lab(image, q, cfg.erode)) is not None
+                   and self.colours.posterior(lab)[c] < least]
+        if not foreign:
+            return part
+        rest = components(part & ~np.logical_or.reduce(foreign), cfg.min_pixels)
+        return rest[0] if rest else part
 
     def _objects(self, parts: list[np.ndarray]) -> list[np.ndarray]:
         """``parts`` (components, largest first) without the fragments: those under

@@ -126,6 +126,38 @@ def test_touching_instances_of_two_colours_are_split(colours):
     assert result.found[0] and xs.min() >= 30 and 300 <= result.masks[0].sum() <= 441
 
 
+def test_a_smaller_object_of_another_colour_touching_the_prompted_one_is_cut_off(colours):
+    """A green box with a grey tray touching it: one component, its median green. "green box" keeps
+    the green box alone (its box centre is what the motion model reads), "grey tray" the tray."""
+    image, union = scene([("box", "green", (22, 32), 12), ("box", "grey", (42, 32), 7)])
+    assert len(components(union["box"], 6)) == 1
+    selector = InstanceSelector(SemanticStub(union, colours))
+    green = selector.segment(image, ["green box"]).masks[0]
+    grey = selector.segment(image, ["grey tray"]).masks[0]
+    ys, xs = np.nonzero(green)
+    assert xs.max() <= 34 and abs(xs.mean() - 22) < 1 and 550 <= green.sum() <= 625
+    ys, xs = np.nonzero(grey)
+    assert xs.min() >= 35 and abs(xs.mean() - 42) < 1
+
+
+def test_a_colour_prompt_reads_its_category_by_the_default_phrasing(colours):
+    """"grey tray": the grey one of the boxes. The segmenter is asked for "box", which it knows far
+    better than the held-out kind "tray" (presence 0.05 in a trial scene)."""
+    image, union = scene([("box", "grey", (20, 32), 8), ("box", "blue", (44, 32), 8)])
+
+    class KnowsOnlyBox(SemanticStub):
+        def segment(self, image, prompts):
+            r = super().segment(image, prompts)
+            keep = np.asarray([p.split()[-1] == "box" for p in prompts])
+            return SegmentationResult(r.masks & keep[:, None, None], r.scores * keep, r.found & keep)
+
+    stub = KnowsOnlyBox(union, colours)
+    result = InstanceSelector(stub).segment(image, ["grey tray"])
+    ys, xs = np.nonzero(result.masks[0])
+    assert stub.calls[-1] == ["grey tray", "box"]
+    assert result.found[0] and abs(xs.mean() - 20) < 1
+
+
 def test_a_fragment_split_off_an_object_is_not_taken_for_it(colours):
     """A blue box whose colour is a little off, and a 3x3 fragment of purer blue beside it (its
     shaded edge, split off by the mask): "blue box" takes the box, and a region of fragments only
