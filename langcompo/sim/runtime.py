@@ -61,10 +61,12 @@ def make_env(env_id: str, control_mode: str = "pd_ee_pose", **kwargs):
     from mani_skill.utils.logging_utils import logger
 
     from langcompo.sim import drawer, envs, paper_envs  # noqa: F401 - registers the environments
+    from langcompo.sim.controllers import use_cached_controller
 
     # "Requested render device sapien_cuda ... falling back to cpu" is expected on CPU machines.
     logger.setLevel(logging.ERROR)
     freeze_imports()
+    use_cached_controller()
 
     try:
         env = gym.make(
