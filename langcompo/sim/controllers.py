@@ -5,8 +5,10 @@ frame, ``root.pose.inv() * ee.pose``, twice, each a chain of small torch operati
 tensors: on this project's 2-core host a third of a scripted demonstration's time, three times the
 physics. :class:`CachedPDEEPoseController` inverts the base pose once per episode (the Panda's base is
 fixed) and keeps the TCP pose for the rest of the control step's ``set_action``, during which no
-physics step runs, so every pose it gives is the one ManiSkill's would (``tests/sim/test_controllers.py``
-checks the poses the IK reads at each step, and a recorded demonstration's every array).
+physics step runs, so every pose it gives is the one ManiSkill's would. It also converts an absolute
+target's Euler angles to a quaternion once per distinct rotation (a scripted plan holds the gripper's
+turn for dozens of steps). ``tests/sim/test_controllers.py`` checks the poses the IK reads at each step,
+and a recorded demonstration's every array.
 
 :func:`use_cached_controller` makes every ``pd_ee_pose`` controller built afterwards (an env's agent is
 rebuilt at each reconfiguring reset) this one, through the config's ``controller_cls``, ManiSkill's
@@ -17,8 +19,13 @@ from __future__ import annotations
 
 from typing import Any
 
+import torch
 from mani_skill.agents.controllers.pd_ee_pose import PDEEPoseController, PDEEPoseControllerConfig
+from mani_skill.utils.geometry.rotation_conversions import euler_angles_to_matrix, matrix_to_quaternion
 from mani_skill.utils.structs import Pose
+
+ABSOLUTE_FRAME = "root_translation:root_aligned_body_rotation"  # pd_ee_pose's frame for absolute targets
+ROTATIONS_KEPT = 256  # target rotations remembered per controller (a scripted plan repeats a few)
 
 
 class CachedPDEEPoseController(PDEEPoseController):
@@ -28,6 +35,7 @@ class CachedPDEEPoseController(PDEEPoseController):
     _base_inverse: Pose | None = None  # root.pose.inv(), from the first read after a reset
     _tcp_at_base: Pose | None = None  # the TCP pose in the base frame, while set_action runs
     _acting = False
+    _rotations: dict[bytes, torch.Tensor] | None = None  # XYZ Euler angles' bytes -> quaternion [B, 4]
 
     def reset(self) -> None:
         self._base_inverse = self._tcp_at_base = None
@@ -43,6 +51,20 @@ class CachedPDEEPoseController(PDEEPoseController):
         if self._acting:
             self._tcp_at_base = pose
         return pose
+
+    def compute_target_pose(self, prev_ee_pose_at_base: Pose, action: torch.Tensor) -> Pose:
+        """An absolute target's quaternion from its Euler angles, converted once per distinct rotation
+        (the same functions on the same numbers as ManiSkill's); delta targets as ManiSkill does."""
+        if self.config.use_delta or self.config.frame != ABSOLUTE_FRAME or action.device.type != "cpu":
+            return super().compute_target_pose(prev_ee_pose_at_base, action)
+        rotation = action[:, 3:6]
+        key = rotation.numpy().tobytes()
+        if self._rotations is None or len(self._rotations) >= ROTATIONS_KEPT:
+            self._rotations = {}
+        quat = self._rotations.get(key)
+        if quat is None:
+            quat = self._rotations[key] = matrix_to_quaternion(euler_angles_to_matrix(rotation, "XYZ"))
+        return Pose.create_from_pq(action[:, 0:3], quat)
 
     def set_action(self, action: Any) -> None:
         self._acting, self._tcp_at_base = True, None

@@ -12,6 +12,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -85,10 +86,16 @@ def _pose_action(env, pos: np.ndarray, quat: np.ndarray, grip: float) -> np.ndar
     base = env.unwrapped.agent.robot.pose
     base_p = base.p[0].cpu().numpy()
     # The Panda base is not rotated in our tasks; orientation targets are then world-frame.
-    euler = matrix_to_euler_angles(
-        quaternion_to_matrix(torch.as_tensor(quat, dtype=torch.float32)), "XYZ"
-    ).numpy()
+    euler = _euler_xyz(tuple(np.asarray(quat, np.float32).tolist()))
     return np.concatenate([pos - base_p, euler, [grip]]).astype(np.float32)
+
+
+@lru_cache(maxsize=1024)
+def _euler_xyz(quat: tuple[float, ...]) -> tuple[float, ...]:
+    """XYZ Euler angles of a (w, x, y, z) quaternion, in float32 as torch computes them; kept for the
+    quaternions a plan repeats (a scripted demonstration holds one for dozens of steps)."""
+    q = torch.tensor(quat, dtype=torch.float32)
+    return tuple(matrix_to_euler_angles(quaternion_to_matrix(q), "XYZ").tolist())
 
 
 def execute(
