@@ -6,11 +6,12 @@ task slot, though, is one object expert, so the scene model must see one object 
 paper's language segmenter returns its best-scoring box, one instance). :class:`InstanceSelector`
 wraps a semantic segmenter and keeps one connected component per prompt:
 
-- a prompt with a colour word ("red ball") is answered from the *category's* mask ("ball") joined
-  with its own: the component whose median colour is most probably the prompted one under a
-  :class:`ColourModel` (Gaussians over CIELAB fitted on training renders) is kept, if that
-  probability reaches ``min_colour_posterior``; touching instances (one component) are split by
-  classifying their pixels; nothing of the colour means the prompt matched nothing. The network's own colour
+- a prompt with a colour word ("red ball") is answered from the *category's* mask (asked by its
+  default phrasing, "ball") joined with its own: the component whose median colour is most probably
+  the prompted one under a :class:`ColourModel` (Gaussians over CIELAB fitted on training renders) is
+  kept, if that probability reaches ``min_colour_posterior``, less any smaller touching object of
+  another colour; touching instances whose median is of neither colour are split by classifying
+  their pixels; nothing of the colour means the prompt matched nothing. The network's own colour
   conditioning is weak among instances of one category (on the multi-object trials "red ball"
   segments all three balls), while the category masks are good, so the attribute is read from the
   pixels;
