@@ -10,8 +10,8 @@ wraps a semantic segmenter and keeps one connected component per prompt:
   default phrasing, "ball") joined with its own: the component whose median colour is most probably
   the prompted one under a :class:`ColourModel` (Gaussians over CIELAB fitted on training renders) is
   kept, if that probability reaches ``min_colour_posterior``, less any smaller touching object of
-  another colour; touching instances whose median is of neither colour are split by classifying
-  their pixels; nothing of the colour means the prompt matched nothing. The network's own colour
+  another colour; where no component's median has the colour (instances that touch merge into one),
+  the pixels are classified one by one; nothing of the colour means the prompt matched nothing. The network's own colour
   conditioning is weak among instances of one category (on the multi-object trials "red ball"
   segments all three balls), while the category masks are good, so the attribute is read from the
   pixels;
