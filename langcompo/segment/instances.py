@@ -11,10 +11,10 @@ wraps a semantic segmenter and keeps one connected component per prompt:
   the prompted one under a :class:`ColourModel` (Gaussians over CIELAB fitted on training renders) is
   kept, if that probability reaches ``min_colour_posterior``, less any smaller touching object of
   another colour; where no component's median has the colour (instances that touch merge into one),
-  the pixels are classified one by one; nothing of the colour means the prompt matched nothing. The network's own colour
-  conditioning is weak among instances of one category (on the multi-object trials "red ball"
-  segments all three balls), while the category masks are good, so the attribute is read from the
-  pixels;
+  the pixels are classified one by one; nothing of the colour means the prompt matched nothing.
+  The network's own colour conditioning is weak among instances of one category (on the multi-object
+  trials "red ball" segments all three balls), while the category masks are good, so the attribute
+  is read from the pixels;
 - a prompt without one keeps the component of highest mean probability where the segmenter gives
   per-pixel probabilities (the embedded one does; the paper's language segmenter keeps its
   best-scoring box), else the largest: on pick_to_bowl "ball" also lights up a cube or cylinder
