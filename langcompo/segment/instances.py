@@ -245,7 +245,7 @@ class InstanceSelector:
                 # Wall Avoidance's goal disc, whose soft rim lowers its mean probability
                 parts = self._objects(components(masks[i], self.config.min_pixels)) if found[i] else []
                 if parts and specs[i] is not None and specs[i].category in self.vocabulary.pieces:
-                    parts = [np.logical_or.reduce(self._objects(parts))]  # the object's pieces, together
+                    parts = [np.logical_or.reduce(parts)]  # the object's pieces, together
                 ambiguous[i] = self._ambiguity(prompts[i], specs[i], parts)
                 if ambiguous[i] is not None:
                     parts = []
@@ -324,8 +324,9 @@ class InstanceSelector:
 
     def _ambiguity(self, prompt: str, spec: PromptSpec | None, parts: list[np.ndarray]) -> str | None:
         """Why a prompt naming a kind of its category ("glass", "mug", "playing card") cannot be
-        answered where several objects of the category are in view: this segmenter knows categories,
-        not kinds, so which of them the words mean is unknown (None where that does not arise).
+        answered where several objects of the category are in view (``parts``, its components without
+        the fragments): this segmenter knows categories, not kinds, so which of them the words mean is
+        unknown (None where that does not arise).
 
         A bare category noun ("cup") means any of them and takes the one the segmenter is surest of.
         """
@@ -334,10 +335,7 @@ class InstanceSelector:
         phrase = " ".join(prompt.lower().split())
         if phrase == self.vocabulary.default_prompt(spec.category) or len(parts) < 2:
             return None
-        objects = len(self._objects(parts))
-        if objects < 2:
-            return None
-        return (f"{prompt!r} could be any of the {objects} {spec.category} objects in view: "
+        return (f"{prompt!r} could be any of the {len(parts)} {spec.category} objects in view: "
                 f"name one by its colour (e.g. 'red {phrase}')")
 
 
