@@ -42,6 +42,8 @@ from langcompo.sim.spec import load_task
 if TYPE_CHECKING:
     from langcompo.pipeline.representation import Representation
 
+EMBEDDED_MARKS = ("embedded_weights_sha256", "instance_selection")  # the keys of _embedded_marks()
+
 
 @dataclass
 class SweepConfig(Config):
@@ -366,9 +368,8 @@ def _adopt(job: Job, config: SweepConfig, folder: Path, settings: dict) -> bool:
         result = read_json(other / "result.json")
         for key in ("med_cm", "success"):
             result[key] = {s: v for s, v in result[key].items() if s in config.segmenters or s == "rgb"}
-        if "embedded" not in config.segmenters:  # without its marks (_embedded_marks)
-            result = {k: v for k, v in result.items() if k not in ("embedded_weights_sha256",
-                                                                   "instance_selection")}
+        if "embedded" not in config.segmenters:
+            result = {k: v for k, v in result.items() if k not in EMBEDDED_MARKS}
         result["adopted_from"] = str(other)
         write_json(folder / "job.json", settings)
         write_json(folder / "result.json", result)
@@ -484,13 +485,12 @@ def _remeasure_embedded(job: Job, config: SweepConfig, root: Path, result: dict)
 
 
 def _embedded_marks() -> dict:
-    """What a job's embedded numbers depend on besides its model: the SHA256 of the segmenter weights
-    (they may be retrained), the version of the rule that picks one object per prompt."""
+    """What embedded numbers depend on besides the model: the weights' SHA256, the selection rule version."""
     from langcompo.segment.builder import DEFAULT_EMBEDDED_WEIGHTS
     from langcompo.segment.text_encoder import file_sha256
 
-    return {"embedded_weights_sha256": file_sha256(DEFAULT_EMBEDDED_WEIGHTS / "weights.safetensors"),
-            "instance_selection": SELECTION_VERSION}
+    return dict(zip(EMBEDDED_MARKS, (file_sha256(DEFAULT_EMBEDDED_WEIGHTS / "weights.safetensors"),
+                                     SELECTION_VERSION), strict=True))
 
 
 def read_json_roundtrip(data: dict) -> dict:
