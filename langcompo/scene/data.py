@@ -228,7 +228,9 @@ def _prepare_view(inputs: SceneInputs, size: tuple[int, int]) -> PreparedScenes:
     masks = np.stack([resize_masks(m, size) for m in inputs.masks])  # [K, N, H, W]
     boxes = torch.from_numpy(mask_boxes(masks))  # [K, N, 4]
     return PreparedScenes(
-        images=torch.from_numpy(images).permute(0, 3, 1, 2).contiguous(),
+        # a [K, C, H, W] view of channel-last memory: training's bilinear lookups read pixels as rows
+        # [K H W, C] of it without copying the stack at every step
+        images=torch.from_numpy(images).permute(0, 3, 1, 2),
         masks=torch.from_numpy(masks),
         centres=(boxes[..., :2] + boxes[..., 2:]) / 2,
         half=(boxes[..., 2:] - boxes[..., :2]) / 2,

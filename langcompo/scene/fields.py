@@ -165,12 +165,22 @@ class FiLMDeformation(nn.Module):
         gamma, beta = out.unflatten(-1, (2, self.depth, self.width)).unbind(-3)
         return 1.0 + gamma, beta
 
-    def forward(self, x: torch.Tensor, z: torch.Tensor) -> torch.Tensor:
-        """x [..., P, D], z [..., d_z] (broadcast over P) -> Delta [..., P, D]."""
+    def forward(self, x: torch.Tensor, z: torch.Tensor, rows: torch.Tensor | None = None) -> torch.Tensor:
+        """x [..., P, D], z [..., d_z] (broadcast over P) -> Delta [..., P, D].
+
+        ``rows`` [B]: z is a table [R, d_z] and x [B, P, D] reads its row ``rows[b]``. The modulation is
+        then computed once per row, not once per point: training draws 2048-4096 points of 20-30
+        images a step, and z -> {gamma, beta} (d_z -> W -> 2 depth W) costs more than the base MLP.
+        """
         gamma, beta = self.modulation(z)  # [..., depth, W]
+        # per layer [..., W]; a table's rows are gathered layer by layer, so the backward accumulates
+        # into [R, W] tables instead of zero-filling a [B, depth, W] gradient per layer
+        gammas, betas = gamma.unbind(-2), beta.unbind(-2)
+        if rows is not None:
+            gammas, betas = [g[rows] for g in gammas], [b[rows] for b in betas]  # [B, W] each
         h = self.encoding(x)
-        for layer_index, layer in enumerate(self.hidden):
-            g, b = gamma[..., None, layer_index, :], beta[..., None, layer_index, :]
+        for layer, g, b in zip(self.hidden, gammas, betas):
+            g, b = g[..., None, :], b[..., None, :]
             y = layer(h)  # [..., P, W], or [1, P, W] for a grid shared by every state
             if torch.is_grad_enabled():
                 h = F.silu(g * y + b)

@@ -81,9 +81,11 @@ class ObjectExpert(nn.Module):
             c.coord_dim, c.out_channels + 1, c.object_width, c.object_depth, c.object_frequencies, generator
         )
 
-    def forward(self, x: torch.Tensor, z: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-        """x [..., P, D], z [..., d_z] -> colour [..., P, C] in (0, 1), logit [..., P], offset [..., P, D]."""
-        offset = self.deformation(x, z)  # [..., P, D]
+    def forward(self, x: torch.Tensor, z: torch.Tensor, rows: torch.Tensor | None = None
+                ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """x [..., P, D], z [..., d_z] -> colour [..., P, C] in (0, 1), logit [..., P], offset [..., P, D].
+        ``rows``: z is a table, see :meth:`FiLMDeformation.forward`."""
+        offset = self.deformation(x, z, rows)  # [..., P, D]
         out = self.field(x - offset)  # [..., P, C + 1]
         return torch.sigmoid(out[..., :-1]), out[..., -1], offset
 
@@ -116,6 +118,7 @@ class SceneModel(nn.Module):
     ) -> None:
         super().__init__()
         self.config, self.num_objects, self.num_demos = config, num_objects, num_demos
+        self._frozen = False  # inside a frozen() block
         self.experts = nn.ModuleList(ObjectExpert(config, generator) for _ in range(num_objects))
         self.background = background_field(config, generator)
         # views 1 .. V-1; registered only for a multi-view model, so single-view checkpoints keep their names
@@ -175,6 +178,10 @@ class SceneModel(nn.Module):
         differentiates the composition with respect to latents only, and autograd then skips every
         layer's weight gradient (half the backward's products). The Lipschitz layers' normalised weights
         are computed once for the block."""
+        if self._frozen:  # inside an enclosing block, which the threads of one relabeling share
+            yield
+            return
+        self._frozen = True
         flags = [(p, p.requires_grad) for p in self.parameters()]
         lipschitz = [m for m in self.modules() if isinstance(m, LipschitzLinear)]
         for p, _ in flags:
@@ -188,39 +195,44 @@ class SceneModel(nn.Module):
                 layer.freeze(False)
             for p, flag in flags:
                 p.requires_grad_(flag)
+            self._frozen = False
 
     def training_states(self) -> torch.Tensor:
         """States [K, N, state_dim] of the training images: the latent table (with its anchors)."""
         return self.state(self.latents, self.train_anchors if self.config.anchored else None)
 
     def expert(
-        self, i: int, x: torch.Tensor, state: torch.Tensor, view: int = 0
+        self, i: int, x: torch.Tensor, state: torch.Tensor, view: int = 0, rows: torch.Tensor | None = None
     ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """Expert i of ``view`` at x [..., P, D] for states [..., state_dim]: colour, logit, offset as
-        ObjectExpert.
+        ObjectExpert. ``rows`` [B]: ``state`` is a table [R, state_dim] and x [B, P, D] reads its row
+        ``rows[b]`` (training's points of a few images: the latents' modulation once per image).
 
         An anchored expert works in its object's frame: it evaluates at x - a_iv + abar_iv.
         """
         d_z, d = self.config.latent_dim, self.config.coord_dim
         expert = self.view_experts(view)[i]
         if not self.config.anchored:
-            return expert(x, state)
+            return expert(x, state, rows)
         if state.shape[-1] != self.state_dim:
             raise ValueError(f"an anchored model's states are [..., {self.state_dim}], got "
                              f"{tuple(state.shape)}")
         at = d_z + view * d
         shift = state[..., at : at + d] - self.anchor_mean[i, view * d : (view + 1) * d]  # [..., D]
-        return expert(x - shift[..., None, :], state[..., :d_z])
+        if rows is not None:
+            shift = shift[rows]  # [B, D]
+        return expert(x - shift[..., None, :], state[..., :d_z], rows)
 
     def background_colour(self, x: torch.Tensor, view: int = 0) -> torch.Tensor:
         """F_bg(x) of ``view``: [..., P, D] -> [..., P, C]."""
         return torch.sigmoid(self.view_fields(view).background(x))
 
     def compose(
-        self, x: torch.Tensor, z: torch.Tensor, objects: list[int] | None = None, view: int = 0
+        self, x: torch.Tensor, z: torch.Tensor, objects: list[int] | None = None, view: int = 0,
+        rows: torch.Tensor | None = None,
     ) -> tuple[torch.Tensor, torch.Tensor]:
         """Eq. (1) in ``view``: x [B, P, D], states z [B, N, state_dim] -> image [B, P, C], masks [B, P, n]
-        of ``objects``.
+        of ``objects``. ``rows`` [B]: z is a table [R, N, state_dim] and x[b] reads its row ``rows[b]``.
 
         ``objects`` (default all) selects which experts take part; the others are left out of the
         softmax, as in the sequential search where later objects are not yet placed.
@@ -228,7 +240,7 @@ class SceneModel(nn.Module):
         objects = list(range(self.num_objects)) if objects is None else objects
         colours, logits = [], []
         for i in objects:
-            colour, logit, _ = self.expert(i, x, z[:, i], view)
+            colour, logit, _ = self.expert(i, x, z[:, i], view, rows)
             colours.append(colour)
             logits.append(logit)
         colours.append(self.background_colour(x, view))

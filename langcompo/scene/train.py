@@ -244,7 +244,7 @@ class _Trainer:
                 (other.any(dim=1) & ~own)[:, None], background, sample_linear(self.data.images, k, pts)
             )
             # [B, 1, C], [B, 1], [B, 1, D]
-            colour, logit, offset = m.expert(i, pts[:, None], states[k, i], self.view)
+            colour, logit, offset = m.expert(i, pts[:, None], states[:, i], self.view, rows=k)
             mask = torch.sigmoid(logit - m.background_logit)[..., None]  # [B, 1, 1]
             pred = (mask * colour + (1 - mask) * background[:, None])[:, 0]  # [B, C]
             total = (
@@ -261,7 +261,7 @@ class _Trainer:
         c, m = self.config, self.model
         objects = torch.randint(m.num_objects, (stage.batch_size,), generator=self.gen)
         k, pts = self._mixed(stage.batch_size, objects, c.zoom_end)
-        image, _ = m.compose(pts[:, None], m.training_states()[k], view=self.view)  # [B, 1, C]
+        image, _ = m.compose(pts[:, None], m.training_states(), view=self.view, rows=k)  # [B, 1, C]
         loss = reconstruction_loss(image[:, 0], sample_linear(self.data.images, k, pts), self.output)
         bound = sum(e.deformation.lipschitz_bound() for e in m.view_experts(self.view))
         return loss + c.lipschitz_weight * bound

@@ -57,3 +57,24 @@ def test_builder_is_deterministic_for_a_seed():
     c = build_scene_model(SceneModelConfig(), 2, 3, seed=6).state_dict()
     assert all(torch.equal(a[k], b[k]) for k in a)
     assert not torch.equal(a["latents"], c["latents"])
+
+
+def test_composing_from_a_state_table_by_rows_matches_per_point_states():
+    """Training composes points of a few images from the latent table and each point's image index;
+    values and the latents' gradients must be those of the per-point states it stands for."""
+    config = SceneModelConfig(anchored=True)
+    model = build_scene_model(config, num_objects=2, num_demos=5, seed=0)
+    with torch.no_grad():
+        for expert in model.experts:
+            expert.deformation.head.weight.normal_(std=0.1, generator=torch.Generator().manual_seed(1))
+        model.train_anchors.uniform_(-0.5, 0.5, generator=torch.Generator().manual_seed(2))
+    rows = torch.tensor([0, 3, 3, 1, 4, 0, 2])
+    x = torch.rand(len(rows), 1, 2) * 2 - 1
+    by_rows, masks = model.compose(x, model.training_states(), rows=rows)
+    (g_rows,) = torch.autograd.grad(by_rows.square().sum() + masks.sum(), model.latents)
+    per_point, masks_p = model.compose(x, model.training_states()[rows])
+    (g_point,) = torch.autograd.grad(per_point.square().sum() + masks_p.sum(), model.latents)
+    torch.testing.assert_close(by_rows, per_point, rtol=1e-6, atol=1e-6)
+    torch.testing.assert_close(masks, masks_p, rtol=1e-6, atol=1e-6)
+    torch.testing.assert_close(g_rows, g_point, rtol=1e-5, atol=1e-6)
+    assert g_rows[3].abs().sum() > 0  # a row read twice gets both points' gradients

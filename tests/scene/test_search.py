@@ -4,6 +4,8 @@ Must-shows (at test scale: 12 training scenes, short training): training PSNR, h
 IoU >= 0.8 and PSNR near the relabeled training PSNR, monotone convex weights along a sweep.
 """
 
+import os
+
 import numpy as np
 import pytest
 import torch
@@ -161,6 +163,23 @@ def test_relabel_gives_k_by_l_candidates(trained, scenes, corners):
     assert latents.z.shape == (12, 2, 2, 8) and latents.errors.shape == (12, 2)
     assert np.all(latents.errors[:, 0] <= latents.errors[:, 1])
     assert psnr(latents.errors[:, 0]).mean() > 30.0
+
+
+def test_corner_sets_and_relabeling_do_not_depend_on_the_threads(trained, scenes, corners, monkeypatch):
+    """Each training image's search draws from its own generator, so one thread and one per core
+    give the same corner sets and candidates; and the model leaves the threads unfrozen."""
+    train = scenes[1]
+    config = SearchConfig(num_samples=16, refine_steps=4, max_corners=5)
+    monkeypatch.setattr(os, "cpu_count", lambda: 2)
+    two = find_corner_sets(trained, train.inputs, config, seed=3)
+    two_latents = relabel(trained, train.inputs, two, config, seed=3)
+    monkeypatch.setattr(os, "cpu_count", lambda: 1)
+    one = find_corner_sets(trained, train.inputs, config, seed=3)
+    one_latents = relabel(trained, train.inputs, one, config, seed=3)
+    assert all(np.array_equal(a, b) for a, b in zip(one, two))
+    assert np.array_equal(one_latents.z, two_latents.z)
+    assert np.array_equal(one_latents.errors, two_latents.errors)
+    assert all(p.requires_grad for p in trained.parameters()) and not trained._frozen
 
 
 def test_relabel_keeps_relabel_candidates_per_image(trained, scenes, corners):
