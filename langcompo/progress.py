@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+import threading
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 
@@ -17,6 +18,11 @@ from rich.progress import (
 )
 
 console = Console(stderr=True)
+# Bars open at once (training's scene and motion models on two threads) share one live display: rich
+# draws one at a time. _live is that display while _users > 0 bars use it.
+_lock = threading.Lock()
+_live: Progress | None = None
+_users = 0
 
 
 def _enabled() -> bool:
@@ -40,12 +46,24 @@ def progress_bar(description: str, total: int) -> Iterator[Callable[..., None]]:
         TimeRemainingColumn(),
         TextColumn("{task.fields[info]}"),
     ]
-    with Progress(*columns, console=console, transient=False) as progress:
-        task = progress.add_task(description, total=total, info="")
+    global _live, _users
+    with _lock:
+        if _live is None:
+            _live = Progress(*columns, console=console, transient=False)
+            _live.start()
+        _users += 1
+        progress = _live
+    task = progress.add_task(description, total=total, info="")
 
-        def advance(n: int = 1, **fields: float | str) -> None:
-            info = "  ".join(f"{k}={v:.4g}" if isinstance(v,
-                                                          float) else f"{k}={v}" for k, v in fields.items())
-            progress.update(task, advance=n, info=info)
+    def advance(n: int = 1, **fields: float | str) -> None:
+        info = "  ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in fields.items())
+        progress.update(task, advance=n, info=info)
 
+    try:
         yield advance
+    finally:
+        with _lock:
+            _users -= 1
+            if _users == 0:
+                progress.stop()
+                _live = None

@@ -127,6 +127,7 @@ def train_motion_model(
     out_dir: str | Path | None = None,
     seed: int = 0,
     initial_scores: np.ndarray | None = None,
+    stop: threading.Event | None = None,
 ) -> MotionModel:
     """Fit the temporal MoE to demonstrations; optionally save the checkpoint folder to ``out_dir``.
 
@@ -139,7 +140,8 @@ def train_motion_model(
     split too), on its own thread, one per core: a member is the same as trained alone, and two
     trained in 33 s where one after the other took 58 s on this 2-core CPU (PickCube). The metrics then hold
     each member's under ``members``, the wall-clock ``train_seconds`` and the members' mean
-    ``val_med_cm``.
+    ``val_med_cm``. ``stop``: an event another thread sets to end the training at the next step
+    (InterruptedError, nothing saved).
     """
     config = config or MotionTrainConfig()
     z_all = np.asarray(latents.z, dtype=np.float32)
@@ -147,7 +149,7 @@ def train_motion_model(
     _check_inputs(z_all, tcp_pos, tcp_quat, gripper)
     errors = np.asarray(latents.errors)
     M = config.members
-    stop = threading.Event()
+    stop = stop or threading.Event()
     threads, start = torch.get_num_threads(), time.perf_counter()
     try:
         with progress_bar("motion" if M == 1 else f"motion x{M}", M * config.max_steps) as advance:
@@ -168,6 +170,8 @@ def train_motion_model(
                     trained = [f.result() for f in futures]  # raises the first error
     finally:
         torch.set_num_threads(threads)
+    if any(m.metrics.get("stopped") for m in trained):
+        raise InterruptedError("motion training was stopped before it finished")
     if M == 1:
         model = trained[0]
     else:
@@ -261,7 +265,10 @@ def _train_member(
                     stale += 1
             info = {"nll": float(loss.detach()), "val": val_nll}
         advance(1, **info)
-        if stale >= config.patience or stop.is_set():
+        if stale >= config.patience:
+            break
+        if stop.is_set():
+            info["stopped"] = True
             break
     seconds = time.perf_counter() - start
     if best["step"] > 0:
@@ -277,6 +284,7 @@ def _train_member(
         "num_train_demos": len(train_idx),
         "val_demos": val_idx.tolist(),
         "history": history,
+        **({"stopped": True} if info.get("stopped") else {}),
     }
     model = MotionModel(module, metrics)
     if len(val_idx):

@@ -5,18 +5,23 @@ stage::
             --find_corner_sets/relabel--> Latents [K, L, N, d_z] --train_motion_model--> MotionModel
 
 The :class:`~langcompo.pipeline.representation.Representation` of the task's spec supplies the
-inputs (images or scans), the motion model's start and the scene figure.
+inputs (images or scans), the motion model's start and the scene figure. A motion model that reads
+no latent number (the anchored recipes) needs none of the scene model: it trains on the masks'
+anchors (:func:`anchor_latents`) on a second thread while the scene model trains on the first.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import json
+import threading
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import torch
 
 from langcompo.config import Config
 from langcompo.data.dataset import Dataset, load_dataset
@@ -27,7 +32,14 @@ from langcompo.motion.modeling import read_starts
 from langcompo.pipeline.config import AnyPipelineConfig, torch_threads
 from langcompo.pipeline.representation import representation_for, task_config
 from langcompo.pipeline.run import RUN_KIND, RUN_VERSION, Run, keep_user_spec, load_relabel, save_relabel
-from langcompo.scene import SceneModel, find_corner_sets, relabel, train_scene_model, trained_latents
+from langcompo.scene import (
+    SceneModel,
+    find_corner_sets,
+    relabel,
+    train_scene_model,
+    trained_latents,
+    training_anchors,
+)
 from langcompo.sim.spec import TaskSpec, load_task
 from langcompo.types import Latents
 
@@ -76,14 +88,25 @@ def _train(spec: TaskSpec, dataset: str | Path | Dataset, out: Path, config: Any
         metrics: dict = read_json(out / "metrics.json") if (out / "metrics.json").is_file() else {}
         prepared = representation.training_inputs(dataset, spec, config, metrics)
         dataset = prepared.dataset
-        t = time.perf_counter()
-        scene = train_scene_model(prepared.inputs, config.scene_model, config.scene_train, out / "scene",
-                                  seed=config.seed, resume=resume)
-        metrics.setdefault("scene_s", time.perf_counter() - t)
-        scores = representation.initial_scores(dataset, config)
-        latents, motion = _relabel_and_motion(scene, prepared.inputs, dataset, len(spec.slots), config,
-                                              out, metrics,
-                                              scores, representation.mixes(config))
+        scores, mixes = representation.initial_scores(dataset, config), representation.mixes(config)
+        stop = threading.Event()
+        with ThreadPoolExecutor(max_workers=1) as pool:
+            # A motion model that reads no latent number reads the anchors alone, which the masks give:
+            # it trains on a second core while the scene model does.
+            beside = None if reads_latents(config, len(spec.slots)) else pool.submit(
+                _motion_thread, anchor_latents(prepared.inputs, config), dataset, config, out, metrics,
+                scores, mixes, stop)
+            try:
+                t = time.perf_counter()
+                scene = train_scene_model(prepared.inputs, config.scene_model, config.scene_train,
+                                          out / "scene", seed=config.seed, resume=resume)
+                metrics.setdefault("scene_s", time.perf_counter() - t)
+                latents = _corners_and_latents(scene, prepared.inputs, len(spec.slots), config, out, metrics)
+            except BaseException:
+                stop.set()  # the motion thread ends at its next step, saving nothing
+                raise
+            motion = beside.result() if beside is not None else _motion_stage(
+                latents, dataset, config, out, metrics, scores, mixes)
         # Figures: the gating over time of the first demonstration's latents, and its reconstruction.
         figures = out / "figures"
         figures.mkdir(exist_ok=True)
@@ -97,21 +120,10 @@ def _train(spec: TaskSpec, dataset: str | Path | Dataset, out: Path, config: Any
         return Run.load(out)
 
 
-def _relabel_and_motion(
-    scene: SceneModel,
-    inputs: Any,
-    dataset: Dataset,
-    slots: int,
-    config: AnyPipelineConfig,
-    out: Path,
-    metrics: dict,
-    initial_scores: np.ndarray | None = None,
-    mixes: int = 0,
-) -> tuple[Latents, MotionModel]:
-    """The stages after the scene model, each resumed from its file: corner sets and relabeled
-    latents (``relabel.safetensors``), then the motion model (``motion/``, its relevance scores
-    started at ``initial_scores`` [T, N] if given, trained with ``mixes`` convex mixes of the
-    demonstrations added, see :func:`convex_mixes`). ``inputs``: SceneInputs or VolumeInputs.
+def _corners_and_latents(scene: SceneModel, inputs: Any, slots: int, config: AnyPipelineConfig, out: Path,
+                         metrics: dict) -> Latents:
+    """The stage after the scene model, resumed from ``relabel.safetensors``: corner sets and the
+    relabeled latents. ``inputs``: SceneInputs or VolumeInputs.
 
     A motion model that reads no latent number of any object (``read_from`` at d_z for every slot)
     gets each image's trained state as its candidates (:func:`trained_latents`) and relabeling's
@@ -119,29 +131,57 @@ def _relabel_and_motion(
     inference search needs, are found either way."""
     relabel_path = out / "relabel.safetensors"
     if relabel_path.is_file():
-        corners, latents = load_relabel(relabel_path, slots)
+        return load_relabel(relabel_path, slots)[1]
+    t = time.perf_counter()
+    corners = find_corner_sets(scene, inputs, config.search, seed=config.seed)
+    metrics["corners_s"] = time.perf_counter() - t
+    if reads_latents(config, slots):
+        latents = relabel(scene, inputs, corners, config.search, seed=config.seed)
     else:
-        t = time.perf_counter()
-        corners = find_corner_sets(scene, inputs, config.search, seed=config.seed)
-        metrics["corners_s"] = time.perf_counter() - t
-        if reads_latents(config, slots):
-            latents = relabel(scene, inputs, corners, config.search, seed=config.seed)
-        else:
-            latents = trained_latents(scene, inputs, config.search, seed=config.seed)
-            metrics["relabel"] = "trained states: the motion model reads no latent number"
-        save_relabel(relabel_path, corners, latents)
-        metrics["relabel_s"] = time.perf_counter() - t  # corner sets and relabeling together
-        metrics["corners"] = [len(c) for c in corners]
+        latents = trained_latents(scene, inputs, config.search, seed=config.seed)
+        metrics["relabel"] = "trained states: the motion model reads no latent number"
+    save_relabel(relabel_path, corners, latents)
+    metrics["relabel_s"] = time.perf_counter() - t  # corner sets and relabeling together
+    metrics["corners"] = [len(c) for c in corners]
+    return latents
+
+
+def anchor_latents(inputs: Any, config: AnyPipelineConfig) -> Latents:
+    """Motion inputs for a model that reads no latent number: every image's anchors (the training
+    masks' box centres and features, :func:`training_anchors`) after d_z zeros, L times, as
+    :func:`trained_latents` shapes them. The motion model zeroes the numbers it does not read after
+    normalising, so it trains on these exactly as on the trained states."""
+    anchors = training_anchors(inputs, config.scene_model).numpy()  # [K, N, anchor_dim]
+    k, n, _ = anchors.shape
+    states = np.concatenate([np.zeros((k, n, config.scene_model.latent_dim), np.float32), anchors], axis=-1)
+    candidates = config.search.for_relabel().max_candidates
+    return Latents(z=np.repeat(states[:, None], candidates, axis=1).astype(np.float32),
+                   errors=np.zeros((k, candidates), np.float32))
+
+
+def _motion_stage(latents: Latents, dataset: Dataset, config: AnyPipelineConfig, out: Path, metrics: dict,
+                  initial_scores: np.ndarray | None, mixes: int, stop: threading.Event | None = None
+                  ) -> MotionModel:
+    """The motion model (``motion/``, resumed from it), its relevance scores started at
+    ``initial_scores`` [T, N] if given, trained with ``mixes`` convex mixes of the demonstrations added
+    (:func:`convex_mixes`)."""
     if (out / "motion" / "config.json").is_file():
-        return latents, MotionModel.load(out / "motion")
+        return MotionModel.load(out / "motion")
     t = time.perf_counter()
     demos = (latents, dataset.stack("tcp_pos"), dataset.stack("tcp_quat"), dataset.stack("gripper"))
     if mixes:
         demos = convex_mixes(*demos, count=mixes, seed=config.seed)
     motion = train_motion_model(*demos, config.motion, out / "motion", seed=config.seed,
-                                initial_scores=initial_scores)
+                                initial_scores=initial_scores, stop=stop)
     metrics["motion_s"] = time.perf_counter() - t
-    return latents, motion
+    return motion
+
+
+def _motion_thread(*args: Any) -> MotionModel:
+    """:func:`_motion_stage` on a thread of its own, running torch on one thread (OpenMP's setting is
+    per thread)."""
+    torch.set_num_threads(1)
+    return _motion_stage(*args)
 
 
 def reads_latents(config: AnyPipelineConfig, slots: int) -> bool:

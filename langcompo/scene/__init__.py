@@ -35,7 +35,7 @@ from langcompo.scene.search import (
     search,
     trained_latents,
 )
-from langcompo.scene.train import train_scene_model, training_psnr
+from langcompo.scene.train import train_scene_model, training_anchors, training_psnr
 
 __all__ = [
     "SceneModel",
@@ -53,6 +53,7 @@ __all__ = [
     "search",
     "search_and_write_figure",
     "train_scene_model",
+    "training_anchors",
     "trained_latents",
     "training_psnr",
     "write_scene_figure",

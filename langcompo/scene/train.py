@@ -361,6 +361,14 @@ def _load_state(
     return stage, step, opt
 
 
+def training_anchors(inputs: SceneInputs | VolumeInputs, config: SceneModelConfig) -> torch.Tensor:
+    """The anchors [K, N, anchor_dim] an anchored model trains with (its ``train_anchors``): every view's
+    box centres of the inputs' masks, then their mask features. They follow from the masks alone, so
+    they are known before the model is trained."""
+    data = prepare_volume(inputs) if isinstance(inputs, VolumeInputs) else prepare(inputs, config.image_size)
+    return data.anchors(config)
+
+
 def train_scene_model(
     inputs: SceneInputs | VolumeInputs,
     model_config: SceneModelConfig | None = None,

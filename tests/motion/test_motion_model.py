@@ -1,6 +1,7 @@
 """The temporal MoE module (Eq. (4)-(9)), training mechanics, and the checkpoint round trip."""
 
 import json
+import threading
 import time
 from dataclasses import replace
 
@@ -252,6 +253,31 @@ def test_read_from_ignores_the_skipped_numbers_of_each_state(tmp_path, data, rea
         assert moved(1, slice(0, 6)) > 1e-3  # slot 1 is read whole
     else:
         assert moved(1, slice(0, 6)) == 0.0
+
+
+def test_training_on_other_skipped_numbers_gives_the_same_weights(data):
+    """The pipeline trains a motion model that reads no latent on the anchors after zeros, beside the
+    scene model, instead of on the trained states: the numbers it skips must not reach its weights,
+    input noise on the read ones included."""
+    cfg = MotionTrainConfig(model=replace(SMALL, read_from=(6,)), max_steps=30, eval_every=10,
+                            input_noise=0.5, noise_from=(7,))
+    zeroed = replace(data.latents, z=data.latents.z.copy())
+    zeroed.z[..., :6] = 0.0
+    a = train_motion_model(data.latents, data.tcp_pos, data.tcp_quat, data.gripper, cfg, seed=2)
+    b = train_motion_model(zeroed, data.tcp_pos, data.tcp_quat, data.gripper, cfg, seed=2)
+    weights = [k for k in a.module.state_dict() if k != "latent_mean"]
+    assert all(torch.equal(a.module.state_dict()[k], b.module.state_dict()[k]) for k in weights)
+    z = data.latents.z[3, 0]
+    assert np.array_equal(a.generate(z).mu, b.generate(z).mu)
+
+
+def test_motion_training_stops_when_asked_and_saves_nothing(tmp_path, data):
+    stop = threading.Event()
+    stop.set()
+    with pytest.raises(InterruptedError):
+        train_motion_model(data.latents, data.tcp_pos, data.tcp_quat, data.gripper,
+                           MotionTrainConfig(model=SMALL, max_steps=30), tmp_path / "m", stop=stop)
+    assert not (tmp_path / "m").exists()
 
 
 def test_read_from_is_checked_and_absent_from_the_papers_config():
