@@ -155,9 +155,12 @@ class VolumePipelineConfig(Config):
     # Four corners, because three of a boundary-first pool span only half of the box's range. The
     # search refines the convex weights of the corner latents, not the latents: the motion model is
     # trained on the corners and their convex mixes, off whose hull its key poses drift
-    # (BENCHMARKS.md, Design evidence: box_in_drawer).
+    # (BENCHMARKS.md, Design evidence: box_in_drawer). Samples are scored and refined on a third of
+    # the 5120 points, the final errors taken on all: 0.29 s per object against 0.82 s on box_in_drawer
+    # (BENCHMARKS.md, 3-D scene model).
     search: SearchConfig = field(  # the latent search
-        default_factory=lambda: SearchConfig(min_corners=4, refine_space="weights", refine_lr=0.05)
+        default_factory=lambda: SearchConfig(min_corners=4, refine_space="weights", refine_lr=0.05,
+                                             point_stride=3)
     )
     # Four demonstrations leave none to hold out: the motion model trains on all of them for max_steps.
     motion: MotionTrainConfig = field(  # the motion model and its training

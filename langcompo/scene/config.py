@@ -218,7 +218,7 @@ class SearchConfig(Config):
 
     ADDED: ClassVar[dict[str, Any]] = {
         "surface_points": 4096, "free_points": 1024, "surface_band": 2, "refine_space": "latents",
-        "relabel_candidates": None, "relabel_threshold": None, "window_margin": None,
+        "relabel_candidates": None, "relabel_threshold": None, "window_margin": None, "point_stride": 1,
     }
 
     num_samples: int = 64  # P, Dirichlet weight vectors over the corner set scored per object
@@ -238,6 +238,9 @@ class SearchConfig(Config):
     surface_points: int = 4096  # volumes: scored voxel centres near the target's occupied surfaces
     free_points: int = 1024  # volumes: scored uniform voxel centres
     surface_band: int = 2  # volumes: how near a surface point is, in voxels
+    # volumes: the samples are scored and refined on every point_stride-th of those points (a random
+    # subset), the final errors taken on all (1: every point)
+    point_stride: int = 1
     refine_space: str = "latents"  # "latents" (Algorithm 1) or "weights" (convex weights of the corner set)
     relabel_candidates: int | None = None  # L kept per training image by relabeling (null: max_candidates)
     relabel_threshold: float | None = None  # relabeling's lambda (null: threshold)
@@ -264,6 +267,7 @@ class SearchConfig(Config):
         check(self.corner_tolerance_db >= 0, "corner_tolerance_db must be >= 0")
         check(2 <= self.min_corners <= self.max_corners, "need 2 <= min_corners <= max_corners")
         check(self.surface_points >= 1 and self.free_points >= 0, "surface_points >= 1 and free_points >= 0")
+        check(self.point_stride >= 1, f"point_stride must be >= 1, got {self.point_stride}")
         check(self.surface_band >= 1, "surface_band must be >= 1")
 
     def for_relabel(self) -> SearchConfig:

@@ -356,17 +356,24 @@ def scene_target(images: list[torch.Tensor], anchors: torch.Tensor | None,
 class PointTarget:
     """A target given at sparse points: coordinates [G, D] in [-1, 1] and values [G, C]; anchors
     [N, D] for an anchored volume model (its objects' box centres), else None; its objects' search
-    windows [N, 2, D] (:func:`volume_windows`; None: every point for every object)."""
+    windows [N, 2, D] (:func:`volume_windows`; None: every point for every object); ``every``: where the
+    image search strides (scoring and refinement), the scorer takes every ``every``-th point
+    (``SearchConfig.point_stride``), a random subset, as the points are drawn in random order."""
 
     points: torch.Tensor
     values: torch.Tensor
     anchors: torch.Tensor | None = None
     windows: torch.Tensor | None = None
+    every: int = 1
     _backgrounds: BackgroundCache = field(default_factory=BackgroundCache, repr=False, compare=False)
 
     def scorer(self, model: SceneModel, stride: int, placed: dict[int, torch.Tensor]) -> PointScorer:
-        """The scorer at the points (points have no stride)."""
-        return PointScorer(model, self, placed, self._backgrounds.get(model, 0, self.points))
+        """The scorer at the points: every point for ``stride`` 1 (the final errors), else every
+        ``every``-th."""
+        step = 1 if stride == 1 else self.every
+        points = self.points[::step]
+        target = PointTarget(points, self.values[::step], self.anchors, self.windows) if step > 1 else self
+        return PointScorer(model, target, placed, self._backgrounds.get(model, step, points))
 
     def composition_errors(self, model: SceneModel, z: torch.Tensor) -> torch.Tensor:
         """MSE [L] of the full composition at states z [L, N, state_dim] at the points (with windows,
@@ -423,7 +430,7 @@ def volume_target(occupancy: np.ndarray, config: SearchConfig, seed: int = 0,
         windows = volume_windows(masks, config.window_margin)
     return PointTarget(grid[idx],
                        torch.from_numpy(occupancy.reshape(-1)[idx.numpy()].astype(np.float32))[:, None],
-                       anchors, windows)
+                       anchors, windows, config.point_stride)
 
 
 def image_targets(model: SceneModel, inputs: SceneInputs, config: SearchConfig | None = None

@@ -15,6 +15,7 @@ from langcompo.scene import (
     train_scene_model,
 )
 from langcompo.scene.model import coordinate_grid
+from langcompo.scene.targets import PointTarget, volume_target
 from langcompo.scene.train import sample_nearest, sample_trilinear
 from langcompo.scene.volume import (
     OCCUPANCY_MODEL,
@@ -99,6 +100,27 @@ def test_compact_configs_keep_the_2d_json():
     assert SceneModelConfig.from_dict(OCCUPANCY_MODEL.to_dict()) == OCCUPANCY_MODEL
     with pytest.raises(ValueError, match="out_channels"):
         SceneModelConfig(coord_dim=3, output="occupancy")
+
+
+def test_point_stride_scores_and_refines_on_a_subset_and_takes_the_final_errors_on_all(trained):
+    """A volume's samples are scored (and refined) on every point_stride-th point, which are a random
+    subset of the target's points; the final errors (stride 1) on all of them; old configs read 1."""
+    model, _, _ = trained
+    occ, _, _ = two_boxes(7, 8)
+    config = SearchConfig(surface_points=900, free_points=300, point_stride=3)
+    target = volume_target(occ, config, seed=0)
+    assert target.every == 3 and len(target.points) == 1200
+    z = model.latents[:1].detach()  # [1, N, d_z]
+    every = target.scorer(model, 1, {}).errors(model, 0, z[:, 0], 0.0)
+    subset = target.scorer(model, 2, {}).errors(model, 0, z[:, 0], 0.0)
+    alone = PointTarget(target.points[::3], target.values[::3]).scorer(model, 1, {}).errors(
+        model, 0, z[:, 0], 0.0)
+    torch.testing.assert_close(subset, alone)
+    assert not torch.equal(every, subset)
+    assert SearchConfig.from_dict({k: v for k, v in config.to_dict().items() if k != "point_stride"}
+                                  ).point_stride == 1
+    with pytest.raises(ValueError, match="point_stride"):
+        SearchConfig(point_stride=0)
 
 
 def test_training_reconstructs_occupancy_and_separates_the_objects(trained):
