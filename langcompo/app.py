@@ -424,7 +424,7 @@ def sweep(
     manifest: Path = typer.Argument(..., help="Sweep manifest (tasks/sweeps/*.yaml)."),
     out_dir: Path | None = typer.Option(None, "--out", help="Sweep folder (default: runs/sweeps/<name>)."),
     backend: str = typer.Option("local", help="local (process pool) or ray."),
-    workers: int = typer.Option(1, help="Local worker processes (one torch thread each)."),
+    workers: int = typer.Option(1, help="Local worker processes (torch on one thread per thread of a job)."),
     dino: Path | None = typer.Option(None, help="Local DINOv2 weights: adds the dino_film jobs."),
     task: list[str] = typer.Option([], "--task", help="Run only these of the manifest's tasks (repeatable)."),
     method: list[str] = typer.Option([], "--method", help="Run only these of its methods (repeatable)."),
