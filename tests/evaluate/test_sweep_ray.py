@@ -87,7 +87,10 @@ def test_a_job_that_raises_is_recorded_and_a_killed_worker_is_retried(sweep, clu
 
 def test_a_job_whose_worker_dies_every_time_fails_after_the_bounded_tries(sweep, cluster, tmp_path):
     config, _, _ = sweep
-    doomed = replace(config, methods=("cnn_cnmp",), variants=("none",))
+    # trained long enough that the killer, 0.5 s into each try, always finds it running: a warm worker
+    # runs the CI-size job in under a second
+    slow = {**config.baselines, "cnn_cnmp": {**config.baselines["cnn_cnmp"], "max_steps": 3000}}
+    doomed = replace(config, methods=("cnn_cnmp",), variants=("none",), baselines=slow)
     job = Job("ball_in_box", "cnn_cnmp", 3, 0)
     with killing(task_name(job), times=TRIES + 1, after=0.5) as killer:
         report = run_sweep(doomed, tmp_path / "doomed", backend="ray")
