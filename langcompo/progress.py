@@ -38,18 +38,12 @@ def progress_bar(description: str, total: int) -> Iterator[Callable[..., None]]:
     if not _enabled():
         yield lambda n=1, **fields: None
         return
-    columns = [
-        TextColumn("[bold]{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeElapsedColumn(),
-        TimeRemainingColumn(),
-        TextColumn("{task.fields[info]}"),
-    ]
     global _live, _users
     with _lock:
         if _live is None:
-            _live = Progress(*columns, console=console, transient=False)
+            _live = Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
+                             TimeElapsedColumn(), TimeRemainingColumn(), TextColumn("{task.fields[info]}"),
+                             console=console, transient=False)
             _live.start()
         _users += 1
         progress = _live

@@ -229,7 +229,7 @@ def _train_member(
     warmup_steps = int(config.dropout_warmup * config.max_steps)
     batch = min(config.batch_size, len(z_train))
     best = {"val_nll": math.inf, "step": 0, "state": copy.deepcopy(module.state_dict())}
-    stale, step, history, info = 0, 0, [], {}
+    stale, step, history, info, stopped = 0, 0, [], {}, False
     torch.set_num_threads(config.num_threads)  # in this thread: OpenMP's setting is per thread
     start = time.perf_counter()
     module.train()
@@ -267,8 +267,8 @@ def _train_member(
         advance(1, **info)
         if stale >= config.patience:
             break
-        if stop.is_set():
-            info["stopped"] = True
+        if stop.is_set():  # another thread asked it to end: not a finished training
+            stopped = True
             break
     seconds = time.perf_counter() - start
     if best["step"] > 0:
@@ -284,7 +284,7 @@ def _train_member(
         "num_train_demos": len(train_idx),
         "val_demos": val_idx.tolist(),
         "history": history,
-        **({"stopped": True} if info.get("stopped") else {}),
+        **({"stopped": True} if stopped else {}),
     }
     model = MotionModel(module, metrics)
     if len(val_idx):

@@ -348,10 +348,6 @@ def _misses_tolerance(model: SceneModel, target: SearchTarget, i: int, corners: 
     return bool(psnr(errors[0]) < least_psnr)
 
 
-def _call(search: Callable[[], Out]) -> Out:
-    return search()
-
-
 def find_corner_sets(
     model: SceneModel, inputs: SceneInputs, config: SearchConfig | None = None, seed: int = 0
 ) -> list[np.ndarray]:
@@ -386,7 +382,8 @@ def find_corner_sets(
                                 np.random.default_rng((seed, i, len(chosen), j)),
                                 {o: states[j, o] for o in range(model.num_objects) if o != i},
                                 trained[j] - config.corner_tolerance_db) for j in pending]
-            failing = [j for j, failed in zip(pending, each_image(_call, searches, model)) if failed]
+            misses = each_image(lambda run: run(), searches, model)
+            failing = [j for j, failed in zip(pending, misses) if failed]
             if not failing:
                 break
             hull = _hull_samples(z[chosen], config.num_samples, config.concentration,
